@@ -1,0 +1,106 @@
+//! Speed figures: ns per control step for each law, and the wall time of the 60 s circle
+//! scenario, on one core. Printed, never asserted. Run: `cargo bench --bench step`.
+
+use std::hint::black_box;
+use std::path::Path;
+use std::time::Instant;
+
+use wmr::laws::{AnyLaw, ControlInput, Law, LawKind};
+use wmr::sim::{Scenario, simulate};
+
+fn main() {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/circle.toml");
+    let scenario = Scenario::load(&path).expect("circle scenario");
+    // `cargo test --benches` passes no `--bench`: keep that run short.
+    let quick = !std::env::args().any(|a| a == "--bench");
+    let repeats = if quick { 1 } else { 15 };
+
+    println!(
+        "machine: {} logical CPUs; {}",
+        available_cpus(),
+        cpu_model()
+    );
+    println!(
+        "{:<9} {:>14} {:>14} {:>18} {:>16}",
+        "law", "median ns/step", "p99 ns/step", "60 s scenario [ms]", "× real time"
+    );
+    for law in LawKind::ALL {
+        // Record the closed loop's inputs once, then time the bare law on them.
+        let inputs = recorded_inputs(&scenario, law);
+        let mut per_step = Vec::new();
+        for _ in 0..repeats {
+            let mut controller = AnyLaw::new(
+                law,
+                &scenario.laws,
+                &scenario.nominal_robot(),
+                scenario.control_period_s,
+            )
+            .unwrap();
+            for chunk in inputs.chunks(1000) {
+                let start = Instant::now();
+                for input in chunk {
+                    black_box(controller.step(black_box(input)));
+                }
+                per_step.push(start.elapsed().as_nanos() as f64 / chunk.len() as f64);
+            }
+        }
+        per_step.sort_by(f64::total_cmp);
+        let median = per_step[per_step.len() / 2];
+        let p99 = per_step[(per_step.len() * 99) / 100];
+
+        let mut walls = Vec::new();
+        for _ in 0..repeats.min(5) {
+            let start = Instant::now();
+            black_box(simulate(&scenario, law).unwrap());
+            walls.push(start.elapsed().as_secs_f64());
+        }
+        walls.sort_by(f64::total_cmp);
+        let wall = walls[walls.len() / 2];
+        println!(
+            "{:<9} {:>14.0} {:>14.0} {:>18.1} {:>16.0}",
+            law.name(),
+            median,
+            p99,
+            wall * 1e3,
+            scenario.duration_s / wall
+        );
+    }
+}
+
+fn recorded_inputs(scenario: &Scenario, law: LawKind) -> Vec<ControlInput> {
+    let mut plant = scenario.plant();
+    let mut controller = AnyLaw::new(
+        law,
+        &scenario.laws,
+        &scenario.nominal_robot(),
+        scenario.control_period_s,
+    )
+    .unwrap();
+    let mut inputs = Vec::with_capacity(scenario.steps());
+    for _ in 0..scenario.steps() {
+        let measurement = plant.measure();
+        let input = ControlInput {
+            measurement,
+            target: scenario.target.at(measurement.t_s),
+        };
+        let out = controller.step(&input);
+        inputs.push(input);
+        plant.step(scenario.control_period_s, &out.torque_nm);
+    }
+    inputs
+}
+
+fn available_cpus() -> usize {
+    std::thread::available_parallelism().map_or(1, |n| n.get())
+}
+
+fn cpu_model() -> String {
+    std::fs::read_to_string("/proc/cpuinfo")
+        .ok()
+        .and_then(|s| {
+            s.lines()
+                .find(|l| l.starts_with("model name"))
+                .map(|l| l.split(':').nth(1).unwrap_or("").trim().to_string())
+        })
+        .unwrap_or_else(|| "unknown CPU".into())
+}

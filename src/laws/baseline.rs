@@ -1,0 +1,79 @@
+//! The baseline [8]: Fierro & Lewis (IEEE TNN 9(4), 1998), a three-layer NN backstepping
+//! controller that assumes pure rolling (spec §3.4).
+//!
+//! Adapted to the target-point task as the spec suggests: the same ζ-error mapping as the
+//! other laws, with χ = Ψ2 = 0 assumed, so the kinematic command is the no-slip inversion
+//! v_c = h⁻¹(−Λe − R(θ)ᵀṗ_D). Under slip this leaves a bias of about χ/Λ in e.
+
+use nalgebra::Vector2;
+
+use super::{
+    ControlInput, ControlOutput, Differentiator, Law, LawError, LawsConfig, Tracking, saturate,
+};
+use crate::model::RobotParams;
+use crate::nets::Mlp;
+
+#[derive(Debug, Clone)]
+pub struct Baseline {
+    nominal: RobotParams,
+    config: LawsConfig,
+    dt_s: f64,
+    net: Mlp,
+    vc_rate: Differentiator,
+}
+
+impl Baseline {
+    pub fn new(config: &LawsConfig, nominal: &RobotParams, dt_s: f64) -> Result<Self, LawError> {
+        let net = Mlp::new(6, &config.baseline.net).map_err(|source| LawError::Net {
+            law: "baseline",
+            source,
+        })?;
+        Ok(Baseline {
+            nominal: *nominal,
+            config: *config,
+            dt_s,
+            net,
+            vc_rate: Differentiator::default(),
+        })
+    }
+}
+
+impl Law for Baseline {
+    fn step(&mut self, input: &ControlInput) -> ControlOutput {
+        let c = &self.config.common;
+        let g = &self.config.baseline;
+        let tr = Tracking::new(&self.nominal, c.desired_distance_m, c.zeta1_min_m, input);
+        let lambda = Vector2::from(c.lambda_per_s);
+        let v = input.measurement.wheel_speed_rad_s;
+
+        let vc = tr.h_inv * (-lambda.component_mul(&tr.e_m) - tr.target_vel_body_m_s);
+        let vc_dot = self.vc_rate.rate(vc, self.dt_s, Vector2::zeros());
+        let e_c = vc - v; // velocity error of [8]
+
+        let (vs, acs) = (g.velocity_scale_rad_s, g.acceleration_scale_rad_s2);
+        let x = [
+            v[0] / vs,
+            v[1] / vs,
+            vc[0] / vs,
+            vc[1] / vs,
+            vc_dot[0] / acs,
+            vc_dot[1] / acs,
+        ];
+        let f_hat = self.net.forward(&x);
+        // τ = K4 e_c + Ŵᵀσ(V̂ᵀx) − γ,  γ = −K_Z(‖Ẑ‖_F + Z_M) e_c
+        let robust = e_c * (g.robust_kz * (self.net.weight_norm() + g.weight_bound));
+        let torque = Vector2::from(g.k_nm_s_per_rad).component_mul(&e_c) + f_hat + robust;
+        self.net.update(e_c, self.dt_s); // (2.24–2.25) with φ → e_c
+
+        ControlOutput {
+            torque_nm: saturate(torque, c.torque_limit_nm),
+            e_m: tr.e_m,
+            s_rad_s: Some(-e_c),
+        }
+    }
+
+    fn reset(&mut self) {
+        self.net.reset();
+        self.vc_rate.reset();
+    }
+}

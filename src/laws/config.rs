@@ -1,0 +1,228 @@
+//! Gains, network sizes and options of every law, as the scenario file spells them.
+//!
+//! A comparison between laws uses the same values for the gains they share, as the
+//! dissertation does: `common` is shared by all, `backstepping` by ch. 3 and ch. 4.
+
+use serde::{Deserialize, Serialize};
+
+use super::LawError;
+use crate::nets::{GwnConfig, MlpConfig, RbfConfig};
+
+/// Shared by every law.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CommonGains {
+    /// C: desired distance of the target ahead of M, ζ_d = [C, 0]ᵀ (2.9) [m]; must be > 0.
+    pub desired_distance_m: f64,
+    /// Guard of h⁻¹: |ζ1| is never taken below this [m] (Remark 2.2).
+    pub zeta1_min_m: f64,
+    /// Λ: diagonal error gain of (2.10) and (3.9) [1/s].
+    pub lambda_per_s: [f64; 2],
+    /// Torque saturation of the command [N·m], per wheel; none when absent.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub torque_limit_nm: Option<f64>,
+}
+
+/// Fierro–Lewis baseline [8] (spec §3.4).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct BaselineGains {
+    /// K4: velocity-error gain [N·m·s/rad].
+    pub k_nm_s_per_rad: [f64; 2],
+    /// K_Z: robust gain of γ = −K_Z(‖Ẑ‖_F + Z_M) e_c [N·m·s/rad].
+    pub robust_kz: f64,
+    /// Z_M: bound on the ideal weights' norm [-].
+    pub weight_bound: f64,
+    /// Scale of wheel speeds at the network input [rad/s].
+    pub velocity_scale_rad_s: f64,
+    /// Scale of wheel accelerations at the network input [rad/s²].
+    pub acceleration_scale_rad_s2: f64,
+    pub net: MlpConfig,
+}
+
+/// Chapter 2: adaptive computed torque with a three-layer network.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Ch2Gains {
+    /// K of (2.19): diagonal gain on the filtered error φ [1/s].
+    pub k_per_s: [f64; 2],
+    /// Scale of wheel speeds at the network input [rad/s].
+    pub velocity_scale_rad_s: f64,
+    pub net: MlpConfig,
+}
+
+/// Shared by the backstepping laws of chapters 3 and 4.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct BacksteppingGains {
+    /// Λ_I: integral gain of (3.9) [1/s²].
+    pub lambda_i_per_s2: [f64; 2],
+    /// K of (3.14) [N·m·s/rad] and of (4.12) [N·m/(rad/s)^ρ].
+    pub k: [f64; 2],
+    /// δ_e: boundary layer of the kinematic unit vector e/(‖e‖ + δ_e) in (3.10), (4.7) [m].
+    pub kinematic_layer_m: f64,
+    /// Add −hᵀe to τ, the cross term strict backstepping needs (not shown in the summary).
+    pub cross_term: bool,
+    /// Scale of wheel speeds at the network input [rad/s].
+    pub velocity_scale_rad_s: f64,
+}
+
+/// Chapter 3: robust adaptive backstepping with a Gaussian wavelet network.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Ch3Gains {
+    /// Γ ≥ ‖χ‖: kinematic robust gain of (3.10) [m/s].
+    pub gamma_m_s: f64,
+    /// ϒ: dynamic robust gain of (3.25) [N·m].
+    pub upsilon_nm: f64,
+    /// δ_s of the anti-chattering variant `ch3-bl`: ϒ s/(‖s‖ + δ_s) [rad/s]. Plain `ch3` uses 0.
+    pub anti_chattering_layer_rad_s: f64,
+    pub net: GwnConfig,
+}
+
+/// Chapter 4: backstepping with finite-time convergence at the dynamic level, RBF network.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Ch4Gains {
+    /// ρ of sig^ρ (4.12), 0 < ρ < 1.
+    pub rho: f64,
+    /// H of Γ̂̇ = H‖e‖ (4.8) [1/s].
+    pub gamma_rate: f64,
+    /// Γ̂(0) [m/s].
+    pub gamma_init_m_s: f64,
+    /// Cap on Γ̂ against drift under sampling (spec §6.4) [m/s].
+    pub gamma_max_m_s: f64,
+    /// No adaptation of Γ̂ while ‖e‖ is below this [m].
+    pub e_dead_zone_m: f64,
+    /// Ψ of ϒ̂̇ = Ψ‖s‖ (4.17) [N·m/rad].
+    pub upsilon_rate: f64,
+    /// ϒ̂(0) [N·m].
+    pub upsilon_init_nm: f64,
+    /// Cap on ϒ̂ [N·m].
+    pub upsilon_max_nm: f64,
+    /// No adaptation of ϒ̂ while ‖s‖ is below this [rad/s].
+    pub s_dead_zone_rad_s: f64,
+    /// β of (4.16), also the e-modification gain of the weight update [N·m].
+    pub beta: f64,
+    /// W_M ≥ ‖W‖ of (4.16) [-].
+    pub weight_bound: f64,
+    /// δ_s: boundary layer of the robust unit vector in (4.16) [rad/s]; 0 for none.
+    pub layer_rad_s: f64,
+    pub net: RbfConfig,
+}
+
+/// Everything the laws need besides the nominal robot and the control period.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct LawsConfig {
+    pub common: CommonGains,
+    pub baseline: BaselineGains,
+    pub ch2: Ch2Gains,
+    pub backstepping: BacksteppingGains,
+    pub ch3: Ch3Gains,
+    pub ch4: Ch4Gains,
+}
+
+/// Names a field that breaks a rule.
+struct Check {
+    prefix: &'static str,
+}
+
+impl Check {
+    fn finite(&self, name: &str, v: f64) -> Result<(), LawError> {
+        if v.is_finite() {
+            Ok(())
+        } else {
+            Err(self.bad(name, v, "must be finite"))
+        }
+    }
+    fn non_negative(&self, name: &str, v: f64) -> Result<(), LawError> {
+        if v.is_finite() && v >= 0.0 {
+            Ok(())
+        } else {
+            Err(self.bad(name, v, "must be finite and ≥ 0"))
+        }
+    }
+    fn positive(&self, name: &str, v: f64) -> Result<(), LawError> {
+        if v.is_finite() && v > 0.0 {
+            Ok(())
+        } else {
+            Err(self.bad(name, v, "must be finite and > 0"))
+        }
+    }
+    fn positive2(&self, name: &str, v: [f64; 2]) -> Result<(), LawError> {
+        self.positive(name, v[0])?;
+        self.positive(name, v[1])
+    }
+    fn non_negative2(&self, name: &str, v: [f64; 2]) -> Result<(), LawError> {
+        self.non_negative(name, v[0])?;
+        self.non_negative(name, v[1])
+    }
+    fn bad(&self, name: &str, value: f64, rule: &'static str) -> LawError {
+        LawError::Gain {
+            field: format!("{}.{}", self.prefix, name),
+            value,
+            rule,
+        }
+    }
+}
+
+impl LawsConfig {
+    /// Rejects non-finite or out-of-range gains, naming the field (`laws.ch4.rho`, …).
+    pub fn validate(&self) -> Result<(), LawError> {
+        let c = Check {
+            prefix: "laws.common",
+        };
+        c.positive("desired_distance_m", self.common.desired_distance_m)?;
+        c.positive("zeta1_min_m", self.common.zeta1_min_m)?;
+        c.positive2("lambda_per_s", self.common.lambda_per_s)?;
+        if let Some(l) = self.common.torque_limit_nm {
+            c.positive("torque_limit_nm", l)?;
+        }
+        let c = Check {
+            prefix: "laws.baseline",
+        };
+        let b = &self.baseline;
+        c.positive2("k_nm_s_per_rad", b.k_nm_s_per_rad)?;
+        c.non_negative("robust_kz", b.robust_kz)?;
+        c.non_negative("weight_bound", b.weight_bound)?;
+        c.positive("velocity_scale_rad_s", b.velocity_scale_rad_s)?;
+        c.positive("acceleration_scale_rad_s2", b.acceleration_scale_rad_s2)?;
+        let c = Check { prefix: "laws.ch2" };
+        c.positive2("k_per_s", self.ch2.k_per_s)?;
+        c.positive("velocity_scale_rad_s", self.ch2.velocity_scale_rad_s)?;
+        let c = Check {
+            prefix: "laws.backstepping",
+        };
+        let bs = &self.backstepping;
+        c.non_negative2("lambda_i_per_s2", bs.lambda_i_per_s2)?;
+        c.positive2("k", bs.k)?;
+        c.non_negative("kinematic_layer_m", bs.kinematic_layer_m)?;
+        c.positive("velocity_scale_rad_s", bs.velocity_scale_rad_s)?;
+        let c = Check { prefix: "laws.ch3" };
+        c.non_negative("gamma_m_s", self.ch3.gamma_m_s)?;
+        c.non_negative("upsilon_nm", self.ch3.upsilon_nm)?;
+        c.non_negative(
+            "anti_chattering_layer_rad_s",
+            self.ch3.anti_chattering_layer_rad_s,
+        )?;
+        let c = Check { prefix: "laws.ch4" };
+        let g = &self.ch4;
+        c.finite("rho", g.rho)?;
+        if !(g.rho > 0.0 && g.rho < 1.0) {
+            return Err(c.bad("rho", g.rho, "must lie in (0, 1)"));
+        }
+        c.non_negative("gamma_rate", g.gamma_rate)?;
+        c.non_negative("gamma_init_m_s", g.gamma_init_m_s)?;
+        c.non_negative("gamma_max_m_s", g.gamma_max_m_s)?;
+        c.non_negative("e_dead_zone_m", g.e_dead_zone_m)?;
+        c.non_negative("upsilon_rate", g.upsilon_rate)?;
+        c.non_negative("upsilon_init_nm", g.upsilon_init_nm)?;
+        c.non_negative("upsilon_max_nm", g.upsilon_max_nm)?;
+        c.non_negative("s_dead_zone_rad_s", g.s_dead_zone_rad_s)?;
+        c.non_negative("beta", g.beta)?;
+        c.non_negative("weight_bound", g.weight_bound)?;
+        c.non_negative("layer_rad_s", g.layer_rad_s)?;
+        Ok(())
+    }
+}

@@ -1,0 +1,193 @@
+//! The control laws: one trait (measurement in, torque out) and the four laws.
+//!
+//! - [`Baseline`]: Fierro–Lewis NN controller [8] without slip compensation (spec §3.4);
+//! - [`Ch2`]: adaptive computed torque with a three-layer NN (2.10–2.25);
+//! - [`Ch3`]: robust adaptive backstepping with a Gaussian wavelet network (3.9–3.25),
+//!   plain or with the anti-chattering boundary layer (`ch3-bl`);
+//! - [`Ch4`]: backstepping with finite-time convergence at the dynamic level (4.6–4.17).
+//!
+//! A law sees only what sensors measure (encoders, gyro, localization) and the target's known
+//! motion; it never reads slip. A step allocates nothing and is deterministic.
+
+mod backstepping;
+mod baseline;
+mod ch2;
+mod ch3;
+mod ch4;
+mod config;
+mod shaping;
+mod tracking;
+
+use std::fmt;
+use std::str::FromStr;
+
+use nalgebra::Vector2;
+
+pub use backstepping::KinematicLaw;
+pub use baseline::Baseline;
+pub use ch2::Ch2;
+pub use ch3::Ch3;
+pub use ch4::Ch4;
+pub use config::{
+    BacksteppingGains, BaselineGains, Ch2Gains, Ch3Gains, Ch4Gains, CommonGains, LawsConfig,
+};
+pub use shaping::{Differentiator, saturate, sig_pow, sign, unit_vector};
+pub use tracking::Tracking;
+
+use crate::model::{Measurement, RobotParams, TargetState};
+use crate::nets::NetError;
+
+/// One control instant's input: the sensors and the target's known motion.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct ControlInput {
+    pub measurement: Measurement,
+    pub target: TargetState,
+}
+
+/// One control instant's output.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct ControlOutput {
+    /// Wheel torque command τ = [τ_R, τ_L] [N·m].
+    pub torque_nm: Vector2<f64>,
+    /// Tracking error e = ζ − ζ_d [m] (2.9).
+    pub e_m: Vector2<f64>,
+    /// Velocity tracking error s = v − v_c [rad/s] (3.13), for the laws that have one.
+    pub s_rad_s: Option<Vector2<f64>>,
+}
+
+/// A control law run at a fixed period with zero-order hold.
+pub trait Law {
+    /// Computes the torque for this instant and advances the law's own states (integrals,
+    /// adaptive gains, network weights) by one control period.
+    fn step(&mut self, input: &ControlInput) -> ControlOutput;
+    /// Back to the initial state.
+    fn reset(&mut self);
+}
+
+/// The laws by name, as the CLI and the scenario files spell them.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, serde::Serialize, serde::Deserialize)]
+pub enum LawKind {
+    #[serde(rename = "baseline")]
+    Baseline,
+    #[serde(rename = "ch2")]
+    Ch2,
+    #[serde(rename = "ch3")]
+    Ch3,
+    #[serde(rename = "ch3-bl")]
+    Ch3Bl,
+    #[serde(rename = "ch4")]
+    Ch4,
+}
+
+impl LawKind {
+    pub const ALL: [LawKind; 5] = [
+        LawKind::Baseline,
+        LawKind::Ch2,
+        LawKind::Ch3,
+        LawKind::Ch3Bl,
+        LawKind::Ch4,
+    ];
+
+    pub fn name(self) -> &'static str {
+        match self {
+            LawKind::Baseline => "baseline",
+            LawKind::Ch2 => "ch2",
+            LawKind::Ch3 => "ch3",
+            LawKind::Ch3Bl => "ch3-bl",
+            LawKind::Ch4 => "ch4",
+        }
+    }
+
+    /// Whether the law has a velocity error s = v − v_c (the backstepping laws and [8]).
+    pub fn has_velocity_error(self) -> bool {
+        !matches!(self, LawKind::Ch2)
+    }
+}
+
+impl fmt::Display for LawKind {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+impl FromStr for LawKind {
+    type Err = LawError;
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        LawKind::ALL
+            .into_iter()
+            .find(|k| k.name() == s)
+            .ok_or_else(|| LawError::UnknownLaw(s.to_string()))
+    }
+}
+
+/// A law's configuration that cannot work.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum LawError {
+    #[error("`{field}` {rule}, got {value}")]
+    Gain {
+        field: String,
+        value: f64,
+        rule: &'static str,
+    },
+    #[error("network of `{law}`: {source}")]
+    Net {
+        law: &'static str,
+        #[source]
+        source: NetError,
+    },
+    #[error("unknown law `{0}` (expected one of baseline, ch2, ch3, ch3-bl, ch4)")]
+    UnknownLaw(String),
+    #[error("control period must be finite and > 0 s, got {0}")]
+    Period(f64),
+}
+
+/// Any of the laws, dispatched statically (no allocation, no vtable).
+#[derive(Debug, Clone)]
+pub enum AnyLaw {
+    Baseline(Baseline),
+    Ch2(Ch2),
+    Ch3(Ch3),
+    Ch4(Ch4),
+}
+
+impl AnyLaw {
+    /// Builds law `kind` for a robot believed to be `nominal`, run every `dt_s` seconds.
+    pub fn new(
+        kind: LawKind,
+        config: &LawsConfig,
+        nominal: &RobotParams,
+        dt_s: f64,
+    ) -> Result<AnyLaw, LawError> {
+        config.validate()?;
+        if !(dt_s.is_finite() && dt_s > 0.0) {
+            return Err(LawError::Period(dt_s));
+        }
+        Ok(match kind {
+            LawKind::Baseline => AnyLaw::Baseline(Baseline::new(config, nominal, dt_s)?),
+            LawKind::Ch2 => AnyLaw::Ch2(Ch2::new(config, nominal, dt_s)?),
+            LawKind::Ch3 => AnyLaw::Ch3(Ch3::new(config, nominal, dt_s, false)?),
+            LawKind::Ch3Bl => AnyLaw::Ch3(Ch3::new(config, nominal, dt_s, true)?),
+            LawKind::Ch4 => AnyLaw::Ch4(Ch4::new(config, nominal, dt_s)?),
+        })
+    }
+}
+
+impl Law for AnyLaw {
+    fn step(&mut self, input: &ControlInput) -> ControlOutput {
+        match self {
+            AnyLaw::Baseline(l) => l.step(input),
+            AnyLaw::Ch2(l) => l.step(input),
+            AnyLaw::Ch3(l) => l.step(input),
+            AnyLaw::Ch4(l) => l.step(input),
+        }
+    }
+
+    fn reset(&mut self) {
+        match self {
+            AnyLaw::Baseline(l) => l.reset(),
+            AnyLaw::Ch2(l) => l.reset(),
+            AnyLaw::Ch3(l) => l.reset(),
+            AnyLaw::Ch4(l) => l.reset(),
+        }
+    }
+}

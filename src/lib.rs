@@ -1,0 +1,12 @@
+//! wmr: slip-compensating motion control for differential-drive robots.
+//!
+//! The control laws of Nguyen Van Tinh's dissertation (2018) — adaptive computed torque with a
+//! three-layer network (ch. 2), robust adaptive backstepping with a Gaussian wavelet network
+//! (ch. 3), finite-time backstepping with an RBF network (ch. 4) — and the Fierro–Lewis baseline
+//! they are compared against, as one pure-Rust core (`model`, `nets`, `laws`) behind thin
+//! adapters (`sim`). Equation numbers in comments refer to the dissertation.
+
+pub mod laws;
+pub mod model;
+pub mod nets;
+pub mod sim;

@@ -1,0 +1,151 @@
+//! `wmr`: the command line of the slip-compensating controller.
+
+use std::collections::BTreeMap;
+use std::fs;
+use std::io::BufWriter;
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+
+use clap::{Parser, Subcommand};
+
+use wmr::laws::LawKind;
+use wmr::sim::{
+    Figures, Run, Scenario, compare_figure, figures_table, run_figure, simulate, write_csv,
+};
+
+#[derive(Parser)]
+#[command(
+    name = "wmr",
+    version,
+    about = "Slip-compensating motion control for differential-drive robots"
+)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Run one law on a scenario: print its figures of merit, write a CSV and an SVG figure.
+    Simulate {
+        /// Scenario file (TOML).
+        #[arg(long, default_value = "scenarios/circle.toml")]
+        scenario: PathBuf,
+        /// Law: baseline, ch2, ch3, ch3-bl or ch4 (default: the scenario's `default_law`).
+        #[arg(long)]
+        law: Option<LawKind>,
+        /// Output folder.
+        #[arg(long, default_value = "out")]
+        out: PathBuf,
+    },
+    /// Run several laws on one scenario, print one table, draw them on shared axes.
+    Compare {
+        #[arg(long, default_value = "scenarios/circle.toml")]
+        scenario: PathBuf,
+        /// Comma-separated laws.
+        #[arg(
+            long,
+            value_delimiter = ',',
+            default_value = "baseline,ch2,ch3,ch3-bl,ch4"
+        )]
+        laws: Vec<LawKind>,
+        #[arg(long, default_value = "out")]
+        out: PathBuf,
+        /// Print one JSON object on stdout instead of the table.
+        #[arg(long)]
+        json: bool,
+    },
+}
+
+fn main() -> ExitCode {
+    match run(Cli::parse()) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(message) => {
+            eprintln!("wmr: {message}");
+            ExitCode::FAILURE
+        }
+    }
+}
+
+fn run(cli: Cli) -> Result<(), String> {
+    match cli.command {
+        Command::Simulate { scenario, law, out } => {
+            let sc = Scenario::load(&scenario).map_err(|e| e.to_string())?;
+            let law = law.unwrap_or(sc.default_law);
+            let run = simulate(&sc, law).map_err(|e| e.to_string())?;
+            let figures = Figures::of(&run, &sc.metrics);
+            fs::create_dir_all(&out)
+                .map_err(|e| format!("cannot create `{}`: {e}", out.display()))?;
+            let stem = format!("{}-{}", sc.name, law);
+            let csv = write_run_csv(&out, &stem, &run)?;
+            let svg = write_text(
+                &out.join(format!("{stem}.svg")),
+                &run_figure(&sc.name, &run),
+            )?;
+            println!(
+                "scenario {} ({}), law {law}, {} s at {} s control period",
+                sc.name, sc.description, sc.duration_s, sc.control_period_s
+            );
+            println!("reference robot (chosen values, not the dissertation's)\n");
+            print!("{}", figures_table(&[(law.name(), figures)]));
+            println!("\nwrote {} and {}", csv.display(), svg.display());
+            Ok(())
+        }
+        Command::Compare {
+            scenario,
+            laws,
+            out,
+            json,
+        } => {
+            let sc = Scenario::load(&scenario).map_err(|e| e.to_string())?;
+            let runs = laws
+                .iter()
+                .map(|&law| simulate(&sc, law).map_err(|e| e.to_string()))
+                .collect::<Result<Vec<Run>, String>>()?;
+            let figures: Vec<(&str, Figures)> = runs
+                .iter()
+                .map(|r| (r.law.name(), Figures::of(r, &sc.metrics)))
+                .collect();
+            fs::create_dir_all(&out)
+                .map_err(|e| format!("cannot create `{}`: {e}", out.display()))?;
+            let svg = write_text(
+                &out.join(format!("{}-compare.svg", sc.name)),
+                &compare_figure(&sc.name, &runs),
+            )?;
+            for run in &runs {
+                write_run_csv(&out, &format!("{}-{}", sc.name, run.law), run)?;
+            }
+            if json {
+                let laws: BTreeMap<&str, Figures> = figures.iter().copied().collect();
+                let doc = serde_json::json!({ "scenario": sc.name, "laws": laws });
+                println!("{doc}");
+            } else {
+                println!(
+                    "scenario {} ({}): reference robot (chosen values, not the dissertation's)\n",
+                    sc.name, sc.description
+                );
+                print!("{}", figures_table(&figures));
+                println!(
+                    "\nwrote {} and one CSV per law in {}",
+                    svg.display(),
+                    out.display()
+                );
+            }
+            Ok(())
+        }
+    }
+}
+
+fn write_run_csv(out: &Path, stem: &str, run: &Run) -> Result<PathBuf, String> {
+    let path = out.join(format!("{stem}.csv"));
+    let file =
+        fs::File::create(&path).map_err(|e| format!("cannot write `{}`: {e}", path.display()))?;
+    write_csv(run, &mut BufWriter::new(file))
+        .map_err(|e| format!("cannot write `{}`: {e}", path.display()))?;
+    Ok(path)
+}
+
+fn write_text(path: &Path, text: &str) -> Result<PathBuf, String> {
+    fs::write(path, text).map_err(|e| format!("cannot write `{}`: {e}", path.display()))?;
+    Ok(path.to_path_buf())
+}

@@ -1,0 +1,72 @@
+//! The robot: parameters, slip kinematics (1.8), the target in the body frame (2.6–2.8),
+//! the dynamics (1.23), slip and disturbance profiles, target trajectories and the plant.
+//!
+//! Pure functions of state and time: no I/O, no allocation.
+
+mod dynamics;
+mod kinematics;
+mod params;
+mod plant;
+mod profiles;
+mod target;
+
+pub use dynamics::{Dynamics, velocity_terms};
+pub use kinematics::{
+    BodyTwist, body_twist, chi, h_inverse, h_matrix, h_rate, pose_rate, psi1, psi2, rotate_to_body,
+    yaw_rotation_rate, zeta, zeta_rate,
+};
+pub use params::RobotParams;
+pub use plant::{Measurement, Plant, PlantState};
+pub use profiles::{Disturbance, Payload, SlipPatch, SlipProfile};
+pub use target::{TargetState, Trajectory};
+
+use nalgebra::Vector3;
+
+/// Planar pose of the axle midpoint M: position [m] and heading θ [rad].
+#[derive(Debug, Clone, Copy, PartialEq, Default, serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Pose {
+    pub x_m: f64,
+    pub y_m: f64,
+    pub theta_rad: f64,
+}
+
+/// Slip at time t: velocities [γ̇_R, γ̇_L, η̇] in m/s (right and left longitudinal, lateral,
+/// (1.9–1.11)) and their time derivatives in m/s². Known to the plant only, never to a law.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Slip {
+    pub velocity_m_s: Vector3<f64>,
+    pub acceleration_m_s2: Vector3<f64>,
+}
+
+/// A model parameter that is not physical.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum ModelError {
+    #[error("`{field}` must be finite and > 0, got {value}")]
+    NotPositive { field: &'static str, value: f64 },
+    #[error("`{field}` must be finite, got {value}")]
+    NotFinite { field: &'static str, value: f64 },
+    #[error("`{field}`: {reason}")]
+    Invalid {
+        field: &'static str,
+        reason: &'static str,
+    },
+}
+
+/// Checks that `value` is finite, naming `field` otherwise.
+pub(crate) fn finite(field: &'static str, value: f64) -> Result<(), ModelError> {
+    if value.is_finite() {
+        Ok(())
+    } else {
+        Err(ModelError::NotFinite { field, value })
+    }
+}
+
+/// Checks that `value` is finite and > 0, naming `field` otherwise.
+pub(crate) fn positive(field: &'static str, value: f64) -> Result<(), ModelError> {
+    if value.is_finite() && value > 0.0 {
+        Ok(())
+    } else {
+        Err(ModelError::NotPositive { field, value })
+    }
+}

@@ -1,0 +1,207 @@
+//! The plant: the robot with slip, integrated by fixed-step RK4, seen through its sensors.
+
+use nalgebra::{SVector, Vector2};
+use serde::{Deserialize, Serialize};
+
+use super::{
+    Disturbance, Dynamics, ModelError, Payload, Pose, RobotParams, Slip, SlipProfile, body_twist,
+    finite, pose_rate,
+};
+
+/// The plant's state: pose of M, wheel angles φ_R, φ_L [rad] and wheel speeds v [rad/s].
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PlantState {
+    pub pose: Pose,
+    pub wheel_angle_rad: [f64; 2],
+    pub wheel_speed_rad_s: [f64; 2],
+}
+
+type StateVector = SVector<f64, 7>;
+
+impl PlantState {
+    fn to_vector(self) -> StateVector {
+        StateVector::from([
+            self.pose.x_m,
+            self.pose.y_m,
+            self.pose.theta_rad,
+            self.wheel_angle_rad[0],
+            self.wheel_angle_rad[1],
+            self.wheel_speed_rad_s[0],
+            self.wheel_speed_rad_s[1],
+        ])
+    }
+
+    fn from_vector(x: &StateVector) -> Self {
+        PlantState {
+            pose: Pose {
+                x_m: x[0],
+                y_m: x[1],
+                theta_rad: x[2],
+            },
+            wheel_angle_rad: [x[3], x[4]],
+            wheel_speed_rad_s: [x[5], x[6]],
+        }
+    }
+
+    pub fn validate(&self) -> Result<(), ModelError> {
+        finite("initial.pose.x_m", self.pose.x_m)?;
+        finite("initial.pose.y_m", self.pose.y_m)?;
+        finite("initial.pose.theta_rad", self.pose.theta_rad)?;
+        for (field, v) in [
+            ("initial.wheel_angle_rad", self.wheel_angle_rad),
+            ("initial.wheel_speed_rad_s", self.wheel_speed_rad_s),
+        ] {
+            finite(field, v[0])?;
+            finite(field, v[1])?;
+        }
+        Ok(())
+    }
+}
+
+/// What the robot's sensors report at one instant; all a law ever sees of the plant.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Measurement {
+    pub t_s: f64,
+    /// Encoders: φ_R, φ_L [rad].
+    pub wheel_angle_rad: Vector2<f64>,
+    /// Encoders: φ̇_R, φ̇_L [rad/s].
+    pub wheel_speed_rad_s: Vector2<f64>,
+    /// Gyro: θ̇ = ω, slip included [rad/s].
+    pub yaw_rate_rad_s: f64,
+    /// Localization: pose of M.
+    pub pose: Pose,
+}
+
+/// The robot with slip (1.8), (1.23), its environment and its actuators.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Plant {
+    nominal: Dynamics,
+    /// The dynamics after the payload, and from when.
+    loaded: Option<(f64, Dynamics)>,
+    slip: SlipProfile,
+    disturbance: Disturbance,
+    torque_limit_nm: Option<f64>,
+    state: StateVector,
+    t_s: f64,
+}
+
+impl Plant {
+    pub fn new(
+        robot: RobotParams,
+        slip: SlipProfile,
+        disturbance: Disturbance,
+        payload: Option<Payload>,
+        torque_limit_nm: Option<f64>,
+        initial: PlantState,
+    ) -> Result<Self, ModelError> {
+        robot.validate()?;
+        slip.validate()?;
+        disturbance.validate()?;
+        initial.validate()?;
+        if let Some(p) = &payload {
+            p.validate()?;
+        }
+        if let Some(limit) = torque_limit_nm {
+            super::positive("actuator.torque_limit_nm", limit)?;
+        }
+        Ok(Plant {
+            nominal: Dynamics::new(robot),
+            loaded: payload.map(|p| {
+                (
+                    p.time_s,
+                    Dynamics::new(robot.scaled(p.mass_factor, p.inertia_factor)),
+                )
+            }),
+            slip,
+            disturbance,
+            torque_limit_nm,
+            state: initial.to_vector(),
+            t_s: 0.0,
+        })
+    }
+
+    pub fn t_s(&self) -> f64 {
+        self.t_s
+    }
+
+    pub fn state(&self) -> PlantState {
+        PlantState::from_vector(&self.state)
+    }
+
+    /// Overwrites time and state (restoring a saved state).
+    pub fn set_state(&mut self, t_s: f64, state: PlantState) {
+        self.t_s = t_s;
+        self.state = state.to_vector();
+    }
+
+    /// The robot's dynamics in force at `t_s` (the payload switches at its time).
+    pub fn dynamics_at(&self, t_s: f64) -> &Dynamics {
+        match &self.loaded {
+            Some((t_load, loaded)) if t_s >= *t_load => loaded,
+            _ => &self.nominal,
+        }
+    }
+
+    pub fn slip_at(&self, t_s: f64) -> Slip {
+        self.slip.at(t_s)
+    }
+
+    pub fn disturbance_at(&self, t_s: f64) -> Vector2<f64> {
+        self.disturbance.at(t_s)
+    }
+
+    /// The torque the actuators deliver for a command [N·m].
+    pub fn applied_torque(&self, command_nm: &Vector2<f64>) -> Vector2<f64> {
+        match self.torque_limit_nm {
+            Some(limit) => command_nm.map(|t| t.clamp(-limit, limit)),
+            None => *command_nm,
+        }
+    }
+
+    fn derivative(
+        &self,
+        dynamics: &Dynamics,
+        t_s: f64,
+        x: &StateVector,
+        torque_nm: &Vector2<f64>,
+    ) -> StateVector {
+        let slip = self.slip.at(t_s);
+        let v = Vector2::new(x[5], x[6]);
+        let twist = body_twist(&dynamics.params, &v, &slip.velocity_m_s);
+        let pose = pose_rate(x[2], &twist);
+        let acc = dynamics.wheel_acceleration(&v, &slip, torque_nm, &self.disturbance.at(t_s));
+        StateVector::from([pose[0], pose[1], pose[2], v[0], v[1], acc[0], acc[1]])
+    }
+
+    /// Advances by `dt_s` with the command held (zero-order hold), by one RK4 step.
+    /// The dynamics (payload) are those in force at the step's start for the whole step.
+    pub fn step(&mut self, dt_s: f64, command_nm: &Vector2<f64>) {
+        let t_s = self.t_s;
+        let torque = self.applied_torque(command_nm);
+        let dynamics = *self.dynamics_at(t_s);
+        let x = self.state;
+        let half = 0.5 * dt_s;
+        let k1 = self.derivative(&dynamics, t_s, &x, &torque);
+        let k2 = self.derivative(&dynamics, t_s + half, &(x + k1 * half), &torque);
+        let k3 = self.derivative(&dynamics, t_s + half, &(x + k2 * half), &torque);
+        let k4 = self.derivative(&dynamics, t_s + dt_s, &(x + k3 * dt_s), &torque);
+        self.state = x + (k1 + k2 * 2.0 + k3 * 2.0 + k4) * (dt_s / 6.0);
+        self.t_s = t_s + dt_s;
+    }
+
+    /// What the sensors read now: encoders, gyro (slip included) and localization.
+    pub fn measure(&self) -> Measurement {
+        let s = PlantState::from_vector(&self.state);
+        let v = Vector2::from(s.wheel_speed_rad_s);
+        let dynamics = self.dynamics_at(self.t_s);
+        let twist = body_twist(&dynamics.params, &v, &self.slip.at(self.t_s).velocity_m_s);
+        Measurement {
+            t_s: self.t_s,
+            wheel_angle_rad: Vector2::from(s.wheel_angle_rad),
+            wheel_speed_rad_s: v,
+            yaw_rate_rad_s: twist.yaw_rate_rad_s,
+            pose: s.pose,
+        }
+    }
+}

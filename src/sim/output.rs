@@ -1,0 +1,360 @@
+//! What a run leaves behind: a CSV time series, the dissertation's figure types as SVG, and a
+//! plain-text table of the figures of merit.
+
+use std::fmt::Write as _;
+use std::io::{self, Write};
+
+use super::plot::{Figure, Panel, Series, render_svg};
+use super::{Figures, Run};
+
+/// Writes the run as CSV, one row per control instant, units in the header.
+pub fn write_csv(run: &Run, out: &mut impl Write) -> io::Result<()> {
+    writeln!(
+        out,
+        "t_s,x_m,y_m,theta_rad,x_d_m,y_d_m,e1_m,e2_m,s1_rad_s,s2_rad_s,tau_r_nm,tau_l_nm,\
+         tau_r_applied_nm,tau_l_applied_nm,phi_dot_r_rad_s,phi_dot_l_rad_s"
+    )?;
+    for s in &run.samples {
+        writeln!(
+            out,
+            "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
+            s.t_s,
+            s.pose.x_m,
+            s.pose.y_m,
+            s.pose.theta_rad,
+            s.target_m[0],
+            s.target_m[1],
+            s.e_m[0],
+            s.e_m[1],
+            s.s_rad_s[0],
+            s.s_rad_s[1],
+            s.torque_nm[0],
+            s.torque_nm[1],
+            s.applied_torque_nm[0],
+            s.applied_torque_nm[1],
+            s.wheel_speed_rad_s[0],
+            s.wheel_speed_rad_s[1],
+        )?;
+    }
+    Ok(())
+}
+
+/// Columns of a run, for plotting.
+struct Columns {
+    t: Vec<f64>,
+    x: Vec<f64>,
+    y: Vec<f64>,
+    xd: Vec<f64>,
+    yd: Vec<f64>,
+    e: [Vec<f64>; 2],
+    s: [Vec<f64>; 2],
+    tau: [Vec<f64>; 2],
+}
+
+impl Columns {
+    fn of(run: &Run) -> Columns {
+        let col = |f: &dyn Fn(&super::Sample) -> f64| run.samples.iter().map(f).collect::<Vec<_>>();
+        Columns {
+            t: col(&|s| s.t_s),
+            x: col(&|s| s.pose.x_m),
+            y: col(&|s| s.pose.y_m),
+            xd: col(&|s| s.target_m[0]),
+            yd: col(&|s| s.target_m[1]),
+            e: [col(&|s| s.e_m[0]), col(&|s| s.e_m[1])],
+            s: [col(&|s| s.s_rad_s[0]), col(&|s| s.s_rad_s[1])],
+            tau: [col(&|s| s.torque_nm[0]), col(&|s| s.torque_nm[1])],
+        }
+    }
+}
+
+/// One law on one scenario: path against target, e1/e2, s1/s2 and the wheel torques.
+pub fn run_figure(scenario: &str, run: &Run) -> String {
+    let c = Columns::of(run);
+    let name = run.law.name();
+    let title = format!("{scenario}: {name} (reference robot, not the dissertation's)");
+    let mut panels = vec![
+        Panel {
+            title: "path of M against the target D",
+            x_label: "x [m]",
+            y_label: "y [m]",
+            series: vec![
+                Series {
+                    label: "target D",
+                    x: &c.xd,
+                    y: &c.yd,
+                },
+                Series {
+                    label: "robot M",
+                    x: &c.x,
+                    y: &c.y,
+                },
+            ],
+            equal_aspect: true,
+            dashed_first: true,
+            y_log: false,
+            colour_slots: &[],
+        },
+        Panel {
+            title: "tracking error e = ζ − ζ_d",
+            x_label: "t [s]",
+            y_label: "e [m]",
+            series: vec![
+                Series {
+                    label: "e1",
+                    x: &c.t,
+                    y: &c.e[0],
+                },
+                Series {
+                    label: "e2",
+                    x: &c.t,
+                    y: &c.e[1],
+                },
+            ],
+            equal_aspect: false,
+            dashed_first: false,
+            y_log: false,
+            colour_slots: &[],
+        },
+    ];
+    if run.law.has_velocity_error() {
+        panels.push(Panel {
+            title: "velocity error s = v − v_c",
+            x_label: "t [s]",
+            y_label: "s [rad/s]",
+            series: vec![
+                Series {
+                    label: "s1",
+                    x: &c.t,
+                    y: &c.s[0],
+                },
+                Series {
+                    label: "s2",
+                    x: &c.t,
+                    y: &c.s[1],
+                },
+            ],
+            equal_aspect: false,
+            dashed_first: false,
+            y_log: false,
+            colour_slots: &[],
+        });
+    }
+    panels.push(Panel {
+        title: "wheel torques",
+        x_label: "t [s]",
+        y_label: "τ [N·m]",
+        series: vec![
+            Series {
+                label: "τ_R",
+                x: &c.t,
+                y: &c.tau[0],
+            },
+            Series {
+                label: "τ_L",
+                x: &c.t,
+                y: &c.tau[1],
+            },
+        ],
+        equal_aspect: false,
+        dashed_first: false,
+        y_log: false,
+        colour_slots: &[],
+    });
+    render_svg(&Figure {
+        title: &title,
+        panels,
+        columns: 2,
+    })
+}
+
+/// Several laws on one scenario, on shared axes: path, |e1|, |e2| and ‖s‖ (log), the wheel
+/// torques over the whole run and over two steady-state seconds (where chattering shows).
+/// Each law keeps its colour in every panel.
+pub fn compare_figure(scenario: &str, runs: &[Run]) -> String {
+    let cols: Vec<Columns> = runs.iter().map(Columns::of).collect();
+    let names: Vec<&str> = runs.iter().map(|r| r.law.name()).collect();
+    let abs = |v: &[f64]| v.iter().map(|x| x.abs()).collect::<Vec<_>>();
+    let abs_e: Vec<[Vec<f64>; 2]> = cols.iter().map(|c| [abs(&c.e[0]), abs(&c.e[1])]).collect();
+    let s_norm: Vec<Vec<f64>> = cols
+        .iter()
+        .map(|c| {
+            c.s[0]
+                .iter()
+                .zip(&c.s[1])
+                .map(|(a, b)| a.hypot(*b))
+                .collect()
+        })
+        .collect();
+    // Two seconds of steady state, from 2/3 of the run.
+    let zoom: Vec<std::ops::Range<usize>> = cols
+        .iter()
+        .map(|c| {
+            let t0 = c.t.last().copied().unwrap_or(0.0) * 2.0 / 3.0;
+            let a = c.t.partition_point(|&t| t < t0);
+            a..c.t.partition_point(|&t| t < t0 + 2.0)
+        })
+        .collect();
+    // Slot 0 (black) is the target; law i is slot i + 1 everywhere.
+    let all_slots: Vec<usize> = (0..=runs.len()).collect();
+    let law_slots = &all_slots[1..];
+    let with_s: Vec<usize> = (0..runs.len())
+        .filter(|&i| runs[i].law.has_velocity_error())
+        .collect();
+    let s_slots: Vec<usize> = with_s.iter().map(|&i| i + 1).collect();
+
+    let mut path = vec![Series {
+        label: "target D",
+        x: &cols[0].xd,
+        y: &cols[0].yd,
+    }];
+    path.extend(cols.iter().zip(&names).map(|(c, n)| Series {
+        label: n,
+        x: &c.x,
+        y: &c.y,
+    }));
+    fn per_law<'a>(
+        names: &[&'a str],
+        pick: impl Fn(usize) -> (&'a [f64], &'a [f64]),
+    ) -> Vec<Series<'a>> {
+        (0..names.len())
+            .map(|i| {
+                let (x, y) = pick(i);
+                Series {
+                    label: names[i],
+                    x,
+                    y,
+                }
+            })
+            .collect()
+    }
+    let panel = |title, y_label, series, y_log| Panel {
+        title,
+        x_label: "t [s]",
+        y_label,
+        series,
+        y_log,
+        colour_slots: law_slots,
+        ..Panel::default()
+    };
+    let panels = vec![
+        Panel {
+            title: "path of M against the target D",
+            x_label: "x [m]",
+            y_label: "y [m]",
+            series: path,
+            equal_aspect: true,
+            dashed_first: true,
+            colour_slots: &all_slots,
+            ..Panel::default()
+        },
+        panel(
+            "|e1|",
+            "|e1| [m]",
+            per_law(&names, |i| (cols[i].t.as_slice(), abs_e[i][0].as_slice())),
+            true,
+        ),
+        panel(
+            "|e2|",
+            "|e2| [m]",
+            per_law(&names, |i| (cols[i].t.as_slice(), abs_e[i][1].as_slice())),
+            true,
+        ),
+        Panel {
+            colour_slots: &s_slots,
+            ..panel(
+                "‖s‖ = ‖v − v_c‖",
+                "‖s‖ [rad/s]",
+                with_s
+                    .iter()
+                    .map(|&i| Series {
+                        label: names[i],
+                        x: &cols[i].t,
+                        y: &s_norm[i],
+                    })
+                    .collect(),
+                true,
+            )
+        },
+        panel(
+            "right wheel torque",
+            "τ_R [N·m]",
+            per_law(&names, |i| {
+                (cols[i].t.as_slice(), cols[i].tau[0].as_slice())
+            }),
+            false,
+        ),
+        panel(
+            "left wheel torque",
+            "τ_L [N·m]",
+            per_law(&names, |i| {
+                (cols[i].t.as_slice(), cols[i].tau[1].as_slice())
+            }),
+            false,
+        ),
+        panel(
+            "right wheel torque, two steady-state seconds",
+            "τ_R [N·m]",
+            per_law(&names, |i| {
+                (
+                    &cols[i].t[zoom[i].clone()],
+                    &cols[i].tau[0][zoom[i].clone()],
+                )
+            }),
+            false,
+        ),
+        panel(
+            "left wheel torque, two steady-state seconds",
+            "τ_L [N·m]",
+            per_law(&names, |i| {
+                (
+                    &cols[i].t[zoom[i].clone()],
+                    &cols[i].tau[1][zoom[i].clone()],
+                )
+            }),
+            false,
+        ),
+    ];
+    let title = format!("{scenario}: laws compared (reference robot, not the dissertation's)");
+    render_svg(&Figure {
+        title: &title,
+        panels,
+        columns: 2,
+    })
+}
+
+/// The figures of several laws as one aligned text table.
+pub fn figures_table(rows: &[(&str, Figures)]) -> String {
+    let mut out = String::new();
+    let opt = |v: Option<f64>| v.map_or("—".to_string(), |x| format!("{x:.3e}"));
+    let _ = writeln!(
+        out,
+        "{:<9} {:>11} {:>11} {:>11} {:>11} {:>10} {:>10} {:>11} {:>11} {:>11}",
+        "law",
+        "max|e1| m",
+        "max|e2| m",
+        "max‖e‖ m",
+        "rms‖e‖ m",
+        "τR0 N·m",
+        "τL0 N·m",
+        "max|s1|",
+        "max|s2|",
+        "TV(τ) N·m"
+    );
+    for (name, f) in rows {
+        let _ = writeln!(
+            out,
+            "{:<9} {:>11.3e} {:>11.3e} {:>11.3e} {:>11.3e} {:>10.2} {:>10.2} {:>11} {:>11} {:>11.3e}",
+            name,
+            f.ss_max_abs_e1_m,
+            f.ss_max_abs_e2_m,
+            f.ss_max_norm_e_m,
+            f.ss_rms_e_m,
+            f.peak_tau_r_nm,
+            f.peak_tau_l_nm,
+            opt(f.ss_max_abs_s1_rad_s),
+            opt(f.ss_max_abs_s2_rad_s),
+            f.ss_tv_tau_nm
+        );
+    }
+    out
+}

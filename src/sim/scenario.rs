@@ -1,0 +1,281 @@
+//! Scenario files: one TOML format (serde) holding the robot, its environment, the target,
+//! the laws' gains and the metric windows. A file may name a `base` scenario whose tables it
+//! overrides key by key, so the variants of the circle restate only what they change.
+
+use std::path::{Path, PathBuf};
+
+use serde::{Deserialize, Serialize};
+
+use crate::laws::{LawError, LawKind, LawsConfig};
+use crate::model::{
+    Disturbance, ModelError, Payload, Plant, PlantState, RobotParams, SlipProfile, Trajectory,
+};
+
+/// A scenario that cannot be run, with the field or file at fault.
+#[derive(Debug, thiserror::Error)]
+pub enum ScenarioError {
+    #[error("cannot read `{path}`: {source}")]
+    Read {
+        path: PathBuf,
+        #[source]
+        source: std::io::Error,
+    },
+    #[error("`{path}`: {message}")]
+    Parse { path: PathBuf, message: String },
+    #[error("`{path}`: {source}")]
+    Model {
+        path: PathBuf,
+        #[source]
+        source: ModelError,
+    },
+    #[error("`{path}`: {source}")]
+    Law {
+        path: PathBuf,
+        #[source]
+        source: LawError,
+    },
+    #[error("`{path}`: `{field}` {reason}")]
+    Invalid {
+        path: PathBuf,
+        field: &'static str,
+        reason: String,
+    },
+}
+
+/// How far the laws' nominal model is off: they assume m̂ = mass_factor·m, Î = inertia_factor·I_G.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Uncertainty {
+    pub mass_factor: f64,
+    pub inertia_factor: f64,
+}
+
+/// The actuators' torque limit [N·m] per wheel.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Actuator {
+    pub torque_limit_nm: f64,
+}
+
+/// Time windows of the figures of merit [s].
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct MetricWindows {
+    /// Steady state: max |e|, RMS ‖e‖, max |s| and the total variation of τ over [from, to].
+    pub steady_from_s: f64,
+    pub steady_to_s: f64,
+    /// Initial torques: peak |τ| over [0, initial_to_s].
+    pub initial_to_s: f64,
+}
+
+/// One experiment: the plant, its environment, the target and the laws' gains.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Scenario {
+    pub name: String,
+    pub description: String,
+    /// Simulated time [s].
+    pub duration_s: f64,
+    /// Control period; the command is held in between (zero-order hold) [s].
+    pub control_period_s: f64,
+    /// RK4 steps of the plant per control period.
+    pub plant_substeps: u32,
+    /// The true robot.
+    pub robot: RobotParams,
+    pub uncertainty: Uncertainty,
+    pub initial: PlantState,
+    pub target: Trajectory,
+    pub slip: SlipProfile,
+    pub disturbance: Disturbance,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub payload: Option<Payload>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub actuator: Option<Actuator>,
+    pub metrics: MetricWindows,
+    /// The law `wmr simulate` runs when none is named.
+    pub default_law: LawKind,
+    pub laws: LawsConfig,
+}
+
+impl Scenario {
+    /// Reads and validates a scenario file, resolving its `base` chain.
+    pub fn load(path: &Path) -> Result<Scenario, ScenarioError> {
+        let table = load_table(path, 0)?;
+        Self::from_table(table, path)
+    }
+
+    /// Parses and validates scenario text; `base` paths resolve against `origin`'s folder.
+    pub fn from_toml_str(text: &str, origin: &Path) -> Result<Scenario, ScenarioError> {
+        let table = parse_table(text, origin, 0)?;
+        Self::from_table(table, origin)
+    }
+
+    fn from_table(table: toml::Table, path: &Path) -> Result<Scenario, ScenarioError> {
+        let scenario: Scenario =
+            toml::Value::Table(table)
+                .try_into()
+                .map_err(|e: toml::de::Error| ScenarioError::Parse {
+                    path: path.to_path_buf(),
+                    message: e.message().to_string(),
+                })?;
+        scenario.validate(path)?;
+        Ok(scenario)
+    }
+
+    fn validate(&self, path: &Path) -> Result<(), ScenarioError> {
+        let invalid = |field: &'static str, reason: String| ScenarioError::Invalid {
+            path: path.to_path_buf(),
+            field,
+            reason,
+        };
+        let model = |source| ScenarioError::Model {
+            path: path.to_path_buf(),
+            source,
+        };
+        if !(self.duration_s.is_finite() && self.duration_s > 0.0) {
+            return Err(invalid(
+                "duration_s",
+                format!("must be finite and > 0, got {}", self.duration_s),
+            ));
+        }
+        if !(self.control_period_s.is_finite() && self.control_period_s > 0.0) {
+            return Err(invalid(
+                "control_period_s",
+                format!("must be finite and > 0, got {}", self.control_period_s),
+            ));
+        }
+        if self.control_period_s > self.duration_s {
+            return Err(invalid(
+                "control_period_s",
+                "must not exceed duration_s".into(),
+            ));
+        }
+        if self.plant_substeps == 0 {
+            return Err(invalid("plant_substeps", "must be ≥ 1".into()));
+        }
+        for (field, v) in [
+            ("uncertainty.mass_factor", self.uncertainty.mass_factor),
+            (
+                "uncertainty.inertia_factor",
+                self.uncertainty.inertia_factor,
+            ),
+        ] {
+            if !(v.is_finite() && v > 0.0) {
+                return Err(invalid(field, format!("must be finite and > 0, got {v}")));
+            }
+        }
+        let w = &self.metrics;
+        let ordered = w.steady_from_s.is_finite()
+            && w.steady_to_s.is_finite()
+            && w.initial_to_s.is_finite()
+            && 0.0 <= w.steady_from_s
+            && w.steady_from_s < w.steady_to_s
+            && w.initial_to_s > 0.0;
+        if !ordered {
+            return Err(invalid(
+                "metrics",
+                "windows must be finite with 0 ≤ steady_from_s < steady_to_s and initial_to_s > 0"
+                    .into(),
+            ));
+        }
+        self.robot.validate().map_err(model)?;
+        self.target.validate().map_err(model)?;
+        self.slip.validate().map_err(model)?;
+        self.disturbance.validate().map_err(model)?;
+        self.initial.validate().map_err(model)?;
+        if let Some(p) = &self.payload {
+            p.validate().map_err(model)?;
+        }
+        if let Some(a) = &self.actuator {
+            if !(a.torque_limit_nm.is_finite() && a.torque_limit_nm > 0.0) {
+                return Err(invalid(
+                    "actuator.torque_limit_nm",
+                    format!("must be finite and > 0, got {}", a.torque_limit_nm),
+                ));
+            }
+        }
+        self.laws.validate().map_err(|source| ScenarioError::Law {
+            path: path.to_path_buf(),
+            source,
+        })
+    }
+
+    /// The robot the laws believe in.
+    pub fn nominal_robot(&self) -> RobotParams {
+        self.robot.scaled(
+            self.uncertainty.mass_factor,
+            self.uncertainty.inertia_factor,
+        )
+    }
+
+    /// Number of control periods in the run.
+    pub fn steps(&self) -> usize {
+        (self.duration_s / self.control_period_s).round() as usize
+    }
+
+    /// The plant at t = 0.
+    pub fn plant(&self) -> Plant {
+        Plant::new(
+            self.robot,
+            self.slip,
+            self.disturbance,
+            self.payload,
+            self.actuator.map(|a| a.torque_limit_nm),
+            self.initial,
+        )
+        .expect("validated scenario")
+    }
+}
+
+/// A `base` chain longer than this is taken for a cycle.
+const MAX_BASE_DEPTH: usize = 8;
+
+fn load_table(path: &Path, depth: usize) -> Result<toml::Table, ScenarioError> {
+    let text = std::fs::read_to_string(path).map_err(|source| ScenarioError::Read {
+        path: path.to_path_buf(),
+        source,
+    })?;
+    parse_table(&text, path, depth)
+}
+
+fn parse_table(text: &str, path: &Path, depth: usize) -> Result<toml::Table, ScenarioError> {
+    let mut table: toml::Table =
+        text.parse()
+            .map_err(|e: toml::de::Error| ScenarioError::Parse {
+                path: path.to_path_buf(),
+                message: e.to_string(),
+            })?;
+    let Some(base) = table.remove("base") else {
+        return Ok(table);
+    };
+    let Some(base) = base.as_str() else {
+        return Err(ScenarioError::Invalid {
+            path: path.to_path_buf(),
+            field: "base",
+            reason: "must be a path to another scenario file".into(),
+        });
+    };
+    if depth >= MAX_BASE_DEPTH {
+        return Err(ScenarioError::Invalid {
+            path: path.to_path_buf(),
+            field: "base",
+            reason: format!("chain deeper than {MAX_BASE_DEPTH} (a cycle?)"),
+        });
+    }
+    let base_path = path.parent().unwrap_or(Path::new(".")).join(base);
+    let mut merged = load_table(&base_path, depth + 1)?;
+    merge(&mut merged, table);
+    Ok(merged)
+}
+
+/// Overrides `base` with `over`, table by table; any other value replaces the base's.
+fn merge(base: &mut toml::Table, over: toml::Table) {
+    for (key, value) in over {
+        match (base.get_mut(&key), value) {
+            (Some(toml::Value::Table(b)), toml::Value::Table(o)) => merge(b, o),
+            (_, value) => {
+                base.insert(key, value);
+            }
+        }
+    }
+}
