@@ -129,7 +129,7 @@ pub enum LawError {
         value: f64,
         rule: &'static str,
     },
-    #[error("network of `{law}`: {source}")]
+    #[error("`laws.{law}.net`: {source}")]
     Net {
         law: &'static str,
         #[source]
@@ -142,6 +142,9 @@ pub enum LawError {
 }
 
 /// Any of the laws, dispatched statically (no allocation, no vtable).
+// The variants differ in size by their networks' fixed capacity; boxing them would put the
+// laws on the heap for nothing.
+#[allow(clippy::large_enum_variant)]
 #[derive(Debug, Clone)]
 pub enum AnyLaw {
     Baseline(Baseline),

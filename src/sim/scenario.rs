@@ -6,7 +6,7 @@ use std::path::{Path, PathBuf};
 
 use serde::{Deserialize, Serialize};
 
-use crate::laws::{LawError, LawKind, LawsConfig};
+use crate::laws::{AnyLaw, LawError, LawKind, LawsConfig};
 use crate::model::{
     Disturbance, ModelError, Payload, Plant, PlantState, RobotParams, SlipProfile, Trajectory,
 };
@@ -111,13 +111,12 @@ impl Scenario {
     }
 
     fn from_table(table: toml::Table, path: &Path) -> Result<Scenario, ScenarioError> {
-        let scenario: Scenario =
-            toml::Value::Table(table)
-                .try_into()
-                .map_err(|e: toml::de::Error| ScenarioError::Parse {
-                    path: path.to_path_buf(),
-                    message: e.message().to_string(),
-                })?;
+        // serde_path_to_error names the field of a type error (`laws.ch4.rho: invalid type …`).
+        let scenario: Scenario = serde_path_to_error::deserialize(toml::Value::Table(table))
+            .map_err(|e| ScenarioError::Parse {
+                path: path.to_path_buf(),
+                message: format!("`{}`: {}", e.path(), e.inner().message()),
+            })?;
         scenario.validate(path)?;
         Ok(scenario)
     }
@@ -186,18 +185,25 @@ impl Scenario {
         if let Some(p) = &self.payload {
             p.validate().map_err(model)?;
         }
-        if let Some(a) = &self.actuator {
-            if !(a.torque_limit_nm.is_finite() && a.torque_limit_nm > 0.0) {
-                return Err(invalid(
-                    "actuator.torque_limit_nm",
-                    format!("must be finite and > 0, got {}", a.torque_limit_nm),
-                ));
-            }
+        if let Some(a) = &self.actuator
+            && !(a.torque_limit_nm.is_finite() && a.torque_limit_nm > 0.0)
+        {
+            return Err(invalid(
+                "actuator.torque_limit_nm",
+                format!("must be finite and > 0, got {}", a.torque_limit_nm),
+            ));
         }
-        self.laws.validate().map_err(|source| ScenarioError::Law {
-            path: path.to_path_buf(),
-            source,
-        })
+        // Building every law once checks what only construction can (network sizes).
+        let nominal = self.nominal_robot();
+        for kind in LawKind::ALL {
+            AnyLaw::new(kind, &self.laws, &nominal, self.control_period_s).map_err(|source| {
+                ScenarioError::Law {
+                    path: path.to_path_buf(),
+                    source,
+                }
+            })?;
+        }
+        Ok(())
     }
 
     /// The robot the laws believe in.

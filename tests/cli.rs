@@ -1,0 +1,118 @@
+//! The command line as a user meets it: the README's main job, its outputs, its errors.
+
+use std::path::PathBuf;
+use std::process::{Command, Output};
+
+fn wmr(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_wmr"))
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .args(args)
+        .output()
+        .expect("run wmr")
+}
+
+fn scratch(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("wmr-cli-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    dir
+}
+
+#[test]
+fn simulate_with_defaults_runs_the_circle_and_writes_csv_and_svg() {
+    let out = scratch("default");
+    let o = wmr(&["simulate", "--out", out.to_str().unwrap()]);
+    let stdout = String::from_utf8_lossy(&o.stdout);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(
+        stdout.contains("scenario circle") && stdout.contains("ch4"),
+        "{stdout}"
+    );
+    assert!(
+        stdout.contains("not the dissertation's"),
+        "figures must be labelled: {stdout}"
+    );
+    let csv = std::fs::read_to_string(out.join("circle-ch4.csv")).unwrap();
+    let mut lines = csv.lines();
+    let header = lines.next().unwrap();
+    assert!(header.starts_with(
+        "t_s,x_m,y_m,theta_rad,x_d_m,y_d_m,e1_m,e2_m,s1_rad_s,s2_rad_s,tau_r_nm,tau_l_nm"
+    ));
+    let rows: Vec<&str> = lines.collect();
+    assert_eq!(rows.len(), 60_000);
+    let cols = header.split(',').count();
+    assert!(rows.iter().all(|r| r.split(',').count() == cols));
+    let last: Vec<f64> = rows[rows.len() - 1]
+        .split(',')
+        .map(|v| v.parse().unwrap())
+        .collect();
+    assert!(
+        (last[0] - 59.999).abs() < 1e-6,
+        "last sample at t = {}",
+        last[0]
+    );
+    let svg = std::fs::read_to_string(out.join("circle-ch4.svg")).unwrap();
+    assert!(svg.starts_with("<?xml") && svg.trim_end().ends_with("</svg>"));
+    for title in [
+        "path of M",
+        "tracking error",
+        "velocity error",
+        "wheel torques",
+    ] {
+        assert!(svg.contains(title), "figure lacks `{title}`");
+    }
+    let _ = std::fs::remove_dir_all(&out);
+}
+
+#[test]
+fn compare_prints_one_table_and_draws_shared_axes() {
+    let out = scratch("compare");
+    let o = wmr(&[
+        "compare",
+        "--laws",
+        "ch2,ch3",
+        "--scenario",
+        "scenarios/saturated.toml",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let stdout = String::from_utf8_lossy(&o.stdout);
+    let table: Vec<&str> = stdout
+        .lines()
+        .filter(|l| l.starts_with("ch2 ") || l.starts_with("ch3 "))
+        .collect();
+    assert_eq!(table.len(), 2, "{stdout}");
+    // The saturated scenario: the peak torques are the 20 N·m limit at most.
+    let peaks: Vec<f64> = table[1]
+        .split_whitespace()
+        .skip(5)
+        .take(2)
+        .map(|v| v.parse().unwrap())
+        .collect();
+    assert!(peaks.iter().all(|&p| p <= 20.0 + 1e-9), "{peaks:?}");
+    assert!(out.join("saturated-compare.svg").exists());
+    assert!(out.join("saturated-ch3.csv").exists());
+    let _ = std::fs::remove_dir_all(&out);
+}
+
+#[test]
+fn a_missing_scenario_is_a_clear_error() {
+    let o = wmr(&[
+        "simulate",
+        "--scenario",
+        "scenarios/nope.toml",
+        "--out",
+        "/tmp/unused",
+    ]);
+    assert!(!o.status.success());
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(err.contains("nope.toml"), "{err}");
+}
+
+#[test]
+fn an_unknown_law_is_a_clear_error() {
+    let o = wmr(&["simulate", "--law", "ch7"]);
+    assert!(!o.status.success());
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(err.contains("ch7") && err.contains("ch3-bl"), "{err}");
+}

@@ -1,0 +1,210 @@
+//! Properties every law must have: no heap allocation in a step, same inputs → same bits,
+//! finite torques at the singular geometry, no reading of slip.
+
+use std::alloc::{GlobalAlloc, Layout, System};
+use std::cell::Cell;
+use std::path::Path;
+
+use nalgebra::Vector2;
+use wmr::laws::{AnyLaw, ControlInput, Law, LawKind};
+use wmr::model::{Measurement, Pose, TargetState};
+use wmr::sim::{Scenario, simulate};
+
+/// Counts this thread's allocations, so tests running in parallel do not disturb each other.
+struct Counting;
+
+thread_local! {
+    static ALLOCATIONS: Cell<usize> = const { Cell::new(0) };
+}
+
+unsafe impl GlobalAlloc for Counting {
+    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
+        ALLOCATIONS.with(|n| n.set(n.get() + 1));
+        unsafe { System.alloc(layout) }
+    }
+    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
+        unsafe { System.dealloc(ptr, layout) }
+    }
+    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
+        ALLOCATIONS.with(|n| n.set(n.get() + 1));
+        unsafe { System.realloc(ptr, layout, new_size) }
+    }
+}
+
+#[global_allocator]
+static GLOBAL: Counting = Counting;
+
+fn allocations() -> usize {
+    ALLOCATIONS.with(|n| n.get())
+}
+
+fn circle() -> Scenario {
+    Scenario::load(&Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/circle.toml")).unwrap()
+}
+
+#[test]
+fn the_counter_sees_allocations() {
+    let before = allocations();
+    let v = std::hint::black_box(vec![1u8; 16]);
+    assert!(allocations() > before);
+    drop(v);
+}
+
+#[test]
+fn a_step_of_every_law_makes_no_heap_allocation() {
+    let sc = circle();
+    for law in LawKind::ALL {
+        let mut controller =
+            AnyLaw::new(law, &sc.laws, &sc.nominal_robot(), sc.control_period_s).unwrap();
+        let mut plant = sc.plant();
+        let mut stepped_allocations = 0;
+        // Two seconds of closed loop: the transient, where every branch is exercised.
+        for _ in 0..2000 {
+            let measurement = plant.measure();
+            let input = ControlInput {
+                measurement,
+                target: sc.target.at(measurement.t_s),
+            };
+            let before = allocations();
+            let out = controller.step(&input);
+            stepped_allocations += allocations() - before;
+            plant.step(sc.control_period_s, &out.torque_nm);
+        }
+        assert_eq!(
+            stepped_allocations, 0,
+            "{law}: {stepped_allocations} allocations in 2000 steps"
+        );
+        let before = allocations();
+        controller.reset();
+        assert_eq!(allocations(), before, "{law}: reset allocates");
+    }
+}
+
+#[test]
+fn a_run_is_deterministic_to_the_bit() {
+    let mut sc = circle();
+    sc.duration_s = 5.0;
+    for law in LawKind::ALL {
+        let a = simulate(&sc, law).unwrap();
+        let b = simulate(&sc, law).unwrap();
+        assert_eq!(a.samples.len(), b.samples.len());
+        for (x, y) in a.samples.iter().zip(&b.samples) {
+            let bits = |s: &wmr::sim::Sample| {
+                [
+                    s.torque_nm[0],
+                    s.torque_nm[1],
+                    s.e_m[0],
+                    s.e_m[1],
+                    s.pose.x_m,
+                    s.pose.theta_rad,
+                ]
+                .map(f64::to_bits)
+            };
+            assert_eq!(bits(x), bits(y), "{law} differs at t = {}", x.t_s);
+        }
+    }
+}
+
+#[test]
+fn reset_brings_a_law_back_to_its_first_step() {
+    let sc = circle();
+    for law in LawKind::ALL {
+        let mut controller =
+            AnyLaw::new(law, &sc.laws, &sc.nominal_robot(), sc.control_period_s).unwrap();
+        let mut plant = sc.plant();
+        let first_input = {
+            let m = plant.measure();
+            ControlInput {
+                measurement: m,
+                target: sc.target.at(m.t_s),
+            }
+        };
+        let first = controller.step(&first_input);
+        for _ in 0..500 {
+            let m = plant.measure();
+            let out = controller.step(&ControlInput {
+                measurement: m,
+                target: sc.target.at(m.t_s),
+            });
+            plant.step(sc.control_period_s, &out.torque_nm);
+        }
+        controller.reset();
+        let again = controller.step(&first_input);
+        assert_eq!(
+            first.torque_nm.map(f64::to_bits),
+            again.torque_nm.map(f64::to_bits),
+            "{law}"
+        );
+    }
+}
+
+/// The target sitting on the axle midpoint (ζ = 0) or beside it (ζ1 = 0), where h is singular.
+#[test]
+fn torques_stay_finite_where_h_is_singular() {
+    let sc = circle();
+    for law in LawKind::ALL {
+        for target in [
+            Vector2::new(0.0, 0.0),
+            Vector2::new(0.0, 0.5),
+            Vector2::new(1e-14, -0.3),
+        ] {
+            let mut controller =
+                AnyLaw::new(law, &sc.laws, &sc.nominal_robot(), sc.control_period_s).unwrap();
+            for k in 0..3 {
+                let input = ControlInput {
+                    measurement: Measurement {
+                        t_s: k as f64 * sc.control_period_s,
+                        wheel_angle_rad: Vector2::zeros(),
+                        wheel_speed_rad_s: Vector2::new(1.0, 1.0),
+                        yaw_rate_rad_s: 0.0,
+                        pose: Pose {
+                            x_m: 0.0,
+                            y_m: 0.0,
+                            theta_rad: 0.0,
+                        },
+                    },
+                    target: TargetState {
+                        pos_m: target,
+                        vel_m_s: Vector2::new(0.1, 0.0),
+                        acc_m_s2: Vector2::zeros(),
+                    },
+                };
+                let out = controller.step(&input);
+                assert!(
+                    out.torque_nm.iter().all(|t| t.is_finite()),
+                    "{law} at {target:?}: {:?}",
+                    out.torque_nm
+                );
+            }
+        }
+    }
+}
+
+#[test]
+fn torque_limit_bounds_every_command() {
+    let mut sc = circle();
+    sc.duration_s = 3.0;
+    sc.laws.common.torque_limit_nm = Some(5.0);
+    for law in LawKind::ALL {
+        let run = simulate(&sc, law).unwrap();
+        let peak = run
+            .samples
+            .iter()
+            .map(|s| s.torque_nm.amax())
+            .fold(0.0, f64::max);
+        assert!(peak <= 5.0, "{law}: peak command {peak}");
+        assert!(
+            peak > 4.9,
+            "{law}: the limit was never reached ({peak}), the test shows nothing"
+        );
+    }
+}
+
+#[test]
+fn law_names_round_trip() {
+    for law in LawKind::ALL {
+        assert_eq!(law.name().parse::<LawKind>().unwrap(), law);
+    }
+    let err = "ch5".parse::<LawKind>().unwrap_err().to_string();
+    assert!(err.contains("ch5") && err.contains("ch3-bl"), "{err}");
+}

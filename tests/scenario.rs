@@ -1,0 +1,166 @@
+//! Scenario files: every shipped one loads; bad ones are rejected with the field named.
+
+use std::path::{Path, PathBuf};
+
+use wmr::sim::Scenario;
+
+fn dir() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios")
+}
+
+fn circle_text() -> String {
+    std::fs::read_to_string(dir().join("circle.toml")).unwrap()
+}
+
+/// The circle with one line replaced; the error must mention `expect`.
+fn rejects(replace: &str, with: &str, expect: &[&str]) {
+    let text = circle_text();
+    assert!(
+        text.contains(replace),
+        "fixture line `{replace}` not in circle.toml"
+    );
+    let bad = text.replacen(replace, with, 1);
+    let err = Scenario::from_toml_str(&bad, &dir().join("bad.toml"))
+        .unwrap_err()
+        .to_string();
+    for e in expect {
+        assert!(
+            err.contains(e),
+            "error for `{with}` does not name `{e}`: {err}"
+        );
+    }
+}
+
+#[test]
+fn every_shipped_scenario_loads() {
+    for name in ["circle", "wet-patch", "payload", "saturated"] {
+        let sc =
+            Scenario::load(&dir().join(format!("{name}.toml"))).unwrap_or_else(|e| panic!("{e}"));
+        assert_eq!(sc.name, name);
+        assert_eq!(sc.steps(), 60_000);
+    }
+}
+
+#[test]
+fn variants_change_only_what_they_say() {
+    let circle = Scenario::load(&dir().join("circle.toml")).unwrap();
+    let wet = Scenario::load(&dir().join("wet-patch.toml")).unwrap();
+    let payload = Scenario::load(&dir().join("payload.toml")).unwrap();
+    let saturated = Scenario::load(&dir().join("saturated.toml")).unwrap();
+    // Same gains everywhere but the saturated command limit.
+    assert_eq!(wet.laws, circle.laws);
+    assert_eq!(payload.laws, circle.laws);
+    assert_eq!(saturated.laws.ch4, circle.laws.ch4);
+    assert_eq!(saturated.laws.common.torque_limit_nm, Some(20.0));
+    assert_eq!(saturated.actuator.unwrap().torque_limit_nm, 20.0);
+    assert_eq!(wet.slip.patch.unwrap().gain, 2.0);
+    assert_eq!(payload.payload.unwrap().mass_factor, 1.5);
+    assert_eq!(wet.robot, circle.robot);
+    assert!(circle.payload.is_none() && circle.actuator.is_none() && circle.slip.patch.is_none());
+}
+
+#[test]
+fn the_circle_is_the_reference_setting() {
+    let sc = Scenario::load(&dir().join("circle.toml")).unwrap();
+    assert_eq!(sc.robot, wmr::model::RobotParams::REFERENCE);
+    assert_eq!(sc.target, wmr::model::Trajectory::CIRCLE);
+    assert_eq!(sc.control_period_s, 1e-3);
+    let nominal = sc.nominal_robot();
+    assert!((nominal.mass_kg - 0.8 * 12.0).abs() < 1e-12);
+    assert!((nominal.yaw_inertia_kg_m2 - 0.8 * 0.6).abs() < 1e-12);
+}
+
+#[test]
+fn unknown_keys_are_rejected_by_name() {
+    rejects(
+        "rise_time_s = 1.0",
+        "rise_time_s = 1.0\nrise_tme_s = 2.0",
+        &["rise_tme_s"],
+    );
+    rejects("[laws.ch4]\n", "[laws.ch4]\nrhoo = 0.3\n", &["rhoo"]);
+    rejects(
+        "name = \"circle\"",
+        "name = \"circle\"\ncolour = \"red\"",
+        &["colour"],
+    );
+}
+
+#[test]
+fn missing_fields_are_rejected_by_name() {
+    rejects("mass_kg = 12.0\n", "", &["mass_kg"]);
+    rejects("gamma_m_s = 1.0\n", "", &["gamma_m_s"]);
+    rejects("duration_s = 60.0\n", "", &["duration_s"]);
+}
+
+#[test]
+fn non_physical_values_are_rejected_by_name() {
+    rejects("mass_kg = 12.0", "mass_kg = -12.0", &["mass_kg", "-12"]);
+    rejects(
+        "wheel_radius_m = 0.10",
+        "wheel_radius_m = 0.0",
+        &["wheel_radius_m"],
+    );
+    rejects(
+        "half_track_m = 0.20",
+        "half_track_m = nan",
+        &["half_track_m"],
+    );
+    rejects("duration_s = 60.0", "duration_s = inf", &["duration_s"]);
+    rejects(
+        "control_period_s = 0.001",
+        "control_period_s = -0.001",
+        &["control_period_s"],
+    );
+    rejects("rho = 0.5", "rho = 1.5", &["laws.ch4.rho"]);
+    rejects(
+        "desired_distance_m = 1.0",
+        "desired_distance_m = 0.0",
+        &["laws.common.desired_distance_m"],
+    );
+    rejects(
+        "lambda_per_s = [1.0, 1.0]",
+        "lambda_per_s = [1.0, -1.0]",
+        &["laws.common.lambda_per_s"],
+    );
+    rejects(
+        "rise_time_s = 1.0",
+        "rise_time_s = 0.0",
+        &["slip.rise_time_s"],
+    );
+    rejects(
+        "mass_factor = 0.8",
+        "mass_factor = 0.0",
+        &["uncertainty.mass_factor"],
+    );
+    rejects("x_m = -4.0", "x_m = nan", &["initial.pose.x_m"]);
+    rejects(
+        "right_amplitude_nm = 0.5",
+        "right_amplitude_nm = inf",
+        &["disturbance.right_amplitude_nm"],
+    );
+    rejects("hidden = 10", "hidden = 0", &["hidden"]);
+    rejects(
+        "nodes_per_input = 2, gain_w = 1.0",
+        "nodes_per_input = 5, gain_w = 1.0",
+        &["nodes_per_input"],
+    );
+}
+
+#[test]
+fn a_wrong_type_names_the_field() {
+    rejects(
+        "plant_substeps = 1",
+        "plant_substeps = \"one\"",
+        &["plant_substeps"],
+    );
+    rejects("default_law = \"ch4\"", "default_law = \"ch9\"", &["ch9"]);
+}
+
+#[test]
+fn a_missing_base_names_the_file() {
+    let text = "base = \"no-such-file.toml\"\nname = \"x\"\n";
+    let err = Scenario::from_toml_str(text, &dir().join("x.toml"))
+        .unwrap_err()
+        .to_string();
+    assert!(err.contains("no-such-file.toml"), "{err}");
+}
