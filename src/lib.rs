@@ -10,3 +10,4 @@ pub mod laws;
 pub mod model;
 pub mod nets;
 pub mod sim;
+pub mod state;

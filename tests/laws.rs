@@ -208,3 +208,64 @@ fn law_names_round_trip() {
     let err = "ch5".parse::<LawKind>().unwrap_err().to_string();
     assert!(err.contains("ch5") && err.contains("ch3-bl"), "{err}");
 }
+
+#[test]
+fn saved_state_restores_into_a_fresh_law_and_plant() {
+    use wmr::state::{set_state_words, state_words};
+    let sc = circle();
+    for law in LawKind::ALL {
+        let build =
+            || AnyLaw::new(law, &sc.laws, &sc.nominal_robot(), sc.control_period_s).unwrap();
+        let (mut controller, mut plant) = (build(), sc.plant());
+        let mut step = |c: &mut AnyLaw, p: &mut wmr::model::Plant| {
+            let m = p.measure();
+            let out = c.step(&ControlInput {
+                measurement: m,
+                target: sc.target.at(m.t_s),
+            });
+            p.step(sc.control_period_s, &out.torque_nm);
+            out.torque_nm.map(f64::to_bits)
+        };
+        for _ in 0..1500 {
+            step(&mut controller, &mut plant);
+        }
+        let (law_words, plant_words) = (state_words(&controller), state_words(&plant));
+        let reference: Vec<_> = (0..500)
+            .map(|_| step(&mut controller, &mut plant))
+            .collect();
+
+        let (mut fresh, mut fresh_plant) = (build(), sc.plant());
+        set_state_words(&mut fresh, &law_words).unwrap();
+        set_state_words(&mut fresh_plant, &plant_words).unwrap();
+        let rerun: Vec<_> = (0..500)
+            .map(|_| step(&mut fresh, &mut fresh_plant))
+            .collect();
+        assert_eq!(reference, rerun, "{law}: restored run differs");
+
+        // A state of the wrong size or with a NaN is refused and changes nothing.
+        let before = state_words(&fresh);
+        assert!(set_state_words(&mut fresh, &law_words[1..]).is_err());
+        let mut poisoned = law_words.clone();
+        poisoned[0] = f64::NAN;
+        assert!(set_state_words(&mut fresh, &poisoned).is_err());
+        assert_eq!(state_words(&fresh), before);
+    }
+}
+
+#[test]
+fn non_finite_inputs_are_named() {
+    let mut input = ControlInput::default();
+    assert!(input.check_finite().is_ok());
+    input.measurement.yaw_rate_rad_s = f64::NAN;
+    let err = input.check_finite().unwrap_err().to_string();
+    assert!(err.contains("yaw_rate_rad_s"), "{err}");
+    input.measurement.yaw_rate_rad_s = 0.0;
+    input.target.acc_m_s2[1] = f64::INFINITY;
+    assert!(
+        input
+            .check_finite()
+            .unwrap_err()
+            .to_string()
+            .contains("target_ay_m_s2")
+    );
+}

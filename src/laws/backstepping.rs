@@ -47,6 +47,10 @@ impl KinematicLaw {
     pub fn reset(&mut self) {
         self.integral_e_m_s = Vector2::zeros();
     }
+
+    pub fn visit_state(&mut self, f: &mut dyn FnMut(&mut f64)) {
+        self.integral_e_m_s.iter_mut().for_each(f);
+    }
 }
 
 /// The network input of the dynamic level: [s1, s2, φ̇_R/scale, φ̇_L/scale].

@@ -76,4 +76,9 @@ impl Law for Baseline {
         self.net.reset();
         self.vc_rate.reset();
     }
+
+    fn visit_state(&mut self, f: &mut dyn FnMut(&mut f64)) {
+        self.net.visit_state(f);
+        self.vc_rate.visit_state(f);
+    }
 }

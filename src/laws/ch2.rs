@@ -96,4 +96,9 @@ impl Law for Ch2 {
         self.net.reset();
         self.zeta_rate.reset();
     }
+
+    fn visit_state(&mut self, f: &mut dyn FnMut(&mut f64)) {
+        self.net.visit_state(f);
+        self.zeta_rate.visit_state(f);
+    }
 }

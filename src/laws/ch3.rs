@@ -81,4 +81,9 @@ impl Law for Ch3 {
         self.kinematic.reset();
         self.net.reset();
     }
+
+    fn visit_state(&mut self, f: &mut dyn FnMut(&mut f64)) {
+        self.kinematic.visit_state(f);
+        self.net.visit_state(f);
+    }
 }

@@ -72,7 +72,7 @@ impl Law for Ch4 {
             .net
             .forward(&dynamic_net_input(&s, &v, bs.velocity_scale_rad_s));
         let d_hat =
-            unit_vector(&s, g.layer_rad_s) * (self.upsilon_hat_nm + g.beta * g.weight_bound); // (4.16)
+            unit_vector(&s, g.layer_rad_s) * (self.upsilon_hat_nm + g.net.e_mod * g.weight_bound); // (4.16)
         let mut torque = -Vector2::from(bs.k).component_mul(&sig_pow(&s, g.rho)) - f_hat - d_hat; // (4.12)
         if bs.cross_term {
             torque -= tr.h.transpose() * tr.e_m;
@@ -110,5 +110,12 @@ impl Law for Ch4 {
         self.net.reset();
         self.gamma_hat_m_s = self.config.ch4.gamma_init_m_s;
         self.upsilon_hat_nm = self.config.ch4.upsilon_init_nm;
+    }
+
+    fn visit_state(&mut self, f: &mut dyn FnMut(&mut f64)) {
+        self.kinematic.visit_state(f);
+        self.net.visit_state(f);
+        f(&mut self.gamma_hat_m_s);
+        f(&mut self.upsilon_hat_nm);
     }
 }

@@ -102,12 +102,11 @@ pub struct Ch4Gains {
     pub upsilon_max_nm: f64,
     /// No adaptation of ϒ̂ while ‖s‖ is below this [rad/s].
     pub s_dead_zone_rad_s: f64,
-    /// β of (4.16), also the e-modification gain of the weight update [N·m].
-    pub beta: f64,
     /// W_M ≥ ‖W‖ of (4.16) [-].
     pub weight_bound: f64,
     /// δ_s: boundary layer of the robust unit vector in (4.16) [rad/s]; 0 for none.
     pub layer_rad_s: f64,
+    /// The RBF network; its e-modification gain `e_mod` is the β of (4.16) as well.
     pub net: RbfConfig,
 }
 
@@ -220,7 +219,6 @@ impl LawsConfig {
         c.non_negative("upsilon_init_nm", g.upsilon_init_nm)?;
         c.non_negative("upsilon_max_nm", g.upsilon_max_nm)?;
         c.non_negative("s_dead_zone_rad_s", g.s_dead_zone_rad_s)?;
-        c.non_negative("beta", g.beta)?;
         c.non_negative("weight_bound", g.weight_bound)?;
         c.non_negative("layer_rad_s", g.layer_rad_s)?;
         Ok(())

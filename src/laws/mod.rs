@@ -34,6 +34,8 @@ pub use config::{
 pub use shaping::{Differentiator, saturate, sig_pow, sign, unit_vector};
 pub use tracking::Tracking;
 
+use crate::state::StateVisit;
+
 use crate::model::{Measurement, RobotParams, TargetState};
 use crate::nets::NetError;
 
@@ -42,6 +44,42 @@ use crate::nets::NetError;
 pub struct ControlInput {
     pub measurement: Measurement,
     pub target: TargetState,
+}
+
+impl ControlInput {
+    /// Names the first input that is not a finite number: adapters (FMU, CAN) reject such an
+    /// input before it reaches a law, whose state it would poison.
+    pub fn check_finite(&self) -> Result<(), InputError> {
+        let m = &self.measurement;
+        let fields: [(&'static str, f64); 15] = [
+            ("t_s", m.t_s),
+            ("wheel_angle_r_rad", m.wheel_angle_rad[0]),
+            ("wheel_angle_l_rad", m.wheel_angle_rad[1]),
+            ("wheel_speed_r_rad_s", m.wheel_speed_rad_s[0]),
+            ("wheel_speed_l_rad_s", m.wheel_speed_rad_s[1]),
+            ("yaw_rate_rad_s", m.yaw_rate_rad_s),
+            ("x_m", m.pose.x_m),
+            ("y_m", m.pose.y_m),
+            ("theta_rad", m.pose.theta_rad),
+            ("target_x_m", self.target.pos_m[0]),
+            ("target_y_m", self.target.pos_m[1]),
+            ("target_vx_m_s", self.target.vel_m_s[0]),
+            ("target_vy_m_s", self.target.vel_m_s[1]),
+            ("target_ax_m_s2", self.target.acc_m_s2[0]),
+            ("target_ay_m_s2", self.target.acc_m_s2[1]),
+        ];
+        match fields.into_iter().find(|(_, v)| !v.is_finite()) {
+            Some((field, value)) => Err(InputError::NotFinite { field, value }),
+            None => Ok(()),
+        }
+    }
+}
+
+/// An input a law must not be given.
+#[derive(Debug, Clone, Copy, PartialEq, thiserror::Error)]
+pub enum InputError {
+    #[error("input `{field}` is not finite ({value})")]
+    NotFinite { field: &'static str, value: f64 },
 }
 
 /// One control instant's output.
@@ -62,6 +100,9 @@ pub trait Law {
     fn step(&mut self, input: &ControlInput) -> ControlOutput;
     /// Back to the initial state.
     fn reset(&mut self);
+    /// Visits every number of the law's evolving state (integrals, adaptive gains, network
+    /// weights, previous samples) in a fixed order: what saving and restoring it needs.
+    fn visit_state(&mut self, f: &mut dyn FnMut(&mut f64));
 }
 
 /// The laws by name, as the CLI and the scenario files spell them.
@@ -192,5 +233,20 @@ impl Law for AnyLaw {
             AnyLaw::Ch3(l) => l.reset(),
             AnyLaw::Ch4(l) => l.reset(),
         }
+    }
+
+    fn visit_state(&mut self, f: &mut dyn FnMut(&mut f64)) {
+        match self {
+            AnyLaw::Baseline(l) => l.visit_state(f),
+            AnyLaw::Ch2(l) => l.visit_state(f),
+            AnyLaw::Ch3(l) => l.visit_state(f),
+            AnyLaw::Ch4(l) => l.visit_state(f),
+        }
+    }
+}
+
+impl<L: Law + Clone> StateVisit for L {
+    fn visit(&mut self, f: &mut dyn FnMut(&mut f64)) {
+        self.visit_state(f);
     }
 }

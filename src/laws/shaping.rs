@@ -65,6 +65,16 @@ impl Differentiator {
     pub fn reset(&mut self) {
         self.previous = None;
     }
+
+    /// Visits the state as [has-previous flag (0 or 1), x1, x2].
+    pub fn visit_state(&mut self, f: &mut dyn FnMut(&mut f64)) {
+        let mut flag = if self.previous.is_some() { 1.0 } else { 0.0 };
+        let mut x = self.previous.unwrap_or_else(Vector2::zeros);
+        f(&mut flag);
+        f(&mut x[0]);
+        f(&mut x[1]);
+        self.previous = (flag != 0.0).then_some(x);
+    }
 }
 
 #[cfg(test)]

@@ -129,6 +129,12 @@ impl Plant {
         PlantState::from_vector(&self.state)
     }
 
+    /// Visits time [s] then the state [x, y, θ, φ_R, φ_L, φ̇_R, φ̇_L] (for saving and restoring).
+    pub fn visit_state(&mut self, f: &mut dyn FnMut(&mut f64)) {
+        f(&mut self.t_s);
+        self.state.iter_mut().for_each(f);
+    }
+
     /// Overwrites time and state (restoring a saved state).
     pub fn set_state(&mut self, t_s: f64, state: PlantState) {
         self.t_s = t_s;
@@ -203,5 +209,11 @@ impl Plant {
             yaw_rate_rad_s: twist.yaw_rate_rad_s,
             pose: s.pose,
         }
+    }
+}
+
+impl crate::state::StateVisit for Plant {
+    fn visit(&mut self, f: &mut dyn FnMut(&mut f64)) {
+        self.visit_state(f);
     }
 }

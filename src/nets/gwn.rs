@@ -216,6 +216,14 @@ impl<const N: usize> Gwn<N> {
         *self = Self::initial(self.cfg, self.span, self.nodes);
     }
 
+    /// Visits the adaptive state (Ŵ, ξ, c of the active nodes) in a fixed order.
+    pub fn visit_state(&mut self, f: &mut dyn FnMut(&mut f64)) {
+        let n = self.nodes;
+        self.w[..n].iter_mut().flatten().for_each(&mut *f);
+        self.dil[..n].iter_mut().flatten().for_each(&mut *f);
+        self.ctr[..n].iter_mut().flatten().for_each(&mut *f);
+    }
+
     /// Active rows of Ŵ, p×2.
     pub fn output_weights(&self) -> &[[f64; 2]] {
         &self.w[..self.nodes]

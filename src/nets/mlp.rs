@@ -206,6 +206,17 @@ impl Mlp {
         *self = Self::initial(self.n_in, self.cfg);
     }
 
+    /// Visits the adaptive state (the active parts of V̂ and Ŵ) in a fixed order, for saving
+    /// and restoring it; the forward-pass cache is not state.
+    pub fn visit_state(&mut self, f: &mut dyn FnMut(&mut f64)) {
+        for row in &mut self.v[..=self.n_in] {
+            row[..self.cfg.hidden].iter_mut().for_each(&mut *f);
+        }
+        for row in &mut self.w[..=self.cfg.hidden] {
+            row.iter_mut().for_each(&mut *f);
+        }
+    }
+
     /// Active rows of Ŵ, (N2+1)×2; row 0 is the hidden bias.
     pub fn output_weights(&self) -> &[[f64; 2]] {
         &self.w[..=self.cfg.hidden]

@@ -153,6 +153,14 @@ impl<const N: usize> Rbf<N> {
         self.sigma = [0.0; W_ROWS];
     }
 
+    /// Visits the adaptive state (Ŵ of the active rows) in a fixed order.
+    pub fn visit_state(&mut self, f: &mut dyn FnMut(&mut f64)) {
+        self.w[..self.off + self.nodes]
+            .iter_mut()
+            .flatten()
+            .for_each(&mut *f);
+    }
+
     /// Active rows of Ŵ; row 0 is the bias node when `bias` is set.
     pub fn output_weights(&self) -> &[[f64; 2]] {
         &self.w[..self.rows()]
