@@ -67,11 +67,42 @@ impl Columns {
     }
 }
 
-/// One law on one scenario: path against target, e1/e2, s1/s2 and the wheel torques.
+/// One law on one scenario: path against target, e1/e2 and the wheel torques over the whole
+/// run and after the transient (t ≥ T/3, where the dissertation's figures zoom in), and
+/// s1/s2 after the transient for the laws that have s.
 pub fn run_figure(scenario: &str, run: &Run) -> String {
     let c = Columns::of(run);
     let name = run.law.name();
     let title = format!("{scenario}: {name} (reference robot, not the dissertation's)");
+    let from =
+        c.t.partition_point(|&t| t < c.t.last().copied().unwrap_or(0.0) / 3.0);
+    fn two<'a>(
+        t: &'a [f64],
+        label: [&'a str; 2],
+        ys: &'a [Vec<f64>; 2],
+        from: usize,
+    ) -> Vec<Series<'a>> {
+        vec![
+            Series {
+                label: label[0],
+                x: &t[from..],
+                y: &ys[0][from..],
+            },
+            Series {
+                label: label[1],
+                x: &t[from..],
+                y: &ys[1][from..],
+            },
+        ]
+    }
+    let pair = |label, ys, from| two(&c.t, label, ys, from);
+    let panel = |title, y_label, series| Panel {
+        title,
+        x_label: "t [s]",
+        y_label,
+        series,
+        ..Panel::default()
+    };
     let mut panels = vec![
         Panel {
             title: "path of M against the target D",
@@ -91,75 +122,36 @@ pub fn run_figure(scenario: &str, run: &Run) -> String {
             ],
             equal_aspect: true,
             dashed_first: true,
-            y_log: false,
-            colour_slots: &[],
+            ..Panel::default()
         },
-        Panel {
-            title: "tracking error e = ζ − ζ_d",
-            x_label: "t [s]",
-            y_label: "e [m]",
-            series: vec![
-                Series {
-                    label: "e1",
-                    x: &c.t,
-                    y: &c.e[0],
-                },
-                Series {
-                    label: "e2",
-                    x: &c.t,
-                    y: &c.e[1],
-                },
-            ],
-            equal_aspect: false,
-            dashed_first: false,
-            y_log: false,
-            colour_slots: &[],
-        },
+        panel(
+            "tracking error e = ζ − ζ_d",
+            "e [m]",
+            pair(["e1", "e2"], &c.e, 0),
+        ),
+        panel(
+            "tracking error after the transient",
+            "e [m]",
+            pair(["e1", "e2"], &c.e, from),
+        ),
     ];
     if run.law.has_velocity_error() {
-        panels.push(Panel {
-            title: "velocity error s = v − v_c",
-            x_label: "t [s]",
-            y_label: "s [rad/s]",
-            series: vec![
-                Series {
-                    label: "s1",
-                    x: &c.t,
-                    y: &c.s[0],
-                },
-                Series {
-                    label: "s2",
-                    x: &c.t,
-                    y: &c.s[1],
-                },
-            ],
-            equal_aspect: false,
-            dashed_first: false,
-            y_log: false,
-            colour_slots: &[],
-        });
+        panels.push(panel(
+            "velocity error s = v − v_c after the transient",
+            "s [rad/s]",
+            pair(["s1", "s2"], &c.s, from),
+        ));
     }
-    panels.push(Panel {
-        title: "wheel torques",
-        x_label: "t [s]",
-        y_label: "τ [N·m]",
-        series: vec![
-            Series {
-                label: "τ_R",
-                x: &c.t,
-                y: &c.tau[0],
-            },
-            Series {
-                label: "τ_L",
-                x: &c.t,
-                y: &c.tau[1],
-            },
-        ],
-        equal_aspect: false,
-        dashed_first: false,
-        y_log: false,
-        colour_slots: &[],
-    });
+    panels.push(panel(
+        "wheel torques",
+        "τ [N·m]",
+        pair(["τ_R", "τ_L"], &c.tau, 0),
+    ));
+    panels.push(panel(
+        "wheel torques after the transient",
+        "τ [N·m]",
+        pair(["τ_R", "τ_L"], &c.tau, from),
+    ));
     render_svg(&Figure {
         title: &title,
         panels,
