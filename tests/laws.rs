@@ -217,7 +217,7 @@ fn saved_state_restores_into_a_fresh_law_and_plant() {
         let build =
             || AnyLaw::new(law, &sc.laws, &sc.nominal_robot(), sc.control_period_s).unwrap();
         let (mut controller, mut plant) = (build(), sc.plant());
-        let mut step = |c: &mut AnyLaw, p: &mut wmr::model::Plant| {
+        let step = |c: &mut AnyLaw, p: &mut wmr::model::Plant| {
             let m = p.measure();
             let out = c.step(&ControlInput {
                 measurement: m,
@@ -268,4 +268,27 @@ fn non_finite_inputs_are_named() {
             .to_string()
             .contains("target_ay_m_s2")
     );
+}
+
+#[test]
+fn the_backstepping_cross_term_switch_acts_and_keeps_the_loop_stable() {
+    let mut sc = circle();
+    sc.duration_s = 10.0;
+    let mut on = sc.clone();
+    on.laws.backstepping.cross_term = true;
+    for law in [LawKind::Ch3, LawKind::Ch4] {
+        let (a, b) = (simulate(&sc, law).unwrap(), simulate(&on, law).unwrap());
+        let first = |r: &wmr::sim::Run| r.samples[0].torque_nm;
+        // At t = 0, e = (−0.5, −1) m: −hᵀe is a visible part of τ.
+        assert!(
+            (first(&a) - first(&b)).norm() > 1e-3,
+            "{law}: cross term had no effect"
+        );
+        let last = b.samples.last().unwrap();
+        assert!(
+            last.e_m.norm() < 1e-2,
+            "{law} with cross term: ‖e(10 s)‖ = {}",
+            last.e_m.norm()
+        );
+    }
 }

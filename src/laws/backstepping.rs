@@ -53,6 +53,16 @@ impl KinematicLaw {
     }
 }
 
+/// hᵀe, the term strict backstepping subtracts from τ to cancel eᵀh s in V̇ (spec §3.2); zero
+/// when the switch is off, as the summary shows the laws.
+pub(super) fn cross_term(tr: &Tracking, enabled: bool) -> Vector2<f64> {
+    if enabled {
+        tr.h.transpose() * tr.e_m
+    } else {
+        Vector2::zeros()
+    }
+}
+
 /// The network input of the dynamic level: [s1, s2, φ̇_R/scale, φ̇_L/scale].
 pub(super) fn dynamic_net_input(
     s_rad_s: &Vector2<f64>,

@@ -3,7 +3,7 @@
 
 use nalgebra::Vector2;
 
-use super::backstepping::dynamic_net_input;
+use super::backstepping::{cross_term, dynamic_net_input};
 use super::{
     ControlInput, ControlOutput, KinematicLaw, Law, LawError, LawsConfig, Tracking, saturate,
     unit_vector,
@@ -63,10 +63,8 @@ impl Law for Ch3 {
             .net
             .forward(&dynamic_net_input(&s, &v, bs.velocity_scale_rad_s));
         let d_hat = unit_vector(&s, self.layer_rad_s) * g.upsilon_nm; // (3.25)
-        let mut torque = -Vector2::from(bs.k).component_mul(&s) - f_hat - d_hat; // (3.14)
-        if bs.cross_term {
-            torque -= tr.h.transpose() * tr.e_m;
-        }
+        let torque =
+            -Vector2::from(bs.k).component_mul(&s) - f_hat - d_hat - cross_term(&tr, bs.cross_term); // (3.14)
         self.net.update(s, self.dt_s);
         self.kinematic.advance(&tr.e_m, self.dt_s);
 

@@ -3,7 +3,7 @@
 
 use nalgebra::Vector2;
 
-use super::backstepping::dynamic_net_input;
+use super::backstepping::{cross_term, dynamic_net_input};
 use super::{
     ControlInput, ControlOutput, KinematicLaw, Law, LawError, LawsConfig, Tracking, saturate,
     sig_pow, unit_vector,
@@ -73,10 +73,10 @@ impl Law for Ch4 {
             .forward(&dynamic_net_input(&s, &v, bs.velocity_scale_rad_s));
         let d_hat =
             unit_vector(&s, g.layer_rad_s) * (self.upsilon_hat_nm + g.net.e_mod * g.weight_bound); // (4.16)
-        let mut torque = -Vector2::from(bs.k).component_mul(&sig_pow(&s, g.rho)) - f_hat - d_hat; // (4.12)
-        if bs.cross_term {
-            torque -= tr.h.transpose() * tr.e_m;
-        }
+        let torque = -Vector2::from(bs.k).component_mul(&sig_pow(&s, g.rho))
+            - f_hat
+            - d_hat
+            - cross_term(&tr, bs.cross_term); // (4.12)
 
         self.net.update(s, self.dt_s);
         self.kinematic.advance(&tr.e_m, self.dt_s);
