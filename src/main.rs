@@ -28,9 +28,9 @@ struct Cli {
 enum Command {
     /// Run one law on a scenario: print its figures of merit, write a CSV and an SVG figure.
     Simulate {
-        /// Scenario file (TOML).
-        #[arg(long, default_value = "scenarios/circle.toml")]
-        scenario: PathBuf,
+        /// Scenario file (TOML); the built-in circle when absent.
+        #[arg(long)]
+        scenario: Option<PathBuf>,
         /// Law: baseline, ch2, ch3, ch3-bl or ch4 (default: the scenario's `default_law`).
         #[arg(long)]
         law: Option<LawKind>,
@@ -40,8 +40,9 @@ enum Command {
     },
     /// Run several laws on one scenario, print one table, draw them on shared axes.
     Compare {
-        #[arg(long, default_value = "scenarios/circle.toml")]
-        scenario: PathBuf,
+        /// Scenario file (TOML); the built-in circle when absent.
+        #[arg(long)]
+        scenario: Option<PathBuf>,
         /// Comma-separated laws.
         #[arg(
             long,
@@ -70,7 +71,7 @@ fn main() -> ExitCode {
 fn run(cli: Cli) -> Result<(), String> {
     match cli.command {
         Command::Simulate { scenario, law, out } => {
-            let sc = Scenario::load(&scenario).map_err(|e| e.to_string())?;
+            let sc = load(scenario.as_deref())?;
             let law = law.unwrap_or(sc.default_law);
             let run = simulate(&sc, law).map_err(|e| e.to_string())?;
             let figures = Figures::of(&run, &sc.metrics);
@@ -97,7 +98,7 @@ fn run(cli: Cli) -> Result<(), String> {
             out,
             json,
         } => {
-            let sc = Scenario::load(&scenario).map_err(|e| e.to_string())?;
+            let sc = load(scenario.as_deref())?;
             let runs = laws
                 .iter()
                 .map(|&law| simulate(&sc, law).map_err(|e| e.to_string()))
@@ -133,6 +134,13 @@ fn run(cli: Cli) -> Result<(), String> {
             }
             Ok(())
         }
+    }
+}
+
+fn load(scenario: Option<&Path>) -> Result<Scenario, String> {
+    match scenario {
+        Some(path) => Scenario::load(path).map_err(|e| e.to_string()),
+        None => Ok(Scenario::builtin_circle()),
     }
 }
 

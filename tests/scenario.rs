@@ -164,3 +164,9 @@ fn a_missing_base_names_the_file() {
         .to_string();
     assert!(err.contains("no-such-file.toml"), "{err}");
 }
+
+#[test]
+fn the_builtin_circle_is_the_shipped_file() {
+    let shipped = Scenario::load(&dir().join("circle.toml")).unwrap();
+    assert_eq!(Scenario::builtin_circle(), shipped);
+}

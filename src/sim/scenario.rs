@@ -104,6 +104,14 @@ impl Scenario {
         Self::from_table(table, path)
     }
 
+    /// The circle of examples 2.1, 3.1 and 4.1 on the reference robot, built into the binary
+    /// (`scenarios/circle.toml`), so the main job runs from any folder.
+    pub fn builtin_circle() -> Scenario {
+        const CIRCLE: &str = include_str!("../../scenarios/circle.toml");
+        Self::from_toml_str(CIRCLE, Path::new("scenarios/circle.toml"))
+            .expect("the built-in circle is valid")
+    }
+
     /// Parses and validates scenario text; `base` paths resolve against `origin`'s folder.
     pub fn from_toml_str(text: &str, origin: &Path) -> Result<Scenario, ScenarioError> {
         let table = parse_table(text, origin, 0)?;
