@@ -55,6 +55,15 @@ enum Command {
         #[arg(long)]
         json: bool,
     },
+    /// Package the FMUs: WmrController and WmrRobot, FMI 2.0 and 3.0, from the one library.
+    Fmu {
+        /// Output folder.
+        #[arg(long, default_value = "target/fmu")]
+        out: PathBuf,
+        /// The shared library to package (default: libwmr.so next to this binary).
+        #[arg(long)]
+        library: Option<PathBuf>,
+    },
 }
 
 fn main() -> ExitCode {
@@ -130,6 +139,16 @@ fn run(cli: Cli) -> Result<(), String> {
                     svg.display(),
                     out.display()
                 );
+            }
+            Ok(())
+        }
+        Command::Fmu { out, library } => {
+            let library = match library {
+                Some(l) => l,
+                None => wmr::fmi::package::default_library()?,
+            };
+            for path in wmr::fmi::package::write_fmus(&library, &out)? {
+                println!("wrote {}", path.display());
             }
             Ok(())
         }

@@ -1,0 +1,178 @@
+"""Helpers of the FMU tests: where the FMUs are, a logging slave, and the co-simulation
+master that connects WmrController and WmrRobot the way `wmr simulate` connects law and plant."""
+
+import csv
+import os
+import pathlib
+import subprocess
+from ctypes import byref
+
+from fmpy import extract, read_model_description
+from fmpy.fmi2 import FMU2Slave, fmi2CallbackFunctions, fmi2CallbackLoggerTYPE
+from fmpy.fmi2 import fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFreeMemoryTYPE
+from fmpy.fmi3 import FMU3Slave
+from fmpy.logging import addLoggerProxy
+from ctypes import cdll, c_void_p, c_size_t
+
+ROOT = pathlib.Path(__file__).resolve().parents[2]
+FMU_DIR = pathlib.Path(os.environ.get("WMR_FMU_DIR", ROOT / "target" / "fmu"))
+WMR = pathlib.Path(os.environ.get("WMR_BIN", ROOT / "target" / "release" / "wmr"))
+H = 0.001  # the circle's control period = the DefaultExperiment's stepSize
+
+CTRL_IN = ["wheel_angle_R", "wheel_angle_L", "wheel_speed_R", "wheel_speed_L", "yaw_rate", "x", "y", "theta"]
+ROBOT_OUT = ["wheel_angle_R", "wheel_angle_L", "wheel_speed_R", "wheel_speed_L", "yaw_rate", "x", "y", "theta"]
+CTRL_OUT = ["tau_R", "tau_L", "e1", "e2", "s1", "s2"]
+
+
+def fmu_path(model, version):
+    path = FMU_DIR / f"{model}-fmi{version}.fmu"
+    assert path.exists(), f"{path} is missing: run `wmr fmu --out {FMU_DIR}` first"
+    return path
+
+
+_extracted = {}
+
+
+def unpacked(model, version):
+    key = (model, version)
+    if key not in _extracted:
+        path = fmu_path(model, version)
+        _extracted[key] = (read_model_description(str(path)), extract(str(path)))
+    return _extracted[key]
+
+
+class Log:
+    """Collects (status, category, message) of one instance."""
+
+    def __init__(self):
+        self.lines = []
+
+    def text(self):
+        return "\n".join(f"[{s}] {c}: {m}" for s, c, m in self.lines)
+
+
+_libc = cdll.LoadLibrary("libc.so.6")
+_libc.calloc.restype = c_void_p
+_libc.calloc.argtypes = [c_size_t, c_size_t]
+_libc.free.argtypes = [c_void_p]
+
+
+class Slave:
+    """One FMU instance (FMI 2.0 or 3.0) with value references by name and a log."""
+
+    def __init__(self, model, version, name=None, logging_on=True):
+        self.version = version
+        md, unzip = unpacked(model, version)
+        self.md = md
+        self.vr = {v.name: v.valueReference for v in md.modelVariables}
+        self.log = Log()
+        name = name or f"{model}{version}"
+        if version == 2:
+            self.slave = FMU2Slave(guid=md.guid, unzipDirectory=unzip,
+                                   modelIdentifier=md.coSimulation.modelIdentifier, instanceName=name)
+            cb = fmi2CallbackFunctions()
+
+            def logger(env, inst, status, cat, msg):
+                self.log.lines.append((status, cat.decode(), msg.decode()))
+
+            self._logger = fmi2CallbackLoggerTYPE(logger)
+            cb.logger = self._logger
+            cb.allocateMemory = fmi2CallbackAllocateMemoryTYPE(_libc.calloc)
+            cb.freeMemory = fmi2CallbackFreeMemoryTYPE(_libc.free)
+            addLoggerProxy(byref(cb))  # formats the printf-style message in C
+            self._cb = cb
+            self.slave.instantiate(callbacks=cb, loggingOn=logging_on)
+        else:
+            self.slave = FMU3Slave(guid=md.guid, unzipDirectory=unzip,
+                                   modelIdentifier=md.coSimulation.modelIdentifier, instanceName=name)
+
+            def logger(env, status, cat, msg):
+                self.log.lines.append((status, cat.decode(), msg.decode()))
+
+            self.slave.instantiate(loggingOn=logging_on, logMessage=logger)
+
+    def initialize(self, start=0.0, params=None):
+        s = self.slave
+        if self.version == 2:
+            s.setupExperiment(startTime=start)
+            s.enterInitializationMode()
+        else:
+            s.enterInitializationMode(startTime=start)
+        for name, value in (params or {}).items():
+            self.set(name, value)
+        s.exitInitializationMode()
+
+    def set(self, name, value):
+        vr = [self.vr[name]]
+        if isinstance(value, bool):
+            self.slave.setBoolean(vr, [value])
+        elif isinstance(value, int):
+            (self.slave.setInteger if self.version == 2 else self.slave.setInt32)(vr, [value])
+        elif isinstance(value, str):
+            self.slave.setString(vr, [value])
+        else:
+            self.set_reals([name], [value])
+
+    def get_reals(self, names):
+        vrs = [self.vr[n] for n in names]
+        return self.slave.getReal(vrs) if self.version == 2 else self.slave.getFloat64(vrs)
+
+    def set_reals(self, names, values):
+        vrs = [self.vr[n] for n in names]
+        if self.version == 2:
+            self.slave.setReal(vrs, values)
+        else:
+            self.slave.setFloat64(vrs, values)
+
+    def step(self, t, h):
+        self.slave.doStep(currentCommunicationPoint=t, communicationStepSize=h)
+
+    def free(self):
+        self.slave.terminate()
+        self.slave.freeInstance()
+
+
+class Pair:
+    """WmrController and WmrRobot connected as the native loop connects law and plant:
+    robot outputs at t → controller inputs → controller outputs τ(t) → robot inputs →
+    both step from t to t + h."""
+
+    def __init__(self, version, name="pair"):
+        self.ctrl = Slave("WmrController", version, name=f"{name}-ctrl")
+        self.robot = Slave("WmrRobot", version, name=f"{name}-robot")
+        self.ctrl.initialize()
+        self.robot.initialize()
+        self.t = 0.0
+        self.rows = []
+
+    def run_until(self, t_end, record=True):
+        """Steps at H until t reaches t_end (times by repeated addition, as the plant's)."""
+        c, r = self.ctrl, self.robot
+        n = round((t_end - self.t) / H)
+        for _ in range(n):
+            y = r.get_reals(ROBOT_OUT)
+            c.set_reals(CTRL_IN, y)
+            u = c.get_reals(CTRL_OUT)
+            r.set_reals(["tau_R", "tau_L"], u[:2])
+            if record:
+                self.rows.append((self.t, *y, *u))
+            c.step(self.t, H)
+            r.step(self.t, H)
+            self.t += H
+
+    def free(self):
+        self.ctrl.free()
+        self.robot.free()
+
+
+def reference_csv(out_dir):
+    """`wmr simulate` of the circle (law ch4): its CSV rows as floats, parsed exactly."""
+    out_dir = pathlib.Path(out_dir)
+    csv_path = out_dir / "circle-ch4.csv"
+    if not csv_path.exists():
+        subprocess.run([str(WMR), "simulate", "--out", str(out_dir)], cwd=ROOT, check=True,
+                       stdout=subprocess.DEVNULL)
+    with open(csv_path) as f:
+        rows = csv.reader(f)
+        header = next(rows)
+        return header, [[float(v) for v in row] for row in rows]

@@ -1,0 +1,75 @@
+//! Model names and GUIDs / instantiation tokens, derived from the variable tables so a
+//! modelDescription.xml of an older interface is refused at instantiation.
+
+use super::instance::ModelKind;
+use super::variables::{CONTROLLER, ROBOT, Var};
+
+/// The FMI version a description or an instantiation is for.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum FmiVersion {
+    Fmi2,
+    Fmi3,
+}
+
+impl FmiVersion {
+    pub fn name(self) -> &'static str {
+        match self {
+            FmiVersion::Fmi2 => "2.0",
+            FmiVersion::Fmi3 => "3.0",
+        }
+    }
+}
+
+fn fnv1a(seed: u64, bytes: &[u8]) -> u64 {
+    bytes.iter().fold(seed, |h, b| {
+        (h ^ u64::from(*b)).wrapping_mul(0x0000_0100_0000_01b3)
+    })
+}
+
+fn table_text<C>(table: &[Var<C>]) -> String {
+    table
+        .iter()
+        .map(|v| {
+            format!(
+                "{}:{}:{}:{}:{:?};",
+                v.name,
+                v.vr,
+                v.causality.name(),
+                v.variability.name(),
+                v.ty()
+            )
+        })
+        .collect()
+}
+
+/// `{xxxxxxxx-xxxx-xxxx-xxxx-xxxxxxxxxxxx}`, a function of the crate version, the FMI version,
+/// the model and its variable table.
+pub fn token(kind: ModelKind, version: FmiVersion) -> String {
+    let table = match kind {
+        ModelKind::Controller => table_text(CONTROLLER),
+        ModelKind::Robot => table_text(ROBOT),
+    };
+    let text = format!(
+        "wmr {} FMI {} {} {table}",
+        env!("CARGO_PKG_VERSION"),
+        version.name(),
+        kind.name()
+    );
+    let a = fnv1a(0xcbf2_9ce4_8422_2325, text.as_bytes());
+    let b = fnv1a(a ^ 0x9e37_79b9_7f4a_7c15, text.as_bytes());
+    format!(
+        "{{{:08x}-{:04x}-{:04x}-{:04x}-{:012x}}}",
+        a >> 32,
+        (a >> 16) & 0xffff,
+        a & 0xffff,
+        b >> 48,
+        b & 0xffff_ffff_ffff
+    )
+}
+
+/// The model a GUID / instantiation token names, if any.
+pub fn model_of(token_str: &str, version: FmiVersion) -> Option<ModelKind> {
+    ModelKind::ALL
+        .into_iter()
+        .find(|k| token(*k, version) == token_str)
+}

@@ -1,0 +1,103 @@
+//! The serialized FMU state's byte format: little-endian, with a header naming the format
+//! version and the model, so a state restores in another process (no pointer is ever
+//! written) and a state of the other model or a truncated one is refused.
+//!
+//! ```text
+//! "WMRFMUST" | u32 version | u32 model | u32 mode | f64 start time
+//! | str scenario TOML | str scenario path | f64s config | f64s inputs | u32 input-set bits
+//! | u32 has-core | f64s core state          (str = u64 length + UTF-8, f64s = u64 count + f64)
+//! ```
+
+pub const MAGIC: &[u8; 8] = b"WMRFMUST";
+pub const VERSION: u32 = 1;
+
+#[derive(Default)]
+pub struct Writer {
+    pub bytes: Vec<u8>,
+}
+
+impl Writer {
+    pub fn u32(&mut self, v: u32) {
+        self.bytes.extend_from_slice(&v.to_le_bytes());
+    }
+    pub fn u64(&mut self, v: u64) {
+        self.bytes.extend_from_slice(&v.to_le_bytes());
+    }
+    pub fn f64(&mut self, v: f64) {
+        self.bytes.extend_from_slice(&v.to_le_bytes());
+    }
+    pub fn str(&mut self, s: &str) {
+        self.u64(s.len() as u64);
+        self.bytes.extend_from_slice(s.as_bytes());
+    }
+    pub fn f64s(&mut self, v: &[f64]) {
+        self.u64(v.len() as u64);
+        v.iter().for_each(|x| self.f64(*x));
+    }
+}
+
+pub struct Reader<'a> {
+    bytes: &'a [u8],
+}
+
+impl<'a> Reader<'a> {
+    pub fn new(bytes: &'a [u8]) -> Self {
+        Reader { bytes }
+    }
+
+    fn take(&mut self, n: usize) -> Result<&'a [u8], String> {
+        if self.bytes.len() < n {
+            return Err("serialized FMU state is truncated".into());
+        }
+        let (head, tail) = self.bytes.split_at(n);
+        self.bytes = tail;
+        Ok(head)
+    }
+    pub fn magic(&mut self) -> Result<(), String> {
+        if self.take(8)? == MAGIC {
+            Ok(())
+        } else {
+            Err("not a serialized wmr FMU state (bad magic)".into())
+        }
+    }
+    pub fn u32(&mut self) -> Result<u32, String> {
+        Ok(u32::from_le_bytes(
+            self.take(4)?.try_into().expect("4 bytes"),
+        ))
+    }
+    pub fn u64(&mut self) -> Result<u64, String> {
+        Ok(u64::from_le_bytes(
+            self.take(8)?.try_into().expect("8 bytes"),
+        ))
+    }
+    pub fn f64(&mut self) -> Result<f64, String> {
+        Ok(f64::from_le_bytes(
+            self.take(8)?.try_into().expect("8 bytes"),
+        ))
+    }
+    fn len(&mut self, unit: usize) -> Result<usize, String> {
+        let n = self.u64()?;
+        match usize::try_from(n) {
+            Ok(n) if n.saturating_mul(unit) <= self.bytes.len() => Ok(n),
+            _ => Err("serialized FMU state is truncated".into()),
+        }
+    }
+    pub fn str(&mut self) -> Result<String, String> {
+        let n = self.len(1)?;
+        String::from_utf8(self.take(n)?.to_vec()).map_err(|_| "bad UTF-8 in FMU state".into())
+    }
+    pub fn f64s(&mut self) -> Result<Vec<f64>, String> {
+        let n = self.len(8)?;
+        (0..n).map(|_| self.f64()).collect()
+    }
+    pub fn end(&self) -> Result<(), String> {
+        if self.bytes.is_empty() {
+            Ok(())
+        } else {
+            Err(format!(
+                "{} stray bytes after the FMU state",
+                self.bytes.len()
+            ))
+        }
+    }
+}

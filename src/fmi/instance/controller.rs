@@ -1,0 +1,272 @@
+//! The running `WmrController`: a law, its clock, and the pending outputs for the current
+//! inputs.
+//!
+//! Direct feedthrough without stepping twice: the first output read after the inputs (or the
+//! time) changed runs the law on a copy of its state (a plain-data clone, no heap) and keeps
+//! the copy as *pending*; `doStep` commits the pending copy, so τ(t) is computed from the
+//! measurement at t exactly once, as in the native loop.
+//!
+//! After a step, until the inputs are set again, the outputs are those of the last period
+//! stepped: the torque that was applied over it (the zero-order hold's value).
+
+use std::mem;
+
+use nalgebra::Vector2;
+
+use super::model::{Model, ModelKind};
+use crate::fmi::scenario;
+use crate::fmi::variables::controller::{input as i, output as o};
+use crate::fmi::variables::{CONTROLLER, ControllerConfig, Var, controller_inputs};
+use crate::laws::{AnyLaw, ControlInput, ControlOutput, Law};
+use crate::model::{Measurement, Pose, RobotParams, TargetState, Trajectory};
+use crate::sim::Scenario;
+
+pub struct Controller {
+    law: AnyLaw,
+    pending: AnyLaw,
+    /// The outputs of `pending` for the current inputs and time, if computed.
+    pending_out: Option<ControlOutput>,
+    /// The outputs of the last period stepped, shown until the inputs change.
+    held: Option<ControlOutput>,
+    t_s: f64,
+    dt_s: f64,
+    substeps: u32,
+    h_s: f64,
+    target: Trajectory,
+    target_from_inputs: bool,
+}
+
+impl Controller {
+    /// The law's input for the instance's inputs at the controller's time.
+    fn control_input(&self, u: &[f64]) -> ControlInput {
+        let measurement = Measurement {
+            t_s: self.t_s,
+            wheel_angle_rad: Vector2::new(u[i::WHEEL_ANGLE_R], u[i::WHEEL_ANGLE_L]),
+            wheel_speed_rad_s: Vector2::new(u[i::WHEEL_SPEED_R], u[i::WHEEL_SPEED_L]),
+            yaw_rate_rad_s: u[i::YAW_RATE],
+            pose: Pose {
+                x_m: u[i::X],
+                y_m: u[i::Y],
+                theta_rad: u[i::THETA],
+            },
+        };
+        let target = if self.target_from_inputs {
+            TargetState {
+                pos_m: Vector2::new(u[i::TARGET_X], u[i::TARGET_Y]),
+                vel_m_s: Vector2::new(u[i::TARGET_VX], u[i::TARGET_VY]),
+                acc_m_s2: Vector2::new(u[i::TARGET_AX], u[i::TARGET_AY]),
+            }
+        } else {
+            self.target.at(self.t_s)
+        };
+        ControlInput {
+            measurement,
+            target,
+        }
+    }
+
+    /// The outputs for the current inputs, computed once per instant.
+    pub fn pending(&mut self, inputs: &[f64]) -> Result<ControlOutput, String> {
+        if let Some(out) = self.pending_out {
+            return Ok(out);
+        }
+        let input = self.control_input(inputs);
+        input.check_finite().map_err(|e| e.to_string())?;
+        self.pending.clone_from(&self.law);
+        let out = self.pending.step(&input);
+        let finite = out.torque_nm.iter().all(|v| v.is_finite());
+        if !finite {
+            return Err(format!(
+                "the law's torque is not finite ({}, {}) at t = {} s",
+                out.torque_nm[0], out.torque_nm[1], self.t_s
+            ));
+        }
+        self.pending_out = Some(out);
+        Ok(out)
+    }
+}
+
+impl Model for Controller {
+    type Config = ControllerConfig;
+    const KIND: ModelKind = ModelKind::Controller;
+
+    fn table() -> &'static [Var<ControllerConfig>] {
+        CONTROLLER
+    }
+
+    fn default_config() -> ControllerConfig {
+        ControllerConfig::from_scenario(String::new(), scenario::builtin().clone())
+    }
+
+    fn with_scenario(_config: &ControllerConfig, path: String) -> Result<ControllerConfig, String> {
+        let sc = scenario::load(&path)?;
+        Ok(ControllerConfig::from_scenario(path, sc))
+    }
+
+    fn scenario_path(config: &ControllerConfig) -> &str {
+        &config.scenario_path
+    }
+
+    fn start_inputs(config: &ControllerConfig) -> Vec<f64> {
+        controller_inputs(config)
+    }
+
+    fn build(config: &ControllerConfig, start_time_s: f64) -> Result<Self, String> {
+        let sc = &config.scenario;
+        scenario::validate(sc)?;
+        config
+            .nominal
+            .validate()
+            .map_err(|e| format!("nominal robot: {e}"))?;
+        let dt_s = sc.control_period_s;
+        let law = AnyLaw::new(config.law_kind(), &sc.laws, &config.nominal, dt_s)
+            .map_err(|e| e.to_string())?;
+        Ok(Controller {
+            pending: law.clone(),
+            law,
+            pending_out: None,
+            held: None,
+            t_s: start_time_s,
+            dt_s,
+            substeps: sc.plant_substeps,
+            h_s: dt_s / f64::from(sc.plant_substeps),
+            target: sc.target,
+            target_from_inputs: config.target_from_inputs,
+        })
+    }
+
+    fn time(&self) -> f64 {
+        self.t_s
+    }
+
+    fn internal_step(&self) -> f64 {
+        self.dt_s
+    }
+
+    fn output(&mut self, index: usize, inputs: &[f64]) -> Result<f64, String> {
+        let out = match self.held {
+            Some(out) => out,
+            None => self.pending(inputs)?,
+        };
+        let s = out.s_rad_s.unwrap_or_else(Vector2::zeros);
+        Ok(match index {
+            o::TAU_R => out.torque_nm[0],
+            o::TAU_L => out.torque_nm[1],
+            o::E1 => out.e_m[0],
+            o::E2 => out.e_m[1],
+            o::S1 => s[0],
+            _ => s[1],
+        })
+    }
+
+    fn inputs_changed(&mut self) {
+        self.pending_out = None;
+        self.held = None;
+    }
+
+    /// One law step per control period with the inputs held; the clock advances the way the
+    /// plant's does (`plant_substeps` additions of period/substeps), so the times — and the
+    /// scenario target evaluated at them — match the robot's bit for bit.
+    fn advance(&mut self, n: u64, inputs: &[f64]) -> Result<(), String> {
+        for _ in 0..n {
+            let out = self.pending(inputs)?;
+            mem::swap(&mut self.law, &mut self.pending);
+            self.pending_out = None;
+            self.held = Some(out);
+            for _ in 0..self.substeps {
+                self.t_s += self.h_s;
+            }
+        }
+        Ok(())
+    }
+
+    fn config_words(config: &ControllerConfig) -> Vec<f64> {
+        let n = &config.nominal;
+        vec![
+            n.mass_kg,
+            n.yaw_inertia_kg_m2,
+            n.com_offset_m,
+            n.wheel_radius_m,
+            n.half_track_m,
+            n.wheel_inertia_kg_m2,
+            f64::from(config.law),
+            if config.target_from_inputs { 1.0 } else { 0.0 },
+        ]
+    }
+
+    fn config_from(
+        scenario: Scenario,
+        path: String,
+        w: &[f64],
+    ) -> Result<ControllerConfig, String> {
+        let [m, ig, a, r, b, iw, law, tfi] = w else {
+            return Err(format!(
+                "controller configuration has {} numbers, expected 8",
+                w.len()
+            ));
+        };
+        let mut c = ControllerConfig::from_scenario(path, scenario);
+        c.nominal = RobotParams {
+            mass_kg: *m,
+            yaw_inertia_kg_m2: *ig,
+            com_offset_m: *a,
+            wheel_radius_m: *r,
+            half_track_m: *b,
+            wheel_inertia_kg_m2: *iw,
+        };
+        if !(-1.0..=4.0).contains(law) || law.fract() != 0.0 {
+            return Err(format!("bad law code {law}"));
+        }
+        c.law = *law as i32;
+        c.target_from_inputs = *tfi != 0.0;
+        Ok(c)
+    }
+
+    fn scenario(config: &ControllerConfig) -> &Scenario {
+        &config.scenario
+    }
+
+    /// `[t, held flag (0 none, 1 with s, 2 without), τ_R, τ_L, e1, e2, s1, s2, law…]`.
+    fn state_words(&self) -> Vec<f64> {
+        let mut w = vec![self.t_s];
+        match self.held {
+            None => w.extend([0.0; 7]),
+            Some(o) => {
+                let s = o.s_rad_s.unwrap_or_else(Vector2::zeros);
+                let flag = if o.s_rad_s.is_some() { 1.0 } else { 2.0 };
+                w.extend([
+                    flag,
+                    o.torque_nm[0],
+                    o.torque_nm[1],
+                    o.e_m[0],
+                    o.e_m[1],
+                    s[0],
+                    s[1],
+                ]);
+            }
+        }
+        w.extend(crate::state::state_words(&self.law));
+        w
+    }
+
+    fn set_state_words(&mut self, words: &[f64]) -> Result<(), String> {
+        if words.len() < 8 || words[..8].iter().any(|v| !v.is_finite()) {
+            return Err("controller state: missing or non-finite time and outputs".into());
+        }
+        let (head, law) = words.split_at(8);
+        let held = match head[1] {
+            0.0 => None,
+            flag @ (1.0 | 2.0) => Some(ControlOutput {
+                torque_nm: Vector2::new(head[2], head[3]),
+                e_m: Vector2::new(head[4], head[5]),
+                s_rad_s: (flag == 1.0).then(|| Vector2::new(head[6], head[7])),
+            }),
+            flag => return Err(format!("controller state: bad held flag {flag}")),
+        };
+        crate::state::set_state_words(&mut self.law, law).map_err(|e| e.to_string())?;
+        self.t_s = head[0];
+        self.held = held;
+        self.pending_out = None;
+        Ok(())
+    }
+}

@@ -1,0 +1,100 @@
+//! Logging through the importer's callback, by category, as `loggingOn` and the categories
+//! set by `SetDebugLogging` allow. Errors are always reported.
+
+use std::ffi::{CString, c_char, c_void};
+
+use super::Status;
+use crate::fmi::fmi2::types as t2;
+use crate::fmi::fmi3::types as t3;
+
+/// The log categories declared in both modelDescription.xml versions.
+pub const CATEGORIES: &[(&str, &str)] = &[
+    ("logEvents", "mode changes, steps, state save and restore"),
+    ("logStatusWarning", "calls that return a warning"),
+    ("logStatusDiscard", "calls that return discard"),
+    (
+        "logStatusError",
+        "calls that return an error (always logged)",
+    ),
+    ("logStatusFatal", "calls that return fatal (always logged)"),
+    ("logAll", "everything"),
+];
+
+pub enum Callback {
+    None,
+    Fmi2 {
+        logger: t2::fmi2CallbackLogger,
+        env: *mut c_void,
+    },
+    Fmi3 {
+        log: t3::fmi3LogMessageCallback,
+        env: *mut c_void,
+    },
+}
+
+pub struct Logger {
+    pub callback: Callback,
+    pub instance_name: CString,
+    pub on: bool,
+    /// Enabled categories; empty: all.
+    pub categories: Vec<String>,
+}
+
+/// The category a status is logged under.
+pub fn status_category(status: Status) -> &'static str {
+    match status {
+        Status::Ok => "logEvents",
+        Status::Warning => "logStatusWarning",
+        Status::Discard => "logStatusDiscard",
+        Status::Error => "logStatusError",
+        Status::Fatal => "logStatusFatal",
+    }
+}
+
+fn c_string(s: &str) -> CString {
+    CString::new(s.replace('\0', "\\0")).expect("NULs replaced")
+}
+
+impl Logger {
+    pub fn enabled(&self, category: &str) -> bool {
+        self.on
+            && (self.categories.is_empty()
+                || self
+                    .categories
+                    .iter()
+                    .any(|c| c == category || c == "logAll"))
+    }
+
+    pub fn log(&self, status: Status, category: &str, message: &str) {
+        let always = matches!(status, Status::Error | Status::Fatal);
+        if !(always || self.enabled(category)) {
+            return;
+        }
+        let cat = c_string(category);
+        let msg = c_string(message);
+        match self.callback {
+            Callback::None => {}
+            Callback::Fmi2 {
+                logger: Some(f),
+                env,
+            } => {
+                // The logger is printf-like: pass the message as the argument of "%s".
+                let fmt = c"%s";
+                unsafe {
+                    f(
+                        env,
+                        self.instance_name.as_ptr(),
+                        status as t2::fmi2Status,
+                        cat.as_ptr(),
+                        fmt.as_ptr() as *const c_char,
+                        msg.as_ptr(),
+                    )
+                };
+            }
+            Callback::Fmi3 { log: Some(f), env } => unsafe {
+                f(env, status as t3::fmi3Status, cat.as_ptr(), msg.as_ptr())
+            },
+            _ => {}
+        }
+    }
+}

@@ -1,0 +1,356 @@
+//! An FMU instance, whichever FMI version calls it: the model behind it, its mode (the FMI
+//! state machine), its logger and its serializable state.
+
+pub mod bytes;
+pub mod controller;
+pub mod log;
+pub mod model;
+pub mod robot;
+pub mod slot;
+
+use std::ffi::CString;
+
+pub use controller::Controller;
+pub use log::{Callback, Logger};
+pub use model::{Model, ModelKind};
+pub use robot::Robot;
+pub use slot::Slot;
+
+/// The FMI status codes (the same numbers in 2.0 and 3.0).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Status {
+    Ok = 0,
+    Warning = 1,
+    Discard = 2,
+    Error = 3,
+    Fatal = 4,
+}
+
+/// A call that did not succeed: its status and why.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Fail {
+    pub status: Status,
+    pub message: String,
+}
+
+impl Fail {
+    pub fn error(message: impl Into<String>) -> Fail {
+        Fail {
+            status: Status::Error,
+            message: message.into(),
+        }
+    }
+}
+
+/// The FMI state machine, as far as co-simulation needs it.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Mode {
+    Instantiated = 0,
+    Initialization = 1,
+    Step = 2,
+    Terminated = 3,
+}
+
+impl Mode {
+    pub fn name(self) -> &'static str {
+        match self {
+            Mode::Instantiated => "the instantiated state",
+            Mode::Initialization => "initialization mode",
+            Mode::Step => "step mode",
+            Mode::Terminated => "the terminated state",
+        }
+    }
+
+    pub fn from_code(code: u32) -> Option<Mode> {
+        [
+            Mode::Instantiated,
+            Mode::Initialization,
+            Mode::Step,
+            Mode::Terminated,
+        ]
+        .into_iter()
+        .find(|m| *m as u32 == code)
+    }
+}
+
+/// Either model. (An instance lives on the heap; the size difference does not matter.)
+#[allow(clippy::large_enum_variant)]
+pub enum AnyModel {
+    Controller(Slot<Controller>),
+    Robot(Slot<Robot>),
+}
+
+/// Calls `$body` with `$s` bound to the instance's slot, whichever model it is.
+macro_rules! with_slot {
+    ($model:expr, $s:ident => $body:expr) => {
+        match $model {
+            $crate::fmi::instance::AnyModel::Controller($s) => $body,
+            $crate::fmi::instance::AnyModel::Robot($s) => $body,
+        }
+    };
+}
+pub(crate) use with_slot;
+
+impl AnyModel {
+    pub fn new(kind: ModelKind) -> AnyModel {
+        match kind {
+            ModelKind::Controller => AnyModel::Controller(Slot::default()),
+            ModelKind::Robot => AnyModel::Robot(Slot::default()),
+        }
+    }
+
+    pub fn kind(&self) -> ModelKind {
+        match self {
+            AnyModel::Controller(_) => ModelKind::Controller,
+            AnyModel::Robot(_) => ModelKind::Robot,
+        }
+    }
+}
+
+/// A saved FMU state: the serialized bytes themselves (no pointer into the instance), so
+/// get/set and serialize/deserialize are the same thing.
+pub struct SavedState {
+    pub kind: ModelKind,
+    pub bytes: Vec<u8>,
+}
+
+pub struct Instance {
+    pub logger: Logger,
+    pub mode: Mode,
+    pub model: AnyModel,
+    /// After a panic the instance's values cannot be trusted: every call but reset,
+    /// set-state and free fails.
+    pub poisoned: bool,
+    /// Strings handed out by GetString stay valid until the next call.
+    pub strings: Vec<CString>,
+}
+
+impl Instance {
+    pub fn new(kind: ModelKind, logger: Logger) -> Instance {
+        Instance {
+            logger,
+            mode: Mode::Instantiated,
+            model: AnyModel::new(kind),
+            poisoned: false,
+            strings: Vec::new(),
+        }
+    }
+
+    pub fn log_event(&self, message: &str) {
+        self.logger.log(Status::Ok, "logEvents", message);
+    }
+
+    /// Logs a failure under its status's category and returns its status.
+    pub fn report(&self, function: &str, fail: &Fail) -> Status {
+        self.logger.log(
+            fail.status,
+            log::status_category(fail.status),
+            &format!("{function}: {}", fail.message),
+        );
+        fail.status
+    }
+
+    /// Fails unless the instance is in one of `allowed` modes.
+    pub fn require(&self, function: &str, allowed: &[Mode]) -> Result<(), Fail> {
+        if self.poisoned {
+            return Err(Fail::error(
+                "the instance failed internally; reset it, restore a state or free it",
+            ));
+        }
+        if allowed.contains(&self.mode) {
+            Ok(())
+        } else {
+            Err(Fail::error(format!(
+                "{function} is not allowed in {}",
+                self.mode.name()
+            )))
+        }
+    }
+
+    /// FMI 2.0 sets the start time in SetupExperiment.
+    pub fn setup_experiment(&mut self, start_time: f64) -> Result<(), Fail> {
+        self.require("SetupExperiment", &[Mode::Instantiated])?;
+        if !start_time.is_finite() {
+            return Err(Fail::error(format!(
+                "start time {start_time} is not finite"
+            )));
+        }
+        with_slot!(&mut self.model, s => {
+            s.start_time = start_time;
+            s.core = None;
+        });
+        Ok(())
+    }
+
+    /// FMI 3.0 passes the start time here; FMI 2.0 passes `None` (SetupExperiment's stands).
+    pub fn enter_initialization(&mut self, start_time: Option<f64>) -> Result<(), Fail> {
+        self.require("EnterInitializationMode", &[Mode::Instantiated])?;
+        if let Some(t) = start_time {
+            if !t.is_finite() {
+                return Err(Fail::error(format!("start time {t} is not finite")));
+            }
+            with_slot!(&mut self.model, s => s.start_time = t);
+        }
+        let start_time = with_slot!(&mut self.model, s => {
+            s.core = None;
+            s.start_time
+        });
+        self.mode = Mode::Initialization;
+        self.log_event(&format!("initialization mode at t = {start_time} s"));
+        Ok(())
+    }
+
+    pub fn exit_initialization(&mut self) -> Result<(), Fail> {
+        self.require("ExitInitializationMode", &[Mode::Initialization])?;
+        with_slot!(&mut self.model, s => s.core().map(|_| ()))?;
+        self.mode = Mode::Step;
+        self.log_event("step mode");
+        Ok(())
+    }
+
+    pub fn terminate(&mut self) -> Result<(), Fail> {
+        self.require("Terminate", &[Mode::Initialization, Mode::Step])?;
+        self.mode = Mode::Terminated;
+        self.log_event("terminated");
+        Ok(())
+    }
+
+    pub fn reset(&mut self) {
+        self.model = AnyModel::new(self.model.kind());
+        self.mode = Mode::Instantiated;
+        self.poisoned = false;
+        self.log_event("reset");
+    }
+
+    pub fn do_step(&mut self, t: f64, h: f64) -> Result<(), Fail> {
+        self.require("DoStep", &[Mode::Step])?;
+        with_slot!(&mut self.model, s => s.do_step(t, h))
+    }
+
+    pub fn save(&self) -> Result<SavedState, Fail> {
+        if self.poisoned {
+            return Err(Fail::error(
+                "the instance failed internally; its state is not saved",
+            ));
+        }
+        let bytes = with_slot!(&self.model, s => s.serialize(self.mode))?;
+        Ok(SavedState {
+            kind: self.model.kind(),
+            bytes,
+        })
+    }
+
+    /// Restores a saved state (of this model, from this process or another).
+    pub fn restore(&mut self, bytes: &[u8]) -> Result<(), Fail> {
+        let mode = match self.model.kind() {
+            ModelKind::Controller => {
+                let (s, mode) = Slot::<Controller>::deserialize(bytes)?;
+                self.model = AnyModel::Controller(s);
+                mode
+            }
+            ModelKind::Robot => {
+                let (s, mode) = Slot::<Robot>::deserialize(bytes)?;
+                self.model = AnyModel::Robot(s);
+                mode
+            }
+        };
+        self.mode = mode;
+        self.poisoned = false;
+        self.log_event("FMU state restored");
+        Ok(())
+    }
+
+    pub fn get_real(&mut self, vr: u32) -> Result<f64, Fail> {
+        self.require(
+            "GetReal",
+            &[
+                Mode::Instantiated,
+                Mode::Initialization,
+                Mode::Step,
+                Mode::Terminated,
+            ],
+        )?;
+        let mode = self.mode;
+        with_slot!(&mut self.model, s => s.get_real(vr, mode))
+    }
+
+    pub fn set_real(&mut self, vr: u32, v: f64) -> Result<(), Fail> {
+        self.require(
+            "SetReal",
+            &[Mode::Instantiated, Mode::Initialization, Mode::Step],
+        )?;
+        let mode = self.mode;
+        with_slot!(&mut self.model, s => s.set_real(vr, v, mode))
+    }
+
+    pub fn get_integer(&mut self, vr: u32) -> Result<i32, Fail> {
+        self.require(
+            "GetInteger",
+            &[
+                Mode::Instantiated,
+                Mode::Initialization,
+                Mode::Step,
+                Mode::Terminated,
+            ],
+        )?;
+        with_slot!(&mut self.model, s => s.get_integer(vr))
+    }
+
+    pub fn set_integer(&mut self, vr: u32, v: i32) -> Result<(), Fail> {
+        self.require(
+            "SetInteger",
+            &[Mode::Instantiated, Mode::Initialization, Mode::Step],
+        )?;
+        let mode = self.mode;
+        with_slot!(&mut self.model, s => s.set_integer(vr, v, mode))
+    }
+
+    pub fn get_boolean(&mut self, vr: u32) -> Result<bool, Fail> {
+        self.require(
+            "GetBoolean",
+            &[
+                Mode::Instantiated,
+                Mode::Initialization,
+                Mode::Step,
+                Mode::Terminated,
+            ],
+        )?;
+        with_slot!(&mut self.model, s => s.get_boolean(vr))
+    }
+
+    pub fn set_boolean(&mut self, vr: u32, v: bool) -> Result<(), Fail> {
+        self.require(
+            "SetBoolean",
+            &[Mode::Instantiated, Mode::Initialization, Mode::Step],
+        )?;
+        let mode = self.mode;
+        with_slot!(&mut self.model, s => s.set_boolean(vr, v, mode))
+    }
+
+    pub fn get_string(&mut self, vr: u32) -> Result<String, Fail> {
+        self.require(
+            "GetString",
+            &[
+                Mode::Instantiated,
+                Mode::Initialization,
+                Mode::Step,
+                Mode::Terminated,
+            ],
+        )?;
+        with_slot!(&mut self.model, s => s.get_string(vr))
+    }
+
+    pub fn set_string(&mut self, vr: u32, v: &str) -> Result<(), Fail> {
+        self.require(
+            "SetString",
+            &[Mode::Instantiated, Mode::Initialization, Mode::Step],
+        )?;
+        let mode = self.mode;
+        with_slot!(&mut self.model, s => s.set_string(vr, v, mode))
+    }
+
+    /// The model's time, if it runs.
+    pub fn time(&self) -> Option<f64> {
+        with_slot!(&self.model, s => s.core.as_ref().map(|c| c.time()))
+    }
+}

@@ -1,0 +1,67 @@
+//! What the FMI glue needs of a model: build from a configuration, read outputs, advance,
+//! save and restore its evolving state as plain numbers.
+
+use crate::fmi::variables::Var;
+
+/// Which of the two models an instance is.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum ModelKind {
+    Controller = 1,
+    Robot = 2,
+}
+
+impl ModelKind {
+    pub const ALL: [ModelKind; 2] = [ModelKind::Controller, ModelKind::Robot];
+
+    pub fn name(self) -> &'static str {
+        match self {
+            ModelKind::Controller => "WmrController",
+            ModelKind::Robot => "WmrRobot",
+        }
+    }
+
+    pub fn from_code(code: u32) -> Option<ModelKind> {
+        ModelKind::ALL.into_iter().find(|k| *k as u32 == code)
+    }
+}
+
+/// A model behind the FMI: its configuration type, its table and its running core.
+pub trait Model: Sized {
+    type Config: Clone + PartialEq + 'static;
+    const KIND: ModelKind;
+
+    fn table() -> &'static [Var<Self::Config>];
+    /// The configuration an instance starts with: the built-in circle.
+    fn default_config() -> Self::Config;
+    /// The configuration with its scenario replaced (by the `scenario` parameter).
+    fn with_scenario(config: &Self::Config, path: String) -> Result<Self::Config, String>;
+    fn scenario_path(config: &Self::Config) -> &str;
+    /// The inputs' start values for a configuration.
+    fn start_inputs(config: &Self::Config) -> Vec<f64>;
+
+    /// Builds the running model at `start_time_s`, validating the configuration.
+    fn build(config: &Self::Config, start_time_s: f64) -> Result<Self, String>;
+    /// The model's time [s].
+    fn time(&self) -> f64;
+    /// The internal step [s]: a communication step must be a whole number of these.
+    fn internal_step(&self) -> f64;
+    /// The i-th output for the current inputs (computing it if needed).
+    fn output(&mut self, index: usize, inputs: &[f64]) -> Result<f64, String>;
+    /// The inputs changed: outputs that depend on them must be recomputed.
+    fn inputs_changed(&mut self);
+    /// Advances by `n` internal steps with the inputs held.
+    fn advance(&mut self, n: u64, inputs: &[f64]) -> Result<(), String>;
+
+    /// Configuration values the scenario text does not hold, as numbers.
+    fn config_words(config: &Self::Config) -> Vec<f64>;
+    /// Rebuilds a configuration from its scenario text, path and [`Model::config_words`].
+    fn config_from(
+        scenario: crate::sim::Scenario,
+        path: String,
+        words: &[f64],
+    ) -> Result<Self::Config, String>;
+    fn scenario(config: &Self::Config) -> &crate::sim::Scenario;
+    /// The evolving state (time first), as numbers.
+    fn state_words(&self) -> Vec<f64>;
+    fn set_state_words(&mut self, words: &[f64]) -> Result<(), String>;
+}

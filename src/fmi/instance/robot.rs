@@ -1,0 +1,125 @@
+//! The running `WmrRobot`: the plant, stepped by RK4 at control_period/plant_substeps.
+
+use nalgebra::Vector2;
+
+use super::model::{Model, ModelKind};
+use crate::fmi::scenario;
+use crate::fmi::variables::robot::{input as i, output as o};
+use crate::fmi::variables::{ROBOT, RobotConfig, Var, robot_inputs};
+use crate::model::Plant;
+use crate::sim::Scenario;
+
+pub struct Robot {
+    plant: Plant,
+    h_s: f64,
+}
+
+impl Model for Robot {
+    type Config = RobotConfig;
+    const KIND: ModelKind = ModelKind::Robot;
+
+    fn table() -> &'static [Var<RobotConfig>] {
+        ROBOT
+    }
+
+    fn default_config() -> RobotConfig {
+        RobotConfig::from_scenario(String::new(), scenario::builtin().clone())
+    }
+
+    fn with_scenario(_config: &RobotConfig, path: String) -> Result<RobotConfig, String> {
+        let sc = scenario::load(&path)?;
+        Ok(RobotConfig::from_scenario(path, sc))
+    }
+
+    fn scenario_path(config: &RobotConfig) -> &str {
+        &config.scenario_path
+    }
+
+    fn start_inputs(config: &RobotConfig) -> Vec<f64> {
+        robot_inputs(config)
+    }
+
+    fn build(config: &RobotConfig, start_time_s: f64) -> Result<Self, String> {
+        let sc = &config.scenario;
+        scenario::validate(sc)?;
+        let mut plant = sc.plant();
+        if start_time_s != 0.0 {
+            plant.set_state(start_time_s, sc.initial);
+        }
+        Ok(Robot {
+            plant,
+            h_s: sc.control_period_s / f64::from(sc.plant_substeps),
+        })
+    }
+
+    fn time(&self) -> f64 {
+        self.plant.t_s()
+    }
+
+    fn internal_step(&self) -> f64 {
+        self.h_s
+    }
+
+    fn output(&mut self, index: usize, _inputs: &[f64]) -> Result<f64, String> {
+        let m = self.plant.measure();
+        Ok(match index {
+            o::X => m.pose.x_m,
+            o::Y => m.pose.y_m,
+            o::THETA => m.pose.theta_rad,
+            o::WHEEL_ANGLE_R => m.wheel_angle_rad[0],
+            o::WHEEL_ANGLE_L => m.wheel_angle_rad[1],
+            o::WHEEL_SPEED_R => m.wheel_speed_rad_s[0],
+            o::WHEEL_SPEED_L => m.wheel_speed_rad_s[1],
+            _ => m.yaw_rate_rad_s,
+        })
+    }
+
+    fn inputs_changed(&mut self) {}
+
+    fn advance(&mut self, n: u64, inputs: &[f64]) -> Result<(), String> {
+        let tau = Vector2::new(inputs[i::TAU_R], inputs[i::TAU_L]);
+        for _ in 0..n {
+            self.plant.step(self.h_s, &tau);
+        }
+        let s = self.plant.state();
+        let finite = [s.pose.x_m, s.pose.y_m, s.pose.theta_rad]
+            .into_iter()
+            .chain(s.wheel_angle_rad)
+            .chain(s.wheel_speed_rad_s)
+            .all(f64::is_finite);
+        if finite {
+            Ok(())
+        } else {
+            Err(format!(
+                "the plant's state is not finite at t = {} s",
+                self.plant.t_s()
+            ))
+        }
+    }
+
+    fn config_words(_config: &RobotConfig) -> Vec<f64> {
+        Vec::new()
+    }
+
+    fn config_from(scenario: Scenario, path: String, w: &[f64]) -> Result<RobotConfig, String> {
+        if !w.is_empty() {
+            return Err(format!(
+                "robot configuration has {} numbers, expected 0",
+                w.len()
+            ));
+        }
+        Ok(RobotConfig::from_scenario(path, scenario))
+    }
+
+    fn scenario(config: &RobotConfig) -> &Scenario {
+        &config.scenario
+    }
+
+    fn state_words(&self) -> Vec<f64> {
+        crate::state::state_words(&self.plant)
+    }
+
+    fn set_state_words(&mut self, words: &[f64]) -> Result<(), String> {
+        crate::state::set_state_words(&mut self.plant, words).map_err(|e| e.to_string())
+    }
+}

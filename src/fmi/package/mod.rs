@@ -1,0 +1,83 @@
+//! Packaging: the four `.fmu` files (two models × FMI 2.0 / 3.0) from the one library.
+
+mod zip;
+
+pub use zip::{crc32, zip};
+
+use std::path::{Path, PathBuf};
+
+use super::identity::FmiVersion;
+use super::instance::{Controller, Model, Robot};
+use super::xml::{documentation, model_description};
+
+/// The platform folder of each FMI version for this binary (x86-64 Linux).
+pub fn binary_folder(version: FmiVersion) -> &'static str {
+    match version {
+        FmiVersion::Fmi2 => "binaries/linux64",
+        FmiVersion::Fmi3 => "binaries/x86_64-linux",
+    }
+}
+
+/// The file name of one FMU: `WmrController-fmi2.fmu`, …
+pub fn fmu_name(model: &str, version: FmiVersion) -> String {
+    let v = match version {
+        FmiVersion::Fmi2 => "fmi2",
+        FmiVersion::Fmi3 => "fmi3",
+    };
+    format!("{model}-{v}.fmu")
+}
+
+fn one<M: Model>(version: FmiVersion, library: &[u8]) -> Vec<u8> {
+    let name = M::KIND.name();
+    zip(&[
+        (
+            "modelDescription.xml".into(),
+            model_description::<M>(version).into_bytes(),
+        ),
+        (
+            format!("{}/{name}.so", binary_folder(version)),
+            library.to_vec(),
+        ),
+        (
+            "documentation/index.html".into(),
+            documentation::<M>(version).into_bytes(),
+        ),
+    ])
+}
+
+/// Writes the four FMUs into `out`, the shared library `library` inside each; returns their
+/// paths.
+pub fn write_fmus(library: &Path, out: &Path) -> Result<Vec<PathBuf>, String> {
+    let lib = std::fs::read(library)
+        .map_err(|e| format!("cannot read the FMU binary `{}`: {e}", library.display()))?;
+    std::fs::create_dir_all(out).map_err(|e| format!("cannot create `{}`: {e}", out.display()))?;
+    let mut written = Vec::new();
+    for version in [FmiVersion::Fmi2, FmiVersion::Fmi3] {
+        for (name, bytes) in [
+            (Controller::KIND.name(), one::<Controller>(version, &lib)),
+            (Robot::KIND.name(), one::<Robot>(version, &lib)),
+        ] {
+            let path = out.join(fmu_name(name, version));
+            std::fs::write(&path, bytes)
+                .map_err(|e| format!("cannot write `{}`: {e}", path.display()))?;
+            written.push(path);
+        }
+    }
+    Ok(written)
+}
+
+/// Where `cargo build` puts the library next to the running `wmr` binary.
+pub fn default_library() -> Result<PathBuf, String> {
+    let exe = std::env::current_exe().map_err(|e| e.to_string())?;
+    let dir = exe.parent().ok_or("the wmr binary has no folder")?;
+    // `target/release/wmr` → `target/release/libwmr.so`; a test binary lives in `deps/`.
+    for candidate in [dir.join("libwmr.so"), dir.join("../libwmr.so")] {
+        if candidate.exists() {
+            return Ok(candidate);
+        }
+    }
+    Err(format!(
+        "no libwmr.so next to `{}`: build the library (cargo build --release) or pass --library",
+        exe.display()
+    ))
+}

@@ -1,0 +1,579 @@
+//! `WmrController`: what the robot measures in, wheel torques and diagnostics out.
+
+use super::{Access, Causality, Var, Variability, real_param};
+use crate::laws::LawKind;
+use crate::model::RobotParams;
+use crate::sim::Scenario;
+
+/// The controller's parameters: a scenario (file or built-in) that individual parameters
+/// override, the law, and where the target's motion comes from.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ControllerConfig {
+    /// "" for the built-in circle, else an absolute path.
+    pub scenario_path: String,
+    pub scenario: Scenario,
+    /// The robot the law believes in (the scenario's robot scaled by its uncertainty).
+    pub nominal: RobotParams,
+    /// -1: the scenario's `default_law`; 0..4: baseline, ch2, ch3, ch3-bl, ch4.
+    pub law: i32,
+    /// Take the target's position, velocity and acceleration from the inputs; else from the
+    /// scenario's trajectory at the controller's time.
+    pub target_from_inputs: bool,
+}
+
+impl ControllerConfig {
+    pub fn from_scenario(scenario_path: String, scenario: Scenario) -> Self {
+        ControllerConfig {
+            scenario_path,
+            nominal: scenario.nominal_robot(),
+            scenario,
+            law: -1,
+            target_from_inputs: false,
+        }
+    }
+
+    pub fn law_kind(&self) -> LawKind {
+        usize::try_from(self.law)
+            .ok()
+            .and_then(|i| LawKind::ALL.get(i).copied())
+            .unwrap_or(self.scenario.default_law)
+    }
+}
+
+/// Inputs, in the order of [`Access::Input`] indices.
+pub mod input {
+    pub const WHEEL_ANGLE_R: usize = 0;
+    pub const WHEEL_ANGLE_L: usize = 1;
+    pub const WHEEL_SPEED_R: usize = 2;
+    pub const WHEEL_SPEED_L: usize = 3;
+    pub const YAW_RATE: usize = 4;
+    pub const X: usize = 5;
+    pub const Y: usize = 6;
+    pub const THETA: usize = 7;
+    pub const TARGET_X: usize = 8;
+    pub const TARGET_Y: usize = 9;
+    pub const TARGET_VX: usize = 10;
+    pub const TARGET_VY: usize = 11;
+    pub const TARGET_AX: usize = 12;
+    pub const TARGET_AY: usize = 13;
+    pub const COUNT: usize = 14;
+}
+
+/// Outputs, in the order of [`Access::Output`] indices.
+pub mod output {
+    pub const TAU_R: usize = 0;
+    pub const TAU_L: usize = 1;
+    pub const E1: usize = 2;
+    pub const E2: usize = 3;
+    pub const S1: usize = 4;
+    pub const S2: usize = 5;
+    pub const COUNT: usize = 6;
+}
+
+/// The inputs' start values: what the sensors read at t = 0 and the target at t = 0.
+pub fn controller_inputs(config: &ControllerConfig) -> Vec<f64> {
+    let sc = &config.scenario;
+    let m = sc.plant().measure();
+    let d = sc.target.at(m.t_s);
+    vec![
+        m.wheel_angle_rad[0],
+        m.wheel_angle_rad[1],
+        m.wheel_speed_rad_s[0],
+        m.wheel_speed_rad_s[1],
+        m.yaw_rate_rad_s,
+        m.pose.x_m,
+        m.pose.y_m,
+        m.pose.theta_rad,
+        d.pos_m[0],
+        d.pos_m[1],
+        d.vel_m_s[0],
+        d.vel_m_s[1],
+        d.acc_m_s2[0],
+        d.acc_m_s2[1],
+    ]
+}
+
+const fn input(
+    name: &'static str,
+    vr: u32,
+    index: usize,
+    unit: &'static str,
+    display_unit: Option<&'static str>,
+    description: &'static str,
+) -> Var<ControllerConfig> {
+    Var {
+        name,
+        vr,
+        causality: Causality::Input,
+        variability: Variability::Continuous,
+        unit: Some(unit),
+        display_unit,
+        description,
+        range: None,
+        access: Access::Input(index),
+    }
+}
+
+const fn output(
+    name: &'static str,
+    vr: u32,
+    index: usize,
+    unit: &'static str,
+    description: &'static str,
+) -> Var<ControllerConfig> {
+    Var {
+        name,
+        vr,
+        causality: Causality::Output,
+        variability: Variability::Discrete,
+        unit: Some(unit),
+        display_unit: None,
+        description,
+        range: None,
+        access: Access::Output(index),
+    }
+}
+
+fn set_law(c: &mut ControllerConfig, v: i32) -> Result<(), String> {
+    if (-1..=4).contains(&v) {
+        c.law = v;
+        Ok(())
+    } else {
+        Err(format!(
+            "parameter `law` must be -1 (scenario default) or 0..4 (baseline, ch2, ch3, ch3-bl, ch4), got {v}"
+        ))
+    }
+}
+
+fn set_substeps(c: &mut ControllerConfig, v: i32) -> Result<(), String> {
+    match u32::try_from(v) {
+        Ok(n) if n >= 1 => {
+            c.scenario.plant_substeps = n;
+            Ok(())
+        }
+        _ => Err(format!("parameter `plant_substeps` must be ≥ 1, got {v}")),
+    }
+}
+
+/// 0 N·m means "no saturation".
+fn limit_get(limit: Option<f64>) -> f64 {
+    limit.unwrap_or(0.0)
+}
+fn limit_set(v: f64) -> Option<f64> {
+    if v == 0.0 { None } else { Some(v) }
+}
+
+use input as i;
+use output as o;
+
+pub static CONTROLLER: &[Var<ControllerConfig>] = &[
+    input(
+        "wheel_angle_R",
+        1,
+        i::WHEEL_ANGLE_R,
+        "rad",
+        Some("deg"),
+        "encoder: right wheel angle φ_R",
+    ),
+    input(
+        "wheel_angle_L",
+        2,
+        i::WHEEL_ANGLE_L,
+        "rad",
+        Some("deg"),
+        "encoder: left wheel angle φ_L",
+    ),
+    input(
+        "wheel_speed_R",
+        3,
+        i::WHEEL_SPEED_R,
+        "rad/s",
+        Some("rpm"),
+        "encoder: right wheel speed φ̇_R",
+    ),
+    input(
+        "wheel_speed_L",
+        4,
+        i::WHEEL_SPEED_L,
+        "rad/s",
+        Some("rpm"),
+        "encoder: left wheel speed φ̇_L",
+    ),
+    input(
+        "yaw_rate",
+        5,
+        i::YAW_RATE,
+        "rad/s",
+        Some("deg/s"),
+        "gyro: yaw rate θ̇ (slip included)",
+    ),
+    input(
+        "x",
+        6,
+        i::X,
+        "m",
+        None,
+        "localization: x of the axle midpoint M",
+    ),
+    input(
+        "y",
+        7,
+        i::Y,
+        "m",
+        None,
+        "localization: y of the axle midpoint M",
+    ),
+    input(
+        "theta",
+        8,
+        i::THETA,
+        "rad",
+        Some("deg"),
+        "localization: heading θ",
+    ),
+    input(
+        "target_x",
+        9,
+        i::TARGET_X,
+        "m",
+        None,
+        "target D: x (used when target_from_inputs)",
+    ),
+    input(
+        "target_y",
+        10,
+        i::TARGET_Y,
+        "m",
+        None,
+        "target D: y (used when target_from_inputs)",
+    ),
+    input(
+        "target_vx",
+        11,
+        i::TARGET_VX,
+        "m/s",
+        None,
+        "target D: ẋ (used when target_from_inputs)",
+    ),
+    input(
+        "target_vy",
+        12,
+        i::TARGET_VY,
+        "m/s",
+        None,
+        "target D: ẏ (used when target_from_inputs)",
+    ),
+    input(
+        "target_ax",
+        13,
+        i::TARGET_AX,
+        "m/s2",
+        None,
+        "target D: ẍ (used when target_from_inputs)",
+    ),
+    input(
+        "target_ay",
+        14,
+        i::TARGET_AY,
+        "m/s2",
+        None,
+        "target D: ÿ (used when target_from_inputs)",
+    ),
+    output(
+        "tau_R",
+        101,
+        o::TAU_R,
+        "N.m",
+        "right wheel torque command τ_R",
+    ),
+    output(
+        "tau_L",
+        102,
+        o::TAU_L,
+        "N.m",
+        "left wheel torque command τ_L",
+    ),
+    output("e1", 103, o::E1, "m", "tracking error e1 = ζ1 − C"),
+    output("e2", 104, o::E2, "m", "tracking error e2 = ζ2"),
+    output(
+        "s1",
+        105,
+        o::S1,
+        "rad/s",
+        "velocity error s1 = v1 − v_c1 (0 for ch2, which has none)",
+    ),
+    output(
+        "s2",
+        106,
+        o::S2,
+        "rad/s",
+        "velocity error s2 = v2 − v_c2 (0 for ch2, which has none)",
+    ),
+    Var {
+        name: "scenario",
+        vr: 201,
+        causality: Causality::Parameter,
+        variability: Variability::Fixed,
+        unit: None,
+        display_unit: None,
+        description: "absolute path of a scenario file (TOML); empty: the built-in circle. The Real parameters below override it only where set",
+        range: None,
+        access: Access::Scenario,
+    },
+    Var {
+        name: "law",
+        vr: 202,
+        causality: Causality::Parameter,
+        variability: Variability::Fixed,
+        unit: None,
+        display_unit: None,
+        description: "-1: the scenario's default law; 0 baseline, 1 ch2, 2 ch3, 3 ch3-bl, 4 ch4",
+        range: Some((-1, 4)),
+        access: Access::Integer {
+            get: |c| c.law,
+            set: set_law,
+        },
+    },
+    Var {
+        name: "target_from_inputs",
+        vr: 203,
+        causality: Causality::Parameter,
+        variability: Variability::Fixed,
+        unit: None,
+        display_unit: None,
+        description: "true: the target's motion comes from the target_* inputs; false: from the scenario's trajectory at the controller's time",
+        range: None,
+        access: Access::Boolean {
+            get: |c| c.target_from_inputs,
+            set: |c, v| c.target_from_inputs = v,
+        },
+    },
+    Var {
+        name: "plant_substeps",
+        vr: 204,
+        causality: Causality::Parameter,
+        variability: Variability::Fixed,
+        unit: None,
+        display_unit: None,
+        description: "the controller's clock advances like the robot's: plant_substeps additions of control_period/plant_substeps per period",
+        range: Some((1, 1_000_000)),
+        access: Access::Integer {
+            get: |c| c.scenario.plant_substeps as i32,
+            set: set_substeps,
+        },
+    },
+    real_param!(
+        "control_period",
+        205,
+        Some("s"),
+        Some("ms"),
+        "control period: the law runs once per period (zero-order hold)",
+        |c| c.scenario.control_period_s
+    ),
+    real_param!(
+        "C",
+        206,
+        Some("m"),
+        None,
+        "desired distance of the target ahead of M (ζ_d = [C, 0])",
+        |c| c.scenario.laws.common.desired_distance_m
+    ),
+    real_param!(
+        "zeta1_min",
+        207,
+        Some("m"),
+        None,
+        "guard of h⁻¹: |ζ1| is never taken below this",
+        |c| c.scenario.laws.common.zeta1_min_m
+    ),
+    real_param!(
+        "lambda_1",
+        208,
+        Some("1/s"),
+        None,
+        "Λ1, error gain of (2.10)/(3.9)",
+        |c| c.scenario.laws.common.lambda_per_s[0]
+    ),
+    real_param!(
+        "lambda_2",
+        209,
+        Some("1/s"),
+        None,
+        "Λ2, error gain of (2.10)/(3.9)",
+        |c| c.scenario.laws.common.lambda_per_s[1]
+    ),
+    Var {
+        name: "torque_limit",
+        vr: 210,
+        causality: Causality::Parameter,
+        variability: Variability::Fixed,
+        unit: Some("N.m"),
+        display_unit: None,
+        description: "saturation of the law's torque command per wheel; 0: none",
+        range: None,
+        access: Access::Real {
+            get: |c| limit_get(c.scenario.laws.common.torque_limit_nm),
+            set: |c, v| c.scenario.laws.common.torque_limit_nm = limit_set(v),
+        },
+    },
+    real_param!(
+        "baseline_k_1",
+        211,
+        Some("N.m.s/rad"),
+        None,
+        "baseline: K4 velocity-error gain, right",
+        |c| c.scenario.laws.baseline.k_nm_s_per_rad[0]
+    ),
+    real_param!(
+        "baseline_k_2",
+        212,
+        Some("N.m.s/rad"),
+        None,
+        "baseline: K4 velocity-error gain, left",
+        |c| c.scenario.laws.baseline.k_nm_s_per_rad[1]
+    ),
+    real_param!(
+        "ch2_k_1",
+        213,
+        Some("1/s"),
+        None,
+        "ch2: K of (2.19), first",
+        |c| c.scenario.laws.ch2.k_per_s[0]
+    ),
+    real_param!(
+        "ch2_k_2",
+        214,
+        Some("1/s"),
+        None,
+        "ch2: K of (2.19), second",
+        |c| c.scenario.laws.ch2.k_per_s[1]
+    ),
+    real_param!(
+        "lambda_i_1",
+        215,
+        Some("1/s2"),
+        None,
+        "ch3/ch4: Λ_I integral gain of (3.9), first",
+        |c| c.scenario.laws.backstepping.lambda_i_per_s2[0]
+    ),
+    real_param!(
+        "lambda_i_2",
+        216,
+        Some("1/s2"),
+        None,
+        "ch3/ch4: Λ_I integral gain of (3.9), second",
+        |c| c.scenario.laws.backstepping.lambda_i_per_s2[1]
+    ),
+    real_param!(
+        "k_1",
+        217,
+        None,
+        None,
+        "ch3/ch4: K of (3.14)/(4.12), first",
+        |c| c.scenario.laws.backstepping.k[0]
+    ),
+    real_param!(
+        "k_2",
+        218,
+        None,
+        None,
+        "ch3/ch4: K of (3.14)/(4.12), second",
+        |c| c.scenario.laws.backstepping.k[1]
+    ),
+    real_param!(
+        "kinematic_layer",
+        219,
+        Some("m"),
+        None,
+        "ch3/ch4: boundary layer δ_e of the kinematic unit vector",
+        |c| c.scenario.laws.backstepping.kinematic_layer_m
+    ),
+    real_param!(
+        "ch3_gamma",
+        220,
+        Some("m/s"),
+        None,
+        "ch3: Γ ≥ ‖χ‖ of (3.10)",
+        |c| c.scenario.laws.ch3.gamma_m_s
+    ),
+    real_param!(
+        "ch3_upsilon",
+        221,
+        Some("N.m"),
+        None,
+        "ch3: ϒ of (3.25)",
+        |c| c.scenario.laws.ch3.upsilon_nm
+    ),
+    real_param!(
+        "ch3_boundary_layer",
+        222,
+        Some("rad/s"),
+        None,
+        "ch3-bl: anti-chattering boundary layer δ_s",
+        |c| c.scenario.laws.ch3.anti_chattering_layer_rad_s
+    ),
+    real_param!(
+        "ch4_rho",
+        223,
+        None,
+        None,
+        "ch4: ρ of sig^ρ (4.12), in (0, 1)",
+        |c| c.scenario.laws.ch4.rho
+    ),
+    real_param!(
+        "ch4_boundary_layer",
+        224,
+        Some("rad/s"),
+        None,
+        "ch4: boundary layer δ_s of the robust unit vector",
+        |c| c.scenario.laws.ch4.layer_rad_s
+    ),
+    real_param!(
+        "nominal_mass",
+        225,
+        Some("kg"),
+        None,
+        "the law's belief: mass m̂",
+        |c| c.nominal.mass_kg
+    ),
+    real_param!(
+        "nominal_yaw_inertia",
+        226,
+        Some("kg.m2"),
+        None,
+        "the law's belief: yaw inertia Î about G",
+        |c| c.nominal.yaw_inertia_kg_m2
+    ),
+    real_param!(
+        "nominal_com_offset",
+        227,
+        Some("m"),
+        None,
+        "the law's belief: a, M to G",
+        |c| c.nominal.com_offset_m
+    ),
+    real_param!(
+        "nominal_wheel_radius",
+        228,
+        Some("m"),
+        None,
+        "the law's belief: wheel radius r",
+        |c| c.nominal.wheel_radius_m
+    ),
+    real_param!(
+        "nominal_half_track",
+        229,
+        Some("m"),
+        None,
+        "the law's belief: half track b",
+        |c| c.nominal.half_track_m
+    ),
+    real_param!(
+        "nominal_wheel_inertia",
+        230,
+        Some("kg.m2"),
+        None,
+        "the law's belief: wheel inertia I_w",
+        |c| c.nominal.wheel_inertia_kg_m2
+    ),
+];

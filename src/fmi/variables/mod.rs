@@ -1,0 +1,291 @@
+//! The variable tables: one per model, the single source of the FMU's interface. The
+//! modelDescription.xml (both FMI versions), the documentation and the get/set code are all
+//! generated from or dispatched through these tables, so code and XML cannot disagree.
+
+pub mod controller;
+pub mod robot;
+
+pub use controller::{CONTROLLER, ControllerConfig, controller_inputs};
+pub use robot::{ROBOT, RobotConfig, robot_inputs};
+
+/// FMI causality (the subset these models use; FMI 3.0's `independent` time is implicit).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Causality {
+    Parameter,
+    Input,
+    Output,
+}
+
+/// FMI variability.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Variability {
+    Fixed,
+    Discrete,
+    Continuous,
+}
+
+/// FMI `initial`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Initial {
+    Exact,
+    Calculated,
+}
+
+impl Causality {
+    pub fn name(self) -> &'static str {
+        match self {
+            Causality::Parameter => "parameter",
+            Causality::Input => "input",
+            Causality::Output => "output",
+        }
+    }
+}
+
+impl Variability {
+    pub fn name(self) -> &'static str {
+        match self {
+            Variability::Fixed => "fixed",
+            Variability::Discrete => "discrete",
+            Variability::Continuous => "continuous",
+        }
+    }
+}
+
+impl Initial {
+    pub fn name(self) -> &'static str {
+        match self {
+            Initial::Exact => "exact",
+            Initial::Calculated => "calculated",
+        }
+    }
+}
+
+/// How a variable's value is reached. `C` is the model's configuration (its parameters).
+pub enum Access<C: 'static> {
+    /// The i-th input (held by the instance, read by the model when it computes).
+    Input(usize),
+    /// The i-th output (computed by the model).
+    Output(usize),
+    Real {
+        get: fn(&C) -> f64,
+        set: fn(&mut C, f64),
+    },
+    Integer {
+        get: fn(&C) -> i32,
+        set: fn(&mut C, i32) -> Result<(), String>,
+    },
+    Boolean {
+        get: fn(&C) -> bool,
+        set: fn(&mut C, bool),
+    },
+    /// The scenario file parameter (setting it loads the file).
+    Scenario,
+}
+
+/// One row of a model's table.
+pub struct Var<C: 'static> {
+    pub name: &'static str,
+    /// Value reference, the same in FMI 2.0 and 3.0 (FMI 3.0's `time` is VR 0).
+    pub vr: u32,
+    pub causality: Causality,
+    pub variability: Variability,
+    pub unit: Option<&'static str>,
+    pub display_unit: Option<&'static str>,
+    pub description: &'static str,
+    /// For Integer variables: the legal range.
+    pub range: Option<(i32, i32)>,
+    pub access: Access<C>,
+}
+
+/// The scalar types the FMI sees.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Type {
+    Real,
+    Integer,
+    Boolean,
+    String,
+}
+
+impl<C> Var<C> {
+    pub fn ty(&self) -> Type {
+        match self.access {
+            Access::Input(_) | Access::Output(_) | Access::Real { .. } => Type::Real,
+            Access::Integer { .. } => Type::Integer,
+            Access::Boolean { .. } => Type::Boolean,
+            Access::Scenario => Type::String,
+        }
+    }
+
+    /// Parameters and inputs carry a start value (`exact`); outputs are calculated.
+    pub fn initial(&self) -> Initial {
+        match self.causality {
+            Causality::Output => Initial::Calculated,
+            _ => Initial::Exact,
+        }
+    }
+}
+
+/// A start value, as written into the XML.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Start {
+    Real(f64),
+    Integer(i32),
+    Boolean(bool),
+    String(String),
+}
+
+/// Shorthand for a fixed Real parameter row.
+macro_rules! real_param {
+    ($name:expr, $vr:expr, $unit:expr, $display:expr, $desc:expr, |$c:ident| $field:expr) => {
+        $crate::fmi::variables::Var {
+            name: $name,
+            vr: $vr,
+            causality: $crate::fmi::variables::Causality::Parameter,
+            variability: $crate::fmi::variables::Variability::Fixed,
+            unit: $unit,
+            display_unit: $display,
+            description: $desc,
+            range: None,
+            access: $crate::fmi::variables::Access::Real {
+                get: |$c| $field,
+                set: |$c, v| $field = v,
+            },
+        }
+    };
+}
+pub(crate) use real_param;
+
+/// The table's start values, taken from the default configuration (the built-in circle).
+pub fn start_value<C>(
+    var: &Var<C>,
+    config: &C,
+    scenario_path: &str,
+    inputs: &[f64],
+) -> Option<Start> {
+    Some(match &var.access {
+        Access::Input(i) => Start::Real(inputs[*i]),
+        Access::Output(_) => return None,
+        Access::Real { get, .. } => Start::Real(get(config)),
+        Access::Integer { get, .. } => Start::Integer(get(config)),
+        Access::Boolean { get, .. } => Start::Boolean(get(config)),
+        Access::Scenario => Start::String(scenario_path.to_string()),
+    })
+}
+
+/// The units the tables use, with their SI base-unit exponents (kg, m, s, rad) and display
+/// units (name, factor) — the `UnitDefinitions` of both XML versions.
+pub struct UnitDef {
+    pub name: &'static str,
+    pub kg: i32,
+    pub m: i32,
+    pub s: i32,
+    pub rad: i32,
+    pub display: &'static [(&'static str, f64)],
+}
+
+pub const UNITS: &[UnitDef] = &[
+    UnitDef {
+        name: "s",
+        kg: 0,
+        m: 0,
+        s: 1,
+        rad: 0,
+        display: &[("ms", 1000.0)],
+    },
+    UnitDef {
+        name: "m",
+        kg: 0,
+        m: 1,
+        s: 0,
+        rad: 0,
+        display: &[("mm", 1000.0)],
+    },
+    UnitDef {
+        name: "m/s",
+        kg: 0,
+        m: 1,
+        s: -1,
+        rad: 0,
+        display: &[("km/h", 3.6)],
+    },
+    UnitDef {
+        name: "m/s2",
+        kg: 0,
+        m: 1,
+        s: -2,
+        rad: 0,
+        display: &[],
+    },
+    UnitDef {
+        name: "rad",
+        kg: 0,
+        m: 0,
+        s: 0,
+        rad: 1,
+        display: &[("deg", 57.29577951308232)],
+    },
+    UnitDef {
+        name: "rad/s",
+        kg: 0,
+        m: 0,
+        s: -1,
+        rad: 1,
+        display: &[("deg/s", 57.29577951308232), ("rpm", 9.549296585513721)],
+    },
+    UnitDef {
+        name: "N.m",
+        kg: 1,
+        m: 2,
+        s: -2,
+        rad: 0,
+        display: &[],
+    },
+    UnitDef {
+        name: "kg",
+        kg: 1,
+        m: 0,
+        s: 0,
+        rad: 0,
+        display: &[],
+    },
+    UnitDef {
+        name: "kg.m2",
+        kg: 1,
+        m: 2,
+        s: 0,
+        rad: 0,
+        display: &[],
+    },
+    UnitDef {
+        name: "1/s",
+        kg: 0,
+        m: 0,
+        s: -1,
+        rad: 0,
+        display: &[],
+    },
+    UnitDef {
+        name: "1/s2",
+        kg: 0,
+        m: 0,
+        s: -2,
+        rad: 0,
+        display: &[],
+    },
+    UnitDef {
+        name: "N.m.s/rad",
+        kg: 1,
+        m: 2,
+        s: -1,
+        rad: -1,
+        display: &[],
+    },
+    UnitDef {
+        name: "1",
+        kg: 0,
+        m: 0,
+        s: 0,
+        rad: 0,
+        display: &[],
+    },
+];

@@ -1,0 +1,342 @@
+//! `WmrRobot`: the plant with slip, torques in, what the sensors read out.
+
+use super::{Access, Causality, Var, Variability, real_param};
+use crate::sim::{Actuator, Scenario};
+
+/// The robot's parameters: a scenario (file or built-in) that individual parameters override.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RobotConfig {
+    /// "" for the built-in circle, else an absolute path.
+    pub scenario_path: String,
+    pub scenario: Scenario,
+}
+
+impl RobotConfig {
+    pub fn from_scenario(scenario_path: String, scenario: Scenario) -> Self {
+        RobotConfig {
+            scenario_path,
+            scenario,
+        }
+    }
+}
+
+pub mod input {
+    pub const TAU_R: usize = 0;
+    pub const TAU_L: usize = 1;
+    pub const COUNT: usize = 2;
+}
+
+pub mod output {
+    pub const X: usize = 0;
+    pub const Y: usize = 1;
+    pub const THETA: usize = 2;
+    pub const WHEEL_ANGLE_R: usize = 3;
+    pub const WHEEL_ANGLE_L: usize = 4;
+    pub const WHEEL_SPEED_R: usize = 5;
+    pub const WHEEL_SPEED_L: usize = 6;
+    pub const YAW_RATE: usize = 7;
+    pub const COUNT: usize = 8;
+}
+
+/// The inputs' start values: no torque.
+pub fn robot_inputs(_config: &RobotConfig) -> Vec<f64> {
+    vec![0.0; input::COUNT]
+}
+
+const fn input(
+    name: &'static str,
+    vr: u32,
+    index: usize,
+    description: &'static str,
+) -> Var<RobotConfig> {
+    Var {
+        name,
+        vr,
+        causality: Causality::Input,
+        variability: Variability::Continuous,
+        unit: Some("N.m"),
+        display_unit: None,
+        description,
+        range: None,
+        access: Access::Input(index),
+    }
+}
+
+const fn output(
+    name: &'static str,
+    vr: u32,
+    index: usize,
+    unit: &'static str,
+    display_unit: Option<&'static str>,
+    description: &'static str,
+) -> Var<RobotConfig> {
+    Var {
+        name,
+        vr,
+        causality: Causality::Output,
+        variability: Variability::Continuous,
+        unit: Some(unit),
+        display_unit,
+        description,
+        range: None,
+        access: Access::Output(index),
+    }
+}
+
+fn set_substeps(c: &mut RobotConfig, v: i32) -> Result<(), String> {
+    match u32::try_from(v) {
+        Ok(n) if n >= 1 => {
+            c.scenario.plant_substeps = n;
+            Ok(())
+        }
+        _ => Err(format!("parameter `plant_substeps` must be ≥ 1, got {v}")),
+    }
+}
+
+use input as i;
+use output as o;
+
+pub static ROBOT: &[Var<RobotConfig>] = &[
+    input(
+        "tau_R",
+        1,
+        i::TAU_R,
+        "right wheel torque command τ_R (held over the step)",
+    ),
+    input(
+        "tau_L",
+        2,
+        i::TAU_L,
+        "left wheel torque command τ_L (held over the step)",
+    ),
+    output("x", 101, o::X, "m", None, "x of the axle midpoint M"),
+    output("y", 102, o::Y, "m", None, "y of the axle midpoint M"),
+    output("theta", 103, o::THETA, "rad", Some("deg"), "heading θ"),
+    output(
+        "wheel_angle_R",
+        104,
+        o::WHEEL_ANGLE_R,
+        "rad",
+        Some("deg"),
+        "right wheel angle φ_R",
+    ),
+    output(
+        "wheel_angle_L",
+        105,
+        o::WHEEL_ANGLE_L,
+        "rad",
+        Some("deg"),
+        "left wheel angle φ_L",
+    ),
+    output(
+        "wheel_speed_R",
+        106,
+        o::WHEEL_SPEED_R,
+        "rad/s",
+        Some("rpm"),
+        "right wheel speed φ̇_R",
+    ),
+    output(
+        "wheel_speed_L",
+        107,
+        o::WHEEL_SPEED_L,
+        "rad/s",
+        Some("rpm"),
+        "left wheel speed φ̇_L",
+    ),
+    output(
+        "yaw_rate",
+        108,
+        o::YAW_RATE,
+        "rad/s",
+        Some("deg/s"),
+        "yaw rate θ̇ as the gyro reads it (slip included)",
+    ),
+    Var {
+        name: "scenario",
+        vr: 201,
+        causality: Causality::Parameter,
+        variability: Variability::Fixed,
+        unit: None,
+        display_unit: None,
+        description: "absolute path of a scenario file (TOML); empty: the built-in circle. The parameters below override it only where set",
+        range: None,
+        access: Access::Scenario,
+    },
+    Var {
+        name: "plant_substeps",
+        vr: 202,
+        causality: Causality::Parameter,
+        variability: Variability::Fixed,
+        unit: None,
+        display_unit: None,
+        description: "RK4 steps per control period; the internal step is control_period/plant_substeps",
+        range: Some((1, 1_000_000)),
+        access: Access::Integer {
+            get: |c| c.scenario.plant_substeps as i32,
+            set: set_substeps,
+        },
+    },
+    real_param!(
+        "control_period",
+        203,
+        Some("s"),
+        Some("ms"),
+        "control period; with plant_substeps it sets the RK4 step",
+        |c| c.scenario.control_period_s
+    ),
+    real_param!("mass", 204, Some("kg"), None, "true mass m", |c| c
+        .scenario
+        .robot
+        .mass_kg),
+    real_param!(
+        "yaw_inertia",
+        205,
+        Some("kg.m2"),
+        None,
+        "true yaw inertia I_G about G",
+        |c| c.scenario.robot.yaw_inertia_kg_m2
+    ),
+    real_param!(
+        "com_offset",
+        206,
+        Some("m"),
+        None,
+        "a: distance from M forward to G",
+        |c| c.scenario.robot.com_offset_m
+    ),
+    real_param!(
+        "wheel_radius",
+        207,
+        Some("m"),
+        None,
+        "wheel radius r",
+        |c| c.scenario.robot.wheel_radius_m
+    ),
+    real_param!(
+        "half_track",
+        208,
+        Some("m"),
+        None,
+        "half of the axle length b",
+        |c| c.scenario.robot.half_track_m
+    ),
+    real_param!(
+        "wheel_inertia",
+        209,
+        Some("kg.m2"),
+        None,
+        "spin inertia I_w of one wheel with its rotor",
+        |c| c.scenario.robot.wheel_inertia_kg_m2
+    ),
+    real_param!(
+        "slip_right",
+        210,
+        Some("m/s"),
+        None,
+        "final right longitudinal slip speed γ̇_R",
+        |c| c.scenario.slip.right_m_s
+    ),
+    real_param!(
+        "slip_left",
+        211,
+        Some("m/s"),
+        None,
+        "final left longitudinal slip speed γ̇_L",
+        |c| c.scenario.slip.left_m_s
+    ),
+    real_param!(
+        "slip_lateral",
+        212,
+        Some("m/s"),
+        None,
+        "final lateral slip speed η̇",
+        |c| c.scenario.slip.lateral_m_s
+    ),
+    real_param!(
+        "slip_rise_time",
+        213,
+        Some("s"),
+        None,
+        "time constant τ of the slip's rise amp·(1 − e^(−t/τ))",
+        |c| c.scenario.slip.rise_time_s
+    ),
+    real_param!(
+        "disturbance_right_amplitude",
+        214,
+        Some("N.m"),
+        None,
+        "τ_d,R amplitude",
+        |c| c.scenario.disturbance.right_amplitude_nm
+    ),
+    real_param!(
+        "disturbance_left_amplitude",
+        215,
+        Some("N.m"),
+        None,
+        "τ_d,L amplitude",
+        |c| c.scenario.disturbance.left_amplitude_nm
+    ),
+    real_param!(
+        "disturbance_frequency",
+        216,
+        Some("rad/s"),
+        None,
+        "Ω_d of τ_d = A sin(Ω_d t + φ)",
+        |c| c.scenario.disturbance.frequency_rad_s
+    ),
+    real_param!(
+        "disturbance_right_phase",
+        217,
+        Some("rad"),
+        None,
+        "φ_R of τ_d,R",
+        |c| c.scenario.disturbance.right_phase_rad
+    ),
+    real_param!(
+        "disturbance_left_phase",
+        218,
+        Some("rad"),
+        None,
+        "φ_L of τ_d,L",
+        |c| c.scenario.disturbance.left_phase_rad
+    ),
+    real_param!("x0", 219, Some("m"), None, "initial x of M", |c| c
+        .scenario
+        .initial
+        .pose
+        .x_m),
+    real_param!("y0", 220, Some("m"), None, "initial y of M", |c| c
+        .scenario
+        .initial
+        .pose
+        .y_m),
+    real_param!(
+        "theta0",
+        221,
+        Some("rad"),
+        Some("deg"),
+        "initial heading θ",
+        |c| c.scenario.initial.pose.theta_rad
+    ),
+    Var {
+        name: "torque_limit",
+        vr: 222,
+        causality: Causality::Parameter,
+        variability: Variability::Fixed,
+        unit: Some("N.m"),
+        display_unit: None,
+        description: "the actuators' torque limit per wheel; 0: none",
+        range: None,
+        access: Access::Real {
+            get: |c| c.scenario.actuator.map_or(0.0, |a| a.torque_limit_nm),
+            set: |c, v| {
+                c.scenario.actuator = if v == 0.0 {
+                    None
+                } else {
+                    Some(Actuator { torque_limit_nm: v })
+                }
+            },
+        },
+    },
+];
