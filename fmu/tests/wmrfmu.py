@@ -57,6 +57,28 @@ _libc.calloc.argtypes = [c_size_t, c_size_t]
 _libc.free.argtypes = [c_void_p]
 
 
+# fmpy's C logger proxy (which formats the printf-style FMI 2.0 message) keeps one target
+# per process, so one callback serves every FMI 2.0 instance and routes by instance name.
+_LOGS = {}
+_CALLBACKS = []
+
+
+def _fmi2_callbacks():
+    if not _CALLBACKS:
+        def logger(env, inst, status, cat, msg):
+            log = _LOGS.get(inst.decode())
+            if log is not None:
+                log.lines.append((status, cat.decode(), msg.decode()))
+
+        cb = fmi2CallbackFunctions()
+        cb.logger = fmi2CallbackLoggerTYPE(logger)
+        cb.allocateMemory = fmi2CallbackAllocateMemoryTYPE(_libc.calloc)
+        cb.freeMemory = fmi2CallbackFreeMemoryTYPE(_libc.free)
+        addLoggerProxy(byref(cb))
+        _CALLBACKS.extend([cb, logger])
+    return _CALLBACKS[0]
+
+
 class Slave:
     """One FMU instance (FMI 2.0 or 3.0) with value references by name and a log."""
 
@@ -70,18 +92,8 @@ class Slave:
         if version == 2:
             self.slave = FMU2Slave(guid=md.guid, unzipDirectory=unzip,
                                    modelIdentifier=md.coSimulation.modelIdentifier, instanceName=name)
-            cb = fmi2CallbackFunctions()
-
-            def logger(env, inst, status, cat, msg):
-                self.log.lines.append((status, cat.decode(), msg.decode()))
-
-            self._logger = fmi2CallbackLoggerTYPE(logger)
-            cb.logger = self._logger
-            cb.allocateMemory = fmi2CallbackAllocateMemoryTYPE(_libc.calloc)
-            cb.freeMemory = fmi2CallbackFreeMemoryTYPE(_libc.free)
-            addLoggerProxy(byref(cb))  # formats the printf-style message in C
-            self._cb = cb
-            self.slave.instantiate(callbacks=cb, loggingOn=logging_on)
+            _LOGS[name] = self.log
+            self.slave.instantiate(callbacks=_fmi2_callbacks(), loggingOn=logging_on)
         else:
             self.slave = FMU3Slave(guid=md.guid, unzipDirectory=unzip,
                                    modelIdentifier=md.coSimulation.modelIdentifier, instanceName=name)
@@ -127,6 +139,30 @@ class Slave:
     def step(self, t, h):
         self.slave.doStep(currentCommunicationPoint=t, communicationStepSize=h)
 
+    def save(self):
+        """The FMU state, serialized to bytes."""
+        s = self.slave
+        if self.version == 2:
+            state = s.getFMUstate()
+            data = bytes(s.serializeFMUstate(state))
+            s.freeFMUstate(state)
+        else:
+            state = s.getFMUState()
+            data = bytes(s.serializeFMUState(state))
+            s.freeFMUState(state)
+        return data
+
+    def restore(self, data):
+        s = self.slave
+        if self.version == 2:
+            state = s.deSerializeFMUstate(data)
+            s.setFMUstate(state)
+            s.freeFMUstate(state)
+        else:
+            state = s.deserializeFMUState(data)
+            s.setFMUState(state)
+            s.freeFMUState(state)
+
     def free(self):
         self.slave.terminate()
         self.slave.freeInstance()
@@ -137,11 +173,11 @@ class Pair:
     robot outputs at t → controller inputs → controller outputs τ(t) → robot inputs →
     both step from t to t + h."""
 
-    def __init__(self, version, name="pair"):
+    def __init__(self, version, name="pair", ctrl_params=None, robot_params=None):
         self.ctrl = Slave("WmrController", version, name=f"{name}-ctrl")
         self.robot = Slave("WmrRobot", version, name=f"{name}-robot")
-        self.ctrl.initialize()
-        self.robot.initialize()
+        self.ctrl.initialize(params=ctrl_params)
+        self.robot.initialize(params=robot_params)
         self.t = 0.0
         self.rows = []
 
@@ -159,6 +195,14 @@ class Pair:
             c.step(self.t, H)
             r.step(self.t, H)
             self.t += H
+
+    def save(self):
+        return {"t": self.t, "ctrl": self.ctrl.save(), "robot": self.robot.save()}
+
+    def restore(self, saved):
+        self.ctrl.restore(saved["ctrl"])
+        self.robot.restore(saved["robot"])
+        self.t = saved["t"]
 
     def free(self):
         self.ctrl.free()
