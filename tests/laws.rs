@@ -217,7 +217,7 @@ fn saved_state_restores_into_a_fresh_law_and_plant() {
         let build =
             || AnyLaw::new(law, &sc.laws, &sc.nominal_robot(), sc.control_period_s).unwrap();
         let (mut controller, mut plant) = (build(), sc.plant());
-        let mut step = |c: &mut AnyLaw, p: &mut wmr::model::Plant| {
+        let step = |c: &mut AnyLaw, p: &mut wmr::model::Plant| {
             let m = p.measure();
             let out = c.step(&ControlInput {
                 measurement: m,

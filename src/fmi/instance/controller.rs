@@ -9,8 +9,6 @@
 //! After a step, until the inputs are set again, the outputs are those of the last period
 //! stepped: the torque that was applied over it (the zero-order hold's value).
 
-use std::mem;
-
 use nalgebra::Vector2;
 
 use super::model::{Model, ModelKind};
@@ -22,8 +20,10 @@ use crate::model::{Measurement, Pose, RobotParams, TargetState, Trajectory};
 use crate::sim::Scenario;
 
 pub struct Controller {
-    law: AnyLaw,
-    pending: AnyLaw,
+    /// The committed law and the pending copy, `laws[active]` and `laws[1 - active]`:
+    /// committing flips the index instead of moving the (large) laws.
+    laws: [AnyLaw; 2],
+    active: usize,
     /// The outputs of `pending` for the current inputs and time, if computed.
     pending_out: Option<ControlOutput>,
     /// The outputs of the last period stepped, shown until the inputs change.
@@ -72,8 +72,10 @@ impl Controller {
         }
         let input = self.control_input(inputs);
         input.check_finite().map_err(|e| e.to_string())?;
-        self.pending.clone_from(&self.law);
-        let out = self.pending.step(&input);
+        let [a, b] = &mut self.laws;
+        let (law, pending) = if self.active == 0 { (a, b) } else { (b, a) };
+        copy_law(pending, law);
+        let out = pending.step(&input);
         let finite = out.torque_nm.iter().all(|v| v.is_finite());
         if !finite {
             return Err(format!(
@@ -83,6 +85,18 @@ impl Controller {
         }
         self.pending_out = Some(out);
         Ok(out)
+    }
+}
+
+/// `dst = src.clone()` variant by variant: copies only the variant's bytes, not the whole
+/// (largest-variant-sized) enum, and without a temporary.
+fn copy_law(dst: &mut AnyLaw, src: &AnyLaw) {
+    match (dst, src) {
+        (AnyLaw::Ch4(d), AnyLaw::Ch4(s)) => d.clone_from(s),
+        (AnyLaw::Ch3(d), AnyLaw::Ch3(s)) => d.clone_from(s),
+        (AnyLaw::Ch2(d), AnyLaw::Ch2(s)) => d.clone_from(s),
+        (AnyLaw::Baseline(d), AnyLaw::Baseline(s)) => d.clone_from(s),
+        (d, s) => d.clone_from(s),
     }
 }
 
@@ -122,8 +136,8 @@ impl Model for Controller {
         let law = AnyLaw::new(config.law_kind(), &sc.laws, &config.nominal, dt_s)
             .map_err(|e| e.to_string())?;
         Ok(Controller {
-            pending: law.clone(),
-            law,
+            laws: [law.clone(), law],
+            active: 0,
             pending_out: None,
             held: None,
             t_s: start_time_s,
@@ -170,7 +184,7 @@ impl Model for Controller {
     fn advance(&mut self, n: u64, inputs: &[f64]) -> Result<(), String> {
         for _ in 0..n {
             let out = self.pending(inputs)?;
-            mem::swap(&mut self.law, &mut self.pending);
+            self.active = 1 - self.active;
             self.pending_out = None;
             self.held = Some(out);
             for _ in 0..self.substeps {
@@ -245,7 +259,7 @@ impl Model for Controller {
                 ]);
             }
         }
-        w.extend(crate::state::state_words(&self.law));
+        w.extend(crate::state::state_words(&self.laws[self.active]));
         w
     }
 
@@ -263,7 +277,8 @@ impl Model for Controller {
             }),
             flag => return Err(format!("controller state: bad held flag {flag}")),
         };
-        crate::state::set_state_words(&mut self.law, law).map_err(|e| e.to_string())?;
+        crate::state::set_state_words(&mut self.laws[self.active], law)
+            .map_err(|e| e.to_string())?;
         self.t_s = head[0];
         self.held = held;
         self.pending_out = None;

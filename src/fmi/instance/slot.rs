@@ -53,10 +53,12 @@ fn type_name(t: Type) -> &'static str {
 
 impl<M: Model> Slot<M> {
     fn var(vr: u32, ty: Type) -> Result<&'static Var<M::Config>, Fail> {
-        let var = M::table()
-            .iter()
-            .find(|v| v.vr == vr)
-            .ok_or_else(|| Fail::error(format!("unknown value reference {vr}")))?;
+        // The tables are sorted by value reference (a unit test checks it).
+        let table = M::table();
+        let var = table
+            .binary_search_by_key(&vr, |v| v.vr)
+            .map(|i| &table[i])
+            .map_err(|_| Fail::error(format!("unknown value reference {vr}")))?;
         if var.ty() != ty {
             return Err(Fail::error(format!(
                 "value reference {vr} (`{}`) is a {}, not a {}",

@@ -120,7 +120,7 @@ mod tests {
     fn value_references_are_unique_and_names_too() {
         fn check<C>(table: &[Var<C>]) {
             let mut vrs: Vec<u32> = table.iter().map(|v| v.vr).collect();
-            vrs.sort();
+            assert!(vrs.is_sorted(), "tables are looked up by binary search");
             vrs.dedup();
             assert_eq!(vrs.len(), table.len());
             assert!(!vrs.contains(&0), "VR 0 is FMI 3.0's time");
