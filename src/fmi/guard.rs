@@ -89,3 +89,32 @@ pub unsafe fn slice_mut<'a, T>(p: *mut T, n: usize, what: &str) -> Result<&'a mu
     }
     Ok(unsafe { std::slice::from_raw_parts_mut(p, n) })
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::fmi::instance::{Callback, Logger, Mode, ModelKind};
+    use std::ffi::CString;
+
+    #[test]
+    fn a_panic_becomes_an_error_status_and_poisons_the_instance() {
+        let logger = Logger {
+            callback: Callback::None,
+            instance_name: CString::new("t").unwrap(),
+            on: true,
+            categories: Vec::new(),
+        };
+        let inst = Box::into_raw(Box::new(Instance::new(ModelKind::Controller, logger)));
+        let c = inst as *mut c_void;
+        // Keep the default hook from printing the expected panic.
+        let hook = std::panic::take_hook();
+        std::panic::set_hook(Box::new(|_| {}));
+        let status = call(c, "f", |_| panic!("boom"));
+        std::panic::set_hook(hook);
+        assert_eq!(status, Status::Error);
+        let inst = unsafe { Box::from_raw(inst) };
+        assert!(inst.poisoned);
+        assert!(inst.require("g", &[Mode::Instantiated]).is_err());
+        assert_eq!(call(std::ptr::null_mut(), "f", |_| Ok(())), Status::Error);
+    }
+}
