@@ -128,3 +128,39 @@ def test_a_bad_scenario_file_is_an_error_naming_the_field(version, tmp_path):
     assert "laws.ch4.rho" in c.log.text()
     assert status_of(set_string, [c.vr["scenario"]], ["relative.toml"]) == 3
     c.slave.freeInstance()
+
+
+@pytest.mark.parametrize("version", [2, 3])
+@pytest.mark.parametrize("model", ["WmrController", "WmrRobot"])
+def test_one_step_of_n_periods_is_n_steps_of_one_with_the_inputs_held(version, model):
+    a = wmrfmu.Slave(model, version, name=f"one{model}{version}")
+    b = wmrfmu.Slave(model, version, name=f"many{model}{version}")
+    a.initialize()
+    b.initialize()
+    if model == "WmrRobot":
+        for s in (a, b):
+            s.set_reals(["tau_R", "tau_L"], [3.0, 2.0])
+    a.step(0.0, 25 * H)
+    t = 0.0
+    for _ in range(25):
+        b.step(t, H)
+        t += H
+    assert a.save() == b.save()  # the same state, bit for bit
+    a.free()
+    b.free()
+
+
+@pytest.mark.parametrize("version", [2, 3])
+def test_terminate_then_step_is_an_error_and_reset_starts_over(version):
+    c = wmrfmu.Slave("WmrController", version, name=f"reset{version}")
+    c.initialize(params={"C": 1.2})
+    first = c.get_reals(["tau_R"])
+    c.step(0.0, H)
+    c.slave.terminate()
+    assert status_of(c.slave.doStep, H, H) == 3
+    assert "not allowed in the terminated state" in c.log.text()
+    c.slave.reset()
+    assert c.get_reals(["C"]) == [1.0]  # back to the built-in circle
+    c.initialize(params={"C": 1.2})
+    assert c.get_reals(["tau_R"]) == first
+    c.free()
