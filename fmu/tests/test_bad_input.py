@@ -164,3 +164,21 @@ def test_terminate_then_step_is_an_error_and_reset_starts_over(version):
     c.initialize(params={"C": 1.2})
     assert c.get_reals(["tau_R"]) == first
     c.free()
+
+
+@pytest.mark.parametrize("version", [2, 3])
+def test_a_non_physical_parameter_fails_initialization_naming_it(version):
+    r = wmrfmu.Slave("WmrRobot", version, name=f"phys{version}")
+    s = r.slave
+    if version == 2:
+        s.setupExperiment(startTime=0.0)
+        s.enterInitializationMode()
+    else:
+        s.enterInitializationMode(startTime=0.0)
+    r.set("mass", -1.0)
+    assert status_of(s.exitInitializationMode) == 3
+    assert "mass_kg" in r.log.text(), r.log.text()
+    r.set("mass", 12.0)
+    s.exitInitializationMode()
+    r.step(0.0, H)
+    r.free()
