@@ -18,5 +18,6 @@ pub mod identity;
 pub mod instance;
 pub mod package;
 pub mod scenario;
+pub mod shared;
 pub mod variables;
 pub mod xml;

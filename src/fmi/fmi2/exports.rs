@@ -7,7 +7,8 @@ use std::ffi::{CString, c_char};
 use super::types::*;
 use crate::fmi::guard::{c_str, call, call_free, slice, slice_mut};
 use crate::fmi::identity::{FmiVersion, model_of};
-use crate::fmi::instance::{Callback, Fail, Instance, Logger, SavedState, Status};
+use crate::fmi::instance::{Callback, Fail, Instance, Logger, Status};
+use crate::fmi::shared::{self, get_each, get_strings, set_each, unsupported_fns};
 
 fn st(s: Status) -> fmi2Status {
     s as fmi2Status
@@ -30,22 +31,8 @@ pub unsafe extern "C" fn fmi2SetDebugLogging(
     nCategories: usize,
     categories: *const fmi2String,
 ) -> fmi2Status {
-    st(call(c, "fmi2SetDebugLogging", |inst| {
-        let cats = unsafe { slice(categories, nCategories, "categories")? };
-        let mut names = Vec::with_capacity(cats.len());
-        for p in cats {
-            let name = unsafe { c_str(*p, "category")? };
-            if !crate::fmi::instance::log::CATEGORIES
-                .iter()
-                .any(|(c, _)| *c == name)
-            {
-                return Err(Fail::error(format!("unknown log category `{name}`")));
-            }
-            names.push(name.to_string());
-        }
-        inst.logger.on = loggingOn != fmi2False;
-        inst.logger.categories = names;
-        Ok(())
+    st(call(c, "fmi2SetDebugLogging", |i| unsafe {
+        shared::set_debug_logging(i, loggingOn != fmi2False, categories, nCategories)
     }))
 }
 
@@ -161,174 +148,107 @@ pub unsafe extern "C" fn fmi2Reset(c: fmi2Component) -> fmi2Status {
     }))
 }
 
-#[unsafe(no_mangle)]
-pub unsafe extern "C" fn fmi2GetReal(
-    c: fmi2Component,
-    vr: *const fmi2ValueReference,
-    nvr: usize,
-    value: *mut fmi2Real,
-) -> fmi2Status {
-    st(call(c, "fmi2GetReal", |i| {
-        let (vr, value) = unsafe { (slice(vr, nvr, "vr")?, slice_mut(value, nvr, "value")?) };
-        for (r, v) in vr.iter().zip(value) {
-            *v = i.get_real(*r)?;
+/// Generates an array getter from its name, C type and fill (see [`shared::get_each`]).
+///
+/// `getter!(fmi2GetReal, fmi2Real, get_each(|i, r| i.get_real(r)));` expands to
+/// ```ignore
+/// #[unsafe(no_mangle)]
+/// pub unsafe extern "C" fn fmi2GetReal(
+///     c: fmi2Component, vr: *const fmi2ValueReference, nvr: usize, value: *mut fmi2Real,
+/// ) -> fmi2Status {
+///     st(call(c, "fmi2GetReal", |i| {
+///         let (vr, value) = unsafe { (slice(vr, nvr, "vr")?, slice_mut(value, nvr, "value")?) };
+///         get_each(|i, r| i.get_real(r))(i, vr, value)
+///     }))
+/// }
+/// ```
+macro_rules! getter {
+    ($name:ident, $t:ty, $fill:expr) => {
+        #[unsafe(no_mangle)]
+        pub unsafe extern "C" fn $name(
+            c: fmi2Component,
+            vr: *const fmi2ValueReference,
+            nvr: usize,
+            value: *mut $t,
+        ) -> fmi2Status {
+            st(call(c, stringify!($name), |i| {
+                let (vr, value) =
+                    unsafe { (slice(vr, nvr, "vr")?, slice_mut(value, nvr, "value")?) };
+                $fill(i, vr, value)
+            }))
         }
-        Ok(())
-    }))
+    };
 }
 
-#[unsafe(no_mangle)]
-pub unsafe extern "C" fn fmi2GetInteger(
-    c: fmi2Component,
-    vr: *const fmi2ValueReference,
-    nvr: usize,
-    value: *mut fmi2Integer,
-) -> fmi2Status {
-    st(call(c, "fmi2GetInteger", |i| {
-        let (vr, value) = unsafe { (slice(vr, nvr, "vr")?, slice_mut(value, nvr, "value")?) };
-        for (r, v) in vr.iter().zip(value) {
-            *v = i.get_integer(*r)?;
+/// Generates an array setter from its name, C type and setter of one value (see
+/// [`shared::set_each`]).
+///
+/// `setter!(fmi2SetReal, fmi2Real, |i, r, v| i.set_real(r, v));` expands to
+/// ```ignore
+/// #[unsafe(no_mangle)]
+/// pub unsafe extern "C" fn fmi2SetReal(
+///     c: fmi2Component, vr: *const fmi2ValueReference, nvr: usize, value: *const fmi2Real,
+/// ) -> fmi2Status {
+///     st(call(c, "fmi2SetReal", |i| {
+///         let (vr, value) = unsafe { (slice(vr, nvr, "vr")?, slice(value, nvr, "value")?) };
+///         set_each(i, vr, value, |i, r, v| i.set_real(r, v))
+///     }))
+/// }
+/// ```
+macro_rules! setter {
+    ($name:ident, $t:ty, $set:expr) => {
+        #[unsafe(no_mangle)]
+        pub unsafe extern "C" fn $name(
+            c: fmi2Component,
+            vr: *const fmi2ValueReference,
+            nvr: usize,
+            value: *const $t,
+        ) -> fmi2Status {
+            st(call(c, stringify!($name), |i| {
+                let (vr, value) = unsafe { (slice(vr, nvr, "vr")?, slice(value, nvr, "value")?) };
+                set_each(i, vr, value, $set)
+            }))
         }
-        Ok(())
-    }))
+    };
 }
 
-#[unsafe(no_mangle)]
-pub unsafe extern "C" fn fmi2GetBoolean(
-    c: fmi2Component,
-    vr: *const fmi2ValueReference,
-    nvr: usize,
-    value: *mut fmi2Boolean,
-) -> fmi2Status {
-    st(call(c, "fmi2GetBoolean", |i| {
-        let (vr, value) = unsafe { (slice(vr, nvr, "vr")?, slice_mut(value, nvr, "value")?) };
-        for (r, v) in vr.iter().zip(value) {
-            *v = if i.get_boolean(*r)? {
-                fmi2True
-            } else {
-                fmi2False
-            };
-        }
-        Ok(())
-    }))
-}
+getter!(fmi2GetReal, fmi2Real, get_each(|i, r| i.get_real(r)));
+getter!(
+    fmi2GetInteger,
+    fmi2Integer,
+    get_each(|i, r| i.get_integer(r))
+);
+getter!(
+    fmi2GetBoolean,
+    fmi2Boolean,
+    // bool → int is 1 or 0, i.e. fmi2True or fmi2False.
+    get_each(|i, r| i.get_boolean(r).map(fmi2Boolean::from))
+);
+getter!(fmi2GetString, fmi2String, get_strings);
 
-#[unsafe(no_mangle)]
-pub unsafe extern "C" fn fmi2GetString(
-    c: fmi2Component,
-    vr: *const fmi2ValueReference,
-    nvr: usize,
-    value: *mut fmi2String,
-) -> fmi2Status {
-    st(call(c, "fmi2GetString", |i| {
-        let (vr, value) = unsafe { (slice(vr, nvr, "vr")?, slice_mut(value, nvr, "value")?) };
-        i.strings.clear();
-        for r in vr {
-            let s = i.get_string(*r)?;
-            i.strings.push(CString::new(s).unwrap_or_default());
-        }
-        for (s, v) in i.strings.iter().zip(value) {
-            *v = s.as_ptr();
-        }
-        Ok(())
-    }))
-}
-
-#[unsafe(no_mangle)]
-pub unsafe extern "C" fn fmi2SetReal(
-    c: fmi2Component,
-    vr: *const fmi2ValueReference,
-    nvr: usize,
-    value: *const fmi2Real,
-) -> fmi2Status {
-    st(call(c, "fmi2SetReal", |i| {
-        let (vr, value) = unsafe { (slice(vr, nvr, "vr")?, slice(value, nvr, "value")?) };
-        for (r, v) in vr.iter().zip(value) {
-            i.set_real(*r, *v)?;
-        }
-        Ok(())
-    }))
-}
-
-#[unsafe(no_mangle)]
-pub unsafe extern "C" fn fmi2SetInteger(
-    c: fmi2Component,
-    vr: *const fmi2ValueReference,
-    nvr: usize,
-    value: *const fmi2Integer,
-) -> fmi2Status {
-    st(call(c, "fmi2SetInteger", |i| {
-        let (vr, value) = unsafe { (slice(vr, nvr, "vr")?, slice(value, nvr, "value")?) };
-        for (r, v) in vr.iter().zip(value) {
-            i.set_integer(*r, *v)?;
-        }
-        Ok(())
-    }))
-}
-
-#[unsafe(no_mangle)]
-pub unsafe extern "C" fn fmi2SetBoolean(
-    c: fmi2Component,
-    vr: *const fmi2ValueReference,
-    nvr: usize,
-    value: *const fmi2Boolean,
-) -> fmi2Status {
-    st(call(c, "fmi2SetBoolean", |i| {
-        let (vr, value) = unsafe { (slice(vr, nvr, "vr")?, slice(value, nvr, "value")?) };
-        for (r, v) in vr.iter().zip(value) {
-            i.set_boolean(*r, *v != fmi2False)?;
-        }
-        Ok(())
-    }))
-}
-
-#[unsafe(no_mangle)]
-pub unsafe extern "C" fn fmi2SetString(
-    c: fmi2Component,
-    vr: *const fmi2ValueReference,
-    nvr: usize,
-    value: *const fmi2String,
-) -> fmi2Status {
-    st(call(c, "fmi2SetString", |i| {
-        let (vr, value) = unsafe { (slice(vr, nvr, "vr")?, slice(value, nvr, "value")?) };
-        for (r, v) in vr.iter().zip(value) {
-            let s = unsafe { c_str(*v, "value")? };
-            i.set_string(*r, s)?;
-        }
-        Ok(())
-    }))
-}
+setter!(fmi2SetReal, fmi2Real, |i, r, v| i.set_real(r, v));
+setter!(fmi2SetInteger, fmi2Integer, |i, r, v| i.set_integer(r, v));
+setter!(fmi2SetBoolean, fmi2Boolean, |i, r, v| {
+    i.set_boolean(r, v != fmi2False)
+});
+setter!(fmi2SetString, fmi2String, |i, r, v| {
+    i.set_string(r, unsafe { c_str(v, "value")? })
+});
 
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn fmi2GetFMUstate(
     c: fmi2Component,
     FMUstate: *mut fmi2FMUstate,
 ) -> fmi2Status {
-    st(call(c, "fmi2GetFMUstate", |i| {
-        if FMUstate.is_null() {
-            return Err(Fail::error("FMUstate is NULL"));
-        }
-        let saved = i.save()?;
-        let slot = unsafe { &mut *FMUstate };
-        if slot.is_null() {
-            *slot = Box::into_raw(Box::new(saved)) as fmi2FMUstate;
-        } else {
-            // Reuse the importer's state object (FMI 2.0 §2.1.8).
-            unsafe { *(*slot as *mut SavedState) = saved };
-        }
-        i.log_event("FMU state saved");
-        Ok(())
+    st(call(c, "fmi2GetFMUstate", |i| unsafe {
+        shared::get_state(i, FMUstate, "FMUstate")
     }))
 }
 
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn fmi2SetFMUstate(c: fmi2Component, FMUstate: fmi2FMUstate) -> fmi2Status {
-    st(call(c, "fmi2SetFMUstate", |i| {
-        if FMUstate.is_null() {
-            return Err(Fail::error("FMUstate is NULL"));
-        }
-        let saved = unsafe { &*(FMUstate as *const SavedState) };
-        i.restore(&saved.bytes)
+    st(call(c, "fmi2SetFMUstate", |i| unsafe {
+        shared::set_state(i, FMUstate, "FMUstate")
     }))
 }
 
@@ -337,16 +257,8 @@ pub unsafe extern "C" fn fmi2FreeFMUstate(
     c: fmi2Component,
     FMUstate: *mut fmi2FMUstate,
 ) -> fmi2Status {
-    st(call(c, "fmi2FreeFMUstate", |_| {
-        if FMUstate.is_null() {
-            return Err(Fail::error("FMUstate is NULL"));
-        }
-        let p = unsafe { &mut *FMUstate };
-        if !p.is_null() {
-            drop(unsafe { Box::from_raw(*p as *mut SavedState) });
-            *p = std::ptr::null_mut();
-        }
-        Ok(())
+    st(call(c, "fmi2FreeFMUstate", |_| unsafe {
+        shared::free_state(FMUstate, "FMUstate")
     }))
 }
 
@@ -356,12 +268,8 @@ pub unsafe extern "C" fn fmi2SerializedFMUstateSize(
     FMUstate: fmi2FMUstate,
     size: *mut usize,
 ) -> fmi2Status {
-    st(call(c, "fmi2SerializedFMUstateSize", |_| {
-        if FMUstate.is_null() || size.is_null() {
-            return Err(Fail::error("FMUstate or size is NULL"));
-        }
-        unsafe { *size = (*(FMUstate as *const SavedState)).bytes.len() };
-        Ok(())
+    st(call(c, "fmi2SerializedFMUstateSize", |_| unsafe {
+        shared::state_size(FMUstate, size, "FMUstate")
     }))
 }
 
@@ -372,20 +280,8 @@ pub unsafe extern "C" fn fmi2SerializeFMUstate(
     serializedState: *mut fmi2Byte,
     size: usize,
 ) -> fmi2Status {
-    st(call(c, "fmi2SerializeFMUstate", |_| {
-        if FMUstate.is_null() {
-            return Err(Fail::error("FMUstate is NULL"));
-        }
-        let bytes = unsafe { &(*(FMUstate as *const SavedState)).bytes };
-        if size < bytes.len() {
-            return Err(Fail::error(format!(
-                "buffer of {size} bytes, the state needs {}",
-                bytes.len()
-            )));
-        }
-        let out = unsafe { slice_mut(serializedState as *mut u8, bytes.len(), "serializedState")? };
-        out.copy_from_slice(bytes);
-        Ok(())
+    st(call(c, "fmi2SerializeFMUstate", |_| unsafe {
+        shared::serialize_state(FMUstate, serializedState as *mut u8, size, "FMUstate")
     }))
 }
 
@@ -396,85 +292,33 @@ pub unsafe extern "C" fn fmi2DeSerializeFMUstate(
     size: usize,
     FMUstate: *mut fmi2FMUstate,
 ) -> fmi2Status {
-    st(call(c, "fmi2DeSerializeFMUstate", |i| {
-        if FMUstate.is_null() {
-            return Err(Fail::error("FMUstate is NULL"));
-        }
-        let bytes = unsafe { slice(serializedState as *const u8, size, "serializedState")? };
-        // Check it restores (header, model, lengths) before handing it out.
-        let mut probe = Instance::new(
-            i.model.kind(),
-            Logger {
-                callback: Callback::None,
-                instance_name: CString::default(),
-                on: false,
-                categories: Vec::new(),
-            },
-        );
-        probe.restore(bytes)?;
-        let saved = SavedState {
-            kind: i.model.kind(),
-            bytes: bytes.to_vec(),
-        };
-        unsafe { *FMUstate = Box::into_raw(Box::new(saved)) as fmi2FMUstate };
-        Ok(())
+    st(call(c, "fmi2DeSerializeFMUstate", |i| unsafe {
+        shared::deserialize_state(i, serializedState as *const u8, size, FMUstate, "FMUstate")
     }))
 }
 
-fn unsupported(function: &'static str) -> impl FnOnce(&mut Instance) -> Result<(), Fail> {
-    move |_| {
-        Err(Fail::error(format!(
-            "{function} is not supported (not declared in modelDescription.xml)"
-        )))
-    }
-}
-
-#[unsafe(no_mangle)]
-pub unsafe extern "C" fn fmi2GetDirectionalDerivative(
-    c: fmi2Component,
-    _vUnknown_ref: *const fmi2ValueReference,
-    _nUnknown: usize,
-    _vKnown_ref: *const fmi2ValueReference,
-    _nKnown: usize,
-    _dvKnown: *const fmi2Real,
-    _dvUnknown: *mut fmi2Real,
-) -> fmi2Status {
-    st(call(
-        c,
-        "fmi2GetDirectionalDerivative",
-        unsupported("fmi2GetDirectionalDerivative"),
-    ))
-}
-
-#[unsafe(no_mangle)]
-pub unsafe extern "C" fn fmi2SetRealInputDerivatives(
-    c: fmi2Component,
-    _vr: *const fmi2ValueReference,
-    _nvr: usize,
-    _order: *const fmi2Integer,
-    _value: *const fmi2Real,
-) -> fmi2Status {
-    st(call(
-        c,
-        "fmi2SetRealInputDerivatives",
-        unsupported("fmi2SetRealInputDerivatives"),
-    ))
-}
-
-#[unsafe(no_mangle)]
-pub unsafe extern "C" fn fmi2GetRealOutputDerivatives(
-    c: fmi2Component,
-    _vr: *const fmi2ValueReference,
-    _nvr: usize,
-    _order: *const fmi2Integer,
-    _value: *mut fmi2Real,
-) -> fmi2Status {
-    st(call(
-        c,
-        "fmi2GetRealOutputDerivatives",
-        unsupported("fmi2GetRealOutputDerivatives"),
-    ))
-}
+unsupported_fns!(fmi2Component => fmi2Status;
+    fn fmi2GetDirectionalDerivative(
+        _vUnknown_ref: *const fmi2ValueReference,
+        _nUnknown: usize,
+        _vKnown_ref: *const fmi2ValueReference,
+        _nKnown: usize,
+        _dvKnown: *const fmi2Real,
+        _dvUnknown: *mut fmi2Real,
+    );
+    fn fmi2SetRealInputDerivatives(
+        _vr: *const fmi2ValueReference,
+        _nvr: usize,
+        _order: *const fmi2Integer,
+        _value: *const fmi2Real,
+    );
+    fn fmi2GetRealOutputDerivatives(
+        _vr: *const fmi2ValueReference,
+        _nvr: usize,
+        _order: *const fmi2Integer,
+        _value: *mut fmi2Real,
+    );
+);
 
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn fmi2DoStep(

@@ -7,7 +7,8 @@ use std::ffi::{CString, c_char};
 use super::types::*;
 use crate::fmi::guard::{c_str, call, call_free, slice, slice_mut};
 use crate::fmi::identity::{FmiVersion, model_of};
-use crate::fmi::instance::{Callback, Fail, Instance, Logger, SavedState, Status};
+use crate::fmi::instance::{Callback, Fail, Instance, Logger, Status, with_slot};
+use crate::fmi::shared::{self, get_each, get_strings, set_each, unsupported_fns};
 
 fn st(s: Status) -> fmi3Status {
     s as fmi3Status
@@ -23,7 +24,14 @@ fn counts(nvr: usize, n_values: usize) -> Result<(), Fail> {
     }
 }
 
-fn no_such(type_name: &str, vr: &[u32]) -> Result<(), Fail> {
+/// # Safety
+/// As [`slice`].
+unsafe fn no_such(
+    type_name: &str,
+    valueReferences: *const fmi3ValueReference,
+    nValueReferences: usize,
+) -> Result<(), Fail> {
+    let vr = unsafe { slice(valueReferences, nValueReferences, "valueReferences")? };
     match vr.first() {
         None => Ok(()),
         Some(r) => Err(Fail::error(format!(
@@ -44,22 +52,8 @@ pub unsafe extern "C" fn fmi3SetDebugLogging(
     nCategories: usize,
     categories: *const fmi3String,
 ) -> fmi3Status {
-    st(call(instance, "fmi3SetDebugLogging", |inst| {
-        let cats = unsafe { slice(categories, nCategories, "categories")? };
-        let mut names = Vec::with_capacity(cats.len());
-        for p in cats {
-            let name = unsafe { c_str(*p, "category")? };
-            if !crate::fmi::instance::log::CATEGORIES
-                .iter()
-                .any(|(c, _)| *c == name)
-            {
-                return Err(Fail::error(format!("unknown log category `{name}`")));
-            }
-            names.push(name.to_string());
-        }
-        inst.logger.on = loggingOn;
-        inst.logger.categories = names;
-        Ok(())
+    st(call(instance, "fmi3SetDebugLogging", |i| unsafe {
+        shared::set_debug_logging(i, loggingOn, categories, nCategories)
     }))
 }
 
@@ -187,173 +181,118 @@ pub unsafe extern "C" fn fmi3Reset(instance: fmi3Instance) -> fmi3Status {
     }))
 }
 
-/// VR 0 is the independent variable `time`.
-#[unsafe(no_mangle)]
-pub unsafe extern "C" fn fmi3GetFloat64(
-    instance: fmi3Instance,
-    valueReferences: *const fmi3ValueReference,
-    nValueReferences: usize,
-    values: *mut fmi3Float64,
-    nValues: usize,
-) -> fmi3Status {
-    st(call(instance, "fmi3GetFloat64", |i| {
-        counts(nValueReferences, nValues)?;
-        let vr = unsafe { slice(valueReferences, nValueReferences, "valueReferences")? };
-        let out = unsafe { slice_mut(values, nValues, "values")? };
-        for (r, v) in vr.iter().zip(out) {
-            *v = if *r == 0 {
-                i.time()
-                    .unwrap_or(crate::fmi::instance::with_slot!(&i.model, s => s.start_time))
-            } else {
-                i.get_real(*r)?
-            };
+/// Generates an array getter from its name, C type and fill (see [`shared::get_each`]).
+///
+/// `getter!(fmi3GetInt32, fmi3Int32, get_each(|i, r| i.get_integer(r)));` expands to
+/// ```ignore
+/// #[unsafe(no_mangle)]
+/// pub unsafe extern "C" fn fmi3GetInt32(
+///     instance: fmi3Instance,
+///     valueReferences: *const fmi3ValueReference,
+///     nValueReferences: usize,
+///     values: *mut fmi3Int32,
+///     nValues: usize,
+/// ) -> fmi3Status {
+///     st(call(instance, "fmi3GetInt32", |i| {
+///         counts(nValueReferences, nValues)?;
+///         let vr = unsafe { slice(valueReferences, nValueReferences, "valueReferences")? };
+///         let out = unsafe { slice_mut(values, nValues, "values")? };
+///         get_each(|i, r| i.get_integer(r))(i, vr, out)
+///     }))
+/// }
+/// ```
+macro_rules! getter {
+    ($name:ident, $t:ty, $fill:expr) => {
+        #[unsafe(no_mangle)]
+        pub unsafe extern "C" fn $name(
+            instance: fmi3Instance,
+            valueReferences: *const fmi3ValueReference,
+            nValueReferences: usize,
+            values: *mut $t,
+            nValues: usize,
+        ) -> fmi3Status {
+            st(call(instance, stringify!($name), |i| {
+                counts(nValueReferences, nValues)?;
+                let vr = unsafe { slice(valueReferences, nValueReferences, "valueReferences")? };
+                let out = unsafe { slice_mut(values, nValues, "values")? };
+                $fill(i, vr, out)
+            }))
         }
-        Ok(())
-    }))
+    };
 }
 
-#[unsafe(no_mangle)]
-pub unsafe extern "C" fn fmi3SetFloat64(
-    instance: fmi3Instance,
-    valueReferences: *const fmi3ValueReference,
-    nValueReferences: usize,
-    values: *const fmi3Float64,
-    nValues: usize,
-) -> fmi3Status {
-    st(call(instance, "fmi3SetFloat64", |i| {
-        counts(nValueReferences, nValues)?;
-        let vr = unsafe { slice(valueReferences, nValueReferences, "valueReferences")? };
-        let vals = unsafe { slice(values, nValues, "values")? };
-        for (r, v) in vr.iter().zip(vals) {
-            if *r == 0 {
-                return Err(Fail::error("`time` (VR 0) cannot be set"));
-            }
-            i.set_real(*r, *v)?;
+/// Generates an array setter from its name, C type and setter of one value (see
+/// [`shared::set_each`]); `$t as $raw` reads the values as `$raw` instead.
+///
+/// `setter!(fmi3SetInt32, fmi3Int32, |i, r, v| i.set_integer(r, v));` expands to
+/// ```ignore
+/// #[unsafe(no_mangle)]
+/// pub unsafe extern "C" fn fmi3SetInt32(
+///     instance: fmi3Instance,
+///     valueReferences: *const fmi3ValueReference,
+///     nValueReferences: usize,
+///     values: *const fmi3Int32,
+///     nValues: usize,
+/// ) -> fmi3Status {
+///     st(call(instance, "fmi3SetInt32", |i| {
+///         counts(nValueReferences, nValues)?;
+///         let vr = unsafe { slice(valueReferences, nValueReferences, "valueReferences")? };
+///         let vals = unsafe { slice(values, nValues, "values")? };
+///         set_each(i, vr, vals, |i, r, v| i.set_integer(r, v))
+///     }))
+/// }
+/// ```
+macro_rules! setter {
+    ($name:ident, $t:ty $(as $raw:ty)?, $set:expr) => {
+        #[unsafe(no_mangle)]
+        pub unsafe extern "C" fn $name(
+            instance: fmi3Instance,
+            valueReferences: *const fmi3ValueReference,
+            nValueReferences: usize,
+            values: *const $t,
+            nValues: usize,
+        ) -> fmi3Status {
+            st(call(instance, stringify!($name), |i| {
+                counts(nValueReferences, nValues)?;
+                let vr = unsafe { slice(valueReferences, nValueReferences, "valueReferences")? };
+                let vals = unsafe { slice(values $(as *const $raw)?, nValues, "values")? };
+                set_each(i, vr, vals, $set)
+            }))
         }
-        Ok(())
-    }))
+    };
 }
 
-#[unsafe(no_mangle)]
-pub unsafe extern "C" fn fmi3GetInt32(
-    instance: fmi3Instance,
-    valueReferences: *const fmi3ValueReference,
-    nValueReferences: usize,
-    values: *mut fmi3Int32,
-    nValues: usize,
-) -> fmi3Status {
-    st(call(instance, "fmi3GetInt32", |i| {
-        counts(nValueReferences, nValues)?;
-        let vr = unsafe { slice(valueReferences, nValueReferences, "valueReferences")? };
-        let out = unsafe { slice_mut(values, nValues, "values")? };
-        for (r, v) in vr.iter().zip(out) {
-            *v = i.get_integer(*r)?;
-        }
-        Ok(())
-    }))
-}
+// VR 0 is the independent variable `time`.
+getter!(
+    fmi3GetFloat64,
+    fmi3Float64,
+    get_each(|i, r| if r == 0 {
+        Ok(i.time().unwrap_or(with_slot!(&i.model, s => s.start_time)))
+    } else {
+        i.get_real(r)
+    })
+);
+getter!(fmi3GetInt32, fmi3Int32, get_each(|i, r| i.get_integer(r)));
+getter!(
+    fmi3GetBoolean,
+    fmi3Boolean,
+    get_each(|i, r| i.get_boolean(r))
+);
+getter!(fmi3GetString, fmi3String, get_strings);
 
-#[unsafe(no_mangle)]
-pub unsafe extern "C" fn fmi3SetInt32(
-    instance: fmi3Instance,
-    valueReferences: *const fmi3ValueReference,
-    nValueReferences: usize,
-    values: *const fmi3Int32,
-    nValues: usize,
-) -> fmi3Status {
-    st(call(instance, "fmi3SetInt32", |i| {
-        counts(nValueReferences, nValues)?;
-        let vr = unsafe { slice(valueReferences, nValueReferences, "valueReferences")? };
-        let vals = unsafe { slice(values, nValues, "values")? };
-        for (r, v) in vr.iter().zip(vals) {
-            i.set_integer(*r, *v)?;
-        }
-        Ok(())
-    }))
-}
-
-#[unsafe(no_mangle)]
-pub unsafe extern "C" fn fmi3GetBoolean(
-    instance: fmi3Instance,
-    valueReferences: *const fmi3ValueReference,
-    nValueReferences: usize,
-    values: *mut fmi3Boolean,
-    nValues: usize,
-) -> fmi3Status {
-    st(call(instance, "fmi3GetBoolean", |i| {
-        counts(nValueReferences, nValues)?;
-        let vr = unsafe { slice(valueReferences, nValueReferences, "valueReferences")? };
-        let out = unsafe { slice_mut(values, nValues, "values")? };
-        for (r, v) in vr.iter().zip(out) {
-            *v = i.get_boolean(*r)?;
-        }
-        Ok(())
-    }))
-}
-
-#[unsafe(no_mangle)]
-pub unsafe extern "C" fn fmi3SetBoolean(
-    instance: fmi3Instance,
-    valueReferences: *const fmi3ValueReference,
-    nValueReferences: usize,
-    values: *const fmi3Boolean,
-    nValues: usize,
-) -> fmi3Status {
-    st(call(instance, "fmi3SetBoolean", |i| {
-        counts(nValueReferences, nValues)?;
-        let vr = unsafe { slice(valueReferences, nValueReferences, "valueReferences")? };
-        // Read as bytes: a C caller may pass any byte, which is not a valid Rust bool.
-        let vals = unsafe { slice(values as *const u8, nValues, "values")? };
-        for (r, v) in vr.iter().zip(vals) {
-            i.set_boolean(*r, *v != 0)?;
-        }
-        Ok(())
-    }))
-}
-
-#[unsafe(no_mangle)]
-pub unsafe extern "C" fn fmi3GetString(
-    instance: fmi3Instance,
-    valueReferences: *const fmi3ValueReference,
-    nValueReferences: usize,
-    values: *mut fmi3String,
-    nValues: usize,
-) -> fmi3Status {
-    st(call(instance, "fmi3GetString", |i| {
-        counts(nValueReferences, nValues)?;
-        let vr = unsafe { slice(valueReferences, nValueReferences, "valueReferences")? };
-        let out = unsafe { slice_mut(values, nValues, "values")? };
-        i.strings.clear();
-        for r in vr {
-            let s = i.get_string(*r)?;
-            i.strings.push(CString::new(s).unwrap_or_default());
-        }
-        for (s, v) in i.strings.iter().zip(out) {
-            *v = s.as_ptr();
-        }
-        Ok(())
-    }))
-}
-
-#[unsafe(no_mangle)]
-pub unsafe extern "C" fn fmi3SetString(
-    instance: fmi3Instance,
-    valueReferences: *const fmi3ValueReference,
-    nValueReferences: usize,
-    values: *const fmi3String,
-    nValues: usize,
-) -> fmi3Status {
-    st(call(instance, "fmi3SetString", |i| {
-        counts(nValueReferences, nValues)?;
-        let vr = unsafe { slice(valueReferences, nValueReferences, "valueReferences")? };
-        let vals = unsafe { slice(values, nValues, "values")? };
-        for (r, v) in vr.iter().zip(vals) {
-            let s = unsafe { c_str(*v, "value")? };
-            i.set_string(*r, s)?;
-        }
-        Ok(())
-    }))
-}
+setter!(fmi3SetFloat64, fmi3Float64, |i, r, v| if r == 0 {
+    Err(Fail::error("`time` (VR 0) cannot be set"))
+} else {
+    i.set_real(r, v)
+});
+setter!(fmi3SetInt32, fmi3Int32, |i, r, v| i.set_integer(r, v));
+// Read as bytes: a C caller may pass any byte, which is not a valid Rust bool.
+setter!(fmi3SetBoolean, fmi3Boolean as u8, |i, r, v| {
+    i.set_boolean(r, v != 0)
+});
+setter!(fmi3SetString, fmi3String, |i, r, v| {
+    i.set_string(r, unsafe { c_str(v, "value")? })
+});
 
 /// The types this model has no variables of: any value reference is unknown.
 macro_rules! no_variables_of {
@@ -366,10 +305,8 @@ macro_rules! no_variables_of {
             _values: *mut $t,
             _nValues: usize,
         ) -> fmi3Status {
-            st(call(instance, stringify!($get), |_| {
-                no_such($name, unsafe {
-                    slice(valueReferences, nValueReferences, "valueReferences")?
-                })
+            st(call(instance, stringify!($get), |_| unsafe {
+                no_such($name, valueReferences, nValueReferences)
             }))
         }
 
@@ -381,10 +318,8 @@ macro_rules! no_variables_of {
             _values: *const $t,
             _nValues: usize,
         ) -> fmi3Status {
-            st(call(instance, stringify!($set), |_| {
-                no_such($name, unsafe {
-                    slice(valueReferences, nValueReferences, "valueReferences")?
-                })
+            st(call(instance, stringify!($set), |_| unsafe {
+                no_such($name, valueReferences, nValueReferences)
             }))
         }
     };
@@ -408,10 +343,8 @@ pub unsafe extern "C" fn fmi3GetBinary(
     _values: *mut fmi3Binary,
     _nValues: usize,
 ) -> fmi3Status {
-    st(call(instance, "fmi3GetBinary", |_| {
-        no_such("Binary", unsafe {
-            slice(valueReferences, nValueReferences, "valueReferences")?
-        })
+    st(call(instance, "fmi3GetBinary", |_| unsafe {
+        no_such("Binary", valueReferences, nValueReferences)
     }))
 }
 
@@ -424,10 +357,8 @@ pub unsafe extern "C" fn fmi3SetBinary(
     _values: *const fmi3Binary,
     _nValues: usize,
 ) -> fmi3Status {
-    st(call(instance, "fmi3SetBinary", |_| {
-        no_such("Binary", unsafe {
-            slice(valueReferences, nValueReferences, "valueReferences")?
-        })
+    st(call(instance, "fmi3SetBinary", |_| unsafe {
+        no_such("Binary", valueReferences, nValueReferences)
     }))
 }
 
@@ -438,10 +369,8 @@ pub unsafe extern "C" fn fmi3GetClock(
     nValueReferences: usize,
     _values: *mut fmi3Clock,
 ) -> fmi3Status {
-    st(call(instance, "fmi3GetClock", |_| {
-        no_such("Clock", unsafe {
-            slice(valueReferences, nValueReferences, "valueReferences")?
-        })
+    st(call(instance, "fmi3GetClock", |_| unsafe {
+        no_such("Clock", valueReferences, nValueReferences)
     }))
 }
 
@@ -452,69 +381,33 @@ pub unsafe extern "C" fn fmi3SetClock(
     nValueReferences: usize,
     _values: *const fmi3Clock,
 ) -> fmi3Status {
-    st(call(instance, "fmi3SetClock", |_| {
-        no_such("Clock", unsafe {
-            slice(valueReferences, nValueReferences, "valueReferences")?
-        })
+    st(call(instance, "fmi3SetClock", |_| unsafe {
+        no_such("Clock", valueReferences, nValueReferences)
     }))
 }
 
-fn unsupported(function: &'static str) -> impl FnOnce(&mut Instance) -> Result<(), Fail> {
-    move |_| {
-        Err(Fail::error(format!(
-            "{function} is not supported (not declared in modelDescription.xml)"
-        )))
-    }
-}
-
-#[unsafe(no_mangle)]
-pub unsafe extern "C" fn fmi3GetNumberOfVariableDependencies(
-    instance: fmi3Instance,
-    _valueReference: fmi3ValueReference,
-    _nDependencies: *mut usize,
-) -> fmi3Status {
-    st(call(
-        instance,
-        "fmi3GetNumberOfVariableDependencies",
-        unsupported("fmi3GetNumberOfVariableDependencies"),
-    ))
-}
-
-#[unsafe(no_mangle)]
-pub unsafe extern "C" fn fmi3GetVariableDependencies(
-    instance: fmi3Instance,
-    _dependent: fmi3ValueReference,
-    _elementIndicesOfDependent: *mut usize,
-    _independents: *mut fmi3ValueReference,
-    _elementIndicesOfIndependents: *mut usize,
-    _dependencyKinds: *mut fmi3DependencyKind,
-    _nDependencies: usize,
-) -> fmi3Status {
-    st(call(
-        instance,
-        "fmi3GetVariableDependencies",
-        unsupported("fmi3GetVariableDependencies"),
-    ))
-}
+unsupported_fns!(fmi3Instance => fmi3Status;
+    fn fmi3GetNumberOfVariableDependencies(
+        _valueReference: fmi3ValueReference,
+        _nDependencies: *mut usize,
+    );
+    fn fmi3GetVariableDependencies(
+        _dependent: fmi3ValueReference,
+        _elementIndicesOfDependent: *mut usize,
+        _independents: *mut fmi3ValueReference,
+        _elementIndicesOfIndependents: *mut usize,
+        _dependencyKinds: *mut fmi3DependencyKind,
+        _nDependencies: usize,
+    );
+);
 
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn fmi3GetFMUState(
     instance: fmi3Instance,
     FMUState: *mut fmi3FMUState,
 ) -> fmi3Status {
-    st(call(instance, "fmi3GetFMUState", |i| {
-        if FMUState.is_null() {
-            return Err(Fail::error("FMUState is NULL"));
-        }
-        let saved = i.save()?;
-        let slot = unsafe { &mut *FMUState };
-        if slot.is_null() {
-            *slot = Box::into_raw(Box::new(saved)) as fmi3FMUState;
-        } else {
-            unsafe { *(*slot as *mut SavedState) = saved };
-        }
-        i.log_event("FMU state saved");
-        Ok(())
+    st(call(instance, "fmi3GetFMUState", |i| unsafe {
+        shared::get_state(i, FMUState, "FMUState")
     }))
 }
 
@@ -523,12 +416,8 @@ pub unsafe extern "C" fn fmi3SetFMUState(
     instance: fmi3Instance,
     FMUState: fmi3FMUState,
 ) -> fmi3Status {
-    st(call(instance, "fmi3SetFMUState", |i| {
-        if FMUState.is_null() {
-            return Err(Fail::error("FMUState is NULL"));
-        }
-        let saved = unsafe { &*(FMUState as *const SavedState) };
-        i.restore(&saved.bytes)
+    st(call(instance, "fmi3SetFMUState", |i| unsafe {
+        shared::set_state(i, FMUState, "FMUState")
     }))
 }
 
@@ -537,16 +426,8 @@ pub unsafe extern "C" fn fmi3FreeFMUState(
     instance: fmi3Instance,
     FMUState: *mut fmi3FMUState,
 ) -> fmi3Status {
-    st(call(instance, "fmi3FreeFMUState", |_| {
-        if FMUState.is_null() {
-            return Err(Fail::error("FMUState is NULL"));
-        }
-        let p = unsafe { &mut *FMUState };
-        if !p.is_null() {
-            drop(unsafe { Box::from_raw(*p as *mut SavedState) });
-            *p = std::ptr::null_mut();
-        }
-        Ok(())
+    st(call(instance, "fmi3FreeFMUState", |_| unsafe {
+        shared::free_state(FMUState, "FMUState")
     }))
 }
 
@@ -556,12 +437,8 @@ pub unsafe extern "C" fn fmi3SerializedFMUStateSize(
     FMUState: fmi3FMUState,
     size: *mut usize,
 ) -> fmi3Status {
-    st(call(instance, "fmi3SerializedFMUStateSize", |_| {
-        if FMUState.is_null() || size.is_null() {
-            return Err(Fail::error("FMUState or size is NULL"));
-        }
-        unsafe { *size = (*(FMUState as *const SavedState)).bytes.len() };
-        Ok(())
+    st(call(instance, "fmi3SerializedFMUStateSize", |_| unsafe {
+        shared::state_size(FMUState, size, "FMUState")
     }))
 }
 
@@ -572,20 +449,8 @@ pub unsafe extern "C" fn fmi3SerializeFMUState(
     serializedState: *mut fmi3Byte,
     size: usize,
 ) -> fmi3Status {
-    st(call(instance, "fmi3SerializeFMUState", |_| {
-        if FMUState.is_null() {
-            return Err(Fail::error("FMUState is NULL"));
-        }
-        let bytes = unsafe { &(*(FMUState as *const SavedState)).bytes };
-        if size < bytes.len() {
-            return Err(Fail::error(format!(
-                "buffer of {size} bytes, the state needs {}",
-                bytes.len()
-            )));
-        }
-        let out = unsafe { slice_mut(serializedState, bytes.len(), "serializedState")? };
-        out.copy_from_slice(bytes);
-        Ok(())
+    st(call(instance, "fmi3SerializeFMUState", |_| unsafe {
+        shared::serialize_state(FMUState, serializedState, size, "FMUState")
     }))
 }
 
@@ -596,254 +461,98 @@ pub unsafe extern "C" fn fmi3DeserializeFMUState(
     size: usize,
     FMUState: *mut fmi3FMUState,
 ) -> fmi3Status {
-    st(call(instance, "fmi3DeserializeFMUState", |i| {
-        if FMUState.is_null() {
-            return Err(Fail::error("FMUState is NULL"));
-        }
-        let bytes = unsafe { slice(serializedState, size, "serializedState")? };
-        let mut probe = Instance::new(
-            i.model.kind(),
-            Logger {
-                callback: Callback::None,
-                instance_name: CString::default(),
-                on: false,
-                categories: Vec::new(),
-            },
-        );
-        probe.restore(bytes)?;
-        let saved = SavedState {
-            kind: i.model.kind(),
-            bytes: bytes.to_vec(),
-        };
-        unsafe { *FMUState = Box::into_raw(Box::new(saved)) as fmi3FMUState };
-        Ok(())
+    st(call(instance, "fmi3DeserializeFMUState", |i| unsafe {
+        shared::deserialize_state(i, serializedState, size, FMUState, "FMUState")
     }))
 }
 
-#[unsafe(no_mangle)]
-pub unsafe extern "C" fn fmi3GetDirectionalDerivative(
-    instance: fmi3Instance,
-    _unknowns: *const fmi3ValueReference,
-    _nUnknowns: usize,
-    _knowns: *const fmi3ValueReference,
-    _nKnowns: usize,
-    _seed: *const fmi3Float64,
-    _nSeed: usize,
-    _sensitivity: *mut fmi3Float64,
-    _nSensitivity: usize,
-) -> fmi3Status {
-    st(call(
-        instance,
-        "fmi3GetDirectionalDerivative",
-        unsupported("fmi3GetDirectionalDerivative"),
-    ))
-}
-
-#[unsafe(no_mangle)]
-pub unsafe extern "C" fn fmi3GetAdjointDerivative(
-    instance: fmi3Instance,
-    _unknowns: *const fmi3ValueReference,
-    _nUnknowns: usize,
-    _knowns: *const fmi3ValueReference,
-    _nKnowns: usize,
-    _seed: *const fmi3Float64,
-    _nSeed: usize,
-    _sensitivity: *mut fmi3Float64,
-    _nSensitivity: usize,
-) -> fmi3Status {
-    st(call(
-        instance,
-        "fmi3GetAdjointDerivative",
-        unsupported("fmi3GetAdjointDerivative"),
-    ))
-}
-
-#[unsafe(no_mangle)]
-pub unsafe extern "C" fn fmi3EnterConfigurationMode(instance: fmi3Instance) -> fmi3Status {
-    st(call(
-        instance,
-        "fmi3EnterConfigurationMode",
-        unsupported("fmi3EnterConfigurationMode"),
-    ))
-}
-
-#[unsafe(no_mangle)]
-pub unsafe extern "C" fn fmi3ExitConfigurationMode(instance: fmi3Instance) -> fmi3Status {
-    st(call(
-        instance,
-        "fmi3ExitConfigurationMode",
-        unsupported("fmi3ExitConfigurationMode"),
-    ))
-}
-
-#[unsafe(no_mangle)]
-pub unsafe extern "C" fn fmi3GetIntervalDecimal(
-    instance: fmi3Instance,
-    _valueReferences: *const fmi3ValueReference,
-    _nValueReferences: usize,
-    _intervals: *mut fmi3Float64,
-    _qualifiers: *mut fmi3IntervalQualifier,
-) -> fmi3Status {
-    st(call(
-        instance,
-        "fmi3GetIntervalDecimal",
-        unsupported("fmi3GetIntervalDecimal"),
-    ))
-}
-
-#[unsafe(no_mangle)]
-pub unsafe extern "C" fn fmi3GetIntervalFraction(
-    instance: fmi3Instance,
-    _valueReferences: *const fmi3ValueReference,
-    _nValueReferences: usize,
-    _counters: *mut fmi3UInt64,
-    _resolutions: *mut fmi3UInt64,
-    _qualifiers: *mut fmi3IntervalQualifier,
-) -> fmi3Status {
-    st(call(
-        instance,
-        "fmi3GetIntervalFraction",
-        unsupported("fmi3GetIntervalFraction"),
-    ))
-}
-
-#[unsafe(no_mangle)]
-pub unsafe extern "C" fn fmi3GetShiftDecimal(
-    instance: fmi3Instance,
-    _valueReferences: *const fmi3ValueReference,
-    _nValueReferences: usize,
-    _shifts: *mut fmi3Float64,
-) -> fmi3Status {
-    st(call(
-        instance,
-        "fmi3GetShiftDecimal",
-        unsupported("fmi3GetShiftDecimal"),
-    ))
-}
-
-#[unsafe(no_mangle)]
-pub unsafe extern "C" fn fmi3GetShiftFraction(
-    instance: fmi3Instance,
-    _valueReferences: *const fmi3ValueReference,
-    _nValueReferences: usize,
-    _counters: *mut fmi3UInt64,
-    _resolutions: *mut fmi3UInt64,
-) -> fmi3Status {
-    st(call(
-        instance,
-        "fmi3GetShiftFraction",
-        unsupported("fmi3GetShiftFraction"),
-    ))
-}
-
-#[unsafe(no_mangle)]
-pub unsafe extern "C" fn fmi3SetIntervalDecimal(
-    instance: fmi3Instance,
-    _valueReferences: *const fmi3ValueReference,
-    _nValueReferences: usize,
-    _intervals: *const fmi3Float64,
-) -> fmi3Status {
-    st(call(
-        instance,
-        "fmi3SetIntervalDecimal",
-        unsupported("fmi3SetIntervalDecimal"),
-    ))
-}
-
-#[unsafe(no_mangle)]
-pub unsafe extern "C" fn fmi3SetIntervalFraction(
-    instance: fmi3Instance,
-    _valueReferences: *const fmi3ValueReference,
-    _nValueReferences: usize,
-    _counters: *const fmi3UInt64,
-    _resolutions: *const fmi3UInt64,
-) -> fmi3Status {
-    st(call(
-        instance,
-        "fmi3SetIntervalFraction",
-        unsupported("fmi3SetIntervalFraction"),
-    ))
-}
-
-#[unsafe(no_mangle)]
-pub unsafe extern "C" fn fmi3SetShiftDecimal(
-    instance: fmi3Instance,
-    _valueReferences: *const fmi3ValueReference,
-    _nValueReferences: usize,
-    _shifts: *const fmi3Float64,
-) -> fmi3Status {
-    st(call(
-        instance,
-        "fmi3SetShiftDecimal",
-        unsupported("fmi3SetShiftDecimal"),
-    ))
-}
-
-#[unsafe(no_mangle)]
-pub unsafe extern "C" fn fmi3SetShiftFraction(
-    instance: fmi3Instance,
-    _valueReferences: *const fmi3ValueReference,
-    _nValueReferences: usize,
-    _counters: *const fmi3UInt64,
-    _resolutions: *const fmi3UInt64,
-) -> fmi3Status {
-    st(call(
-        instance,
-        "fmi3SetShiftFraction",
-        unsupported("fmi3SetShiftFraction"),
-    ))
-}
-
-#[unsafe(no_mangle)]
-pub unsafe extern "C" fn fmi3EvaluateDiscreteStates(instance: fmi3Instance) -> fmi3Status {
-    st(call(
-        instance,
-        "fmi3EvaluateDiscreteStates",
-        unsupported("fmi3EvaluateDiscreteStates"),
-    ))
-}
-
-#[unsafe(no_mangle)]
-pub unsafe extern "C" fn fmi3UpdateDiscreteStates(
-    instance: fmi3Instance,
-    _discreteStatesNeedUpdate: *mut fmi3Boolean,
-    _terminateSimulation: *mut fmi3Boolean,
-    _nominalsOfContinuousStatesChanged: *mut fmi3Boolean,
-    _valuesOfContinuousStatesChanged: *mut fmi3Boolean,
-    _nextEventTimeDefined: *mut fmi3Boolean,
-    _nextEventTime: *mut fmi3Float64,
-) -> fmi3Status {
-    st(call(
-        instance,
-        "fmi3UpdateDiscreteStates",
-        unsupported("fmi3UpdateDiscreteStates (no event mode)"),
-    ))
-}
-
-#[unsafe(no_mangle)]
-pub unsafe extern "C" fn fmi3EnterStepMode(instance: fmi3Instance) -> fmi3Status {
-    st(call(
-        instance,
-        "fmi3EnterStepMode",
-        unsupported("fmi3EnterStepMode (no event mode)"),
-    ))
-}
-
-#[unsafe(no_mangle)]
-pub unsafe extern "C" fn fmi3GetOutputDerivatives(
-    instance: fmi3Instance,
-    _valueReferences: *const fmi3ValueReference,
-    _nValueReferences: usize,
-    _orders: *const fmi3Int32,
-    _values: *mut fmi3Float64,
-    _nValues: usize,
-) -> fmi3Status {
-    st(call(
-        instance,
-        "fmi3GetOutputDerivatives",
-        unsupported("fmi3GetOutputDerivatives"),
-    ))
-}
+unsupported_fns!(fmi3Instance => fmi3Status;
+    fn fmi3GetDirectionalDerivative(
+        _unknowns: *const fmi3ValueReference,
+        _nUnknowns: usize,
+        _knowns: *const fmi3ValueReference,
+        _nKnowns: usize,
+        _seed: *const fmi3Float64,
+        _nSeed: usize,
+        _sensitivity: *mut fmi3Float64,
+        _nSensitivity: usize,
+    );
+    fn fmi3GetAdjointDerivative(
+        _unknowns: *const fmi3ValueReference,
+        _nUnknowns: usize,
+        _knowns: *const fmi3ValueReference,
+        _nKnowns: usize,
+        _seed: *const fmi3Float64,
+        _nSeed: usize,
+        _sensitivity: *mut fmi3Float64,
+        _nSensitivity: usize,
+    );
+    fn fmi3EnterConfigurationMode();
+    fn fmi3ExitConfigurationMode();
+    fn fmi3GetIntervalDecimal(
+        _valueReferences: *const fmi3ValueReference,
+        _nValueReferences: usize,
+        _intervals: *mut fmi3Float64,
+        _qualifiers: *mut fmi3IntervalQualifier,
+    );
+    fn fmi3GetIntervalFraction(
+        _valueReferences: *const fmi3ValueReference,
+        _nValueReferences: usize,
+        _counters: *mut fmi3UInt64,
+        _resolutions: *mut fmi3UInt64,
+        _qualifiers: *mut fmi3IntervalQualifier,
+    );
+    fn fmi3GetShiftDecimal(
+        _valueReferences: *const fmi3ValueReference,
+        _nValueReferences: usize,
+        _shifts: *mut fmi3Float64,
+    );
+    fn fmi3GetShiftFraction(
+        _valueReferences: *const fmi3ValueReference,
+        _nValueReferences: usize,
+        _counters: *mut fmi3UInt64,
+        _resolutions: *mut fmi3UInt64,
+    );
+    fn fmi3SetIntervalDecimal(
+        _valueReferences: *const fmi3ValueReference,
+        _nValueReferences: usize,
+        _intervals: *const fmi3Float64,
+    );
+    fn fmi3SetIntervalFraction(
+        _valueReferences: *const fmi3ValueReference,
+        _nValueReferences: usize,
+        _counters: *const fmi3UInt64,
+        _resolutions: *const fmi3UInt64,
+    );
+    fn fmi3SetShiftDecimal(
+        _valueReferences: *const fmi3ValueReference,
+        _nValueReferences: usize,
+        _shifts: *const fmi3Float64,
+    );
+    fn fmi3SetShiftFraction(
+        _valueReferences: *const fmi3ValueReference,
+        _nValueReferences: usize,
+        _counters: *const fmi3UInt64,
+        _resolutions: *const fmi3UInt64,
+    );
+    fn fmi3EvaluateDiscreteStates();
+    fn fmi3UpdateDiscreteStates(
+        _discreteStatesNeedUpdate: *mut fmi3Boolean,
+        _terminateSimulation: *mut fmi3Boolean,
+        _nominalsOfContinuousStatesChanged: *mut fmi3Boolean,
+        _valuesOfContinuousStatesChanged: *mut fmi3Boolean,
+        _nextEventTimeDefined: *mut fmi3Boolean,
+        _nextEventTime: *mut fmi3Float64) => " (no event mode,
+    )";
+    fn fmi3EnterStepMode() => " (no event mode)";
+    fn fmi3GetOutputDerivatives(
+        _valueReferences: *const fmi3ValueReference,
+        _nValueReferences: usize,
+        _orders: *const fmi3Int32,
+        _values: *mut fmi3Float64,
+        _nValues: usize,
+    );
+);
 
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn fmi3DoStep(
@@ -892,132 +601,26 @@ pub unsafe extern "C" fn fmi3InstantiateScheduledExecution(
     std::ptr::null_mut()
 }
 
-#[unsafe(no_mangle)]
-pub unsafe extern "C" fn fmi3ActivateModelPartition(
-    instance: fmi3Instance,
-    _clockReference: fmi3ValueReference,
-    _activationTime: fmi3Float64,
-) -> fmi3Status {
-    st(call(
-        instance,
-        "fmi3ActivateModelPartition",
-        unsupported("fmi3ActivateModelPartition"),
-    ))
-}
-
-#[unsafe(no_mangle)]
-pub unsafe extern "C" fn fmi3EnterContinuousTimeMode(instance: fmi3Instance) -> fmi3Status {
-    st(call(
-        instance,
-        "fmi3EnterContinuousTimeMode",
-        unsupported("fmi3EnterContinuousTimeMode"),
-    ))
-}
-
-#[unsafe(no_mangle)]
-pub unsafe extern "C" fn fmi3CompletedIntegratorStep(
-    instance: fmi3Instance,
-    _noSetFMUStatePriorToCurrentPoint: fmi3Boolean,
-    _enterEventMode: *mut fmi3Boolean,
-    _terminateSimulation: *mut fmi3Boolean,
-) -> fmi3Status {
-    st(call(
-        instance,
-        "fmi3CompletedIntegratorStep",
-        unsupported("fmi3CompletedIntegratorStep"),
-    ))
-}
-
-#[unsafe(no_mangle)]
-pub unsafe extern "C" fn fmi3SetTime(instance: fmi3Instance, _time: fmi3Float64) -> fmi3Status {
-    st(call(instance, "fmi3SetTime", unsupported("fmi3SetTime")))
-}
-
-#[unsafe(no_mangle)]
-pub unsafe extern "C" fn fmi3SetContinuousStates(
-    instance: fmi3Instance,
-    _continuousStates: *const fmi3Float64,
-    _nContinuousStates: usize,
-) -> fmi3Status {
-    st(call(
-        instance,
-        "fmi3SetContinuousStates",
-        unsupported("fmi3SetContinuousStates"),
-    ))
-}
-
-#[unsafe(no_mangle)]
-pub unsafe extern "C" fn fmi3GetContinuousStateDerivatives(
-    instance: fmi3Instance,
-    _derivatives: *mut fmi3Float64,
-    _nContinuousStates: usize,
-) -> fmi3Status {
-    st(call(
-        instance,
-        "fmi3GetContinuousStateDerivatives",
-        unsupported("fmi3GetContinuousStateDerivatives"),
-    ))
-}
-
-#[unsafe(no_mangle)]
-pub unsafe extern "C" fn fmi3GetEventIndicators(
-    instance: fmi3Instance,
-    _eventIndicators: *mut fmi3Float64,
-    _nEventIndicators: usize,
-) -> fmi3Status {
-    st(call(
-        instance,
-        "fmi3GetEventIndicators",
-        unsupported("fmi3GetEventIndicators"),
-    ))
-}
-
-#[unsafe(no_mangle)]
-pub unsafe extern "C" fn fmi3GetContinuousStates(
-    instance: fmi3Instance,
-    _continuousStates: *mut fmi3Float64,
-    _nContinuousStates: usize,
-) -> fmi3Status {
-    st(call(
-        instance,
-        "fmi3GetContinuousStates",
-        unsupported("fmi3GetContinuousStates"),
-    ))
-}
-
-#[unsafe(no_mangle)]
-pub unsafe extern "C" fn fmi3GetNominalsOfContinuousStates(
-    instance: fmi3Instance,
-    _nominals: *mut fmi3Float64,
-    _nContinuousStates: usize,
-) -> fmi3Status {
-    st(call(
-        instance,
-        "fmi3GetNominalsOfContinuousStates",
-        unsupported("fmi3GetNominalsOfContinuousStates"),
-    ))
-}
-
-#[unsafe(no_mangle)]
-pub unsafe extern "C" fn fmi3GetNumberOfEventIndicators(
-    instance: fmi3Instance,
-    _nEventIndicators: *mut usize,
-) -> fmi3Status {
-    st(call(
-        instance,
-        "fmi3GetNumberOfEventIndicators",
-        unsupported("fmi3GetNumberOfEventIndicators"),
-    ))
-}
-
-#[unsafe(no_mangle)]
-pub unsafe extern "C" fn fmi3GetNumberOfContinuousStates(
-    instance: fmi3Instance,
-    _nContinuousStates: *mut usize,
-) -> fmi3Status {
-    st(call(
-        instance,
-        "fmi3GetNumberOfContinuousStates",
-        unsupported("fmi3GetNumberOfContinuousStates"),
-    ))
-}
+unsupported_fns!(fmi3Instance => fmi3Status;
+    fn fmi3ActivateModelPartition(
+        _clockReference: fmi3ValueReference,
+        _activationTime: fmi3Float64,
+    );
+    fn fmi3EnterContinuousTimeMode();
+    fn fmi3CompletedIntegratorStep(
+        _noSetFMUStatePriorToCurrentPoint: fmi3Boolean,
+        _enterEventMode: *mut fmi3Boolean,
+        _terminateSimulation: *mut fmi3Boolean,
+    );
+    fn fmi3SetTime(_time: fmi3Float64);
+    fn fmi3SetContinuousStates(_continuousStates: *const fmi3Float64, _nContinuousStates: usize);
+    fn fmi3GetContinuousStateDerivatives(
+        _derivatives: *mut fmi3Float64,
+        _nContinuousStates: usize,
+    );
+    fn fmi3GetEventIndicators(_eventIndicators: *mut fmi3Float64, _nEventIndicators: usize);
+    fn fmi3GetContinuousStates(_continuousStates: *mut fmi3Float64, _nContinuousStates: usize);
+    fn fmi3GetNominalsOfContinuousStates(_nominals: *mut fmi3Float64, _nContinuousStates: usize);
+    fn fmi3GetNumberOfEventIndicators(_nEventIndicators: *mut usize);
+    fn fmi3GetNumberOfContinuousStates(_nContinuousStates: *mut usize);
+);

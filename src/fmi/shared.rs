@@ -1,0 +1,232 @@
+//! The bodies the FMI 2.0 and FMI 3.0 exports share: the `extern "C"` functions in `fmi2/`
+//! and `fmi3/` keep their own signatures and names and call these with their arguments.
+//! `what` is the version's spelling of the state argument in messages (`FMUstate`,
+//! `FMUState`).
+
+use std::ffi::{CString, c_char, c_void};
+
+use super::guard::{c_str, slice, slice_mut};
+use super::instance::{Callback, Fail, Instance, Logger, SavedState};
+
+/// Generates `extern "C"` functions that only refuse, each from its name and its arguments
+/// after the instance (ignored); an optional `=> " (why)"` adds to the name in the message.
+///
+/// `unsupported_fns!(fmi3Instance => fmi3Status; fn fmi3SetTime(_time: fmi3Float64);)`
+/// expands to
+/// ```ignore
+/// #[unsafe(no_mangle)]
+/// pub unsafe extern "C" fn fmi3SetTime(instance: fmi3Instance, _time: fmi3Float64) -> fmi3Status {
+///     call(instance, "fmi3SetTime", unsupported("fmi3SetTime")) as fmi3Status
+/// }
+/// ```
+macro_rules! unsupported_fns {
+    ($instance:ty => $status:ty; $(fn $name:ident($($arg:ident: $t:ty),* $(,)?) $(=> $why:literal)?;)*) => {$(
+        #[unsafe(no_mangle)]
+        pub unsafe extern "C" fn $name(instance: $instance, $($arg: $t),*) -> $status {
+            $crate::fmi::guard::call(
+                instance,
+                stringify!($name),
+                $crate::fmi::shared::unsupported(concat!(stringify!($name) $(, $why)?)),
+            ) as $status
+        }
+    )*};
+}
+pub(crate) use unsupported_fns;
+
+pub fn unsupported(function: &'static str) -> impl FnOnce(&mut Instance) -> Result<(), Fail> {
+    move |_| {
+        Err(Fail::error(format!(
+            "{function} is not supported (not declared in modelDescription.xml)"
+        )))
+    }
+}
+
+/// `fmiXSetDebugLogging`: every category must be one of
+/// [`CATEGORIES`](crate::fmi::instance::log::CATEGORIES).
+///
+/// # Safety
+/// As [`slice`] and [`c_str`].
+pub unsafe fn set_debug_logging(
+    inst: &mut Instance,
+    on: bool,
+    categories: *const *const c_char,
+    n_categories: usize,
+) -> Result<(), Fail> {
+    let cats = unsafe { slice(categories, n_categories, "categories")? };
+    let mut names = Vec::with_capacity(cats.len());
+    for p in cats {
+        let name = unsafe { c_str(*p, "category")? };
+        if !crate::fmi::instance::log::CATEGORIES
+            .iter()
+            .any(|(c, _)| *c == name)
+        {
+            return Err(Fail::error(format!("unknown log category `{name}`")));
+        }
+        names.push(name.to_string());
+    }
+    inst.logger.on = on;
+    inst.logger.categories = names;
+    Ok(())
+}
+
+/// A getter's fill from a getter of one value: `out[k] = get(inst, vr[k])`, stopping at the
+/// first failure.
+pub fn get_each<T>(
+    mut get: impl FnMut(&mut Instance, u32) -> Result<T, Fail>,
+) -> impl FnOnce(&mut Instance, &[u32], &mut [T]) -> Result<(), Fail> {
+    move |inst, vr, out| {
+        for (r, v) in vr.iter().zip(out) {
+            *v = get(inst, *r)?;
+        }
+        Ok(())
+    }
+}
+
+/// The string getter's fill: the strings live in `inst.strings` until the next call.
+pub fn get_strings(inst: &mut Instance, vr: &[u32], out: &mut [*const c_char]) -> Result<(), Fail> {
+    inst.strings.clear();
+    for r in vr {
+        let s = inst.get_string(*r)?;
+        inst.strings.push(CString::new(s).unwrap_or_default());
+    }
+    for (s, v) in inst.strings.iter().zip(out) {
+        *v = s.as_ptr();
+    }
+    Ok(())
+}
+
+/// `set(inst, vr[k], values[k])` in order, stopping at the first failure.
+pub fn set_each<T: Copy>(
+    inst: &mut Instance,
+    vr: &[u32],
+    values: &[T],
+    mut set: impl FnMut(&mut Instance, u32, T) -> Result<(), Fail>,
+) -> Result<(), Fail> {
+    for (r, v) in vr.iter().zip(values) {
+        set(inst, *r, *v)?;
+    }
+    Ok(())
+}
+
+/// `fmiXGetFMUState`: a new state object, or the importer's one overwritten.
+///
+/// # Safety
+/// `state` is NULL or points to NULL or to a state this library handed out.
+pub unsafe fn get_state(
+    inst: &mut Instance,
+    state: *mut *mut c_void,
+    what: &str,
+) -> Result<(), Fail> {
+    if state.is_null() {
+        return Err(Fail::error(format!("{what} is NULL")));
+    }
+    let saved = inst.save()?;
+    let slot = unsafe { &mut *state };
+    if slot.is_null() {
+        *slot = Box::into_raw(Box::new(saved)) as *mut c_void;
+    } else {
+        // Reuse the importer's state object (FMI 2.0 §2.1.8).
+        unsafe { *(*slot as *mut SavedState) = saved };
+    }
+    inst.log_event("FMU state saved");
+    Ok(())
+}
+
+/// `fmiXSetFMUState`.
+///
+/// # Safety
+/// `state` is NULL or a state this library handed out.
+pub unsafe fn set_state(inst: &mut Instance, state: *mut c_void, what: &str) -> Result<(), Fail> {
+    if state.is_null() {
+        return Err(Fail::error(format!("{what} is NULL")));
+    }
+    let saved = unsafe { &*(state as *const SavedState) };
+    inst.restore(&saved.bytes)
+}
+
+/// `fmiXFreeFMUState`: frees the state and sets the importer's pointer to NULL.
+///
+/// # Safety
+/// As [`get_state`].
+pub unsafe fn free_state(state: *mut *mut c_void, what: &str) -> Result<(), Fail> {
+    if state.is_null() {
+        return Err(Fail::error(format!("{what} is NULL")));
+    }
+    let p = unsafe { &mut *state };
+    if !p.is_null() {
+        drop(unsafe { Box::from_raw(*p as *mut SavedState) });
+        *p = std::ptr::null_mut();
+    }
+    Ok(())
+}
+
+/// `fmiXSerializedFMUStateSize`.
+///
+/// # Safety
+/// As [`set_state`]; `size` is NULL or writable.
+pub unsafe fn state_size(state: *mut c_void, size: *mut usize, what: &str) -> Result<(), Fail> {
+    if state.is_null() || size.is_null() {
+        return Err(Fail::error(format!("{what} or size is NULL")));
+    }
+    unsafe { *size = (*(state as *const SavedState)).bytes.len() };
+    Ok(())
+}
+
+/// `fmiXSerializeFMUState`: the state's bytes into the importer's buffer of `size` bytes.
+///
+/// # Safety
+/// As [`set_state`]; `out` is NULL or `size` writable bytes.
+pub unsafe fn serialize_state(
+    state: *mut c_void,
+    out: *mut u8,
+    size: usize,
+    what: &str,
+) -> Result<(), Fail> {
+    if state.is_null() {
+        return Err(Fail::error(format!("{what} is NULL")));
+    }
+    let bytes = unsafe { &(*(state as *const SavedState)).bytes };
+    if size < bytes.len() {
+        return Err(Fail::error(format!(
+            "buffer of {size} bytes, the state needs {}",
+            bytes.len()
+        )));
+    }
+    let out = unsafe { slice_mut(out, bytes.len(), "serializedState")? };
+    out.copy_from_slice(bytes);
+    Ok(())
+}
+
+/// `fmiXDeserializeFMUState`: a new state object from `size` bytes, once they restore.
+///
+/// # Safety
+/// `state` is NULL or writable; `bytes` is NULL or `size` readable bytes.
+pub unsafe fn deserialize_state(
+    inst: &mut Instance,
+    bytes: *const u8,
+    size: usize,
+    state: *mut *mut c_void,
+    what: &str,
+) -> Result<(), Fail> {
+    if state.is_null() {
+        return Err(Fail::error(format!("{what} is NULL")));
+    }
+    let bytes = unsafe { slice(bytes, size, "serializedState")? };
+    // Check it restores (header, model, lengths) before handing it out.
+    let mut probe = Instance::new(
+        inst.model.kind(),
+        Logger {
+            callback: Callback::None,
+            instance_name: CString::default(),
+            on: false,
+            categories: Vec::new(),
+        },
+    );
+    probe.restore(bytes)?;
+    let saved = SavedState {
+        kind: inst.model.kind(),
+        bytes: bytes.to_vec(),
+    };
+    unsafe { *state = Box::into_raw(Box::new(saved)) as *mut c_void };
+    Ok(())
+}
