@@ -3,73 +3,35 @@
 use std::fmt::Write as _;
 
 use super::{
-    default_experiment, description_of, esc, generation, log_categories, rows, unit_definitions,
+    esc, head, integer_attributes, outputs_and_dependencies, real_attributes, rows, variable_head,
 };
-use crate::fmi::identity::{FmiVersion, token};
+use crate::fmi::identity::FmiVersion;
 use crate::fmi::instance::Model;
-use crate::fmi::variables::{Causality, Start};
+use crate::fmi::variables::Start;
 
 pub fn description<M: Model>() -> String {
-    let kind = M::KIND;
-    let mut out = String::from("<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n");
-    let _ = write!(
-        out,
-        "<fmiModelDescription fmiVersion=\"2.0\" modelName=\"{}\" guid=\"{}\" description=\"{}\" version=\"{}\"",
-        kind.name(),
-        token(kind, FmiVersion::Fmi2),
-        esc(description_of(kind)),
-        env!("CARGO_PKG_VERSION"),
-    );
-    generation(&mut out);
-    out.push_str(" variableNamingConvention=\"flat\" numberOfEventIndicators=\"0\">\n");
-    let _ = writeln!(
-        out,
-        "  <CoSimulation modelIdentifier=\"{}\" canHandleVariableCommunicationStepSize=\"true\" \
-         canInterpolateInputs=\"false\" maxOutputDerivativeOrder=\"0\" canRunAsynchronuously=\"false\" \
+    let mut out = head::<M>(
+        FmiVersion::Fmi2,
+        "guid",
+        " numberOfEventIndicators=\"0\"",
+        "canInterpolateInputs=\"false\" maxOutputDerivativeOrder=\"0\" canRunAsynchronuously=\"false\" \
          canBeInstantiatedOnlyOncePerProcess=\"false\" canNotUseMemoryManagementFunctions=\"true\" \
-         canGetAndSetFMUstate=\"true\" canSerializeFMUstate=\"true\" providesDirectionalDerivative=\"false\"/>",
-        kind.name()
+         canGetAndSetFMUstate=\"true\" canSerializeFMUstate=\"true\" providesDirectionalDerivative=\"false\"",
     );
-    unit_definitions(&mut out);
-    log_categories(&mut out);
-    default_experiment::<M>(&mut out);
     out.push_str("  <ModelVariables>\n");
     let rows = rows::<M>();
     for (index, (v, start)) in rows.iter().enumerate() {
-        let _ = write!(
-            out,
-            "    <!-- {} -->\n    <ScalarVariable name=\"{}\" valueReference=\"{}\" description=\"{}\" causality=\"{}\" variability=\"{}\"",
-            index + 1,
-            esc(v.name),
-            v.vr,
-            esc(v.description),
-            v.causality.name(),
-            v.variability.name()
-        );
-        if v.causality != Causality::Input {
-            let _ = write!(out, " initial=\"{}\"", v.initial().name());
-        }
+        let _ = writeln!(out, "    <!-- {} -->", index + 1);
+        variable_head(&mut out, "ScalarVariable", v);
         out.push_str(">\n      ");
         match start {
             Some(Start::Real(_)) | None => {
                 out.push_str("<Real");
-                if let Some(u) = v.unit {
-                    let _ = write!(out, " unit=\"{}\"", esc(u));
-                }
-                if let Some(d) = v.display_unit {
-                    let _ = write!(out, " displayUnit=\"{}\"", esc(d));
-                }
-                if let Some(Start::Real(x)) = start {
-                    let _ = write!(out, " start=\"{x:?}\"");
-                }
-                out.push_str("/>\n");
+                real_attributes(&mut out, v, start);
             }
             Some(Start::Integer(i)) => {
                 out.push_str("<Integer");
-                if let Some((lo, hi)) = v.range {
-                    let _ = write!(out, " min=\"{lo}\" max=\"{hi}\"");
-                }
-                let _ = writeln!(out, " start=\"{i}\"/>");
+                integer_attributes(&mut out, v, *i);
             }
             Some(Start::Boolean(b)) => {
                 let _ = writeln!(out, "<Boolean start=\"{b}\"/>");
@@ -81,25 +43,7 @@ pub fn description<M: Model>() -> String {
         out.push_str("    </ScalarVariable>\n");
     }
     out.push_str("  </ModelVariables>\n  <ModelStructure>\n    <Outputs>\n");
-    let inputs: Vec<String> = rows
-        .iter()
-        .enumerate()
-        .filter(|(_, (v, _))| v.causality == Causality::Input)
-        .map(|(i, _)| (i + 1).to_string())
-        .collect();
-    // The controller's outputs are computed from its inputs (direct feedthrough); the robot's
-    // depend on its state only.
-    let deps = if M::KIND == crate::fmi::instance::ModelKind::Controller {
-        inputs.join(" ")
-    } else {
-        String::new()
-    };
-    let outputs: Vec<usize> = rows
-        .iter()
-        .enumerate()
-        .filter(|(_, (v, _))| v.causality == Causality::Output)
-        .map(|(i, _)| i + 1)
-        .collect();
+    let (outputs, deps) = outputs_and_dependencies::<M>(&rows, |index, _| index as u32 + 1);
     for i in &outputs {
         let _ = writeln!(
             out,

@@ -9,10 +9,10 @@ pub use docs::documentation;
 
 use std::fmt::Write as _;
 
-use super::identity::FmiVersion;
-use super::instance::Model;
+use super::identity::{FmiVersion, token};
 use super::instance::log::CATEGORIES;
-use super::variables::{Start, UNITS, Var, start_value};
+use super::instance::{Model, ModelKind};
+use super::variables::{Causality, Start, UNITS, Var, start_value};
 
 /// Escapes text for an XML attribute.
 pub fn esc(s: &str) -> String {
@@ -101,6 +101,110 @@ fn rows<M: Model>() -> Vec<(&'static Var<M::Config>, Option<Start>)> {
             )
         })
         .collect()
+}
+
+/// What both versions' descriptions open with: the XML declaration, `<fmiModelDescription`
+/// with `fmiVersion`, `modelName`, the token (`token_attr`: `guid` or `instantiationToken`),
+/// `description`, `version`, `generationTool` and `variableNamingConvention` (then `attrs`),
+/// `<CoSimulation modelIdentifier=… canHandleVariableCommunicationStepSize="true"` (then
+/// `capabilities`), the units, the log categories and the default experiment.
+fn head<M: Model>(
+    version: FmiVersion,
+    token_attr: &str,
+    attrs: &str,
+    capabilities: &str,
+) -> String {
+    let kind = M::KIND;
+    let mut out = String::from("<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n");
+    let _ = write!(
+        out,
+        "<fmiModelDescription fmiVersion=\"{}\" modelName=\"{}\" {token_attr}=\"{}\" description=\"{}\" version=\"{}\"",
+        match version {
+            FmiVersion::Fmi2 => "2.0",
+            FmiVersion::Fmi3 => "3.0",
+        },
+        kind.name(),
+        token(kind, version),
+        esc(description_of(kind)),
+        env!("CARGO_PKG_VERSION"),
+    );
+    generation(&mut out);
+    let _ = writeln!(out, " variableNamingConvention=\"flat\"{attrs}>");
+    let _ = writeln!(
+        out,
+        "  <CoSimulation modelIdentifier=\"{}\" canHandleVariableCommunicationStepSize=\"true\" {capabilities}/>",
+        kind.name()
+    );
+    unit_definitions(&mut out);
+    log_categories(&mut out);
+    default_experiment::<M>(&mut out);
+    out
+}
+
+/// A variable's element opened: `    <{tag} name=… valueReference=… description=…
+/// causality=… variability=…` and, but for inputs, ` initial=…`.
+fn variable_head<C: 'static>(out: &mut String, tag: &str, v: &Var<C>) {
+    let _ = write!(
+        out,
+        "    <{tag} name=\"{}\" valueReference=\"{}\" description=\"{}\" causality=\"{}\" variability=\"{}\"",
+        esc(v.name),
+        v.vr,
+        esc(v.description),
+        v.causality.name(),
+        v.variability.name()
+    );
+    if v.causality != Causality::Input {
+        let _ = write!(out, " initial=\"{}\"", v.initial().name());
+    }
+}
+
+/// A real variable's `unit`, `displayUnit` and `start` attributes, and the element's end.
+fn real_attributes<C: 'static>(out: &mut String, v: &Var<C>, start: &Option<Start>) {
+    if let Some(u) = v.unit {
+        let _ = write!(out, " unit=\"{}\"", esc(u));
+    }
+    if let Some(d) = v.display_unit {
+        let _ = write!(out, " displayUnit=\"{}\"", esc(d));
+    }
+    if let Some(Start::Real(x)) = start {
+        let _ = write!(out, " start=\"{x:?}\"");
+    }
+    out.push_str("/>\n");
+}
+
+/// An integer variable's `min`, `max` and `start` attributes, and the element's end.
+fn integer_attributes<C: 'static>(out: &mut String, v: &Var<C>, start: i32) {
+    if let Some((lo, hi)) = v.range {
+        let _ = write!(out, " min=\"{lo}\" max=\"{hi}\"");
+    }
+    let _ = writeln!(out, " start=\"{start}\"/>");
+}
+
+/// ModelStructure's outputs and their dependencies, each named by `key` (2.0: the 1-based
+/// index in ModelVariables, 3.0: the value reference). The controller's outputs are computed
+/// from its inputs (direct feedthrough), so they depend on all inputs; the robot's depend on
+/// its state only.
+fn outputs_and_dependencies<M: Model>(
+    rows: &[(&Var<M::Config>, Option<Start>)],
+    key: impl Fn(usize, &Var<M::Config>) -> u32,
+) -> (Vec<u32>, String) {
+    let keys_of = |causality: Causality| -> Vec<u32> {
+        rows.iter()
+            .enumerate()
+            .filter(|(_, (v, _))| v.causality == causality)
+            .map(|(i, (v, _))| key(i, v))
+            .collect()
+    };
+    let deps = if M::KIND == ModelKind::Controller {
+        let inputs: Vec<String> = keys_of(Causality::Input)
+            .iter()
+            .map(u32::to_string)
+            .collect();
+        inputs.join(" ")
+    } else {
+        String::new()
+    };
+    (keys_of(Causality::Output), deps)
 }
 
 fn generation(out: &mut String) {
