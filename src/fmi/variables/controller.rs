@@ -1,6 +1,6 @@
 //! `WmrController`: what the robot measures in, wheel torques and diagnostics out.
 
-use super::{Access, Causality, Var, Variability, real_param};
+use super::{Access, Causality, Var, Variability, real_param, substeps_param};
 use crate::laws::LawKind;
 use crate::model::RobotParams;
 use crate::sim::Scenario;
@@ -101,19 +101,10 @@ const fn input(
     display_unit: Option<&'static str>,
     description: &'static str,
 ) -> Var<ControllerConfig> {
-    Var {
-        name,
-        vr,
-        causality: Causality::Input,
-        variability: Variability::Continuous,
-        unit: Some(unit),
-        display_unit,
-        description,
-        range: None,
-        access: Access::Input(index),
-    }
+    Var::input(name, vr, index, unit, display_unit, description)
 }
 
+/// The controller's outputs change only at communication points.
 const fn output(
     name: &'static str,
     vr: u32,
@@ -121,17 +112,15 @@ const fn output(
     unit: &'static str,
     description: &'static str,
 ) -> Var<ControllerConfig> {
-    Var {
+    Var::output(
         name,
         vr,
-        causality: Causality::Output,
-        variability: Variability::Discrete,
-        unit: Some(unit),
-        display_unit: None,
+        index,
+        Variability::Discrete,
+        unit,
+        None,
         description,
-        range: None,
-        access: Access::Output(index),
-    }
+    )
 }
 
 fn set_law(c: &mut ControllerConfig, v: i32) -> Result<(), String> {
@@ -142,16 +131,6 @@ fn set_law(c: &mut ControllerConfig, v: i32) -> Result<(), String> {
         Err(format!(
             "parameter `law` must be -1 (scenario default) or 0..4 (baseline, ch2, ch3, ch3-bl, ch4), got {v}"
         ))
-    }
-}
-
-fn set_substeps(c: &mut ControllerConfig, v: i32) -> Result<(), String> {
-    match u32::try_from(v) {
-        Ok(n) if n >= 1 => {
-            c.scenario.plant_substeps = n;
-            Ok(())
-        }
-        _ => Err(format!("parameter `plant_substeps` must be ≥ 1, got {v}")),
     }
 }
 
@@ -348,20 +327,10 @@ pub static CONTROLLER: &[Var<ControllerConfig>] = &[
             set: |c, v| c.target_from_inputs = v,
         },
     },
-    Var {
-        name: "plant_substeps",
-        vr: 204,
-        causality: Causality::Parameter,
-        variability: Variability::Fixed,
-        unit: None,
-        display_unit: None,
-        description: "the controller's clock advances like the robot's: plant_substeps additions of control_period/plant_substeps per period",
-        range: Some((1, 1_000_000)),
-        access: Access::Integer {
-            get: |c| c.scenario.plant_substeps as i32,
-            set: set_substeps,
-        },
-    },
+    substeps_param!(
+        204,
+        "the controller's clock advances like the robot's: plant_substeps additions of control_period/plant_substeps per period"
+    ),
     real_param!(
         "control_period",
         205,

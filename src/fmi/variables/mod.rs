@@ -125,6 +125,85 @@ impl<C> Var<C> {
     }
 }
 
+impl<C> Var<C> {
+    /// An input row: continuous, read from the instance's inputs at `index`.
+    pub const fn input(
+        name: &'static str,
+        vr: u32,
+        index: usize,
+        unit: &'static str,
+        display_unit: Option<&'static str>,
+        description: &'static str,
+    ) -> Self {
+        Var {
+            name,
+            vr,
+            causality: Causality::Input,
+            variability: Variability::Continuous,
+            unit: Some(unit),
+            display_unit,
+            description,
+            range: None,
+            access: Access::Input(index),
+        }
+    }
+
+    /// An output row: written to the instance's outputs at `index`.
+    pub const fn output(
+        name: &'static str,
+        vr: u32,
+        index: usize,
+        variability: Variability,
+        unit: &'static str,
+        display_unit: Option<&'static str>,
+        description: &'static str,
+    ) -> Self {
+        Var {
+            name,
+            vr,
+            causality: Causality::Output,
+            variability,
+            unit: Some(unit),
+            display_unit,
+            description,
+            range: None,
+            access: Access::Output(index),
+        }
+    }
+}
+
+/// `plant_substeps` as set: at least 1.
+pub fn plant_substeps(v: i32) -> Result<u32, String> {
+    match u32::try_from(v) {
+        Ok(n) if n >= 1 => Ok(n),
+        _ => Err(format!("parameter `plant_substeps` must be ≥ 1, got {v}")),
+    }
+}
+
+/// The `plant_substeps` parameter row of a configuration with a `scenario` (both models).
+macro_rules! substeps_param {
+    ($vr:expr, $desc:expr) => {
+        $crate::fmi::variables::Var {
+            name: "plant_substeps",
+            vr: $vr,
+            causality: $crate::fmi::variables::Causality::Parameter,
+            variability: $crate::fmi::variables::Variability::Fixed,
+            unit: None,
+            display_unit: None,
+            description: $desc,
+            range: Some((1, 1_000_000)),
+            access: $crate::fmi::variables::Access::Integer {
+                get: |c| c.scenario.plant_substeps as i32,
+                set: |c, v| {
+                    c.scenario.plant_substeps = $crate::fmi::variables::plant_substeps(v)?;
+                    Ok(())
+                },
+            },
+        }
+    };
+}
+pub(crate) use substeps_param;
+
 /// A start value, as written into the XML.
 #[derive(Debug, Clone, PartialEq)]
 pub enum Start {

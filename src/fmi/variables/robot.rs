@@ -1,6 +1,6 @@
 //! `WmrRobot`: the plant with slip, torques in, what the sensors read out.
 
-use super::{Access, Causality, Var, Variability, real_param};
+use super::{Access, Causality, Var, Variability, real_param, substeps_param};
 use crate::sim::{Actuator, Scenario};
 
 /// The robot's parameters: a scenario (file or built-in) that individual parameters override.
@@ -43,23 +43,14 @@ pub fn robot_inputs(_config: &RobotConfig) -> Vec<f64> {
     vec![0.0; input::COUNT]
 }
 
+/// The torque inputs.
 const fn input(
     name: &'static str,
     vr: u32,
     index: usize,
     description: &'static str,
 ) -> Var<RobotConfig> {
-    Var {
-        name,
-        vr,
-        causality: Causality::Input,
-        variability: Variability::Continuous,
-        unit: Some("N.m"),
-        display_unit: None,
-        description,
-        range: None,
-        access: Access::Input(index),
-    }
+    Var::input(name, vr, index, "N.m", None, description)
 }
 
 const fn output(
@@ -70,27 +61,15 @@ const fn output(
     display_unit: Option<&'static str>,
     description: &'static str,
 ) -> Var<RobotConfig> {
-    Var {
+    Var::output(
         name,
         vr,
-        causality: Causality::Output,
-        variability: Variability::Continuous,
-        unit: Some(unit),
+        index,
+        Variability::Continuous,
+        unit,
         display_unit,
         description,
-        range: None,
-        access: Access::Output(index),
-    }
-}
-
-fn set_substeps(c: &mut RobotConfig, v: i32) -> Result<(), String> {
-    match u32::try_from(v) {
-        Ok(n) if n >= 1 => {
-            c.scenario.plant_substeps = n;
-            Ok(())
-        }
-        _ => Err(format!("parameter `plant_substeps` must be ≥ 1, got {v}")),
-    }
+    )
 }
 
 use input as i;
@@ -163,20 +142,10 @@ pub static ROBOT: &[Var<RobotConfig>] = &[
         range: None,
         access: Access::Scenario,
     },
-    Var {
-        name: "plant_substeps",
-        vr: 202,
-        causality: Causality::Parameter,
-        variability: Variability::Fixed,
-        unit: None,
-        display_unit: None,
-        description: "RK4 steps per control period; the internal step is control_period/plant_substeps",
-        range: Some((1, 1_000_000)),
-        access: Access::Integer {
-            get: |c| c.scenario.plant_substeps as i32,
-            set: set_substeps,
-        },
-    },
+    substeps_param!(
+        202,
+        "RK4 steps per control period; the internal step is control_period/plant_substeps"
+    ),
     real_param!(
         "control_period",
         203,
