@@ -93,17 +93,6 @@ pub fn controller_inputs(config: &ControllerConfig) -> Vec<f64> {
     ]
 }
 
-const fn input(
-    name: &'static str,
-    vr: u32,
-    index: usize,
-    unit: &'static str,
-    display_unit: Option<&'static str>,
-    description: &'static str,
-) -> Var<ControllerConfig> {
-    Var::input(name, vr, index, unit, display_unit, description)
-}
-
 /// The controller's outputs change only at communication points.
 const fn output(
     name: &'static str,
@@ -112,15 +101,7 @@ const fn output(
     unit: &'static str,
     description: &'static str,
 ) -> Var<ControllerConfig> {
-    Var::output(
-        name,
-        vr,
-        index,
-        Variability::Discrete,
-        unit,
-        None,
-        description,
-    )
+    Var::output(name, vr, index, unit, None, description).discrete()
 }
 
 fn set_law(c: &mut ControllerConfig, v: i32) -> Result<(), String> {
@@ -146,7 +127,7 @@ use input as i;
 use output as o;
 
 pub static CONTROLLER: &[Var<ControllerConfig>] = &[
-    input(
+    Var::input(
         "wheel_angle_R",
         1,
         i::WHEEL_ANGLE_R,
@@ -154,7 +135,7 @@ pub static CONTROLLER: &[Var<ControllerConfig>] = &[
         Some("deg"),
         "encoder: right wheel angle φ_R",
     ),
-    input(
+    Var::input(
         "wheel_angle_L",
         2,
         i::WHEEL_ANGLE_L,
@@ -162,7 +143,7 @@ pub static CONTROLLER: &[Var<ControllerConfig>] = &[
         Some("deg"),
         "encoder: left wheel angle φ_L",
     ),
-    input(
+    Var::input(
         "wheel_speed_R",
         3,
         i::WHEEL_SPEED_R,
@@ -170,7 +151,7 @@ pub static CONTROLLER: &[Var<ControllerConfig>] = &[
         Some("rpm"),
         "encoder: right wheel speed φ̇_R",
     ),
-    input(
+    Var::input(
         "wheel_speed_L",
         4,
         i::WHEEL_SPEED_L,
@@ -178,7 +159,7 @@ pub static CONTROLLER: &[Var<ControllerConfig>] = &[
         Some("rpm"),
         "encoder: left wheel speed φ̇_L",
     ),
-    input(
+    Var::input(
         "yaw_rate",
         5,
         i::YAW_RATE,
@@ -186,7 +167,7 @@ pub static CONTROLLER: &[Var<ControllerConfig>] = &[
         Some("deg/s"),
         "gyro: yaw rate θ̇ (slip included)",
     ),
-    input(
+    Var::input(
         "x",
         6,
         i::X,
@@ -194,7 +175,7 @@ pub static CONTROLLER: &[Var<ControllerConfig>] = &[
         None,
         "localization: x of the axle midpoint M",
     ),
-    input(
+    Var::input(
         "y",
         7,
         i::Y,
@@ -202,7 +183,7 @@ pub static CONTROLLER: &[Var<ControllerConfig>] = &[
         None,
         "localization: y of the axle midpoint M",
     ),
-    input(
+    Var::input(
         "theta",
         8,
         i::THETA,
@@ -210,7 +191,7 @@ pub static CONTROLLER: &[Var<ControllerConfig>] = &[
         Some("deg"),
         "localization: heading θ",
     ),
-    input(
+    Var::input(
         "target_x",
         9,
         i::TARGET_X,
@@ -218,7 +199,7 @@ pub static CONTROLLER: &[Var<ControllerConfig>] = &[
         None,
         "target D: x (used when target_from_inputs)",
     ),
-    input(
+    Var::input(
         "target_y",
         10,
         i::TARGET_Y,
@@ -226,7 +207,7 @@ pub static CONTROLLER: &[Var<ControllerConfig>] = &[
         None,
         "target D: y (used when target_from_inputs)",
     ),
-    input(
+    Var::input(
         "target_vx",
         11,
         i::TARGET_VX,
@@ -234,7 +215,7 @@ pub static CONTROLLER: &[Var<ControllerConfig>] = &[
         None,
         "target D: ẋ (used when target_from_inputs)",
     ),
-    input(
+    Var::input(
         "target_vy",
         12,
         i::TARGET_VY,
@@ -242,7 +223,7 @@ pub static CONTROLLER: &[Var<ControllerConfig>] = &[
         None,
         "target D: ẏ (used when target_from_inputs)",
     ),
-    input(
+    Var::input(
         "target_ax",
         13,
         i::TARGET_AX,
@@ -250,7 +231,7 @@ pub static CONTROLLER: &[Var<ControllerConfig>] = &[
         None,
         "target D: ẍ (used when target_from_inputs)",
     ),
-    input(
+    Var::input(
         "target_ay",
         14,
         i::TARGET_AY,

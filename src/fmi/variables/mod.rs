@@ -148,12 +148,11 @@ impl<C> Var<C> {
         }
     }
 
-    /// An output row: written to the instance's outputs at `index`.
+    /// An output row: continuous, written to the instance's outputs at `index`.
     pub const fn output(
         name: &'static str,
         vr: u32,
         index: usize,
-        variability: Variability,
         unit: &'static str,
         display_unit: Option<&'static str>,
         description: &'static str,
@@ -162,13 +161,19 @@ impl<C> Var<C> {
             name,
             vr,
             causality: Causality::Output,
-            variability,
+            variability: Variability::Continuous,
             unit: Some(unit),
             display_unit,
             description,
             range: None,
             access: Access::Output(index),
         }
+    }
+
+    /// The row, changing only at communication points.
+    pub const fn discrete(mut self) -> Self {
+        self.variability = Variability::Discrete;
+        self
     }
 }
 

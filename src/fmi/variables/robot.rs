@@ -53,25 +53,6 @@ const fn input(
     Var::input(name, vr, index, "N.m", None, description)
 }
 
-const fn output(
-    name: &'static str,
-    vr: u32,
-    index: usize,
-    unit: &'static str,
-    display_unit: Option<&'static str>,
-    description: &'static str,
-) -> Var<RobotConfig> {
-    Var::output(
-        name,
-        vr,
-        index,
-        Variability::Continuous,
-        unit,
-        display_unit,
-        description,
-    )
-}
-
 use input as i;
 use output as o;
 
@@ -88,10 +69,10 @@ pub static ROBOT: &[Var<RobotConfig>] = &[
         i::TAU_L,
         "left wheel torque command τ_L (held over the step)",
     ),
-    output("x", 101, o::X, "m", None, "x of the axle midpoint M"),
-    output("y", 102, o::Y, "m", None, "y of the axle midpoint M"),
-    output("theta", 103, o::THETA, "rad", Some("deg"), "heading θ"),
-    output(
+    Var::output("x", 101, o::X, "m", None, "x of the axle midpoint M"),
+    Var::output("y", 102, o::Y, "m", None, "y of the axle midpoint M"),
+    Var::output("theta", 103, o::THETA, "rad", Some("deg"), "heading θ"),
+    Var::output(
         "wheel_angle_R",
         104,
         o::WHEEL_ANGLE_R,
@@ -99,7 +80,7 @@ pub static ROBOT: &[Var<RobotConfig>] = &[
         Some("deg"),
         "right wheel angle φ_R",
     ),
-    output(
+    Var::output(
         "wheel_angle_L",
         105,
         o::WHEEL_ANGLE_L,
@@ -107,7 +88,7 @@ pub static ROBOT: &[Var<RobotConfig>] = &[
         Some("deg"),
         "left wheel angle φ_L",
     ),
-    output(
+    Var::output(
         "wheel_speed_R",
         106,
         o::WHEEL_SPEED_R,
@@ -115,7 +96,7 @@ pub static ROBOT: &[Var<RobotConfig>] = &[
         Some("rpm"),
         "right wheel speed φ̇_R",
     ),
-    output(
+    Var::output(
         "wheel_speed_L",
         107,
         o::WHEEL_SPEED_L,
@@ -123,7 +104,7 @@ pub static ROBOT: &[Var<RobotConfig>] = &[
         Some("rpm"),
         "left wheel speed φ̇_L",
     ),
-    output(
+    Var::output(
         "yaw_rate",
         108,
         o::YAW_RATE,
