@@ -1,6 +1,6 @@
 //! `WmrController`: what the robot measures in, wheel torques and diagnostics out.
 
-use super::{Access, Causality, Var, Variability, real_param};
+use super::{Access, Causality, Var, Variability, real_param, substeps_param};
 use crate::laws::LawKind;
 use crate::model::RobotParams;
 use crate::sim::Scenario;
@@ -93,27 +93,7 @@ pub fn controller_inputs(config: &ControllerConfig) -> Vec<f64> {
     ]
 }
 
-const fn input(
-    name: &'static str,
-    vr: u32,
-    index: usize,
-    unit: &'static str,
-    display_unit: Option<&'static str>,
-    description: &'static str,
-) -> Var<ControllerConfig> {
-    Var {
-        name,
-        vr,
-        causality: Causality::Input,
-        variability: Variability::Continuous,
-        unit: Some(unit),
-        display_unit,
-        description,
-        range: None,
-        access: Access::Input(index),
-    }
-}
-
+/// The controller's outputs change only at communication points.
 const fn output(
     name: &'static str,
     vr: u32,
@@ -121,17 +101,7 @@ const fn output(
     unit: &'static str,
     description: &'static str,
 ) -> Var<ControllerConfig> {
-    Var {
-        name,
-        vr,
-        causality: Causality::Output,
-        variability: Variability::Discrete,
-        unit: Some(unit),
-        display_unit: None,
-        description,
-        range: None,
-        access: Access::Output(index),
-    }
+    Var::output(name, vr, index, unit, None, description).discrete()
 }
 
 fn set_law(c: &mut ControllerConfig, v: i32) -> Result<(), String> {
@@ -142,16 +112,6 @@ fn set_law(c: &mut ControllerConfig, v: i32) -> Result<(), String> {
         Err(format!(
             "parameter `law` must be -1 (scenario default) or 0..4 (baseline, ch2, ch3, ch3-bl, ch4), got {v}"
         ))
-    }
-}
-
-fn set_substeps(c: &mut ControllerConfig, v: i32) -> Result<(), String> {
-    match u32::try_from(v) {
-        Ok(n) if n >= 1 => {
-            c.scenario.plant_substeps = n;
-            Ok(())
-        }
-        _ => Err(format!("parameter `plant_substeps` must be ≥ 1, got {v}")),
     }
 }
 
@@ -167,7 +127,7 @@ use input as i;
 use output as o;
 
 pub static CONTROLLER: &[Var<ControllerConfig>] = &[
-    input(
+    Var::input(
         "wheel_angle_R",
         1,
         i::WHEEL_ANGLE_R,
@@ -175,7 +135,7 @@ pub static CONTROLLER: &[Var<ControllerConfig>] = &[
         Some("deg"),
         "encoder: right wheel angle φ_R",
     ),
-    input(
+    Var::input(
         "wheel_angle_L",
         2,
         i::WHEEL_ANGLE_L,
@@ -183,7 +143,7 @@ pub static CONTROLLER: &[Var<ControllerConfig>] = &[
         Some("deg"),
         "encoder: left wheel angle φ_L",
     ),
-    input(
+    Var::input(
         "wheel_speed_R",
         3,
         i::WHEEL_SPEED_R,
@@ -191,7 +151,7 @@ pub static CONTROLLER: &[Var<ControllerConfig>] = &[
         Some("rpm"),
         "encoder: right wheel speed φ̇_R",
     ),
-    input(
+    Var::input(
         "wheel_speed_L",
         4,
         i::WHEEL_SPEED_L,
@@ -199,7 +159,7 @@ pub static CONTROLLER: &[Var<ControllerConfig>] = &[
         Some("rpm"),
         "encoder: left wheel speed φ̇_L",
     ),
-    input(
+    Var::input(
         "yaw_rate",
         5,
         i::YAW_RATE,
@@ -207,7 +167,7 @@ pub static CONTROLLER: &[Var<ControllerConfig>] = &[
         Some("deg/s"),
         "gyro: yaw rate θ̇ (slip included)",
     ),
-    input(
+    Var::input(
         "x",
         6,
         i::X,
@@ -215,7 +175,7 @@ pub static CONTROLLER: &[Var<ControllerConfig>] = &[
         None,
         "localization: x of the axle midpoint M",
     ),
-    input(
+    Var::input(
         "y",
         7,
         i::Y,
@@ -223,7 +183,7 @@ pub static CONTROLLER: &[Var<ControllerConfig>] = &[
         None,
         "localization: y of the axle midpoint M",
     ),
-    input(
+    Var::input(
         "theta",
         8,
         i::THETA,
@@ -231,7 +191,7 @@ pub static CONTROLLER: &[Var<ControllerConfig>] = &[
         Some("deg"),
         "localization: heading θ",
     ),
-    input(
+    Var::input(
         "target_x",
         9,
         i::TARGET_X,
@@ -239,7 +199,7 @@ pub static CONTROLLER: &[Var<ControllerConfig>] = &[
         None,
         "target D: x (used when target_from_inputs)",
     ),
-    input(
+    Var::input(
         "target_y",
         10,
         i::TARGET_Y,
@@ -247,7 +207,7 @@ pub static CONTROLLER: &[Var<ControllerConfig>] = &[
         None,
         "target D: y (used when target_from_inputs)",
     ),
-    input(
+    Var::input(
         "target_vx",
         11,
         i::TARGET_VX,
@@ -255,7 +215,7 @@ pub static CONTROLLER: &[Var<ControllerConfig>] = &[
         None,
         "target D: ẋ (used when target_from_inputs)",
     ),
-    input(
+    Var::input(
         "target_vy",
         12,
         i::TARGET_VY,
@@ -263,7 +223,7 @@ pub static CONTROLLER: &[Var<ControllerConfig>] = &[
         None,
         "target D: ẏ (used when target_from_inputs)",
     ),
-    input(
+    Var::input(
         "target_ax",
         13,
         i::TARGET_AX,
@@ -271,7 +231,7 @@ pub static CONTROLLER: &[Var<ControllerConfig>] = &[
         None,
         "target D: ẍ (used when target_from_inputs)",
     ),
-    input(
+    Var::input(
         "target_ay",
         14,
         i::TARGET_AY,
@@ -348,20 +308,10 @@ pub static CONTROLLER: &[Var<ControllerConfig>] = &[
             set: |c, v| c.target_from_inputs = v,
         },
     },
-    Var {
-        name: "plant_substeps",
-        vr: 204,
-        causality: Causality::Parameter,
-        variability: Variability::Fixed,
-        unit: None,
-        display_unit: None,
-        description: "the controller's clock advances like the robot's: plant_substeps additions of control_period/plant_substeps per period",
-        range: Some((1, 1_000_000)),
-        access: Access::Integer {
-            get: |c| c.scenario.plant_substeps as i32,
-            set: set_substeps,
-        },
-    },
+    substeps_param!(
+        204,
+        "the controller's clock advances like the robot's: plant_substeps additions of control_period/plant_substeps per period"
+    ),
     real_param!(
         "control_period",
         205,

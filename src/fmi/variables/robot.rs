@@ -1,6 +1,6 @@
 //! `WmrRobot`: the plant with slip, torques in, what the sensors read out.
 
-use super::{Access, Causality, Var, Variability, real_param};
+use super::{Access, Causality, Var, Variability, real_param, substeps_param};
 use crate::sim::{Actuator, Scenario};
 
 /// The robot's parameters: a scenario (file or built-in) that individual parameters override.
@@ -43,54 +43,14 @@ pub fn robot_inputs(_config: &RobotConfig) -> Vec<f64> {
     vec![0.0; input::COUNT]
 }
 
+/// The torque inputs.
 const fn input(
     name: &'static str,
     vr: u32,
     index: usize,
     description: &'static str,
 ) -> Var<RobotConfig> {
-    Var {
-        name,
-        vr,
-        causality: Causality::Input,
-        variability: Variability::Continuous,
-        unit: Some("N.m"),
-        display_unit: None,
-        description,
-        range: None,
-        access: Access::Input(index),
-    }
-}
-
-const fn output(
-    name: &'static str,
-    vr: u32,
-    index: usize,
-    unit: &'static str,
-    display_unit: Option<&'static str>,
-    description: &'static str,
-) -> Var<RobotConfig> {
-    Var {
-        name,
-        vr,
-        causality: Causality::Output,
-        variability: Variability::Continuous,
-        unit: Some(unit),
-        display_unit,
-        description,
-        range: None,
-        access: Access::Output(index),
-    }
-}
-
-fn set_substeps(c: &mut RobotConfig, v: i32) -> Result<(), String> {
-    match u32::try_from(v) {
-        Ok(n) if n >= 1 => {
-            c.scenario.plant_substeps = n;
-            Ok(())
-        }
-        _ => Err(format!("parameter `plant_substeps` must be ≥ 1, got {v}")),
-    }
+    Var::input(name, vr, index, "N.m", None, description)
 }
 
 use input as i;
@@ -109,10 +69,10 @@ pub static ROBOT: &[Var<RobotConfig>] = &[
         i::TAU_L,
         "left wheel torque command τ_L (held over the step)",
     ),
-    output("x", 101, o::X, "m", None, "x of the axle midpoint M"),
-    output("y", 102, o::Y, "m", None, "y of the axle midpoint M"),
-    output("theta", 103, o::THETA, "rad", Some("deg"), "heading θ"),
-    output(
+    Var::output("x", 101, o::X, "m", None, "x of the axle midpoint M"),
+    Var::output("y", 102, o::Y, "m", None, "y of the axle midpoint M"),
+    Var::output("theta", 103, o::THETA, "rad", Some("deg"), "heading θ"),
+    Var::output(
         "wheel_angle_R",
         104,
         o::WHEEL_ANGLE_R,
@@ -120,7 +80,7 @@ pub static ROBOT: &[Var<RobotConfig>] = &[
         Some("deg"),
         "right wheel angle φ_R",
     ),
-    output(
+    Var::output(
         "wheel_angle_L",
         105,
         o::WHEEL_ANGLE_L,
@@ -128,7 +88,7 @@ pub static ROBOT: &[Var<RobotConfig>] = &[
         Some("deg"),
         "left wheel angle φ_L",
     ),
-    output(
+    Var::output(
         "wheel_speed_R",
         106,
         o::WHEEL_SPEED_R,
@@ -136,7 +96,7 @@ pub static ROBOT: &[Var<RobotConfig>] = &[
         Some("rpm"),
         "right wheel speed φ̇_R",
     ),
-    output(
+    Var::output(
         "wheel_speed_L",
         107,
         o::WHEEL_SPEED_L,
@@ -144,7 +104,7 @@ pub static ROBOT: &[Var<RobotConfig>] = &[
         Some("rpm"),
         "left wheel speed φ̇_L",
     ),
-    output(
+    Var::output(
         "yaw_rate",
         108,
         o::YAW_RATE,
@@ -163,20 +123,10 @@ pub static ROBOT: &[Var<RobotConfig>] = &[
         range: None,
         access: Access::Scenario,
     },
-    Var {
-        name: "plant_substeps",
-        vr: 202,
-        causality: Causality::Parameter,
-        variability: Variability::Fixed,
-        unit: None,
-        display_unit: None,
-        description: "RK4 steps per control period; the internal step is control_period/plant_substeps",
-        range: Some((1, 1_000_000)),
-        access: Access::Integer {
-            get: |c| c.scenario.plant_substeps as i32,
-            set: set_substeps,
-        },
-    },
+    substeps_param!(
+        202,
+        "RK4 steps per control period; the internal step is control_period/plant_substeps"
+    ),
     real_param!(
         "control_period",
         203,
