@@ -55,6 +55,55 @@ enum Command {
         #[arg(long)]
         json: bool,
     },
+    /// CAN: the worst-case bus load the DBC's cycle times give (fails above the limit).
+    BusLoad {
+        /// DBC file (default: the built-in can-dbc/wmr.dbc).
+        #[arg(long)]
+        dbc: Option<PathBuf>,
+        #[arg(long, default_value_t = 50.0)]
+        limit_percent: f64,
+    },
+    /// CAN: run a law on the bus (SocketCAN) until SIGINT/SIGTERM.
+    Gateway {
+        #[arg(long)]
+        iface: String,
+        /// Gateway config (TOML: scenario, law, dbc, rt_priority).
+        #[arg(long)]
+        config: PathBuf,
+        /// candump log of every frame in and out.
+        #[arg(long)]
+        log: Option<PathBuf>,
+        /// Stop after this many seconds.
+        #[arg(long)]
+        duration_s: Option<f64>,
+        /// Write the run's report (figures, counters, latency) as JSON.
+        #[arg(long)]
+        report: Option<PathBuf>,
+    },
+    /// CAN: the simulated robot (both motor drivers, IMU, localization) on the bus.
+    Robot {
+        #[arg(long)]
+        iface: String,
+        #[arg(long, default_value = "scenarios/circle.toml")]
+        scenario: PathBuf,
+        /// Inject a fault: KIND@START_MS+COUNT (drop-enc, bad-crc, stale-counter, silence,
+        /// bad-length, out-of-range); repeatable.
+        #[arg(long)]
+        fault: Vec<String>,
+        #[arg(long)]
+        duration_s: Option<f64>,
+        #[arg(long)]
+        log: Option<PathBuf>,
+        /// CSV of the true trajectory.
+        #[arg(long)]
+        trace: Option<PathBuf>,
+    },
+    /// CAN: feed a gateway's candump log through the law; check it reproduces the torques.
+    Replay {
+        log: PathBuf,
+        #[arg(long)]
+        config: PathBuf,
+    },
 }
 
 fn main() -> ExitCode {
@@ -133,6 +182,31 @@ fn run(cli: Cli) -> Result<(), String> {
             }
             Ok(())
         }
+        can => run_can(can),
+    }
+}
+
+fn run_can(command: Command) -> Result<(), String> {
+    use wmr::can::cli;
+    match command {
+        Command::BusLoad { dbc, limit_percent } => cli::bus_load(dbc.as_deref(), limit_percent),
+        Command::Gateway {
+            iface,
+            config,
+            log,
+            duration_s,
+            report,
+        } => cli::gateway(&iface, &config, log, duration_s, report),
+        Command::Robot {
+            iface,
+            scenario,
+            fault,
+            duration_s,
+            log,
+            trace,
+        } => cli::robot(&iface, &scenario, fault, duration_s, log, trace),
+        Command::Replay { log, config } => cli::replay(&log, &config),
+        _ => unreachable!("not a CAN command"),
     }
 }
 

@@ -1,0 +1,140 @@
+//! The CAN subcommands of `wmr`: `bus-load`, `gateway`, `robot`, `replay`.
+
+use std::path::{Path, PathBuf};
+
+use super::gateway::{GatewayConfig, GatewayOptions, StepRecord, run_gateway};
+use super::log::replay as replay_log;
+use super::protocol::{BusLoad, Plan, WMR_DBC};
+use super::robot::{RobotOptions, run_robot};
+use crate::laws::LawKind;
+use crate::model::Pose;
+use crate::sim::{Figures, Run, Sample, Scenario};
+
+fn load_plan(dbc: Option<&Path>) -> Result<Plan, String> {
+    match dbc {
+        Some(p) => {
+            let t = std::fs::read_to_string(p)
+                .map_err(|e| format!("cannot read `{}`: {e}", p.display()))?;
+            Plan::from_dbc(&t).map_err(|e| format!("`{}`: {e}", p.display()))
+        }
+        None => Plan::from_dbc(WMR_DBC).map_err(|e| e.to_string()),
+    }
+}
+
+/// `wmr bus-load [--dbc FILE]`: the worst-case load the DBC's cycle times put on the bus.
+pub fn bus_load(dbc: Option<&Path>, limit_percent: f64) -> Result<(), String> {
+    let plan = load_plan(dbc)?;
+    let load = BusLoad::of(&plan);
+    print!("{load}");
+    println!(
+        "control rate {} Hz; worst case {:.2} % (limit {limit_percent} %)",
+        plan.control_rate_hz, load.worst_percent
+    );
+    if load.worst_percent > limit_percent {
+        return Err(format!(
+            "worst-case bus load {:.2} % exceeds {limit_percent} %",
+            load.worst_percent
+        ));
+    }
+    Ok(())
+}
+
+/// The figures of merit of a gateway run, as the native simulator computes them.
+pub fn figures_json(
+    records: &[StepRecord],
+    scenario: &Scenario,
+    law: LawKind,
+) -> serde_json::Value {
+    let run = Run {
+        law,
+        samples: records
+            .iter()
+            .map(|r| Sample {
+                t_s: r.t_s,
+                pose: Pose {
+                    x_m: r.pose_x_m,
+                    y_m: r.pose_y_m,
+                    theta_rad: 0.0,
+                },
+                target_m: r.target_m,
+                e_m: r.e_m,
+                s_rad_s: r.s_rad_s,
+                torque_nm: r.torque_nm,
+                applied_torque_nm: r.torque_nm,
+                wheel_speed_rad_s: r.wheel_speed_rad_s,
+            })
+            .collect(),
+    };
+    let last_t = records.last().map(|r| r.t_s).unwrap_or(0.0);
+    serde_json::json!({
+        "law": law.name(),
+        "last_t_s": last_t,
+        "figures": Figures::of(&run, &scenario.metrics),
+    })
+}
+
+/// `wmr gateway --iface IFACE --config FILE`.
+pub fn gateway(
+    iface: &str,
+    config: &Path,
+    log: Option<PathBuf>,
+    duration_s: Option<f64>,
+    report: Option<PathBuf>,
+) -> Result<(), String> {
+    let (cfg, scenario, plan) = GatewayConfig::load(config)?;
+    let opts = GatewayOptions {
+        iface: iface.to_string(),
+        log,
+        duration_s,
+        report,
+    };
+    let r = run_gateway(&cfg, &scenario, plan, &opts)?;
+    println!("{}", serde_json::to_string_pretty(&r).unwrap_or_default());
+    Ok(())
+}
+
+/// `wmr robot --iface IFACE --scenario FILE`.
+pub fn robot(
+    iface: &str,
+    scenario: &Path,
+    faults: Vec<String>,
+    duration_s: Option<f64>,
+    log: Option<PathBuf>,
+    trace: Option<PathBuf>,
+) -> Result<(), String> {
+    let sc = Scenario::load(scenario).map_err(|e| e.to_string())?;
+    let plan = Plan::from_dbc(WMR_DBC).map_err(|e| e.to_string())?;
+    let opts = RobotOptions {
+        iface: iface.to_string(),
+        faults,
+        duration_s,
+        log,
+        trace,
+    };
+    println!("{}", run_robot(&sc, &plan, &opts)?);
+    Ok(())
+}
+
+/// `wmr replay LOG --config FILE`.
+pub fn replay(log: &Path, config: &Path) -> Result<(), String> {
+    let r = replay_log(log, config)?;
+    println!(
+        "replay of {}: {} frames in; law torques logged {}, replayed {}, identical {}; \
+         max |Δτ| = {:.3e} N·m",
+        log.display(),
+        r.rx_frames,
+        r.logged_run_torques,
+        r.replayed_run_torques,
+        r.matching,
+        r.max_abs_diff_nm
+    );
+    if let Some((i, a, b)) = r.first_mismatch {
+        println!("first mismatch at command {i}: logged {a:?}, replayed {b:?}");
+    }
+    if r.reproduced() {
+        println!("reproduced: yes");
+        Ok(())
+    } else {
+        Err("the log is not reproduced".into())
+    }
+}

@@ -1,0 +1,319 @@
+//! The gateway's SocketCAN loop: frames in (receive timestamps), the state machine, frames out;
+//! watchdog ticks on absolute deadlines; bus faults, reopening, signals; the candump log and
+//! the latency and jitter histograms. Nothing in the loop allocates.
+
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicBool, Ordering};
+
+use serde::Deserialize;
+
+use super::core::{Fault, GatewayCore, TxFrames};
+use crate::can::log::{Direction, LogWriter};
+use crate::can::protocol::{Plan, WMR_DBC};
+use crate::can::rt;
+use crate::can::socket::{Bus, CAN_ERR_BUSOFF, CAN_ERR_CRTL, Rx, now_us, sleep_until_us};
+use crate::laws::{AnyLaw, LawKind};
+use crate::sim::Scenario;
+
+/// The gateway's config file (TOML); paths are relative to the file.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct GatewayConfig {
+    /// The scenario whose target, nominal robot and gains the law uses.
+    pub scenario: PathBuf,
+    /// Law (default: the scenario's).
+    pub law: Option<LawKind>,
+    /// Another DBC than the built-in `can-dbc/wmr.dbc`.
+    pub dbc: Option<PathBuf>,
+    /// SCHED_FIFO priority (default 50).
+    pub rt_priority: Option<i32>,
+}
+
+impl GatewayConfig {
+    pub fn load(path: &Path) -> Result<(GatewayConfig, Scenario, Plan), String> {
+        let text = std::fs::read_to_string(path)
+            .map_err(|e| format!("cannot read `{}`: {e}", path.display()))?;
+        let mut c: GatewayConfig =
+            toml::from_str(&text).map_err(|e| format!("`{}`: {e}", path.display()))?;
+        let dir = path.parent().unwrap_or(Path::new("."));
+        c.scenario = dir.join(&c.scenario);
+        let scenario = Scenario::load(&c.scenario).map_err(|e| e.to_string())?;
+        let plan = match &c.dbc {
+            Some(p) => {
+                let p = dir.join(p);
+                let t = std::fs::read_to_string(&p)
+                    .map_err(|e| format!("cannot read `{}`: {e}", p.display()))?;
+                Plan::from_dbc(&t).map_err(|e| format!("`{}`: {e}", p.display()))?
+            }
+            None => Plan::from_dbc(WMR_DBC).map_err(|e| e.to_string())?,
+        };
+        Ok((c, scenario, plan))
+    }
+
+    /// The state machine this config describes, with room for `capacity` step records.
+    pub fn core(
+        &self,
+        scenario: &Scenario,
+        plan: Plan,
+        capacity: usize,
+    ) -> Result<GatewayCore, String> {
+        let law_kind = self.law.unwrap_or(scenario.default_law);
+        let dt = 1.0 / f64::from(plan.control_rate_hz);
+        let law = AnyLaw::new(law_kind, &scenario.laws, &scenario.nominal_robot(), dt)
+            .map_err(|e| e.to_string())?;
+        GatewayCore::new(plan, law, scenario.target, capacity).map_err(|e| e.to_string())
+    }
+}
+
+/// Command-line options of a gateway run.
+#[derive(Debug, Clone, Default)]
+pub struct GatewayOptions {
+    pub iface: String,
+    pub log: Option<PathBuf>,
+    /// Stop by itself after this long [s].
+    pub duration_s: Option<f64>,
+    /// Write the run's figures and counters as JSON here.
+    pub report: Option<PathBuf>,
+}
+
+static STOP: AtomicBool = AtomicBool::new(false);
+
+extern "C" fn on_signal(_: libc::c_int) {
+    STOP.store(true, Ordering::SeqCst);
+}
+
+/// A fixed histogram in µs (0..=99 999 µs; larger values go to the last bin).
+pub struct Histogram {
+    bins: Box<[u32; 100_000]>,
+    n: u64,
+    max: u64,
+}
+
+impl Default for Histogram {
+    fn default() -> Self {
+        Histogram {
+            bins: Box::new([0; 100_000]),
+            n: 0,
+            max: 0,
+        }
+    }
+}
+
+impl Histogram {
+    pub fn add(&mut self, us: u64) {
+        self.bins[(us as usize).min(99_999)] += 1;
+        self.n += 1;
+        self.max = self.max.max(us);
+    }
+    pub fn quantile(&self, q: f64) -> u64 {
+        let target = ((self.n as f64) * q).ceil().max(1.0) as u64;
+        let mut acc = 0u64;
+        for (i, &c) in self.bins.iter().enumerate() {
+            acc += u64::from(c);
+            if acc >= target {
+                return i as u64;
+            }
+        }
+        self.max
+    }
+    pub fn summary(&self) -> serde_json::Value {
+        serde_json::json!({
+            "n": self.n, "p50_us": self.quantile(0.5), "p99_us": self.quantile(0.99),
+            "p999_us": self.quantile(0.999), "max_us": self.max,
+        })
+    }
+}
+
+struct Loop {
+    bus: Option<Bus>,
+    iface: String,
+    log: Option<LogWriter>,
+    out: TxFrames,
+    tx_errors: u64,
+    reopens: u64,
+    error_frames: u64,
+}
+
+impl Loop {
+    /// Sends what the core produced; a frame that cannot go now is dropped, never retried.
+    fn flush(&mut self, core: &mut GatewayCore) {
+        let mut fault = None;
+        for f in self.out.as_slice() {
+            let Some(bus) = &self.bus else {
+                fault = Some(Fault::LinkDown);
+                break;
+            };
+            match bus.send(f) {
+                Ok(()) => {
+                    if let Some(l) = &mut self.log {
+                        let _ = l.frame(now_us(), f, Direction::Tx);
+                    }
+                }
+                Err(e) => {
+                    self.tx_errors += 1;
+                    fault = Some(match e.raw_os_error() {
+                        Some(libc::ENOBUFS) => Fault::TxQueueFull,
+                        _ => Fault::LinkDown,
+                    });
+                    break;
+                }
+            }
+        }
+        self.out.clear();
+        if let Some(f) = fault {
+            let now = now_us();
+            let hold = if f == Fault::TxQueueFull {
+                10_000
+            } else {
+                20_000
+            };
+            core.on_fault(now, f, hold, &mut self.out);
+            // Whatever the fault produced (a status) is dropped: the bus is not usable now.
+            self.out.clear();
+            if f == Fault::LinkDown {
+                self.bus = None;
+            }
+        }
+    }
+}
+
+/// Runs the gateway until SIGINT/SIGTERM (or `duration_s`); returns its report.
+pub fn run_gateway(
+    config: &GatewayConfig,
+    scenario: &Scenario,
+    plan: Plan,
+    opts: &GatewayOptions,
+) -> Result<serde_json::Value, String> {
+    // SAFETY: installing a handler that only stores an atomic.
+    unsafe {
+        libc::signal(libc::SIGINT, on_signal as *const () as libc::sighandler_t);
+        libc::signal(libc::SIGTERM, on_signal as *const () as libc::sighandler_t);
+    }
+    let capacity = opts
+        .duration_s
+        .map(|d| (d * f64::from(plan.control_rate_hz)) as usize + 1000)
+        .unwrap_or(scenario.steps() + 1000);
+    let mut core = config.core(scenario, plan, capacity)?;
+    let period = core.period_us();
+    let mut latency = Histogram::default();
+    let mut jitter = Histogram::default();
+    let mut lp = Loop {
+        bus: Some(
+            Bus::open(&opts.iface).map_err(|e| format!("cannot open `{}`: {e}", opts.iface))?,
+        ),
+        iface: opts.iface.clone(),
+        log: match &opts.log {
+            Some(p) => Some(
+                LogWriter::create(p, &opts.iface)
+                    .map_err(|e| format!("cannot write `{}`: {e}", p.display()))?,
+            ),
+            None => None,
+        },
+        out: TxFrames::default(),
+        tx_errors: 0,
+        reopens: 0,
+        error_frames: 0,
+    };
+    for note in rt::setup(config.rt_priority.unwrap_or(50)) {
+        eprintln!("wmr gateway: {note}");
+    }
+    let start = now_us();
+    let end = opts.duration_s.map(|d| start + (d * 1e6) as u64);
+    let mut next_tick = start + period;
+    let mut last_reopen_try = 0u64;
+    loop {
+        if STOP.load(Ordering::SeqCst) || end.is_some_and(|e| now_us() >= e) {
+            break;
+        }
+        let rx = match &lp.bus {
+            Some(bus) => bus.recv_until(next_tick),
+            None => {
+                sleep_until_us(next_tick);
+                Ok(Rx::Deadline)
+            }
+        };
+        match rx {
+            Ok(Rx::Frame(t, f)) => {
+                if let Some(l) = &mut lp.log {
+                    let _ = l.frame(t, &f, Direction::Rx);
+                }
+                let before = core.steps_run;
+                core.on_frame(t, &f, &mut lp.out);
+                lp.flush(&mut core);
+                if core.steps_run != before {
+                    latency.add(now_us().saturating_sub(t));
+                }
+            }
+            Ok(Rx::Error(t, bits, data)) => {
+                lp.error_frames += 1;
+                if let Some(l) = &mut lp.log {
+                    let _ = l.write(t, 0x2000_0000 | bits, &data, Direction::Rx);
+                }
+                if bits & CAN_ERR_BUSOFF != 0 {
+                    core.on_fault(t, Fault::BusOff, super::core::FAULT_HOLD_US, &mut lp.out);
+                    // Bus-off: nothing queued may go out; the controller restarts on its own
+                    // (restart-ms); the socket is reopened to drop anything left in it.
+                    lp.out.clear();
+                    lp.bus = None;
+                } else if bits & CAN_ERR_CRTL != 0 {
+                    core.on_fault(t, Fault::Controller, 3 * period, &mut lp.out);
+                    lp.flush(&mut core);
+                }
+            }
+            Ok(Rx::Deadline) => {}
+            Err(e) => {
+                let now = now_us();
+                eprintln!("wmr gateway: receive: {e}");
+                core.on_fault(now, Fault::LinkDown, 20_000, &mut lp.out);
+                lp.out.clear();
+                lp.bus = None;
+            }
+        }
+        let now = now_us();
+        if now >= next_tick {
+            jitter.add(now - next_tick);
+            if now >= next_tick + period {
+                core.overruns += 1;
+                next_tick = now - (now - next_tick) % period;
+            }
+            core.on_tick(now, &mut lp.out);
+            lp.flush(&mut core);
+            next_tick += period;
+            if lp.bus.is_none() && now >= last_reopen_try + 10_000 {
+                last_reopen_try = now;
+                if let Ok(b) = Bus::open(&lp.iface) {
+                    lp.bus = Some(b);
+                    lp.reopens += 1;
+                }
+            }
+        }
+    }
+    // Stop: zero torque, then a last status.
+    core.on_stop(now_us(), &mut lp.out);
+    lp.flush(&mut core);
+    if let Some(l) = &mut lp.log {
+        let _ = l.flush();
+    }
+    let records = core.records();
+    let report = serde_json::json!({
+        "steps": core.steps_run,
+        "zero_torque_frames": core.zero_frames,
+        "rejected": {
+            "total": core.sup.counts.total(), "crc": core.sup.counts.crc,
+            "length": core.sup.counts.length, "repeated": core.sup.counts.repeated,
+            "skipped": core.sup.counts.skipped, "range": core.sup.counts.range,
+        },
+        "overruns": core.overruns,
+        "tx_errors": lp.tx_errors,
+        "reopens": lp.reopens,
+        "error_frames": lp.error_frames,
+        "latency_rx_to_tx": latency.summary(),
+        "tick_lateness": jitter.summary(),
+        "figures": super::super::cli::figures_json(records, scenario, config.law.unwrap_or(scenario.default_law)),
+    });
+    if let Some(p) = &opts.report {
+        std::fs::write(p, serde_json::to_string_pretty(&report).unwrap_or_default())
+            .map_err(|e| format!("cannot write `{}`: {e}", p.display()))?;
+    }
+    Ok(report)
+}

@@ -1,0 +1,20 @@
+//! The CAN face: the protocol defined once in `can-dbc/wmr.dbc`, a SocketCAN gateway that runs
+//! a law of the core on the bus, a simulated robot node, candump logs and their replay.
+//!
+//! - [`protocol`]: the DBC parsed (can-dbc) into a precompiled plan, its codec, AUTOSAR E2E
+//!   profile 2 (CRC-8H2F + alive counter), the bus load;
+//! - [`gateway`]: input supervision and the frames ↔ measurement mapping (pure logic), the
+//!   gateway's state machine (pure: frames and times in, frames out), its SocketCAN loop;
+//! - [`robot`]: the plant playing both motor drivers, the IMU and localization;
+//! - [`log`]: candump log lines (write and parse) and the replay of a log through a law.
+
+pub mod cli;
+pub mod frame;
+pub mod gateway;
+pub mod log;
+pub mod protocol;
+pub mod robot;
+pub mod rt;
+pub mod socket;
+
+pub use frame::Frame;

@@ -1,0 +1,254 @@
+//! The DBC parsed once into a plan the hot path can run without lookups or allocation.
+
+use can_dbc::{AttributeValue, ByteOrder, Dbc, MessageId, NumericValue, ValueType};
+
+use super::codec::MAX_SIGNALS;
+
+/// A DBC this gateway cannot use, naming what is wrong.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum PlanError {
+    #[error("DBC does not parse: {0}")]
+    Parse(String),
+    #[error("message `{message}`: {reason}")]
+    Message { message: String, reason: String },
+    #[error("signal `{message}.{signal}`: {reason}")]
+    Signal {
+        message: String,
+        signal: String,
+        reason: String,
+    },
+    #[error("DBC has no message `{0}`")]
+    NoMessage(String),
+    #[error("message `{message}` has no signal `{signal}`")]
+    NoSignal { message: String, signal: String },
+}
+
+/// One signal, ready to pack: little-endian (Intel) integer, scaled linearly.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SignalPlan {
+    pub name: String,
+    /// Position of the least significant bit in the 64-bit little-endian payload.
+    pub start_bit: u32,
+    pub size: u32,
+    pub signed: bool,
+    pub factor: f64,
+    pub offset: f64,
+    /// Physical range from the DBC; a value outside it is invalid.
+    pub min: f64,
+    pub max: f64,
+    /// `factor` is 1 and `offset` 0 (raw value = physical value).
+    pub identity: bool,
+}
+
+/// AUTOSAR E2E profile 2 on a message: byte 0 = CRC, low nibble of byte 1 = alive counter.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct E2e {
+    /// DataIDList = 16 × this DataID.
+    pub data_id: u8,
+    pub crc_signal: usize,
+    pub counter_signal: usize,
+}
+
+/// One message of the DBC with its timing and protection.
+#[derive(Debug, Clone, PartialEq)]
+pub struct MessagePlan {
+    pub name: String,
+    pub id: u32,
+    pub len: u8,
+    pub transmitter: String,
+    /// `GenMsgCycleTime` [ms] as µs; 0 = not cyclic.
+    pub cycle_us: u32,
+    /// `WmrTimeoutUs`: the receiver's timeout; 0 = none.
+    pub timeout_us: u32,
+    pub e2e: Option<E2e>,
+    pub signals: Vec<SignalPlan>,
+}
+
+impl MessagePlan {
+    pub fn signal(&self, name: &str) -> Result<usize, PlanError> {
+        self.signals
+            .iter()
+            .position(|s| s.name == name)
+            .ok_or_else(|| PlanError::NoSignal {
+                message: self.name.clone(),
+                signal: name.to_string(),
+            })
+    }
+}
+
+/// The whole protocol.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Plan {
+    pub messages: Vec<MessagePlan>,
+    /// `Baudrate` [bit/s].
+    pub bitrate: u32,
+    /// `WmrControlRateHz` of the gateway node.
+    pub control_rate_hz: u32,
+}
+
+fn attr_u64(v: Option<&AttributeValue>) -> Option<u64> {
+    match v? {
+        AttributeValue::Uint(u) => Some(*u),
+        AttributeValue::Int(i) => u64::try_from(*i).ok(),
+        AttributeValue::Double(d) if *d >= 0.0 && d.fract() == 0.0 => Some(*d as u64),
+        _ => None,
+    }
+}
+
+fn num(v: &NumericValue) -> f64 {
+    match *v {
+        NumericValue::Uint(u) => u as f64,
+        NumericValue::Int(i) => i as f64,
+        NumericValue::Double(d) => d,
+    }
+}
+
+impl Plan {
+    /// Parses DBC text and checks that every message fits this gateway's codec.
+    pub fn from_dbc(text: &str) -> Result<Plan, PlanError> {
+        let dbc = Dbc::try_from(text).map_err(|e| PlanError::Parse(format!("{e:?}")))?;
+        let bitrate = dbc
+            .attribute_values_database
+            .iter()
+            .find(|a| a.name == "Baudrate")
+            .and_then(|a| attr_u64(Some(&a.value)))
+            .or_else(|| attr_u64(dbc.attribute_default("Baudrate")))
+            .unwrap_or(500_000) as u32;
+        let control_rate_hz = dbc
+            .attribute_values_node
+            .iter()
+            .find(|a| a.name == "WmrControlRateHz")
+            .and_then(|a| attr_u64(Some(&a.value)))
+            .or_else(|| attr_u64(dbc.attribute_default("WmrControlRateHz")))
+            .unwrap_or(1000) as u32;
+        let mut messages = Vec::new();
+        for m in &dbc.messages {
+            let msg_err = |reason: String| PlanError::Message {
+                message: m.name.clone(),
+                reason,
+            };
+            let id = match m.id {
+                MessageId::Standard(id) => u32::from(id),
+                MessageId::Extended(_) => {
+                    return Err(msg_err("extended (29-bit) IDs are not used here".into()));
+                }
+            };
+            if m.size == 0 || m.size > 8 {
+                return Err(msg_err(format!("length {} not in 1..=8", m.size)));
+            }
+            if m.signals.len() > MAX_SIGNALS {
+                return Err(msg_err(format!("more than {MAX_SIGNALS} signals")));
+            }
+            let mut signals = Vec::new();
+            for s in &m.signals {
+                let sig_err = |reason: &str| PlanError::Signal {
+                    message: m.name.clone(),
+                    signal: s.name.clone(),
+                    reason: reason.to_string(),
+                };
+                if s.byte_order != ByteOrder::LittleEndian {
+                    return Err(sig_err(
+                        "big-endian signals are not supported by this codec",
+                    ));
+                }
+                if dbc
+                    .extended_value_type_for_signal(m.id, &s.name)
+                    .is_some_and(|t| {
+                        *t != can_dbc::SignalExtendedValueType::SignedOrUnsignedInteger
+                    })
+                {
+                    return Err(sig_err(
+                        "IEEE float signals are not supported by this codec",
+                    ));
+                }
+                if s.size == 0 || s.size > 32 || s.start_bit + s.size > 8 * m.size {
+                    return Err(sig_err("does not fit the message (or wider than 32 bits)"));
+                }
+                if !(s.factor.is_finite() && s.factor != 0.0 && s.offset.is_finite()) {
+                    return Err(sig_err("factor must be finite and non-zero"));
+                }
+                signals.push(SignalPlan {
+                    name: s.name.clone(),
+                    start_bit: s.start_bit as u32,
+                    size: s.size as u32,
+                    signed: s.value_type == ValueType::Signed,
+                    factor: s.factor,
+                    offset: s.offset,
+                    min: num(&s.min),
+                    max: num(&s.max),
+                    identity: s.factor == 1.0 && s.offset == 0.0,
+                });
+            }
+            let cycle_ms =
+                attr_u64(dbc.resolved_message_attribute(m.id, "GenMsgCycleTime")).unwrap_or(0);
+            let timeout_us =
+                attr_u64(dbc.resolved_message_attribute(m.id, "WmrTimeoutUs")).unwrap_or(0);
+            let profile = match dbc.resolved_message_attribute(m.id, "WmrE2EProfile") {
+                Some(AttributeValue::String(s)) => s.clone(),
+                _ => String::new(),
+            };
+            let e2e = if profile == "P02" {
+                let data_id = attr_u64(dbc.resolved_message_attribute(m.id, "WmrE2EDataID"))
+                    .filter(|&d| d <= 255)
+                    .ok_or_else(|| {
+                        msg_err("E2E profile 2 needs a WmrE2EDataID in 0..=255".into())
+                    })?;
+                // Profile 2 fixes where its fields are; the DBC must agree.
+                let crc_signal = signals
+                    .iter()
+                    .position(|s| s.name.ends_with("_CRC"))
+                    .filter(|&i| signals[i].start_bit == 0 && signals[i].size == 8)
+                    .ok_or_else(|| msg_err("E2E profile 2 needs a *_CRC signal at 0|8".into()))?;
+                let counter_signal = signals
+                    .iter()
+                    .position(|s| s.name.ends_with("_Counter"))
+                    .filter(|&i| signals[i].start_bit == 8 && signals[i].size == 4)
+                    .ok_or_else(|| {
+                        msg_err("E2E profile 2 needs a *_Counter signal at 8|4".into())
+                    })?;
+                if m.size < 2 {
+                    return Err(msg_err("E2E profile 2 needs at least 2 bytes".into()));
+                }
+                Some(E2e {
+                    data_id: data_id as u8,
+                    crc_signal,
+                    counter_signal,
+                })
+            } else {
+                None
+            };
+            messages.push(MessagePlan {
+                name: m.name.clone(),
+                id,
+                len: m.size as u8,
+                transmitter: m.transmitter.clone().unwrap_or_default(),
+                cycle_us: (cycle_ms * 1000) as u32,
+                timeout_us: timeout_us as u32,
+                e2e,
+                signals,
+            });
+        }
+        Ok(Plan {
+            messages,
+            bitrate,
+            control_rate_hz,
+        })
+    }
+
+    /// The project's own DBC.
+    pub fn wmr() -> Plan {
+        Plan::from_dbc(super::WMR_DBC).expect("the built-in DBC is valid (tested)")
+    }
+
+    pub fn message(&self, name: &str) -> Result<usize, PlanError> {
+        self.messages
+            .iter()
+            .position(|m| m.name == name)
+            .ok_or_else(|| PlanError::NoMessage(name.to_string()))
+    }
+
+    /// The message with this CAN ID (a linear scan over a handful of messages: no allocation).
+    pub fn by_id(&self, id: u32) -> Option<usize> {
+        self.messages.iter().position(|m| m.id == id)
+    }
+}

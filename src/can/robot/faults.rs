@@ -1,0 +1,49 @@
+//! Faults the robot node can inject into its own frames, for the tests:
+//! `KIND@START_MS+COUNT`, e.g. `drop-enc@5000+3` drops 3 cycles of both encoder frames from
+//! t = 5 s, `bad-crc@…`, `stale-counter@…` (the counter does not advance), `silence@…`
+//! (no sensor frame at all for COUNT cycles), `bad-length@…`, `out-of-range@…`.
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum FaultKind {
+    DropEnc,
+    BadCrc,
+    StaleCounter,
+    Silence,
+    BadLength,
+    OutOfRange,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct FaultPlan {
+    pub kind: FaultKind,
+    /// First affected control cycle.
+    pub start: u64,
+    pub count: u64,
+}
+
+impl FaultPlan {
+    pub fn parse(s: &str, period_us: u64) -> Result<FaultPlan, String> {
+        let err = || format!("fault `{s}`: expected KIND@START_MS+COUNT");
+        let (kind, rest) = s.split_once('@').ok_or_else(err)?;
+        let (start, count) = rest.split_once('+').ok_or_else(err)?;
+        let kind = match kind {
+            "drop-enc" => FaultKind::DropEnc,
+            "bad-crc" => FaultKind::BadCrc,
+            "stale-counter" => FaultKind::StaleCounter,
+            "silence" => FaultKind::Silence,
+            "bad-length" => FaultKind::BadLength,
+            "out-of-range" => FaultKind::OutOfRange,
+            _ => return Err(format!("fault `{s}`: unknown kind `{kind}`")),
+        };
+        let start_ms: u64 = start.parse().map_err(|_| err())?;
+        Ok(FaultPlan {
+            kind,
+            start: start_ms * 1000 / period_us,
+            count: count.parse().map_err(|_| err())?,
+        })
+    }
+
+    pub fn active(&self, cycle: u64) -> bool {
+        cycle >= self.start && cycle < self.start + self.count
+    }
+}

@@ -1,0 +1,320 @@
+//! The protocol without a bus: the DBC plan, the codec against cantools' golden vectors (byte
+//! for byte, rounding included), E2E, the bus load, input supervision and the gateway's state
+//! machine in a closed loop with the plant, frames passed by hand.
+
+use std::collections::HashMap;
+
+use nalgebra::Vector2;
+use wmr::can::Frame;
+use wmr::can::gateway::{GatewayCore, GatewayState, Input, Supervisor, TxFrames};
+use wmr::can::protocol::{BusLoad, MAX_SIGNALS, Plan, crc8_h2f, e2e_crc};
+use wmr::laws::{AnyLaw, LawKind};
+use wmr::sim::{Figures, Scenario, simulate};
+
+#[derive(serde::Deserialize)]
+struct Golden {
+    vectors: Vec<Vector>,
+}
+
+#[derive(serde::Deserialize)]
+struct Vector {
+    message: String,
+    id: u32,
+    counter: u8,
+    inputs: HashMap<String, u64>,
+    data: String,
+    decoded: HashMap<String, u64>,
+}
+
+fn hex(s: &str) -> Vec<u8> {
+    (0..s.len() / 2)
+        .map(|i| u8::from_str_radix(&s[2 * i..2 * i + 2], 16).unwrap())
+        .collect()
+}
+
+#[test]
+fn golden_vectors_from_cantools_cover_every_message_and_match_byte_for_byte() {
+    let plan = Plan::wmr();
+    let text = std::fs::read_to_string("can-dbc/golden.json").unwrap();
+    let golden: Golden = serde_json::from_str(&text).unwrap();
+    for m in &plan.messages {
+        assert!(
+            golden.vectors.iter().any(|v| v.message == m.name),
+            "no golden vector for {}",
+            m.name
+        );
+    }
+    for v in &golden.vectors {
+        let mi = plan.message(&v.message).unwrap();
+        let m = &plan.messages[mi];
+        assert_eq!(m.id, v.id);
+        let mut values = [0.0; MAX_SIGNALS];
+        for (i, s) in m.signals.iter().enumerate() {
+            values[i] = f64::from_bits(v.inputs[&s.name]);
+        }
+        let frame = m.encode(&values, v.counter).unwrap();
+        assert_eq!(
+            frame.bytes(),
+            hex(&v.data).as_slice(),
+            "{} encodes differently from cantools",
+            v.message
+        );
+        let mut decoded = [0.0; MAX_SIGNALS];
+        let counter = m.decode_checked(&hex(&v.data), &mut decoded).unwrap();
+        assert_eq!(counter, v.counter);
+        for (i, s) in m.signals.iter().enumerate() {
+            assert_eq!(
+                decoded[i].to_bits(),
+                v.decoded[&s.name],
+                "{}.{}: {} vs cantools {}",
+                v.message,
+                s.name,
+                decoded[i],
+                f64::from_bits(v.decoded[&s.name])
+            );
+        }
+    }
+}
+
+#[test]
+fn the_plan_reads_timing_and_protection_from_the_dbc() {
+    let plan = Plan::wmr();
+    assert_eq!(plan.bitrate, 1_000_000);
+    assert_eq!(plan.control_rate_hz, 1000);
+    let enc = &plan.messages[plan.message("WMR_EncR").unwrap()];
+    assert_eq!(
+        (enc.id, enc.len, enc.cycle_us, enc.timeout_us),
+        (0x110, 6, 1000, 2500)
+    );
+    assert_eq!(enc.e2e.unwrap().data_id, 17);
+    assert!(plan.messages.iter().all(|m| m.e2e.is_some()));
+}
+
+#[test]
+fn dbc_errors_name_the_message_or_signal() {
+    let bad = wmr::can::protocol::WMR_DBC.replace("12|20@1-", "12|20@0-");
+    let e = Plan::from_dbc(&bad).unwrap_err().to_string();
+    assert!(e.contains("EncR_Speed") && e.contains("big-endian"), "{e}");
+}
+
+#[test]
+fn crc_is_autosar_crc8_h2f_with_the_data_id() {
+    assert_eq!(crc8_h2f(b"123456789"), 0xDF);
+    // AUTOSAR SWS CRC library example: 00 00 00 00 -> 0x12.
+    assert_eq!(crc8_h2f(&[0, 0, 0, 0]), 0x12);
+    assert_ne!(e2e_crc(1, &[0, 1, 2]), e2e_crc(2, &[0, 1, 2]));
+}
+
+#[test]
+fn worst_case_bus_load_at_1_khz_stays_within_half_the_bus() {
+    let load = BusLoad::of(&Plan::wmr());
+    assert!(load.worst_percent <= 50.0, "{load}");
+    assert!((load.worst_percent - 49.22).abs() < 0.01, "{load}");
+}
+
+fn frame(plan: &Plan, name: &str, set: &[(&str, f64)], counter: u8) -> Frame {
+    let m = &plan.messages[plan.message(name).unwrap()];
+    let mut v = [0.0; MAX_SIGNALS];
+    for (s, x) in set {
+        v[m.signal(s).unwrap()] = *x;
+    }
+    m.encode(&v, counter).unwrap()
+}
+
+#[test]
+fn supervision_rejects_and_counts_bad_crc_counter_length_and_range() {
+    let plan = Plan::wmr();
+    let mut sup = Supervisor::new(&plan).unwrap();
+    let ok = |c| frame(&plan, "WMR_EncR", &[("EncR_Speed", 1.0)], c);
+    assert_eq!(sup.on_frame(&plan, 0, &ok(3)), Some(Ok(Input::EncR)));
+    assert_eq!(sup.on_frame(&plan, 1000, &ok(4)), Some(Ok(Input::EncR)));
+    assert!(sup.on_frame(&plan, 2000, &ok(4)).unwrap().is_err()); // repeated
+    assert!(sup.on_frame(&plan, 3000, &ok(6)).unwrap().is_err()); // skipped
+    assert_eq!(sup.on_frame(&plan, 4000, &ok(7)), Some(Ok(Input::EncR))); // resynced
+    let mut bad = ok(8);
+    bad.data[3] ^= 1;
+    assert!(sup.on_frame(&plan, 5000, &bad).unwrap().is_err()); // CRC
+    let mut short = ok(8);
+    short.len = 5;
+    assert!(sup.on_frame(&plan, 5000, &short).unwrap().is_err()); // length
+    let far = frame(&plan, "WMR_EncR", &[("EncR_Speed", 51.0)], 8);
+    assert!(sup.on_frame(&plan, 5000, &far).unwrap().is_err()); // range
+    let c = sup.counts;
+    assert_eq!(
+        (c.repeated, c.skipped, c.crc, c.length, c.range),
+        (1, 1, 1, 1, 1)
+    );
+    assert_eq!(sup.invalid_mask() & Input::EncR.bit(), Input::EncR.bit());
+    // Timeout 2.5 ms: valid at 4000 µs, stale after 6500 µs.
+    assert_eq!(sup.stale_mask(6500) & Input::EncR.bit(), 0);
+    assert_eq!(sup.stale_mask(6501) & Input::EncR.bit(), Input::EncR.bit());
+    assert_eq!(sup.on_frame(&plan, 0, &Frame::new(0x7FF, &[1])), None);
+}
+
+/// The plant on the other side of a perfect bus, in-process: what the robot node does.
+struct Robot {
+    plan: Plan,
+    plant: wmr::model::Plant,
+    counters: [u8; 4],
+    k: u64,
+}
+
+impl Robot {
+    fn frames(&mut self) -> Vec<Frame> {
+        let map = wmr::can::gateway::FeedbackMap::new(&self.plan).unwrap();
+        let vals = map.sensor_values(&self.plan, &self.plant.measure());
+        let msgs = map.sensor_messages();
+        let mut out = Vec::new();
+        for idx in [2usize, 3, 1, 0] {
+            if idx == 3 && !self.k.is_multiple_of(10) {
+                continue;
+            }
+            out.push(
+                self.plan.messages[msgs[idx]]
+                    .encode(&vals[idx], self.counters[idx])
+                    .unwrap(),
+            );
+            self.counters[idx] = (self.counters[idx] + 1) & 0xF;
+        }
+        out
+    }
+}
+
+fn torque_of(plan: &Plan, f: &Frame) -> Option<(bool, Vector2<f64>)> {
+    let m = &plan.messages[plan.message("WMR_TorqueCmd").unwrap()];
+    if f.id != m.id {
+        return None;
+    }
+    let mut v = [0.0; MAX_SIGNALS];
+    m.decode_checked(f.bytes(), &mut v).unwrap();
+    let s = |n: &str| v[m.signal(n).unwrap()];
+    Some((
+        s("Torque_Mode") == 1.0,
+        Vector2::new(s("Torque_R"), s("Torque_L")),
+    ))
+}
+
+fn core_for(sc: &Scenario, law: LawKind) -> GatewayCore {
+    let plan = Plan::wmr();
+    let law = AnyLaw::new(law, &sc.laws, &sc.nominal_robot(), 0.001).unwrap();
+    GatewayCore::new(plan, law, sc.target, sc.steps() + 10).unwrap()
+}
+
+#[test]
+fn in_process_closed_loop_through_the_codec_reaches_the_native_figures() {
+    let sc = Scenario::load(std::path::Path::new("scenarios/circle.toml")).unwrap();
+    let mut core = core_for(&sc, LawKind::Ch4);
+    let plan = Plan::wmr();
+    let mut robot = Robot {
+        plan: plan.clone(),
+        plant: sc.plant(),
+        counters: [0; 4],
+        k: 0,
+    };
+    let mut out = TxFrames::default();
+    let mut cmd = Vector2::zeros();
+    for k in 0..sc.steps() as u64 {
+        robot.k = k;
+        let t_us = 1_000_000 + k * 1000;
+        for f in robot.frames() {
+            out.clear();
+            core.on_frame(t_us + 100, &f, &mut out);
+            for tx in out.as_slice() {
+                if let Some((run, t)) = torque_of(&plan, tx) {
+                    cmd = if run { t } else { Vector2::zeros() };
+                }
+            }
+        }
+        robot.plant.step(0.001, &cmd);
+    }
+    assert_eq!(core.steps_run, sc.steps() as u64);
+    let native = Figures::of(&simulate(&sc, LawKind::Ch4).unwrap(), &sc.metrics);
+    let can = wmr::can::cli::figures_json(core.records(), &sc, LawKind::Ch4);
+    let can: Figures = serde_json::from_value::<serde_json::Value>(can["figures"].clone())
+        .map(|v| Figures {
+            ss_max_abs_e1_m: v["ss_max_abs_e1_m"].as_f64().unwrap(),
+            ss_max_abs_e2_m: v["ss_max_abs_e2_m"].as_f64().unwrap(),
+            ss_max_norm_e_m: v["ss_max_norm_e_m"].as_f64().unwrap(),
+            ss_rms_e_m: v["ss_rms_e_m"].as_f64().unwrap(),
+            peak_tau_r_nm: v["peak_tau_r_nm"].as_f64().unwrap(),
+            peak_tau_l_nm: v["peak_tau_l_nm"].as_f64().unwrap(),
+            ss_max_abs_s1_rad_s: v["ss_max_abs_s1_rad_s"].as_f64(),
+            ss_max_abs_s2_rad_s: v["ss_max_abs_s2_rad_s"].as_f64(),
+            ss_tv_tau_nm: v["ss_tv_tau_nm"].as_f64().unwrap(),
+        })
+        .unwrap();
+    eprintln!("native {native:?}\ncan    {can:?}");
+    // Quantization (0.1 mm pose, 96 µrad heading, 0.1 mrad/s speeds, 0.01 N·m torques) is all
+    // that differs. The law differentiates its kinematic command, whose 1 mm boundary layer
+    // turns 0.1 mm pose steps into s and torque chatter (max |s| and TV(τ) grow ~200× and ~20×;
+    // even 0.01 mm would give ~25×/8×): those two figures are not compared. The error is.
+    let rel = |a: f64, b: f64| (a - b).abs() / b.abs();
+    assert!(
+        rel(can.ss_max_norm_e_m, native.ss_max_norm_e_m) < 0.5,
+        "{can:?}"
+    );
+    assert!(rel(can.ss_rms_e_m, native.ss_rms_e_m) < 0.05, "{can:?}");
+    assert!(
+        rel(can.peak_tau_nm(), native.peak_tau_nm()) < 0.01,
+        "{can:?}"
+    );
+}
+
+#[test]
+fn stale_feedback_gives_zero_torque_within_three_periods_and_the_status_says_why() {
+    let sc = Scenario::load(std::path::Path::new("scenarios/circle.toml")).unwrap();
+    let mut core = core_for(&sc, LawKind::Ch4);
+    let plan = Plan::wmr();
+    let mut robot = Robot {
+        plan: plan.clone(),
+        plant: sc.plant(),
+        counters: [0; 4],
+        k: 0,
+    };
+    let mut out = TxFrames::default();
+    let mut last_run_us = 0;
+    for k in 0..100u64 {
+        robot.k = k;
+        let t = 1_000_000 + k * 1000;
+        out.clear();
+        core.on_tick(t, &mut out);
+        for f in robot.frames() {
+            core.on_frame(t + 100, &f, &mut out);
+        }
+        if out
+            .as_slice()
+            .iter()
+            .any(|f| torque_of(&plan, f).is_some_and(|(r, _)| r))
+        {
+            last_run_us = t + 100;
+        }
+    }
+    assert_eq!(core.state, GatewayState::Run);
+    // The robot falls silent: ticks only.
+    let mut zero_at = None;
+    let mut status_state = None;
+    for j in 1..10u64 {
+        let t = 1_000_000 + 99_000 + j * 1000;
+        out.clear();
+        core.on_tick(t, &mut out);
+        for f in out.as_slice() {
+            if let Some((run, tq)) = torque_of(&plan, f) {
+                assert!(!run && tq == Vector2::zeros());
+                zero_at.get_or_insert(t);
+            }
+            if f.id == 0x300 {
+                status_state = Some((f.data[1] >> 4, f.data[2] & 0xF));
+            }
+        }
+    }
+    let zero_at = zero_at.expect("zero torque sent");
+    assert!(
+        zero_at - last_run_us <= 2500 + 3 * 1000,
+        "{} µs",
+        zero_at - last_run_us
+    );
+    // State Stale (2), stale mask = all inputs that timed out (encoders and pose at least).
+    let (state, stale) = status_state.expect("status frame on the state change");
+    assert_eq!(state, GatewayState::Stale as u8);
+    assert_eq!(stale & 0b0111, 0b0111);
+}
