@@ -79,6 +79,10 @@ enum Command {
         /// Write the run's report (figures, counters, latency) as JSON.
         #[arg(long)]
         report: Option<PathBuf>,
+        /// Wall-clock slow-down of the bus: 1 = real time; larger for emulators too slow
+        /// for the control rate (timeouts and periods stretch, the law's dt does not).
+        #[arg(long, default_value_t = 1)]
+        time_scale: u32,
     },
     /// CAN: the simulated robot (both motor drivers, IMU, localization) on the bus.
     Robot {
@@ -97,12 +101,23 @@ enum Command {
         /// CSV of the true trajectory.
         #[arg(long)]
         trace: Option<PathBuf>,
+        /// Step when the command arrives, not on the clock (closed loop independent of speed).
+        #[arg(long)]
+        lockstep: bool,
+        /// Wall-clock slow-down of the bus: 1 = real time; larger for emulators too slow
+        /// for the control rate (timeouts and periods stretch, the law's dt does not).
+        #[arg(long, default_value_t = 1)]
+        time_scale: u32,
     },
     /// CAN: feed a gateway's candump log through the law; check it reproduces the torques.
     Replay {
         log: PathBuf,
         #[arg(long)]
         config: PathBuf,
+        /// Wall-clock slow-down of the bus: 1 = real time; larger for emulators too slow
+        /// for the control rate (timeouts and periods stretch, the law's dt does not).
+        #[arg(long, default_value_t = 1)]
+        time_scale: u32,
     },
 }
 
@@ -196,7 +211,8 @@ fn run_can(command: Command) -> Result<(), String> {
             log,
             duration_s,
             report,
-        } => cli::gateway(&iface, &config, log, duration_s, report),
+            time_scale,
+        } => cli::gateway(&iface, &config, log, duration_s, report, time_scale),
         Command::Robot {
             iface,
             scenario,
@@ -204,8 +220,25 @@ fn run_can(command: Command) -> Result<(), String> {
             duration_s,
             log,
             trace,
-        } => cli::robot(&iface, &scenario, fault, duration_s, log, trace),
-        Command::Replay { log, config } => cli::replay(&log, &config),
+            time_scale,
+            lockstep,
+        } => cli::robot(
+            &scenario,
+            &cli::RobotOptions {
+                iface,
+                faults: fault,
+                duration_s,
+                log,
+                trace,
+                time_scale,
+                lockstep,
+            },
+        ),
+        Command::Replay {
+            log,
+            config,
+            time_scale,
+        } => cli::replay(&log, &config, time_scale),
         _ => unreachable!("not a CAN command"),
     }
 }

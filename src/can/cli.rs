@@ -5,7 +5,8 @@ use std::path::{Path, PathBuf};
 use super::gateway::{GatewayConfig, GatewayOptions, StepRecord, run_gateway};
 use super::log::replay as replay_log;
 use super::protocol::{BusLoad, Plan, WMR_DBC};
-use super::robot::{RobotOptions, run_robot};
+pub use super::robot::RobotOptions;
+use super::robot::run_robot;
 use crate::laws::LawKind;
 use crate::model::Pose;
 use crate::sim::{Figures, Run, Sample, Scenario};
@@ -80,6 +81,7 @@ pub fn gateway(
     log: Option<PathBuf>,
     duration_s: Option<f64>,
     report: Option<PathBuf>,
+    time_scale: u32,
 ) -> Result<(), String> {
     let (cfg, scenario, plan) = GatewayConfig::load(config)?;
     let opts = GatewayOptions {
@@ -87,6 +89,7 @@ pub fn gateway(
         log,
         duration_s,
         report,
+        time_scale,
     };
     let r = run_gateway(&cfg, &scenario, plan, &opts)?;
     println!("{}", serde_json::to_string_pretty(&r).unwrap_or_default());
@@ -94,30 +97,16 @@ pub fn gateway(
 }
 
 /// `wmr robot --iface IFACE --scenario FILE`.
-pub fn robot(
-    iface: &str,
-    scenario: &Path,
-    faults: Vec<String>,
-    duration_s: Option<f64>,
-    log: Option<PathBuf>,
-    trace: Option<PathBuf>,
-) -> Result<(), String> {
+pub fn robot(scenario: &Path, opts: &RobotOptions) -> Result<(), String> {
     let sc = Scenario::load(scenario).map_err(|e| e.to_string())?;
     let plan = Plan::from_dbc(WMR_DBC).map_err(|e| e.to_string())?;
-    let opts = RobotOptions {
-        iface: iface.to_string(),
-        faults,
-        duration_s,
-        log,
-        trace,
-    };
-    println!("{}", run_robot(&sc, &plan, &opts)?);
+    println!("{}", run_robot(&sc, &plan, opts)?);
     Ok(())
 }
 
 /// `wmr replay LOG --config FILE`.
-pub fn replay(log: &Path, config: &Path) -> Result<(), String> {
-    let r = replay_log(log, config)?;
+pub fn replay(log: &Path, config: &Path, time_scale: u32) -> Result<(), String> {
+    let r = replay_log(log, config, time_scale)?;
     println!(
         "replay of {}: {} frames in; law torques logged {}, replayed {}, identical {}; \
          max |Δτ| = {:.3e} N·m",

@@ -74,8 +74,8 @@ pub struct StepRecord {
     pub wheel_speed_rad_s: Vector2<f64>,
 }
 
-/// After a bus fault, wait this long (the controller's restart-ms) before using inputs again.
-pub const FAULT_HOLD_US: u64 = 100_000;
+/// After a bus fault, wait this many control periods (the controller's restart-ms) before using inputs again.
+pub const FAULT_HOLD_PERIODS: u64 = 100;
 
 pub struct GatewayCore {
     pub plan: Plan,
@@ -91,7 +91,6 @@ pub struct GatewayCore {
     started: bool,
     enc_fresh: [bool; 2],
     last_step_counter: u8,
-    last_step_us: u64,
     pub state: GatewayState,
     pub fault: Fault,
     fault_until_us: u64,
@@ -115,10 +114,25 @@ impl GatewayCore {
         target: Trajectory,
         capacity: usize,
     ) -> Result<GatewayCore, PlanError> {
+        Self::with_time_scale(plan, law, target, capacity, 1)
+    }
+
+    /// With the bus slowed down `scale` times in wall-clock time (control period, timeouts,
+    /// status cycle), the law still stepping by the DBC's control period: for emulators too
+    /// slow for 1 kHz. Scale 1 is the real thing.
+    pub fn with_time_scale(
+        plan: Plan,
+        law: AnyLaw,
+        target: Trajectory,
+        capacity: usize,
+        scale: u32,
+    ) -> Result<GatewayCore, PlanError> {
+        let scale = u64::from(scale.max(1));
         let map = FeedbackMap::new(&plan)?;
-        let sup = Supervisor::new(&plan)?;
-        let period_us = u64::from(1_000_000 / plan.control_rate_hz.max(1));
-        let status_period_us = u64::from(plan.messages[map.status.msg].cycle_us.max(1000));
+        let sup = Supervisor::with_time_scale(&plan, scale as u32)?;
+        let control_period_us = u64::from(1_000_000 / plan.control_rate_hz.max(1));
+        let period_us = control_period_us * scale;
+        let status_period_us = u64::from(plan.messages[map.status.msg].cycle_us.max(1000)) * scale;
         let tsig = &plan.messages[map.torque.0].signals[map.torque.2];
         let torque_limits = (tsig.min, tsig.max);
         Ok(GatewayCore {
@@ -128,13 +142,12 @@ impl GatewayCore {
             law,
             target,
             period_us,
-            dt_s: period_us as f64 * 1e-6,
+            dt_s: control_period_us as f64 * 1e-6,
             unwrap: Default::default(),
             step: 0,
             started: false,
             enc_fresh: [false; 2],
             last_step_counter: 0,
-            last_step_us: 0,
             state: GatewayState::Init,
             fault: Fault::None,
             fault_until_us: 0,
@@ -151,6 +164,7 @@ impl GatewayCore {
         })
     }
 
+    /// The control period in wall-clock time (scaled).
     pub fn period_us(&self) -> u64 {
         self.period_us
     }
@@ -239,19 +253,15 @@ impl GatewayCore {
         // A new drive cycle: advance control time by the drives' counter.
         let counter = self.sup.counter(Input::EncR);
         if self.started {
-            let gap_us = t_us.saturating_sub(self.last_step_us);
-            let dk = if gap_us > 12 * self.period_us {
-                (gap_us + self.period_us / 2) / self.period_us
-            } else {
-                u64::from((counter.wrapping_sub(self.last_step_counter) & 0x0F).max(1))
-            };
+            // The drives' counter only: an outage of 16 cycles or more loses a multiple of 16
+            // (the protocol carries no time stamp; see the README).
+            let dk = u64::from((counter.wrapping_sub(self.last_step_counter) & 0x0F).max(1));
             if dk > 1 {
                 self.overruns += 1;
             }
             self.step += dk;
         }
         self.last_step_counter = counter;
-        self.last_step_us = t_us;
         let stale = self.sup.stale_mask(t_us);
         if stale != 0 || self.fault != Fault::None {
             let st = self.unhealthy_state(stale);

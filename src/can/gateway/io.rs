@@ -25,7 +25,7 @@ pub struct GatewayConfig {
     pub law: Option<LawKind>,
     /// Another DBC than the built-in `can-dbc/wmr.dbc`.
     pub dbc: Option<PathBuf>,
-    /// SCHED_FIFO priority (default 50).
+    /// SCHED_FIFO priority (default 50; 0 = neither SCHED_FIFO nor mlockall).
     pub rt_priority: Option<i32>,
 }
 
@@ -56,12 +56,14 @@ impl GatewayConfig {
         scenario: &Scenario,
         plan: Plan,
         capacity: usize,
+        time_scale: u32,
     ) -> Result<GatewayCore, String> {
         let law_kind = self.law.unwrap_or(scenario.default_law);
         let dt = 1.0 / f64::from(plan.control_rate_hz);
         let law = AnyLaw::new(law_kind, &scenario.laws, &scenario.nominal_robot(), dt)
             .map_err(|e| e.to_string())?;
-        GatewayCore::new(plan, law, scenario.target, capacity).map_err(|e| e.to_string())
+        GatewayCore::with_time_scale(plan, law, scenario.target, capacity, time_scale)
+            .map_err(|e| e.to_string())
     }
 }
 
@@ -74,6 +76,8 @@ pub struct GatewayOptions {
     pub duration_s: Option<f64>,
     /// Write the run's figures and counters as JSON here.
     pub report: Option<PathBuf>,
+    /// Wall-clock slow-down of the bus (1 = real time); see [`GatewayCore::with_time_scale`].
+    pub time_scale: u32,
 }
 
 static STOP: AtomicBool = AtomicBool::new(false);
@@ -163,9 +167,9 @@ impl Loop {
         if let Some(f) = fault {
             let now = now_us();
             let hold = if f == Fault::TxQueueFull {
-                10_000
+                10 * core.period_us()
             } else {
-                20_000
+                20 * core.period_us()
             };
             core.on_fault(now, f, hold, &mut self.out);
             // Whatever the fault produced (a status) is dropped: the bus is not usable now.
@@ -191,12 +195,21 @@ pub fn run_gateway(
     }
     let capacity = opts
         .duration_s
-        .map(|d| (d * f64::from(plan.control_rate_hz)) as usize + 1000)
+        .map(|d| {
+            (d * f64::from(plan.control_rate_hz)) as usize / opts.time_scale.max(1) as usize + 1000
+        })
         .unwrap_or(scenario.steps() + 1000);
-    let mut core = config.core(scenario, plan, capacity)?;
+    let mut core = config.core(scenario, plan, capacity, opts.time_scale)?;
     let period = core.period_us();
     let mut latency = Histogram::default();
     let mut jitter = Histogram::default();
+    // Real-time setup first (mlockall can take a while), then the bus.
+    match config.rt_priority.unwrap_or(50) {
+        0 => eprintln!("wmr gateway: rt_priority = 0: no mlockall, no SCHED_FIFO"),
+        p => rt::setup(p)
+            .iter()
+            .for_each(|n| eprintln!("wmr gateway: {n}")),
+    }
     let mut lp = Loop {
         bus: Some(
             Bus::open(&opts.iface).map_err(|e| format!("cannot open `{}`: {e}", opts.iface))?,
@@ -214,9 +227,7 @@ pub fn run_gateway(
         reopens: 0,
         error_frames: 0,
     };
-    for note in rt::setup(config.rt_priority.unwrap_or(50)) {
-        eprintln!("wmr gateway: {note}");
-    }
+    eprintln!("wmr gateway: ready on {}", opts.iface);
     let start = now_us();
     let end = opts.duration_s.map(|d| start + (d * 1e6) as u64);
     let mut next_tick = start + period;
@@ -250,7 +261,12 @@ pub fn run_gateway(
                     let _ = l.write(t, 0x2000_0000 | bits, &data, Direction::Rx);
                 }
                 if bits & CAN_ERR_BUSOFF != 0 {
-                    core.on_fault(t, Fault::BusOff, super::core::FAULT_HOLD_US, &mut lp.out);
+                    core.on_fault(
+                        t,
+                        Fault::BusOff,
+                        super::core::FAULT_HOLD_PERIODS * period,
+                        &mut lp.out,
+                    );
                     // Bus-off: nothing queued may go out; the controller restarts on its own
                     // (restart-ms); the socket is reopened to drop anything left in it.
                     lp.out.clear();
@@ -264,7 +280,7 @@ pub fn run_gateway(
             Err(e) => {
                 let now = now_us();
                 eprintln!("wmr gateway: receive: {e}");
-                core.on_fault(now, Fault::LinkDown, 20_000, &mut lp.out);
+                core.on_fault(now, Fault::LinkDown, 20 * period, &mut lp.out);
                 lp.out.clear();
                 lp.bus = None;
             }
@@ -279,7 +295,7 @@ pub fn run_gateway(
             core.on_tick(now, &mut lp.out);
             lp.flush(&mut core);
             next_tick += period;
-            if lp.bus.is_none() && now >= last_reopen_try + 10_000 {
+            if lp.bus.is_none() && now >= last_reopen_try + 10 * period {
                 last_reopen_try = now;
                 if let Ok(b) = Bus::open(&lp.iface) {
                     lp.bus = Some(b);

@@ -78,6 +78,11 @@ pub struct Supervisor {
 
 impl Supervisor {
     pub fn new(plan: &Plan) -> Result<Supervisor, PlanError> {
+        Self::with_time_scale(plan, 1)
+    }
+
+    /// With every timeout stretched `scale` times (a slowed-down bus, e.g. in an emulator).
+    pub fn with_time_scale(plan: &Plan, scale: u32) -> Result<Supervisor, PlanError> {
         let mut slots = [Slot {
             msg: 0,
             timeout_us: 0,
@@ -96,7 +101,7 @@ impl Supervisor {
                     reason: "a feedback input needs a WmrTimeoutUs and E2E protection".into(),
                 });
             }
-            slot.timeout_us = u64::from(m.timeout_us);
+            slot.timeout_us = u64::from(m.timeout_us) * u64::from(scale.max(1));
         }
         Ok(Supervisor {
             slots,

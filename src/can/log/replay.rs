@@ -28,11 +28,11 @@ impl ReplayReport {
     }
 }
 
-pub fn replay(log: &Path, config: &Path) -> Result<ReplayReport, String> {
+pub fn replay(log: &Path, config: &Path, time_scale: u32) -> Result<ReplayReport, String> {
     let text = std::fs::read_to_string(log)
         .map_err(|e| format!("cannot read `{}`: {e}", log.display()))?;
     let (cfg, scenario, plan) = GatewayConfig::load(config)?;
-    let mut core = cfg.core(&scenario, plan, 0)?;
+    let mut core = cfg.core(&scenario, plan, 0, time_scale)?;
     let (tmsg, mode, tr, tl) = core.map.torque;
     let torque_id = core.plan.messages[tmsg].id;
     let period = core.period_us();

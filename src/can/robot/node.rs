@@ -24,16 +24,24 @@ pub struct RobotOptions {
     pub log: Option<PathBuf>,
     /// Write the true trajectory (t, x, y, θ, applied τ) as CSV here.
     pub trace: Option<PathBuf>,
+    /// Wall-clock slow-down of the bus (1 = real time).
+    pub time_scale: u32,
+    /// Step the plant as soon as the command answering the last sensor frames arrives (or
+    /// its timeout passes) instead of on the wall clock: a closed loop whose result does not
+    /// depend on how fast the machine is (tests in an emulator).
+    pub lockstep: bool,
 }
 
 pub fn run_robot(scenario: &Scenario, plan: &Plan, opts: &RobotOptions) -> Result<String, String> {
     let map = FeedbackMap::new(plan).map_err(|e| e.to_string())?;
-    let period_us = u64::from(1_000_000 / plan.control_rate_hz.max(1));
-    let dt_s = period_us as f64 * 1e-6;
+    let control_period_us = u64::from(1_000_000 / plan.control_rate_hz.max(1));
+    let dt_s = control_period_us as f64 * 1e-6;
+    let scale = u64::from(opts.time_scale.max(1));
+    let period_us = control_period_us * scale;
     let faults = opts
         .faults
         .iter()
-        .map(|f| FaultPlan::parse(f, period_us))
+        .map(|f| FaultPlan::parse(f, control_period_us))
         .collect::<Result<Vec<_>, _>>()?;
     let bus = Bus::open(&opts.iface).map_err(|e| format!("cannot open `{}`: {e}", opts.iface))?;
     let mut log = match &opts.log {
@@ -45,9 +53,13 @@ pub fn run_robot(scenario: &Scenario, plan: &Plan, opts: &RobotOptions) -> Resul
     let duration = opts.duration_s.unwrap_or(scenario.duration_s);
     let steps = (duration / dt_s).round() as u64;
     let torque_msg = &plan.messages[map.torque.0];
-    let cmd_timeout = u64::from(torque_msg.timeout_us.max(period_us as u32));
+    let cmd_timeout = u64::from(torque_msg.timeout_us.max(control_period_us as u32)) * scale;
     let sensors = map.sensor_messages();
-    let imu_every = u64::from(plan.messages[map.imu.0].cycle_us.max(period_us as u32)) / period_us;
+    let imu_every = u64::from(
+        plan.messages[map.imu.0]
+            .cycle_us
+            .max(control_period_us as u32),
+    ) / control_period_us;
     let mut counters = [0u8; 4];
     let mut cmd = Vector2::zeros();
     let mut last_cmd_us = 0u64;
@@ -56,6 +68,9 @@ pub fn run_robot(scenario: &Scenario, plan: &Plan, opts: &RobotOptions) -> Resul
     let (mut accepted, mut rejected, mut watchdog) = (0u64, 0u64, 0u64);
     let mut trace = String::new();
     let t0 = now_us() + 20_000;
+    if !opts.lockstep {
+        crate::can::socket::sleep_until_us(t0);
+    }
     for k in 0..=steps {
         if k > 0 {
             let applied = if now_us().saturating_sub(last_cmd_us) > cmd_timeout {
@@ -89,6 +104,17 @@ pub fn run_robot(scenario: &Scenario, plan: &Plan, opts: &RobotOptions) -> Resul
         let silent = faults
             .iter()
             .any(|f| f.kind == FaultKind::Silence && f.active(k));
+        if opts.lockstep {
+            // Whatever torque frames are queued answer earlier cycles: read them past (the
+            // counter still sees them), so the next one is the answer to this cycle.
+            while let Ok(Rx::Frame(_, f)) = bus.recv_until(0) {
+                if f.id == torque_msg.id
+                    && let Ok(c) = torque_msg.decode_checked(f.bytes(), &mut values)
+                {
+                    cmd_counter.check(c);
+                }
+            }
+        }
         // Pose, IMU, left, right: the right encoder closes the cycle.
         for idx in [2usize, 3, 1, 0] {
             if silent || (idx == 3 && !k.is_multiple_of(imu_every)) {
@@ -147,8 +173,17 @@ pub fn run_robot(scenario: &Scenario, plan: &Plan, opts: &RobotOptions) -> Resul
             }
         }
         // Collect commands until the next deadline.
-        let deadline = t0 + (k + 1) * period_us;
+        let deadline = if opts.lockstep {
+            now_us() + 1_000_000
+        } else {
+            t0 + (k + 1) * period_us
+        };
+        let accepted_before = accepted;
         loop {
+            if opts.lockstep && accepted > accepted_before {
+                last_cmd_us = now_us();
+                break;
+            }
             match bus.recv_until(deadline) {
                 Ok(Rx::Frame(t, f)) => {
                     if let Some(l) = &mut log {
@@ -162,10 +197,11 @@ pub fn run_robot(scenario: &Scenario, plan: &Plan, opts: &RobotOptions) -> Resul
                         .ok()
                         .map(|c| cmd_counter.check(c))
                         .is_some_and(|c| c.accepted());
+                    let run = values[map.torque.1] == 1.0;
                     if ok {
                         accepted += 1;
                         last_cmd_us = t;
-                        cmd = if values[map.torque.1] == 1.0 {
+                        cmd = if run {
                             Vector2::new(values[map.torque.2], values[map.torque.3])
                         } else {
                             Vector2::zeros()
