@@ -318,3 +318,98 @@ fn stale_feedback_gives_zero_torque_within_three_periods_and_the_status_says_why
     assert_eq!(state, GatewayState::Stale as u8);
     assert_eq!(stale & 0b0111, 0b0111);
 }
+
+#[test]
+fn after_a_bus_fault_no_torque_until_the_hold_passed_and_fresh_feedback_arrived() {
+    use wmr::can::gateway::Fault;
+    let sc = Scenario::load(std::path::Path::new("scenarios/circle.toml")).unwrap();
+    let mut core = core_for(&sc, LawKind::Ch4);
+    let plan = Plan::wmr();
+    let mut robot = Robot {
+        plan: plan.clone(),
+        plant: sc.plant(),
+        counters: [0; 4],
+        k: 0,
+    };
+    let mut out = TxFrames::default();
+    let cycle = |core: &mut GatewayCore, robot: &mut Robot, k: u64, out: &mut TxFrames| {
+        robot.k = k;
+        let t = 1_000_000 + k * 1000;
+        out.clear();
+        core.on_tick(t, out);
+        for f in robot.frames() {
+            core.on_frame(t + 100, &f, out);
+        }
+        out.as_slice()
+            .iter()
+            .filter_map(|f| torque_of(&plan, f))
+            .collect::<Vec<_>>()
+    };
+    for k in 0..50 {
+        cycle(&mut core, &mut robot, k, &mut out);
+    }
+    assert_eq!(core.state, GatewayState::Run);
+    out.clear();
+    core.on_fault(1_000_000 + 50 * 1000, Fault::BusOff, 100 * 1000, &mut out);
+    assert_eq!(core.state, GatewayState::BusFault);
+    // During the hold: feedback keeps coming, but no torque frame at all.
+    for k in 50..150 {
+        let sent = cycle(&mut core, &mut robot, k, &mut out);
+        assert!(sent.is_empty(), "cycle {k}: {sent:?}");
+    }
+    // After it: counters resynced; law torques only from frames received after the fault.
+    let mut resumed = None;
+    for k in 150..160 {
+        let sent = cycle(&mut core, &mut robot, k, &mut out);
+        if sent.iter().any(|(run, _)| *run) {
+            resumed.get_or_insert(k);
+        }
+    }
+    assert!(resumed.is_some(), "the gateway recovers");
+    assert_eq!(core.state, GatewayState::Run);
+    assert_eq!(
+        core.sup.counts.total(),
+        0,
+        "resync: no counter rejections after the fault"
+    );
+}
+
+#[test]
+fn replay_reproduces_an_in_process_log() {
+    use wmr::can::log::{Direction, LogWriter};
+    let sc = Scenario::load(std::path::Path::new("scenarios/circle.toml")).unwrap();
+    let mut core = core_for(&sc, LawKind::Ch4);
+    let plan = Plan::wmr();
+    let mut robot = Robot {
+        plan: plan.clone(),
+        plant: sc.plant(),
+        counters: [0; 4],
+        k: 0,
+    };
+    let path = std::env::temp_dir().join(format!("wmr-replay-{}.log", std::process::id()));
+    let mut log = LogWriter::create(&path, "vcan0").unwrap();
+    let mut out = TxFrames::default();
+    let mut cmd = Vector2::zeros();
+    for k in 0..3000u64 {
+        robot.k = k;
+        let t = 1_000_000 + k * 1000;
+        out.clear();
+        core.on_tick(t, &mut out);
+        for f in robot.frames() {
+            log.frame(t + 100, &f, Direction::Rx).unwrap();
+            core.on_frame(t + 100, &f, &mut out);
+        }
+        for f in out.as_slice() {
+            log.frame(t + 200, f, Direction::Tx).unwrap();
+            if let Some((run, tq)) = torque_of(&plan, f) {
+                cmd = if run { tq } else { Vector2::zeros() };
+            }
+        }
+        robot.plant.step(0.001, &cmd);
+    }
+    log.flush().unwrap();
+    let r = wmr::can::log::replay(&path, std::path::Path::new("can-dbc/gateway.toml"), 1).unwrap();
+    std::fs::remove_file(&path).ok();
+    assert!(r.reproduced(), "{r:?}");
+    assert_eq!(r.logged_run_torques, 3000);
+}

@@ -512,11 +512,20 @@ fn quantiles(mut v: Vec<u64>) -> (u64, u64, u64, u64) {
 #[test]
 fn benchmark_latency_and_jitter_gateway_vs_python_can_loop() {
     require_vcan();
+    // The real rate (1 kHz); in the emulated guest also a bus stretched 4×, where neither
+    // loop is starved by the emulator.
+    bench(1);
+    if std::env::var_os("WMR_IN_GUEST").is_some() {
+        bench(4);
+    }
+}
+
+fn bench(s: u32) {
     let python = std::env::var("WMR_CAN_PYTHON")
         .expect("WMR_CAN_PYTHON (the venv's python with cantools) is set by scripts/test-vcan");
-    let s = 1; // the real rate: 1 kHz
     let seconds = 10.0;
-    let dir = tmp("bench");
+    let period = 1000 * u64::from(s);
+    let dir = tmp(&format!("bench-{s}"));
     // One observer for both loops: kernel receive timestamps of the encoder frames and of
     // each loop's answer (gateway 0x100, python 0x101).
     let bus = wmr::can::socket::Bus::open("vcan0").unwrap();
@@ -535,7 +544,7 @@ fn benchmark_latency_and_jitter_gateway_vs_python_can_loop() {
     });
     let py = Command::new(&python)
         .arg(Path::new(env!("CARGO_MANIFEST_DIR")).join("can-dbc/py_gateway.py"))
-        .args(["vcan0", &format!("{}", seconds + 5.0)])
+        .args(["vcan0", &format!("{}", seconds * f64::from(s) + 5.0)])
         .stdout(std::fs::File::create(dir.join("py.out")).unwrap())
         .spawn()
         .unwrap();
@@ -545,7 +554,10 @@ fn benchmark_latency_and_jitter_gateway_vs_python_can_loop() {
         .unwrap_or_default()
         .contains("ready")
     {
-        assert!(t0.elapsed() < Duration::from_secs(60), "python loop did not start");
+        assert!(
+            t0.elapsed() < Duration::from_secs(60),
+            "python loop did not start"
+        );
         std::thread::sleep(Duration::from_millis(50));
     }
     let mut gw = Guard(start_gateway(&dir, s));
@@ -558,7 +570,7 @@ fn benchmark_latency_and_jitter_gateway_vs_python_can_loop() {
     let _ = py.0.wait();
     stop_flag.store(true, std::sync::atomic::Ordering::SeqCst);
     let seen = observer.join().unwrap();
-    keep(&dir, "bench");
+    keep(&dir, &format!("bench-{s}"));
     let report = report(&dir);
     // Per drive cycle (EncR frame), the first answer of each loop before the next cycle.
     let enc: Vec<u64> = seen.iter().filter(|x| x.1 == 0x110).map(|x| x.0).collect();
@@ -581,7 +593,7 @@ fn benchmark_latency_and_jitter_gateway_vs_python_can_loop() {
         // Jitter: deviation of the interval between consecutive answers from the period.
         let jit = answers
             .windows(2)
-            .map(|w| (w[1] - w[0]).abs_diff(1000))
+            .map(|w| (w[1] - w[0]).abs_diff(period))
             .collect();
         (l, jit, answers.len())
     };
@@ -589,7 +601,11 @@ fn benchmark_latency_and_jitter_gateway_vs_python_can_loop() {
     let (pl, pj, pn) = lat(0x101);
     let (r, p) = (quantiles(rl.clone()), quantiles(pl.clone()));
     let (rjq, pjq) = (quantiles(rj), quantiles(pj));
-    let line = |name: &str, n: usize, answered: usize, q: (u64, u64, u64, u64), j: (u64, u64, u64, u64)| {
+    let line = |name: &str,
+                n: usize,
+                answered: usize,
+                q: (u64, u64, u64, u64),
+                j: (u64, u64, u64, u64)| {
         format!(
             "{name:<22} {n:>7} {answered:>8} {:>7} {:>7} {:>7} {:>8} {:>7} {:>7} {:>8}",
             q.0, q.1, q.2, q.3, j.0, j.1, j.3
@@ -598,14 +614,28 @@ fn benchmark_latency_and_jitter_gateway_vs_python_can_loop() {
     let ratio = |a: u64, b: u64| b as f64 / a.max(1) as f64;
     let table = format!(
         "latency EncR frame in -> torque frame out on vcan0 (µs, one observer, kernel RX stamps), \
-         {} drive cycles at 1 kHz, {seconds} s{}\n\
+         {} drive cycles at {} Hz (bus time ×{s}), {seconds} s simulated{}\n\
          {:<22} {:>7} {:>8} {:>7} {:>7} {:>7} {:>8} {:>7} {:>7} {:>8}\n{}\n{}\n\
          ratio python/rust: p50 {:.1}×, p99 {:.1}×, p99.9 {:.1}×, max {:.1}×; \
          answered cycles rust {:.1} %, python {:.1} %\n\
          gateway's own view: rx->tx {} ; tick lateness {}\n",
         enc.len(),
-        if std::env::var_os("WMR_IN_GUEST").is_some() { " (emulated guest, TCG: slow and jittery)" } else { "" },
-        "loop", "frames", "answered", "p50", "p99", "p99.9", "max", "jit p50", "jit p99", "jit max",
+        1000 / s,
+        if std::env::var_os("WMR_IN_GUEST").is_some() {
+            " (emulated guest, TCG: slow and jittery)"
+        } else {
+            ""
+        },
+        "loop",
+        "frames",
+        "answered",
+        "p50",
+        "p99",
+        "p99.9",
+        "max",
+        "jit p50",
+        "jit p99",
+        "jit max",
         line("rust gateway", rn, rl.len(), r, rjq),
         line("python-can + cantools", pn, pl.len(), p, pjq),
         ratio(r.0, p.0),
@@ -618,6 +648,6 @@ fn benchmark_latency_and_jitter_gateway_vs_python_can_loop() {
         report["tick_lateness"],
     );
     eprintln!("{table}");
-    std::fs::write(out_dir("bench").join("latency.txt"), &table).unwrap();
+    std::fs::write(out_dir(&format!("bench-{s}")).join("latency.txt"), &table).unwrap();
     assert!(!rl.is_empty() && !pl.is_empty(), "both loops answered");
 }
