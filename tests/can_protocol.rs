@@ -98,6 +98,20 @@ fn dbc_errors_name_the_message_or_signal() {
 }
 
 #[test]
+fn a_saturated_sensor_value_encodes_and_is_rejected_as_out_of_range() {
+    let plan = Plan::wmr();
+    let m = &plan.messages[plan.message("WMR_EncR").unwrap()];
+    let mut v = [0.0; MAX_SIGNALS];
+    v[m.signal("EncR_Speed").unwrap()] = 80.0;
+    assert!(m.encode(&v, 0).is_err());
+    m.saturate(&mut v);
+    let f = m.encode(&v, 0).unwrap();
+    let mut sup = Supervisor::new(&plan).unwrap();
+    assert!(sup.on_frame(&plan, 0, &f).unwrap().is_err());
+    assert_eq!(sup.counts.range, 1);
+}
+
+#[test]
 fn crc_is_autosar_crc8_h2f_with_the_data_id() {
     assert_eq!(crc8_h2f(b"123456789"), 0xDF);
     // AUTOSAR SWS CRC library example: 00 00 00 00 -> 0x12.

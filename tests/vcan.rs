@@ -486,6 +486,15 @@ fn faults_on_vcan_give_the_specified_behaviour() {
         "no torque frame during the bus-off hold"
     );
     assert!(
+        log.iter()
+            .filter(|l| l.t_us >= busoff_t
+                && l.t_us < busoff_t + hold
+                && l.dir == Some(Direction::Tx))
+            .filter_map(|l| d.status(&l.frame))
+            .any(|s| s.0 == 4 && s.2 == 3),
+        "the status frame says bus fault, bus-off"
+    );
+    assert!(
         log.iter().any(|l| l.t_us > busoff_t + hold && is_run(l)),
         "recovers from bus-off"
     );

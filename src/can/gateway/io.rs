@@ -267,9 +267,10 @@ pub fn run_gateway(
                         super::core::FAULT_HOLD_PERIODS * period,
                         &mut lp.out,
                     );
-                    // Bus-off: nothing queued may go out; the controller restarts on its own
-                    // (restart-ms); the socket is reopened to drop anything left in it.
-                    lp.out.clear();
+                    // Bus-off: no torque goes out (the core makes none while the fault holds);
+                    // the status saying why is tried once; the controller restarts on its own
+                    // (restart-ms) and the socket is reopened to drop anything left in it.
+                    lp.flush(&mut core);
                     lp.bus = None;
                 } else if bits & CAN_ERR_CRTL != 0 {
                     core.on_fault(t, Fault::Controller, 3 * period, &mut lp.out);

@@ -100,6 +100,23 @@ impl MessagePlan {
         Ok(frame)
     }
 
+    /// Clamps each value into what its signal can carry (a sensor saturating at the end of its
+    /// range); the receiver then sees a value outside the DBC range and rejects it.
+    pub fn saturate(&self, values: &mut Values) {
+        for (i, s) in self.signals.iter().enumerate() {
+            let (lo, hi) = if s.signed {
+                (
+                    -(2f64.powi(s.size as i32 - 1)),
+                    2f64.powi(s.size as i32 - 1) - 1.0,
+                )
+            } else {
+                (0.0, 2f64.powi(s.size as i32) - 1.0)
+            };
+            let (a, b) = (lo * s.factor + s.offset, hi * s.factor + s.offset);
+            values[i] = values[i].clamp(a.min(b), a.max(b));
+        }
+    }
+
     /// Decodes a protected payload and checks its CRC; returns the alive counter.
     pub fn decode_checked(&self, data: &[u8], out: &mut Values) -> Result<u8, CodecError> {
         self.decode(data, out)?;

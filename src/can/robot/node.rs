@@ -146,6 +146,7 @@ pub fn run_robot(scenario: &Scenario, plan: &Plan, opts: &RobotOptions) -> Resul
             } else {
                 counters[idx]
             };
+            msg.saturate(&mut v);
             let mut f = msg
                 .encode(&v, counter)
                 .map_err(|e| format!("{}: {e} at t = {} s", msg.name, m.t_s))?;
