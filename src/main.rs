@@ -65,6 +65,70 @@ enum Command {
         #[arg(long)]
         library: Option<PathBuf>,
     },
+    /// CAN: the worst-case bus load the DBC's cycle times give (fails above the limit).
+    BusLoad {
+        /// DBC file (default: the built-in can-dbc/wmr.dbc).
+        #[arg(long)]
+        dbc: Option<PathBuf>,
+        #[arg(long, default_value_t = 50.0)]
+        limit_percent: f64,
+    },
+    /// CAN: run a law on the bus (SocketCAN) until SIGINT/SIGTERM.
+    Gateway {
+        #[arg(long)]
+        iface: String,
+        /// Gateway config (TOML: scenario, law, dbc, rt_priority).
+        #[arg(long)]
+        config: PathBuf,
+        /// candump log of every frame in and out.
+        #[arg(long)]
+        log: Option<PathBuf>,
+        /// Stop after this many seconds.
+        #[arg(long)]
+        duration_s: Option<f64>,
+        /// Write the run's report (figures, counters, latency) as JSON.
+        #[arg(long)]
+        report: Option<PathBuf>,
+        /// Wall-clock slow-down of the bus: 1 = real time; larger for emulators too slow
+        /// for the control rate (timeouts and periods stretch, the law's dt does not).
+        #[arg(long, default_value_t = 1)]
+        time_scale: u32,
+    },
+    /// CAN: the simulated robot (both motor drivers, IMU, localization) on the bus.
+    Robot {
+        #[arg(long)]
+        iface: String,
+        #[arg(long, default_value = "scenarios/circle.toml")]
+        scenario: PathBuf,
+        /// Inject a fault: KIND@START_MS+COUNT (drop-enc, bad-crc, stale-counter, silence,
+        /// bad-length, out-of-range); repeatable.
+        #[arg(long)]
+        fault: Vec<String>,
+        #[arg(long)]
+        duration_s: Option<f64>,
+        #[arg(long)]
+        log: Option<PathBuf>,
+        /// CSV of the true trajectory.
+        #[arg(long)]
+        trace: Option<PathBuf>,
+        /// Step when the command arrives, not on the clock (closed loop independent of speed).
+        #[arg(long)]
+        lockstep: bool,
+        /// Wall-clock slow-down of the bus: 1 = real time; larger for emulators too slow
+        /// for the control rate (timeouts and periods stretch, the law's dt does not).
+        #[arg(long, default_value_t = 1)]
+        time_scale: u32,
+    },
+    /// CAN: feed a gateway's candump log through the law; check it reproduces the torques.
+    Replay {
+        log: PathBuf,
+        #[arg(long)]
+        config: PathBuf,
+        /// Wall-clock slow-down of the bus: 1 = real time; larger for emulators too slow
+        /// for the control rate (timeouts and periods stretch, the law's dt does not).
+        #[arg(long, default_value_t = 1)]
+        time_scale: u32,
+    },
 }
 
 fn main() -> ExitCode {
@@ -153,6 +217,7 @@ fn run(cli: Cli) -> Result<(), String> {
             }
             Ok(())
         }
+        can => run_can(can),
     }
 }
 
@@ -160,6 +225,48 @@ fn load(scenario: Option<&Path>) -> Result<Scenario, String> {
     match scenario {
         Some(path) => Scenario::load(path).map_err(|e| e.to_string()),
         None => Ok(Scenario::builtin_circle()),
+    }
+}
+
+fn run_can(command: Command) -> Result<(), String> {
+    use wmr::can::cli;
+    match command {
+        Command::BusLoad { dbc, limit_percent } => cli::bus_load(dbc.as_deref(), limit_percent),
+        Command::Gateway {
+            iface,
+            config,
+            log,
+            duration_s,
+            report,
+            time_scale,
+        } => cli::gateway(&iface, &config, log, duration_s, report, time_scale),
+        Command::Robot {
+            iface,
+            scenario,
+            fault,
+            duration_s,
+            log,
+            trace,
+            time_scale,
+            lockstep,
+        } => cli::robot(
+            &scenario,
+            &cli::RobotOptions {
+                iface,
+                faults: fault,
+                duration_s,
+                log,
+                trace,
+                time_scale,
+                lockstep,
+            },
+        ),
+        Command::Replay {
+            log,
+            config,
+            time_scale,
+        } => cli::replay(&log, &config, time_scale),
+        _ => unreachable!("not a CAN command"),
     }
 }
 
