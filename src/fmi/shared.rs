@@ -13,7 +13,7 @@ use super::instance::{Callback, Fail, Instance, Logger, SavedState};
 ///
 /// `unsupported_fns!(fmi3Instance => fmi3Status; fn fmi3SetTime(_time: fmi3Float64);)`
 /// expands to
-/// ```ignore
+/// ```text
 /// #[unsafe(no_mangle)]
 /// pub unsafe extern "C" fn fmi3SetTime(instance: fmi3Instance, _time: fmi3Float64) -> fmi3Status {
 ///     call(instance, "fmi3SetTime", unsupported("fmi3SetTime")) as fmi3Status

@@ -151,7 +151,7 @@ pub unsafe extern "C" fn fmi2Reset(c: fmi2Component) -> fmi2Status {
 /// Generates an array getter from its name, C type and fill (see [`shared::get_each`]).
 ///
 /// `getter!(fmi2GetReal, fmi2Real, get_each(|i, r| i.get_real(r)));` expands to
-/// ```ignore
+/// ```text
 /// #[unsafe(no_mangle)]
 /// pub unsafe extern "C" fn fmi2GetReal(
 ///     c: fmi2Component, vr: *const fmi2ValueReference, nvr: usize, value: *mut fmi2Real,
@@ -184,7 +184,7 @@ macro_rules! getter {
 /// [`shared::set_each`]).
 ///
 /// `setter!(fmi2SetReal, fmi2Real, |i, r, v| i.set_real(r, v));` expands to
-/// ```ignore
+/// ```text
 /// #[unsafe(no_mangle)]
 /// pub unsafe extern "C" fn fmi2SetReal(
 ///     c: fmi2Component, vr: *const fmi2ValueReference, nvr: usize, value: *const fmi2Real,

@@ -184,7 +184,7 @@ pub unsafe extern "C" fn fmi3Reset(instance: fmi3Instance) -> fmi3Status {
 /// Generates an array getter from its name, C type and fill (see [`shared::get_each`]).
 ///
 /// `getter!(fmi3GetInt32, fmi3Int32, get_each(|i, r| i.get_integer(r)));` expands to
-/// ```ignore
+/// ```text
 /// #[unsafe(no_mangle)]
 /// pub unsafe extern "C" fn fmi3GetInt32(
 ///     instance: fmi3Instance,
@@ -225,7 +225,7 @@ macro_rules! getter {
 /// [`shared::set_each`]); `$t as $raw` reads the values as `$raw` instead.
 ///
 /// `setter!(fmi3SetInt32, fmi3Int32, |i, r, v| i.set_integer(r, v));` expands to
-/// ```ignore
+/// ```text
 /// #[unsafe(no_mangle)]
 /// pub unsafe extern "C" fn fmi3SetInt32(
 ///     instance: fmi3Instance,
