@@ -13,6 +13,7 @@ use wmr::fmi::identity::{FmiVersion, token};
 use wmr::fmi::instance::ModelKind;
 use wmr::fmi::scenario::builtin;
 use wmr::laws::{AnyLaw, ControlInput, Law, LawKind};
+use wmr::sim::record_inputs;
 
 const MEAS_VRS: [u32; 8] = [1, 2, 3, 4, 5, 6, 7, 8];
 const OUT_VRS: [u32; 6] = [101, 102, 103, 104, 105, 106];
@@ -28,7 +29,7 @@ fn main() {
         "law", "bare ns/step", "FMI 2.0 ns", "overhead ns", "FMI 3.0 ns", "overhead ns"
     );
     for (code, law) in LawKind::ALL.into_iter().enumerate() {
-        let inputs = recorded_inputs(law, steps);
+        let inputs = record_inputs(builtin(), law, steps).unwrap();
         let bare = median(repeats, || {
             let mut c = AnyLaw::new(
                 law,
@@ -163,28 +164,4 @@ unsafe fn fmi3_run(law: i32, inputs: &[ControlInput]) -> f64 {
         f3::fmi3FreeInstance(c);
         ns
     }
-}
-
-fn recorded_inputs(law: LawKind, steps: usize) -> Vec<ControlInput> {
-    let scenario = builtin();
-    let mut plant = scenario.plant();
-    let mut controller = AnyLaw::new(
-        law,
-        &scenario.laws,
-        &scenario.nominal_robot(),
-        scenario.control_period_s,
-    )
-    .unwrap();
-    let mut inputs = Vec::with_capacity(steps);
-    for _ in 0..steps {
-        let measurement = plant.measure();
-        let input = ControlInput {
-            measurement,
-            target: scenario.target.at(measurement.t_s),
-        };
-        let out = controller.step(&input);
-        inputs.push(input);
-        plant.step(scenario.control_period_s, &out.torque_nm);
-    }
-    inputs
 }

@@ -5,8 +5,8 @@ use std::hint::black_box;
 use std::path::Path;
 use std::time::Instant;
 
-use wmr::laws::{AnyLaw, ControlInput, Law, LawKind};
-use wmr::sim::{Scenario, simulate};
+use wmr::laws::{AnyLaw, Law, LawKind};
+use wmr::sim::{Scenario, record_inputs, simulate};
 
 fn main() {
     let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/circle.toml");
@@ -26,7 +26,7 @@ fn main() {
     );
     for law in LawKind::ALL {
         // Record the closed loop's inputs once, then time the bare law on them.
-        let inputs = recorded_inputs(&scenario, law);
+        let inputs = record_inputs(&scenario, law, scenario.steps()).unwrap();
         let mut per_step = Vec::new();
         for _ in 0..repeats {
             let mut controller = AnyLaw::new(
@@ -65,29 +65,6 @@ fn main() {
             scenario.duration_s / wall
         );
     }
-}
-
-fn recorded_inputs(scenario: &Scenario, law: LawKind) -> Vec<ControlInput> {
-    let mut plant = scenario.plant();
-    let mut controller = AnyLaw::new(
-        law,
-        &scenario.laws,
-        &scenario.nominal_robot(),
-        scenario.control_period_s,
-    )
-    .unwrap();
-    let mut inputs = Vec::with_capacity(scenario.steps());
-    for _ in 0..scenario.steps() {
-        let measurement = plant.measure();
-        let input = ControlInput {
-            measurement,
-            target: scenario.target.at(measurement.t_s),
-        };
-        let out = controller.step(&input);
-        inputs.push(input);
-        plant.step(scenario.control_period_s, &out.torque_nm);
-    }
-    inputs
 }
 
 fn available_cpus() -> usize {

@@ -6,16 +6,10 @@ use std::sync::OnceLock;
 
 use crate::sim::Scenario;
 
-/// `scenarios/circle.toml`, compiled in.
-pub const CIRCLE_TOML: &str = include_str!("../../scenarios/circle.toml");
-
-/// The built-in circle scenario (parsed and validated once per process).
+/// The core's built-in circle ([`Scenario::builtin_circle`]), parsed once per process.
 pub fn builtin() -> &'static Scenario {
     static CIRCLE: OnceLock<Scenario> = OnceLock::new();
-    CIRCLE.get_or_init(|| {
-        Scenario::from_toml_str(CIRCLE_TOML, Path::new("scenarios/circle.toml"))
-            .expect("the built-in circle scenario is valid")
-    })
+    CIRCLE.get_or_init(Scenario::builtin_circle)
 }
 
 /// The scenario a `scenario` parameter names: "" is the built-in circle, anything else an

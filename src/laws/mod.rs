@@ -82,6 +82,16 @@ pub enum InputError {
     NotFinite { field: &'static str, value: f64 },
 }
 
+/// Why a checked step gave no torque.
+#[derive(Debug, Clone, Copy, PartialEq, thiserror::Error)]
+pub enum StepError {
+    #[error(transparent)]
+    Input(InputError),
+    /// The law stepped, but its torque is not finite; `output` is what it gave.
+    #[error("the law's torque is not finite ({}, {}) at t = {t_s} s", output.torque_nm[0], output.torque_nm[1])]
+    Torque { t_s: f64, output: ControlOutput },
+}
+
 /// One control instant's output.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct ControlOutput {
@@ -98,6 +108,21 @@ pub trait Law {
     /// Computes the torque for this instant and advances the law's own states (integrals,
     /// adaptive gains, network weights) by one control period.
     fn step(&mut self, input: &ControlInput) -> ControlOutput;
+    /// [`Law::step`] for adapters fed from outside (FMU, CAN): a non-finite input is refused
+    /// before it reaches the law (whose state it would poison), and a non-finite torque is
+    /// reported instead of returned.
+    fn step_checked(&mut self, input: &ControlInput) -> Result<ControlOutput, StepError> {
+        input.check_finite().map_err(StepError::Input)?;
+        let out = self.step(input);
+        if out.torque_nm.iter().all(|t| t.is_finite()) {
+            Ok(out)
+        } else {
+            Err(StepError::Torque {
+                t_s: input.measurement.t_s,
+                output: out,
+            })
+        }
+    }
     /// Back to the initial state.
     fn reset(&mut self);
     /// Visits every number of the law's evolving state (integrals, adaptive gains, network

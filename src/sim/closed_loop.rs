@@ -4,8 +4,8 @@
 use nalgebra::Vector2;
 
 use super::Scenario;
-use crate::laws::{AnyLaw, ControlInput, Law, LawError, LawKind};
-use crate::model::Pose;
+use crate::laws::{AnyLaw, ControlInput, ControlOutput, Law, LawError, LawKind};
+use crate::model::{Plant, Pose};
 
 /// One control instant of a run.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -32,13 +32,47 @@ pub struct Run {
 
 /// Runs `law` on `scenario` from t = 0 to its duration.
 pub fn simulate(scenario: &Scenario, law: LawKind) -> Result<Run, LawError> {
+    let mut samples = Vec::with_capacity(scenario.steps());
+    closed_loop(scenario, law, scenario.steps(), |input, out, plant| {
+        samples.push(Sample {
+            t_s: input.measurement.t_s,
+            pose: input.measurement.pose,
+            target_m: input.target.pos_m,
+            e_m: out.e_m,
+            s_rad_s: out.s_rad_s.unwrap_or(Vector2::new(f64::NAN, f64::NAN)),
+            torque_nm: out.torque_nm,
+            applied_torque_nm: plant.applied_torque(&out.torque_nm),
+            wheel_speed_rad_s: input.measurement.wheel_speed_rad_s,
+        })
+    })?;
+    Ok(Run { law, samples })
+}
+
+/// The inputs `law` sees over the first `steps` control periods of `scenario`: what the
+/// benchmarks replay to time a bare law or an FMU on the real closed-loop trajectory.
+pub fn record_inputs(
+    scenario: &Scenario,
+    law: LawKind,
+    steps: usize,
+) -> Result<Vec<ControlInput>, LawError> {
+    let mut inputs = Vec::with_capacity(steps);
+    closed_loop(scenario, law, steps, |input, _, _| inputs.push(*input))?;
+    Ok(inputs)
+}
+
+/// The loop itself: measure, step the law, hand the instant to `each`, then advance the plant
+/// over one control period (zero-order hold, `plant_substeps` RK4 steps).
+fn closed_loop(
+    scenario: &Scenario,
+    law: LawKind,
+    steps: usize,
+    mut each: impl FnMut(&ControlInput, &ControlOutput, &Plant),
+) -> Result<(), LawError> {
     let dt_s = scenario.control_period_s;
     let mut controller = AnyLaw::new(law, &scenario.laws, &scenario.nominal_robot(), dt_s)?;
     let mut plant = scenario.plant();
     let substeps = scenario.plant_substeps;
     let h_s = dt_s / f64::from(substeps);
-    let steps = scenario.steps();
-    let mut samples = Vec::with_capacity(steps);
     for _ in 0..steps {
         let measurement = plant.measure();
         let input = ControlInput {
@@ -46,19 +80,10 @@ pub fn simulate(scenario: &Scenario, law: LawKind) -> Result<Run, LawError> {
             target: scenario.target.at(measurement.t_s),
         };
         let out = controller.step(&input);
-        samples.push(Sample {
-            t_s: measurement.t_s,
-            pose: measurement.pose,
-            target_m: input.target.pos_m,
-            e_m: out.e_m,
-            s_rad_s: out.s_rad_s.unwrap_or(Vector2::new(f64::NAN, f64::NAN)),
-            torque_nm: out.torque_nm,
-            applied_torque_nm: plant.applied_torque(&out.torque_nm),
-            wheel_speed_rad_s: measurement.wheel_speed_rad_s,
-        });
+        each(&input, &out, &plant);
         for _ in 0..substeps {
             plant.step(h_s, &out.torque_nm);
         }
     }
-    Ok(Run { law, samples })
+    Ok(())
 }

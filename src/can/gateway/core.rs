@@ -14,7 +14,7 @@ use super::mapping::{AngleUnwrap, FeedbackMap};
 use super::supervision::{Input, Supervisor};
 use crate::can::Frame;
 use crate::can::protocol::{MAX_SIGNALS, Plan, PlanError};
-use crate::laws::{AnyLaw, ControlInput, Law};
+use crate::laws::{AnyLaw, ControlInput, Law, StepError};
 use crate::model::Trajectory;
 
 /// The status frame's state.
@@ -277,14 +277,16 @@ impl GatewayCore {
             measurement,
             target: self.target.at(t_s),
         };
-        if input.check_finite().is_err() {
-            self.not_finite += 1;
-            let f = self.torque_frame(false, &Vector2::zeros());
-            out.push(f);
-            return;
-        }
-        let o = self.law.step(&input);
-        let finite = o.torque_nm.iter().all(|x| x.is_finite());
+        let (o, finite) = match self.law.step_checked(&input) {
+            Ok(o) => (o, true),
+            Err(StepError::Torque { output, .. }) => (output, false),
+            Err(StepError::Input(_)) => {
+                self.not_finite += 1;
+                let f = self.torque_frame(false, &Vector2::zeros());
+                out.push(f);
+                return;
+            }
+        };
         self.set_state(t_us, GatewayState::Run, out);
         let f = self.torque_frame(finite, &o.torque_nm);
         out.push(f);

@@ -71,18 +71,10 @@ impl Controller {
             return Ok(out);
         }
         let input = self.control_input(inputs);
-        input.check_finite().map_err(|e| e.to_string())?;
         let [a, b] = &mut self.laws;
         let (law, pending) = if self.active == 0 { (a, b) } else { (b, a) };
         copy_law(pending, law);
-        let out = pending.step(&input);
-        let finite = out.torque_nm.iter().all(|v| v.is_finite());
-        if !finite {
-            return Err(format!(
-                "the law's torque is not finite ({}, {}) at t = {} s",
-                out.torque_nm[0], out.torque_nm[1], self.t_s
-            ));
-        }
+        let out = pending.step_checked(&input).map_err(|e| e.to_string())?;
         self.pending_out = Some(out);
         Ok(out)
     }
