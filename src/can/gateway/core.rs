@@ -96,6 +96,8 @@ pub struct GatewayCore {
     fault_until_us: u64,
     torque_counter: u8,
     status_counter: u8,
+    /// The stale and invalid masks the last status frame carried.
+    reported_masks: (u8, u8),
     next_status_us: u64,
     status_period_us: u64,
     pub overruns: u32,
@@ -153,6 +155,7 @@ impl GatewayCore {
             fault_until_us: 0,
             torque_counter: 0,
             status_counter: 0,
+            reported_masks: (0, 0),
             next_status_us: 0,
             status_period_us,
             overruns: 0,
@@ -194,9 +197,11 @@ impl GatewayCore {
     fn status_frame(&mut self, now_us: u64) -> Frame {
         let s = self.map.status;
         let mut v = [0.0; MAX_SIGNALS];
+        let masks = (self.sup.stale_mask(now_us), self.sup.invalid_mask());
+        self.reported_masks = masks;
         v[s.state] = f64::from(self.state as u8);
-        v[s.stale] = f64::from(self.sup.stale_mask(now_us));
-        v[s.invalid] = f64::from(self.sup.invalid_mask());
+        v[s.stale] = f64::from(masks.0);
+        v[s.invalid] = f64::from(masks.1);
         v[s.rejected] = f64::from(self.sup.counts.total().min(65535));
         v[s.fault] = f64::from(self.fault as u8);
         v[s.overruns] = f64::from(self.overruns.min(65535));
@@ -208,8 +213,12 @@ impl GatewayCore {
         f
     }
 
+    /// A status frame goes out when the state changes, and, while not running, when the reason
+    /// (which inputs are stale or invalid) changes: the status always says why.
     fn set_state(&mut self, now_us: u64, state: GatewayState, out: &mut TxFrames) {
-        if state != self.state {
+        let masks = (self.sup.stale_mask(now_us), self.sup.invalid_mask());
+        let reason_changed = state != GatewayState::Run && masks != self.reported_masks;
+        if state != self.state || reason_changed {
             self.state = state;
             let f = self.status_frame(now_us);
             out.push(f);
