@@ -472,24 +472,40 @@ fn faults_on_vcan_give_the_specified_behaviour() {
 
     // Bus-off error frame: nothing for the hold time, then recovery from fresh feedback.
     assert!(r["error_frames"].as_u64().unwrap() >= 1, "{r}");
-    let busoff_t = log
+    // The gateway writes its log in the order it handles frames, so what follows the error
+    // frame's line was sent after the gateway knew of the bus-off. A torque for an encoder
+    // frame read just before it may carry a later time stamp than the error frame's kernel
+    // time stamp; that one is not "during the hold".
+    let busoff_at = log
         .iter()
-        .find(|l| l.frame.id & 0x2000_0040 == 0x2000_0040 && l.t_us >= busoff_wall - 1_000_000)
-        .expect("the bus-off error frame is logged")
-        .t_us;
+        .position(|l| l.frame.id & 0x2000_0040 == 0x2000_0040 && l.t_us >= busoff_wall - 1_000_000)
+        .expect("the bus-off error frame is logged");
+    let busoff_t = log[busoff_at].t_us;
     let hold = 100 * period_us;
+    let raced = log[..busoff_at]
+        .iter()
+        .filter(|l| {
+            l.t_us > busoff_t && l.dir == Some(Direction::Tx) && d.torque(&l.frame).is_some()
+        })
+        .count();
+    eprintln!(
+        "bus-off: {raced} torque frame(s) stamped after the error frame but sent before the gateway read it"
+    );
+    let during_hold = |l: &&LogLine| l.t_us < busoff_t + hold && l.dir == Some(Direction::Tx);
+    let torque_in_hold: Vec<_> = log[busoff_at + 1..]
+        .iter()
+        .filter(during_hold)
+        .filter(|l| d.torque(&l.frame).is_some())
+        .map(|l| l.t_us - busoff_t)
+        .collect();
     assert!(
-        !log.iter().any(|l| l.t_us > busoff_t
-            && l.t_us < busoff_t + hold
-            && l.dir == Some(Direction::Tx)
-            && d.torque(&l.frame).is_some()),
-        "no torque frame during the bus-off hold"
+        torque_in_hold.is_empty(),
+        "no torque frame during the bus-off hold; sent at +µs {torque_in_hold:?}"
     );
     assert!(
-        log.iter()
-            .filter(|l| l.t_us >= busoff_t
-                && l.t_us < busoff_t + hold
-                && l.dir == Some(Direction::Tx))
+        log[busoff_at + 1..]
+            .iter()
+            .filter(during_hold)
             .filter_map(|l| d.status(&l.frame))
             .any(|s| s.0 == 4 && s.2 == 3),
         "the status frame says bus fault, bus-off"

@@ -147,10 +147,13 @@ impl Loop {
                 fault = Some(Fault::LinkDown);
                 break;
             };
+            // Stamped before the send: a logged frame left no earlier than its time stamp, so a
+            // frame stamped after the link went down cannot have been sent.
+            let t = now_us();
             match bus.send(f) {
                 Ok(()) => {
                     if let Some(l) = &mut self.log {
-                        let _ = l.frame(now_us(), f, Direction::Tx);
+                        let _ = l.frame(t, f, Direction::Tx);
                     }
                 }
                 Err(e) => {
