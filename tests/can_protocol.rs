@@ -364,7 +364,7 @@ fn after_a_bus_fault_no_torque_until_the_hold_passed_and_fresh_feedback_arrived(
     }
     assert_eq!(core.state, GatewayState::Run);
     out.clear();
-    core.on_fault(1_000_000 + 50 * 1000, Fault::BusOff, 100 * 1000, &mut out);
+    core.on_fault(1_000_000 + 50 * 1000, Fault::BusOff, &mut out);
     assert_eq!(core.state, GatewayState::BusFault);
     // During the hold: feedback keeps coming, but no torque frame at all.
     for k in 50..150 {

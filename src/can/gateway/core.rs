@@ -74,8 +74,20 @@ pub struct StepRecord {
     pub wheel_speed_rad_s: Vector2<f64>,
 }
 
-/// After a bus fault, wait this many control periods (the controller's restart-ms) before using inputs again.
-pub const FAULT_HOLD_PERIODS: u64 = 100;
+impl Fault {
+    /// How many control periods a fault holds the gateway before inputs count again: a full
+    /// tx queue drains within a few, a reopened link needs its first frames, bus-off waits out
+    /// the controller's restart-ms, a controller error (warning, passive) only a short pause.
+    pub fn hold_periods(self) -> u64 {
+        match self {
+            Fault::None => 0,
+            Fault::TxQueueFull => 10,
+            Fault::LinkDown => 20,
+            Fault::BusOff => 100,
+            Fault::Controller => 3,
+        }
+    }
+}
 
 pub struct GatewayCore {
     pub plan: Plan,
@@ -341,11 +353,12 @@ impl GatewayCore {
     }
 
     /// A bus fault at `now_us`: no torque is computed or sent until it has cleared
-    /// (`hold_us`) and fresh, valid feedback has arrived after it.
-    pub fn on_fault(&mut self, now_us: u64, fault: Fault, hold_us: u64, out: &mut TxFrames) {
+    /// ([`Fault::hold_periods`]) and fresh, valid feedback has arrived after it.
+    pub fn on_fault(&mut self, now_us: u64, fault: Fault, out: &mut TxFrames) {
         if self.fault == Fault::None || fault as u8 >= self.fault as u8 {
             self.fault = fault;
         }
+        let hold_us = fault.hold_periods() * self.period_us;
         self.fault_until_us = self.fault_until_us.max(now_us + hold_us);
         self.enc_fresh = [false; 2];
         self.set_state(now_us, GatewayState::BusFault, out);

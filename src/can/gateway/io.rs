@@ -168,18 +168,17 @@ impl Loop {
         }
         self.out.clear();
         if let Some(f) = fault {
-            let now = now_us();
-            let hold = if f == Fault::TxQueueFull {
-                10 * core.period_us()
-            } else {
-                20 * core.period_us()
-            };
-            core.on_fault(now, f, hold, &mut self.out);
-            // Whatever the fault produced (a status) is dropped: the bus is not usable now.
-            self.out.clear();
-            if f == Fault::LinkDown {
-                self.bus = None;
-            }
+            self.fault(core, f);
+        }
+    }
+
+    /// A fault on sending or receiving: whatever the core produces for it (a status) is
+    /// dropped, the bus is not usable now; a link that is down is closed, to be reopened.
+    fn fault(&mut self, core: &mut GatewayCore, fault: Fault) {
+        core.on_fault(now_us(), fault, &mut self.out);
+        self.out.clear();
+        if fault == Fault::LinkDown {
+            self.bus = None;
         }
     }
 }
@@ -264,29 +263,21 @@ pub fn run_gateway(
                     let _ = l.write(t, 0x2000_0000 | bits, &data, Direction::Rx);
                 }
                 if bits & CAN_ERR_BUSOFF != 0 {
-                    core.on_fault(
-                        t,
-                        Fault::BusOff,
-                        super::core::FAULT_HOLD_PERIODS * period,
-                        &mut lp.out,
-                    );
+                    core.on_fault(t, Fault::BusOff, &mut lp.out);
                     // Bus-off: no torque goes out (the core makes none while the fault holds);
                     // the status saying why is tried once; the controller restarts on its own
                     // (restart-ms) and the socket is reopened to drop anything left in it.
                     lp.flush(&mut core);
                     lp.bus = None;
                 } else if bits & CAN_ERR_CRTL != 0 {
-                    core.on_fault(t, Fault::Controller, 3 * period, &mut lp.out);
+                    core.on_fault(t, Fault::Controller, &mut lp.out);
                     lp.flush(&mut core);
                 }
             }
             Ok(Rx::Deadline) => {}
             Err(e) => {
-                let now = now_us();
                 eprintln!("wmr gateway: receive: {e}");
-                core.on_fault(now, Fault::LinkDown, 20 * period, &mut lp.out);
-                lp.out.clear();
-                lp.bus = None;
+                lp.fault(&mut core, Fault::LinkDown);
             }
         }
         let now = now_us();
