@@ -243,20 +243,7 @@ fn in_process_closed_loop_through_the_codec_reaches_the_native_figures() {
     }
     assert_eq!(core.steps_run, sc.steps() as u64);
     let native = Figures::of(&simulate(&sc, LawKind::Ch4).unwrap(), &sc.metrics);
-    let can = wmr::can::cli::figures_json(core.records(), &sc, LawKind::Ch4);
-    let can: Figures = serde_json::from_value::<serde_json::Value>(can["figures"].clone())
-        .map(|v| Figures {
-            ss_max_abs_e1_m: v["ss_max_abs_e1_m"].as_f64().unwrap(),
-            ss_max_abs_e2_m: v["ss_max_abs_e2_m"].as_f64().unwrap(),
-            ss_max_norm_e_m: v["ss_max_norm_e_m"].as_f64().unwrap(),
-            ss_rms_e_m: v["ss_rms_e_m"].as_f64().unwrap(),
-            peak_tau_r_nm: v["peak_tau_r_nm"].as_f64().unwrap(),
-            peak_tau_l_nm: v["peak_tau_l_nm"].as_f64().unwrap(),
-            ss_max_abs_s1_rad_s: v["ss_max_abs_s1_rad_s"].as_f64(),
-            ss_max_abs_s2_rad_s: v["ss_max_abs_s2_rad_s"].as_f64(),
-            ss_tv_tau_nm: v["ss_tv_tau_nm"].as_f64().unwrap(),
-        })
-        .unwrap();
+    let can = core.figures(LawKind::Ch4, &sc.metrics);
     eprintln!("native {native:?}\ncan    {can:?}");
     // Quantization (0.1 mm pose, 96 µrad heading, 0.1 mrad/s speeds, 0.01 N·m torques) is all
     // that differs. The law differentiates its kinematic command, whose 1 mm boundary layer

@@ -2,14 +2,12 @@
 
 use std::path::{Path, PathBuf};
 
-use super::gateway::{GatewayConfig, GatewayOptions, StepRecord, run_gateway};
+use super::gateway::{GatewayConfig, GatewayOptions, run_gateway};
 use super::log::replay as replay_log;
 use super::protocol::{BusLoad, Plan, WMR_DBC};
 pub use super::robot::RobotOptions;
 use super::robot::run_robot;
-use crate::laws::LawKind;
-use crate::model::Pose;
-use crate::sim::{Figures, Run, Sample, Scenario};
+use crate::sim::Scenario;
 
 fn load_plan(dbc: Option<&Path>) -> Result<Plan, String> {
     match dbc {
@@ -38,40 +36,6 @@ pub fn bus_load(dbc: Option<&Path>, limit_percent: f64) -> Result<(), String> {
         ));
     }
     Ok(())
-}
-
-/// The figures of merit of a gateway run, as the native simulator computes them.
-pub fn figures_json(
-    records: &[StepRecord],
-    scenario: &Scenario,
-    law: LawKind,
-) -> serde_json::Value {
-    let run = Run {
-        law,
-        samples: records
-            .iter()
-            .map(|r| Sample {
-                t_s: r.t_s,
-                pose: Pose {
-                    x_m: r.pose_x_m,
-                    y_m: r.pose_y_m,
-                    theta_rad: 0.0,
-                },
-                target_m: r.target_m,
-                e_m: r.e_m,
-                s_rad_s: r.s_rad_s,
-                torque_nm: r.torque_nm,
-                applied_torque_nm: r.torque_nm,
-                wheel_speed_rad_s: r.wheel_speed_rad_s,
-            })
-            .collect(),
-    };
-    let last_t = records.last().map(|r| r.t_s).unwrap_or(0.0);
-    serde_json::json!({
-        "law": law.name(),
-        "last_t_s": last_t,
-        "figures": Figures::of(&run, &scenario.metrics),
-    })
 }
 
 /// `wmr gateway --iface IFACE --config FILE`.

@@ -14,8 +14,9 @@ use super::mapping::{AngleUnwrap, FeedbackMap};
 use super::supervision::{Input, Supervisor};
 use crate::can::Frame;
 use crate::can::protocol::{MAX_SIGNALS, Plan, PlanError};
-use crate::laws::{AnyLaw, ControlInput, Law, StepError};
+use crate::laws::{AnyLaw, ControlInput, Law, LawKind, StepError};
 use crate::model::Trajectory;
+use crate::sim::{Figures, MetricWindows, Run, Sample};
 
 /// The status frame's state.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -60,20 +61,6 @@ impl TxFrames {
     }
 }
 
-/// One control step, for the figures of merit and the tests.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct StepRecord {
-    pub t_us: u64,
-    pub t_s: f64,
-    pub target_m: Vector2<f64>,
-    pub pose_x_m: f64,
-    pub pose_y_m: f64,
-    pub e_m: Vector2<f64>,
-    pub s_rad_s: Vector2<f64>,
-    pub torque_nm: Vector2<f64>,
-    pub wheel_speed_rad_s: Vector2<f64>,
-}
-
 impl Fault {
     /// How many control periods a fault holds the gateway before inputs count again: a full
     /// tx queue drains within a few, a reopened link needs its first frames, bus-off waits out
@@ -116,7 +103,8 @@ pub struct GatewayCore {
     pub steps_run: u64,
     pub zero_frames: u64,
     pub not_finite: u32,
-    records: Vec<StepRecord>,
+    /// The control steps, as the native simulator records them (for its figures of merit).
+    records: Vec<Sample>,
     torque_limits: (f64, f64),
 }
 
@@ -184,8 +172,17 @@ impl GatewayCore {
         self.period_us
     }
 
-    pub fn records(&self) -> &[StepRecord] {
+    pub fn records(&self) -> &[Sample] {
         &self.records
+    }
+
+    /// The figures of merit of the recorded steps, computed as for a native run of `law`.
+    pub fn figures(&self, law: LawKind, windows: &MetricWindows) -> Figures {
+        let run = Run {
+            law,
+            samples: self.records.clone(),
+        };
+        Figures::of(&run, windows)
     }
 
     pub fn law(&self) -> &AnyLaw {
@@ -313,15 +310,15 @@ impl GatewayCore {
         out.push(f);
         self.steps_run += 1;
         if self.records.len() < self.records.capacity() {
-            self.records.push(StepRecord {
-                t_us,
+            self.records.push(Sample {
                 t_s,
+                pose: measurement.pose,
                 target_m: input.target.pos_m,
-                pose_x_m: measurement.pose.x_m,
-                pose_y_m: measurement.pose.y_m,
                 e_m: o.e_m,
                 s_rad_s: o.s_rad_s.unwrap_or(Vector2::new(f64::NAN, f64::NAN)),
                 torque_nm: o.torque_nm,
+                // The drives' limits are not known here; the command is what was sent.
+                applied_torque_nm: o.torque_nm,
                 wheel_speed_rad_s: measurement.wheel_speed_rad_s,
             });
         }

@@ -305,7 +305,8 @@ pub fn run_gateway(
     if let Some(l) = &mut lp.log {
         let _ = l.flush();
     }
-    let records = core.records();
+    let law = config.law.unwrap_or(scenario.default_law);
+    let last_t_s = core.records().last().map_or(0.0, |r| r.t_s);
     let report = serde_json::json!({
         "steps": core.steps_run,
         "zero_torque_frames": core.zero_frames,
@@ -320,7 +321,11 @@ pub fn run_gateway(
         "error_frames": lp.error_frames,
         "latency_rx_to_tx": latency.summary(),
         "tick_lateness": jitter.summary(),
-        "figures": super::super::cli::figures_json(records, scenario, config.law.unwrap_or(scenario.default_law)),
+        "figures": {
+            "law": law.name(),
+            "last_t_s": last_t_s,
+            "figures": core.figures(law, &scenario.metrics),
+        },
     });
     if let Some(p) = &opts.report {
         std::fs::write(p, serde_json::to_string_pretty(&report).unwrap_or_default())

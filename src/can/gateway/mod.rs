@@ -7,7 +7,7 @@ mod io;
 mod mapping;
 mod supervision;
 
-pub use core::{Fault, GatewayCore, GatewayState, StepRecord, TxFrames};
+pub use core::{Fault, GatewayCore, GatewayState, TxFrames};
 pub use io::{GatewayConfig, GatewayOptions, run_gateway};
 pub use mapping::{AngleUnwrap, FeedbackMap, wrap_two_pi};
 pub use supervision::{Input, Reject, RejectCounts, Supervisor};
