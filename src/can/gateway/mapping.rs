@@ -141,7 +141,7 @@ impl FeedbackMap {
         let turn = |msg: usize, sig: usize, x: f64| {
             let s = &plan.messages[msg].signals[sig];
             let w = wrap_two_pi(x);
-            if ((w - s.offset) / s.factor).round_ties_even() > 2f64.powi(s.size as i32) - 1.0 {
+            if s.to_raw(w) > s.raw_max {
                 0.0
             } else {
                 w

@@ -28,12 +28,7 @@ pub enum CodecError {
 impl MessagePlan {
     /// Decodes `data` into `out` (physical values); checks the length only.
     pub fn decode(&self, data: &[u8], out: &mut Values) -> Result<(), CodecError> {
-        if data.len() != usize::from(self.len) {
-            return Err(CodecError::Length {
-                expected: self.len,
-                got: data.len() as u8,
-            });
-        }
+        self.check_length(data)?;
         let mut word = [0u8; 8];
         word[..data.len()].copy_from_slice(data);
         let word = u64::from_le_bytes(word);
@@ -45,11 +40,7 @@ impl MessagePlan {
             } else {
                 raw as i64
             };
-            out[i] = if s.identity {
-                raw as f64
-            } else {
-                raw as f64 * s.factor + s.offset
-            };
+            out[i] = s.to_physical(raw as f64);
         }
         Ok(())
     }
@@ -73,20 +64,8 @@ impl MessagePlan {
                 Some(e) if i == e.crc_signal => 0.0,
                 _ => values[i],
             };
-            let raw = if s.identity {
-                value.round_ties_even()
-            } else {
-                ((value - s.offset) / s.factor).round_ties_even()
-            };
-            let (lo, hi) = if s.signed {
-                (
-                    -(2f64.powi(s.size as i32 - 1)),
-                    2f64.powi(s.size as i32 - 1) - 1.0,
-                )
-            } else {
-                (0.0, 2f64.powi(s.size as i32) - 1.0)
-            };
-            if !(raw >= lo && raw <= hi) {
+            let raw = s.to_raw(value);
+            if !(raw >= s.raw_min && raw <= s.raw_max) {
                 return Err(CodecError::Overflow { signal: i, value });
             }
             let mask = (1u64 << s.size) - 1;
@@ -104,30 +83,32 @@ impl MessagePlan {
     /// range); the receiver then sees a value outside the DBC range and rejects it.
     pub fn saturate(&self, values: &mut Values) {
         for (i, s) in self.signals.iter().enumerate() {
-            let (lo, hi) = if s.signed {
-                (
-                    -(2f64.powi(s.size as i32 - 1)),
-                    2f64.powi(s.size as i32 - 1) - 1.0,
-                )
-            } else {
-                (0.0, 2f64.powi(s.size as i32) - 1.0)
-            };
-            let (a, b) = (lo * s.factor + s.offset, hi * s.factor + s.offset);
+            let (a, b) = (s.to_physical(s.raw_min), s.to_physical(s.raw_max));
             values[i] = values[i].clamp(a.min(b), a.max(b));
         }
     }
 
-    /// Decodes a protected payload and checks its CRC; returns the alive counter.
+    /// Decodes a protected payload after checking its length and CRC (a frame that fails
+    /// either is not decoded); returns the alive counter.
     pub fn decode_checked(&self, data: &[u8], out: &mut Values) -> Result<u8, CodecError> {
+        self.check_length(data)?;
+        let counter = match self.e2e {
+            Some(e) if e2e_crc(e.data_id, data) != data[0] => return Err(CodecError::Crc),
+            Some(_) => data[1] & 0x0F,
+            None => 0,
+        };
         self.decode(data, out)?;
-        match self.e2e {
-            Some(e) => {
-                if e2e_crc(e.data_id, data) != data[0] {
-                    return Err(CodecError::Crc);
-                }
-                Ok(data[1] & 0x0F)
-            }
-            None => Ok(0),
+        Ok(counter)
+    }
+
+    fn check_length(&self, data: &[u8]) -> Result<(), CodecError> {
+        if data.len() == usize::from(self.len) {
+            Ok(())
+        } else {
+            Err(CodecError::Length {
+                expected: self.len,
+                got: data.len() as u8,
+            })
         }
     }
 }

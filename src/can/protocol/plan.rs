@@ -36,8 +36,21 @@ pub struct SignalPlan {
     /// Physical range from the DBC; a value outside it is invalid.
     pub min: f64,
     pub max: f64,
-    /// `factor` is 1 and `offset` 0 (raw value = physical value).
-    pub identity: bool,
+    /// The raw integer range the signal's bits carry.
+    pub raw_min: f64,
+    pub raw_max: f64,
+}
+
+impl SignalPlan {
+    /// The raw value a physical value packs to, before the range check (cantools' rounding).
+    pub fn to_raw(&self, value: f64) -> f64 {
+        ((value - self.offset) / self.factor).round_ties_even()
+    }
+
+    /// The physical value of a raw one.
+    pub fn to_physical(&self, raw: f64) -> f64 {
+        raw * self.factor + self.offset
+    }
 }
 
 /// AUTOSAR E2E profile 2 on a message: byte 0 = CRC, low nibble of byte 1 = alive counter.
@@ -167,16 +180,23 @@ impl Plan {
                 if !(s.factor.is_finite() && s.factor != 0.0 && s.offset.is_finite()) {
                     return Err(sig_err("factor must be finite and non-zero"));
                 }
+                let signed = s.value_type == ValueType::Signed;
+                let size = s.size as i32;
                 signals.push(SignalPlan {
                     name: s.name.clone(),
                     start_bit: s.start_bit as u32,
                     size: s.size as u32,
-                    signed: s.value_type == ValueType::Signed,
+                    signed,
                     factor: s.factor,
                     offset: s.offset,
                     min: num(&s.min),
                     max: num(&s.max),
-                    identity: s.factor == 1.0 && s.offset == 0.0,
+                    raw_min: if signed { -(2f64.powi(size - 1)) } else { 0.0 },
+                    raw_max: if signed {
+                        2f64.powi(size - 1) - 1.0
+                    } else {
+                        2f64.powi(size) - 1.0
+                    },
                 });
             }
             let cycle_ms =
