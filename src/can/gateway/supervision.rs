@@ -60,9 +60,10 @@ impl RejectCounts {
 #[derive(Debug, Clone, Copy)]
 struct Slot {
     msg: usize,
+    /// The message's CAN ID (what a received frame is matched on).
+    id: u32,
     timeout_us: u64,
     counter: CounterState,
-    last_counter: u8,
     last_valid_us: Option<u64>,
     last_rejected: bool,
     values: Values,
@@ -85,9 +86,9 @@ impl Supervisor {
     pub fn with_time_scale(plan: &Plan, scale: u32) -> Result<Supervisor, PlanError> {
         let mut slots = [Slot {
             msg: 0,
+            id: 0,
             timeout_us: 0,
             counter: CounterState::default(),
-            last_counter: 0,
             last_valid_us: None,
             last_rejected: false,
             values: [0.0; crate::can::protocol::MAX_SIGNALS],
@@ -95,6 +96,7 @@ impl Supervisor {
         for (slot, name) in slots.iter_mut().zip(Input::MESSAGES) {
             slot.msg = plan.message(name)?;
             let m = &plan.messages[slot.msg];
+            slot.id = m.id;
             if m.timeout_us == 0 || m.e2e.is_none() {
                 return Err(PlanError::Message {
                     message: name.to_string(),
@@ -111,10 +113,10 @@ impl Supervisor {
     }
 
     /// Which input a CAN ID belongs to.
-    pub fn input_of(&self, plan: &Plan, id: u32) -> Option<Input> {
+    pub fn input_of(&self, id: u32) -> Option<Input> {
         Input::ALL
             .into_iter()
-            .find(|&i| plan.messages[self.slots[i as usize].msg].id == id)
+            .find(|&i| self.slots[i as usize].id == id)
     }
 
     /// Checks one received frame at time `t_us`: `None` when it is not a feedback frame,
@@ -126,14 +128,13 @@ impl Supervisor {
         t_us: u64,
         frame: &Frame,
     ) -> Option<Result<Input, (Input, Reject)>> {
-        let input = self.input_of(plan, frame.id)?;
+        let input = self.input_of(frame.id)?;
         let slot = &mut self.slots[input as usize];
         let m = &plan.messages[slot.msg];
         let verdict = match m.decode_checked(frame.bytes(), &mut self.scratch) {
             Err(CodecError::Length { .. }) => Err(Reject::Length),
             Err(_) => Err(Reject::Crc),
             Ok(counter) => {
-                slot.last_counter = counter;
                 match slot.counter.check(counter) {
                     CounterCheck::Repeated => Err(Reject::Repeated),
                     CounterCheck::Skipped(_) => Err(Reject::Skipped),
@@ -186,13 +187,9 @@ impl Supervisor {
         &self.slots[input as usize].values
     }
 
-    /// The alive counter of the input's last CRC-valid frame.
+    /// The alive counter of the input's last CRC-valid frame (0 before any, or after a resync).
     pub fn counter(&self, input: Input) -> u8 {
-        self.slots[input as usize].last_counter
-    }
-
-    pub fn last_valid_us(&self, input: Input) -> Option<u64> {
-        self.slots[input as usize].last_valid_us
+        self.slots[input as usize].counter.last().unwrap_or(0)
     }
 
     /// After a bus fault: forget counters and ages, so only frames received after it count.

@@ -84,6 +84,11 @@ impl CounterState {
         result
     }
 
+    /// The last counter checked (whatever the verdict), if any since the last resync.
+    pub fn last(&self) -> Option<u8> {
+        self.last
+    }
+
     /// Forget the last counter: the next frame is accepted as the first.
     pub fn resync(&mut self) {
         self.last = None;
