@@ -50,7 +50,6 @@ pub enum Rx {
 
 pub const CAN_ERR_BUSOFF: u32 = 0x40;
 pub const CAN_ERR_CRTL: u32 = 0x04;
-pub const CAN_ERR_RESTARTED: u32 = 0x100;
 
 pub struct Bus {
     sock: CanSocket,

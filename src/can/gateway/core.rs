@@ -102,7 +102,8 @@ pub struct GatewayCore {
     pub overruns: u32,
     pub steps_run: u64,
     pub zero_frames: u64,
-    pub not_finite: u32,
+    /// Control steps refused because an input was not a finite number.
+    pub refused_inputs: u32,
     /// The control steps, as the native simulator records them (for its figures of merit).
     records: Vec<Sample>,
     torque_limits: (f64, f64),
@@ -161,7 +162,7 @@ impl GatewayCore {
             overruns: 0,
             steps_run: 0,
             zero_frames: 0,
-            not_finite: 0,
+            refused_inputs: 0,
             records: Vec::with_capacity(capacity),
             torque_limits,
         })
@@ -183,10 +184,6 @@ impl GatewayCore {
             samples: self.records.clone(),
         };
         Figures::of(&run, windows)
-    }
-
-    pub fn law(&self) -> &AnyLaw {
-        &self.law
     }
 
     fn torque_frame(&mut self, run: bool, torque: &Vector2<f64>) -> Frame {
@@ -299,7 +296,7 @@ impl GatewayCore {
             Ok(o) => (o, true),
             Err(StepError::Torque { output, .. }) => (output, false),
             Err(StepError::Input(_)) => {
-                self.not_finite += 1;
+                self.refused_inputs += 1;
                 let f = self.torque_frame(false, &Vector2::zeros());
                 out.push(f);
                 return;

@@ -316,6 +316,7 @@ pub fn run_gateway(
             "skipped": core.sup.counts.skipped, "range": core.sup.counts.range,
         },
         "overruns": core.overruns,
+        "refused_inputs": core.refused_inputs,
         "tx_errors": lp.tx_errors,
         "reopens": lp.reopens,
         "error_frames": lp.error_frames,

@@ -19,8 +19,6 @@ pub enum CodecError {
     Length { expected: u8, got: u8 },
     #[error("signal {signal}: value {value} does not fit its raw range")]
     Overflow { signal: usize, value: f64 },
-    #[error("signal {signal}: value {value} outside its DBC range")]
-    Range { signal: usize, value: f64 },
     #[error("E2E CRC mismatch")]
     Crc,
 }

@@ -68,7 +68,6 @@ pub struct MessagePlan {
     pub name: String,
     pub id: u32,
     pub len: u8,
-    pub transmitter: String,
     /// `GenMsgCycleTime` [ms] as µs; 0 = not cyclic.
     pub cycle_us: u32,
     /// `WmrTimeoutUs`: the receiver's timeout; 0 = none.
@@ -241,7 +240,6 @@ impl Plan {
                 name: m.name.clone(),
                 id,
                 len: m.size as u8,
-                transmitter: m.transmitter.clone().unwrap_or_default(),
                 cycle_us: (cycle_ms * 1000) as u32,
                 timeout_us: timeout_us as u32,
                 e2e,
