@@ -4,25 +4,14 @@ use std::path::{Path, PathBuf};
 
 use super::gateway::{GatewayConfig, GatewayOptions, run_gateway};
 use super::log::replay as replay_log;
-use super::protocol::{BusLoad, Plan, WMR_DBC};
+use super::protocol::{BusLoad, Plan};
 pub use super::robot::RobotOptions;
 use super::robot::run_robot;
 use crate::sim::Scenario;
 
-fn load_plan(dbc: Option<&Path>) -> Result<Plan, String> {
-    match dbc {
-        Some(p) => {
-            let t = std::fs::read_to_string(p)
-                .map_err(|e| format!("cannot read `{}`: {e}", p.display()))?;
-            Plan::from_dbc(&t).map_err(|e| format!("`{}`: {e}", p.display()))
-        }
-        None => Plan::from_dbc(WMR_DBC).map_err(|e| e.to_string()),
-    }
-}
-
 /// `wmr bus-load [--dbc FILE]`: the worst-case load the DBC's cycle times put on the bus.
 pub fn bus_load(dbc: Option<&Path>, limit_percent: f64) -> Result<(), String> {
-    let plan = load_plan(dbc)?;
+    let plan = Plan::load(dbc)?;
     let load = BusLoad::of(&plan);
     print!("{load}");
     println!(
@@ -63,7 +52,7 @@ pub fn gateway(
 /// `wmr robot --iface IFACE --scenario FILE`.
 pub fn robot(scenario: &Path, opts: &RobotOptions) -> Result<(), String> {
     let sc = Scenario::load(scenario).map_err(|e| e.to_string())?;
-    let plan = Plan::from_dbc(WMR_DBC).map_err(|e| e.to_string())?;
+    let plan = Plan::wmr();
     println!("{}", run_robot(&sc, &plan, opts)?);
     Ok(())
 }

@@ -21,12 +21,16 @@ pub fn now_us() -> u64 {
     ts.tv_sec as u64 * 1_000_000 + ts.tv_nsec as u64 / 1000
 }
 
-/// Sleeps until the absolute CLOCK_REALTIME time `t_us`.
-pub fn sleep_until_us(t_us: u64) {
-    let ts = libc::timespec {
+fn timespec_of_us(t_us: u64) -> libc::timespec {
+    libc::timespec {
         tv_sec: (t_us / 1_000_000) as libc::time_t,
         tv_nsec: ((t_us % 1_000_000) * 1000) as libc::c_long,
-    };
+    }
+}
+
+/// Sleeps until the absolute CLOCK_REALTIME time `t_us`.
+pub fn sleep_until_us(t_us: u64) {
+    let ts = timespec_of_us(t_us);
     // SAFETY: valid pointers; EINTR just returns early.
     unsafe {
         libc::clock_nanosleep(
@@ -95,10 +99,7 @@ impl Bus {
                 return Ok(Rx::Deadline);
             }
             let wait = deadline_us - now;
-            let ts = libc::timespec {
-                tv_sec: (wait / 1_000_000) as libc::time_t,
-                tv_nsec: ((wait % 1_000_000) * 1000) as libc::c_long,
-            };
+            let ts = timespec_of_us(wait);
             let mut pfd = libc::pollfd {
                 fd: self.sock.as_raw_fd(),
                 events: libc::POLLIN,

@@ -133,8 +133,8 @@ impl GatewayCore {
         let scale = u64::from(scale.max(1));
         let map = FeedbackMap::new(&plan)?;
         let sup = Supervisor::with_time_scale(&plan, scale as u32)?;
-        let control_period_us = u64::from(1_000_000 / plan.control_rate_hz.max(1));
-        let period_us = control_period_us * scale;
+        let period_us = plan.control_period_us() * scale;
+        let dt_s = plan.control_period_s();
         let status_period_us = u64::from(plan.messages[map.status.msg].cycle_us.max(1000)) * scale;
         let tsig = &plan.messages[map.torque.0].signals[map.torque.2];
         let torque_limits = (tsig.min, tsig.max);
@@ -145,7 +145,7 @@ impl GatewayCore {
             law,
             target,
             period_us,
-            dt_s: control_period_us as f64 * 1e-6,
+            dt_s,
             unwrap: Default::default(),
             step: 0,
             started: false,

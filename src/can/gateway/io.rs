@@ -9,7 +9,7 @@ use serde::Deserialize;
 
 use super::core::{Fault, GatewayCore, TxFrames};
 use crate::can::log::{Direction, LogWriter};
-use crate::can::protocol::{Plan, WMR_DBC};
+use crate::can::protocol::Plan;
 use crate::can::rt;
 use crate::can::socket::{Bus, CAN_ERR_BUSOFF, CAN_ERR_CRTL, Rx, now_us, sleep_until_us};
 use crate::laws::{AnyLaw, LawKind};
@@ -38,15 +38,7 @@ impl GatewayConfig {
         let dir = path.parent().unwrap_or(Path::new("."));
         c.scenario = dir.join(&c.scenario);
         let scenario = Scenario::load(&c.scenario).map_err(|e| e.to_string())?;
-        let plan = match &c.dbc {
-            Some(p) => {
-                let p = dir.join(p);
-                let t = std::fs::read_to_string(&p)
-                    .map_err(|e| format!("cannot read `{}`: {e}", p.display()))?;
-                Plan::from_dbc(&t).map_err(|e| format!("`{}`: {e}", p.display()))?
-            }
-            None => Plan::from_dbc(WMR_DBC).map_err(|e| e.to_string())?,
-        };
+        let plan = Plan::load(c.dbc.as_ref().map(|p| dir.join(p)).as_deref())?;
         Ok((c, scenario, plan))
     }
 
@@ -59,8 +51,8 @@ impl GatewayConfig {
         time_scale: u32,
     ) -> Result<GatewayCore, String> {
         let law_kind = self.law.unwrap_or(scenario.default_law);
-        let dt = 1.0 / f64::from(plan.control_rate_hz);
-        let law = AnyLaw::new(law_kind, &scenario.laws, &scenario.nominal_robot(), dt)
+        let dt_s = plan.control_period_s();
+        let law = AnyLaw::new(law_kind, &scenario.laws, &scenario.nominal_robot(), dt_s)
             .map_err(|e| e.to_string())?;
         GatewayCore::with_time_scale(plan, law, scenario.target, capacity, time_scale)
             .map_err(|e| e.to_string())

@@ -1,5 +1,7 @@
 //! The DBC parsed once into a plan the hot path can run without lookups or allocation.
 
+use std::path::Path;
+
 use can_dbc::{AttributeValue, ByteOrder, Dbc, MessageId, NumericValue, ValueType};
 
 use super::codec::MAX_SIGNALS;
@@ -256,6 +258,26 @@ impl Plan {
     /// The project's own DBC.
     pub fn wmr() -> Plan {
         Plan::from_dbc(super::WMR_DBC).expect("the built-in DBC is valid (tested)")
+    }
+
+    /// The DBC file at `path`, or the project's own when there is none.
+    pub fn load(path: Option<&Path>) -> Result<Plan, String> {
+        let Some(p) = path else {
+            return Ok(Plan::wmr());
+        };
+        let text = std::fs::read_to_string(p)
+            .map_err(|e| format!("cannot read `{}`: {e}", p.display()))?;
+        Plan::from_dbc(&text).map_err(|e| format!("`{}`: {e}", p.display()))
+    }
+
+    /// The control period the DBC's control rate sets, in whole µs (the bus's timing).
+    pub fn control_period_us(&self) -> u64 {
+        u64::from(1_000_000 / self.control_rate_hz.max(1))
+    }
+
+    /// The control period [s] the law steps by.
+    pub fn control_period_s(&self) -> f64 {
+        1.0 / f64::from(self.control_rate_hz.max(1))
     }
 
     pub fn message(&self, name: &str) -> Result<usize, PlanError> {

@@ -34,8 +34,8 @@ pub struct RobotOptions {
 
 pub fn run_robot(scenario: &Scenario, plan: &Plan, opts: &RobotOptions) -> Result<String, String> {
     let map = FeedbackMap::new(plan).map_err(|e| e.to_string())?;
-    let control_period_us = u64::from(1_000_000 / plan.control_rate_hz.max(1));
-    let dt_s = control_period_us as f64 * 1e-6;
+    let control_period_us = plan.control_period_us();
+    let dt_s = plan.control_period_s();
     let scale = u64::from(opts.time_scale.max(1));
     let period_us = control_period_us * scale;
     let faults = opts
