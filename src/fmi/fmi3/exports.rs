@@ -542,8 +542,8 @@ unsupported_fns!(fmi3Instance => fmi3Status;
         _nominalsOfContinuousStatesChanged: *mut fmi3Boolean,
         _valuesOfContinuousStatesChanged: *mut fmi3Boolean,
         _nextEventTimeDefined: *mut fmi3Boolean,
-        _nextEventTime: *mut fmi3Float64) => " (no event mode,
-    )";
+        _nextEventTime: *mut fmi3Float64,
+    ) => " (no event mode)";
     fn fmi3EnterStepMode() => " (no event mode)";
     fn fmi3GetOutputDerivatives(
         _valueReferences: *const fmi3ValueReference,
