@@ -119,10 +119,7 @@ fn head<M: Model>(
     let _ = write!(
         out,
         "<fmiModelDescription fmiVersion=\"{}\" modelName=\"{}\" {token_attr}=\"{}\" description=\"{}\" version=\"{}\"",
-        match version {
-            FmiVersion::Fmi2 => "2.0",
-            FmiVersion::Fmi3 => "3.0",
-        },
+        version.name(),
         kind.name(),
         token(kind, version),
         esc(description_of(kind)),
