@@ -72,7 +72,7 @@ fn closed_loop(
     let mut controller = AnyLaw::new(law, &scenario.laws, &scenario.nominal_robot(), dt_s)?;
     let mut plant = scenario.plant();
     let substeps = scenario.plant_substeps;
-    let h_s = dt_s / f64::from(substeps);
+    let h_s = scenario.plant_step_s();
     for _ in 0..steps {
         let measurement = plant.measure();
         let input = ControlInput {

@@ -222,6 +222,11 @@ impl Scenario {
         )
     }
 
+    /// The plant's RK4 step [s]: the control period split into `plant_substeps`.
+    pub fn plant_step_s(&self) -> f64 {
+        self.control_period_s / f64::from(self.plant_substeps)
+    }
+
     /// Number of control periods in the run.
     pub fn steps(&self) -> usize {
         (self.duration_s / self.control_period_s).round() as usize

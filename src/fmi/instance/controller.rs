@@ -135,7 +135,7 @@ impl Model for Controller {
             t_s: start_time_s,
             dt_s,
             substeps: sc.plant_substeps,
-            h_s: dt_s / f64::from(sc.plant_substeps),
+            h_s: sc.plant_step_s(),
             target: sc.target,
             target_from_inputs: config.target_from_inputs,
         })

@@ -48,7 +48,7 @@ impl Model for Robot {
         }
         Ok(Robot {
             plant,
-            h_s: sc.control_period_s / f64::from(sc.plant_substeps),
+            h_s: sc.plant_step_s(),
         })
     }
 
