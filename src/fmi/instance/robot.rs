@@ -81,20 +81,12 @@ impl Model for Robot {
         for _ in 0..n {
             self.plant.step(self.h_s, &tau);
         }
-        let s = self.plant.state();
-        let finite = [s.pose.x_m, s.pose.y_m, s.pose.theta_rad]
-            .into_iter()
-            .chain(s.wheel_angle_rad)
-            .chain(s.wheel_speed_rad_s)
-            .all(f64::is_finite);
-        if finite {
-            Ok(())
-        } else {
-            Err(format!(
+        self.plant.state().validate().map_err(|_| {
+            format!(
                 "the plant's state is not finite at t = {} s",
                 self.plant.t_s()
-            ))
-        }
+            )
+        })
     }
 
     fn config_words(_config: &RobotConfig) -> Vec<f64> {
