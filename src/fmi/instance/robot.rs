@@ -6,12 +6,14 @@ use super::model::{Model, ModelKind};
 use crate::fmi::scenario;
 use crate::fmi::variables::robot::{input as i, output as o};
 use crate::fmi::variables::{ROBOT, RobotConfig, Var, robot_inputs};
-use crate::model::Plant;
+use crate::model::{Measurement, Plant};
 use crate::sim::Scenario;
 
 pub struct Robot {
     plant: Plant,
     h_s: f64,
+    /// `plant.measure()`, refreshed whenever the plant's state changes: the outputs read it.
+    measured: Measurement,
 }
 
 impl Model for Robot {
@@ -47,6 +49,7 @@ impl Model for Robot {
             plant.set_state(start_time_s, sc.initial);
         }
         Ok(Robot {
+            measured: plant.measure(),
             plant,
             h_s: sc.plant_step_s(),
         })
@@ -61,7 +64,7 @@ impl Model for Robot {
     }
 
     fn output(&mut self, index: usize, _inputs: &[f64]) -> Result<f64, String> {
-        let m = self.plant.measure();
+        let m = &self.measured;
         Ok(match index {
             o::X => m.pose.x_m,
             o::Y => m.pose.y_m,
@@ -81,6 +84,7 @@ impl Model for Robot {
         for _ in 0..n {
             self.plant.step(self.h_s, &tau);
         }
+        self.measured = self.plant.measure();
         self.plant.state().validate().map_err(|_| {
             format!(
                 "the plant's state is not finite at t = {} s",
@@ -112,6 +116,8 @@ impl Model for Robot {
     }
 
     fn set_state_words(&mut self, words: &[f64]) -> Result<(), String> {
-        crate::state::set_state_words(&mut self.plant, words).map_err(|e| e.to_string())
+        crate::state::set_state_words(&mut self.plant, words).map_err(|e| e.to_string())?;
+        self.measured = self.plant.measure();
+        Ok(())
     }
 }
