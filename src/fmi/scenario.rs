@@ -27,12 +27,11 @@ pub fn load(path: &str) -> Result<Scenario, String> {
     Scenario::load(p).map_err(|e| e.to_string())
 }
 
-/// Checks a scenario after parameters have overridden some of its values: it goes through
-/// the same validation as a file (round trip through TOML), so a bad value is named.
+/// Checks a scenario after parameters have overridden some of its values: the same
+/// validation as a file's, so a bad value is named.
 pub fn validate(scenario: &Scenario) -> Result<(), String> {
-    let text = toml::to_string(scenario).map_err(|e| e.to_string())?;
-    Scenario::from_toml_str(&text, Path::new("<parameters>"))
-        .map(|_| ())
+    scenario
+        .validate(Path::new("<parameters>"))
         .map_err(|e| e.to_string())
 }
 

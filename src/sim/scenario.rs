@@ -129,7 +129,8 @@ impl Scenario {
         Ok(scenario)
     }
 
-    fn validate(&self, path: &Path) -> Result<(), ScenarioError> {
+    /// Checks what a scenario file is checked for (after parsing); errors name `path`.
+    pub fn validate(&self, path: &Path) -> Result<(), ScenarioError> {
         let invalid = |field: &'static str, reason: String| ScenarioError::Invalid {
             path: path.to_path_buf(),
             field,

@@ -117,9 +117,8 @@ impl Model for Controller {
         controller_inputs(config)
     }
 
-    fn build(config: &ControllerConfig, start_time_s: f64) -> Result<Self, String> {
+    fn build_valid_scenario(config: &ControllerConfig, start_time_s: f64) -> Result<Self, String> {
         let sc = &config.scenario;
-        scenario::validate(sc)?;
         config
             .nominal
             .validate()

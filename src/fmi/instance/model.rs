@@ -40,7 +40,13 @@ pub trait Model: Sized {
     fn start_inputs(config: &Self::Config) -> Vec<f64>;
 
     /// Builds the running model at `start_time_s`, validating the configuration.
-    fn build(config: &Self::Config, start_time_s: f64) -> Result<Self, String>;
+    fn build(config: &Self::Config, start_time_s: f64) -> Result<Self, String> {
+        crate::fmi::scenario::validate(Self::scenario(config))?;
+        Self::build_valid_scenario(config, start_time_s)
+    }
+    /// [`Model::build`] for a configuration whose scenario is already validated (restored
+    /// from a state: decoding it validated it); the rest is still checked.
+    fn build_valid_scenario(config: &Self::Config, start_time_s: f64) -> Result<Self, String>;
     /// The model's time [s].
     fn time(&self) -> f64;
     /// The internal step [s]: a communication step must be a whole number of these.

@@ -41,9 +41,8 @@ impl Model for Robot {
         robot_inputs(config)
     }
 
-    fn build(config: &RobotConfig, start_time_s: f64) -> Result<Self, String> {
+    fn build_valid_scenario(config: &RobotConfig, start_time_s: f64) -> Result<Self, String> {
         let sc = &config.scenario;
-        scenario::validate(sc)?;
         let mut plant = sc.plant();
         if start_time_s != 0.0 {
             plant.set_state(start_time_s, sc.initial);

@@ -315,6 +315,7 @@ impl<M: Model> Slot<M> {
         }
         let mode = Mode::from_code(r.u32()?).ok_or("bad mode")?;
         let start_time = r.f64()?;
+        // Validated here: the core below is built without validating it again.
         let sc = scenario::decode(&r.str()?)?;
         let path = r.str()?;
         let config = M::config_from(sc, path, &r.f64s()?)?;
@@ -336,8 +337,9 @@ impl<M: Model> Slot<M> {
             start_time,
         };
         if has_core == 1 {
-            let core: &mut M = slot.core().map_err(|f| f.message)?;
+            let mut core = M::build_valid_scenario(&slot.config, start_time)?;
             core.set_state_words(&words)?;
+            slot.core = Some(core);
         }
         Ok((slot, mode))
     }
