@@ -12,9 +12,8 @@
 use nalgebra::Vector2;
 
 use super::model::{Model, ModelKind};
-use crate::fmi::scenario;
 use crate::fmi::variables::controller::{input as i, output as o};
-use crate::fmi::variables::{CONTROLLER, ControllerConfig, Var, controller_inputs};
+use crate::fmi::variables::{CONTROLLER, ControllerConfig, ScenarioConfig, Var, controller_inputs};
 use crate::laws::{AnyLaw, ControlInput, ControlOutput, Law};
 use crate::model::{Measurement, Pose, RobotParams, TargetState, Trajectory};
 use crate::sim::Scenario;
@@ -98,19 +97,6 @@ impl Model for Controller {
 
     fn table() -> &'static [Var<ControllerConfig>] {
         CONTROLLER
-    }
-
-    fn default_config() -> ControllerConfig {
-        ControllerConfig::from_scenario(String::new(), scenario::builtin().clone())
-    }
-
-    fn with_scenario(_config: &ControllerConfig, path: String) -> Result<ControllerConfig, String> {
-        let sc = scenario::load(&path)?;
-        Ok(ControllerConfig::from_scenario(path, sc))
-    }
-
-    fn scenario_path(config: &ControllerConfig) -> &str {
-        &config.scenario_path
     }
 
     fn start_inputs(config: &ControllerConfig) -> Vec<f64> {
@@ -225,10 +211,6 @@ impl Model for Controller {
         c.law = *law as i32;
         c.target_from_inputs = *tfi != 0.0;
         Ok(c)
-    }
-
-    fn scenario(config: &ControllerConfig) -> &Scenario {
-        &config.scenario
     }
 
     /// `[t, held flag (0 none, 1 with s, 2 without), τ_R, τ_L, e1, e2, s1, s2, law…]`.

@@ -1,7 +1,7 @@
 //! What the FMI glue needs of a model: build from a configuration, read outputs, advance,
 //! save and restore its evolving state as plain numbers.
 
-use crate::fmi::variables::Var;
+use crate::fmi::variables::{ScenarioConfig, Var};
 
 /// Which of the two models an instance is.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -27,21 +27,16 @@ impl ModelKind {
 
 /// A model behind the FMI: its configuration type, its table and its running core.
 pub trait Model: Sized {
-    type Config: Clone + PartialEq + 'static;
+    type Config: ScenarioConfig + Clone + PartialEq + 'static;
     const KIND: ModelKind;
 
     fn table() -> &'static [Var<Self::Config>];
-    /// The configuration an instance starts with: the built-in circle.
-    fn default_config() -> Self::Config;
-    /// The configuration with its scenario replaced (by the `scenario` parameter).
-    fn with_scenario(config: &Self::Config, path: String) -> Result<Self::Config, String>;
-    fn scenario_path(config: &Self::Config) -> &str;
     /// The inputs' start values for a configuration.
     fn start_inputs(config: &Self::Config) -> Vec<f64>;
 
     /// Builds the running model at `start_time_s`, validating the configuration.
     fn build(config: &Self::Config, start_time_s: f64) -> Result<Self, String> {
-        crate::fmi::scenario::validate(Self::scenario(config))?;
+        crate::fmi::scenario::validate(config.scenario())?;
         Self::build_valid_scenario(config, start_time_s)
     }
     /// [`Model::build`] for a configuration whose scenario is already validated (restored
@@ -66,7 +61,6 @@ pub trait Model: Sized {
         path: String,
         words: &[f64],
     ) -> Result<Self::Config, String>;
-    fn scenario(config: &Self::Config) -> &crate::sim::Scenario;
     /// The evolving state (time first), as numbers.
     fn state_words(&self) -> Vec<f64>;
     fn set_state_words(&mut self, words: &[f64]) -> Result<(), String>;

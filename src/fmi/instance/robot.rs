@@ -3,9 +3,8 @@
 use nalgebra::Vector2;
 
 use super::model::{Model, ModelKind};
-use crate::fmi::scenario;
 use crate::fmi::variables::robot::{input as i, output as o};
-use crate::fmi::variables::{ROBOT, RobotConfig, Var, robot_inputs};
+use crate::fmi::variables::{ROBOT, RobotConfig, ScenarioConfig, Var, robot_inputs};
 use crate::model::{Measurement, Plant};
 use crate::sim::Scenario;
 
@@ -22,19 +21,6 @@ impl Model for Robot {
 
     fn table() -> &'static [Var<RobotConfig>] {
         ROBOT
-    }
-
-    fn default_config() -> RobotConfig {
-        RobotConfig::from_scenario(String::new(), scenario::builtin().clone())
-    }
-
-    fn with_scenario(_config: &RobotConfig, path: String) -> Result<RobotConfig, String> {
-        let sc = scenario::load(&path)?;
-        Ok(RobotConfig::from_scenario(path, sc))
-    }
-
-    fn scenario_path(config: &RobotConfig) -> &str {
-        &config.scenario_path
     }
 
     fn start_inputs(config: &RobotConfig) -> Vec<f64> {
@@ -104,10 +90,6 @@ impl Model for Robot {
             ));
         }
         Ok(RobotConfig::from_scenario(path, scenario))
-    }
-
-    fn scenario(config: &RobotConfig) -> &Scenario {
-        &config.scenario
     }
 
     fn state_words(&self) -> Vec<f64> {

@@ -5,7 +5,7 @@ use super::bytes::{self, Reader, Writer};
 use super::model::Model;
 use super::{Fail, Mode};
 use crate::fmi::scenario;
-use crate::fmi::variables::{Access, Causality, Type, Var};
+use crate::fmi::variables::{Access, Causality, ScenarioConfig, Type, Var};
 
 /// A parameter value the importer set: re-applied when the scenario parameter changes.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -29,7 +29,7 @@ pub struct Slot<M: Model> {
 
 impl<M: Model> Default for Slot<M> {
     fn default() -> Self {
-        let config = M::default_config();
+        let config = M::Config::builtin();
         let inputs = M::start_inputs(&config);
         Slot {
             inputs_set: vec![false; inputs.len()],
@@ -203,14 +203,14 @@ impl<M: Model> Slot<M> {
 
     pub fn get_string(&mut self, vr: u32) -> Result<String, Fail> {
         Self::var(vr, Type::String)?;
-        Ok(M::scenario_path(&self.config).to_string())
+        Ok(self.config.scenario_path().to_string())
     }
 
     /// Loads the named scenario, then re-applies every parameter set so far.
     pub fn set_string(&mut self, vr: u32, v: &str, mode: Mode) -> Result<(), Fail> {
         let var = Self::var(vr, Type::String)?;
         Self::check_settable(var, mode)?;
-        let mut config = M::with_scenario(&self.config, v.to_string()).map_err(Fail::error)?;
+        let mut config = M::Config::load(v.to_string()).map_err(Fail::error)?;
         for (vr, o) in &self.overrides {
             let var = M::table().iter().find(|x| x.vr == *vr).expect("set before");
             match (&var.access, o) {
@@ -268,8 +268,8 @@ impl<M: Model> Slot<M> {
         w.u32(M::KIND as u32);
         w.u32(mode as u32);
         w.f64(self.start_time);
-        w.str(&scenario::encode(M::scenario(&self.config)).map_err(Fail::error)?);
-        w.str(M::scenario_path(&self.config));
+        w.str(&scenario::encode(self.config.scenario()).map_err(Fail::error)?);
+        w.str(self.config.scenario_path());
         w.f64s(&M::config_words(&self.config));
         w.f64s(&self.inputs);
         let bits = self

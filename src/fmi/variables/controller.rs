@@ -1,6 +1,6 @@
 //! `WmrController`: what the robot measures in, wheel torques and diagnostics out.
 
-use super::{Access, Causality, Var, Variability, real_param, substeps_param};
+use super::{Access, Causality, ScenarioConfig, Var, Variability, real_param, substeps_param};
 use crate::laws::LawKind;
 use crate::model::RobotParams;
 use crate::sim::Scenario;
@@ -21,8 +21,8 @@ pub struct ControllerConfig {
     pub target_from_inputs: bool,
 }
 
-impl ControllerConfig {
-    pub fn from_scenario(scenario_path: String, scenario: Scenario) -> Self {
+impl ScenarioConfig for ControllerConfig {
+    fn from_scenario(scenario_path: String, scenario: Scenario) -> Self {
         ControllerConfig {
             scenario_path,
             nominal: scenario.nominal_robot(),
@@ -32,6 +32,16 @@ impl ControllerConfig {
         }
     }
 
+    fn scenario_path(&self) -> &str {
+        &self.scenario_path
+    }
+
+    fn scenario(&self) -> &Scenario {
+        &self.scenario
+    }
+}
+
+impl ControllerConfig {
     pub fn law_kind(&self) -> LawKind {
         usize::try_from(self.law)
             .ok()

@@ -8,6 +8,30 @@ pub mod robot;
 pub use controller::{CONTROLLER, ControllerConfig, controller_inputs};
 pub use robot::{ROBOT, RobotConfig, robot_inputs};
 
+use crate::sim::Scenario;
+
+/// What both models' configurations start from: a scenario (file or built-in) and its path,
+/// which individual parameters then override.
+pub trait ScenarioConfig: Sized {
+    /// The configuration of `scenario` loaded from `scenario_path` (no parameters set).
+    fn from_scenario(scenario_path: String, scenario: Scenario) -> Self;
+    /// "" for the built-in circle, else an absolute path.
+    fn scenario_path(&self) -> &str;
+    fn scenario(&self) -> &Scenario;
+
+    /// The configuration an instance starts with: the built-in circle.
+    fn builtin() -> Self {
+        Self::from_scenario(String::new(), crate::fmi::scenario::builtin().clone())
+    }
+
+    /// The configuration of the scenario a `scenario` parameter names (see
+    /// [`crate::fmi::scenario::load`]).
+    fn load(path: String) -> Result<Self, String> {
+        let scenario = crate::fmi::scenario::load(&path)?;
+        Ok(Self::from_scenario(path, scenario))
+    }
+}
+
 /// FMI causality (the subset these models use; FMI 3.0's `independent` time is implicit).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Causality {

@@ -1,6 +1,6 @@
 //! `WmrRobot`: the plant with slip, torques in, what the sensors read out.
 
-use super::{Access, Causality, Var, Variability, real_param, substeps_param};
+use super::{Access, Causality, ScenarioConfig, Var, Variability, real_param, substeps_param};
 use crate::sim::{Actuator, Scenario};
 
 /// The robot's parameters: a scenario (file or built-in) that individual parameters override.
@@ -11,12 +11,20 @@ pub struct RobotConfig {
     pub scenario: Scenario,
 }
 
-impl RobotConfig {
-    pub fn from_scenario(scenario_path: String, scenario: Scenario) -> Self {
+impl ScenarioConfig for RobotConfig {
+    fn from_scenario(scenario_path: String, scenario: Scenario) -> Self {
         RobotConfig {
             scenario_path,
             scenario,
         }
+    }
+
+    fn scenario_path(&self) -> &str {
+        &self.scenario_path
+    }
+
+    fn scenario(&self) -> &Scenario {
+        &self.scenario
     }
 }
 

@@ -12,7 +12,7 @@ use std::fmt::Write as _;
 use super::identity::{FmiVersion, token};
 use super::instance::log::CATEGORIES;
 use super::instance::{Model, ModelKind};
-use super::variables::{Causality, Start, UNITS, Var, start_value};
+use super::variables::{Causality, ScenarioConfig, Start, UNITS, Var, start_value};
 
 /// Escapes text for an XML attribute.
 pub fn esc(s: &str) -> String {
@@ -79,8 +79,8 @@ fn log_categories(out: &mut String) {
 
 /// DefaultExperiment: the scenario's duration, stepped at its control period.
 fn default_experiment<M: Model>(out: &mut String) {
-    let config = M::default_config();
-    let sc = M::scenario(&config);
+    let config = M::Config::builtin();
+    let sc = config.scenario();
     let _ = writeln!(
         out,
         "  <DefaultExperiment startTime=\"0.0\" stopTime=\"{:?}\" stepSize=\"{:?}\"/>",
@@ -90,16 +90,11 @@ fn default_experiment<M: Model>(out: &mut String) {
 
 /// The table's rows with their start values from the default configuration.
 fn rows<M: Model>() -> Vec<(&'static Var<M::Config>, Option<Start>)> {
-    let config = M::default_config();
+    let config = M::Config::builtin();
     let inputs = M::start_inputs(&config);
     M::table()
         .iter()
-        .map(|v| {
-            (
-                v,
-                start_value(v, &config, M::scenario_path(&config), &inputs),
-            )
-        })
+        .map(|v| (v, start_value(v, &config, config.scenario_path(), &inputs)))
         .collect()
 }
 
