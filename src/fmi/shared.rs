@@ -6,7 +6,7 @@
 use std::ffi::{CString, c_char, c_void};
 
 use super::guard::{c_str, slice, slice_mut};
-use super::instance::{Callback, Fail, Instance, Logger, SavedState};
+use super::instance::{AnyModel, Fail, Instance, SavedState};
 
 /// Generates `extern "C"` functions that only refuse, each from its name and its arguments
 /// after the instance (ignored); an optional `=> " (why)"` adds to the name in the message.
@@ -213,18 +213,8 @@ pub unsafe fn deserialize_state(
     }
     let bytes = unsafe { slice(bytes, size, "serializedState")? };
     // Check it restores (header, model, lengths) before handing it out.
-    let mut probe = Instance::new(
-        inst.model.kind(),
-        Logger {
-            callback: Callback::None,
-            instance_name: CString::default(),
-            on: false,
-            categories: Vec::new(),
-        },
-    );
-    probe.restore(bytes)?;
+    AnyModel::deserialize(inst.model.kind(), bytes)?;
     let saved = SavedState {
-        kind: inst.model.kind(),
         bytes: bytes.to_vec(),
     };
     unsafe { *state = Box::into_raw(Box::new(saved)) as *mut c_void };

@@ -105,12 +105,25 @@ impl AnyModel {
             AnyModel::Robot(_) => ModelKind::Robot,
         }
     }
+
+    /// A model of `kind` rebuilt from [`Slot::serialize`]'s bytes, and its mode.
+    pub fn deserialize(kind: ModelKind, bytes: &[u8]) -> Result<(AnyModel, Mode), Fail> {
+        Ok(match kind {
+            ModelKind::Controller => {
+                let (s, mode) = Slot::deserialize(bytes)?;
+                (AnyModel::Controller(s), mode)
+            }
+            ModelKind::Robot => {
+                let (s, mode) = Slot::deserialize(bytes)?;
+                (AnyModel::Robot(s), mode)
+            }
+        })
+    }
 }
 
 /// A saved FMU state: the serialized bytes themselves (no pointer into the instance), so
 /// get/set and serialize/deserialize are the same thing.
 pub struct SavedState {
-    pub kind: ModelKind,
     pub bytes: Vec<u8>,
 }
 
@@ -234,26 +247,13 @@ impl Instance {
             ));
         }
         let bytes = with_slot!(&self.model, s => s.serialize(self.mode))?;
-        Ok(SavedState {
-            kind: self.model.kind(),
-            bytes,
-        })
+        Ok(SavedState { bytes })
     }
 
     /// Restores a saved state (of this model, from this process or another).
     pub fn restore(&mut self, bytes: &[u8]) -> Result<(), Fail> {
-        let mode = match self.model.kind() {
-            ModelKind::Controller => {
-                let (s, mode) = Slot::<Controller>::deserialize(bytes)?;
-                self.model = AnyModel::Controller(s);
-                mode
-            }
-            ModelKind::Robot => {
-                let (s, mode) = Slot::<Robot>::deserialize(bytes)?;
-                self.model = AnyModel::Robot(s);
-                mode
-            }
-        };
+        let (model, mode) = AnyModel::deserialize(self.model.kind(), bytes)?;
+        self.model = model;
         self.mode = mode;
         self.poisoned = false;
         self.log_event("FMU state restored");
