@@ -94,16 +94,10 @@ pub unsafe fn slice_mut<'a, T>(p: *mut T, n: usize, what: &str) -> Result<&'a mu
 mod tests {
     use super::*;
     use crate::fmi::instance::{Callback, Logger, Mode, ModelKind};
-    use std::ffi::CString;
 
     #[test]
     fn a_panic_becomes_an_error_status_and_poisons_the_instance() {
-        let logger = Logger {
-            callback: Callback::None,
-            instance_name: CString::new("t").unwrap(),
-            on: true,
-            categories: Vec::new(),
-        };
+        let logger = Logger::new(Callback::None, "t", true);
         let inst = Box::into_raw(Box::new(Instance::new(ModelKind::Controller, logger)));
         let c = inst as *mut c_void;
         // Keep the default hook from printing the expected panic.

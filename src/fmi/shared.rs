@@ -5,8 +5,9 @@
 
 use std::ffi::{CString, c_char, c_void};
 
-use super::guard::{c_str, slice, slice_mut};
-use super::instance::{AnyModel, Fail, Instance, SavedState};
+use super::guard::{c_str, call_free, slice, slice_mut};
+use super::identity::{FmiVersion, model_of};
+use super::instance::{AnyModel, Callback, Fail, Instance, Logger, SavedState, Status};
 
 /// Generates `extern "C"` functions that only refuse, each from its name and its arguments
 /// after the instance (ignored); an optional `=> " (why)"` adds to the name in the message.
@@ -32,6 +33,66 @@ macro_rules! unsupported_fns {
     )*};
 }
 pub(crate) use unsupported_fns;
+
+/// `fmi2Instantiate` / `fmi3InstantiateCoSimulation` once the version's own arguments are
+/// read: a new instance of the model `token` names (a GUID in 2.0), or NULL with the reason
+/// logged through `callback`. `refusal` is why the version's own arguments are refused, if
+/// they are (checked after the name, before the token).
+///
+/// # Safety
+/// As [`c_str`], for `instance_name` and `token`.
+pub unsafe fn instantiate(
+    version: FmiVersion,
+    instance_name: *const c_char,
+    token: *const c_char,
+    callback: Callback,
+    logging_on: bool,
+    refusal: Option<&str>,
+) -> *mut c_void {
+    let (function, token_arg, token_noun) = match version {
+        FmiVersion::Fmi2 => ("fmi2Instantiate", "fmuGUID", "GUID"),
+        FmiVersion::Fmi3 => (
+            "fmi3InstantiateCoSimulation",
+            "instantiationToken",
+            "instantiation token",
+        ),
+    };
+    call_free(std::ptr::null_mut(), || {
+        let name = unsafe { c_str(instance_name, "instanceName") }.unwrap_or_default();
+        let logger = Logger::new(callback, name, logging_on);
+        let refuse = |msg: &str| {
+            logger.log(
+                Status::Error,
+                "logStatusError",
+                &format!("{function}: {msg}"),
+            );
+            std::ptr::null_mut()
+        };
+        if name.is_empty() {
+            return refuse("instanceName is NULL or empty");
+        }
+        if let Some(why) = refusal {
+            return refuse(why);
+        }
+        let token = match unsafe { c_str(token, token_arg) } {
+            Ok(t) => t,
+            Err(f) => return refuse(&f.message),
+        };
+        let Some(kind) = model_of(token, version) else {
+            return refuse(&format!(
+                "{token_noun} {token} is not that of WmrController or WmrRobot (FMI {}) of this binary",
+                version.name()
+            ));
+        };
+        let inst = Box::new(Instance::new(kind, logger));
+        inst.log_event(&format!(
+            "instantiated {} (FMI {})",
+            kind.name(),
+            version.name()
+        ));
+        Box::into_raw(inst) as *mut c_void
+    })
+}
 
 pub fn unsupported(function: &'static str) -> impl FnOnce(&mut Instance) -> Result<(), Fail> {
     move |_| {

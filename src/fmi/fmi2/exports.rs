@@ -2,12 +2,12 @@
 //! [`Instance`](crate::fmi::instance::Instance) run through [`guard::call`].
 #![allow(non_snake_case, non_upper_case_globals, clippy::missing_safety_doc)]
 
-use std::ffi::{CString, c_char};
+use std::ffi::c_char;
 
 use super::types::*;
 use crate::fmi::guard::{c_str, call, call_free, slice, slice_mut};
-use crate::fmi::identity::{FmiVersion, model_of};
-use crate::fmi::instance::{Callback, Fail, Instance, Logger, Status};
+use crate::fmi::identity::FmiVersion;
+use crate::fmi::instance::{Callback, Fail, Instance, Status};
 use crate::fmi::shared::{self, get_each, get_strings, set_each, unsupported_fns};
 
 fn st(s: Status) -> fmi2Status {
@@ -47,57 +47,25 @@ pub unsafe extern "C" fn fmi2Instantiate(
     _visible: fmi2Boolean,
     loggingOn: fmi2Boolean,
 ) -> fmi2Component {
-    call_free(std::ptr::null_mut(), || {
-        let callbacks = if functions.is_null() {
-            None
-        } else {
-            Some(unsafe { *functions })
-        };
-        let name = unsafe { c_str(instanceName, "instanceName") }
-            .map(str::to_string)
-            .unwrap_or_default();
-        let logger = Logger {
-            callback: match callbacks {
-                Some(f) => Callback::Fmi2 {
-                    logger: f.logger,
-                    env: f.componentEnvironment,
-                },
-                None => Callback::None,
-            },
-            instance_name: CString::new(name.clone()).unwrap_or_default(),
-            on: loggingOn != fmi2False,
-            categories: Vec::new(),
-        };
-        let refuse = |msg: String| {
-            logger.log(
-                Status::Error,
-                "logStatusError",
-                &format!("fmi2Instantiate: {msg}"),
-            );
-            std::ptr::null_mut()
-        };
-        if callbacks.is_none() {
-            return std::ptr::null_mut();
-        }
-        if name.is_empty() {
-            return refuse("instanceName is NULL or empty".into());
-        }
-        if fmuType != fmi2CoSimulation {
-            return refuse("only co-simulation is supported".into());
-        }
-        let guid = match unsafe { c_str(fmuGUID, "fmuGUID") } {
-            Ok(g) => g,
-            Err(f) => return refuse(f.message),
-        };
-        let Some(kind) = model_of(guid, FmiVersion::Fmi2) else {
-            return refuse(format!(
-                "GUID {guid} is not that of WmrController or WmrRobot (FMI 2.0) of this binary"
-            ));
-        };
-        let inst = Box::new(Instance::new(kind, logger));
-        inst.log_event(&format!("instantiated {} (FMI 2.0)", kind.name()));
-        Box::into_raw(inst) as fmi2Component
-    })
+    if functions.is_null() {
+        return std::ptr::null_mut();
+    }
+    let f = unsafe { *functions };
+    let callback = Callback::Fmi2 {
+        logger: f.logger,
+        env: f.componentEnvironment,
+    };
+    let refusal = (fmuType != fmi2CoSimulation).then_some("only co-simulation is supported");
+    unsafe {
+        shared::instantiate(
+            FmiVersion::Fmi2,
+            instanceName,
+            fmuGUID,
+            callback,
+            loggingOn != fmi2False,
+            refusal,
+        )
+    }
 }
 
 #[unsafe(no_mangle)]

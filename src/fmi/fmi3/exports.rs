@@ -2,12 +2,12 @@
 //! over [`Instance`](crate::fmi::instance::Instance) run through [`guard::call`].
 #![allow(non_snake_case, clippy::missing_safety_doc, clippy::too_many_arguments)]
 
-use std::ffi::{CString, c_char};
+use std::ffi::c_char;
 
 use super::types::*;
 use crate::fmi::guard::{c_str, call, call_free, slice, slice_mut};
-use crate::fmi::identity::{FmiVersion, model_of};
-use crate::fmi::instance::{Callback, Fail, Instance, Logger, Status, with_slot};
+use crate::fmi::identity::FmiVersion;
+use crate::fmi::instance::{Callback, Fail, Instance, Status, with_slot};
 use crate::fmi::shared::{self, get_each, get_strings, set_each, unsupported_fns};
 
 fn st(s: Status) -> fmi3Status {
@@ -87,46 +87,21 @@ pub unsafe extern "C" fn fmi3InstantiateCoSimulation(
     logMessage: fmi3LogMessageCallback,
     _intermediateUpdate: fmi3IntermediateUpdateCallback,
 ) -> fmi3Instance {
-    call_free(std::ptr::null_mut(), || {
-        let name = unsafe { c_str(instanceName, "instanceName") }
-            .map(str::to_string)
-            .unwrap_or_default();
-        let logger = Logger {
-            callback: Callback::Fmi3 {
-                log: logMessage,
-                env: instanceEnvironment,
-            },
-            instance_name: CString::new(name.clone()).unwrap_or_default(),
-            on: loggingOn,
-            categories: Vec::new(),
-        };
-        let refuse = |msg: String| {
-            logger.log(
-                Status::Error,
-                "logStatusError",
-                &format!("fmi3InstantiateCoSimulation: {msg}"),
-            );
-            std::ptr::null_mut()
-        };
-        if name.is_empty() {
-            return refuse("instanceName is NULL or empty".into());
-        }
-        if eventModeUsed {
-            return refuse("event mode is not provided (hasEventMode=false)".into());
-        }
-        let token = match unsafe { c_str(instantiationToken, "instantiationToken") } {
-            Ok(t) => t,
-            Err(f) => return refuse(f.message),
-        };
-        let Some(kind) = model_of(token, FmiVersion::Fmi3) else {
-            return refuse(format!(
-                "instantiation token {token} is not that of WmrController or WmrRobot (FMI 3.0) of this binary"
-            ));
-        };
-        let inst = Box::new(Instance::new(kind, logger));
-        inst.log_event(&format!("instantiated {} (FMI 3.0)", kind.name()));
-        Box::into_raw(inst) as fmi3Instance
-    })
+    let callback = Callback::Fmi3 {
+        log: logMessage,
+        env: instanceEnvironment,
+    };
+    let refusal = eventModeUsed.then_some("event mode is not provided (hasEventMode=false)");
+    unsafe {
+        shared::instantiate(
+            FmiVersion::Fmi3,
+            instanceName,
+            instantiationToken,
+            callback,
+            loggingOn,
+            refusal,
+        )
+    }
 }
 
 #[unsafe(no_mangle)]

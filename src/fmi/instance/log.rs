@@ -56,6 +56,16 @@ fn c_string(s: &str) -> CString {
 }
 
 impl Logger {
+    /// A logger for `instance_name` through `callback`, `loggingOn` as given, all categories.
+    pub fn new(callback: Callback, instance_name: &str, on: bool) -> Logger {
+        Logger {
+            callback,
+            instance_name: CString::new(instance_name).unwrap_or_default(),
+            on,
+            categories: Vec::new(),
+        }
+    }
+
     pub fn enabled(&self, category: &str) -> bool {
         self.on
             && (self.categories.is_empty()
