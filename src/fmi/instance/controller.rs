@@ -12,7 +12,7 @@
 use nalgebra::Vector2;
 
 use super::model::{Model, ModelKind};
-use crate::fmi::variables::controller::{input as i, output as o};
+use crate::fmi::variables::controller::{input as i, output as o, set_law};
 use crate::fmi::variables::{CONTROLLER, ControllerConfig, ScenarioConfig, Var, controller_inputs};
 use crate::laws::{AnyLaw, ControlInput, ControlOutput, Law};
 use crate::model::{Measurement, Pose, RobotParams, TargetState, Trajectory};
@@ -205,10 +205,11 @@ impl Model for Controller {
             half_track_m: *b,
             wheel_inertia_kg_m2: *iw,
         };
-        if !(-1.0..=4.0).contains(law) || law.fract() != 0.0 {
+        // A whole number (`as` saturates the huge ones, which set_law then refuses).
+        if law.fract() != 0.0 {
             return Err(format!("bad law code {law}"));
         }
-        c.law = *law as i32;
+        set_law(&mut c, *law as i32).map_err(|_| format!("bad law code {law}"))?;
         c.target_from_inputs = *tfi != 0.0;
         Ok(c)
     }

@@ -114,13 +114,17 @@ const fn output(
     Var::output(name, vr, index, unit, None, description).discrete()
 }
 
-fn set_law(c: &mut ControllerConfig, v: i32) -> Result<(), String> {
-    if (-1..=4).contains(&v) {
+/// The largest `law` code: an index into [`LawKind::ALL`] (-1 is the scenario's default).
+pub const LAW_CODE_MAX: i32 = LawKind::ALL.len() as i32 - 1;
+
+/// Sets the `law` parameter: -1 or an index into [`LawKind::ALL`].
+pub fn set_law(c: &mut ControllerConfig, v: i32) -> Result<(), String> {
+    if (-1..=LAW_CODE_MAX).contains(&v) {
         c.law = v;
         Ok(())
     } else {
         Err(format!(
-            "parameter `law` must be -1 (scenario default) or 0..4 (baseline, ch2, ch3, ch3-bl, ch4), got {v}"
+            "parameter `law` must be -1 (scenario default) or 0..{LAW_CODE_MAX} (baseline, ch2, ch3, ch3-bl, ch4), got {v}"
         ))
     }
 }
@@ -298,7 +302,7 @@ pub static CONTROLLER: &[Var<ControllerConfig>] = &[
         unit: None,
         display_unit: None,
         description: "-1: the scenario's default law; 0 baseline, 1 ch2, 2 ch3, 3 ch3-bl, 4 ch4",
-        range: Some((-1, 4)),
+        range: Some((-1, LAW_CODE_MAX)),
         access: Access::Integer {
             get: |c| c.law,
             set: set_law,
