@@ -20,7 +20,8 @@ pub const STEP_TOLERANCE: f64 = 1e-9;
 
 pub struct Slot<M: Model> {
     pub config: M::Config,
-    overrides: Vec<(u32, Override)>,
+    /// The parameters set so far, in order (not saved in an FMU state).
+    overrides: Vec<(&'static Var<M::Config>, Override)>,
     pub inputs: Vec<f64>,
     inputs_set: Vec<bool>,
     pub core: Option<M>,
@@ -151,7 +152,7 @@ impl<M: Model> Slot<M> {
             }
             Access::Real { set, .. } => {
                 set(&mut self.config, v);
-                self.overrides.push((vr, Override::Real(v)));
+                self.overrides.push((var, Override::Real(v)));
                 self.parameters_changed();
             }
             _ => unreachable!("outputs are not settable"),
@@ -172,7 +173,7 @@ impl<M: Model> Slot<M> {
         match &var.access {
             Access::Integer { set, .. } => {
                 set(&mut self.config, v).map_err(Fail::error)?;
-                self.overrides.push((vr, Override::Integer(v)));
+                self.overrides.push((var, Override::Integer(v)));
                 self.parameters_changed();
                 Ok(())
             }
@@ -193,7 +194,7 @@ impl<M: Model> Slot<M> {
         match &var.access {
             Access::Boolean { set, .. } => {
                 set(&mut self.config, v);
-                self.overrides.push((vr, Override::Boolean(v)));
+                self.overrides.push((var, Override::Boolean(v)));
                 self.parameters_changed();
                 Ok(())
             }
@@ -211,8 +212,7 @@ impl<M: Model> Slot<M> {
         let var = Self::var(vr, Type::String)?;
         Self::check_settable(var, mode)?;
         let mut config = M::Config::load(v.to_string()).map_err(Fail::error)?;
-        for (vr, o) in &self.overrides {
-            let var = M::table().iter().find(|x| x.vr == *vr).expect("set before");
+        for (var, o) in &self.overrides {
             match (&var.access, o) {
                 (Access::Real { set, .. }, Override::Real(v)) => set(&mut config, *v),
                 (Access::Integer { set, .. }, Override::Integer(v)) => {
