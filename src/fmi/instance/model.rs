@@ -19,10 +19,6 @@ impl ModelKind {
             ModelKind::Robot => "WmrRobot",
         }
     }
-
-    pub fn from_code(code: u32) -> Option<ModelKind> {
-        ModelKind::ALL.into_iter().find(|k| *k as u32 == code)
-    }
 }
 
 /// A model behind the FMI: its configuration type, its table and its running core.

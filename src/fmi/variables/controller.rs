@@ -66,7 +66,6 @@ pub mod input {
     pub const TARGET_VY: usize = 11;
     pub const TARGET_AX: usize = 12;
     pub const TARGET_AY: usize = 13;
-    pub const COUNT: usize = 14;
 }
 
 /// Outputs, in the order of [`Access::Output`] indices.
@@ -77,7 +76,6 @@ pub mod output {
     pub const E2: usize = 3;
     pub const S1: usize = 4;
     pub const S2: usize = 5;
-    pub const COUNT: usize = 6;
 }
 
 /// The inputs' start values: what the sensors read at t = 0 and the target at t = 0.

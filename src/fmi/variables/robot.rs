@@ -43,7 +43,6 @@ pub mod output {
     pub const WHEEL_SPEED_R: usize = 5;
     pub const WHEEL_SPEED_L: usize = 6;
     pub const YAW_RATE: usize = 7;
-    pub const COUNT: usize = 8;
 }
 
 /// The inputs' start values: no torque.
