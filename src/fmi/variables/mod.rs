@@ -306,7 +306,7 @@ pub const UNITS: &[UnitDef] = &[
         m: 1,
         s: 0,
         rad: 0,
-        display: &[("mm", 1000.0)],
+        display: &[],
     },
     UnitDef {
         name: "m/s",
@@ -314,7 +314,7 @@ pub const UNITS: &[UnitDef] = &[
         m: 1,
         s: -1,
         rad: 0,
-        display: &[("km/h", 3.6)],
+        display: &[],
     },
     UnitDef {
         name: "m/s2",
@@ -386,14 +386,6 @@ pub const UNITS: &[UnitDef] = &[
         m: 2,
         s: -1,
         rad: -1,
-        display: &[],
-    },
-    UnitDef {
-        name: "1",
-        kg: 0,
-        m: 0,
-        s: 0,
-        rad: 0,
         display: &[],
     },
 ];
