@@ -150,7 +150,8 @@ impl<C> Var<C> {
 }
 
 impl<C> Var<C> {
-    /// An input row: continuous, read from the instance's inputs at `index`.
+    /// An input row: continuous, read from the instance's inputs at `index` (as
+    /// [`Var::output`] but for causality and access).
     pub const fn input(
         name: &'static str,
         vr: u32,
@@ -160,15 +161,9 @@ impl<C> Var<C> {
         description: &'static str,
     ) -> Self {
         Var {
-            name,
-            vr,
             causality: Causality::Input,
-            variability: Variability::Continuous,
-            unit: Some(unit),
-            display_unit,
-            description,
-            range: None,
             access: Access::Input(index),
+            ..Self::output(name, vr, index, unit, display_unit, description)
         }
     }
 
