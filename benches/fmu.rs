@@ -12,12 +12,31 @@ use wmr::fmi::fmi3::exports as f3;
 use wmr::fmi::identity::{FmiVersion, token};
 use wmr::fmi::instance::ModelKind;
 use wmr::fmi::scenario::builtin;
+use wmr::fmi::variables::CONTROLLER;
 use wmr::laws::{AnyLaw, ControlInput, Law, LawKind};
 use wmr::sim::record_inputs;
 
-const MEAS_VRS: [u32; 8] = [1, 2, 3, 4, 5, 6, 7, 8];
-const OUT_VRS: [u32; 6] = [101, 102, 103, 104, 105, 106];
-const LAW_VR: u32 = 202;
+/// The measurement inputs, in the order of [`measurement`]'s values, and the outputs.
+const MEAS: [&str; 8] = [
+    "wheel_angle_R",
+    "wheel_angle_L",
+    "wheel_speed_R",
+    "wheel_speed_L",
+    "yaw_rate",
+    "x",
+    "y",
+    "theta",
+];
+const OUT: [&str; 6] = ["tau_R", "tau_L", "e1", "e2", "s1", "s2"];
+
+/// A WmrController value reference, looked up by name in its variable table.
+fn vr(name: &str) -> u32 {
+    CONTROLLER
+        .iter()
+        .find(|v| v.name == name)
+        .unwrap_or_else(|| panic!("WmrController has no variable `{name}`"))
+        .vr
+}
 
 fn main() {
     let scenario = builtin();
@@ -82,6 +101,7 @@ unsafe extern "C" fn quiet3(_: *mut c_void, _: u32, _: *const c_char, _: *const 
 
 /// ns per control step through the FMI 2.0 functions.
 unsafe fn fmi2_run(law: i32, inputs: &[ControlInput]) -> f64 {
+    let (meas_vrs, out_vrs, law_vr) = (MEAS.map(vr), OUT.map(vr), vr("law"));
     let name = CString::new("bench").unwrap();
     let guid = CString::new(token(ModelKind::Controller, FmiVersion::Fmi2)).unwrap();
     let callbacks = t2::fmi2CallbackFunctions {
@@ -103,7 +123,7 @@ unsafe fn fmi2_run(law: i32, inputs: &[ControlInput]) -> f64 {
         );
         assert!(!c.is_null());
         f2::fmi2SetupExperiment(c, 0, 0.0, 0.0, 0, 0.0);
-        f2::fmi2SetInteger(c, &LAW_VR, 1, &law);
+        f2::fmi2SetInteger(c, &law_vr, 1, &law);
         f2::fmi2EnterInitializationMode(c);
         assert_eq!(f2::fmi2ExitInitializationMode(c), 0);
         let h = 0.001;
@@ -112,8 +132,8 @@ unsafe fn fmi2_run(law: i32, inputs: &[ControlInput]) -> f64 {
         let start = Instant::now();
         for input in inputs {
             let u = measurement(input);
-            f2::fmi2SetReal(c, MEAS_VRS.as_ptr(), 8, u.as_ptr());
-            f2::fmi2GetReal(c, OUT_VRS.as_ptr(), 6, out.as_mut_ptr());
+            f2::fmi2SetReal(c, meas_vrs.as_ptr(), 8, u.as_ptr());
+            f2::fmi2GetReal(c, out_vrs.as_ptr(), 6, out.as_mut_ptr());
             black_box(&out);
             f2::fmi2DoStep(c, t, h, 1);
             t += h;
@@ -126,6 +146,7 @@ unsafe fn fmi2_run(law: i32, inputs: &[ControlInput]) -> f64 {
 
 /// ns per control step through the FMI 3.0 functions.
 unsafe fn fmi3_run(law: i32, inputs: &[ControlInput]) -> f64 {
+    let (meas_vrs, out_vrs, law_vr) = (MEAS.map(vr), OUT.map(vr), vr("law"));
     let name = CString::new("bench").unwrap();
     let token = CString::new(token(ModelKind::Controller, FmiVersion::Fmi3)).unwrap();
     unsafe {
@@ -144,7 +165,7 @@ unsafe fn fmi3_run(law: i32, inputs: &[ControlInput]) -> f64 {
             None,
         );
         assert!(!c.is_null());
-        f3::fmi3SetInt32(c, &LAW_VR, 1, &law, 1);
+        f3::fmi3SetInt32(c, &law_vr, 1, &law, 1);
         f3::fmi3EnterInitializationMode(c, false, 0.0, 0.0, false, 0.0);
         assert_eq!(f3::fmi3ExitInitializationMode(c), 0);
         let h = 0.001;
@@ -154,8 +175,8 @@ unsafe fn fmi3_run(law: i32, inputs: &[ControlInput]) -> f64 {
         let start = Instant::now();
         for input in inputs {
             let u = measurement(input);
-            f3::fmi3SetFloat64(c, MEAS_VRS.as_ptr(), 8, u.as_ptr(), 8);
-            f3::fmi3GetFloat64(c, OUT_VRS.as_ptr(), 6, out.as_mut_ptr(), 6);
+            f3::fmi3SetFloat64(c, meas_vrs.as_ptr(), 8, u.as_ptr(), 8);
+            f3::fmi3GetFloat64(c, out_vrs.as_ptr(), 6, out.as_mut_ptr(), 6);
             black_box(&out);
             f3::fmi3DoStep(c, t, h, true, &mut ev, &mut term, &mut early, &mut last);
             t += h;
