@@ -19,8 +19,9 @@ FMU_DIR = pathlib.Path(os.environ.get("WMR_FMU_DIR", ROOT / "target" / "fmu"))
 WMR = pathlib.Path(os.environ.get("WMR_BIN", ROOT / "target" / "release" / "wmr"))
 H = 0.001  # the circle's control period = the DefaultExperiment's stepSize
 
+# The robot's sensor outputs are the controller's measurement inputs: the same names.
 CTRL_IN = ["wheel_angle_R", "wheel_angle_L", "wheel_speed_R", "wheel_speed_L", "yaw_rate", "x", "y", "theta"]
-ROBOT_OUT = ["wheel_angle_R", "wheel_angle_L", "wheel_speed_R", "wheel_speed_L", "yaw_rate", "x", "y", "theta"]
+ROBOT_OUT = CTRL_IN
 CTRL_OUT = ["tau_R", "tau_L", "e1", "e2", "s1", "s2"]
 
 
