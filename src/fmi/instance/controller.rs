@@ -80,7 +80,8 @@ impl Controller {
 }
 
 /// `dst = src.clone()` variant by variant: copies only the variant's bytes, not the whole
-/// (largest-variant-sized) enum, and without a temporary.
+/// (largest-variant-sized) enum. (The laws' derived `clone_from` is `*self = src.clone()`:
+/// a temporary of the variant's size, unless the optimizer elides it.)
 fn copy_law(dst: &mut AnyLaw, src: &AnyLaw) {
     match (dst, src) {
         (AnyLaw::Ch4(d), AnyLaw::Ch4(s)) => d.clone_from(s),
