@@ -129,7 +129,8 @@ impl Scenario {
         Ok(scenario)
     }
 
-    fn validate(&self, path: &Path) -> Result<(), ScenarioError> {
+    /// Checks what a scenario file is checked for (after parsing); errors name `path`.
+    pub fn validate(&self, path: &Path) -> Result<(), ScenarioError> {
         let invalid = |field: &'static str, reason: String| ScenarioError::Invalid {
             path: path.to_path_buf(),
             field,
@@ -220,6 +221,11 @@ impl Scenario {
             self.uncertainty.mass_factor,
             self.uncertainty.inertia_factor,
         )
+    }
+
+    /// The plant's RK4 step [s]: the control period split into `plant_substeps`.
+    pub fn plant_step_s(&self) -> f64 {
+        self.control_period_s / f64::from(self.plant_substeps)
     }
 
     /// Number of control periods in the run.

@@ -12,9 +12,8 @@
 use nalgebra::Vector2;
 
 use super::model::{Model, ModelKind};
-use crate::fmi::scenario;
-use crate::fmi::variables::controller::{input as i, output as o};
-use crate::fmi::variables::{CONTROLLER, ControllerConfig, Var, controller_inputs};
+use crate::fmi::variables::controller::{input as i, output as o, set_law};
+use crate::fmi::variables::{CONTROLLER, ControllerConfig, ScenarioConfig, Var, controller_inputs};
 use crate::laws::{AnyLaw, ControlInput, ControlOutput, Law};
 use crate::model::{Measurement, Pose, RobotParams, TargetState, Trajectory};
 use crate::sim::Scenario;
@@ -81,7 +80,8 @@ impl Controller {
 }
 
 /// `dst = src.clone()` variant by variant: copies only the variant's bytes, not the whole
-/// (largest-variant-sized) enum, and without a temporary.
+/// (largest-variant-sized) enum. (The laws' derived `clone_from` is `*self = src.clone()`:
+/// a temporary of the variant's size, unless the optimizer elides it.)
 fn copy_law(dst: &mut AnyLaw, src: &AnyLaw) {
     match (dst, src) {
         (AnyLaw::Ch4(d), AnyLaw::Ch4(s)) => d.clone_from(s),
@@ -100,26 +100,12 @@ impl Model for Controller {
         CONTROLLER
     }
 
-    fn default_config() -> ControllerConfig {
-        ControllerConfig::from_scenario(String::new(), scenario::builtin().clone())
-    }
-
-    fn with_scenario(_config: &ControllerConfig, path: String) -> Result<ControllerConfig, String> {
-        let sc = scenario::load(&path)?;
-        Ok(ControllerConfig::from_scenario(path, sc))
-    }
-
-    fn scenario_path(config: &ControllerConfig) -> &str {
-        &config.scenario_path
-    }
-
     fn start_inputs(config: &ControllerConfig) -> Vec<f64> {
         controller_inputs(config)
     }
 
-    fn build(config: &ControllerConfig, start_time_s: f64) -> Result<Self, String> {
+    fn build_valid_scenario(config: &ControllerConfig, start_time_s: f64) -> Result<Self, String> {
         let sc = &config.scenario;
-        scenario::validate(sc)?;
         config
             .nominal
             .validate()
@@ -135,7 +121,7 @@ impl Model for Controller {
             t_s: start_time_s,
             dt_s,
             substeps: sc.plant_substeps,
-            h_s: dt_s / f64::from(sc.plant_substeps),
+            h_s: sc.plant_step_s(),
             target: sc.target,
             target_from_inputs: config.target_from_inputs,
         })
@@ -220,16 +206,13 @@ impl Model for Controller {
             half_track_m: *b,
             wheel_inertia_kg_m2: *iw,
         };
-        if !(-1.0..=4.0).contains(law) || law.fract() != 0.0 {
+        // A whole number (`as` saturates the huge ones, which set_law then refuses).
+        if law.fract() != 0.0 {
             return Err(format!("bad law code {law}"));
         }
-        c.law = *law as i32;
+        set_law(&mut c, *law as i32).map_err(|_| format!("bad law code {law}"))?;
         c.target_from_inputs = *tfi != 0.0;
         Ok(c)
-    }
-
-    fn scenario(config: &ControllerConfig) -> &Scenario {
-        &config.scenario
     }
 
     /// `[t, held flag (0 none, 1 with s, 2 without), τ_R, τ_L, e1, e2, s1, s2, law…]`.

@@ -3,15 +3,16 @@
 use nalgebra::Vector2;
 
 use super::model::{Model, ModelKind};
-use crate::fmi::scenario;
 use crate::fmi::variables::robot::{input as i, output as o};
-use crate::fmi::variables::{ROBOT, RobotConfig, Var, robot_inputs};
-use crate::model::Plant;
+use crate::fmi::variables::{ROBOT, RobotConfig, ScenarioConfig, Var, robot_inputs};
+use crate::model::{Measurement, Plant};
 use crate::sim::Scenario;
 
 pub struct Robot {
     plant: Plant,
     h_s: f64,
+    /// `plant.measure()`, refreshed whenever the plant's state changes: the outputs read it.
+    measured: Measurement,
 }
 
 impl Model for Robot {
@@ -22,33 +23,20 @@ impl Model for Robot {
         ROBOT
     }
 
-    fn default_config() -> RobotConfig {
-        RobotConfig::from_scenario(String::new(), scenario::builtin().clone())
-    }
-
-    fn with_scenario(_config: &RobotConfig, path: String) -> Result<RobotConfig, String> {
-        let sc = scenario::load(&path)?;
-        Ok(RobotConfig::from_scenario(path, sc))
-    }
-
-    fn scenario_path(config: &RobotConfig) -> &str {
-        &config.scenario_path
-    }
-
     fn start_inputs(config: &RobotConfig) -> Vec<f64> {
         robot_inputs(config)
     }
 
-    fn build(config: &RobotConfig, start_time_s: f64) -> Result<Self, String> {
+    fn build_valid_scenario(config: &RobotConfig, start_time_s: f64) -> Result<Self, String> {
         let sc = &config.scenario;
-        scenario::validate(sc)?;
         let mut plant = sc.plant();
         if start_time_s != 0.0 {
             plant.set_state(start_time_s, sc.initial);
         }
         Ok(Robot {
+            measured: plant.measure(),
             plant,
-            h_s: sc.control_period_s / f64::from(sc.plant_substeps),
+            h_s: sc.plant_step_s(),
         })
     }
 
@@ -61,7 +49,7 @@ impl Model for Robot {
     }
 
     fn output(&mut self, index: usize, _inputs: &[f64]) -> Result<f64, String> {
-        let m = self.plant.measure();
+        let m = &self.measured;
         Ok(match index {
             o::X => m.pose.x_m,
             o::Y => m.pose.y_m,
@@ -81,20 +69,13 @@ impl Model for Robot {
         for _ in 0..n {
             self.plant.step(self.h_s, &tau);
         }
-        let s = self.plant.state();
-        let finite = [s.pose.x_m, s.pose.y_m, s.pose.theta_rad]
-            .into_iter()
-            .chain(s.wheel_angle_rad)
-            .chain(s.wheel_speed_rad_s)
-            .all(f64::is_finite);
-        if finite {
-            Ok(())
-        } else {
-            Err(format!(
+        self.measured = self.plant.measure();
+        self.plant.state().validate().map_err(|_| {
+            format!(
                 "the plant's state is not finite at t = {} s",
                 self.plant.t_s()
-            ))
-        }
+            )
+        })
     }
 
     fn config_words(_config: &RobotConfig) -> Vec<f64> {
@@ -111,15 +92,13 @@ impl Model for Robot {
         Ok(RobotConfig::from_scenario(path, scenario))
     }
 
-    fn scenario(config: &RobotConfig) -> &Scenario {
-        &config.scenario
-    }
-
     fn state_words(&self) -> Vec<f64> {
         crate::state::state_words(&self.plant)
     }
 
     fn set_state_words(&mut self, words: &[f64]) -> Result<(), String> {
-        crate::state::set_state_words(&mut self.plant, words).map_err(|e| e.to_string())
+        crate::state::set_state_words(&mut self.plant, words).map_err(|e| e.to_string())?;
+        self.measured = self.plant.measure();
+        Ok(())
     }
 }

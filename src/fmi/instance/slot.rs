@@ -5,7 +5,7 @@ use super::bytes::{self, Reader, Writer};
 use super::model::Model;
 use super::{Fail, Mode};
 use crate::fmi::scenario;
-use crate::fmi::variables::{Access, Causality, Type, Var};
+use crate::fmi::variables::{Access, Causality, ScenarioConfig, Type, Var};
 
 /// A parameter value the importer set: re-applied when the scenario parameter changes.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -20,7 +20,8 @@ pub const STEP_TOLERANCE: f64 = 1e-9;
 
 pub struct Slot<M: Model> {
     pub config: M::Config,
-    overrides: Vec<(u32, Override)>,
+    /// The parameters set so far, in order (not saved in an FMU state).
+    overrides: Vec<(&'static Var<M::Config>, Override)>,
     pub inputs: Vec<f64>,
     inputs_set: Vec<bool>,
     pub core: Option<M>,
@@ -29,7 +30,7 @@ pub struct Slot<M: Model> {
 
 impl<M: Model> Default for Slot<M> {
     fn default() -> Self {
-        let config = M::default_config();
+        let config = M::Config::builtin();
         let inputs = M::start_inputs(&config);
         Slot {
             inputs_set: vec![false; inputs.len()],
@@ -151,7 +152,7 @@ impl<M: Model> Slot<M> {
             }
             Access::Real { set, .. } => {
                 set(&mut self.config, v);
-                self.overrides.push((vr, Override::Real(v)));
+                self.overrides.push((var, Override::Real(v)));
                 self.parameters_changed();
             }
             _ => unreachable!("outputs are not settable"),
@@ -172,7 +173,7 @@ impl<M: Model> Slot<M> {
         match &var.access {
             Access::Integer { set, .. } => {
                 set(&mut self.config, v).map_err(Fail::error)?;
-                self.overrides.push((vr, Override::Integer(v)));
+                self.overrides.push((var, Override::Integer(v)));
                 self.parameters_changed();
                 Ok(())
             }
@@ -193,7 +194,7 @@ impl<M: Model> Slot<M> {
         match &var.access {
             Access::Boolean { set, .. } => {
                 set(&mut self.config, v);
-                self.overrides.push((vr, Override::Boolean(v)));
+                self.overrides.push((var, Override::Boolean(v)));
                 self.parameters_changed();
                 Ok(())
             }
@@ -203,16 +204,15 @@ impl<M: Model> Slot<M> {
 
     pub fn get_string(&mut self, vr: u32) -> Result<String, Fail> {
         Self::var(vr, Type::String)?;
-        Ok(M::scenario_path(&self.config).to_string())
+        Ok(self.config.scenario_path().to_string())
     }
 
     /// Loads the named scenario, then re-applies every parameter set so far.
     pub fn set_string(&mut self, vr: u32, v: &str, mode: Mode) -> Result<(), Fail> {
         let var = Self::var(vr, Type::String)?;
         Self::check_settable(var, mode)?;
-        let mut config = M::with_scenario(&self.config, v.to_string()).map_err(Fail::error)?;
-        for (vr, o) in &self.overrides {
-            let var = M::table().iter().find(|x| x.vr == *vr).expect("set before");
+        let mut config = M::Config::load(v.to_string()).map_err(Fail::error)?;
+        for (var, o) in &self.overrides {
             match (&var.access, o) {
                 (Access::Real { set, .. }, Override::Real(v)) => set(&mut config, *v),
                 (Access::Integer { set, .. }, Override::Integer(v)) => {
@@ -268,8 +268,8 @@ impl<M: Model> Slot<M> {
         w.u32(M::KIND as u32);
         w.u32(mode as u32);
         w.f64(self.start_time);
-        w.str(&scenario::encode(M::scenario(&self.config)).map_err(Fail::error)?);
-        w.str(M::scenario_path(&self.config));
+        w.str(&scenario::encode(self.config.scenario()).map_err(Fail::error)?);
+        w.str(self.config.scenario_path());
         w.f64s(&M::config_words(&self.config));
         w.f64s(&self.inputs);
         let bits = self
@@ -315,6 +315,7 @@ impl<M: Model> Slot<M> {
         }
         let mode = Mode::from_code(r.u32()?).ok_or("bad mode")?;
         let start_time = r.f64()?;
+        // Validated here: the core below is built without validating it again.
         let sc = scenario::decode(&r.str()?)?;
         let path = r.str()?;
         let config = M::config_from(sc, path, &r.f64s()?)?;
@@ -336,8 +337,9 @@ impl<M: Model> Slot<M> {
             start_time,
         };
         if has_core == 1 {
-            let core: &mut M = slot.core().map_err(|f| f.message)?;
+            let mut core = M::build_valid_scenario(&slot.config, start_time)?;
             core.set_state_words(&words)?;
+            slot.core = Some(core);
         }
         Ok((slot, mode))
     }

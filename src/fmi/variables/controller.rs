@@ -1,6 +1,6 @@
 //! `WmrController`: what the robot measures in, wheel torques and diagnostics out.
 
-use super::{Access, Causality, Var, Variability, real_param, substeps_param};
+use super::{Access, Causality, ScenarioConfig, Var, Variability, real_param, substeps_param};
 use crate::laws::LawKind;
 use crate::model::RobotParams;
 use crate::sim::Scenario;
@@ -21,8 +21,8 @@ pub struct ControllerConfig {
     pub target_from_inputs: bool,
 }
 
-impl ControllerConfig {
-    pub fn from_scenario(scenario_path: String, scenario: Scenario) -> Self {
+impl ScenarioConfig for ControllerConfig {
+    fn from_scenario(scenario_path: String, scenario: Scenario) -> Self {
         ControllerConfig {
             scenario_path,
             nominal: scenario.nominal_robot(),
@@ -32,6 +32,16 @@ impl ControllerConfig {
         }
     }
 
+    fn scenario_path(&self) -> &str {
+        &self.scenario_path
+    }
+
+    fn scenario(&self) -> &Scenario {
+        &self.scenario
+    }
+}
+
+impl ControllerConfig {
     pub fn law_kind(&self) -> LawKind {
         usize::try_from(self.law)
             .ok()
@@ -56,7 +66,6 @@ pub mod input {
     pub const TARGET_VY: usize = 11;
     pub const TARGET_AX: usize = 12;
     pub const TARGET_AY: usize = 13;
-    pub const COUNT: usize = 14;
 }
 
 /// Outputs, in the order of [`Access::Output`] indices.
@@ -67,7 +76,6 @@ pub mod output {
     pub const E2: usize = 3;
     pub const S1: usize = 4;
     pub const S2: usize = 5;
-    pub const COUNT: usize = 6;
 }
 
 /// The inputs' start values: what the sensors read at t = 0 and the target at t = 0.
@@ -104,13 +112,17 @@ const fn output(
     Var::output(name, vr, index, unit, None, description).discrete()
 }
 
-fn set_law(c: &mut ControllerConfig, v: i32) -> Result<(), String> {
-    if (-1..=4).contains(&v) {
+/// The largest `law` code: an index into [`LawKind::ALL`] (-1 is the scenario's default).
+pub const LAW_CODE_MAX: i32 = LawKind::ALL.len() as i32 - 1;
+
+/// Sets the `law` parameter: -1 or an index into [`LawKind::ALL`].
+pub fn set_law(c: &mut ControllerConfig, v: i32) -> Result<(), String> {
+    if (-1..=LAW_CODE_MAX).contains(&v) {
         c.law = v;
         Ok(())
     } else {
         Err(format!(
-            "parameter `law` must be -1 (scenario default) or 0..4 (baseline, ch2, ch3, ch3-bl, ch4), got {v}"
+            "parameter `law` must be -1 (scenario default) or 0..{LAW_CODE_MAX} (baseline, ch2, ch3, ch3-bl, ch4), got {v}"
         ))
     }
 }
@@ -288,7 +300,7 @@ pub static CONTROLLER: &[Var<ControllerConfig>] = &[
         unit: None,
         display_unit: None,
         description: "-1: the scenario's default law; 0 baseline, 1 ch2, 2 ch3, 3 ch3-bl, 4 ch4",
-        range: Some((-1, 4)),
+        range: Some((-1, LAW_CODE_MAX)),
         access: Access::Integer {
             get: |c| c.law,
             set: set_law,

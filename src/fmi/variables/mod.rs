@@ -8,6 +8,30 @@ pub mod robot;
 pub use controller::{CONTROLLER, ControllerConfig, controller_inputs};
 pub use robot::{ROBOT, RobotConfig, robot_inputs};
 
+use crate::sim::Scenario;
+
+/// What both models' configurations start from: a scenario (file or built-in) and its path,
+/// which individual parameters then override.
+pub trait ScenarioConfig: Sized {
+    /// The configuration of `scenario` loaded from `scenario_path` (no parameters set).
+    fn from_scenario(scenario_path: String, scenario: Scenario) -> Self;
+    /// "" for the built-in circle, else an absolute path.
+    fn scenario_path(&self) -> &str;
+    fn scenario(&self) -> &Scenario;
+
+    /// The configuration an instance starts with: the built-in circle.
+    fn builtin() -> Self {
+        Self::from_scenario(String::new(), crate::fmi::scenario::builtin().clone())
+    }
+
+    /// The configuration of the scenario a `scenario` parameter names (see
+    /// [`crate::fmi::scenario::load`]).
+    fn load(path: String) -> Result<Self, String> {
+        let scenario = crate::fmi::scenario::load(&path)?;
+        Ok(Self::from_scenario(path, scenario))
+    }
+}
+
 /// FMI causality (the subset these models use; FMI 3.0's `independent` time is implicit).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Causality {
@@ -126,7 +150,8 @@ impl<C> Var<C> {
 }
 
 impl<C> Var<C> {
-    /// An input row: continuous, read from the instance's inputs at `index`.
+    /// An input row: continuous, read from the instance's inputs at `index` (as
+    /// [`Var::output`] but for causality and access).
     pub const fn input(
         name: &'static str,
         vr: u32,
@@ -136,15 +161,9 @@ impl<C> Var<C> {
         description: &'static str,
     ) -> Self {
         Var {
-            name,
-            vr,
             causality: Causality::Input,
-            variability: Variability::Continuous,
-            unit: Some(unit),
-            display_unit,
-            description,
-            range: None,
             access: Access::Input(index),
+            ..Self::output(name, vr, index, unit, display_unit, description)
         }
     }
 
@@ -282,7 +301,7 @@ pub const UNITS: &[UnitDef] = &[
         m: 1,
         s: 0,
         rad: 0,
-        display: &[("mm", 1000.0)],
+        display: &[],
     },
     UnitDef {
         name: "m/s",
@@ -290,7 +309,7 @@ pub const UNITS: &[UnitDef] = &[
         m: 1,
         s: -1,
         rad: 0,
-        display: &[("km/h", 3.6)],
+        display: &[],
     },
     UnitDef {
         name: "m/s2",
@@ -362,14 +381,6 @@ pub const UNITS: &[UnitDef] = &[
         m: 2,
         s: -1,
         rad: -1,
-        display: &[],
-    },
-    UnitDef {
-        name: "1",
-        kg: 0,
-        m: 0,
-        s: 0,
-        rad: 0,
         display: &[],
     },
 ];
