@@ -50,6 +50,7 @@ pub fn run_robot(scenario: &Scenario, plan: &Plan, opts: &RobotOptions) -> Resul
     };
     let mut plant = scenario.plant();
     let substeps = scenario.plant_substeps;
+    let h_s = scenario.plant_step_s();
     let duration = opts.duration_s.unwrap_or(scenario.duration_s);
     let steps = (duration / dt_s).round() as u64;
     let torque_msg = &plan.messages[map.torque.0];
@@ -79,9 +80,8 @@ pub fn run_robot(scenario: &Scenario, plan: &Plan, opts: &RobotOptions) -> Resul
             } else {
                 cmd
             };
-            let h = dt_s / f64::from(substeps);
             for _ in 0..substeps {
-                plant.step(h, &applied);
+                plant.step(h_s, &applied);
             }
             if opts.trace.is_some() {
                 let s = plant.state();
@@ -101,9 +101,8 @@ pub fn run_robot(scenario: &Scenario, plan: &Plan, opts: &RobotOptions) -> Resul
         }
         let m = plant.measure();
         let vals = map.sensor_values(plan, &m);
-        let silent = faults
-            .iter()
-            .any(|f| f.kind == FaultKind::Silence && f.active(k));
+        let on = |kind: FaultKind| faults.iter().any(|f| f.kind == kind && f.active(k));
+        let silent = on(FaultKind::Silence);
         if opts.lockstep {
             // Whatever torque frames are queued answer earlier cycles: read them past (the
             // counter still sees them), so the next one is the answer to this cycle.
@@ -121,24 +120,14 @@ pub fn run_robot(scenario: &Scenario, plan: &Plan, opts: &RobotOptions) -> Resul
                 continue;
             }
             let is_enc = idx < 2;
-            if is_enc
-                && faults
-                    .iter()
-                    .any(|f| f.kind == FaultKind::DropEnc && f.active(k))
-            {
+            if is_enc && on(FaultKind::DropEnc) {
                 counters[idx] = (counters[idx] + 1) & 0x0F;
                 continue;
             }
             let msg = &plan.messages[sensors[idx]];
-            let stale = faults
-                .iter()
-                .any(|f| f.kind == FaultKind::StaleCounter && f.active(k));
+            let stale = on(FaultKind::StaleCounter);
             let mut v = vals[idx];
-            if is_enc
-                && faults
-                    .iter()
-                    .any(|f| f.kind == FaultKind::OutOfRange && f.active(k))
-            {
+            if is_enc && on(FaultKind::OutOfRange) {
                 v[map.enc[idx].1] = 51.0; // beyond the DBC's ±50 rad/s, still encodable
             }
             let counter = if stale && counters[idx] > 0 {
@@ -153,18 +142,10 @@ pub fn run_robot(scenario: &Scenario, plan: &Plan, opts: &RobotOptions) -> Resul
             if !stale {
                 counters[idx] = (counters[idx] + 1) & 0x0F;
             }
-            if is_enc
-                && faults
-                    .iter()
-                    .any(|f| f.kind == FaultKind::BadCrc && f.active(k))
-            {
+            if is_enc && on(FaultKind::BadCrc) {
                 f.data[0] ^= 0x5A;
             }
-            if is_enc
-                && faults
-                    .iter()
-                    .any(|f| f.kind == FaultKind::BadLength && f.active(k))
-            {
+            if is_enc && on(FaultKind::BadLength) {
                 f.len -= 1;
             }
             if bus.send(&f).is_ok()
