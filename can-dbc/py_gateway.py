@@ -15,8 +15,9 @@ import cantools
 from cantools.autosar import apply_profile2_crc, check_profile2_crc
 
 db = cantools.database.load_file(__file__.rsplit("/", 1)[0] + "/wmr.dbc")
-INPUTS = {db.get_message_by_name(n).frame_id: db.get_message_by_name(n)
-          for n in ("WMR_EncR", "WMR_EncL", "WMR_Pose", "WMR_Imu")}
+# frame ID -> (message, its E2E DataID), looked up once, as the Rust plan does.
+INPUTS = {m.frame_id: (m, m.dbc.attributes["WmrE2EDataID"].value)
+          for m in map(db.get_message_by_name, ("WMR_EncR", "WMR_EncL", "WMR_Pose", "WMR_Imu"))}
 CMD = db.get_message_by_name("WMR_TorqueCmd")
 CMD_ID = CMD.dbc.attributes["WmrE2EDataID"].value
 ANSWER_ID = 0x101
@@ -34,9 +35,8 @@ def main():
         msg = bus.recv(0.05)
         if msg is None or msg.arbitration_id not in INPUTS:
             continue
-        m = INPUTS[msg.arbitration_id]
+        m, data_id = INPUTS[msg.arbitration_id]
         data = bytes(msg.data)
-        data_id = m.dbc.attributes["WmrE2EDataID"].value
         if len(data) != m.length or not check_profile2_crc(data, data_id):
             rejected += 1
             continue
