@@ -141,11 +141,7 @@ impl FeedbackMap {
         let turn = |msg: usize, sig: usize, x: f64| {
             let s = &plan.messages[msg].signals[sig];
             let w = wrap_two_pi(x);
-            if s.to_raw(w) > s.raw_max {
-                0.0
-            } else {
-                w
-            }
+            if s.to_raw(w) > s.raw_max { 0.0 } else { w }
         };
         let mut v = [[0.0; crate::can::protocol::MAX_SIGNALS]; 4];
         for (w, (msg, speed, angle)) in self.enc.into_iter().enumerate() {

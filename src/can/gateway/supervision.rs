@@ -134,19 +134,17 @@ impl Supervisor {
         let verdict = match m.decode_checked(frame.bytes(), &mut self.scratch) {
             Err(CodecError::Length { .. }) => Err(Reject::Length),
             Err(_) => Err(Reject::Crc),
-            Ok(counter) => {
-                match slot.counter.check(counter) {
-                    CounterCheck::Repeated => Err(Reject::Repeated),
-                    CounterCheck::Skipped(_) => Err(Reject::Skipped),
-                    CounterCheck::First | CounterCheck::Next => {
-                        if m.out_of_range(&self.scratch).is_some() {
-                            Err(Reject::Range)
-                        } else {
-                            Ok(())
-                        }
+            Ok(counter) => match slot.counter.check(counter) {
+                CounterCheck::Repeated => Err(Reject::Repeated),
+                CounterCheck::Skipped(_) => Err(Reject::Skipped),
+                CounterCheck::First | CounterCheck::Next => {
+                    if m.out_of_range(&self.scratch).is_some() {
+                        Err(Reject::Range)
+                    } else {
+                        Ok(())
                     }
                 }
-            }
+            },
         };
         Some(match verdict {
             Ok(()) => {
