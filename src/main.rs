@@ -8,6 +8,7 @@ use std::process::ExitCode;
 
 use clap::{Parser, Subcommand};
 
+use wmr::can::cli;
 use wmr::laws::LawKind;
 use wmr::sim::{
     Figures, Run, Scenario, compare_figure, figures_table, run_figure, simulate, write_csv,
@@ -89,17 +90,16 @@ enum Command {
         /// Write the run's report (figures, counters, latency) as JSON.
         #[arg(long)]
         report: Option<PathBuf>,
-        /// Wall-clock slow-down of the bus: 1 = real time; larger for emulators too slow
-        /// for the control rate (timeouts and periods stretch, the law's dt does not).
-        #[arg(long, default_value_t = 1)]
-        time_scale: u32,
+        #[command(flatten)]
+        bus_time: BusTime,
     },
     /// CAN: the simulated robot (both motor drivers, IMU, localization) on the bus.
     Robot {
         #[arg(long)]
         iface: String,
-        #[arg(long, default_value = "scenarios/circle.toml")]
-        scenario: PathBuf,
+        /// Scenario file (TOML); the built-in circle when absent.
+        #[arg(long)]
+        scenario: Option<PathBuf>,
         /// Inject a fault: KIND@START_MS+COUNT (drop-enc, bad-crc, stale-counter, silence,
         /// bad-length, out-of-range); repeatable.
         #[arg(long)]
@@ -114,21 +114,26 @@ enum Command {
         /// Step when the command arrives, not on the clock (closed loop independent of speed).
         #[arg(long)]
         lockstep: bool,
-        /// Wall-clock slow-down of the bus: 1 = real time; larger for emulators too slow
-        /// for the control rate (timeouts and periods stretch, the law's dt does not).
-        #[arg(long, default_value_t = 1)]
-        time_scale: u32,
+        #[command(flatten)]
+        bus_time: BusTime,
     },
     /// CAN: feed a gateway's candump log through the law; check it reproduces the torques.
     Replay {
         log: PathBuf,
         #[arg(long)]
         config: PathBuf,
-        /// Wall-clock slow-down of the bus: 1 = real time; larger for emulators too slow
-        /// for the control rate (timeouts and periods stretch, the law's dt does not).
-        #[arg(long, default_value_t = 1)]
-        time_scale: u32,
+        #[command(flatten)]
+        bus_time: BusTime,
     },
+}
+
+/// The bus's time scale, shared by the CAN commands.
+#[derive(clap::Args)]
+struct BusTime {
+    /// Wall-clock slow-down of the bus: 1 = real time; larger for emulators too slow
+    /// for the control rate (timeouts and periods stretch, the law's dt does not).
+    #[arg(long, default_value_t = 1)]
+    time_scale: u32,
 }
 
 fn main() -> ExitCode {
@@ -217,20 +222,6 @@ fn run(cli: Cli) -> Result<(), String> {
             }
             Ok(())
         }
-        can => run_can(can),
-    }
-}
-
-fn load(scenario: Option<&Path>) -> Result<Scenario, String> {
-    match scenario {
-        Some(path) => Scenario::load(path).map_err(|e| e.to_string()),
-        None => Ok(Scenario::builtin_circle()),
-    }
-}
-
-fn run_can(command: Command) -> Result<(), String> {
-    use wmr::can::cli;
-    match command {
         Command::BusLoad { dbc, limit_percent } => cli::bus_load(dbc.as_deref(), limit_percent),
         Command::Gateway {
             iface,
@@ -238,8 +229,15 @@ fn run_can(command: Command) -> Result<(), String> {
             log,
             duration_s,
             report,
-            time_scale,
-        } => cli::gateway(&iface, &config, log, duration_s, report, time_scale),
+            bus_time,
+        } => cli::gateway(
+            &iface,
+            &config,
+            log,
+            duration_s,
+            report,
+            bus_time.time_scale,
+        ),
         Command::Robot {
             iface,
             scenario,
@@ -247,26 +245,32 @@ fn run_can(command: Command) -> Result<(), String> {
             duration_s,
             log,
             trace,
-            time_scale,
+            bus_time,
             lockstep,
         } => cli::robot(
-            &scenario,
+            &load(scenario.as_deref())?,
             &cli::RobotOptions {
                 iface,
                 faults: fault,
                 duration_s,
                 log,
                 trace,
-                time_scale,
+                time_scale: bus_time.time_scale,
                 lockstep,
             },
         ),
         Command::Replay {
             log,
             config,
-            time_scale,
-        } => cli::replay(&log, &config, time_scale),
-        _ => unreachable!("not a CAN command"),
+            bus_time,
+        } => cli::replay(&log, &config, bus_time.time_scale),
+    }
+}
+
+fn load(scenario: Option<&Path>) -> Result<Scenario, String> {
+    match scenario {
+        Some(path) => Scenario::load(path).map_err(|e| e.to_string()),
+        None => Ok(Scenario::builtin_circle()),
     }
 }
 

@@ -49,11 +49,9 @@ pub fn gateway(
     Ok(())
 }
 
-/// `wmr robot --iface IFACE --scenario FILE`.
-pub fn robot(scenario: &Path, opts: &RobotOptions) -> Result<(), String> {
-    let sc = Scenario::load(scenario).map_err(|e| e.to_string())?;
-    let plan = Plan::wmr();
-    println!("{}", run_robot(&sc, &plan, opts)?);
+/// `wmr robot --iface IFACE [--scenario FILE]`.
+pub fn robot(scenario: &Scenario, opts: &RobotOptions) -> Result<(), String> {
+    println!("{}", run_robot(scenario, &Plan::wmr(), opts)?);
     Ok(())
 }
 
