@@ -200,10 +200,14 @@ impl GatewayCore {
         f
     }
 
-    fn status_frame(&mut self, now_us: u64) -> Frame {
+    /// (stale, invalid) input masks at `now_us`, as the status frame carries them.
+    fn masks(&self, now_us: u64) -> (u8, u8) {
+        (self.sup.stale_mask(now_us), self.sup.invalid_mask())
+    }
+
+    fn status_frame(&mut self, now_us: u64, masks: (u8, u8)) -> Frame {
         let s = self.map.status;
         let mut v = [0.0; MAX_SIGNALS];
-        let masks = (self.sup.stale_mask(now_us), self.sup.invalid_mask());
         self.reported_masks = masks;
         v[s.state] = f64::from(self.state as u8);
         v[s.stale] = f64::from(masks.0);
@@ -221,21 +225,20 @@ impl GatewayCore {
 
     /// A status frame goes out when the state changes, and, while not running, when the reason
     /// (which inputs are stale or invalid) changes: the status always says why.
-    fn set_state(&mut self, now_us: u64, state: GatewayState, out: &mut TxFrames) {
-        let masks = (self.sup.stale_mask(now_us), self.sup.invalid_mask());
+    fn set_state(&mut self, now_us: u64, state: GatewayState, masks: (u8, u8), out: &mut TxFrames) {
         let reason_changed = state != GatewayState::Run && masks != self.reported_masks;
         if state != self.state || reason_changed {
             self.state = state;
-            let f = self.status_frame(now_us);
+            let f = self.status_frame(now_us, masks);
             out.push(f);
         }
     }
 
     /// The state the inputs call for when they cannot run the law.
-    fn unhealthy_state(&self, stale: u8) -> GatewayState {
+    fn unhealthy_state(&self, (stale, invalid): (u8, u8)) -> GatewayState {
         if self.fault != Fault::None {
             GatewayState::BusFault
-        } else if stale & self.sup.invalid_mask() != 0 {
+        } else if stale & invalid != 0 {
             GatewayState::Invalid
         } else if self.started {
             GatewayState::Stale
@@ -277,10 +280,10 @@ impl GatewayCore {
             self.step += dk;
         }
         self.last_step_counter = counter;
-        let stale = self.sup.stale_mask(t_us);
-        if stale != 0 || self.fault != Fault::None {
-            let st = self.unhealthy_state(stale);
-            self.set_state(t_us, st, out);
+        let masks = self.masks(t_us);
+        if masks.0 != 0 || self.fault != Fault::None {
+            let st = self.unhealthy_state(masks);
+            self.set_state(t_us, st, masks, out);
             let f = self.torque_frame(false, &Vector2::zeros());
             out.push(f);
             return;
@@ -302,7 +305,7 @@ impl GatewayCore {
                 return;
             }
         };
-        self.set_state(t_us, GatewayState::Run, out);
+        self.set_state(t_us, GatewayState::Run, masks, out);
         let f = self.torque_frame(finite, &o.torque_nm);
         out.push(f);
         self.steps_run += 1;
@@ -330,18 +333,18 @@ impl GatewayCore {
             self.sup.resync();
             self.enc_fresh = [false; 2];
         }
-        let stale = self.sup.stale_mask(now_us);
-        let healthy = stale == 0 && self.fault == Fault::None;
+        let masks = self.masks(now_us);
+        let healthy = masks.0 == 0 && self.fault == Fault::None;
         if !healthy {
-            let st = self.unhealthy_state(stale);
-            self.set_state(now_us, st, out);
+            let st = self.unhealthy_state(masks);
+            self.set_state(now_us, st, masks, out);
             if self.fault == Fault::None || self.fault == Fault::Controller {
                 let f = self.torque_frame(false, &Vector2::zeros());
                 out.push(f);
             }
         }
         if now_us >= self.next_status_us {
-            let f = self.status_frame(now_us);
+            let f = self.status_frame(now_us, masks);
             out.push(f);
         }
     }
@@ -355,7 +358,7 @@ impl GatewayCore {
         let hold_us = fault.hold_periods() * self.period_us;
         self.fault_until_us = self.fault_until_us.max(now_us + hold_us);
         self.enc_fresh = [false; 2];
-        self.set_state(now_us, GatewayState::BusFault, out);
+        self.set_state(now_us, GatewayState::BusFault, self.masks(now_us), out);
     }
 
     /// Stopping (SIGINT/SIGTERM): zero torque and a last status.
@@ -363,7 +366,7 @@ impl GatewayCore {
         let f = self.torque_frame(false, &Vector2::zeros());
         out.push(f);
         self.state = GatewayState::Stopped;
-        let f = self.status_frame(now_us);
+        let f = self.status_frame(now_us, self.masks(now_us));
         out.push(f);
     }
 }
