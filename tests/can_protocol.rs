@@ -168,16 +168,27 @@ fn supervision_rejects_and_counts_bad_crc_counter_length_and_range() {
 /// The plant on the other side of a perfect bus, in-process: what the robot node does.
 struct Robot {
     plan: Plan,
+    map: wmr::can::gateway::FeedbackMap,
     plant: wmr::model::Plant,
     counters: [u8; 4],
     k: u64,
 }
 
 impl Robot {
+    fn new(sc: &Scenario) -> Robot {
+        let plan = Plan::wmr();
+        Robot {
+            map: wmr::can::gateway::FeedbackMap::new(&plan).unwrap(),
+            plan,
+            plant: sc.plant(),
+            counters: [0; 4],
+            k: 0,
+        }
+    }
+
     fn frames(&mut self) -> Vec<Frame> {
-        let map = wmr::can::gateway::FeedbackMap::new(&self.plan).unwrap();
-        let vals = map.sensor_values(&self.plan, &self.plant.measure());
-        let msgs = map.sensor_messages();
+        let vals = self.map.sensor_values(&self.plan, &self.plant.measure());
+        let msgs = self.map.sensor_messages();
         let mut out = Vec::new();
         for idx in [2usize, 3, 1, 0] {
             if idx == 3 && !self.k.is_multiple_of(10) {
@@ -210,7 +221,7 @@ fn torque_of(plan: &Plan, f: &Frame) -> Option<(bool, Vector2<f64>)> {
 
 fn core_for(sc: &Scenario, law: LawKind) -> GatewayCore {
     let plan = Plan::wmr();
-    let law = AnyLaw::new(law, &sc.laws, &sc.nominal_robot(), 0.001).unwrap();
+    let law = AnyLaw::new(law, &sc.laws, &sc.nominal_robot(), plan.control_period_s()).unwrap();
     GatewayCore::new(plan, law, sc.target, sc.steps() + 10).unwrap()
 }
 
@@ -219,12 +230,7 @@ fn in_process_closed_loop_through_the_codec_reaches_the_native_figures() {
     let sc = Scenario::load(std::path::Path::new("scenarios/circle.toml")).unwrap();
     let mut core = core_for(&sc, LawKind::Ch4);
     let plan = Plan::wmr();
-    let mut robot = Robot {
-        plan: plan.clone(),
-        plant: sc.plant(),
-        counters: [0; 4],
-        k: 0,
-    };
+    let mut robot = Robot::new(&sc);
     let mut out = TxFrames::default();
     let mut cmd = Vector2::zeros();
     for k in 0..sc.steps() as u64 {
@@ -266,12 +272,7 @@ fn stale_feedback_gives_zero_torque_within_three_periods_and_the_status_says_why
     let sc = Scenario::load(std::path::Path::new("scenarios/circle.toml")).unwrap();
     let mut core = core_for(&sc, LawKind::Ch4);
     let plan = Plan::wmr();
-    let mut robot = Robot {
-        plan: plan.clone(),
-        plant: sc.plant(),
-        counters: [0; 4],
-        k: 0,
-    };
+    let mut robot = Robot::new(&sc);
     let mut out = TxFrames::default();
     let mut last_run_us = 0;
     for k in 0..100u64 {
@@ -326,12 +327,7 @@ fn after_a_bus_fault_no_torque_until_the_hold_passed_and_fresh_feedback_arrived(
     let sc = Scenario::load(std::path::Path::new("scenarios/circle.toml")).unwrap();
     let mut core = core_for(&sc, LawKind::Ch4);
     let plan = Plan::wmr();
-    let mut robot = Robot {
-        plan: plan.clone(),
-        plant: sc.plant(),
-        counters: [0; 4],
-        k: 0,
-    };
+    let mut robot = Robot::new(&sc);
     let mut out = TxFrames::default();
     let cycle = |core: &mut GatewayCore, robot: &mut Robot, k: u64, out: &mut TxFrames| {
         robot.k = k;
@@ -381,12 +377,7 @@ fn replay_reproduces_an_in_process_log() {
     let sc = Scenario::load(std::path::Path::new("scenarios/circle.toml")).unwrap();
     let mut core = core_for(&sc, LawKind::Ch4);
     let plan = Plan::wmr();
-    let mut robot = Robot {
-        plan: plan.clone(),
-        plant: sc.plant(),
-        counters: [0; 4],
-        k: 0,
-    };
+    let mut robot = Robot::new(&sc);
     let path = std::env::temp_dir().join(format!("wmr-replay-{}.log", std::process::id()));
     let mut log = LogWriter::create(&path, "vcan0").unwrap();
     let mut out = TxFrames::default();
