@@ -1,8 +1,5 @@
 //! The gateway's hot path allocates nothing: frame decode, supervision, mapping, the law's step
-//! and the torque frame's encoding, counted by a counting allocator as tests/laws.rs does.
-
-use std::alloc::{GlobalAlloc, Layout, System};
-use std::cell::Cell;
+//! and the torque frame's encoding, counted by the counting allocator of tests/common.
 
 use wmr::can::Frame;
 use wmr::can::gateway::{FeedbackMap, GatewayCore, TxFrames};
@@ -11,32 +8,8 @@ use wmr::can::protocol::Plan;
 use wmr::laws::{AnyLaw, LawKind};
 use wmr::sim::Scenario;
 
-struct Counting;
-
-thread_local! {
-    static COUNT: Cell<usize> = const { Cell::new(0) };
-}
-
-unsafe impl GlobalAlloc for Counting {
-    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        COUNT.with(|c| c.set(c.get() + 1));
-        unsafe { System.alloc(layout) }
-    }
-    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
-        unsafe { System.dealloc(ptr, layout) }
-    }
-    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
-        COUNT.with(|c| c.set(c.get() + 1));
-        unsafe { System.realloc(ptr, layout, new_size) }
-    }
-}
-
-#[global_allocator]
-static A: Counting = Counting;
-
-fn allocations() -> usize {
-    COUNT.with(|c| c.get())
-}
+mod common;
+use common::allocations;
 
 #[test]
 fn decode_supervise_step_encode_and_log_make_no_allocation() {

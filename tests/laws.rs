@@ -1,8 +1,6 @@
 //! Properties every law must have: no heap allocation in a step, same inputs → same bits,
 //! finite torques at the singular geometry, no reading of slip.
 
-use std::alloc::{GlobalAlloc, Layout, System};
-use std::cell::Cell;
 use std::path::Path;
 
 use nalgebra::Vector2;
@@ -10,33 +8,8 @@ use wmr::laws::{AnyLaw, ControlInput, Law, LawKind};
 use wmr::model::{Measurement, Pose, TargetState};
 use wmr::sim::{Scenario, simulate};
 
-/// Counts this thread's allocations, so tests running in parallel do not disturb each other.
-struct Counting;
-
-thread_local! {
-    static ALLOCATIONS: Cell<usize> = const { Cell::new(0) };
-}
-
-unsafe impl GlobalAlloc for Counting {
-    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        ALLOCATIONS.with(|n| n.set(n.get() + 1));
-        unsafe { System.alloc(layout) }
-    }
-    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
-        unsafe { System.dealloc(ptr, layout) }
-    }
-    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
-        ALLOCATIONS.with(|n| n.set(n.get() + 1));
-        unsafe { System.realloc(ptr, layout, new_size) }
-    }
-}
-
-#[global_allocator]
-static GLOBAL: Counting = Counting;
-
-fn allocations() -> usize {
-    ALLOCATIONS.with(|n| n.get())
-}
+mod common;
+use common::allocations;
 
 fn circle() -> Scenario {
     Scenario::load(&Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/circle.toml")).unwrap()
