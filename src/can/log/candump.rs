@@ -33,7 +33,7 @@ impl LogWriter {
         })
     }
 
-    /// One line; `error` marks an error frame (CAN_ERR_FLAG in the ID).
+    /// One line; an error frame is written with CAN_ERR_FLAG set in `id`.
     pub fn write(&mut self, t_us: u64, id: u32, data: &[u8], dir: Direction) -> io::Result<()> {
         let mut line = [0u8; 96];
         let mut n = 0;
