@@ -5,8 +5,9 @@ use std::hint::black_box;
 use std::path::Path;
 use std::time::Instant;
 
+use wmr::config::Scenario;
 use wmr::laws::{AnyLaw, Law, LawKind};
-use wmr::sim::{Scenario, record_inputs, simulate};
+use wmr::sim::{record_inputs, simulate};
 
 fn main() {
     let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/circle.toml");

@@ -7,6 +7,7 @@
 //! adapters (`sim`). Equation numbers in comments refer to the dissertation.
 
 pub mod can;
+pub mod config;
 pub mod fmi;
 pub mod laws;
 pub mod model;

@@ -9,10 +9,9 @@ use std::process::ExitCode;
 use clap::{Parser, Subcommand};
 
 use wmr::can::cli;
+use wmr::config::Scenario;
 use wmr::laws::LawKind;
-use wmr::sim::{
-    Figures, Run, Scenario, compare_figure, figures_table, run_figure, simulate, write_csv,
-};
+use wmr::sim::{Figures, Run, compare_figure, figures_table, run_figure, simulate, write_csv};
 
 #[derive(Parser)]
 #[command(

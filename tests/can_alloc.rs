@@ -5,8 +5,8 @@ use wmr::can::Frame;
 use wmr::can::gateway::{FeedbackMap, GatewayCore, TxFrames};
 use wmr::can::log::{Direction, LogWriter};
 use wmr::can::protocol::Plan;
+use wmr::config::Scenario;
 use wmr::laws::{AnyLaw, LawKind};
-use wmr::sim::Scenario;
 
 mod common;
 use common::allocations;

@@ -8,8 +8,9 @@ use nalgebra::Vector2;
 use wmr::can::Frame;
 use wmr::can::gateway::{GatewayCore, GatewayState, Input, Supervisor, TxFrames};
 use wmr::can::protocol::{BusLoad, MAX_SIGNALS, Plan, crc8_h2f, e2e_crc};
+use wmr::config::Scenario;
 use wmr::laws::{AnyLaw, LawKind};
-use wmr::sim::{Figures, Scenario, simulate};
+use wmr::sim::{Figures, simulate};
 
 #[derive(serde::Deserialize)]
 struct Golden {

@@ -4,9 +4,10 @@
 use std::path::Path;
 
 use nalgebra::Vector2;
+use wmr::config::Scenario;
 use wmr::laws::{AnyLaw, ControlInput, Law, LawKind};
 use wmr::model::{Measurement, Pose, TargetState};
-use wmr::sim::{Scenario, simulate};
+use wmr::sim::simulate;
 
 mod common;
 use common::allocations;

@@ -321,3 +321,15 @@ fn slip_profile_derivative_matches_finite_differences_on_a_wet_patch() {
     assert!((on - off * 2.0).norm() < 1e-12);
     assert!((profile.at(5.0).velocity_m_s - slip_profile().at(5.0).velocity_m_s).norm() < 1e-12);
 }
+
+#[test]
+fn slip_profile_takes_its_right_hand_limit_at_t_zero() {
+    let p = slip_profile();
+    let at0 = p.at(0.0);
+    let amp = Vector3::new(p.right_m_s, p.left_m_s, p.lateral_m_s);
+    assert_eq!(at0.velocity_m_s, Vector3::zeros());
+    // d/dt amp (1 − e^(−t/τ)) at 0⁺ = amp/τ, the rate over the plant's first step [0, h].
+    assert!((at0.acceleration_m_s2 - amp / p.rise_time_s).norm() < 1e-15);
+    let before = p.at(-1e-9);
+    assert_eq!(before.acceleration_m_s2, Vector3::zeros());
+}

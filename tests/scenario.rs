@@ -2,7 +2,7 @@
 
 use std::path::{Path, PathBuf};
 
-use wmr::sim::Scenario;
+use wmr::config::Scenario;
 
 fn dir() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios")

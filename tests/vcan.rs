@@ -13,8 +13,9 @@ use std::time::{Duration, Instant};
 use wmr::can::Frame;
 use wmr::can::log::{Direction, LogLine, parse_line};
 use wmr::can::protocol::{MAX_SIGNALS, Plan};
+use wmr::config::Scenario;
 use wmr::laws::LawKind;
-use wmr::sim::{Figures, Scenario, simulate};
+use wmr::sim::{Figures, simulate};
 
 const WMR: &str = env!("CARGO_BIN_EXE_wmr");
 

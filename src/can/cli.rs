@@ -7,7 +7,7 @@ use super::log::replay as replay_log;
 use super::protocol::{BusLoad, Plan};
 pub use super::robot::RobotOptions;
 use super::robot::run_robot;
-use crate::sim::Scenario;
+use crate::config::Scenario;
 
 /// `wmr bus-load [--dbc FILE]`: the worst-case load the DBC's cycle times put on the bus.
 pub fn bus_load(dbc: Option<&Path>, limit_percent: f64) -> Result<(), String> {

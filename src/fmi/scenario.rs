@@ -4,7 +4,7 @@
 use std::path::Path;
 use std::sync::OnceLock;
 
-use crate::sim::Scenario;
+use crate::config::Scenario;
 
 /// The core's built-in circle ([`Scenario::builtin_circle`]), parsed once per process.
 pub fn builtin() -> &'static Scenario {

@@ -6,6 +6,7 @@
 use serde::{Deserialize, Serialize};
 
 use super::LawError;
+use crate::config::rule::{Fields, Rule};
 use crate::nets::{GwnConfig, MlpConfig, RbfConfig};
 
 /// Shared by every law.
@@ -122,105 +123,79 @@ pub struct LawsConfig {
     pub ch4: Ch4Gains,
 }
 
-/// Names a field that breaks a rule.
-struct Check {
-    prefix: &'static str,
-}
-
-impl Check {
-    fn finite(&self, name: &str, v: f64) -> Result<(), LawError> {
-        if v.is_finite() {
-            Ok(())
-        } else {
-            Err(self.bad(name, v, "must be finite"))
-        }
-    }
-    fn non_negative(&self, name: &str, v: f64) -> Result<(), LawError> {
-        if v.is_finite() && v >= 0.0 {
-            Ok(())
-        } else {
-            Err(self.bad(name, v, "must be finite and ≥ 0"))
-        }
-    }
-    fn positive(&self, name: &str, v: f64) -> Result<(), LawError> {
-        if v.is_finite() && v > 0.0 {
-            Ok(())
-        } else {
-            Err(self.bad(name, v, "must be finite and > 0"))
-        }
-    }
-    fn positive2(&self, name: &str, v: [f64; 2]) -> Result<(), LawError> {
-        self.positive(name, v[0])?;
-        self.positive(name, v[1])
-    }
-    fn non_negative2(&self, name: &str, v: [f64; 2]) -> Result<(), LawError> {
-        self.non_negative(name, v[0])?;
-        self.non_negative(name, v[1])
-    }
-    fn bad(&self, name: &str, value: f64, rule: &'static str) -> LawError {
-        LawError::Gain {
-            field: format!("{}.{}", self.prefix, name),
-            value,
-            rule,
-        }
-    }
-}
-
 impl LawsConfig {
     /// Rejects non-finite or out-of-range gains, naming the field (`laws.ch4.rho`, …).
     pub fn validate(&self) -> Result<(), LawError> {
-        let c = Check {
+        let c = Fields {
             prefix: "laws.common",
         };
-        c.positive("desired_distance_m", self.common.desired_distance_m)?;
-        c.positive("zeta1_min_m", self.common.zeta1_min_m)?;
-        c.positive2("lambda_per_s", self.common.lambda_per_s)?;
+        c.check(
+            "desired_distance_m",
+            self.common.desired_distance_m,
+            Rule::Positive,
+        )?;
+        c.check("zeta1_min_m", self.common.zeta1_min_m, Rule::Positive)?;
+        c.check2("lambda_per_s", self.common.lambda_per_s, Rule::Positive)?;
         if let Some(l) = self.common.torque_limit_nm {
-            c.positive("torque_limit_nm", l)?;
+            c.check("torque_limit_nm", l, Rule::Positive)?;
         }
-        let c = Check {
+        let c = Fields {
             prefix: "laws.baseline",
         };
         let b = &self.baseline;
-        c.positive2("k_nm_s_per_rad", b.k_nm_s_per_rad)?;
-        c.non_negative("robust_kz", b.robust_kz)?;
-        c.non_negative("weight_bound", b.weight_bound)?;
-        c.positive("velocity_scale_rad_s", b.velocity_scale_rad_s)?;
-        c.positive("acceleration_scale_rad_s2", b.acceleration_scale_rad_s2)?;
-        let c = Check { prefix: "laws.ch2" };
-        c.positive2("k_per_s", self.ch2.k_per_s)?;
-        c.positive("velocity_scale_rad_s", self.ch2.velocity_scale_rad_s)?;
-        let c = Check {
+        c.check2("k_nm_s_per_rad", b.k_nm_s_per_rad, Rule::Positive)?;
+        c.check("robust_kz", b.robust_kz, Rule::NonNegative)?;
+        c.check("weight_bound", b.weight_bound, Rule::NonNegative)?;
+        c.check(
+            "velocity_scale_rad_s",
+            b.velocity_scale_rad_s,
+            Rule::Positive,
+        )?;
+        c.check(
+            "acceleration_scale_rad_s2",
+            b.acceleration_scale_rad_s2,
+            Rule::Positive,
+        )?;
+        let c = Fields { prefix: "laws.ch2" };
+        c.check2("k_per_s", self.ch2.k_per_s, Rule::Positive)?;
+        c.check(
+            "velocity_scale_rad_s",
+            self.ch2.velocity_scale_rad_s,
+            Rule::Positive,
+        )?;
+        let c = Fields {
             prefix: "laws.backstepping",
         };
         let bs = &self.backstepping;
-        c.non_negative2("lambda_i_per_s2", bs.lambda_i_per_s2)?;
-        c.positive2("k", bs.k)?;
-        c.non_negative("kinematic_layer_m", bs.kinematic_layer_m)?;
-        c.positive("velocity_scale_rad_s", bs.velocity_scale_rad_s)?;
-        let c = Check { prefix: "laws.ch3" };
-        c.non_negative("gamma_m_s", self.ch3.gamma_m_s)?;
-        c.non_negative("upsilon_nm", self.ch3.upsilon_nm)?;
-        c.non_negative(
+        c.check2("lambda_i_per_s2", bs.lambda_i_per_s2, Rule::NonNegative)?;
+        c.check2("k", bs.k, Rule::Positive)?;
+        c.check("kinematic_layer_m", bs.kinematic_layer_m, Rule::NonNegative)?;
+        c.check(
+            "velocity_scale_rad_s",
+            bs.velocity_scale_rad_s,
+            Rule::Positive,
+        )?;
+        let c = Fields { prefix: "laws.ch3" };
+        c.check("gamma_m_s", self.ch3.gamma_m_s, Rule::NonNegative)?;
+        c.check("upsilon_nm", self.ch3.upsilon_nm, Rule::NonNegative)?;
+        c.check(
             "anti_chattering_layer_rad_s",
             self.ch3.anti_chattering_layer_rad_s,
+            Rule::NonNegative,
         )?;
-        let c = Check { prefix: "laws.ch4" };
+        let c = Fields { prefix: "laws.ch4" };
         let g = &self.ch4;
-        c.finite("rho", g.rho)?;
-        if !(g.rho > 0.0 && g.rho < 1.0) {
-            return Err(c.bad("rho", g.rho, "must lie in (0, 1)"));
-        }
-        c.non_negative("gamma_rate", g.gamma_rate)?;
-        c.non_negative("gamma_init_m_s", g.gamma_init_m_s)?;
-        c.non_negative("gamma_max_m_s", g.gamma_max_m_s)?;
-        c.non_negative("e_dead_zone_m", g.e_dead_zone_m)?;
-        c.non_negative("upsilon_rate", g.upsilon_rate)?;
-        c.non_negative("upsilon_init_nm", g.upsilon_init_nm)?;
-        c.non_negative("upsilon_max_nm", g.upsilon_max_nm)?;
-        c.non_negative("s_dead_zone_rad_s", g.s_dead_zone_rad_s)?;
-        c.non_negative("weight_bound", g.weight_bound)?;
-        c.non_negative("layer_rad_s", g.layer_rad_s)?;
+        c.check("rho", g.rho, Rule::OpenUnit)?;
+        c.check("gamma_rate", g.gamma_rate, Rule::NonNegative)?;
+        c.check("gamma_init_m_s", g.gamma_init_m_s, Rule::NonNegative)?;
+        c.check("gamma_max_m_s", g.gamma_max_m_s, Rule::NonNegative)?;
+        c.check("e_dead_zone_m", g.e_dead_zone_m, Rule::NonNegative)?;
+        c.check("upsilon_rate", g.upsilon_rate, Rule::NonNegative)?;
+        c.check("upsilon_init_nm", g.upsilon_init_nm, Rule::NonNegative)?;
+        c.check("upsilon_max_nm", g.upsilon_max_nm, Rule::NonNegative)?;
+        c.check("s_dead_zone_rad_s", g.s_dead_zone_rad_s, Rule::NonNegative)?;
+        c.check("weight_bound", g.weight_bound, Rule::NonNegative)?;
+        c.check("layer_rad_s", g.layer_rad_s, Rule::NonNegative)?;
         Ok(())
     }
 }

@@ -34,9 +34,10 @@ pub use config::{
 pub use shaping::{Differentiator, saturate, sig_pow, sign, unit_vector};
 pub use tracking::Tracking;
 
+use crate::config::BadValue;
 use crate::state::StateVisit;
 
-use crate::model::{Measurement, RobotParams, TargetState};
+use crate::model::{Measurement, Reading, RobotParams, TargetComponent, TargetState};
 use crate::nets::NetError;
 
 /// One control instant's input: the sensors and the target's known motion.
@@ -47,31 +48,55 @@ pub struct ControlInput {
 }
 
 impl ControlInput {
+    /// Inputs in the flat layout: the measurement's readings ([`Reading`] order), then the
+    /// target's components ([`TargetComponent`] order).
+    pub const COUNT: usize = Reading::COUNT + TargetComponent::COUNT;
+
+    /// Position of a target component in the flat layout.
+    pub const fn target_index(c: TargetComponent) -> usize {
+        Reading::COUNT + c.index()
+    }
+
+    pub fn to_array(&self) -> [f64; Self::COUNT] {
+        let mut a = [0.0; Self::COUNT];
+        let (readings, target) = a.split_at_mut(Reading::COUNT);
+        readings.copy_from_slice(&self.measurement.to_array());
+        target.copy_from_slice(&self.target.to_array());
+        a
+    }
+
+    /// The input at `t_s` whose values are `values`, in the flat layout.
+    pub fn from_array(t_s: f64, values: &[f64; Self::COUNT]) -> ControlInput {
+        let (readings, target) = values.split_at(Reading::COUNT);
+        let mut m = [0.0; Reading::COUNT];
+        m.copy_from_slice(readings);
+        let mut d = [0.0; TargetComponent::COUNT];
+        d.copy_from_slice(target);
+        ControlInput {
+            measurement: Measurement::from_array(t_s, &m),
+            target: TargetState::from_array(&d),
+        }
+    }
+
     /// Names the first input that is not a finite number: adapters (FMU, CAN) reject such an
     /// input before it reaches a law, whose state it would poison.
     pub fn check_finite(&self) -> Result<(), InputError> {
+        let not_finite = |field, value: f64| {
+            (!value.is_finite()).then_some(InputError::NotFinite { field, value })
+        };
         let m = &self.measurement;
-        let fields: [(&'static str, f64); 15] = [
-            ("t_s", m.t_s),
-            ("wheel_angle_r_rad", m.wheel_angle_rad[0]),
-            ("wheel_angle_l_rad", m.wheel_angle_rad[1]),
-            ("wheel_speed_r_rad_s", m.wheel_speed_rad_s[0]),
-            ("wheel_speed_l_rad_s", m.wheel_speed_rad_s[1]),
-            ("yaw_rate_rad_s", m.yaw_rate_rad_s),
-            ("x_m", m.pose.x_m),
-            ("y_m", m.pose.y_m),
-            ("theta_rad", m.pose.theta_rad),
-            ("target_x_m", self.target.pos_m[0]),
-            ("target_y_m", self.target.pos_m[1]),
-            ("target_vx_m_s", self.target.vel_m_s[0]),
-            ("target_vy_m_s", self.target.vel_m_s[1]),
-            ("target_ax_m_s2", self.target.acc_m_s2[0]),
-            ("target_ay_m_s2", self.target.acc_m_s2[1]),
-        ];
-        match fields.into_iter().find(|(_, v)| !v.is_finite()) {
-            Some((field, value)) => Err(InputError::NotFinite { field, value }),
-            None => Ok(()),
-        }
+        let first = not_finite("t_s", m.t_s)
+            .or_else(|| {
+                Reading::ALL
+                    .iter()
+                    .find_map(|r| not_finite(r.name(), m.get(*r)))
+            })
+            .or_else(|| {
+                TargetComponent::ALL
+                    .iter()
+                    .find_map(|c| not_finite(c.name(), self.target.get(*c)))
+            });
+        first.map_or(Ok(()), Err)
     }
 }
 
@@ -189,12 +214,8 @@ impl FromStr for LawKind {
 /// A law's configuration that cannot work.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum LawError {
-    #[error("`{field}` {rule}, got {value}")]
-    Gain {
-        field: String,
-        value: f64,
-        rule: &'static str,
-    },
+    #[error(transparent)]
+    Gain(#[from] BadValue),
     #[error("`laws.{law}.net`: {source}")]
     Net {
         law: &'static str,

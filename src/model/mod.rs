@@ -5,6 +5,7 @@
 
 mod dynamics;
 mod kinematics;
+mod measurement;
 mod params;
 mod plant;
 mod profiles;
@@ -15,12 +16,15 @@ pub use kinematics::{
     BodyTwist, body_twist, chi, h_inverse, h_matrix, h_rate, pose_rate, psi1, psi2, rotate_to_body,
     yaw_rotation_rate, zeta, zeta_rate,
 };
+pub use measurement::{Measurement, Reading, TargetComponent};
 pub use params::RobotParams;
-pub use plant::{Measurement, Plant, PlantState};
+pub use plant::{Plant, PlantState};
 pub use profiles::{Disturbance, Payload, SlipPatch, SlipProfile};
 pub use target::{TargetState, Trajectory};
 
 use nalgebra::Vector3;
+
+use crate::config::{BadValue, Rule};
 
 /// Planar pose of the axle midpoint M: position [m] and heading θ [rad].
 #[derive(Debug, Clone, Copy, PartialEq, Default, serde::Serialize, serde::Deserialize)]
@@ -42,10 +46,8 @@ pub struct Slip {
 /// A model parameter that is not physical.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum ModelError {
-    #[error("`{field}` must be finite and > 0, got {value}")]
-    NotPositive { field: &'static str, value: f64 },
-    #[error("`{field}` must be finite, got {value}")]
-    NotFinite { field: &'static str, value: f64 },
+    #[error(transparent)]
+    Value(#[from] BadValue),
     #[error("`{field}`: {reason}")]
     Invalid {
         field: &'static str,
@@ -54,19 +56,11 @@ pub enum ModelError {
 }
 
 /// Checks that `value` is finite, naming `field` otherwise.
-pub(crate) fn finite(field: &'static str, value: f64) -> Result<(), ModelError> {
-    if value.is_finite() {
-        Ok(())
-    } else {
-        Err(ModelError::NotFinite { field, value })
-    }
+pub(crate) fn finite(field: &str, value: f64) -> Result<(), ModelError> {
+    Ok(Rule::Finite.check(field, value)?)
 }
 
 /// Checks that `value` is finite and > 0, naming `field` otherwise.
-pub(crate) fn positive(field: &'static str, value: f64) -> Result<(), ModelError> {
-    if value.is_finite() && value > 0.0 {
-        Ok(())
-    } else {
-        Err(ModelError::NotPositive { field, value })
-    }
+pub(crate) fn positive(field: &str, value: f64) -> Result<(), ModelError> {
+    Ok(Rule::Positive.check(field, value)?)
 }

@@ -47,17 +47,9 @@ impl RobotParams {
             ("wheel_inertia_kg_m2", self.wheel_inertia_kg_m2),
         ];
         for (field, value) in positive {
-            if !value.is_finite() || value <= 0.0 {
-                return Err(ModelError::NotPositive { field, value });
-            }
+            super::positive(field, value)?;
         }
-        if !self.com_offset_m.is_finite() {
-            return Err(ModelError::NotFinite {
-                field: "com_offset_m",
-                value: self.com_offset_m,
-            });
-        }
-        Ok(())
+        super::finite("com_offset_m", self.com_offset_m)
     }
 
     /// The same robot with mass and yaw inertia scaled, e.g. the nominal model a law assumes.

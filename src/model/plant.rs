@@ -4,8 +4,8 @@ use nalgebra::{SVector, Vector2};
 use serde::{Deserialize, Serialize};
 
 use super::{
-    Disturbance, Dynamics, ModelError, Payload, Pose, RobotParams, Slip, SlipProfile, body_twist,
-    finite, pose_rate,
+    Disturbance, Dynamics, Measurement, ModelError, Payload, Pose, RobotParams, Slip, SlipProfile,
+    body_twist, finite, pose_rate,
 };
 
 /// The plant's state: pose of M, wheel angles φ_R, φ_L [rad] and wheel speeds v [rad/s].
@@ -57,20 +57,6 @@ impl PlantState {
         }
         Ok(())
     }
-}
-
-/// What the robot's sensors report at one instant; all a law ever sees of the plant.
-#[derive(Debug, Clone, Copy, PartialEq, Default)]
-pub struct Measurement {
-    pub t_s: f64,
-    /// Encoders: φ_R, φ_L [rad].
-    pub wheel_angle_rad: Vector2<f64>,
-    /// Encoders: φ̇_R, φ̇_L [rad/s].
-    pub wheel_speed_rad_s: Vector2<f64>,
-    /// Gyro: θ̇ = ω, slip included [rad/s].
-    pub yaw_rate_rad_s: f64,
-    /// Localization: pose of M.
-    pub pose: Pose,
 }
 
 /// The robot with slip (1.8), (1.23), its environment and its actuators.

@@ -59,9 +59,11 @@ impl SlipProfile {
         Ok(())
     }
 
-    /// Slip velocities and accelerations at `t_s` (zero before t = 0).
+    /// Slip velocities and accelerations at `t_s` (zero before t = 0). At t = 0 the profile
+    /// takes its right-hand limit (zero velocity, acceleration amp/τ): the plant's first step
+    /// integrates over [0, h], where the rise has begun.
     pub fn at(&self, t_s: f64) -> Slip {
-        if t_s <= 0.0 {
+        if t_s < 0.0 {
             return Slip::default();
         }
         let amp = Vector3::new(self.right_m_s, self.left_m_s, self.lateral_m_s);

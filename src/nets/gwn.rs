@@ -7,7 +7,8 @@
 
 use nalgebra::Vector2;
 
-use super::{NetError, check_nonneg, check_positive, check_spans, grid_centre, grid_node_count};
+use super::{NetError, check_spans, grid_centre, grid_node_count};
+use crate::config::Rule;
 
 /// Capacity for the number of wavelet nodes p.
 pub const GWN_MAX_NODES: usize = 64;
@@ -82,18 +83,18 @@ impl<const N: usize> Gwn<N> {
     pub fn new(cfg: &GwnConfig, input_span: &[f64; N]) -> Result<Self, NetError> {
         check_spans(input_span)?;
         let nodes = grid_node_count(cfg.nodes_per_input, N, GWN_MAX_NODES)?;
-        check_nonneg("gain_w", cfg.gain_w)?;
-        check_nonneg("gain_dilation", cfg.gain_dilation)?;
-        check_nonneg("gain_translation", cfg.gain_translation)?;
-        check_nonneg("leak", cfg.leak)?;
-        check_positive("min_dilation", cfg.min_dilation)?;
+        Rule::NonNegative.check("gain_w", cfg.gain_w)?;
+        Rule::NonNegative.check("gain_dilation", cfg.gain_dilation)?;
+        Rule::NonNegative.check("gain_translation", cfg.gain_translation)?;
+        Rule::NonNegative.check("leak", cfg.leak)?;
+        Rule::Positive.check("min_dilation", cfg.min_dilation)?;
         let m = cfg.nodes_per_input as f64;
         let smallest_dil = input_span
             .iter()
             .map(|s| m / s)
             .fold(f64::INFINITY, f64::min);
         if cfg.min_dilation > smallest_dil {
-            return Err(NetError::Value {
+            return Err(NetError::Bound {
                 field: "min_dilation",
                 value: cfg.min_dilation,
                 requirement: "<= the initial dilations nodes_per_input / input_span",
@@ -546,7 +547,8 @@ mod tests {
 
     #[test]
     fn config_validation_names_field() {
-        let field = |c: GwnConfig, span: &[f64; 4]| Gwn::<4>::new(&c, span).unwrap_err().field();
+        let field =
+            |c: GwnConfig, span: &[f64; 4]| Gwn::<4>::new(&c, span).unwrap_err().field().to_owned();
         let ok = [1.0; 4];
         assert_eq!(
             field(

@@ -8,7 +8,8 @@
 use nalgebra::Vector2;
 
 use super::rng::SplitMix64;
-use super::{NetError, check_nonneg, check_size};
+use super::{NetError, check_size};
+use crate::config::Rule;
 
 /// Capacity for the number of inputs N1 (the bias input is extra).
 pub const MLP_MAX_INPUTS: usize = 16;
@@ -79,10 +80,10 @@ impl Mlp {
     pub fn new(n_inputs: usize, cfg: &MlpConfig) -> Result<Self, NetError> {
         check_size("n_inputs", n_inputs, 1, MLP_MAX_INPUTS)?;
         check_size("hidden", cfg.hidden, 1, MLP_MAX_HIDDEN)?;
-        check_nonneg("gain_w", cfg.gain_w)?;
-        check_nonneg("gain_v", cfg.gain_v)?;
-        check_nonneg("e_mod", cfg.e_mod)?;
-        check_nonneg("init_v_scale", cfg.init_v_scale)?;
+        Rule::NonNegative.check("gain_w", cfg.gain_w)?;
+        Rule::NonNegative.check("gain_v", cfg.gain_v)?;
+        Rule::NonNegative.check("e_mod", cfg.e_mod)?;
+        Rule::NonNegative.check("init_v_scale", cfg.init_v_scale)?;
         Ok(Self::initial(n_inputs, *cfg))
     }
 
@@ -530,7 +531,7 @@ mod tests {
 
     #[test]
     fn config_validation_names_field() {
-        let field = |n, c: MlpConfig| Mlp::new(n, &c).unwrap_err().field();
+        let field = |n, c: MlpConfig| Mlp::new(n, &c).unwrap_err().field().to_owned();
         assert_eq!(field(0, cfg()), "n_inputs");
         assert_eq!(field(MLP_MAX_INPUTS + 1, cfg()), "n_inputs");
         assert_eq!(field(2, MlpConfig { hidden: 0, ..cfg() }), "hidden");

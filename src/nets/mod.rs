@@ -20,83 +20,39 @@ pub use mlp::{MLP_MAX_HIDDEN, MLP_MAX_INPUTS, Mlp, MlpConfig};
 pub use rbf::{RBF_MAX_NODES, Rbf, RbfConfig};
 pub use rng::SplitMix64;
 
-/// Invalid network configuration; `field` names the offending parameter.
-#[derive(Debug, Clone, Copy, PartialEq)]
+use crate::config::{BadValue, Rule};
+
+/// Invalid network configuration; the error names the offending parameter.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum NetError {
-    /// A size is outside `min..=max` (e.g. zero hidden units, too many nodes).
+    /// A size is outside `min..=max` (e.g. zero hidden units, too many nodes); `value` is the
+    /// size given, or the node count it implies (`usize::MAX` on overflow).
+    #[error("`{field}` = {value} is outside {min}..={max}")]
     Size {
-        /// Name of the configuration field or argument.
         field: &'static str,
-        /// Value given (or the node count it implies; `usize::MAX` on overflow).
         value: usize,
-        /// Smallest allowed value.
         min: usize,
-        /// Largest allowed value (the compile-time cap).
         max: usize,
     },
     /// A real parameter is non-finite or outside its allowed range.
-    Value {
-        /// Name of the configuration field or argument.
+    #[error(transparent)]
+    Value(#[from] BadValue),
+    /// A real parameter breaks a bound that depends on other parameters.
+    #[error("`{field}` = {value} is invalid: must be {requirement}")]
+    Bound {
         field: &'static str,
-        /// Value given.
         value: f64,
-        /// What the value must satisfy, e.g. "finite and >= 0".
         requirement: &'static str,
     },
 }
 
 impl NetError {
     /// Name of the offending field.
-    pub fn field(&self) -> &'static str {
+    pub fn field(&self) -> &str {
         match self {
-            NetError::Size { field, .. } | NetError::Value { field, .. } => field,
+            NetError::Size { field, .. } | NetError::Bound { field, .. } => field,
+            NetError::Value(bad) => &bad.field,
         }
-    }
-}
-
-impl std::fmt::Display for NetError {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        match self {
-            NetError::Size {
-                field,
-                value,
-                min,
-                max,
-            } => write!(f, "`{field}` = {value} is outside {min}..={max}"),
-            NetError::Value {
-                field,
-                value,
-                requirement,
-            } => write!(f, "`{field}` = {value} is invalid: must be {requirement}"),
-        }
-    }
-}
-
-impl std::error::Error for NetError {}
-
-/// Gains, leakages and scales: finite and non-negative (0 switches a term off).
-fn check_nonneg(field: &'static str, value: f64) -> Result<(), NetError> {
-    if value.is_finite() && value >= 0.0 {
-        Ok(())
-    } else {
-        Err(NetError::Value {
-            field,
-            value,
-            requirement: "finite and >= 0",
-        })
-    }
-}
-
-/// Widths, spans, dilation floors: finite and strictly positive.
-fn check_positive(field: &'static str, value: f64) -> Result<(), NetError> {
-    if value.is_finite() && value > 0.0 {
-        Ok(())
-    } else {
-        Err(NetError::Value {
-            field,
-            value,
-            requirement: "finite and > 0",
-        })
     }
 }
 
@@ -117,7 +73,7 @@ fn check_size(field: &'static str, value: usize, min: usize, max: usize) -> Resu
 fn check_spans(span: &[f64]) -> Result<(), NetError> {
     check_size("N (number of inputs)", span.len(), 1, usize::MAX)?;
     span.iter()
-        .try_for_each(|&s| check_positive("input_span", s))
+        .try_for_each(|&s| Ok(Rule::Positive.check("input_span", s)?))
 }
 
 /// Number of grid nodes `m^n`, checked against `max`. Errors name
@@ -188,11 +144,10 @@ mod tests {
 
     #[test]
     fn error_display_names_field() {
-        let e = check_nonneg("gain_w", -1.0).unwrap_err();
+        let e = NetError::from(Rule::NonNegative.check("gain_w", -1.0).unwrap_err());
         assert!(e.to_string().contains("gain_w"));
         let e = check_size("hidden", 0, 1, 32).unwrap_err();
         assert_eq!(e.to_string(), "`hidden` = 0 is outside 1..=32");
-        assert!(check_positive("min_dilation", f64::NAN).is_err());
         assert!(check_spans(&[1.0, f64::INFINITY]).is_err());
     }
 }

@@ -6,7 +6,8 @@
 
 use nalgebra::Vector2;
 
-use super::{NetError, check_nonneg, check_positive, check_spans, grid_centre, grid_node_count};
+use super::{NetError, check_spans, grid_centre, grid_node_count};
+use crate::config::Rule;
 
 /// Capacity for the number of Gaussian nodes (the optional bias node is extra).
 pub const RBF_MAX_NODES: usize = 81;
@@ -66,9 +67,9 @@ impl<const N: usize> Rbf<N> {
     pub fn new(cfg: &RbfConfig, input_span: &[f64; N]) -> Result<Self, NetError> {
         check_spans(input_span)?;
         let nodes = grid_node_count(cfg.nodes_per_input, N, RBF_MAX_NODES)?;
-        check_positive("width_factor", cfg.width_factor)?;
-        check_nonneg("gain_w", cfg.gain_w)?;
-        check_nonneg("e_mod", cfg.e_mod)?;
+        Rule::Positive.check("width_factor", cfg.width_factor)?;
+        Rule::NonNegative.check("gain_w", cfg.gain_w)?;
+        Rule::NonNegative.check("e_mod", cfg.e_mod)?;
         let m = cfg.nodes_per_input;
         let mut ctr = [[0.0; N]; RBF_MAX_NODES];
         for (j, c) in ctr.iter_mut().enumerate().take(nodes) {
@@ -379,7 +380,8 @@ mod tests {
 
     #[test]
     fn config_validation_names_field() {
-        let field = |c: RbfConfig, span: &[f64; 4]| Rbf::<4>::new(&c, span).unwrap_err().field();
+        let field =
+            |c: RbfConfig, span: &[f64; 4]| Rbf::<4>::new(&c, span).unwrap_err().field().to_owned();
         let ok = [1.0; 4];
         assert_eq!(
             field(

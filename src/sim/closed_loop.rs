@@ -3,7 +3,7 @@
 
 use nalgebra::Vector2;
 
-use super::Scenario;
+use crate::config::Scenario;
 use crate::laws::{AnyLaw, ControlInput, ControlOutput, Law, LawError, LawKind};
 use crate::model::{Plant, Pose};
 

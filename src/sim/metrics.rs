@@ -3,7 +3,8 @@
 
 use serde::Serialize;
 
-use super::{MetricWindows, Run};
+use super::Run;
+use crate::config::MetricWindows;
 
 /// The figures of one law on one scenario; `None` where a figure does not apply.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]

@@ -14,9 +14,10 @@ use super::mapping::{AngleUnwrap, FeedbackMap};
 use super::supervision::{Input, Supervisor};
 use crate::can::Frame;
 use crate::can::protocol::{MAX_SIGNALS, Plan, PlanError};
+use crate::config::MetricWindows;
 use crate::laws::{AnyLaw, ControlInput, Law, LawKind, StepError};
-use crate::model::Trajectory;
-use crate::sim::{Figures, MetricWindows, Run, Sample};
+use crate::model::{Reading, Trajectory};
+use crate::sim::{Figures, Run, Sample};
 
 /// The status frame's state.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -84,7 +85,7 @@ pub struct GatewayCore {
     target: Trajectory,
     period_us: u64,
     dt_s: f64,
-    unwrap: [AngleUnwrap; 3],
+    unwrap: [AngleUnwrap; Reading::COUNT],
     /// Control step index k (t = k·dt), advanced by the drives' alive counter.
     step: u64,
     started: bool,
@@ -136,7 +137,7 @@ impl GatewayCore {
         let period_us = plan.control_period_us() * scale;
         let dt_s = plan.control_period_s();
         let status_period_us = u64::from(plan.messages[map.status.msg].cycle_us.max(1000)) * scale;
-        let tsig = &plan.messages[map.torque.0].signals[map.torque.2];
+        let tsig = &plan.messages[map.torque.message].signals[map.torque.right];
         let torque_limits = (tsig.min, tsig.max);
         Ok(GatewayCore {
             plan,
@@ -190,7 +191,7 @@ impl GatewayCore {
         let (lo, hi) = self.torque_limits;
         let t = torque.map(|x| x.clamp(lo, hi));
         let v = self.map.torque_values(run, &t);
-        let f = self.plan.messages[self.map.torque.0]
+        let f = self.plan.messages[self.map.torque.message]
             .encode(&v, self.torque_counter)
             .expect("torque clamped to its DBC range");
         self.torque_counter = (self.torque_counter + 1) & 0x0F;

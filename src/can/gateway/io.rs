@@ -12,8 +12,8 @@ use crate::can::log::{Direction, LogWriter};
 use crate::can::protocol::Plan;
 use crate::can::rt;
 use crate::can::socket::{Bus, CAN_ERR_BUSOFF, CAN_ERR_CRTL, Rx, now_us, sleep_until_us};
+use crate::config::Scenario;
 use crate::laws::{AnyLaw, LawKind};
-use crate::sim::Scenario;
 
 /// The gateway's config file (TOML); paths are relative to the file.
 #[derive(Debug, Clone, Deserialize)]

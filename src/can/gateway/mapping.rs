@@ -7,7 +7,7 @@ use nalgebra::Vector2;
 
 use super::supervision::{Input, Supervisor};
 use crate::can::protocol::{Plan, PlanError, Values};
-use crate::model::{Measurement, Pose};
+use crate::model::{Measurement, Reading};
 
 /// `x` modulo 2π in [0, 2π).
 pub fn wrap_two_pi(x: f64) -> f64 {
@@ -47,13 +47,31 @@ impl AngleUnwrap {
     }
 }
 
+/// Where one reading of the measurement travels: a signal of a supervised input's message.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct ReadingSignal {
+    pub input: Input,
+    pub message: usize,
+    pub signal: usize,
+    /// The bus carries the angle modulo 2π; the gateway unwraps it.
+    pub single_turn: bool,
+}
+
+/// Where the torque command's values go.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct TorqueMap {
+    pub message: usize,
+    pub mode: usize,
+    pub right: usize,
+    pub left: usize,
+}
+
 /// Signal indices of every sensor reading and command, resolved by name.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct FeedbackMap {
-    pub enc: [(usize, usize, usize); 2], // (message, speed, angle) for R, L
-    pub pose: (usize, usize, usize, usize), // (message, x, y, theta)
-    pub imu: (usize, usize),             // (message, yaw rate)
-    pub torque: (usize, usize, usize, usize), // (message, mode, τ_R, τ_L)
+    /// Per reading of the core's measurement layout, in [`Reading`] order.
+    pub readings: [ReadingSignal; Reading::COUNT],
+    pub torque: TorqueMap,
     pub status: StatusMap,
 }
 
@@ -68,36 +86,50 @@ pub struct StatusMap {
     pub overruns: usize,
 }
 
+/// The input and signal names that carry each reading in `can-dbc/wmr.dbc`, and whether the
+/// bus wraps it to one turn.
+const fn reading_signal(r: Reading) -> (Input, &'static str, bool) {
+    match r {
+        Reading::WheelAngleR => (Input::EncR, "EncR_Angle", true),
+        Reading::WheelAngleL => (Input::EncL, "EncL_Angle", true),
+        Reading::WheelSpeedR => (Input::EncR, "EncR_Speed", false),
+        Reading::WheelSpeedL => (Input::EncL, "EncL_Speed", false),
+        Reading::YawRate => (Input::Imu, "Imu_YawRate", false),
+        Reading::X => (Input::Pose, "Pose_X", false),
+        Reading::Y => (Input::Pose, "Pose_Y", false),
+        Reading::Theta => (Input::Pose, "Pose_Theta", true),
+    }
+}
+
 impl FeedbackMap {
     pub fn new(plan: &Plan) -> Result<FeedbackMap, PlanError> {
         let sig = |m: usize, s: &str| plan.messages[m].signal(s);
-        let enc = |name: &str, p: &str| -> Result<(usize, usize, usize), PlanError> {
-            let m = plan.message(name)?;
-            Ok((
-                m,
-                sig(m, &format!("{p}_Speed"))?,
-                sig(m, &format!("{p}_Angle"))?,
-            ))
-        };
-        let pose = plan.message("WMR_Pose")?;
-        let imu = plan.message("WMR_Imu")?;
+        let mut readings = [ReadingSignal {
+            input: Input::EncR,
+            message: 0,
+            signal: 0,
+            single_turn: false,
+        }; Reading::COUNT];
+        for (slot, r) in readings.iter_mut().zip(Reading::ALL) {
+            let (input, name, single_turn) = reading_signal(r);
+            let message = plan.message(Input::MESSAGES[input as usize])?;
+            *slot = ReadingSignal {
+                input,
+                message,
+                signal: sig(message, name)?,
+                single_turn,
+            };
+        }
         let torque = plan.message("WMR_TorqueCmd")?;
         let status = plan.message("WMR_GatewayStatus")?;
         Ok(FeedbackMap {
-            enc: [enc("WMR_EncR", "EncR")?, enc("WMR_EncL", "EncL")?],
-            pose: (
-                pose,
-                sig(pose, "Pose_X")?,
-                sig(pose, "Pose_Y")?,
-                sig(pose, "Pose_Theta")?,
-            ),
-            imu: (imu, sig(imu, "Imu_YawRate")?),
-            torque: (
-                torque,
-                sig(torque, "Torque_Mode")?,
-                sig(torque, "Torque_R")?,
-                sig(torque, "Torque_L")?,
-            ),
+            readings,
+            torque: TorqueMap {
+                message: torque,
+                mode: sig(torque, "Torque_Mode")?,
+                right: sig(torque, "Torque_R")?,
+                left: sig(torque, "Torque_L")?,
+            },
             status: StatusMap {
                 msg: status,
                 state: sig(status, "Status_State")?,
@@ -110,62 +142,72 @@ impl FeedbackMap {
         })
     }
 
-    /// The measurement the supervised inputs hold (angles unwrapped by `unwrap` = [φ_R, φ_L, θ]).
+    /// Where `r` travels.
+    pub fn reading(&self, r: Reading) -> &ReadingSignal {
+        &self.readings[r.index()]
+    }
+
+    /// The measurement the supervised inputs hold; the single-turn angles are unwrapped by
+    /// `unwrap` (one per reading, used by those the bus wraps).
     pub fn measurement(
         &self,
         sup: &Supervisor,
-        unwrap: &mut [AngleUnwrap; 3],
+        unwrap: &mut [AngleUnwrap; Reading::COUNT],
         t_s: f64,
     ) -> Measurement {
-        let r = sup.values(Input::EncR);
-        let l = sup.values(Input::EncL);
-        let p = sup.values(Input::Pose);
-        let i = sup.values(Input::Imu);
-        let [er, el] = self.enc;
-        Measurement {
+        let mut m = Measurement {
             t_s,
-            wheel_angle_rad: Vector2::new(unwrap[0].update(r[er.2]), unwrap[1].update(l[el.2])),
-            wheel_speed_rad_s: Vector2::new(r[er.1], l[el.1]),
-            yaw_rate_rad_s: i[self.imu.1],
-            pose: Pose {
-                x_m: p[self.pose.1],
-                y_m: p[self.pose.2],
-                theta_rad: unwrap[2].update(p[self.pose.3]),
-            },
+            ..Measurement::default()
+        };
+        for ((r, at), u) in Reading::ALL.into_iter().zip(&self.readings).zip(unwrap) {
+            let value = sup.values(at.input)[at.signal];
+            m.set(
+                r,
+                if at.single_turn {
+                    u.update(value)
+                } else {
+                    value
+                },
+            );
         }
+        m
     }
 
-    /// The robot side: the values of each sensor message for a measurement.
+    /// The robot side: the values of each sensor message (in [`Input`] order) for a
+    /// measurement.
     pub fn sensor_values(&self, plan: &Plan, m: &Measurement) -> [Values; 4] {
-        // An angle just below 2π rounds up to the raw value 2^n, one past the last: send 0.
-        let turn = |msg: usize, sig: usize, x: f64| {
-            let s = &plan.messages[msg].signals[sig];
-            let w = wrap_two_pi(x);
-            if s.to_raw(w) > s.raw_max { 0.0 } else { w }
-        };
         let mut v = [[0.0; crate::can::protocol::MAX_SIGNALS]; 4];
-        for (w, (msg, speed, angle)) in self.enc.into_iter().enumerate() {
-            v[w][speed] = m.wheel_speed_rad_s[w];
-            v[w][angle] = turn(msg, angle, m.wheel_angle_rad[w]);
+        for (r, at) in Reading::ALL.into_iter().zip(&self.readings) {
+            let x = m.get(r);
+            v[at.input as usize][at.signal] = if at.single_turn {
+                // An angle just below 2π rounds up to the raw value 2^n, one past the last:
+                // send 0.
+                let s = &plan.messages[at.message].signals[at.signal];
+                let w = wrap_two_pi(x);
+                if s.to_raw(w) > s.raw_max { 0.0 } else { w }
+            } else {
+                x
+            };
         }
-        v[2][self.pose.1] = m.pose.x_m;
-        v[2][self.pose.2] = m.pose.y_m;
-        v[2][self.pose.3] = turn(self.pose.0, self.pose.3, m.pose.theta_rad);
-        v[3][self.imu.1] = m.yaw_rate_rad_s;
         v
     }
 
     /// Message indices of the sensor messages, in [`Input`] order.
     pub fn sensor_messages(&self) -> [usize; 4] {
-        [self.enc[0].0, self.enc[1].0, self.pose.0, self.imu.0]
+        Input::ALL.map(|input| {
+            self.readings
+                .iter()
+                .find(|at| at.input == input)
+                .map_or(0, |at| at.message)
+        })
     }
 
     pub fn torque_values(&self, run: bool, torque_nm: &Vector2<f64>) -> Values {
         let mut v = [0.0; crate::can::protocol::MAX_SIGNALS];
-        v[self.torque.1] = if run { 1.0 } else { 0.0 };
+        v[self.torque.mode] = if run { 1.0 } else { 0.0 };
         if run {
-            v[self.torque.2] = torque_nm[0];
-            v[self.torque.3] = torque_nm[1];
+            v[self.torque.right] = torque_nm[0];
+            v[self.torque.left] = torque_nm[1];
         }
         v
     }

@@ -33,8 +33,8 @@ pub fn replay(log: &Path, config: &Path, time_scale: u32) -> Result<ReplayReport
         .map_err(|e| format!("cannot read `{}`: {e}", log.display()))?;
     let (cfg, scenario, plan) = GatewayConfig::load(config)?;
     let mut core = cfg.core(&scenario, plan, 0, time_scale)?;
-    let (tmsg, mode, tr, tl) = core.map.torque;
-    let torque_id = core.plan.messages[tmsg].id;
+    let tm = core.map.torque;
+    let torque_id = core.plan.messages[tm.message].id;
     let period = core.period_us();
     let mut logged = Vec::new();
     let mut replayed = Vec::new();
@@ -45,10 +45,12 @@ pub fn replay(log: &Path, config: &Path, time_scale: u32) -> Result<ReplayReport
     let mut run_torque =
         |f: &crate::can::Frame, into: &mut Vec<[f64; 2]>, plan: &crate::can::protocol::Plan| {
             if f.id == torque_id
-                && plan.messages[tmsg].decode(f.bytes(), &mut values).is_ok()
-                && values[mode] == 1.0
+                && plan.messages[tm.message]
+                    .decode(f.bytes(), &mut values)
+                    .is_ok()
+                && values[tm.mode] == 1.0
             {
-                into.push([values[tr], values[tl]]);
+                into.push([values[tm.right], values[tm.left]]);
             }
         };
     for line in text.lines() {

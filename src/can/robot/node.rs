@@ -13,7 +13,8 @@ use crate::can::gateway::FeedbackMap;
 use crate::can::log::{Direction, LogWriter};
 use crate::can::protocol::{CounterState, MAX_SIGNALS, Plan};
 use crate::can::socket::{Bus, Rx, now_us};
-use crate::sim::Scenario;
+use crate::config::Scenario;
+use crate::model::Reading;
 
 #[derive(Debug, Clone, Default)]
 pub struct RobotOptions {
@@ -53,11 +54,11 @@ pub fn run_robot(scenario: &Scenario, plan: &Plan, opts: &RobotOptions) -> Resul
     let h_s = scenario.plant_step_s();
     let duration = opts.duration_s.unwrap_or(scenario.duration_s);
     let steps = (duration / dt_s).round() as u64;
-    let torque_msg = &plan.messages[map.torque.0];
+    let torque_msg = &plan.messages[map.torque.message];
     let cmd_timeout = u64::from(torque_msg.timeout_us.max(control_period_us as u32)) * scale;
     let sensors = map.sensor_messages();
     let imu_every = u64::from(
-        plan.messages[map.imu.0]
+        plan.messages[map.reading(Reading::YawRate).message]
             .cycle_us
             .max(control_period_us as u32),
     ) / control_period_us;
@@ -128,7 +129,8 @@ pub fn run_robot(scenario: &Scenario, plan: &Plan, opts: &RobotOptions) -> Resul
             let stale = on(FaultKind::StaleCounter);
             let mut v = vals[idx];
             if is_enc && on(FaultKind::OutOfRange) {
-                v[map.enc[idx].1] = 51.0; // beyond the DBC's ±50 rad/s, still encodable
+                let speed = [Reading::WheelSpeedR, Reading::WheelSpeedL][idx];
+                v[map.reading(speed).signal] = 51.0; // beyond the DBC's ±50 rad/s, still encodable
             }
             let counter = if stale && counters[idx] > 0 {
                 counters[idx].wrapping_sub(1) & 0x0F
@@ -179,12 +181,12 @@ pub fn run_robot(scenario: &Scenario, plan: &Plan, opts: &RobotOptions) -> Resul
                         .ok()
                         .map(|c| cmd_counter.check(c))
                         .is_some_and(|c| c.accepted());
-                    let run = values[map.torque.1] == 1.0;
+                    let run = values[map.torque.mode] == 1.0;
                     if ok {
                         accepted += 1;
                         last_cmd_us = t;
                         cmd = if run {
-                            Vector2::new(values[map.torque.2], values[map.torque.3])
+                            Vector2::new(values[map.torque.right], values[map.torque.left])
                         } else {
                             Vector2::zeros()
                         };

@@ -12,11 +12,11 @@
 use nalgebra::Vector2;
 
 use super::model::{Model, ModelKind};
-use crate::fmi::variables::controller::{input as i, output as o, set_law};
+use crate::config::Scenario;
+use crate::fmi::variables::controller::{output as o, set_law};
 use crate::fmi::variables::{CONTROLLER, ControllerConfig, ScenarioConfig, Var, controller_inputs};
 use crate::laws::{AnyLaw, ControlInput, ControlOutput, Law};
-use crate::model::{Measurement, Pose, RobotParams, TargetState, Trajectory};
-use crate::sim::Scenario;
+use crate::model::{RobotParams, Trajectory};
 
 pub struct Controller {
     /// The committed law and the pending copy, `laws[active]` and `laws[1 - active]`:
@@ -36,32 +36,16 @@ pub struct Controller {
 }
 
 impl Controller {
-    /// The law's input for the instance's inputs at the controller's time.
+    /// The law's input for the instance's inputs (in the core's flat layout) at the
+    /// controller's time.
     fn control_input(&self, u: &[f64]) -> ControlInput {
-        let measurement = Measurement {
-            t_s: self.t_s,
-            wheel_angle_rad: Vector2::new(u[i::WHEEL_ANGLE_R], u[i::WHEEL_ANGLE_L]),
-            wheel_speed_rad_s: Vector2::new(u[i::WHEEL_SPEED_R], u[i::WHEEL_SPEED_L]),
-            yaw_rate_rad_s: u[i::YAW_RATE],
-            pose: Pose {
-                x_m: u[i::X],
-                y_m: u[i::Y],
-                theta_rad: u[i::THETA],
-            },
-        };
-        let target = if self.target_from_inputs {
-            TargetState {
-                pos_m: Vector2::new(u[i::TARGET_X], u[i::TARGET_Y]),
-                vel_m_s: Vector2::new(u[i::TARGET_VX], u[i::TARGET_VY]),
-                acc_m_s2: Vector2::new(u[i::TARGET_AX], u[i::TARGET_AY]),
-            }
-        } else {
-            self.target.at(self.t_s)
-        };
-        ControlInput {
-            measurement,
-            target,
+        let mut values = [0.0; ControlInput::COUNT];
+        values.iter_mut().zip(u).for_each(|(v, x)| *v = *x);
+        let mut input = ControlInput::from_array(self.t_s, &values);
+        if !self.target_from_inputs {
+            input.target = self.target.at(self.t_s);
         }
+        input
     }
 
     /// The outputs for the current inputs, computed once per instant.
@@ -147,7 +131,8 @@ impl Model for Controller {
             o::E1 => out.e_m[0],
             o::E2 => out.e_m[1],
             o::S1 => s[0],
-            _ => s[1],
+            o::S2 => s[1],
+            _ => return Err(format!("the controller has no output {index}")),
         })
     }
 

@@ -53,7 +53,7 @@ pub trait Model: Sized {
     fn config_words(config: &Self::Config) -> Vec<f64>;
     /// Rebuilds a configuration from its scenario text, path and [`Model::config_words`].
     fn config_from(
-        scenario: crate::sim::Scenario,
+        scenario: crate::config::Scenario,
         path: String,
         words: &[f64],
     ) -> Result<Self::Config, String>;

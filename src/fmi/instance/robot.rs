@@ -3,10 +3,10 @@
 use nalgebra::Vector2;
 
 use super::model::{Model, ModelKind};
-use crate::fmi::variables::robot::{input as i, output as o};
+use crate::config::Scenario;
+use crate::fmi::variables::robot::input as i;
 use crate::fmi::variables::{ROBOT, RobotConfig, ScenarioConfig, Var, robot_inputs};
-use crate::model::{Measurement, Plant};
-use crate::sim::Scenario;
+use crate::model::{Measurement, Plant, Reading};
 
 pub struct Robot {
     plant: Plant,
@@ -49,17 +49,10 @@ impl Model for Robot {
     }
 
     fn output(&mut self, index: usize, _inputs: &[f64]) -> Result<f64, String> {
-        let m = &self.measured;
-        Ok(match index {
-            o::X => m.pose.x_m,
-            o::Y => m.pose.y_m,
-            o::THETA => m.pose.theta_rad,
-            o::WHEEL_ANGLE_R => m.wheel_angle_rad[0],
-            o::WHEEL_ANGLE_L => m.wheel_angle_rad[1],
-            o::WHEEL_SPEED_R => m.wheel_speed_rad_s[0],
-            o::WHEEL_SPEED_L => m.wheel_speed_rad_s[1],
-            _ => m.yaw_rate_rad_s,
-        })
+        Reading::ALL
+            .get(index)
+            .map(|r| self.measured.get(*r))
+            .ok_or_else(|| format!("the robot has no output {index}"))
     }
 
     fn inputs_changed(&mut self) {}

@@ -1,9 +1,9 @@
 //! `WmrController`: what the robot measures in, wheel torques and diagnostics out.
 
 use super::{Access, Causality, ScenarioConfig, Var, Variability, real_param, substeps_param};
-use crate::laws::LawKind;
+use crate::config::Scenario;
+use crate::laws::{ControlInput, LawKind};
 use crate::model::RobotParams;
-use crate::sim::Scenario;
 
 /// The controller's parameters: a scenario (file or built-in) that individual parameters
 /// override, the law, and where the target's motion comes from.
@@ -50,22 +50,26 @@ impl ControllerConfig {
     }
 }
 
-/// Inputs, in the order of [`Access::Input`] indices.
+/// Inputs, in the order of [`Access::Input`] indices: the core's flat layout of a
+/// [`ControlInput`] (the measurement's readings, then the target's components).
 pub mod input {
-    pub const WHEEL_ANGLE_R: usize = 0;
-    pub const WHEEL_ANGLE_L: usize = 1;
-    pub const WHEEL_SPEED_R: usize = 2;
-    pub const WHEEL_SPEED_L: usize = 3;
-    pub const YAW_RATE: usize = 4;
-    pub const X: usize = 5;
-    pub const Y: usize = 6;
-    pub const THETA: usize = 7;
-    pub const TARGET_X: usize = 8;
-    pub const TARGET_Y: usize = 9;
-    pub const TARGET_VX: usize = 10;
-    pub const TARGET_VY: usize = 11;
-    pub const TARGET_AX: usize = 12;
-    pub const TARGET_AY: usize = 13;
+    use crate::laws::ControlInput;
+    use crate::model::{Reading, TargetComponent};
+
+    pub const WHEEL_ANGLE_R: usize = Reading::WheelAngleR.index();
+    pub const WHEEL_ANGLE_L: usize = Reading::WheelAngleL.index();
+    pub const WHEEL_SPEED_R: usize = Reading::WheelSpeedR.index();
+    pub const WHEEL_SPEED_L: usize = Reading::WheelSpeedL.index();
+    pub const YAW_RATE: usize = Reading::YawRate.index();
+    pub const X: usize = Reading::X.index();
+    pub const Y: usize = Reading::Y.index();
+    pub const THETA: usize = Reading::Theta.index();
+    pub const TARGET_X: usize = ControlInput::target_index(TargetComponent::X);
+    pub const TARGET_Y: usize = ControlInput::target_index(TargetComponent::Y);
+    pub const TARGET_VX: usize = ControlInput::target_index(TargetComponent::Vx);
+    pub const TARGET_VY: usize = ControlInput::target_index(TargetComponent::Vy);
+    pub const TARGET_AX: usize = ControlInput::target_index(TargetComponent::Ax);
+    pub const TARGET_AY: usize = ControlInput::target_index(TargetComponent::Ay);
 }
 
 /// Outputs, in the order of [`Access::Output`] indices.
@@ -81,24 +85,12 @@ pub mod output {
 /// The inputs' start values: what the sensors read at t = 0 and the target at t = 0.
 pub fn controller_inputs(config: &ControllerConfig) -> Vec<f64> {
     let sc = &config.scenario;
-    let m = sc.plant().measure();
-    let d = sc.target.at(m.t_s);
-    vec![
-        m.wheel_angle_rad[0],
-        m.wheel_angle_rad[1],
-        m.wheel_speed_rad_s[0],
-        m.wheel_speed_rad_s[1],
-        m.yaw_rate_rad_s,
-        m.pose.x_m,
-        m.pose.y_m,
-        m.pose.theta_rad,
-        d.pos_m[0],
-        d.pos_m[1],
-        d.vel_m_s[0],
-        d.vel_m_s[1],
-        d.acc_m_s2[0],
-        d.acc_m_s2[1],
-    ]
+    let measurement = sc.plant().measure();
+    let input = ControlInput {
+        target: sc.target.at(measurement.t_s),
+        measurement,
+    };
+    input.to_array().to_vec()
 }
 
 /// The controller's outputs change only at communication points.

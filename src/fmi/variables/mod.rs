@@ -8,7 +8,7 @@ pub mod robot;
 pub use controller::{CONTROLLER, ControllerConfig, controller_inputs};
 pub use robot::{ROBOT, RobotConfig, robot_inputs};
 
-use crate::sim::Scenario;
+use crate::config::Scenario;
 
 /// What both models' configurations start from: a scenario (file or built-in) and its path,
 /// which individual parameters then override.

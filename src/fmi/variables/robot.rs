@@ -1,7 +1,7 @@
 //! `WmrRobot`: the plant with slip, torques in, what the sensors read out.
 
 use super::{Access, Causality, ScenarioConfig, Var, Variability, real_param, substeps_param};
-use crate::sim::{Actuator, Scenario};
+use crate::config::{Actuator, Scenario};
 
 /// The robot's parameters: a scenario (file or built-in) that individual parameters override.
 #[derive(Debug, Clone, PartialEq)]
@@ -34,15 +34,20 @@ pub mod input {
     pub const COUNT: usize = 2;
 }
 
+/// Outputs: what the sensors read, in the core's measurement layout ([`Reading`] order).
+///
+/// [`Reading`]: crate::model::Reading
 pub mod output {
-    pub const X: usize = 0;
-    pub const Y: usize = 1;
-    pub const THETA: usize = 2;
-    pub const WHEEL_ANGLE_R: usize = 3;
-    pub const WHEEL_ANGLE_L: usize = 4;
-    pub const WHEEL_SPEED_R: usize = 5;
-    pub const WHEEL_SPEED_L: usize = 6;
-    pub const YAW_RATE: usize = 7;
+    use crate::model::Reading;
+
+    pub const WHEEL_ANGLE_R: usize = Reading::WheelAngleR.index();
+    pub const WHEEL_ANGLE_L: usize = Reading::WheelAngleL.index();
+    pub const WHEEL_SPEED_R: usize = Reading::WheelSpeedR.index();
+    pub const WHEEL_SPEED_L: usize = Reading::WheelSpeedL.index();
+    pub const YAW_RATE: usize = Reading::YawRate.index();
+    pub const X: usize = Reading::X.index();
+    pub const Y: usize = Reading::Y.index();
+    pub const THETA: usize = Reading::Theta.index();
 }
 
 /// The inputs' start values: no torque.

@@ -6,6 +6,7 @@ use std::path::{Path, PathBuf};
 
 use serde::{Deserialize, Serialize};
 
+use super::rule::{BadValue, Fields, Rule};
 use crate::laws::{AnyLaw, LawError, LawKind, LawsConfig};
 use crate::model::{
     Disturbance, ModelError, Payload, Plant, PlantState, RobotParams, SlipProfile, Trajectory,
@@ -33,6 +34,12 @@ pub enum ScenarioError {
         path: PathBuf,
         #[source]
         source: LawError,
+    },
+    #[error("`{path}`: {source}")]
+    Value {
+        path: PathBuf,
+        #[source]
+        source: BadValue,
     },
     #[error("`{path}`: `{field}` {reason}")]
     Invalid {
@@ -140,18 +147,16 @@ impl Scenario {
             path: path.to_path_buf(),
             source,
         };
-        if !(self.duration_s.is_finite() && self.duration_s > 0.0) {
-            return Err(invalid(
-                "duration_s",
-                format!("must be finite and > 0, got {}", self.duration_s),
-            ));
-        }
-        if !(self.control_period_s.is_finite() && self.control_period_s > 0.0) {
-            return Err(invalid(
-                "control_period_s",
-                format!("must be finite and > 0, got {}", self.control_period_s),
-            ));
-        }
+        let value = |e: BadValue| ScenarioError::Value {
+            path: path.to_path_buf(),
+            source: e,
+        };
+        Rule::Positive
+            .check("duration_s", self.duration_s)
+            .map_err(value)?;
+        Rule::Positive
+            .check("control_period_s", self.control_period_s)
+            .map_err(value)?;
         if self.control_period_s > self.duration_s {
             return Err(invalid(
                 "control_period_s",
@@ -161,17 +166,17 @@ impl Scenario {
         if self.plant_substeps == 0 {
             return Err(invalid("plant_substeps", "must be ≥ 1".into()));
         }
-        for (field, v) in [
-            ("uncertainty.mass_factor", self.uncertainty.mass_factor),
-            (
-                "uncertainty.inertia_factor",
-                self.uncertainty.inertia_factor,
-            ),
-        ] {
-            if !(v.is_finite() && v > 0.0) {
-                return Err(invalid(field, format!("must be finite and > 0, got {v}")));
-            }
-        }
+        let u = Fields {
+            prefix: "uncertainty",
+        };
+        u.check("mass_factor", self.uncertainty.mass_factor, Rule::Positive)
+            .map_err(value)?;
+        u.check(
+            "inertia_factor",
+            self.uncertainty.inertia_factor,
+            Rule::Positive,
+        )
+        .map_err(value)?;
         let w = &self.metrics;
         let ordered = w.steady_from_s.is_finite()
             && w.steady_to_s.is_finite()
@@ -194,13 +199,10 @@ impl Scenario {
         if let Some(p) = &self.payload {
             p.validate().map_err(model)?;
         }
-        if let Some(a) = &self.actuator
-            && !(a.torque_limit_nm.is_finite() && a.torque_limit_nm > 0.0)
-        {
-            return Err(invalid(
-                "actuator.torque_limit_nm",
-                format!("must be finite and > 0, got {}", a.torque_limit_nm),
-            ));
+        if let Some(a) = &self.actuator {
+            Rule::Positive
+                .check("actuator.torque_limit_nm", a.torque_limit_nm)
+                .map_err(value)?;
         }
         // Building every law once checks what only construction can (network sizes).
         let nominal = self.nominal_robot();

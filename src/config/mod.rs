@@ -1,0 +1,8 @@
+//! Configuration, as the core defines it once for every face: the scenario format (serde,
+//! TOML with `base` inheritance) and the rules its numbers are checked against.
+
+pub mod rule;
+mod scenario;
+
+pub use rule::{BadValue, Rule};
+pub use scenario::{Actuator, MetricWindows, Scenario, ScenarioError, Uncertainty};
