@@ -214,9 +214,11 @@ fn run(cli: Cli) -> Result<(), String> {
         Command::Fmu { out, library } => {
             let library = match library {
                 Some(l) => l,
-                None => wmr::fmi::package::default_library()?,
+                None => wmr::fmi::package::default_library().map_err(|e| e.to_string())?,
             };
-            for path in wmr::fmi::package::write_fmus(&library, &out)? {
+            let written =
+                wmr::fmi::package::write_fmus(&library, &out).map_err(|e| e.to_string())?;
+            for path in written {
                 println!("wrote {}", path.display());
             }
             Ok(())

@@ -160,25 +160,21 @@ def test_terminate_then_step_is_an_error_and_reset_starts_over(version):
     assert status_of(c.slave.doStep, H, H) == 3
     assert "not allowed in the terminated state" in c.log.text()
     c.slave.reset()
+    wmrfmu.enter_init(c.slave, version)
     assert c.get_reals(["C"]) == [1.0]  # back to the built-in circle
-    c.initialize(params={"C": 1.2})
+    c.set("C", 1.2)
+    c.slave.exitInitializationMode()
     assert c.get_reals(["tau_R"]) == first
     c.free()
 
 
 @pytest.mark.parametrize("version", [2, 3])
-def test_a_non_physical_parameter_fails_initialization_naming_it(version):
+def test_a_non_physical_parameter_is_refused_naming_it(version):
     r = wmrfmu.Slave("WmrRobot", version, name=f"phys{version}")
     s = r.slave
-    if version == 2:
-        s.setupExperiment(startTime=0.0)
-        s.enterInitializationMode()
-    else:
-        s.enterInitializationMode(startTime=0.0)
-    r.set("mass", -1.0)
-    assert status_of(s.exitInitializationMode) == 3
-    assert "mass_kg" in r.log.text(), r.log.text()
-    r.set("mass", 12.0)
-    s.exitInitializationMode()
+    wmrfmu.enter_init(s, version)
+    assert status_of(r.set, "mass", -1.0) == 3
+    assert "`mass` = -1.0 is outside its declared range [0.001, 100000.0]" in r.log.text(), r.log.text()
+    s.exitInitializationMode()  # the old value stands
     r.step(0.0, H)
     r.free()

@@ -221,3 +221,33 @@ def reference_csv(out_dir):
         rows = csv.reader(f)
         header = next(rows)
         return header, [[float(v) for v in row] for row in rows]
+
+
+def status_of(call, *args, **kwargs):
+    """The FMI status a call returns (fmpy raises on anything but OK)."""
+    from fmpy.fmi1 import FMICallException
+    try:
+        call(*args, **kwargs)
+    except FMICallException as e:
+        return e.status
+    return 0
+
+
+def enter_init(slave, version, start=0.0, stop=None):
+    """setupExperiment (2.0) + enterInitializationMode with start and stop time."""
+    if version == 2:
+        slave.setupExperiment(startTime=start, stopTime=stop)
+        slave.enterInitializationMode()
+    else:
+        slave.enterInitializationMode(startTime=start, stopTime=stop)
+
+
+def circle_with(tmp_path, replacements, name="edited.toml"):
+    """A copy of scenarios/circle.toml with `old → new` line edits, as an absolute path."""
+    text = (ROOT / "scenarios" / "circle.toml").read_text()
+    for old, new in replacements.items():
+        assert old in text, old
+        text = text.replace(old, new)
+    path = tmp_path / name
+    path.write_text(text)
+    return str(path)

@@ -11,6 +11,7 @@
 //!
 //! Control logic stays in the core (`laws`, `model`); this is glue.
 
+pub mod error;
 pub mod fmi2;
 pub mod fmi3;
 pub mod guard;

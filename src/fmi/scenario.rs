@@ -4,6 +4,7 @@
 use std::path::Path;
 use std::sync::OnceLock;
 
+use super::error::FmuError;
 use crate::config::Scenario;
 
 /// The core's built-in circle ([`Scenario::builtin_circle`]), parsed once per process.
@@ -12,37 +13,45 @@ pub fn builtin() -> &'static Scenario {
     CIRCLE.get_or_init(Scenario::builtin_circle)
 }
 
-/// The scenario a `scenario` parameter names: "" is the built-in circle, anything else an
-/// absolute path to a scenario file.
-pub fn load(path: &str) -> Result<Scenario, String> {
-    if path.is_empty() {
+/// The scenario a `scenario` parameter names: "" is the built-in circle, an absolute path a
+/// file anywhere, any other name a file in the FMU's `resources` folder.
+pub fn load(name: &str, resources: Option<&Path>) -> Result<Scenario, FmuError> {
+    if name.is_empty() {
         return Ok(builtin().clone());
     }
-    let p = Path::new(path);
-    if !p.is_absolute() {
-        return Err(format!(
-            "parameter `scenario` must be an absolute path (or empty for the built-in circle), got `{path}`"
-        ));
-    }
-    Scenario::load(p).map_err(|e| e.to_string())
+    let p = Path::new(name);
+    let path = if p.is_absolute() {
+        p.to_path_buf()
+    } else {
+        match resources {
+            Some(dir) => dir.join(p),
+            None => {
+                return Err(FmuError::ScenarioName {
+                    name: name.into(),
+                    reason: "a relative name is looked up in the FMU's resources folder, and the importer gave no resource location at instantiation".into(),
+                });
+            }
+        }
+    };
+    Ok(Scenario::load(&path)?)
 }
 
 /// Checks a scenario after parameters have overridden some of its values: the same
 /// validation as a file's, so a bad value is named.
-pub fn validate(scenario: &Scenario) -> Result<(), String> {
-    scenario
-        .validate(Path::new("<parameters>"))
-        .map_err(|e| e.to_string())
+pub fn validate(scenario: &Scenario) -> Result<(), FmuError> {
+    Ok(scenario.validate(Path::new("<parameters>"))?)
 }
 
 /// Encodes a scenario as text for a serialized FMU state; [`decode`] gives back the same
 /// numbers bit for bit (TOML floats are written shortest-round-trip and parsed exactly).
-pub fn encode(scenario: &Scenario) -> Result<String, String> {
-    toml::to_string(scenario).map_err(|e| e.to_string())
+pub fn encode(scenario: &Scenario) -> Result<String, FmuError> {
+    Ok(toml::to_string(scenario)?)
 }
 
-pub fn decode(text: &str) -> Result<Scenario, String> {
-    Scenario::from_toml_str(text, Path::new("<FMU state>")).map_err(|e| e.to_string())
+/// Parses [`encode`]'s text without validating it: a state saved before initialization may
+/// hold values that only exitInitializationMode refuses, and restores as it was.
+pub fn decode(text: &str) -> Result<Scenario, toml::de::Error> {
+    toml::from_str(text)
 }
 
 #[cfg(test)]

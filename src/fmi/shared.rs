@@ -4,6 +4,7 @@
 //! `FMUState`).
 
 use std::ffi::{CString, c_char, c_void};
+use std::path::PathBuf;
 
 use super::guard::{c_str, call_free, slice, slice_mut};
 use super::identity::{FmiVersion, model_of};
@@ -34,17 +35,49 @@ macro_rules! unsupported_fns {
 }
 pub(crate) use unsupported_fns;
 
+/// The `resources` folder from FMI 2.0's `fmuResourceLocation` (a `file:` URI, RFC 3986,
+/// percent-encoded) or FMI 3.0's `resourcePath` (a path); `None` for NULL or another scheme.
+pub fn resource_dir(version: FmiVersion, location: &str) -> Option<PathBuf> {
+    match version {
+        FmiVersion::Fmi3 => Some(PathBuf::from(location)),
+        FmiVersion::Fmi2 => {
+            let rest = location.strip_prefix("file:")?;
+            // file:///p, file://localhost/p and file:/p
+            let path = match rest.strip_prefix("//") {
+                Some(auth) => &auth[auth.find('/')?..],
+                None => rest,
+            };
+            Some(PathBuf::from(percent_decode(path)?))
+        }
+    }
+}
+
+fn percent_decode(s: &str) -> Option<String> {
+    let mut out = Vec::with_capacity(s.len());
+    let mut bytes = s.bytes();
+    while let Some(b) = bytes.next() {
+        if b == b'%' {
+            let hex = [bytes.next()?, bytes.next()?];
+            out.push(u8::from_str_radix(std::str::from_utf8(&hex).ok()?, 16).ok()?);
+        } else {
+            out.push(b);
+        }
+    }
+    String::from_utf8(out).ok()
+}
+
 /// `fmi2Instantiate` / `fmi3InstantiateCoSimulation` once the version's own arguments are
 /// read: a new instance of the model `token` names (a GUID in 2.0), or NULL with the reason
 /// logged through `callback`. `refusal` is why the version's own arguments are refused, if
 /// they are (checked after the name, before the token).
 ///
 /// # Safety
-/// As [`c_str`], for `instance_name` and `token`.
+/// As [`c_str`], for `instance_name`, `token` and `resources` (which may be NULL).
 pub unsafe fn instantiate(
     version: FmiVersion,
     instance_name: *const c_char,
     token: *const c_char,
+    resources: *const c_char,
     callback: Callback,
     logging_on: bool,
     refusal: Option<&str>,
@@ -58,6 +91,7 @@ pub unsafe fn instantiate(
         ),
     };
     call_free(std::ptr::null_mut(), || {
+        // SAFETY: NULL or NUL-terminated (FMI contract), as for `token` and `resources`.
         let name = unsafe { c_str(instance_name, "instanceName") }.unwrap_or_default();
         let logger = Logger::new(callback, name, logging_on);
         let refuse = |msg: &str| {
@@ -74,6 +108,7 @@ pub unsafe fn instantiate(
         if let Some(why) = refusal {
             return refuse(why);
         }
+        // SAFETY: as for the name.
         let token = match unsafe { c_str(token, token_arg) } {
             Ok(t) => t,
             Err(f) => return refuse(&f.message),
@@ -84,7 +119,11 @@ pub unsafe fn instantiate(
                 version.name()
             ));
         };
-        let inst = Box::new(Instance::new(kind, logger));
+        // SAFETY: as for the name; NULL means "no resources".
+        let resources = unsafe { c_str(resources, "resource location") }
+            .ok()
+            .and_then(|l| resource_dir(version, l));
+        let inst = Box::new(Instance::new(kind, version, resources, logger));
         inst.log_event(&format!(
             "instantiated {} (FMI {})",
             kind.name(),
@@ -113,9 +152,11 @@ pub unsafe fn set_debug_logging(
     categories: *const *const c_char,
     n_categories: usize,
 ) -> Result<(), Fail> {
+    // SAFETY: NULL or n_categories strings (FMI contract).
     let cats = unsafe { slice(categories, n_categories, "categories")? };
     let mut names = Vec::with_capacity(cats.len());
     for p in cats {
+        // SAFETY: each is NULL or NUL-terminated.
         let name = unsafe { c_str(*p, "category")? };
         if !crate::fmi::instance::log::CATEGORIES
             .iter()
@@ -182,11 +223,13 @@ pub unsafe fn get_state(
         return Err(Fail::error(format!("{what} is NULL")));
     }
     let saved = inst.save()?;
+    // SAFETY: non-null, and the importer's variable for the state pointer is writable.
     let slot = unsafe { &mut *state };
     if slot.is_null() {
         *slot = Box::into_raw(Box::new(saved)) as *mut c_void;
     } else {
         // Reuse the importer's state object (FMI 2.0 §2.1.8).
+        // SAFETY: a non-null state is one this library handed out (FMI contract).
         unsafe { *(*slot as *mut SavedState) = saved };
     }
     inst.log_event("FMU state saved");
@@ -201,20 +244,24 @@ pub unsafe fn set_state(inst: &mut Instance, state: *mut c_void, what: &str) -> 
     if state.is_null() {
         return Err(Fail::error(format!("{what} is NULL")));
     }
+    // SAFETY: a non-null state is one this library handed out and has not freed.
     let saved = unsafe { &*(state as *const SavedState) };
     inst.restore(&saved.bytes)
 }
 
-/// `fmiXFreeFMUState`: frees the state and sets the importer's pointer to NULL.
+/// `fmiXFreeFMUState`: frees the state and sets the importer's pointer to NULL. A NULL
+/// pointer, or a pointer to NULL, is ignored (FMI 2.0.4 §2.1.8, FMI 3.0.2 §2.2.6.4).
 ///
 /// # Safety
 /// As [`get_state`].
-pub unsafe fn free_state(state: *mut *mut c_void, what: &str) -> Result<(), Fail> {
+pub unsafe fn free_state(state: *mut *mut c_void) -> Result<(), Fail> {
     if state.is_null() {
-        return Err(Fail::error(format!("{what} is NULL")));
+        return Ok(());
     }
+    // SAFETY: non-null: the importer's writable variable holding a state pointer.
     let p = unsafe { &mut *state };
     if !p.is_null() {
+        // SAFETY: a state this library handed out with Box::into_raw and not freed yet.
         drop(unsafe { Box::from_raw(*p as *mut SavedState) });
         *p = std::ptr::null_mut();
     }
@@ -229,6 +276,7 @@ pub unsafe fn state_size(state: *mut c_void, size: *mut usize, what: &str) -> Re
     if state.is_null() || size.is_null() {
         return Err(Fail::error(format!("{what} or size is NULL")));
     }
+    // SAFETY: both non-null; the state is one this library handed out, `size` writable.
     unsafe { *size = (*(state as *const SavedState)).bytes.len() };
     Ok(())
 }
@@ -246,6 +294,7 @@ pub unsafe fn serialize_state(
     if state.is_null() {
         return Err(Fail::error(format!("{what} is NULL")));
     }
+    // SAFETY: a non-null state this library handed out.
     let bytes = unsafe { &(*(state as *const SavedState)).bytes };
     if size < bytes.len() {
         return Err(Fail::error(format!(
@@ -253,6 +302,7 @@ pub unsafe fn serialize_state(
             bytes.len()
         )));
     }
+    // SAFETY: `out` holds `size` ≥ bytes.len() writable bytes (FMI contract).
     let out = unsafe { slice_mut(out, bytes.len(), "serializedState")? };
     out.copy_from_slice(bytes);
     Ok(())
@@ -272,12 +322,14 @@ pub unsafe fn deserialize_state(
     if state.is_null() {
         return Err(Fail::error(format!("{what} is NULL")));
     }
+    // SAFETY: NULL or `size` readable bytes (FMI contract).
     let bytes = unsafe { slice(bytes, size, "serializedState")? };
     // Check it restores (header, model, lengths) before handing it out.
     AnyModel::deserialize(inst.model.kind(), bytes)?;
     let saved = SavedState {
         bytes: bytes.to_vec(),
     };
+    // SAFETY: non-null and writable (checked above, FMI contract).
     unsafe { *state = Box::into_raw(Box::new(saved)) as *mut c_void };
     Ok(())
 }

@@ -1,5 +1,6 @@
 //! The FMI 2.0 co-simulation API, `extern "C"`, each function a thin shell over
-//! [`Instance`](crate::fmi::instance::Instance) run through [`guard::call`].
+//! [`Instance`](crate::fmi::instance::Instance) run through [`guard::call`]. Every `unsafe`
+//! here relies on the FMI safety contract written in [`crate::fmi::guard`].
 #![allow(non_snake_case, non_upper_case_globals, clippy::missing_safety_doc)]
 
 use std::ffi::c_char;
@@ -7,7 +8,7 @@ use std::ffi::c_char;
 use super::types::*;
 use crate::fmi::guard::{c_str, call, call_free, slice, slice_mut};
 use crate::fmi::identity::FmiVersion;
-use crate::fmi::instance::{Callback, Fail, Instance, Status};
+use crate::fmi::instance::{Call, Callback, Fail, Instance, Status};
 use crate::fmi::shared::{self, get_each, get_strings, set_each, unsupported_fns};
 
 fn st(s: Status) -> fmi2Status {
@@ -31,6 +32,7 @@ pub unsafe extern "C" fn fmi2SetDebugLogging(
     nCategories: usize,
     categories: *const fmi2String,
 ) -> fmi2Status {
+    // SAFETY: `categories` is NULL or nCategories strings (FMI contract, see guard).
     st(call(c, "fmi2SetDebugLogging", |i| unsafe {
         shared::set_debug_logging(i, loggingOn != fmi2False, categories, nCategories)
     }))
@@ -42,7 +44,7 @@ pub unsafe extern "C" fn fmi2Instantiate(
     instanceName: fmi2String,
     fmuType: fmi2Type,
     fmuGUID: fmi2String,
-    _fmuResourceLocation: fmi2String,
+    fmuResourceLocation: fmi2String,
     functions: *const fmi2CallbackFunctions,
     _visible: fmi2Boolean,
     loggingOn: fmi2Boolean,
@@ -50,17 +52,20 @@ pub unsafe extern "C" fn fmi2Instantiate(
     if functions.is_null() {
         return std::ptr::null_mut();
     }
+    // SAFETY: non-null: the importer's callbacks struct (FMI contract).
     let f = unsafe { *functions };
     let callback = Callback::Fmi2 {
         logger: f.logger,
         env: f.componentEnvironment,
     };
     let refusal = (fmuType != fmi2CoSimulation).then_some("only co-simulation is supported");
+    // SAFETY: the strings are NULL or NUL-terminated (FMI contract).
     unsafe {
         shared::instantiate(
             FmiVersion::Fmi2,
             instanceName,
             fmuGUID,
+            fmuResourceLocation,
             callback,
             loggingOn != fmi2False,
             refusal,
@@ -71,6 +76,8 @@ pub unsafe extern "C" fn fmi2Instantiate(
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn fmi2FreeInstance(c: fmi2Component) {
     if !c.is_null() {
+        // SAFETY: a non-null instance is one fmi2Instantiate made with Box::into_raw, freed
+        // once (FMI contract).
         call_free((), || drop(unsafe { Box::from_raw(c as *mut Instance) }));
     }
 }
@@ -81,11 +88,14 @@ pub unsafe extern "C" fn fmi2SetupExperiment(
     _toleranceDefined: fmi2Boolean,
     _tolerance: fmi2Real,
     startTime: fmi2Real,
-    _stopTimeDefined: fmi2Boolean,
-    _stopTime: fmi2Real,
+    stopTimeDefined: fmi2Boolean,
+    stopTime: fmi2Real,
 ) -> fmi2Status {
     st(call(c, "fmi2SetupExperiment", |i| {
-        i.setup_experiment(startTime)
+        i.setup_experiment(
+            startTime,
+            (stopTimeDefined != fmi2False).then_some(stopTime),
+        )
     }))
 }
 
@@ -140,6 +150,7 @@ macro_rules! getter {
             value: *mut $t,
         ) -> fmi2Status {
             st(call(c, stringify!($name), |i| {
+                // SAFETY: `vr` and `value` are NULL or nvr elements (FMI contract).
                 let (vr, value) =
                     unsafe { (slice(vr, nvr, "vr")?, slice_mut(value, nvr, "value")?) };
                 $fill(i, vr, value)
@@ -173,6 +184,7 @@ macro_rules! setter {
             value: *const $t,
         ) -> fmi2Status {
             st(call(c, stringify!($name), |i| {
+                // SAFETY: `vr` and `value` are NULL or nvr elements (FMI contract).
                 let (vr, value) = unsafe { (slice(vr, nvr, "vr")?, slice(value, nvr, "value")?) };
                 set_each(i, vr, value, $set)
             }))
@@ -200,6 +212,7 @@ setter!(fmi2SetBoolean, fmi2Boolean, |i, r, v| {
     i.set_boolean(r, v != fmi2False)
 });
 setter!(fmi2SetString, fmi2String, |i, r, v| {
+    // SAFETY: each string is NULL or NUL-terminated (FMI contract).
     i.set_string(r, unsafe { c_str(v, "value")? })
 });
 
@@ -208,6 +221,7 @@ pub unsafe extern "C" fn fmi2GetFMUstate(
     c: fmi2Component,
     FMUstate: *mut fmi2FMUstate,
 ) -> fmi2Status {
+    // SAFETY: the state pointer is NULL or this library's (FMI contract).
     st(call(c, "fmi2GetFMUstate", |i| unsafe {
         shared::get_state(i, FMUstate, "FMUstate")
     }))
@@ -215,6 +229,7 @@ pub unsafe extern "C" fn fmi2GetFMUstate(
 
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn fmi2SetFMUstate(c: fmi2Component, FMUstate: fmi2FMUstate) -> fmi2Status {
+    // SAFETY: the state pointer is NULL or this library's (FMI contract).
     st(call(c, "fmi2SetFMUstate", |i| unsafe {
         shared::set_state(i, FMUstate, "FMUstate")
     }))
@@ -225,8 +240,9 @@ pub unsafe extern "C" fn fmi2FreeFMUstate(
     c: fmi2Component,
     FMUstate: *mut fmi2FMUstate,
 ) -> fmi2Status {
+    // SAFETY: the state pointer is NULL or this library's (FMI contract).
     st(call(c, "fmi2FreeFMUstate", |_| unsafe {
-        shared::free_state(FMUstate, "FMUstate")
+        shared::free_state(FMUstate)
     }))
 }
 
@@ -236,6 +252,7 @@ pub unsafe extern "C" fn fmi2SerializedFMUstateSize(
     FMUstate: fmi2FMUstate,
     size: *mut usize,
 ) -> fmi2Status {
+    // SAFETY: the state is NULL or this library's, `size` NULL or writable (FMI contract).
     st(call(c, "fmi2SerializedFMUstateSize", |_| unsafe {
         shared::state_size(FMUstate, size, "FMUstate")
     }))
@@ -248,6 +265,7 @@ pub unsafe extern "C" fn fmi2SerializeFMUstate(
     serializedState: *mut fmi2Byte,
     size: usize,
 ) -> fmi2Status {
+    // SAFETY: the state is NULL or this library's, the buffer `size` bytes (FMI contract).
     st(call(c, "fmi2SerializeFMUstate", |_| unsafe {
         shared::serialize_state(FMUstate, serializedState as *mut u8, size, "FMUstate")
     }))
@@ -260,6 +278,7 @@ pub unsafe extern "C" fn fmi2DeSerializeFMUstate(
     size: usize,
     FMUstate: *mut fmi2FMUstate,
 ) -> fmi2Status {
+    // SAFETY: the bytes are NULL or `size` long, the out pointer writable (FMI contract).
     st(call(c, "fmi2DeSerializeFMUstate", |i| unsafe {
         shared::deserialize_state(i, serializedState as *const u8, size, FMUstate, "FMUstate")
     }))
@@ -315,13 +334,15 @@ pub unsafe extern "C" fn fmi2GetStatus(
     s: fmi2StatusKind,
     value: *mut fmi2Status,
 ) -> fmi2Status {
-    st(call(c, "fmi2GetStatus", |_| {
+    st(call(c, "fmi2GetStatus", |i| {
+        i.require(Call::GetStatus)?;
         if value.is_null() || s != fmi2DoStepStatus {
             return Err(Fail {
                 status: Status::Discard,
                 message: format!("status kind {s} is not provided"),
             });
         }
+        // SAFETY: non-null, the importer's writable variable.
         unsafe { *value = fmi2OK };
         Ok(())
     }))
@@ -334,7 +355,9 @@ pub unsafe extern "C" fn fmi2GetRealStatus(
     value: *mut fmi2Real,
 ) -> fmi2Status {
     st(call(c, "fmi2GetRealStatus", |i| match (s, i.time()) {
+        _ if i.require(Call::GetStatus).is_err() => i.require(Call::GetStatus),
         (fmi2LastSuccessfulTime, Some(t)) if !value.is_null() => {
+            // SAFETY: non-null, the importer's writable variable.
             unsafe { *value = t };
             Ok(())
         }
@@ -365,8 +388,10 @@ pub unsafe extern "C" fn fmi2GetBooleanStatus(
     s: fmi2StatusKind,
     value: *mut fmi2Boolean,
 ) -> fmi2Status {
-    st(call(c, "fmi2GetBooleanStatus", |_| {
+    st(call(c, "fmi2GetBooleanStatus", |i| {
+        i.require(Call::GetStatus)?;
         if s == fmi2Terminated && !value.is_null() {
+            // SAFETY: non-null, the importer's writable variable.
             unsafe { *value = fmi2False };
             return Ok(());
         }

@@ -1,5 +1,6 @@
 //! The FMI 3.0 co-simulation API (and the common functions), `extern "C"`, each a thin shell
-//! over [`Instance`](crate::fmi::instance::Instance) run through [`guard::call`].
+//! over [`Instance`](crate::fmi::instance::Instance) run through [`guard::call`]. Every
+//! `unsafe` here relies on the FMI safety contract written in [`crate::fmi::guard`].
 #![allow(non_snake_case, clippy::missing_safety_doc, clippy::too_many_arguments)]
 
 use std::ffi::c_char;
@@ -31,6 +32,7 @@ unsafe fn no_such(
     valueReferences: *const fmi3ValueReference,
     nValueReferences: usize,
 ) -> Result<(), Fail> {
+    // SAFETY: NULL or nValueReferences elements (FMI contract).
     let vr = unsafe { slice(valueReferences, nValueReferences, "valueReferences")? };
     match vr.first() {
         None => Ok(()),
@@ -52,6 +54,7 @@ pub unsafe extern "C" fn fmi3SetDebugLogging(
     nCategories: usize,
     categories: *const fmi3String,
 ) -> fmi3Status {
+    // SAFETY: `categories` is NULL or nCategories strings (FMI contract).
     st(call(instance, "fmi3SetDebugLogging", |i| unsafe {
         shared::set_debug_logging(i, loggingOn, categories, nCategories)
     }))
@@ -76,7 +79,7 @@ pub unsafe extern "C" fn fmi3InstantiateModelExchange(
 pub unsafe extern "C" fn fmi3InstantiateCoSimulation(
     instanceName: fmi3String,
     instantiationToken: fmi3String,
-    _resourcePath: fmi3String,
+    resourcePath: fmi3String,
     _visible: fmi3Boolean,
     loggingOn: fmi3Boolean,
     eventModeUsed: fmi3Boolean,
@@ -92,11 +95,13 @@ pub unsafe extern "C" fn fmi3InstantiateCoSimulation(
         env: instanceEnvironment,
     };
     let refusal = eventModeUsed.then_some("event mode is not provided (hasEventMode=false)");
+    // SAFETY: the strings are NULL or NUL-terminated (FMI contract).
     unsafe {
         shared::instantiate(
             FmiVersion::Fmi3,
             instanceName,
             instantiationToken,
+            resourcePath,
             callback,
             loggingOn,
             refusal,
@@ -107,6 +112,8 @@ pub unsafe extern "C" fn fmi3InstantiateCoSimulation(
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn fmi3FreeInstance(instance: fmi3Instance) {
     if !instance.is_null() {
+        // SAFETY: a non-null instance is one fmi3InstantiateCoSimulation made with
+        // Box::into_raw, freed once (FMI contract).
         call_free((), || {
             drop(unsafe { Box::from_raw(instance as *mut Instance) })
         });
@@ -119,11 +126,11 @@ pub unsafe extern "C" fn fmi3EnterInitializationMode(
     _toleranceDefined: fmi3Boolean,
     _tolerance: fmi3Float64,
     startTime: fmi3Float64,
-    _stopTimeDefined: fmi3Boolean,
-    _stopTime: fmi3Float64,
+    stopTimeDefined: fmi3Boolean,
+    stopTime: fmi3Float64,
 ) -> fmi3Status {
     st(call(instance, "fmi3EnterInitializationMode", |i| {
-        i.enter_initialization(Some(startTime))
+        i.enter_initialization(Some((startTime, stopTimeDefined.then_some(stopTime))))
     }))
 }
 
@@ -188,7 +195,9 @@ macro_rules! getter {
         ) -> fmi3Status {
             st(call(instance, stringify!($name), |i| {
                 counts(nValueReferences, nValues)?;
+                // SAFETY: both arrays are NULL or as long as their counts (FMI contract).
                 let vr = unsafe { slice(valueReferences, nValueReferences, "valueReferences")? };
+                // SAFETY: as above.
                 let out = unsafe { slice_mut(values, nValues, "values")? };
                 $fill(i, vr, out)
             }))
@@ -229,7 +238,9 @@ macro_rules! setter {
         ) -> fmi3Status {
             st(call(instance, stringify!($name), |i| {
                 counts(nValueReferences, nValues)?;
+                // SAFETY: both arrays are NULL or as long as their counts (FMI contract).
                 let vr = unsafe { slice(valueReferences, nValueReferences, "valueReferences")? };
+                // SAFETY: as above.
                 let vals = unsafe { slice(values $(as *const $raw)?, nValues, "values")? };
                 set_each(i, vr, vals, $set)
             }))
@@ -266,6 +277,7 @@ setter!(fmi3SetBoolean, fmi3Boolean as u8, |i, r, v| {
     i.set_boolean(r, v != 0)
 });
 setter!(fmi3SetString, fmi3String, |i, r, v| {
+    // SAFETY: each string is NULL or NUL-terminated (FMI contract).
     i.set_string(r, unsafe { c_str(v, "value")? })
 });
 
@@ -280,6 +292,7 @@ macro_rules! no_variables_of {
             _values: *mut $t,
             _nValues: usize,
         ) -> fmi3Status {
+            // SAFETY: the VR array is NULL or nValueReferences long (FMI contract).
             st(call(instance, stringify!($get), |_| unsafe {
                 no_such($name, valueReferences, nValueReferences)
             }))
@@ -293,6 +306,7 @@ macro_rules! no_variables_of {
             _values: *const $t,
             _nValues: usize,
         ) -> fmi3Status {
+            // SAFETY: as for the getter.
             st(call(instance, stringify!($set), |_| unsafe {
                 no_such($name, valueReferences, nValueReferences)
             }))
@@ -318,6 +332,7 @@ pub unsafe extern "C" fn fmi3GetBinary(
     _values: *mut fmi3Binary,
     _nValues: usize,
 ) -> fmi3Status {
+    // SAFETY: the VR array is NULL or nValueReferences long (FMI contract).
     st(call(instance, "fmi3GetBinary", |_| unsafe {
         no_such("Binary", valueReferences, nValueReferences)
     }))
@@ -332,6 +347,7 @@ pub unsafe extern "C" fn fmi3SetBinary(
     _values: *const fmi3Binary,
     _nValues: usize,
 ) -> fmi3Status {
+    // SAFETY: the VR array is NULL or nValueReferences long (FMI contract).
     st(call(instance, "fmi3SetBinary", |_| unsafe {
         no_such("Binary", valueReferences, nValueReferences)
     }))
@@ -344,6 +360,7 @@ pub unsafe extern "C" fn fmi3GetClock(
     nValueReferences: usize,
     _values: *mut fmi3Clock,
 ) -> fmi3Status {
+    // SAFETY: the VR array is NULL or nValueReferences long (FMI contract).
     st(call(instance, "fmi3GetClock", |_| unsafe {
         no_such("Clock", valueReferences, nValueReferences)
     }))
@@ -356,6 +373,7 @@ pub unsafe extern "C" fn fmi3SetClock(
     nValueReferences: usize,
     _values: *const fmi3Clock,
 ) -> fmi3Status {
+    // SAFETY: the VR array is NULL or nValueReferences long (FMI contract).
     st(call(instance, "fmi3SetClock", |_| unsafe {
         no_such("Clock", valueReferences, nValueReferences)
     }))
@@ -381,6 +399,7 @@ pub unsafe extern "C" fn fmi3GetFMUState(
     instance: fmi3Instance,
     FMUState: *mut fmi3FMUState,
 ) -> fmi3Status {
+    // SAFETY: the state pointer is NULL or this library's (FMI contract).
     st(call(instance, "fmi3GetFMUState", |i| unsafe {
         shared::get_state(i, FMUState, "FMUState")
     }))
@@ -391,6 +410,7 @@ pub unsafe extern "C" fn fmi3SetFMUState(
     instance: fmi3Instance,
     FMUState: fmi3FMUState,
 ) -> fmi3Status {
+    // SAFETY: the state pointer is NULL or this library's (FMI contract).
     st(call(instance, "fmi3SetFMUState", |i| unsafe {
         shared::set_state(i, FMUState, "FMUState")
     }))
@@ -401,8 +421,9 @@ pub unsafe extern "C" fn fmi3FreeFMUState(
     instance: fmi3Instance,
     FMUState: *mut fmi3FMUState,
 ) -> fmi3Status {
+    // SAFETY: the state pointer is NULL or this library's (FMI contract).
     st(call(instance, "fmi3FreeFMUState", |_| unsafe {
-        shared::free_state(FMUState, "FMUState")
+        shared::free_state(FMUState)
     }))
 }
 
@@ -412,6 +433,7 @@ pub unsafe extern "C" fn fmi3SerializedFMUStateSize(
     FMUState: fmi3FMUState,
     size: *mut usize,
 ) -> fmi3Status {
+    // SAFETY: the state is NULL or this library's, `size` NULL or writable (FMI contract).
     st(call(instance, "fmi3SerializedFMUStateSize", |_| unsafe {
         shared::state_size(FMUState, size, "FMUState")
     }))
@@ -424,6 +446,7 @@ pub unsafe extern "C" fn fmi3SerializeFMUState(
     serializedState: *mut fmi3Byte,
     size: usize,
 ) -> fmi3Status {
+    // SAFETY: the state is NULL or this library's, the buffer `size` bytes (FMI contract).
     st(call(instance, "fmi3SerializeFMUState", |_| unsafe {
         shared::serialize_state(FMUState, serializedState, size, "FMUState")
     }))
@@ -436,6 +459,7 @@ pub unsafe extern "C" fn fmi3DeserializeFMUState(
     size: usize,
     FMUState: *mut fmi3FMUState,
 ) -> fmi3Status {
+    // SAFETY: the bytes are NULL or `size` long, the out pointer writable (FMI contract).
     st(call(instance, "fmi3DeserializeFMUState", |i| unsafe {
         shared::deserialize_state(i, serializedState, size, FMUState, "FMUState")
     }))
@@ -542,6 +566,7 @@ pub unsafe extern "C" fn fmi3DoStep(
 ) -> fmi3Status {
     st(call(instance, "fmi3DoStep", |i| {
         let r = i.do_step(currentCommunicationPoint, communicationStepSize);
+        // SAFETY: each out pointer is NULL or the importer's writable variable.
         unsafe {
             for p in [eventHandlingNeeded, terminateSimulation, earlyReturn] {
                 if !p.is_null() {

@@ -3,13 +3,16 @@
 //! written) and a state of the other model or a truncated one is refused.
 //!
 //! ```text
-//! "WMRFMUST" | u32 version | u32 model | u32 mode | f64 start time
+//! "WMRFMUST" | u32 version | u32 model | u32 mode | f64 start time | f64 stop time (inf: none)
 //! | str scenario TOML | str scenario path | f64s config | f64s inputs | u32 input-set bits
 //! | u32 has-core | f64s core state          (str = u64 length + UTF-8, f64s = u64 count + f64)
 //! ```
 
+use crate::fmi::error::StateFormatError;
+
 pub const MAGIC: &[u8; 8] = b"WMRFMUST";
-pub const VERSION: u32 = 1;
+/// 2: the stop time after the start time.
+pub const VERSION: u32 = 2;
 
 #[derive(Default)]
 pub struct Writer {
@@ -45,59 +48,56 @@ impl<'a> Reader<'a> {
         Reader { bytes }
     }
 
-    fn take(&mut self, n: usize) -> Result<&'a [u8], String> {
+    fn take(&mut self, n: usize) -> Result<&'a [u8], StateFormatError> {
         if self.bytes.len() < n {
-            return Err("serialized FMU state is truncated".into());
+            return Err(StateFormatError::Truncated);
         }
         let (head, tail) = self.bytes.split_at(n);
         self.bytes = tail;
         Ok(head)
     }
-    pub fn magic(&mut self) -> Result<(), String> {
+    pub fn magic(&mut self) -> Result<(), StateFormatError> {
         if self.take(8)? == MAGIC {
             Ok(())
         } else {
-            Err("not a serialized wmr FMU state (bad magic)".into())
+            Err(StateFormatError::BadMagic)
         }
     }
-    pub fn u32(&mut self) -> Result<u32, String> {
+    pub fn u32(&mut self) -> Result<u32, StateFormatError> {
         Ok(u32::from_le_bytes(
             self.take(4)?.try_into().expect("4 bytes"),
         ))
     }
-    pub fn u64(&mut self) -> Result<u64, String> {
+    pub fn u64(&mut self) -> Result<u64, StateFormatError> {
         Ok(u64::from_le_bytes(
             self.take(8)?.try_into().expect("8 bytes"),
         ))
     }
-    pub fn f64(&mut self) -> Result<f64, String> {
+    pub fn f64(&mut self) -> Result<f64, StateFormatError> {
         Ok(f64::from_le_bytes(
             self.take(8)?.try_into().expect("8 bytes"),
         ))
     }
-    fn len(&mut self, unit: usize) -> Result<usize, String> {
+    fn len(&mut self, unit: usize) -> Result<usize, StateFormatError> {
         let n = self.u64()?;
         match usize::try_from(n) {
             Ok(n) if n.saturating_mul(unit) <= self.bytes.len() => Ok(n),
-            _ => Err("serialized FMU state is truncated".into()),
+            _ => Err(StateFormatError::Truncated),
         }
     }
-    pub fn str(&mut self) -> Result<String, String> {
+    pub fn str(&mut self) -> Result<String, StateFormatError> {
         let n = self.len(1)?;
-        String::from_utf8(self.take(n)?.to_vec()).map_err(|_| "bad UTF-8 in FMU state".into())
+        String::from_utf8(self.take(n)?.to_vec()).map_err(|_| StateFormatError::Utf8)
     }
-    pub fn f64s(&mut self) -> Result<Vec<f64>, String> {
+    pub fn f64s(&mut self) -> Result<Vec<f64>, StateFormatError> {
         let n = self.len(8)?;
         (0..n).map(|_| self.f64()).collect()
     }
-    pub fn end(&self) -> Result<(), String> {
+    pub fn end(&self) -> Result<(), StateFormatError> {
         if self.bytes.is_empty() {
             Ok(())
         } else {
-            Err(format!(
-                "{} stray bytes after the FMU state",
-                self.bytes.len()
-            ))
+            Err(StateFormatError::Stray(self.bytes.len()))
         }
     }
 }

@@ -13,7 +13,8 @@ use nalgebra::Vector2;
 
 use super::model::{Model, ModelKind};
 use crate::config::Scenario;
-use crate::fmi::variables::controller::{output as o, set_law};
+use crate::fmi::error::{FmuError, StateFormatError};
+use crate::fmi::variables::controller::{LAW_CODE_MAX, output as o};
 use crate::fmi::variables::{CONTROLLER, ControllerConfig, ScenarioConfig, Var, controller_inputs};
 use crate::laws::{AnyLaw, ControlInput, ControlOutput, Law};
 use crate::model::{RobotParams, Trajectory};
@@ -49,7 +50,7 @@ impl Controller {
     }
 
     /// The outputs for the current inputs, computed once per instant.
-    pub fn pending(&mut self, inputs: &[f64]) -> Result<ControlOutput, String> {
+    pub fn pending(&mut self, inputs: &[f64]) -> Result<ControlOutput, FmuError> {
         if let Some(out) = self.pending_out {
             return Ok(out);
         }
@@ -57,9 +58,25 @@ impl Controller {
         let [a, b] = &mut self.laws;
         let (law, pending) = if self.active == 0 { (a, b) } else { (b, a) };
         copy_law(pending, law);
-        let out = pending.step_checked(&input).map_err(|e| e.to_string())?;
+        let out = pending.step_checked(&input)?;
         self.pending_out = Some(out);
         Ok(out)
+    }
+}
+
+impl Controller {
+    /// One period: commit the pending law step (computed now if need be), advance the clock
+    /// the way the plant's does (`plant_substeps` additions of period/substeps), so the times
+    /// — and the scenario target evaluated at them — match the robot's bit for bit.
+    fn advance_one(&mut self, inputs: &[f64]) -> Result<(), FmuError> {
+        let out = self.pending(inputs)?;
+        self.active = 1 - self.active;
+        self.pending_out = None;
+        self.held = Some(out);
+        for _ in 0..self.substeps {
+            self.t_s += self.h_s;
+        }
+        Ok(())
     }
 }
 
@@ -88,15 +105,14 @@ impl Model for Controller {
         controller_inputs(config)
     }
 
-    fn build_valid_scenario(config: &ControllerConfig, start_time_s: f64) -> Result<Self, String> {
+    fn build_valid_scenario(
+        config: &ControllerConfig,
+        start_time_s: f64,
+    ) -> Result<Self, FmuError> {
         let sc = &config.scenario;
-        config
-            .nominal
-            .validate()
-            .map_err(|e| format!("nominal robot: {e}"))?;
+        config.nominal.validate().map_err(FmuError::Nominal)?;
         let dt_s = sc.control_period_s;
-        let law = AnyLaw::new(config.law_kind(), &sc.laws, &config.nominal, dt_s)
-            .map_err(|e| e.to_string())?;
+        let law = AnyLaw::new(config.law_kind(), &sc.laws, &config.nominal, dt_s)?;
         Ok(Controller {
             laws: [law.clone(), law],
             active: 0,
@@ -119,7 +135,13 @@ impl Model for Controller {
         self.dt_s
     }
 
-    fn output(&mut self, index: usize, inputs: &[f64]) -> Result<f64, String> {
+    /// A law step costs about as much as an RK4 step of the robot; a hundred clock
+    /// additions count as one more.
+    fn work(&self, n: u64) -> u64 {
+        n.saturating_mul(1 + u64::from(self.substeps) / 100)
+    }
+
+    fn output(&mut self, index: usize, inputs: &[f64]) -> Result<f64, FmuError> {
         let out = match self.held {
             Some(out) => out,
             None => self.pending(inputs)?,
@@ -132,7 +154,7 @@ impl Model for Controller {
             o::E2 => out.e_m[1],
             o::S1 => s[0],
             o::S2 => s[1],
-            _ => return Err(format!("the controller has no output {index}")),
+            _ => return Err(FmuError::NoSuchOutput(index)),
         })
     }
 
@@ -141,17 +163,29 @@ impl Model for Controller {
         self.held = None;
     }
 
-    /// One law step per control period with the inputs held; the clock advances the way the
-    /// plant's does (`plant_substeps` additions of period/substeps), so the times — and the
-    /// scenario target evaluated at them — match the robot's bit for bit.
-    fn advance(&mut self, n: u64, inputs: &[f64]) -> Result<(), String> {
+    /// One law step per control period with the inputs held ([`Controller::advance_one`]).
+    ///
+    /// A failure (a non-finite torque) in period k leaves everything as before the call: one
+    /// period fails before it commits; over several, the law's state at the start is kept
+    /// aside (a copy only then) and put back.
+    fn advance(&mut self, n: u64, inputs: &[f64]) -> Result<(), FmuError> {
+        if n == 1 {
+            return self.advance_one(inputs);
+        }
+        let before = (
+            self.laws[self.active].clone(),
+            self.active,
+            self.t_s,
+            self.held,
+        );
         for _ in 0..n {
-            let out = self.pending(inputs)?;
-            self.active = 1 - self.active;
-            self.pending_out = None;
-            self.held = Some(out);
-            for _ in 0..self.substeps {
-                self.t_s += self.h_s;
+            if let Err(e) = self.advance_one(inputs) {
+                // The pending copy was overwritten: it is recomputed (the same bits) when read.
+                let (law, active, t_s, held) = before;
+                self.active = active;
+                copy_law(&mut self.laws[active], &law);
+                (self.t_s, self.held, self.pending_out) = (t_s, held, None);
+                return Err(e);
             }
         }
         Ok(())
@@ -175,12 +209,13 @@ impl Model for Controller {
         scenario: Scenario,
         path: String,
         w: &[f64],
-    ) -> Result<ControllerConfig, String> {
+    ) -> Result<ControllerConfig, StateFormatError> {
         let [m, ig, a, r, b, iw, law, tfi] = w else {
-            return Err(format!(
-                "controller configuration has {} numbers, expected 8",
-                w.len()
-            ));
+            return Err(StateFormatError::ConfigLength {
+                what: "controller",
+                got: w.len(),
+                expected: 8,
+            });
         };
         let mut c = ControllerConfig::from_scenario(path, scenario);
         c.nominal = RobotParams {
@@ -191,11 +226,10 @@ impl Model for Controller {
             half_track_m: *b,
             wheel_inertia_kg_m2: *iw,
         };
-        // A whole number (`as` saturates the huge ones, which set_law then refuses).
-        if law.fract() != 0.0 {
-            return Err(format!("bad law code {law}"));
+        if law.fract() != 0.0 || !(-1.0..=f64::from(LAW_CODE_MAX)).contains(law) {
+            return Err(StateFormatError::LawCode(*law));
         }
-        set_law(&mut c, *law as i32).map_err(|_| format!("bad law code {law}"))?;
+        c.law = *law as i32;
         c.target_from_inputs = *tfi != 0.0;
         Ok(c)
     }
@@ -223,9 +257,11 @@ impl Model for Controller {
         w
     }
 
-    fn set_state_words(&mut self, words: &[f64]) -> Result<(), String> {
+    fn set_state_words(&mut self, words: &[f64]) -> Result<(), StateFormatError> {
         if words.len() < 8 || words[..8].iter().any(|v| !v.is_finite()) {
-            return Err("controller state: missing or non-finite time and outputs".into());
+            return Err(StateFormatError::Controller(
+                "missing or non-finite time and outputs",
+            ));
         }
         let (head, law) = words.split_at(8);
         let held = match head[1] {
@@ -235,10 +271,9 @@ impl Model for Controller {
                 e_m: Vector2::new(head[4], head[5]),
                 s_rad_s: (flag == 1.0).then(|| Vector2::new(head[6], head[7])),
             }),
-            flag => return Err(format!("controller state: bad held flag {flag}")),
+            _ => return Err(StateFormatError::Controller("bad held-output flag")),
         };
-        crate::state::set_state_words(&mut self.laws[self.active], law)
-            .map_err(|e| e.to_string())?;
+        crate::state::set_state_words(&mut self.laws[self.active], law)?;
         self.t_s = head[0];
         self.held = held;
         self.pending_out = None;

@@ -90,6 +90,8 @@ impl Logger {
             } => {
                 // The logger is printf-like: pass the message as the argument of "%s".
                 let fmt = c"%s";
+                // SAFETY: the importer's logger (FMI contract), given "%s" and one C string,
+                // all three valid for the call.
                 unsafe {
                     f(
                         env,
@@ -101,6 +103,7 @@ impl Logger {
                     )
                 };
             }
+            // SAFETY: the importer's callback (FMI contract), given C strings valid for the call.
             Callback::Fmi3 { log: Some(f), env } => unsafe {
                 f(env, status as t3::fmi3Status, cat.as_ptr(), msg.as_ptr())
             },

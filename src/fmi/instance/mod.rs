@@ -2,6 +2,7 @@
 //! state machine), its logger and its serializable state.
 
 pub mod bytes;
+pub mod calls;
 pub mod controller;
 pub mod log;
 pub mod model;
@@ -9,6 +10,11 @@ pub mod robot;
 pub mod slot;
 
 use std::ffi::CString;
+use std::path::PathBuf;
+
+use crate::fmi::error::{FmuError, StateFormatError};
+use crate::fmi::identity::FmiVersion;
+pub use calls::Call;
 
 pub use controller::Controller;
 pub use log::{Callback, Logger};
@@ -39,6 +45,18 @@ impl Fail {
             status: Status::Error,
             message: message.into(),
         }
+    }
+}
+
+impl From<FmuError> for Fail {
+    fn from(e: FmuError) -> Fail {
+        Fail::error(e.to_string())
+    }
+}
+
+impl From<StateFormatError> for Fail {
+    fn from(e: StateFormatError) -> Fail {
+        FmuError::from(e).into()
     }
 }
 
@@ -129,8 +147,12 @@ pub struct SavedState {
 
 pub struct Instance {
     pub logger: Logger,
+    /// Which standard's rules apply (the table of [`calls`]).
+    pub version: FmiVersion,
     pub mode: Mode,
     pub model: AnyModel,
+    /// The unzipped FMU's `resources` folder, if the importer named it at instantiation.
+    pub resources: Option<PathBuf>,
     /// After a panic the instance's values cannot be trusted: every call but reset,
     /// set-state and free fails.
     pub poisoned: bool,
@@ -138,12 +160,28 @@ pub struct Instance {
     pub strings: Vec<CString>,
 }
 
+/// Checks a start or stop time the importer passed.
+fn finite_time(what: &str, t: f64) -> Result<f64, Fail> {
+    if t.is_finite() {
+        Ok(t)
+    } else {
+        Err(Fail::error(format!("{what} {t:?} is not finite")))
+    }
+}
+
 impl Instance {
-    pub fn new(kind: ModelKind, logger: Logger) -> Instance {
+    pub fn new(
+        kind: ModelKind,
+        version: FmiVersion,
+        resources: Option<PathBuf>,
+        logger: Logger,
+    ) -> Instance {
         Instance {
             logger,
+            version,
             mode: Mode::Instantiated,
             model: AnyModel::new(kind),
+            resources,
             poisoned: false,
             strings: Vec::new(),
         }
@@ -163,66 +201,79 @@ impl Instance {
         fail.status
     }
 
-    /// Fails unless the instance is in one of `allowed` modes.
-    pub fn require(&self, function: &str, allowed: &[Mode]) -> Result<(), Fail> {
+    /// Fails unless the standard allows `call` in the instance's mode ([`Call::allowed`]).
+    pub fn require(&self, call: Call) -> Result<(), Fail> {
         if self.poisoned {
             return Err(Fail::error(
                 "the instance failed internally; reset it, restore a state or free it",
             ));
         }
-        if allowed.contains(&self.mode) {
+        if call.allowed(self.version).contains(self.mode) {
             Ok(())
         } else {
             Err(Fail::error(format!(
-                "{function} is not allowed in {}",
+                "{} is not allowed in {}",
+                call.name(),
                 self.mode.name()
             )))
         }
     }
 
-    /// FMI 2.0 sets the start time in SetupExperiment.
-    pub fn setup_experiment(&mut self, start_time: f64) -> Result<(), Fail> {
-        self.require("SetupExperiment", &[Mode::Instantiated])?;
-        if !start_time.is_finite() {
+    /// Start and stop time: `stop` < `start` is refused, nothing is changed then.
+    fn set_times(&mut self, start: f64, stop: Option<f64>) -> Result<(), Fail> {
+        let start = finite_time("start time", start)?;
+        let stop = stop.map(|t| finite_time("stop time", t)).transpose()?;
+        if let Some(stop) = stop
+            && stop < start
+        {
             return Err(Fail::error(format!(
-                "start time {start_time} is not finite"
+                "stop time {stop:?} s is before the start time {start:?} s"
             )));
         }
         with_slot!(&mut self.model, s => {
-            s.start_time = start_time;
+            s.start_time = start;
+            s.stop_time = stop;
             s.core = None;
         });
         Ok(())
     }
 
-    /// FMI 3.0 passes the start time here; FMI 2.0 passes `None` (SetupExperiment's stands).
-    pub fn enter_initialization(&mut self, start_time: Option<f64>) -> Result<(), Fail> {
-        self.require("EnterInitializationMode", &[Mode::Instantiated])?;
-        if let Some(t) = start_time {
-            if !t.is_finite() {
-                return Err(Fail::error(format!("start time {t} is not finite")));
-            }
-            with_slot!(&mut self.model, s => s.start_time = t);
+    /// FMI 2.0 sets start and stop time in SetupExperiment.
+    pub fn setup_experiment(&mut self, start: f64, stop: Option<f64>) -> Result<(), Fail> {
+        self.require(Call::SetupExperiment)?;
+        self.set_times(start, stop)
+    }
+
+    /// FMI 3.0 passes start and stop time here; FMI 2.0 passes `None` (SetupExperiment's
+    /// stand).
+    pub fn enter_initialization(&mut self, times: Option<(f64, Option<f64>)>) -> Result<(), Fail> {
+        self.require(Call::EnterInitializationMode)?;
+        if let Some((start, stop)) = times {
+            self.set_times(start, stop)?;
         }
         let start_time = with_slot!(&mut self.model, s => {
             s.core = None;
             s.start_time
         });
         self.mode = Mode::Initialization;
-        self.log_event(&format!("initialization mode at t = {start_time} s"));
+        self.log_event(&format!("initialization mode at t = {start_time:?} s"));
         Ok(())
     }
 
+    /// Checks every parameter against its declared range, then builds the model.
     pub fn exit_initialization(&mut self) -> Result<(), Fail> {
-        self.require("ExitInitializationMode", &[Mode::Initialization])?;
-        with_slot!(&mut self.model, s => s.core().map(|_| ()))?;
+        self.require(Call::ExitInitializationMode)?;
+        with_slot!(&mut self.model, s => {
+            s.check_ranges()?;
+            s.core().map(|_| ())
+        })?;
         self.mode = Mode::Step;
         self.log_event("step mode");
         Ok(())
     }
 
     pub fn terminate(&mut self) -> Result<(), Fail> {
-        self.require("Terminate", &[Mode::Initialization, Mode::Step])?;
+        self.require(Call::Terminate)?;
         self.mode = Mode::Terminated;
         self.log_event("terminated");
         Ok(())
@@ -236,7 +287,7 @@ impl Instance {
     }
 
     pub fn do_step(&mut self, t: f64, h: f64) -> Result<(), Fail> {
-        self.require("DoStep", &[Mode::Step])?;
+        self.require(Call::DoStep)?;
         with_slot!(&mut self.model, s => s.do_step(t, h))
     }
 
@@ -261,92 +312,49 @@ impl Instance {
     }
 
     pub fn get_real(&mut self, vr: u32) -> Result<f64, Fail> {
-        self.require(
-            "GetReal",
-            &[
-                Mode::Instantiated,
-                Mode::Initialization,
-                Mode::Step,
-                Mode::Terminated,
-            ],
-        )?;
+        self.require(Call::GetValues)?;
         let mode = self.mode;
         with_slot!(&mut self.model, s => s.get_real(vr, mode))
     }
 
     pub fn set_real(&mut self, vr: u32, v: f64) -> Result<(), Fail> {
-        self.require(
-            "SetReal",
-            &[Mode::Instantiated, Mode::Initialization, Mode::Step],
-        )?;
+        self.require(Call::SetValues)?;
         let mode = self.mode;
         with_slot!(&mut self.model, s => s.set_real(vr, v, mode))
     }
 
     pub fn get_integer(&mut self, vr: u32) -> Result<i32, Fail> {
-        self.require(
-            "GetInteger",
-            &[
-                Mode::Instantiated,
-                Mode::Initialization,
-                Mode::Step,
-                Mode::Terminated,
-            ],
-        )?;
+        self.require(Call::GetValues)?;
         with_slot!(&mut self.model, s => s.get_integer(vr))
     }
 
     pub fn set_integer(&mut self, vr: u32, v: i32) -> Result<(), Fail> {
-        self.require(
-            "SetInteger",
-            &[Mode::Instantiated, Mode::Initialization, Mode::Step],
-        )?;
+        self.require(Call::SetValues)?;
         let mode = self.mode;
         with_slot!(&mut self.model, s => s.set_integer(vr, v, mode))
     }
 
     pub fn get_boolean(&mut self, vr: u32) -> Result<bool, Fail> {
-        self.require(
-            "GetBoolean",
-            &[
-                Mode::Instantiated,
-                Mode::Initialization,
-                Mode::Step,
-                Mode::Terminated,
-            ],
-        )?;
+        self.require(Call::GetValues)?;
         with_slot!(&mut self.model, s => s.get_boolean(vr))
     }
 
     pub fn set_boolean(&mut self, vr: u32, v: bool) -> Result<(), Fail> {
-        self.require(
-            "SetBoolean",
-            &[Mode::Instantiated, Mode::Initialization, Mode::Step],
-        )?;
+        self.require(Call::SetValues)?;
         let mode = self.mode;
         with_slot!(&mut self.model, s => s.set_boolean(vr, v, mode))
     }
 
     pub fn get_string(&mut self, vr: u32) -> Result<String, Fail> {
-        self.require(
-            "GetString",
-            &[
-                Mode::Instantiated,
-                Mode::Initialization,
-                Mode::Step,
-                Mode::Terminated,
-            ],
-        )?;
+        self.require(Call::GetValues)?;
         with_slot!(&mut self.model, s => s.get_string(vr))
     }
 
     pub fn set_string(&mut self, vr: u32, v: &str) -> Result<(), Fail> {
-        self.require(
-            "SetString",
-            &[Mode::Instantiated, Mode::Initialization, Mode::Step],
-        )?;
+        self.require(Call::SetValues)?;
         let mode = self.mode;
-        with_slot!(&mut self.model, s => s.set_string(vr, v, mode))
+        let resources = self.resources.as_deref();
+        with_slot!(&mut self.model, s => s.set_string(vr, v, mode, resources))
     }
 
     /// The model's time, if it runs.

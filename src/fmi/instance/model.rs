@@ -1,6 +1,7 @@
 //! What the FMI glue needs of a model: build from a configuration, read outputs, advance,
 //! save and restore its evolving state as plain numbers.
 
+use crate::fmi::error::{FmuError, StateFormatError};
 use crate::fmi::variables::{ScenarioConfig, Var};
 
 /// Which of the two models an instance is.
@@ -31,23 +32,26 @@ pub trait Model: Sized {
     fn start_inputs(config: &Self::Config) -> Vec<f64>;
 
     /// Builds the running model at `start_time_s`, validating the configuration.
-    fn build(config: &Self::Config, start_time_s: f64) -> Result<Self, String> {
+    fn build(config: &Self::Config, start_time_s: f64) -> Result<Self, FmuError> {
         crate::fmi::scenario::validate(config.scenario())?;
         Self::build_valid_scenario(config, start_time_s)
     }
     /// [`Model::build`] for a configuration whose scenario is already validated (restored
     /// from a state: decoding it validated it); the rest is still checked.
-    fn build_valid_scenario(config: &Self::Config, start_time_s: f64) -> Result<Self, String>;
+    fn build_valid_scenario(config: &Self::Config, start_time_s: f64) -> Result<Self, FmuError>;
     /// The model's time [s].
     fn time(&self) -> f64;
     /// The internal step [s]: a communication step must be a whole number of these.
     fn internal_step(&self) -> f64;
+    /// The work of `n` internal steps, in internal steps of the robot (one RK4 step each):
+    /// what the step-work bound of doStep counts.
+    fn work(&self, n: u64) -> u64;
     /// The i-th output for the current inputs (computing it if needed).
-    fn output(&mut self, index: usize, inputs: &[f64]) -> Result<f64, String>;
+    fn output(&mut self, index: usize, inputs: &[f64]) -> Result<f64, FmuError>;
     /// The inputs changed: outputs that depend on them must be recomputed.
     fn inputs_changed(&mut self);
-    /// Advances by `n` internal steps with the inputs held.
-    fn advance(&mut self, n: u64, inputs: &[f64]) -> Result<(), String>;
+    /// Advances by `n` internal steps with the inputs held; on error nothing has changed.
+    fn advance(&mut self, n: u64, inputs: &[f64]) -> Result<(), FmuError>;
 
     /// Configuration values the scenario text does not hold, as numbers.
     fn config_words(config: &Self::Config) -> Vec<f64>;
@@ -56,8 +60,8 @@ pub trait Model: Sized {
         scenario: crate::config::Scenario,
         path: String,
         words: &[f64],
-    ) -> Result<Self::Config, String>;
+    ) -> Result<Self::Config, StateFormatError>;
     /// The evolving state (time first), as numbers.
     fn state_words(&self) -> Vec<f64>;
-    fn set_state_words(&mut self, words: &[f64]) -> Result<(), String>;
+    fn set_state_words(&mut self, words: &[f64]) -> Result<(), StateFormatError>;
 }

@@ -4,6 +4,7 @@ use nalgebra::Vector2;
 
 use super::model::{Model, ModelKind};
 use crate::config::Scenario;
+use crate::fmi::error::{FmuError, StateFormatError};
 use crate::fmi::variables::robot::input as i;
 use crate::fmi::variables::{ROBOT, RobotConfig, ScenarioConfig, Var, robot_inputs};
 use crate::model::{Measurement, Plant, Reading};
@@ -27,7 +28,7 @@ impl Model for Robot {
         robot_inputs(config)
     }
 
-    fn build_valid_scenario(config: &RobotConfig, start_time_s: f64) -> Result<Self, String> {
+    fn build_valid_scenario(config: &RobotConfig, start_time_s: f64) -> Result<Self, FmuError> {
         let sc = &config.scenario;
         let mut plant = sc.plant();
         if start_time_s != 0.0 {
@@ -48,39 +49,51 @@ impl Model for Robot {
         self.h_s
     }
 
-    fn output(&mut self, index: usize, _inputs: &[f64]) -> Result<f64, String> {
+    fn work(&self, n: u64) -> u64 {
+        n
+    }
+
+    fn output(&mut self, index: usize, _inputs: &[f64]) -> Result<f64, FmuError> {
         Reading::ALL
             .get(index)
             .map(|r| self.measured.get(*r))
-            .ok_or_else(|| format!("the robot has no output {index}"))
+            .ok_or(FmuError::NoSuchOutput(index))
     }
 
     fn inputs_changed(&mut self) {}
 
-    fn advance(&mut self, n: u64, inputs: &[f64]) -> Result<(), String> {
+    /// Steps a copy of the plant and keeps it only if its state stays finite, so a failed
+    /// step changes nothing.
+    fn advance(&mut self, n: u64, inputs: &[f64]) -> Result<(), FmuError> {
         let tau = Vector2::new(inputs[i::TAU_R], inputs[i::TAU_L]);
+        let mut plant = self.plant.clone();
         for _ in 0..n {
-            self.plant.step(self.h_s, &tau);
+            plant.step(self.h_s, &tau);
         }
+        plant
+            .state()
+            .validate()
+            .map_err(|_| FmuError::PlantNotFinite { t_s: plant.t_s() })?;
+        self.plant = plant;
         self.measured = self.plant.measure();
-        self.plant.state().validate().map_err(|_| {
-            format!(
-                "the plant's state is not finite at t = {} s",
-                self.plant.t_s()
-            )
-        })
+        Ok(())
     }
 
     fn config_words(_config: &RobotConfig) -> Vec<f64> {
         Vec::new()
     }
 
-    fn config_from(scenario: Scenario, path: String, w: &[f64]) -> Result<RobotConfig, String> {
+    fn config_from(
+        scenario: Scenario,
+        path: String,
+        w: &[f64],
+    ) -> Result<RobotConfig, StateFormatError> {
         if !w.is_empty() {
-            return Err(format!(
-                "robot configuration has {} numbers, expected 0",
-                w.len()
-            ));
+            return Err(StateFormatError::ConfigLength {
+                what: "robot",
+                got: w.len(),
+                expected: 0,
+            });
         }
         Ok(RobotConfig::from_scenario(path, scenario))
     }
@@ -89,8 +102,8 @@ impl Model for Robot {
         crate::state::state_words(&self.plant)
     }
 
-    fn set_state_words(&mut self, words: &[f64]) -> Result<(), String> {
-        crate::state::set_state_words(&mut self.plant, words).map_err(|e| e.to_string())?;
+    fn set_state_words(&mut self, words: &[f64]) -> Result<(), StateFormatError> {
+        crate::state::set_state_words(&mut self.plant, words)?;
         self.measured = self.plant.measure();
         Ok(())
     }

@@ -1,9 +1,12 @@
 //! One model's values behind the FMI: its configuration (parameters), the inputs the
 //! importer set, and the running core — with the rules of which call may touch what when.
 
+use std::path::Path;
+
 use super::bytes::{self, Reader, Writer};
 use super::model::Model;
 use super::{Fail, Mode};
+use crate::fmi::error::{FmuError, StateFormatError};
 use crate::fmi::scenario;
 use crate::fmi::variables::{Access, Causality, ScenarioConfig, Type, Var};
 
@@ -18,6 +21,10 @@ enum Override {
 /// A communication step is `n` internal steps if it is within this relative tolerance of one.
 pub const STEP_TOLERANCE: f64 = 1e-9;
 
+/// The most work one doStep may do, in robot RK4 steps ([`Model::work`]): about 2–5 s of
+/// CPU here. A longer step is refused (split it into several).
+pub const MAX_STEP_WORK: u64 = 10_000_000;
+
 pub struct Slot<M: Model> {
     pub config: M::Config,
     /// The parameters set so far, in order (not saved in an FMU state).
@@ -26,6 +33,8 @@ pub struct Slot<M: Model> {
     inputs_set: Vec<bool>,
     pub core: Option<M>,
     pub start_time: f64,
+    /// The stop time the importer defined, if it did: no step may end after it.
+    pub stop_time: Option<f64>,
 }
 
 impl<M: Model> Default for Slot<M> {
@@ -39,7 +48,25 @@ impl<M: Model> Default for Slot<M> {
             overrides: Vec::new(),
             core: None,
             start_time: 0.0,
+            stop_time: None,
         }
+    }
+}
+
+fn out_of_range<C>(var: &Var<C>, v: f64) -> FmuError {
+    let (min, max) = var.range.unwrap_or((f64::NEG_INFINITY, f64::INFINITY));
+    let show = |x: f64| {
+        if var.ty() == Type::Integer {
+            format!("{}", x as i64)
+        } else {
+            format!("{x:?}")
+        }
+    };
+    FmuError::OutOfRange {
+        name: var.name,
+        value: show(v),
+        min: show(min),
+        max: show(max),
     }
 }
 
@@ -103,10 +130,27 @@ impl<M: Model> Slot<M> {
     /// The running core, built from the configuration if needed.
     pub fn core(&mut self) -> Result<&mut M, Fail> {
         if self.core.is_none() {
-            let core = M::build(&self.config, self.start_time).map_err(Fail::error)?;
+            let core = M::build(&self.config, self.start_time)?;
             self.core = Some(core);
         }
         Ok(self.core.as_mut().expect("just built"))
+    }
+
+    /// Every parameter inside its declared range: what a scenario file brought is checked
+    /// like what the importer set (exitInitializationMode).
+    pub fn check_ranges(&self) -> Result<(), Fail> {
+        for var in M::table() {
+            let value = match &var.access {
+                Access::Real { get, .. } => get(&self.config),
+                Access::Integer { get, .. } => f64::from(get(&self.config)),
+                _ => continue,
+            };
+            if !var.admits(value) {
+                return Err(out_of_range(var, value).into());
+            }
+        }
+        // `plant_substeps` beyond i32 reads as i32::MAX above, which is out of range too.
+        Ok(())
     }
 
     pub fn get_real(&mut self, vr: u32, mode: Mode) -> Result<f64, Fail> {
@@ -121,9 +165,7 @@ impl<M: Model> Slot<M> {
                     )));
                 }
                 let inputs = std::mem::take(&mut self.inputs);
-                let r = self
-                    .core()
-                    .and_then(|c| c.output(*i, &inputs).map_err(Fail::error));
+                let r = self.core().and_then(|c| Ok(c.output(*i, &inputs)?));
                 self.inputs = inputs;
                 r
             }
@@ -135,10 +177,14 @@ impl<M: Model> Slot<M> {
     pub fn set_real(&mut self, vr: u32, v: f64, mode: Mode) -> Result<(), Fail> {
         let var = Self::var(vr, Type::Real)?;
         Self::check_settable(var, mode)?;
-        if !v.is_finite() {
+        if !v.is_finite() || !var.admits(v) {
+            let why = if v.is_finite() {
+                out_of_range(var, v).to_string()
+            } else {
+                format!("`{}` = {v:?} is not finite", var.name)
+            };
             return Err(Fail::error(format!(
-                "`{}` = {v} is not finite: rejected, the previous value {} is kept",
-                var.name,
+                "{why}: rejected, the previous value {:?} is kept",
                 self.get_real(vr, mode).unwrap_or(f64::NAN)
             )));
         }
@@ -170,9 +216,16 @@ impl<M: Model> Slot<M> {
     pub fn set_integer(&mut self, vr: u32, v: i32, mode: Mode) -> Result<(), Fail> {
         let var = Self::var(vr, Type::Integer)?;
         Self::check_settable(var, mode)?;
+        if !var.admits(f64::from(v)) {
+            return Err(Fail::error(format!(
+                "{}: rejected, the previous value {} is kept",
+                out_of_range(var, f64::from(v)),
+                self.get_integer(vr)?
+            )));
+        }
         match &var.access {
             Access::Integer { set, .. } => {
-                set(&mut self.config, v).map_err(Fail::error)?;
+                set(&mut self.config, v);
                 self.overrides.push((var, Override::Integer(v)));
                 self.parameters_changed();
                 Ok(())
@@ -207,17 +260,22 @@ impl<M: Model> Slot<M> {
         Ok(self.config.scenario_path().to_string())
     }
 
-    /// Loads the named scenario, then re-applies every parameter set so far.
-    pub fn set_string(&mut self, vr: u32, v: &str, mode: Mode) -> Result<(), Fail> {
+    /// Loads the named scenario (a relative name from `resources`), then re-applies every
+    /// parameter set so far.
+    pub fn set_string(
+        &mut self,
+        vr: u32,
+        v: &str,
+        mode: Mode,
+        resources: Option<&Path>,
+    ) -> Result<(), Fail> {
         let var = Self::var(vr, Type::String)?;
         Self::check_settable(var, mode)?;
-        let mut config = M::Config::load(v.to_string()).map_err(Fail::error)?;
+        let mut config = M::Config::load(v.to_string(), resources)?;
         for (var, o) in &self.overrides {
             match (&var.access, o) {
                 (Access::Real { set, .. }, Override::Real(v)) => set(&mut config, *v),
-                (Access::Integer { set, .. }, Override::Integer(v)) => {
-                    set(&mut config, *v).map_err(Fail::error)?
-                }
+                (Access::Integer { set, .. }, Override::Integer(v)) => set(&mut config, *v),
                 (Access::Boolean { set, .. }, Override::Boolean(v)) => set(&mut config, *v),
                 _ => unreachable!("overrides are typed"),
             }
@@ -228,7 +286,8 @@ impl<M: Model> Slot<M> {
     }
 
     /// Advances from `t` by `h`: `h` must be a whole number n ≥ 1 of internal steps (within
-    /// [`STEP_TOLERANCE`]) and `t` the model's time; otherwise nothing changes.
+    /// [`STEP_TOLERANCE`]), at most [`MAX_STEP_WORK`] of work, not past a defined stop time,
+    /// and `t` the model's time; otherwise nothing changes.
     pub fn do_step(&mut self, t: f64, h: f64) -> Result<(), Fail> {
         let inputs = std::mem::take(&mut self.inputs);
         let r = self.do_step_with(t, h, &inputs);
@@ -237,27 +296,45 @@ impl<M: Model> Slot<M> {
     }
 
     fn do_step_with(&mut self, t: f64, h: f64, inputs: &[f64]) -> Result<(), Fail> {
+        let stop_time = self.stop_time;
         let core = self.core()?;
         let step = core.internal_step();
         if !(h.is_finite() && h > 0.0) {
             return Err(Fail::error(format!(
-                "communication step size must be finite and > 0, got {h}"
+                "communication step size must be finite and > 0, got {h:?}"
             )));
         }
         let n = (h / step).round();
         if n < 1.0 || (h - n * step).abs() > STEP_TOLERANCE * h {
             return Err(Fail::error(format!(
-                "communication step size {h} s is not a whole number of internal steps of {step} s: \
+                "communication step size {h:?} s is not a whole number of internal steps of {step:?} s: \
                  rejected, the FMU's state is unchanged"
+            )));
+        }
+        // n ≤ 2^64 here only if h/step is; `as` saturates, and the bound below refuses it.
+        let work = core.work(n as u64);
+        if work > MAX_STEP_WORK {
+            return Err(Fail::error(format!(
+                "communication step size {h:?} s is {n:?} internal steps of {step:?} s, {work} units of work; \
+                 one doStep does at most {MAX_STEP_WORK}: rejected, the FMU's state is unchanged \
+                 (split the step)"
             )));
         }
         let now = core.time();
         if !t.is_finite() || (t - now).abs() > 1e-3 * step {
             return Err(Fail::error(format!(
-                "communication point {t} s is not the FMU's time {now} s"
+                "communication point {t:?} s is not the FMU's time {now:?} s"
             )));
         }
-        core.advance(n as u64, inputs).map_err(Fail::error)
+        if let Some(stop) = stop_time
+            && t + h > stop + 1e-3 * step
+        {
+            return Err(Fail::error(format!(
+                "a step from {t:?} s by {h:?} s ends after the stop time {stop:?} s: rejected, \
+                 the FMU's state is unchanged"
+            )));
+        }
+        Ok(core.advance(n as u64, inputs)?)
     }
 
     /// The whole instance as bytes: configuration, inputs and the core's state.
@@ -268,7 +345,8 @@ impl<M: Model> Slot<M> {
         w.u32(M::KIND as u32);
         w.u32(mode as u32);
         w.f64(self.start_time);
-        w.str(&scenario::encode(self.config.scenario()).map_err(Fail::error)?);
+        w.f64(self.stop_time.unwrap_or(f64::INFINITY));
+        w.str(&scenario::encode(self.config.scenario())?);
         w.str(self.config.scenario_path());
         w.f64s(&M::config_words(&self.config));
         w.f64s(&self.inputs);
@@ -280,8 +358,16 @@ impl<M: Model> Slot<M> {
         w.u32(bits);
         match &self.core {
             Some(core) => {
+                let words = core.state_words();
+                // Only finite numbers restore: refuse now rather than hand out a state that
+                // setFMUState would refuse (doSteps are transactional, so this does not occur).
+                if let Some(v) = words.iter().find(|v| !v.is_finite()) {
+                    return Err(Fail::error(format!(
+                        "the model's state holds {v:?}: it is not saved"
+                    )));
+                }
                 w.u32(1);
-                w.f64s(&core.state_words());
+                w.f64s(&words);
             }
             None => {
                 w.u32(0);
@@ -293,36 +379,39 @@ impl<M: Model> Slot<M> {
 
     /// Rebuilds an instance from [`Slot::serialize`]'s bytes; returns it and its mode.
     pub fn deserialize(data: &[u8]) -> Result<(Self, Mode), Fail> {
-        Self::read(data).map_err(|e| Fail::error(format!("cannot restore FMU state: {e}")))
+        Ok(Self::read(data)?)
     }
 
-    fn read(data: &[u8]) -> Result<(Self, Mode), String> {
+    fn read(data: &[u8]) -> Result<(Self, Mode), FmuError> {
         let mut r = Reader::new(data);
         r.magic()?;
         let version = r.u32()?;
         if version != bytes::VERSION {
-            return Err(format!(
-                "format version {version}, this FMU reads {}",
-                bytes::VERSION
-            ));
+            return Err(StateFormatError::Version {
+                found: version,
+                expected: bytes::VERSION,
+            }
+            .into());
         }
         let kind = r.u32()?;
         if kind != M::KIND as u32 {
-            return Err(format!(
-                "state of model code {kind}, this instance is {}",
-                M::KIND.name()
-            ));
+            return Err(StateFormatError::WrongModel {
+                found: kind,
+                expected: M::KIND.name(),
+            }
+            .into());
         }
-        let mode = Mode::from_code(r.u32()?).ok_or("bad mode")?;
+        let code = r.u32()?;
+        let mode = Mode::from_code(code).ok_or(StateFormatError::BadMode(code))?;
         let start_time = r.f64()?;
-        // Validated here: the core below is built without validating it again.
-        let sc = scenario::decode(&r.str()?)?;
+        let stop_time = Some(r.f64()?).filter(|t| t.is_finite());
+        let sc = scenario::decode(&r.str()?).map_err(StateFormatError::from)?;
         let path = r.str()?;
         let config = M::config_from(sc, path, &r.f64s()?)?;
         let inputs = r.f64s()?;
         let expected = M::start_inputs(&config).len();
         if inputs.len() != expected || inputs.iter().any(|v| !v.is_finite()) {
-            return Err("bad inputs".into());
+            return Err(StateFormatError::Inputs.into());
         }
         let bits = r.u32()?;
         let has_core = r.u32()?;
@@ -335,8 +424,13 @@ impl<M: Model> Slot<M> {
             overrides: Vec::new(),
             core: None,
             start_time,
+            stop_time,
         };
+        // A running core was built from a valid configuration: check it again before
+        // rebuilding. Without one, the configuration restores as it was (exitInitialization
+        // checks it, as it would have).
         if has_core == 1 {
+            scenario::validate(slot.config.scenario())?;
             let mut core = M::build_valid_scenario(&slot.config, start_time)?;
             core.set_state_words(&words)?;
             slot.core = Some(core);

@@ -6,6 +6,7 @@ pub use zip::{crc32, zip};
 
 use std::path::{Path, PathBuf};
 
+use super::error::FmuError;
 use super::identity::FmiVersion;
 use super::instance::{Controller, Model, Robot};
 use super::xml::{documentation, model_description};
@@ -47,10 +48,13 @@ fn one<M: Model>(version: FmiVersion, library: &[u8]) -> Vec<u8> {
 
 /// Writes the four FMUs into `out`, the shared library `library` inside each; returns their
 /// paths.
-pub fn write_fmus(library: &Path, out: &Path) -> Result<Vec<PathBuf>, String> {
-    let lib = std::fs::read(library)
-        .map_err(|e| format!("cannot read the FMU binary `{}`: {e}", library.display()))?;
-    std::fs::create_dir_all(out).map_err(|e| format!("cannot create `{}`: {e}", out.display()))?;
+pub fn write_fmus(library: &Path, out: &Path) -> Result<Vec<PathBuf>, FmuError> {
+    let io = |what, path: &Path| {
+        let path = path.to_path_buf();
+        move |source| FmuError::Io { what, path, source }
+    };
+    let lib = std::fs::read(library).map_err(io("read the FMU binary", library))?;
+    std::fs::create_dir_all(out).map_err(io("create", out))?;
     let mut written = Vec::new();
     for version in [FmiVersion::Fmi2, FmiVersion::Fmi3] {
         for (name, bytes) in [
@@ -58,8 +62,7 @@ pub fn write_fmus(library: &Path, out: &Path) -> Result<Vec<PathBuf>, String> {
             (Robot::KIND.name(), one::<Robot>(version, &lib)),
         ] {
             let path = out.join(fmu_name(name, version));
-            std::fs::write(&path, bytes)
-                .map_err(|e| format!("cannot write `{}`: {e}", path.display()))?;
+            std::fs::write(&path, bytes).map_err(io("write", &path))?;
             written.push(path);
         }
     }
@@ -67,17 +70,19 @@ pub fn write_fmus(library: &Path, out: &Path) -> Result<Vec<PathBuf>, String> {
 }
 
 /// Where `cargo build` puts the library next to the running `wmr` binary.
-pub fn default_library() -> Result<PathBuf, String> {
-    let exe = std::env::current_exe().map_err(|e| e.to_string())?;
-    let dir = exe.parent().ok_or("the wmr binary has no folder")?;
+pub fn default_library() -> Result<PathBuf, FmuError> {
+    let exe = std::env::current_exe().map_err(|e| FmuError::NoLibrary(e.to_string()))?;
+    let dir = exe
+        .parent()
+        .ok_or_else(|| FmuError::NoLibrary("the wmr binary has no folder".into()))?;
     // `target/release/wmr` → `target/release/libwmr.so`; a test binary lives in `deps/`.
     for candidate in [dir.join("libwmr.so"), dir.join("../libwmr.so")] {
         if candidate.exists() {
             return Ok(candidate);
         }
     }
-    Err(format!(
+    Err(FmuError::NoLibrary(format!(
         "no libwmr.so next to `{}`: build the library (cargo build --release) or pass --library",
         exe.display()
-    ))
+    )))
 }

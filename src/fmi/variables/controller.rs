@@ -1,6 +1,8 @@
 //! `WmrController`: what the robot measures in, wheel torques and diagnostics out.
 
-use super::{Access, Causality, ScenarioConfig, Var, Variability, real_param, substeps_param};
+use super::{
+    Access, Causality, Depends, ScenarioConfig, Var, Variability, real_param, substeps_param,
+};
 use crate::config::Scenario;
 use crate::laws::{ControlInput, LawKind};
 use crate::model::RobotParams;
@@ -106,18 +108,6 @@ const fn output(
 
 /// The largest `law` code: an index into [`LawKind::ALL`] (-1 is the scenario's default).
 pub const LAW_CODE_MAX: i32 = LawKind::ALL.len() as i32 - 1;
-
-/// Sets the `law` parameter: -1 or an index into [`LawKind::ALL`].
-pub fn set_law(c: &mut ControllerConfig, v: i32) -> Result<(), String> {
-    if (-1..=LAW_CODE_MAX).contains(&v) {
-        c.law = v;
-        Ok(())
-    } else {
-        Err(format!(
-            "parameter `law` must be -1 (scenario default) or 0..{LAW_CODE_MAX} (baseline, ch2, ch3, ch3-bl, ch4), got {v}"
-        ))
-    }
-}
 
 /// 0 N·m means "no saturation".
 fn limit_get(limit: Option<f64>) -> f64 {
@@ -280,8 +270,9 @@ pub static CONTROLLER: &[Var<ControllerConfig>] = &[
         variability: Variability::Fixed,
         unit: None,
         display_unit: None,
-        description: "absolute path of a scenario file (TOML); empty: the built-in circle. The Real parameters below override it only where set",
+        description: "scenario file (TOML): a name in the FMU's resources folder (e.g. wet-patch.toml) or an absolute path; empty: the built-in circle. The parameters below override it only where set",
         range: None,
+        depends: Depends::ALL,
         access: Access::Scenario,
     },
     Var {
@@ -292,10 +283,11 @@ pub static CONTROLLER: &[Var<ControllerConfig>] = &[
         unit: None,
         display_unit: None,
         description: "-1: the scenario's default law; 0 baseline, 1 ch2, 2 ch3, 3 ch3-bl, 4 ch4",
-        range: Some((-1, LAW_CODE_MAX)),
+        range: Some((-1.0, LAW_CODE_MAX as f64)),
+        depends: Depends::ALL,
         access: Access::Integer {
             get: |c| c.law,
-            set: set_law,
+            set: |c, v| c.law = v,
         },
     },
     Var {
@@ -307,6 +299,7 @@ pub static CONTROLLER: &[Var<ControllerConfig>] = &[
         display_unit: None,
         description: "true: the target's motion comes from the target_* inputs; false: from the scenario's trajectory at the controller's time",
         range: None,
+        depends: Depends::ALL,
         access: Access::Boolean {
             get: |c| c.target_from_inputs,
             set: |c, v| c.target_from_inputs = v,
@@ -321,6 +314,7 @@ pub static CONTROLLER: &[Var<ControllerConfig>] = &[
         205,
         Some("s"),
         Some("ms"),
+        [1e-6, 1.0],
         "control period: the law runs once per period (zero-order hold)",
         |c| c.scenario.control_period_s
     ),
@@ -329,6 +323,7 @@ pub static CONTROLLER: &[Var<ControllerConfig>] = &[
         206,
         Some("m"),
         None,
+        [1e-3, 1e3],
         "desired distance of the target ahead of M (ζ_d = [C, 0])",
         |c| c.scenario.laws.common.desired_distance_m
     ),
@@ -337,6 +332,7 @@ pub static CONTROLLER: &[Var<ControllerConfig>] = &[
         207,
         Some("m"),
         None,
+        [1e-9, 1e3],
         "guard of h⁻¹: |ζ1| is never taken below this",
         |c| c.scenario.laws.common.zeta1_min_m
     ),
@@ -345,6 +341,7 @@ pub static CONTROLLER: &[Var<ControllerConfig>] = &[
         208,
         Some("1/s"),
         None,
+        [1e-9, 1e6],
         "Λ1, error gain of (2.10)/(3.9)",
         |c| c.scenario.laws.common.lambda_per_s[0]
     ),
@@ -353,6 +350,7 @@ pub static CONTROLLER: &[Var<ControllerConfig>] = &[
         209,
         Some("1/s"),
         None,
+        [1e-9, 1e6],
         "Λ2, error gain of (2.10)/(3.9)",
         |c| c.scenario.laws.common.lambda_per_s[1]
     ),
@@ -364,7 +362,8 @@ pub static CONTROLLER: &[Var<ControllerConfig>] = &[
         unit: Some("N.m"),
         display_unit: None,
         description: "saturation of the law's torque command per wheel; 0: none",
-        range: None,
+        range: Some((0.0, 1e6)),
+        depends: Depends::ALL,
         access: Access::Real {
             get: |c| limit_get(c.scenario.laws.common.torque_limit_nm),
             set: |c, v| c.scenario.laws.common.torque_limit_nm = limit_set(v),
@@ -375,6 +374,7 @@ pub static CONTROLLER: &[Var<ControllerConfig>] = &[
         211,
         Some("N.m.s/rad"),
         None,
+        [1e-9, 1e6],
         "baseline: K4 velocity-error gain, right",
         |c| c.scenario.laws.baseline.k_nm_s_per_rad[0]
     ),
@@ -383,6 +383,7 @@ pub static CONTROLLER: &[Var<ControllerConfig>] = &[
         212,
         Some("N.m.s/rad"),
         None,
+        [1e-9, 1e6],
         "baseline: K4 velocity-error gain, left",
         |c| c.scenario.laws.baseline.k_nm_s_per_rad[1]
     ),
@@ -391,6 +392,7 @@ pub static CONTROLLER: &[Var<ControllerConfig>] = &[
         213,
         Some("1/s"),
         None,
+        [1e-9, 1e6],
         "ch2: K of (2.19), first",
         |c| c.scenario.laws.ch2.k_per_s[0]
     ),
@@ -399,6 +401,7 @@ pub static CONTROLLER: &[Var<ControllerConfig>] = &[
         214,
         Some("1/s"),
         None,
+        [1e-9, 1e6],
         "ch2: K of (2.19), second",
         |c| c.scenario.laws.ch2.k_per_s[1]
     ),
@@ -407,6 +410,7 @@ pub static CONTROLLER: &[Var<ControllerConfig>] = &[
         215,
         Some("1/s2"),
         None,
+        [0.0, 1e6],
         "ch3/ch4: Λ_I integral gain of (3.9), first",
         |c| c.scenario.laws.backstepping.lambda_i_per_s2[0]
     ),
@@ -415,6 +419,7 @@ pub static CONTROLLER: &[Var<ControllerConfig>] = &[
         216,
         Some("1/s2"),
         None,
+        [0.0, 1e6],
         "ch3/ch4: Λ_I integral gain of (3.9), second",
         |c| c.scenario.laws.backstepping.lambda_i_per_s2[1]
     ),
@@ -423,6 +428,7 @@ pub static CONTROLLER: &[Var<ControllerConfig>] = &[
         217,
         None,
         None,
+        [1e-9, 1e6],
         "ch3/ch4: K of (3.14)/(4.12), first",
         |c| c.scenario.laws.backstepping.k[0]
     ),
@@ -431,6 +437,7 @@ pub static CONTROLLER: &[Var<ControllerConfig>] = &[
         218,
         None,
         None,
+        [1e-9, 1e6],
         "ch3/ch4: K of (3.14)/(4.12), second",
         |c| c.scenario.laws.backstepping.k[1]
     ),
@@ -439,6 +446,7 @@ pub static CONTROLLER: &[Var<ControllerConfig>] = &[
         219,
         Some("m"),
         None,
+        [0.0, 1e3],
         "ch3/ch4: boundary layer δ_e of the kinematic unit vector",
         |c| c.scenario.laws.backstepping.kinematic_layer_m
     ),
@@ -447,6 +455,7 @@ pub static CONTROLLER: &[Var<ControllerConfig>] = &[
         220,
         Some("m/s"),
         None,
+        [0.0, 1e3],
         "ch3: Γ ≥ ‖χ‖ of (3.10)",
         |c| c.scenario.laws.ch3.gamma_m_s
     ),
@@ -455,6 +464,7 @@ pub static CONTROLLER: &[Var<ControllerConfig>] = &[
         221,
         Some("N.m"),
         None,
+        [0.0, 1e6],
         "ch3: ϒ of (3.25)",
         |c| c.scenario.laws.ch3.upsilon_nm
     ),
@@ -463,6 +473,7 @@ pub static CONTROLLER: &[Var<ControllerConfig>] = &[
         222,
         Some("rad/s"),
         None,
+        [0.0, 1e3],
         "ch3-bl: anti-chattering boundary layer δ_s",
         |c| c.scenario.laws.ch3.anti_chattering_layer_rad_s
     ),
@@ -471,6 +482,7 @@ pub static CONTROLLER: &[Var<ControllerConfig>] = &[
         223,
         None,
         None,
+        [1e-6, 1.0],
         "ch4: ρ of sig^ρ (4.12), in (0, 1)",
         |c| c.scenario.laws.ch4.rho
     ),
@@ -479,6 +491,7 @@ pub static CONTROLLER: &[Var<ControllerConfig>] = &[
         224,
         Some("rad/s"),
         None,
+        [0.0, 1e3],
         "ch4: boundary layer δ_s of the robust unit vector",
         |c| c.scenario.laws.ch4.layer_rad_s
     ),
@@ -487,6 +500,7 @@ pub static CONTROLLER: &[Var<ControllerConfig>] = &[
         225,
         Some("kg"),
         None,
+        [1e-3, 1e5],
         "the law's belief: mass m̂",
         |c| c.nominal.mass_kg
     ),
@@ -495,6 +509,7 @@ pub static CONTROLLER: &[Var<ControllerConfig>] = &[
         226,
         Some("kg.m2"),
         None,
+        [1e-6, 1e5],
         "the law's belief: yaw inertia Î about G",
         |c| c.nominal.yaw_inertia_kg_m2
     ),
@@ -503,6 +518,7 @@ pub static CONTROLLER: &[Var<ControllerConfig>] = &[
         227,
         Some("m"),
         None,
+        [-10.0, 10.0],
         "the law's belief: a, M to G",
         |c| c.nominal.com_offset_m
     ),
@@ -511,6 +527,7 @@ pub static CONTROLLER: &[Var<ControllerConfig>] = &[
         228,
         Some("m"),
         None,
+        [1e-3, 10.0],
         "the law's belief: wheel radius r",
         |c| c.nominal.wheel_radius_m
     ),
@@ -519,6 +536,7 @@ pub static CONTROLLER: &[Var<ControllerConfig>] = &[
         229,
         Some("m"),
         None,
+        [1e-3, 10.0],
         "the law's belief: half track b",
         |c| c.nominal.half_track_m
     ),
@@ -527,6 +545,7 @@ pub static CONTROLLER: &[Var<ControllerConfig>] = &[
         230,
         Some("kg.m2"),
         None,
+        [1e-9, 1e3],
         "the law's belief: wheel inertia I_w",
         |c| c.nominal.wheel_inertia_kg_m2
     ),

@@ -9,6 +9,7 @@ pub use controller::{CONTROLLER, ControllerConfig, controller_inputs};
 pub use robot::{ROBOT, RobotConfig, robot_inputs};
 
 use crate::config::Scenario;
+use crate::fmi::error::FmuError;
 
 /// What both models' configurations start from: a scenario (file or built-in) and its path,
 /// which individual parameters then override.
@@ -24,10 +25,10 @@ pub trait ScenarioConfig: Sized {
         Self::from_scenario(String::new(), crate::fmi::scenario::builtin().clone())
     }
 
-    /// The configuration of the scenario a `scenario` parameter names (see
-    /// [`crate::fmi::scenario::load`]).
-    fn load(path: String) -> Result<Self, String> {
-        let scenario = crate::fmi::scenario::load(&path)?;
+    /// The configuration of the scenario a `scenario` parameter names, a relative name
+    /// resolving against the FMU's `resources` folder (see [`crate::fmi::scenario::load`]).
+    fn load(path: String, resources: Option<&std::path::Path>) -> Result<Self, FmuError> {
+        let scenario = crate::fmi::scenario::load(&path, resources)?;
         Ok(Self::from_scenario(path, scenario))
     }
 }
@@ -94,9 +95,10 @@ pub enum Access<C: 'static> {
         get: fn(&C) -> f64,
         set: fn(&mut C, f64),
     },
+    /// Set only with a value inside the row's `range` (checked before `set`).
     Integer {
         get: fn(&C) -> i32,
-        set: fn(&mut C, i32) -> Result<(), String>,
+        set: fn(&mut C, i32),
     },
     Boolean {
         get: fn(&C) -> bool,
@@ -116,9 +118,30 @@ pub struct Var<C: 'static> {
     pub unit: Option<&'static str>,
     pub display_unit: Option<&'static str>,
     pub description: &'static str,
-    /// For Integer variables: the legal range.
-    pub range: Option<(i32, i32)>,
+    /// The declared `min` and `max` (inclusive): a set outside is refused, and the values a
+    /// scenario file brings are checked against them when initialization ends.
+    pub range: Option<(f64, f64)>,
+    /// For outputs: what else than the inputs they depend on (ModelStructure).
+    pub depends: Depends,
     pub access: Access<C>,
+}
+
+/// An output's dependencies besides its model's inputs (which every controller output and no
+/// robot output depends on): on time, and, at initialization, on parameters.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Depends {
+    /// It changes with time at fixed inputs (FMI 3.0 lists `time`, VR 0).
+    pub time: bool,
+    /// The parameters its initial value depends on, by name; `None`: all of them.
+    pub parameters: Option<&'static [&'static str]>,
+}
+
+impl Depends {
+    /// Not an output, or an output of everything.
+    pub const ALL: Depends = Depends {
+        time: true,
+        parameters: None,
+    };
 }
 
 /// The scalar types the FMI sees.
@@ -185,6 +208,7 @@ impl<C> Var<C> {
             display_unit,
             description,
             range: None,
+            depends: Depends::ALL,
             access: Access::Output(index),
         }
     }
@@ -194,15 +218,25 @@ impl<C> Var<C> {
         self.variability = Variability::Discrete;
         self
     }
-}
 
-/// `plant_substeps` as set: at least 1.
-pub fn plant_substeps(v: i32) -> Result<u32, String> {
-    match u32::try_from(v) {
-        Ok(n) if n >= 1 => Ok(n),
-        _ => Err(format!("parameter `plant_substeps` must be ≥ 1, got {v}")),
+    /// The row with its dependencies stated (see [`Depends`]).
+    pub const fn depends(mut self, time: bool, parameters: &'static [&'static str]) -> Self {
+        self.depends = Depends {
+            time,
+            parameters: Some(parameters),
+        };
+        self
+    }
+
+    /// Whether `v` lies in the declared range (a row without one takes any finite value).
+    pub fn admits(&self, v: f64) -> bool {
+        self.range.is_none_or(|(lo, hi)| lo <= v && v <= hi)
     }
 }
+
+/// The largest `plant_substeps`: with the step-work bound of doStep it keeps one control
+/// period's work below a second or so.
+pub const PLANT_SUBSTEPS_MAX: i32 = 1_000_000;
 
 /// The `plant_substeps` parameter row of a configuration with a `scenario` (both models).
 macro_rules! substeps_param {
@@ -215,13 +249,12 @@ macro_rules! substeps_param {
             unit: None,
             display_unit: None,
             description: $desc,
-            range: Some((1, 1_000_000)),
+            range: Some((1.0, $crate::fmi::variables::PLANT_SUBSTEPS_MAX as f64)),
+            depends: $crate::fmi::variables::Depends::ALL,
             access: $crate::fmi::variables::Access::Integer {
-                get: |c| c.scenario.plant_substeps as i32,
-                set: |c, v| {
-                    c.scenario.plant_substeps = $crate::fmi::variables::plant_substeps(v)?;
-                    Ok(())
-                },
+                // Within the declared range (checked before set): the cast is exact.
+                get: |c| c.scenario.plant_substeps.min(i32::MAX as u32) as i32,
+                set: |c, v| c.scenario.plant_substeps = v.max(1) as u32,
             },
         }
     };
@@ -237,9 +270,9 @@ pub enum Start {
     String(String),
 }
 
-/// Shorthand for a fixed Real parameter row.
+/// Shorthand for a fixed Real parameter row with its declared `[min, max]`.
 macro_rules! real_param {
-    ($name:expr, $vr:expr, $unit:expr, $display:expr, $desc:expr, |$c:ident| $field:expr) => {
+    ($name:expr, $vr:expr, $unit:expr, $display:expr, [$min:expr, $max:expr], $desc:expr, |$c:ident| $field:expr) => {
         $crate::fmi::variables::Var {
             name: $name,
             vr: $vr,
@@ -248,7 +281,8 @@ macro_rules! real_param {
             unit: $unit,
             display_unit: $display,
             description: $desc,
-            range: None,
+            range: Some(($min, $max)),
+            depends: $crate::fmi::variables::Depends::ALL,
             access: $crate::fmi::variables::Access::Real {
                 get: |$c| $field,
                 set: |$c, v| $field = v,

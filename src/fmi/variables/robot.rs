@@ -1,6 +1,8 @@
 //! `WmrRobot`: the plant with slip, torques in, what the sensors read out.
 
-use super::{Access, Causality, ScenarioConfig, Var, Variability, real_param, substeps_param};
+use super::{
+    Access, Causality, Depends, ScenarioConfig, Var, Variability, real_param, substeps_param,
+};
 use crate::config::{Actuator, Scenario};
 
 /// The robot's parameters: a scenario (file or built-in) that individual parameters override.
@@ -68,6 +70,17 @@ const fn input(
 use input as i;
 use output as o;
 
+/// What the gyro's reading at the start depends on: the wheel speeds (scenario), the geometry
+/// and, at a start time after 0, the slip.
+const YAW_RATE_PARAMETERS: &[&str] = &[
+    "scenario",
+    "wheel_radius",
+    "half_track",
+    "slip_right",
+    "slip_left",
+    "slip_rise_time",
+];
+
 pub static ROBOT: &[Var<RobotConfig>] = &[
     input(
         "tau_R",
@@ -81,9 +94,12 @@ pub static ROBOT: &[Var<RobotConfig>] = &[
         i::TAU_L,
         "left wheel torque command τ_L (held over the step)",
     ),
-    Var::output("x", 101, o::X, "m", None, "x of the axle midpoint M"),
-    Var::output("y", 102, o::Y, "m", None, "y of the axle midpoint M"),
-    Var::output("theta", 103, o::THETA, "rad", Some("deg"), "heading θ"),
+    Var::output("x", 101, o::X, "m", None, "x of the axle midpoint M")
+        .depends(false, &["scenario", "x0"]),
+    Var::output("y", 102, o::Y, "m", None, "y of the axle midpoint M")
+        .depends(false, &["scenario", "y0"]),
+    Var::output("theta", 103, o::THETA, "rad", Some("deg"), "heading θ")
+        .depends(false, &["scenario", "theta0"]),
     Var::output(
         "wheel_angle_R",
         104,
@@ -91,7 +107,8 @@ pub static ROBOT: &[Var<RobotConfig>] = &[
         "rad",
         Some("deg"),
         "right wheel angle φ_R",
-    ),
+    )
+    .depends(false, &["scenario"]),
     Var::output(
         "wheel_angle_L",
         105,
@@ -99,7 +116,8 @@ pub static ROBOT: &[Var<RobotConfig>] = &[
         "rad",
         Some("deg"),
         "left wheel angle φ_L",
-    ),
+    )
+    .depends(false, &["scenario"]),
     Var::output(
         "wheel_speed_R",
         106,
@@ -107,7 +125,8 @@ pub static ROBOT: &[Var<RobotConfig>] = &[
         "rad/s",
         Some("rpm"),
         "right wheel speed φ̇_R",
-    ),
+    )
+    .depends(false, &["scenario"]),
     Var::output(
         "wheel_speed_L",
         107,
@@ -115,7 +134,8 @@ pub static ROBOT: &[Var<RobotConfig>] = &[
         "rad/s",
         Some("rpm"),
         "left wheel speed φ̇_L",
-    ),
+    )
+    .depends(false, &["scenario"]),
     Var::output(
         "yaw_rate",
         108,
@@ -123,7 +143,8 @@ pub static ROBOT: &[Var<RobotConfig>] = &[
         "rad/s",
         Some("deg/s"),
         "yaw rate θ̇ as the gyro reads it (slip included)",
-    ),
+    )
+    .depends(true, YAW_RATE_PARAMETERS),
     Var {
         name: "scenario",
         vr: 201,
@@ -131,8 +152,9 @@ pub static ROBOT: &[Var<RobotConfig>] = &[
         variability: Variability::Fixed,
         unit: None,
         display_unit: None,
-        description: "absolute path of a scenario file (TOML); empty: the built-in circle. The parameters below override it only where set",
+        description: "scenario file (TOML): a name in the FMU's resources folder (e.g. wet-patch.toml) or an absolute path; empty: the built-in circle. The parameters below override it only where set",
         range: None,
+        depends: Depends::ALL,
         access: Access::Scenario,
     },
     substeps_param!(
@@ -144,18 +166,25 @@ pub static ROBOT: &[Var<RobotConfig>] = &[
         203,
         Some("s"),
         Some("ms"),
+        [1e-6, 1.0],
         "control period; with plant_substeps it sets the RK4 step",
         |c| c.scenario.control_period_s
     ),
-    real_param!("mass", 204, Some("kg"), None, "true mass m", |c| c
-        .scenario
-        .robot
-        .mass_kg),
+    real_param!(
+        "mass",
+        204,
+        Some("kg"),
+        None,
+        [1e-3, 1e5],
+        "true mass m",
+        |c| c.scenario.robot.mass_kg
+    ),
     real_param!(
         "yaw_inertia",
         205,
         Some("kg.m2"),
         None,
+        [1e-6, 1e5],
         "true yaw inertia I_G about G",
         |c| c.scenario.robot.yaw_inertia_kg_m2
     ),
@@ -164,6 +193,7 @@ pub static ROBOT: &[Var<RobotConfig>] = &[
         206,
         Some("m"),
         None,
+        [-10.0, 10.0],
         "a: distance from M forward to G",
         |c| c.scenario.robot.com_offset_m
     ),
@@ -172,6 +202,7 @@ pub static ROBOT: &[Var<RobotConfig>] = &[
         207,
         Some("m"),
         None,
+        [1e-3, 10.0],
         "wheel radius r",
         |c| c.scenario.robot.wheel_radius_m
     ),
@@ -180,6 +211,7 @@ pub static ROBOT: &[Var<RobotConfig>] = &[
         208,
         Some("m"),
         None,
+        [1e-3, 10.0],
         "half of the axle length b",
         |c| c.scenario.robot.half_track_m
     ),
@@ -188,6 +220,7 @@ pub static ROBOT: &[Var<RobotConfig>] = &[
         209,
         Some("kg.m2"),
         None,
+        [1e-9, 1e3],
         "spin inertia I_w of one wheel with its rotor",
         |c| c.scenario.robot.wheel_inertia_kg_m2
     ),
@@ -196,6 +229,7 @@ pub static ROBOT: &[Var<RobotConfig>] = &[
         210,
         Some("m/s"),
         None,
+        [-10.0, 10.0],
         "final right longitudinal slip speed γ̇_R",
         |c| c.scenario.slip.right_m_s
     ),
@@ -204,6 +238,7 @@ pub static ROBOT: &[Var<RobotConfig>] = &[
         211,
         Some("m/s"),
         None,
+        [-10.0, 10.0],
         "final left longitudinal slip speed γ̇_L",
         |c| c.scenario.slip.left_m_s
     ),
@@ -212,6 +247,7 @@ pub static ROBOT: &[Var<RobotConfig>] = &[
         212,
         Some("m/s"),
         None,
+        [-10.0, 10.0],
         "final lateral slip speed η̇",
         |c| c.scenario.slip.lateral_m_s
     ),
@@ -220,6 +256,7 @@ pub static ROBOT: &[Var<RobotConfig>] = &[
         213,
         Some("s"),
         None,
+        [1e-6, 1e6],
         "time constant τ of the slip's rise amp·(1 − e^(−t/τ))",
         |c| c.scenario.slip.rise_time_s
     ),
@@ -228,6 +265,7 @@ pub static ROBOT: &[Var<RobotConfig>] = &[
         214,
         Some("N.m"),
         None,
+        [-1e4, 1e4],
         "τ_d,R amplitude",
         |c| c.scenario.disturbance.right_amplitude_nm
     ),
@@ -236,6 +274,7 @@ pub static ROBOT: &[Var<RobotConfig>] = &[
         215,
         Some("N.m"),
         None,
+        [-1e4, 1e4],
         "τ_d,L amplitude",
         |c| c.scenario.disturbance.left_amplitude_nm
     ),
@@ -244,6 +283,7 @@ pub static ROBOT: &[Var<RobotConfig>] = &[
         216,
         Some("rad/s"),
         None,
+        [-1e4, 1e4],
         "Ω_d of τ_d = A sin(Ω_d t + φ)",
         |c| c.scenario.disturbance.frequency_rad_s
     ),
@@ -252,6 +292,7 @@ pub static ROBOT: &[Var<RobotConfig>] = &[
         217,
         Some("rad"),
         None,
+        [-1e3, 1e3],
         "φ_R of τ_d,R",
         |c| c.scenario.disturbance.right_phase_rad
     ),
@@ -260,24 +301,34 @@ pub static ROBOT: &[Var<RobotConfig>] = &[
         218,
         Some("rad"),
         None,
+        [-1e3, 1e3],
         "φ_L of τ_d,L",
         |c| c.scenario.disturbance.left_phase_rad
     ),
-    real_param!("x0", 219, Some("m"), None, "initial x of M", |c| c
-        .scenario
-        .initial
-        .pose
-        .x_m),
-    real_param!("y0", 220, Some("m"), None, "initial y of M", |c| c
-        .scenario
-        .initial
-        .pose
-        .y_m),
+    real_param!(
+        "x0",
+        219,
+        Some("m"),
+        None,
+        [-1e6, 1e6],
+        "initial x of M",
+        |c| c.scenario.initial.pose.x_m
+    ),
+    real_param!(
+        "y0",
+        220,
+        Some("m"),
+        None,
+        [-1e6, 1e6],
+        "initial y of M",
+        |c| c.scenario.initial.pose.y_m
+    ),
     real_param!(
         "theta0",
         221,
         Some("rad"),
         Some("deg"),
+        [-1e3, 1e3],
         "initial heading θ",
         |c| c.scenario.initial.pose.theta_rad
     ),
@@ -289,7 +340,8 @@ pub static ROBOT: &[Var<RobotConfig>] = &[
         unit: Some("N.m"),
         display_unit: None,
         description: "the actuators' torque limit per wheel; 0: none",
-        range: None,
+        range: Some((0.0, 1e6)),
+        depends: Depends::ALL,
         access: Access::Real {
             get: |c| c.scenario.actuator.map_or(0.0, |a| a.torque_limit_nm),
             set: |c, v| {

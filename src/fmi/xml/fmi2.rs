@@ -2,9 +2,7 @@
 
 use std::fmt::Write as _;
 
-use super::{
-    esc, head, integer_attributes, outputs_and_dependencies, real_attributes, rows, variable_head,
-};
+use super::{esc, head, integer_attributes, list, real_attributes, rows, unknowns, variable_head};
 use crate::fmi::identity::FmiVersion;
 use crate::fmi::instance::Model;
 use crate::fmi::variables::Start;
@@ -43,18 +41,22 @@ pub fn description<M: Model>() -> String {
         out.push_str("    </ScalarVariable>\n");
     }
     out.push_str("  </ModelVariables>\n  <ModelStructure>\n    <Outputs>\n");
-    let (outputs, deps) = outputs_and_dependencies::<M>(&rows, |index, _| index as u32 + 1);
-    for i in &outputs {
+    let unknowns = unknowns::<M>(&rows, FmiVersion::Fmi2, |index, _| index as u32 + 1);
+    for u in &unknowns {
         let _ = writeln!(
             out,
-            "      <Unknown index=\"{i}\" dependencies=\"{deps}\"/>"
+            "      <Unknown index=\"{}\" dependencies=\"{}\"/>",
+            u.key,
+            list(&u.outputs)
         );
     }
     out.push_str("    </Outputs>\n    <InitialUnknowns>\n");
-    for i in &outputs {
+    for u in &unknowns {
         let _ = writeln!(
             out,
-            "      <Unknown index=\"{i}\" dependencies=\"{deps}\"/>"
+            "      <Unknown index=\"{}\" dependencies=\"{}\"/>",
+            u.key,
+            list(&u.initial)
         );
     }
     out.push_str("    </InitialUnknowns>\n  </ModelStructure>\n</fmiModelDescription>\n");

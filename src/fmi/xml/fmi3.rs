@@ -2,9 +2,7 @@
 
 use std::fmt::Write as _;
 
-use super::{
-    esc, head, integer_attributes, outputs_and_dependencies, real_attributes, rows, variable_head,
-};
+use super::{esc, head, integer_attributes, list, real_attributes, rows, unknowns, variable_head};
 use crate::fmi::identity::FmiVersion;
 use crate::fmi::instance::Model;
 use crate::fmi::variables::Start;
@@ -45,17 +43,21 @@ pub fn description<M: Model>() -> String {
         }
     }
     out.push_str("  </ModelVariables>\n  <ModelStructure>\n");
-    let (outputs, deps) = outputs_and_dependencies::<M>(&rows, |_, v| v.vr);
-    for vr in &outputs {
+    let unknowns = unknowns::<M>(&rows, FmiVersion::Fmi3, |_, v| v.vr);
+    for u in &unknowns {
         let _ = writeln!(
             out,
-            "    <Output valueReference=\"{vr}\" dependencies=\"{deps}\"/>"
+            "    <Output valueReference=\"{}\" dependencies=\"{}\"/>",
+            u.key,
+            list(&u.outputs)
         );
     }
-    for vr in &outputs {
+    for u in &unknowns {
         let _ = writeln!(
             out,
-            "    <InitialUnknown valueReference=\"{vr}\" dependencies=\"{deps}\"/>"
+            "    <InitialUnknown valueReference=\"{}\" dependencies=\"{}\"/>",
+            u.key,
+            list(&u.initial)
         );
     }
     out.push_str("  </ModelStructure>\n</fmiModelDescription>\n");

@@ -150,13 +150,17 @@ fn variable_head<C: 'static>(out: &mut String, tag: &str, v: &Var<C>) {
     }
 }
 
-/// A real variable's `unit`, `displayUnit` and `start` attributes, and the element's end.
+/// A real variable's `unit`, `displayUnit`, `min`, `max` and `start` attributes, and the
+/// element's end.
 fn real_attributes<C: 'static>(out: &mut String, v: &Var<C>, start: &Option<Start>) {
     if let Some(u) = v.unit {
         let _ = write!(out, " unit=\"{}\"", esc(u));
     }
     if let Some(d) = v.display_unit {
         let _ = write!(out, " displayUnit=\"{}\"", esc(d));
+    }
+    if let Some((lo, hi)) = v.range {
+        let _ = write!(out, " min=\"{lo:?}\" max=\"{hi:?}\"");
     }
     if let Some(Start::Real(x)) = start {
         let _ = write!(out, " start=\"{x:?}\"");
@@ -167,36 +171,74 @@ fn real_attributes<C: 'static>(out: &mut String, v: &Var<C>, start: &Option<Star
 /// An integer variable's `min`, `max` and `start` attributes, and the element's end.
 fn integer_attributes<C: 'static>(out: &mut String, v: &Var<C>, start: i32) {
     if let Some((lo, hi)) = v.range {
-        let _ = write!(out, " min=\"{lo}\" max=\"{hi}\"");
+        let _ = write!(out, " min=\"{}\" max=\"{}\"", lo as i64, hi as i64);
     }
     let _ = writeln!(out, " start=\"{start}\"/>");
 }
 
-/// ModelStructure's outputs and their dependencies, each named by `key` (2.0: the 1-based
-/// index in ModelVariables, 3.0: the value reference). The controller's outputs are computed
-/// from its inputs (direct feedthrough), so they depend on all inputs; the robot's depend on
-/// its state only.
-fn outputs_and_dependencies<M: Model>(
+/// One output's ModelStructure entries: its key and its dependencies in Outputs and in
+/// InitialUnknowns.
+pub struct Unknown {
+    pub key: u32,
+    pub outputs: Vec<u32>,
+    pub initial: Vec<u32>,
+}
+
+/// ModelStructure's outputs and their dependencies, each variable named by `key` (2.0: the
+/// 1-based index in ModelVariables, 3.0: the value reference). The controller's outputs are
+/// computed from its inputs (direct feedthrough), the robot's from its state. In FMI 3.0 an
+/// output that changes with time at fixed inputs also depends on `time` (VR 0). Initial
+/// values depend on the parameters the table names (all of them if it names none).
+fn unknowns<M: Model>(
     rows: &[(&Var<M::Config>, Option<Start>)],
+    version: FmiVersion,
     key: impl Fn(usize, &Var<M::Config>) -> u32,
-) -> (Vec<u32>, String) {
-    let keys_of = |causality: Causality| -> Vec<u32> {
+) -> Vec<Unknown> {
+    let keys = |keep: &dyn Fn(&Var<M::Config>) -> bool| -> Vec<u32> {
         rows.iter()
             .enumerate()
-            .filter(|(_, (v, _))| v.causality == causality)
+            .filter(|(_, (v, _))| keep(v))
             .map(|(i, (v, _))| key(i, v))
             .collect()
     };
-    let deps = if M::KIND == ModelKind::Controller {
-        let inputs: Vec<String> = keys_of(Causality::Input)
-            .iter()
-            .map(u32::to_string)
-            .collect();
-        inputs.join(" ")
+    let inputs = if M::KIND == ModelKind::Controller {
+        keys(&|v| v.causality == Causality::Input)
     } else {
-        String::new()
+        Vec::new()
     };
-    (keys_of(Causality::Output), deps)
+    rows.iter()
+        .enumerate()
+        .filter(|(_, (v, _))| v.causality == Causality::Output)
+        .map(|(i, (v, _))| {
+            let time: &[u32] = if version == FmiVersion::Fmi3 && v.depends.time {
+                &[0]
+            } else {
+                &[]
+            };
+            let outputs = [time, &inputs].concat();
+            let parameters = keys(&|p| {
+                p.causality == Causality::Parameter
+                    && v.depends
+                        .parameters
+                        .is_none_or(|names| names.contains(&p.name))
+            });
+            let mut initial = [time, &inputs, &parameters].concat();
+            initial.sort_unstable();
+            Unknown {
+                key: key(i, v),
+                outputs,
+                initial,
+            }
+        })
+        .collect()
+}
+
+/// `dependencies="k1 k2 …"`.
+fn list(keys: &[u32]) -> String {
+    keys.iter()
+        .map(u32::to_string)
+        .collect::<Vec<_>>()
+        .join(" ")
 }
 
 fn generation(out: &mut String) {
@@ -224,6 +266,25 @@ mod tests {
             names.sort();
             names.dedup();
             assert_eq!(names.len(), table.len());
+        }
+        check(crate::fmi::variables::CONTROLLER);
+        check(crate::fmi::variables::ROBOT);
+    }
+
+    #[test]
+    fn dependencies_name_parameters_of_the_table() {
+        fn check<C>(table: &[Var<C>]) {
+            for v in table {
+                for name in v.depends.parameters.unwrap_or(&[]) {
+                    assert!(
+                        table
+                            .iter()
+                            .any(|p| p.name == *name && p.causality == Causality::Parameter),
+                        "{}: {name}",
+                        v.name
+                    );
+                }
+            }
         }
         check(crate::fmi::variables::CONTROLLER);
         check(crate::fmi::variables::ROBOT);
