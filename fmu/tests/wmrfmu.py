@@ -214,9 +214,9 @@ def reference_csv(out_dir):
     """`wmr simulate` of the circle (law ch4): its CSV rows as floats, parsed exactly."""
     out_dir = pathlib.Path(out_dir)
     csv_path = out_dir / "circle-ch4.csv"
-    if not csv_path.exists():
-        subprocess.run([str(WMR), "simulate", "--out", str(out_dir)], cwd=ROOT, check=True,
-                       stdout=subprocess.DEVNULL)
+    # Always rerun (≈ 0.1 s): a CSV left by an older binary would compare against stale rows.
+    subprocess.run([str(WMR), "simulate", "--out", str(out_dir)], cwd=ROOT, check=True,
+                   stdout=subprocess.DEVNULL)
     with open(csv_path) as f:
         rows = csv.reader(f)
         header = next(rows)
