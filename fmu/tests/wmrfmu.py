@@ -5,6 +5,7 @@ import csv
 import os
 import pathlib
 import subprocess
+import sys
 from ctypes import byref
 
 from fmpy import extract, read_model_description
@@ -17,6 +18,7 @@ from ctypes import cdll, c_void_p, c_size_t
 ROOT = pathlib.Path(__file__).resolve().parents[2]
 FMU_DIR = pathlib.Path(os.environ.get("WMR_FMU_DIR", ROOT / "target" / "fmu"))
 WMR = pathlib.Path(os.environ.get("WMR_BIN", ROOT / "target" / "release" / "wmr"))
+VENV_BIN = pathlib.Path(sys.executable).parent  # the console scripts of the test venv
 H = 0.001  # the circle's control period = the DefaultExperiment's stepSize
 
 # The robot's sensor outputs are the controller's measurement inputs: the same names.
