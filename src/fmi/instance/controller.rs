@@ -97,6 +97,10 @@ impl Model for Controller {
     type Config = ControllerConfig;
     const KIND: ModelKind = ModelKind::Controller;
 
+    fn terminals() -> &'static [crate::fmi::variables::Terminal] {
+        crate::fmi::variables::controller::CONTROLLER_TERMINALS
+    }
+
     fn table() -> &'static [Var<ControllerConfig>] {
         CONTROLLER
     }
@@ -133,6 +137,10 @@ impl Model for Controller {
 
     fn internal_step(&self) -> f64 {
         self.dt_s
+    }
+
+    fn internal_step_of(config: &ControllerConfig) -> f64 {
+        config.scenario.control_period_s
     }
 
     /// A law step costs about as much as an RK4 step of the robot; a hundred clock

@@ -2,7 +2,7 @@
 //! save and restore its evolving state as plain numbers.
 
 use crate::fmi::error::{FmuError, StateFormatError};
-use crate::fmi::variables::{ScenarioConfig, Var};
+use crate::fmi::variables::{ScenarioConfig, Terminal, Var};
 
 /// Which of the two models an instance is.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -28,6 +28,8 @@ pub trait Model: Sized {
     const KIND: ModelKind;
 
     fn table() -> &'static [Var<Self::Config>];
+    /// The groups of variables importers connect as one (terminalsAndIcons.xml).
+    fn terminals() -> &'static [Terminal];
     /// The inputs' start values for a configuration.
     fn start_inputs(config: &Self::Config) -> Vec<f64>;
 
@@ -43,6 +45,8 @@ pub trait Model: Sized {
     fn time(&self) -> f64;
     /// The internal step [s]: a communication step must be a whole number of these.
     fn internal_step(&self) -> f64;
+    /// The internal step a configuration gives (fixedInternalStepSize) [s].
+    fn internal_step_of(config: &Self::Config) -> f64;
     /// The work of `n` internal steps, in internal steps of the robot (one RK4 step each):
     /// what the step-work bound of doStep counts.
     fn work(&self, n: u64) -> u64;

@@ -20,6 +20,10 @@ impl Model for Robot {
     type Config = RobotConfig;
     const KIND: ModelKind = ModelKind::Robot;
 
+    fn terminals() -> &'static [crate::fmi::variables::Terminal] {
+        crate::fmi::variables::robot::ROBOT_TERMINALS
+    }
+
     fn table() -> &'static [Var<RobotConfig>] {
         ROBOT
     }
@@ -47,6 +51,10 @@ impl Model for Robot {
 
     fn internal_step(&self) -> f64 {
         self.h_s
+    }
+
+    fn internal_step_of(config: &RobotConfig) -> f64 {
+        config.scenario.plant_step_s()
     }
 
     fn work(&self, n: u64) -> u64 {

@@ -1,5 +1,7 @@
 //! Packaging: the four `.fmu` files (two models × FMI 2.0 / 3.0) from the one library.
 
+mod icon;
+mod png;
 mod zip;
 
 pub use zip::{crc32, zip};
@@ -9,7 +11,10 @@ use std::path::{Path, PathBuf};
 use super::error::FmuError;
 use super::identity::FmiVersion;
 use super::instance::{Controller, Model, Robot};
-use super::xml::{documentation, model_description};
+use super::xml::{Generated, documentation, model_description, terminals_and_icons};
+
+/// documentation/licenses/LICENSE.txt: the crate's license terms.
+const LICENSE_TEXT: &str = include_str!("../../../fmu/LICENSE.txt");
 
 /// The platform folder of each FMI version for this binary (x86-64 Linux).
 pub fn binary_folder(version: FmiVersion) -> &'static str {
@@ -28,12 +33,14 @@ pub fn fmu_name(model: &str, version: FmiVersion) -> String {
     format!("{model}-{v}.fmu")
 }
 
-fn one<M: Model>(version: FmiVersion, library: &[u8]) -> Vec<u8> {
+/// One `.fmu`: modelDescription.xml, the binary, documentation (with the license), the icon
+/// (FMI 2.0 `model.png`; FMI 3.0 `terminalsAndIcons/icon.png` with terminalsAndIcons.xml).
+fn one<M: Model>(version: FmiVersion, library: &[u8], generated: &Generated) -> Vec<u8> {
     let name = M::KIND.name();
-    zip(&[
+    let mut files = vec![
         (
-            "modelDescription.xml".into(),
-            model_description::<M>(version).into_bytes(),
+            "modelDescription.xml".to_string(),
+            model_description::<M>(version, generated).into_bytes(),
         ),
         (
             format!("{}/{name}.so", binary_folder(version)),
@@ -43,7 +50,22 @@ fn one<M: Model>(version: FmiVersion, library: &[u8]) -> Vec<u8> {
             "documentation/index.html".into(),
             documentation::<M>(version).into_bytes(),
         ),
-    ])
+        (
+            "documentation/licenses/LICENSE.txt".into(),
+            LICENSE_TEXT.as_bytes().to_vec(),
+        ),
+    ];
+    match version {
+        FmiVersion::Fmi2 => files.push(("model.png".into(), icon::icon_png())),
+        FmiVersion::Fmi3 => {
+            files.push(("terminalsAndIcons/icon.png".into(), icon::icon_png()));
+            files.push((
+                "terminalsAndIcons/terminalsAndIcons.xml".into(),
+                terminals_and_icons::<M>().into_bytes(),
+            ));
+        }
+    }
+    zip(&files)
 }
 
 /// Writes the four FMUs into `out`, the shared library `library` inside each; returns their
@@ -53,13 +75,17 @@ pub fn write_fmus(library: &Path, out: &Path) -> Result<Vec<PathBuf>, FmuError> 
         let path = path.to_path_buf();
         move |source| FmuError::Io { what, path, source }
     };
+    let generated = Generated::from_env().map_err(FmuError::NoLibrary)?;
     let lib = std::fs::read(library).map_err(io("read the FMU binary", library))?;
     std::fs::create_dir_all(out).map_err(io("create", out))?;
     let mut written = Vec::new();
     for version in [FmiVersion::Fmi2, FmiVersion::Fmi3] {
         for (name, bytes) in [
-            (Controller::KIND.name(), one::<Controller>(version, &lib)),
-            (Robot::KIND.name(), one::<Robot>(version, &lib)),
+            (
+                Controller::KIND.name(),
+                one::<Controller>(version, &lib, &generated),
+            ),
+            (Robot::KIND.name(), one::<Robot>(version, &lib, &generated)),
         ] {
             let path = out.join(fmu_name(name, version));
             std::fs::write(&path, bytes).map_err(io("write", &path))?;

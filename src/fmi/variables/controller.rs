@@ -106,6 +106,44 @@ const fn output(
     Var::output(name, vr, index, unit, None, description).discrete()
 }
 
+/// The controller's terminals: `wheels` and `pose` plug into the robot's.
+pub static CONTROLLER_TERMINALS: &[super::Terminal] = &[
+    super::Terminal {
+        name: "wheels",
+        description: "wheel torques out, encoder readings in",
+        members: &[
+            "tau_R",
+            "tau_L",
+            "wheel_angle_R",
+            "wheel_angle_L",
+            "wheel_speed_R",
+            "wheel_speed_L",
+        ],
+    },
+    super::Terminal {
+        name: "pose",
+        description: "localization and gyro",
+        members: &["x", "y", "theta", "yaw_rate"],
+    },
+    super::Terminal {
+        name: "target",
+        description: "the target's motion (used when target_from_inputs)",
+        members: &[
+            "target_x",
+            "target_y",
+            "target_vx",
+            "target_vy",
+            "target_ax",
+            "target_ay",
+        ],
+    },
+    super::Terminal {
+        name: "errors",
+        description: "tracking errors e and velocity errors s",
+        members: &["e1", "e2", "s1", "s2"],
+    },
+];
+
 /// The largest `law` code: an index into [`LawKind::ALL`] (-1 is the scenario's default).
 pub const LAW_CODE_MAX: i32 = LawKind::ALL.len() as i32 - 1;
 

@@ -33,6 +33,14 @@ pub trait ScenarioConfig: Sized {
     }
 }
 
+/// A group of variables an importer connects as one (FMI 3.0 terminalsAndIcons.xml): the
+/// members are variable names of the model's table, matched by name (`plug`).
+pub struct Terminal {
+    pub name: &'static str,
+    pub description: &'static str,
+    pub members: &'static [&'static str],
+}
+
 /// FMI causality (the subset these models use; FMI 3.0's `independent` time is implicit).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Causality {

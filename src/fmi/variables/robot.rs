@@ -70,6 +70,27 @@ const fn input(
 use input as i;
 use output as o;
 
+/// The robot's terminals: what a controller's terminals of the same names plug into.
+pub static ROBOT_TERMINALS: &[super::Terminal] = &[
+    super::Terminal {
+        name: "wheels",
+        description: "wheel torques in, encoder readings out",
+        members: &[
+            "tau_R",
+            "tau_L",
+            "wheel_angle_R",
+            "wheel_angle_L",
+            "wheel_speed_R",
+            "wheel_speed_L",
+        ],
+    },
+    super::Terminal {
+        name: "pose",
+        description: "localization and gyro",
+        members: &["x", "y", "theta", "yaw_rate"],
+    },
+];
+
 /// What the gyro's reading at the start depends on: the wheel speeds (scenario), the geometry
 /// and, at a start time after 0, the slip.
 const YAW_RATE_PARAMETERS: &[&str] = &[

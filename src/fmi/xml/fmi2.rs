@@ -2,17 +2,20 @@
 
 use std::fmt::Write as _;
 
-use super::{esc, head, integer_attributes, list, real_attributes, rows, unknowns, variable_head};
+use super::{
+    Generated, esc, head, integer_attributes, list, real_attributes, rows, unknowns, variable_head,
+};
 use crate::fmi::identity::FmiVersion;
 use crate::fmi::instance::Model;
 use crate::fmi::variables::Start;
 
-pub fn description<M: Model>() -> String {
+pub fn description<M: Model>(generated: &Generated) -> String {
     let mut out = head::<M>(
         FmiVersion::Fmi2,
+        generated,
         "guid",
         " numberOfEventIndicators=\"0\"",
-        "canInterpolateInputs=\"false\" maxOutputDerivativeOrder=\"0\" canRunAsynchronuously=\"false\" \
+        "needsExecutionTool=\"false\" canInterpolateInputs=\"false\" maxOutputDerivativeOrder=\"0\" canRunAsynchronuously=\"false\" \
          canBeInstantiatedOnlyOncePerProcess=\"false\" canNotUseMemoryManagementFunctions=\"true\" \
          canGetAndSetFMUstate=\"true\" canSerializeFMUstate=\"true\" providesDirectionalDerivative=\"false\"",
     );

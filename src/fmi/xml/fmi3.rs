@@ -2,20 +2,33 @@
 
 use std::fmt::Write as _;
 
-use super::{esc, head, integer_attributes, list, real_attributes, rows, unknowns, variable_head};
+use super::{
+    Generated, esc, head, integer_attributes, list, real_attributes, rows, unknowns, variable_head,
+};
 use crate::fmi::identity::FmiVersion;
 use crate::fmi::instance::Model;
-use crate::fmi::variables::Start;
+use crate::fmi::variables::{ScenarioConfig, Start};
 
-pub fn description<M: Model>() -> String {
+/// The co-simulation capabilities as they are. `fixedInternalStepSize` is the internal step
+/// of the default configuration (the built-in circle's, or the baked scenario's): a parameter
+/// that changes the control period or plant_substeps changes it too.
+pub fn description<M: Model>(generated: &Generated) -> String {
+    let step = M::internal_step_of(&M::Config::builtin());
+    let capabilities = format!(
+        "fixedInternalStepSize=\"{step:?}\" needsExecutionTool=\"false\" \
+         canBeInstantiatedOnlyOncePerProcess=\"false\" canGetAndSetFMUState=\"true\" \
+         canSerializeFMUState=\"true\" providesDirectionalDerivatives=\"false\" \
+         providesAdjointDerivatives=\"false\" providesPerElementDependencies=\"false\" \
+         maxOutputDerivativeOrder=\"0\" providesIntermediateUpdate=\"false\" \
+         mightReturnEarlyFromDoStep=\"false\" canReturnEarlyAfterIntermediateUpdate=\"false\" \
+         hasEventMode=\"false\" providesEvaluateDiscreteStates=\"false\""
+    );
     let mut out = head::<M>(
         FmiVersion::Fmi3,
+        generated,
         "instantiationToken",
         "",
-        "canBeInstantiatedOnlyOncePerProcess=\"false\" canGetAndSetFMUState=\"true\" \
-         canSerializeFMUState=\"true\" providesDirectionalDerivatives=\"false\" \
-         providesAdjointDerivatives=\"false\" hasEventMode=\"false\" \
-         providesIntermediateUpdate=\"false\" canReturnEarlyAfterIntermediateUpdate=\"false\"",
+        &capabilities,
     );
     out.push_str("  <ModelVariables>\n");
     out.push_str(

@@ -4,8 +4,10 @@
 mod docs;
 mod fmi2;
 mod fmi3;
+mod terminals;
 
 pub use docs::documentation;
+pub use terminals::terminals_and_icons;
 
 use std::fmt::Write as _;
 
@@ -23,12 +25,67 @@ pub fn esc(s: &str) -> String {
         .replace('\'', "&apos;")
 }
 
-/// The modelDescription.xml of model `M` for FMI `version`.
-pub fn model_description<M: Model>(version: FmiVersion) -> String {
+/// The modelDescription.xml of model `M` for FMI `version`, generated at `generated`.
+pub fn model_description<M: Model>(version: FmiVersion, generated: &Generated) -> String {
     match version {
-        FmiVersion::Fmi2 => fmi2::description::<M>(),
-        FmiVersion::Fmi3 => fmi3::description::<M>(),
+        FmiVersion::Fmi2 => fmi2::description::<M>(generated),
+        FmiVersion::Fmi3 => fmi3::description::<M>(generated),
     }
+}
+
+/// Who made the FMUs and when: the metadata both XML versions carry.
+pub struct Generated {
+    /// Seconds since 1970-01-01 UTC: `SOURCE_DATE_EPOCH` when set (reproducible builds).
+    pub epoch_s: u64,
+}
+
+pub const AUTHOR: &str = "the wmr project";
+pub const COPYRIGHT: &str = "Copyright (c) 2026 the wmr project contributors";
+/// The crate's license (Cargo.toml), also in documentation/licenses/.
+pub const LICENSE: &str = env!("CARGO_PKG_LICENSE");
+
+impl Generated {
+    /// `SOURCE_DATE_EPOCH` if set (an error if it is not a number of seconds), else now.
+    pub fn from_env() -> Result<Generated, String> {
+        match std::env::var("SOURCE_DATE_EPOCH") {
+            Ok(v) => v
+                .trim()
+                .parse()
+                .map(|epoch_s| Generated { epoch_s })
+                .map_err(|_| format!("SOURCE_DATE_EPOCH = `{v}` is not a whole number of seconds")),
+            Err(_) => Ok(Generated {
+                epoch_s: std::time::SystemTime::now()
+                    .duration_since(std::time::UNIX_EPOCH)
+                    .map_or(0, |d| d.as_secs()),
+            }),
+        }
+    }
+
+    /// xs:dateTime in UTC, `2026-12-15T16:14:03Z`.
+    pub fn date_time(&self) -> String {
+        let days = (self.epoch_s / 86_400) as i64;
+        let secs = self.epoch_s % 86_400;
+        let (y, m, d) = civil_from_days(days);
+        format!(
+            "{y:04}-{m:02}-{d:02}T{:02}:{:02}:{:02}Z",
+            secs / 3600,
+            secs / 60 % 60,
+            secs % 60
+        )
+    }
+}
+
+/// The proleptic Gregorian date of a day count since 1970-01-01 (H. Hinnant's algorithm).
+fn civil_from_days(z: i64) -> (i64, u32, u32) {
+    let z = z + 719_468;
+    let era = z.div_euclid(146_097);
+    let doe = z.rem_euclid(146_097);
+    let yoe = (doe - doe / 1460 + doe / 36_524 - doe / 146_096) / 365;
+    let doy = doe - (365 * yoe + yoe / 4 - yoe / 100);
+    let mp = (5 * doy + 2) / 153;
+    let d = (doy - (153 * mp + 2) / 5 + 1) as u32;
+    let m = if mp < 10 { mp + 3 } else { mp - 9 } as u32;
+    (yoe + era * 400 + i64::from(m <= 2), m, d)
 }
 
 /// What every generated file says about itself.
@@ -105,6 +162,7 @@ fn rows<M: Model>() -> Vec<(&'static Var<M::Config>, Option<Start>)> {
 /// `capabilities`), the units, the log categories and the default experiment.
 fn head<M: Model>(
     version: FmiVersion,
+    generated: &Generated,
     token_attr: &str,
     attrs: &str,
     capabilities: &str,
@@ -120,7 +178,15 @@ fn head<M: Model>(
         esc(description_of(kind)),
         env!("CARGO_PKG_VERSION"),
     );
+    let _ = write!(
+        out,
+        " author=\"{}\" copyright=\"{}\" license=\"{}\"",
+        esc(AUTHOR),
+        esc(COPYRIGHT),
+        esc(LICENSE)
+    );
     generation(&mut out);
+    let _ = write!(out, " generationDateAndTime=\"{}\"", generated.date_time());
     let _ = writeln!(out, " variableNamingConvention=\"flat\"{attrs}>");
     let _ = writeln!(
         out,
@@ -255,6 +321,14 @@ mod tests {
     use crate::fmi::instance::{Controller, Robot};
 
     #[test]
+    fn generation_dates_are_utc_date_times() {
+        let at = |epoch_s| Generated { epoch_s }.date_time();
+        assert_eq!(at(0), "1970-01-01T00:00:00Z");
+        assert_eq!(at(951_782_400), "2000-02-29T00:00:00Z");
+        assert_eq!(at(1_797_351_243), "2026-12-15T16:14:03Z");
+    }
+
+    #[test]
     fn value_references_are_unique_and_names_too() {
         fn check<C>(table: &[Var<C>]) {
             let mut vrs: Vec<u32> = table.iter().map(|v| v.vr).collect();
@@ -293,7 +367,7 @@ mod tests {
     #[test]
     fn descriptions_name_every_variable() {
         for v in [FmiVersion::Fmi2, FmiVersion::Fmi3] {
-            let xml = model_description::<Controller>(v);
+            let xml = model_description::<Controller>(v, &Generated { epoch_s: 0 });
             for var in crate::fmi::variables::CONTROLLER {
                 assert!(
                     xml.contains(&format!("name=\"{}\"", var.name)),
@@ -301,7 +375,7 @@ mod tests {
                     var.name
                 );
             }
-            let xml = model_description::<Robot>(v);
+            let xml = model_description::<Robot>(v, &Generated { epoch_s: 0 });
             for var in crate::fmi::variables::ROBOT {
                 assert!(
                     xml.contains(&format!("name=\"{}\"", var.name)),
