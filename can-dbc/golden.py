@@ -41,13 +41,13 @@ CASES = {
     ],
     "WMR_EncL": [
         {"EncL_Speed": 25.97, "EncL_Angle": 2.5},
-        {"EncL_Speed": -0.00025, "EncL_Angle": 6.2831},
+        {"EncL_Speed": -0.00025, "EncL_Angle": 6.28308},
         {"EncL_Speed": 0.00005, "EncL_Angle": 0.000143810698864},
     ],
     "WMR_Pose": [
         {"Pose_X": -4.0, "Pose_Y": 0.0, "Pose_Theta": math.pi / 2},
         {"Pose_X": 3.00005, "Pose_Y": -2.49995, "Pose_Theta": 10.26 % TAU},
-        {"Pose_X": 13.0, "Pose_Y": -13.0, "Pose_Theta": 6.2831},
+        {"Pose_X": 13.0, "Pose_Y": -13.0, "Pose_Theta": 6.28308},
         {"Pose_X": -0.00015, "Pose_Y": 0.00025, "Pose_Theta": 0.0},
     ],
     "WMR_Imu": [
@@ -57,9 +57,12 @@ CASES = {
     ],
     "WMR_GatewayStatus": [
         {"Status_State": 1, "Status_StaleMask": 0, "Status_InvalidMask": 0,
-         "Status_Rejected": 0, "Status_Fault": 0, "Status_Overruns": 0},
+         "Status_Rejected": 0, "Status_Fault": 0, "Status_DriveFault": 0, "Status_Overruns": 0},
         {"Status_State": 3, "Status_StaleMask": 5, "Status_InvalidMask": 1,
-         "Status_Rejected": 65535, "Status_Fault": 3, "Status_Overruns": 1234},
+         "Status_Rejected": 65535, "Status_Fault": 3, "Status_DriveFault": 0,
+         "Status_Overruns": 1234},
+        {"Status_State": 6, "Status_StaleMask": 0, "Status_InvalidMask": 0,
+         "Status_Rejected": 17, "Status_Fault": 0, "Status_DriveFault": 2, "Status_Overruns": 0},
     ],
 }
 

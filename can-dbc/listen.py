@@ -1,12 +1,15 @@
 #!/usr/bin/env python3
 """cantools listening on a SocketCAN bus: decodes every gateway frame (torque command and
 status) with wmr.dbc, checks its AUTOSAR E2E profile 2 CRC, and writes one JSON line per frame
-(floats as IEEE-754 bit patterns) until SIGTERM or the time limit.
+(floats as IEEE-754 bit patterns) until SIGTERM or the time limit. Its socket gets a large
+receive buffer and, after SIGTERM, it drains what is queued, so a slow interpreter loses no frame
+(frames are dropped only if the kernel buffer overflows; the count is printed).
 
 usage: listen.py IFACE OUT.jsonl [SECONDS]"""
 import json
 import pathlib
 import signal
+import socket
 import struct
 import sys
 import time
@@ -31,16 +34,22 @@ def main():
     signal.signal(signal.SIGTERM, lambda *_: stop.append(1))
     bus = can.Bus(interface="socketcan", channel=iface,
                   can_filters=[{"can_id": i, "can_mask": 0x7FF} for i in GATEWAY])
+    try:  # root (as in the test guest) may exceed rmem_max
+        bus.socket.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUFFORCE, 64 << 20)
+    except (AttributeError, OSError):
+        bus.socket.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, 64 << 20)
     end = time.monotonic() + limit
     n = 0
     with open(out, "w") as f:
         print("listening", flush=True)
-        while not stop and time.monotonic() < end:
+        while time.monotonic() < end:
             try:
-                msg = bus.recv(0.1)
+                msg = bus.recv(0.5 if stop else 0.1)
             except can.CanOperationError:  # link down: keep listening
                 time.sleep(0.01)
                 continue
+            if msg is None and stop:
+                break  # stopped and drained
             if msg is None or msg.is_error_frame or msg.arbitration_id not in GATEWAY:
                 continue
             m = GATEWAY[msg.arbitration_id]

@@ -8,7 +8,10 @@ use std::process::ExitCode;
 
 use clap::{Parser, Subcommand};
 
-use wmr::can::cli;
+use wmr::can::gateway::{GatewayConfig, GatewayOptions, run_gateway};
+use wmr::can::profile::{ProfileKind, Wheels};
+use wmr::can::protocol::{BusLoad, Plan};
+use wmr::can::robot::{RobotOptions, run_robot};
 use wmr::config::Scenario;
 use wmr::laws::LawKind;
 use wmr::sim::{Figures, Run, compare_figure, figures_table, run_figure, simulate, write_csv};
@@ -96,6 +99,13 @@ enum Command {
     Robot {
         #[arg(long)]
         iface: String,
+        /// A gateway config: the robot's drives are the ones it describes (profile, wheels,
+        /// DBC); the `wmr` drives when absent.
+        #[arg(long)]
+        config: Option<PathBuf>,
+        /// The drives' protocol (default: the config's): wmr, odrive, cia402.
+        #[arg(long)]
+        profile: Option<ProfileKind>,
         /// Scenario file (TOML); the built-in circle when absent.
         #[arg(long)]
         scenario: Option<PathBuf>,
@@ -223,7 +233,7 @@ fn run(cli: Cli) -> Result<(), String> {
             }
             Ok(())
         }
-        Command::BusLoad { dbc, limit_percent } => cli::bus_load(dbc.as_deref(), limit_percent),
+        Command::BusLoad { dbc, limit_percent } => bus_load(dbc.as_deref(), limit_percent),
         Command::Gateway {
             iface,
             config,
@@ -231,16 +241,29 @@ fn run(cli: Cli) -> Result<(), String> {
             duration_s,
             report,
             bus_time,
-        } => cli::gateway(
-            &iface,
-            &config,
-            log,
-            duration_s,
-            report,
-            bus_time.time_scale,
-        ),
+        } => {
+            let loaded = GatewayConfig::load(&config).map_err(|e| e.to_string())?;
+            let opts = GatewayOptions {
+                iface,
+                log,
+                duration_s,
+                report,
+                time_scale: bus_time.time_scale,
+            };
+            let r = run_gateway(&loaded, &opts, |notes| {
+                for n in notes {
+                    eprintln!("wmr gateway: {n}");
+                }
+                eprintln!("wmr gateway: ready on {}", opts.iface);
+            })
+            .map_err(|e| e.to_string())?;
+            println!("{}", serde_json::to_string_pretty(&r).unwrap_or_default());
+            Ok(())
+        }
         Command::Robot {
             iface,
+            config,
+            profile,
             scenario,
             fault,
             duration_s,
@@ -248,9 +271,15 @@ fn run(cli: Cli) -> Result<(), String> {
             trace,
             bus_time,
             lockstep,
-        } => cli::robot(
-            &load(scenario.as_deref())?,
-            &cli::RobotOptions {
+        } => {
+            let (plan, drives) = match &config {
+                Some(c) => {
+                    let l = GatewayConfig::load(c).map_err(|e| e.to_string())?;
+                    (l.plan, (l.config.profile, l.config.wheels))
+                }
+                None => (Plan::wmr(), (ProfileKind::Wmr, Wheels::default())),
+            };
+            let opts = RobotOptions {
                 iface,
                 faults: fault,
                 duration_s,
@@ -258,13 +287,61 @@ fn run(cli: Cli) -> Result<(), String> {
                 trace,
                 time_scale: bus_time.time_scale,
                 lockstep,
-            },
-        ),
+                profile: profile.unwrap_or(drives.0),
+                wheels: drives.1,
+            };
+            let r =
+                run_robot(&load(scenario.as_deref())?, &plan, &opts).map_err(|e| e.to_string())?;
+            println!("{r}");
+            Ok(())
+        }
         Command::Replay {
             log,
             config,
             bus_time,
-        } => cli::replay(&log, &config, bus_time.time_scale),
+        } => replay(&log, &config, bus_time.time_scale),
+    }
+}
+
+/// `wmr bus-load`: the worst-case load the DBC's cycle times put on the bus.
+fn bus_load(dbc: Option<&Path>, limit_percent: f64) -> Result<(), String> {
+    let plan = Plan::load(dbc).map_err(|e| e.to_string())?;
+    let load = BusLoad::of(&plan);
+    print!("{load}");
+    println!(
+        "control rate {} Hz; worst case {:.2} % (limit {limit_percent} %)",
+        plan.control_rate_hz, load.worst_percent
+    );
+    if load.worst_percent > limit_percent {
+        return Err(format!(
+            "worst-case bus load {:.2} % exceeds {limit_percent} %",
+            load.worst_percent
+        ));
+    }
+    Ok(())
+}
+
+/// `wmr replay LOG --config FILE`.
+fn replay(log: &Path, config: &Path, time_scale: u32) -> Result<(), String> {
+    let r = wmr::can::log::replay(log, config, time_scale).map_err(|e| e.to_string())?;
+    println!(
+        "replay of {}: {} frames in; law torques logged {}, replayed {}, identical {}; \
+         max |Δτ| = {:.3e} N·m",
+        log.display(),
+        r.rx_frames,
+        r.logged_run_torques,
+        r.replayed_run_torques,
+        r.matching,
+        r.max_abs_diff_nm
+    );
+    if let Some((i, a, b)) = r.first_mismatch {
+        println!("first mismatch at command {i}: logged {a:?}, replayed {b:?}");
+    }
+    if r.reproduced() {
+        println!("reproduced: yes");
+        Ok(())
+    } else {
+        Err("the log is not reproduced".into())
     }
 }
 

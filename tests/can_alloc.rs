@@ -1,60 +1,86 @@
-//! The gateway's hot path allocates nothing: frame decode, supervision, mapping, the law's step
-//! and the torque frame's encoding, counted by the counting allocator of tests/common.
+//! The gateway's hot path allocates nothing: frame decode, supervision, the drive profile,
+//! mapping, the law's step, the drive frames' encoding and candump logging, counted by the
+//! counting allocator of tests/common, for every law and every drive profile. The robot node's
+//! core, on the other side of the in-process bus, is counted too.
 
-use wmr::can::Frame;
-use wmr::can::gateway::{FeedbackMap, GatewayCore, TxFrames};
+use wmr::can::gateway::TxFrames;
 use wmr::can::log::{Direction, LogWriter};
-use wmr::can::protocol::Plan;
-use wmr::config::Scenario;
-use wmr::laws::{AnyLaw, LawKind};
+use wmr::can::profile::ProfileKind;
+use wmr::laws::LawKind;
 
 mod common;
 use common::allocations;
+use common::bus::{loaded, robot_for};
+
+fn count(profile: ProfileKind, law: LawKind) {
+    let mut l = loaded(profile);
+    l.config.law = Some(law);
+    let mut core = l.core(3000, 1).unwrap();
+    let mut robot = robot_for(&l);
+    let path = std::env::temp_dir().join(format!(
+        "wmr-alloc-{}-{}-{law}",
+        std::process::id(),
+        profile.name()
+    ));
+    let mut log = LogWriter::create(&path, "vcan0").unwrap();
+    let (mut rb, mut gw, mut back) = (
+        TxFrames::default(),
+        TxFrames::default(),
+        TxFrames::default(),
+    );
+    let mut cycle = |k: u64, core: &mut wmr::can::gateway::GatewayCore| {
+        let t = 1_000_000 + k * 1000;
+        rb.clear();
+        robot.sense(&mut rb).unwrap();
+        gw.clear();
+        for f in rb.as_slice() {
+            log.frame(t, f, Direction::Rx).unwrap();
+            core.on_frame(t + 50, f, &mut gw);
+        }
+        core.on_tick(t + 500, &mut gw);
+        // What the gateway sent goes to the drives; their answers (SDO, TPDOs on SYNC) back
+        // to the gateway, and its answer to the drives.
+        back.clear();
+        for f in gw.as_slice() {
+            log.frame(t + 510, f, Direction::Tx).unwrap();
+            robot.on_frame(t + 520, f, &mut back);
+        }
+        gw.clear();
+        for f in back.as_slice() {
+            log.frame(t + 530, f, Direction::Rx).unwrap();
+            core.on_frame(t + 530, f, &mut gw);
+        }
+        for f in gw.as_slice() {
+            log.frame(t + 540, f, Direction::Tx).unwrap();
+            robot.on_frame(t + 550, f, &mut back);
+        }
+        robot.advance(t + 999);
+    };
+    // Start-up (configuration, enabling) first; then count.
+    for k in 0..500 {
+        cycle(k, &mut core);
+    }
+    let before = allocations();
+    let steps_before = core.steps_run;
+    for k in 500..2500 {
+        cycle(k, &mut core);
+    }
+    let n = allocations() - before;
+    let steps = core.steps_run - steps_before;
+    assert!(steps > 1900, "{} {law}: {steps} steps", profile.name());
+    assert_eq!(
+        n,
+        0,
+        "{} {law}: {n} allocations in 2000 cycles",
+        profile.name()
+    );
+    drop(log);
+    std::fs::remove_file(path).ok();
+}
 
 #[test]
 fn decode_supervise_step_encode_and_log_make_no_allocation() {
-    let sc = Scenario::load(std::path::Path::new("scenarios/circle.toml")).unwrap();
-    let plan = Plan::wmr();
-    let map = FeedbackMap::new(&plan).unwrap();
-    for kind in LawKind::ALL {
-        let law = AnyLaw::new(kind, &sc.laws, &sc.nominal_robot(), 0.001).unwrap();
-        let mut core = GatewayCore::new(plan.clone(), law, sc.target, 3000).unwrap();
-        let mut plant = sc.plant();
-        let frames: Vec<Vec<Frame>> = (0..2000u64)
-            .map(|k| {
-                let vals = map.sensor_values(&plan, &plant.measure());
-                plant.step(0.001, &nalgebra::Vector2::new(1.0, 1.0));
-                let msgs = map.sensor_messages();
-                [2usize, 3, 1, 0]
-                    .iter()
-                    .map(|&i| {
-                        plan.messages[msgs[i]]
-                            .encode(&vals[i], (k & 0xF) as u8)
-                            .unwrap()
-                    })
-                    .collect()
-            })
-            .collect();
-        let path = std::env::temp_dir().join(format!("wmr-alloc-{}-{kind}", std::process::id()));
-        let mut log = LogWriter::create(&path, "vcan0").unwrap();
-        let mut out = TxFrames::default();
-        let before = allocations();
-        for (k, fs) in frames.iter().enumerate() {
-            let t = 1_000_000 + k as u64 * 1000;
-            out.clear();
-            core.on_tick(t, &mut out);
-            for f in fs {
-                log.frame(t, f, Direction::Rx).unwrap();
-                core.on_frame(t + 50, f, &mut out);
-            }
-            for f in out.as_slice() {
-                log.frame(t + 60, f, Direction::Tx).unwrap();
-            }
-        }
-        let n = allocations() - before;
-        assert!(core.steps_run > 1900, "{kind}: {} steps", core.steps_run);
-        assert_eq!(n, 0, "{kind}: {n} allocations in 2000 cycles");
-        drop(log);
-        std::fs::remove_file(path).ok();
+    for law in LawKind::ALL {
+        count(ProfileKind::Wmr, law);
     }
 }

@@ -5,12 +5,15 @@
 use std::collections::HashMap;
 
 use nalgebra::Vector2;
-use wmr::can::Frame;
-use wmr::can::gateway::{GatewayCore, GatewayState, Input, Supervisor, TxFrames};
+use wmr::can::gateway::{Fault, GatewayState, Protected, RejectCounts};
+use wmr::can::profile::ProfileKind;
 use wmr::can::protocol::{BusLoad, MAX_SIGNALS, Plan, crc8_h2f, e2e_crc};
-use wmr::config::Scenario;
-use wmr::laws::{AnyLaw, LawKind};
+use wmr::can::{CanId, Frame};
+use wmr::laws::LawKind;
 use wmr::sim::{Figures, simulate};
+
+mod common;
+use common::bus::{Bus, loaded};
 
 #[derive(serde::Deserialize)]
 struct Golden {
@@ -48,7 +51,7 @@ fn golden_vectors_from_cantools_cover_every_message_and_match_byte_for_byte() {
     for v in &golden.vectors {
         let mi = plan.message(&v.message).unwrap();
         let m = &plan.messages[mi];
-        assert_eq!(m.id, v.id);
+        assert_eq!(m.id, CanId::Standard(v.id as u16));
         let mut values = [0.0; MAX_SIGNALS];
         for (i, s) in m.signals.iter().enumerate() {
             values[i] = f64::from_bits(v.inputs[&s.name]);
@@ -85,7 +88,7 @@ fn the_plan_reads_timing_and_protection_from_the_dbc() {
     let enc = &plan.messages[plan.message("WMR_EncR").unwrap()];
     assert_eq!(
         (enc.id, enc.len, enc.cycle_us, enc.timeout_us),
-        (0x110, 6, 1000, 2500)
+        (CanId::Standard(0x110), 6, 1000, 2500)
     );
     assert_eq!(enc.e2e.unwrap().data_id, 17);
     assert!(plan.messages.iter().all(|m| m.e2e.is_some()));
@@ -107,9 +110,10 @@ fn a_saturated_sensor_value_encodes_and_is_rejected_as_out_of_range() {
     assert!(m.encode(&v, 0).is_err());
     m.saturate(&mut v);
     let f = m.encode(&v, 0).unwrap();
-    let mut sup = Supervisor::new(&plan).unwrap();
-    assert!(sup.on_frame(&plan, 0, &f).unwrap().is_err());
-    assert_eq!(sup.counts.range, 1);
+    let mut enc = Protected::new(&plan, "WMR_EncR", 1).unwrap();
+    let mut counts = RejectCounts::default();
+    assert!(enc.check(&plan, 0, &f, &mut counts).is_err());
+    assert_eq!(counts.range, 1);
 }
 
 #[test]
@@ -139,71 +143,53 @@ fn frame(plan: &Plan, name: &str, set: &[(&str, f64)], counter: u8) -> Frame {
 #[test]
 fn supervision_rejects_and_counts_bad_crc_counter_length_and_range() {
     let plan = Plan::wmr();
-    let mut sup = Supervisor::new(&plan).unwrap();
+    let mut enc = Protected::new(&plan, "WMR_EncR", 1).unwrap();
+    let mut counts = RejectCounts::default();
     let ok = |c| frame(&plan, "WMR_EncR", &[("EncR_Speed", 1.0)], c);
-    assert_eq!(sup.on_frame(&plan, 0, &ok(3)), Some(Ok(Input::EncR)));
-    assert_eq!(sup.on_frame(&plan, 1000, &ok(4)), Some(Ok(Input::EncR)));
-    assert!(sup.on_frame(&plan, 2000, &ok(4)).unwrap().is_err()); // repeated
-    assert!(sup.on_frame(&plan, 3000, &ok(6)).unwrap().is_err()); // skipped
-    assert_eq!(sup.on_frame(&plan, 4000, &ok(7)), Some(Ok(Input::EncR))); // resynced
+    let mut check = |t: u64, f: &Frame| enc.check(&plan, t, f, &mut counts);
+    assert_eq!(check(0, &ok(3)), Ok(()));
+    assert_eq!(check(1000, &ok(4)), Ok(()));
+    assert!(check(2000, &ok(4)).is_err()); // repeated
+    assert!(check(3000, &ok(6)).is_err()); // skipped
+    assert_eq!(check(4000, &ok(7)), Ok(())); // resynced
     let mut bad = ok(8);
-    bad.data[3] ^= 1;
-    assert!(sup.on_frame(&plan, 5000, &bad).unwrap().is_err()); // CRC
+    bad.bytes_mut()[3] ^= 1;
+    assert!(check(5000, &bad).is_err()); // CRC
     let mut short = ok(8);
-    short.len = 5;
-    assert!(sup.on_frame(&plan, 5000, &short).unwrap().is_err()); // length
+    short.set_len(5);
+    assert!(check(5000, &short).is_err()); // length
     let far = frame(&plan, "WMR_EncR", &[("EncR_Speed", 51.0)], 8);
-    assert!(sup.on_frame(&plan, 5000, &far).unwrap().is_err()); // range
-    let c = sup.counts;
+    assert!(check(5000, &far).is_err()); // range
+    let c = counts;
     assert_eq!(
         (c.repeated, c.skipped, c.crc, c.length, c.range),
         (1, 1, 1, 1, 1)
     );
-    assert_eq!(sup.invalid_mask() & Input::EncR.bit(), Input::EncR.bit());
+    assert!(enc.invalid());
     // Timeout 2.5 ms: valid at 4000 µs, stale after 6500 µs.
-    assert_eq!(sup.stale_mask(6500) & Input::EncR.bit(), 0);
-    assert_eq!(sup.stale_mask(6501) & Input::EncR.bit(), Input::EncR.bit());
-    assert_eq!(sup.on_frame(&plan, 0, &Frame::new(0x7FF, &[1])), None);
+    assert!(!enc.stale(6500));
+    assert!(enc.stale(6501));
 }
 
-/// The plant on the other side of a perfect bus, in-process: what the robot node does.
-struct Robot {
-    plan: Plan,
-    map: wmr::can::gateway::FeedbackMap,
-    plant: wmr::model::Plant,
-    counters: [u8; 4],
-    k: u64,
-}
-
-impl Robot {
-    fn new(sc: &Scenario) -> Robot {
-        let plan = Plan::wmr();
-        Robot {
-            map: wmr::can::gateway::FeedbackMap::new(&plan).unwrap(),
-            plan,
-            plant: sc.plant(),
-            counters: [0; 4],
-            k: 0,
-        }
+#[test]
+fn an_extended_frame_on_an_input_id_is_never_taken_for_it() {
+    let l = loaded(ProfileKind::Wmr);
+    let mut bus = Bus::new(&l, 10);
+    for _ in 0..20 {
+        bus.cycle();
     }
-
-    fn frames(&mut self) -> Vec<Frame> {
-        let vals = self.map.sensor_values(&self.plan, &self.plant.measure());
-        let msgs = self.map.sensor_messages();
-        let mut out = Vec::new();
-        for idx in [2usize, 3, 1, 0] {
-            if idx == 3 && !self.k.is_multiple_of(10) {
-                continue;
-            }
-            out.push(
-                self.plan.messages[msgs[idx]]
-                    .encode(&vals[idx], self.counters[idx])
-                    .unwrap(),
-            );
-            self.counters[idx] = (self.counters[idx] + 1) & 0xF;
-        }
-        out
-    }
+    let steps = bus.gateway.steps_run;
+    let enc = &l.plan.messages[l.plan.message("WMR_EncR").unwrap()];
+    // A valid encoder payload, sent as an extended frame on the same number: foreign.
+    let good = frame(&l.plan, "WMR_EncR", &[("EncR_Speed", 1.0)], 0);
+    let ext = Frame::new(CanId::Extended(enc.id.raw()), good.bytes());
+    let before = bus.gateway.foreign_frames;
+    let mut out = wmr::can::gateway::TxFrames::default();
+    bus.gateway.on_frame(bus.t_us, &ext, &mut out);
+    assert_eq!(bus.gateway.foreign_frames, before + 1);
+    assert_eq!(bus.gateway.counts.total(), 0);
+    assert!(bus.gateway.rx_ids().iter().all(|id| !id.is_extended()));
+    assert_eq!(bus.gateway.steps_run, steps);
 }
 
 fn torque_of(plan: &Plan, f: &Frame) -> Option<(bool, Vector2<f64>)> {
@@ -220,37 +206,17 @@ fn torque_of(plan: &Plan, f: &Frame) -> Option<(bool, Vector2<f64>)> {
     ))
 }
 
-fn core_for(sc: &Scenario, law: LawKind) -> GatewayCore {
-    let plan = Plan::wmr();
-    let law = AnyLaw::new(law, &sc.laws, &sc.nominal_robot(), plan.control_period_s()).unwrap();
-    GatewayCore::new(plan, law, sc.target, sc.steps() + 10).unwrap()
-}
-
 #[test]
 fn in_process_closed_loop_through_the_codec_reaches_the_native_figures() {
-    let sc = Scenario::load(std::path::Path::new("scenarios/circle.toml")).unwrap();
-    let mut core = core_for(&sc, LawKind::Ch4);
-    let plan = Plan::wmr();
-    let mut robot = Robot::new(&sc);
-    let mut out = TxFrames::default();
-    let mut cmd = Vector2::zeros();
-    for k in 0..sc.steps() as u64 {
-        robot.k = k;
-        let t_us = 1_000_000 + k * 1000;
-        for f in robot.frames() {
-            out.clear();
-            core.on_frame(t_us + 100, &f, &mut out);
-            for tx in out.as_slice() {
-                if let Some((run, t)) = torque_of(&plan, tx) {
-                    cmd = if run { t } else { Vector2::zeros() };
-                }
-            }
-        }
-        robot.plant.step(0.001, &cmd);
+    let l = loaded(ProfileKind::Wmr);
+    let sc = &l.scenario;
+    let mut bus = Bus::new(&l, sc.steps() + 10);
+    for _ in 0..sc.steps() {
+        bus.cycle();
     }
-    assert_eq!(core.steps_run, sc.steps() as u64);
-    let native = Figures::of(&simulate(&sc, LawKind::Ch4).unwrap(), &sc.metrics);
-    let can = core.figures(LawKind::Ch4, &sc.metrics);
+    assert_eq!(bus.gateway.steps_run, sc.steps() as u64);
+    let native = Figures::of(&simulate(sc, LawKind::Ch4).unwrap(), &sc.metrics);
+    let can = bus.gateway.figures(LawKind::Ch4, &sc.metrics);
     eprintln!("native {native:?}\ncan    {can:?}");
     // Quantization (0.1 mm pose, 96 µrad heading, 0.1 mrad/s speeds, 0.01 N·m torques) is all
     // that differs. The law differentiates its kinematic command, whose 1 mm boundary layer
@@ -270,43 +236,37 @@ fn in_process_closed_loop_through_the_codec_reaches_the_native_figures() {
 
 #[test]
 fn stale_feedback_gives_zero_torque_within_three_periods_and_the_status_says_why() {
-    let sc = Scenario::load(std::path::Path::new("scenarios/circle.toml")).unwrap();
-    let mut core = core_for(&sc, LawKind::Ch4);
-    let plan = Plan::wmr();
-    let mut robot = Robot::new(&sc);
-    let mut out = TxFrames::default();
+    let l = loaded(ProfileKind::Wmr);
+    let plan = &l.plan;
+    let mut bus = Bus::new(&l, 200);
     let mut last_run_us = 0;
-    for k in 0..100u64 {
-        robot.k = k;
-        let t = 1_000_000 + k * 1000;
-        out.clear();
-        core.on_tick(t, &mut out);
-        for f in robot.frames() {
-            core.on_frame(t + 100, &f, &mut out);
-        }
-        if out
-            .as_slice()
+    for _ in 0..100 {
+        let t = bus.t_us;
+        if bus
+            .cycle()
             .iter()
-            .any(|f| torque_of(&plan, f).is_some_and(|(r, _)| r))
+            .any(|f| torque_of(plan, f).is_some_and(|(r, _)| r))
         {
-            last_run_us = t + 100;
+            last_run_us = t;
         }
     }
-    assert_eq!(core.state, GatewayState::Run);
-    // The robot falls silent: ticks only.
+    assert_eq!(bus.gateway.state, GatewayState::Run);
+    // The robot falls silent.
+    bus.robot_heard = false;
     let mut zero_at = None;
     let mut status_state = None;
-    for j in 1..10u64 {
-        let t = 1_000_000 + 99_000 + j * 1000;
-        out.clear();
-        core.on_tick(t, &mut out);
-        for f in out.as_slice() {
-            if let Some((run, tq)) = torque_of(&plan, f) {
+    let status = &plan.messages[plan.message("WMR_GatewayStatus").unwrap()];
+    for _ in 0..10 {
+        let t = bus.t_us;
+        for f in bus.cycle() {
+            if let Some((run, tq)) = torque_of(plan, &f) {
                 assert!(!run && tq == Vector2::zeros());
-                zero_at.get_or_insert(t);
+                zero_at.get_or_insert(t + bus.period_us / 2);
             }
-            if f.id == 0x300 {
-                status_state = Some((f.data[1] >> 4, f.data[2] & 0xF));
+            let mut v = [0.0; MAX_SIGNALS];
+            if f.id == status.id && status.decode_checked(f.bytes(), &mut v).is_ok() {
+                let g = |n: &str| v[status.signal(n).unwrap()] as u8;
+                status_state = Some((g("Status_State"), g("Status_StaleMask")));
             }
         }
     }
@@ -316,7 +276,7 @@ fn stale_feedback_gives_zero_torque_within_three_periods_and_the_status_says_why
         "{} µs",
         zero_at - last_run_us
     );
-    // State Stale (2), stale mask = all inputs that timed out (encoders and pose at least).
+    // State Stale (2), stale mask = all inputs that timed out (drives and pose at least).
     let (state, stale) = status_state.expect("status frame on the state change");
     assert_eq!(state, GatewayState::Stale as u8);
     assert_eq!(stale & 0b0111, 0b0111);
@@ -324,49 +284,35 @@ fn stale_feedback_gives_zero_torque_within_three_periods_and_the_status_says_why
 
 #[test]
 fn after_a_bus_fault_no_torque_until_the_hold_passed_and_fresh_feedback_arrived() {
-    use wmr::can::gateway::Fault;
-    let sc = Scenario::load(std::path::Path::new("scenarios/circle.toml")).unwrap();
-    let mut core = core_for(&sc, LawKind::Ch4);
-    let plan = Plan::wmr();
-    let mut robot = Robot::new(&sc);
-    let mut out = TxFrames::default();
-    let cycle = |core: &mut GatewayCore, robot: &mut Robot, k: u64, out: &mut TxFrames| {
-        robot.k = k;
-        let t = 1_000_000 + k * 1000;
-        out.clear();
-        core.on_tick(t, out);
-        for f in robot.frames() {
-            core.on_frame(t + 100, &f, out);
-        }
-        out.as_slice()
-            .iter()
-            .filter_map(|f| torque_of(&plan, f))
-            .collect::<Vec<_>>()
+    let l = loaded(ProfileKind::Wmr);
+    let plan = &l.plan;
+    let mut bus = Bus::new(&l, 200);
+    let torques = |fs: &[Frame]| -> Vec<(bool, Vector2<f64>)> {
+        fs.iter().filter_map(|f| torque_of(plan, f)).collect()
     };
-    for k in 0..50 {
-        cycle(&mut core, &mut robot, k, &mut out);
+    for _ in 0..50 {
+        bus.cycle();
     }
-    assert_eq!(core.state, GatewayState::Run);
-    out.clear();
-    core.on_fault(1_000_000 + 50 * 1000, Fault::BusOff, &mut out);
-    assert_eq!(core.state, GatewayState::BusFault);
+    assert_eq!(bus.gateway.state, GatewayState::Run);
+    let mut out = wmr::can::gateway::TxFrames::default();
+    bus.gateway.on_fault(bus.t_us, Fault::BusOff, &mut out);
+    assert_eq!(bus.gateway.state, GatewayState::BusFault);
     // During the hold: feedback keeps coming, but no torque frame at all.
     for k in 50..150 {
-        let sent = cycle(&mut core, &mut robot, k, &mut out);
+        let sent = torques(&bus.cycle());
         assert!(sent.is_empty(), "cycle {k}: {sent:?}");
     }
     // After it: counters resynced; law torques only from frames received after the fault.
     let mut resumed = None;
     for k in 150..160 {
-        let sent = cycle(&mut core, &mut robot, k, &mut out);
-        if sent.iter().any(|(run, _)| *run) {
+        if torques(&bus.cycle()).iter().any(|(run, _)| *run) {
             resumed.get_or_insert(k);
         }
     }
     assert!(resumed.is_some(), "the gateway recovers");
-    assert_eq!(core.state, GatewayState::Run);
+    assert_eq!(bus.gateway.state, GatewayState::Run);
     assert_eq!(
-        core.sup.counts.total(),
+        bus.gateway.counts.total(),
         0,
         "resync: no counter rejections after the fault"
     );
@@ -375,30 +321,33 @@ fn after_a_bus_fault_no_torque_until_the_hold_passed_and_fresh_feedback_arrived(
 #[test]
 fn replay_reproduces_an_in_process_log() {
     use wmr::can::log::{Direction, LogWriter};
-    let sc = Scenario::load(std::path::Path::new("scenarios/circle.toml")).unwrap();
-    let mut core = core_for(&sc, LawKind::Ch4);
-    let plan = Plan::wmr();
-    let mut robot = Robot::new(&sc);
+    let l = loaded(ProfileKind::Wmr);
+    let mut bus = Bus::new(&l, 4000);
     let path = std::env::temp_dir().join(format!("wmr-replay-{}.log", std::process::id()));
     let mut log = LogWriter::create(&path, "vcan0").unwrap();
-    let mut out = TxFrames::default();
-    let mut cmd = Vector2::zeros();
-    for k in 0..3000u64 {
-        robot.k = k;
-        let t = 1_000_000 + k * 1000;
-        out.clear();
-        core.on_tick(t, &mut out);
-        for f in robot.frames() {
-            log.frame(t + 100, &f, Direction::Rx).unwrap();
-            core.on_frame(t + 100, &f, &mut out);
-        }
-        for f in out.as_slice() {
-            log.frame(t + 200, f, Direction::Tx).unwrap();
-            if let Some((run, tq)) = torque_of(&plan, f) {
-                cmd = if run { tq } else { Vector2::zeros() };
+    let mut robot_out = wmr::can::gateway::TxFrames::default();
+    // The loop's order: a received frame, then what the gateway sent for it; ticks between.
+    for _ in 0..3000u64 {
+        let t = bus.t_us;
+        robot_out.clear();
+        bus.robot.sense(&mut robot_out).unwrap();
+        for f in robot_out.as_slice() {
+            log.frame(t + 100, f, Direction::Rx).unwrap();
+            let mut out = wmr::can::gateway::TxFrames::default();
+            bus.gateway.on_frame(t + 100, f, &mut out);
+            for g in out.as_slice() {
+                log.frame(t + 110, g, Direction::Tx).unwrap();
+                let mut none = wmr::can::gateway::TxFrames::default();
+                bus.robot.on_frame(t + 120, g, &mut none);
             }
         }
-        robot.plant.step(0.001, &cmd);
+        let mut out = wmr::can::gateway::TxFrames::default();
+        bus.gateway.on_tick(t + 500, &mut out);
+        for g in out.as_slice() {
+            log.frame(t + 500, g, Direction::Tx).unwrap();
+        }
+        bus.robot.advance(t + 999);
+        bus.t_us += 1000;
     }
     log.flush().unwrap();
     let r = wmr::can::log::replay(&path, std::path::Path::new("can-dbc/gateway.toml"), 1).unwrap();

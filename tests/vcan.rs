@@ -10,9 +10,9 @@ use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Stdio};
 use std::time::{Duration, Instant};
 
-use wmr::can::Frame;
-use wmr::can::log::{Direction, LogLine, parse_line};
+use wmr::can::log::{Entry, LogLine, read_log as read_candump};
 use wmr::can::protocol::{MAX_SIGNALS, Plan};
+use wmr::can::{CanId, Frame};
 use wmr::config::Scenario;
 use wmr::laws::LawKind;
 use wmr::sim::{Figures, simulate};
@@ -66,18 +66,24 @@ fn start_gateway(dir: &Path, scale: u32) -> Child {
         .stderr(std::fs::File::create(dir.join("gateway.err")).unwrap())
         .spawn()
         .expect("start the gateway");
+    wait_for(&dir.join("gateway.err"), "ready on", "the gateway");
+    c
+}
+
+/// Waits until `file` contains `word` (a helper announcing it is ready). A liveness guard, not a
+/// timing property: starting python with cantools in the emulated guest can take minutes.
+fn wait_for(file: &Path, word: &str, what: &str) {
     let t0 = Instant::now();
-    while !std::fs::read_to_string(dir.join("gateway.err"))
+    while !std::fs::read_to_string(file)
         .unwrap_or_default()
-        .contains("ready on")
+        .contains(word)
     {
         assert!(
-            t0.elapsed() < Duration::from_secs(30),
-            "the gateway did not start"
+            t0.elapsed() < Duration::from_secs(300),
+            "{what} did not start"
         );
         std::thread::sleep(Duration::from_millis(50));
     }
-    c
 }
 
 /// Kills a helper process if the test ends early.
@@ -109,11 +115,7 @@ fn robot(scale: u32, args: &[&str], dir: &Path) -> Child {
 }
 
 fn read_log(path: &Path) -> Vec<LogLine> {
-    std::fs::read_to_string(path)
-        .unwrap()
-        .lines()
-        .filter_map(parse_line)
-        .collect()
+    read_candump(path).unwrap()
 }
 
 fn report(dir: &Path) -> serde_json::Value {
@@ -132,6 +134,12 @@ struct Decoded {
 }
 
 impl Decoded {
+    fn torque_of(&self, l: &LogLine) -> Option<(f64, f64, f64)> {
+        l.frame().and_then(|f| self.torque(f))
+    }
+    fn status_of(&self, l: &LogLine) -> Option<(u8, u8, u8)> {
+        l.frame().and_then(|f| self.status(f))
+    }
     /// (mode, τ_R, τ_L) of a torque frame.
     fn torque(&self, f: &Frame) -> Option<(f64, f64, f64)> {
         let m = &self.plan.messages[self.plan.message("WMR_TorqueCmd").unwrap()];
@@ -177,6 +185,11 @@ fn closed_loop_on_vcan_reaches_the_native_figures_replays_and_cantools_agrees() 
         .spawn()
         .expect("start the cantools listener");
     let mut listener = Guard(listener);
+    wait_for(
+        &dir.join("listener.out"),
+        "listening",
+        "the cantools listener",
+    );
     let mut gw = Guard(start_gateway(&dir, s));
     let t0 = Instant::now();
     let st = robot(s, &["--lockstep"], &dir).wait().unwrap();
@@ -223,11 +236,8 @@ fn closed_loop_on_vcan_reaches_the_native_figures_replays_and_cantools_agrees() 
     // SIGTERM: zero torque, then a last status "stopped".
     let log = read_log(&dir.join("gateway.log"));
     let d = Decoded { plan: Plan::wmr() };
-    let tx: Vec<&LogLine> = log
-        .iter()
-        .filter(|l| l.dir == Some(Direction::Tx))
-        .collect();
-    let last_torque = tx.iter().rev().find_map(|l| d.torque(&l.frame)).unwrap();
+    let tx: Vec<&LogLine> = log.iter().filter(|l| l.is_tx()).collect();
+    let last_torque = tx.iter().rev().find_map(|l| d.torque_of(l)).unwrap();
     assert_eq!(
         last_torque,
         (0.0, 0.0, 0.0),
@@ -235,7 +245,7 @@ fn closed_loop_on_vcan_reaches_the_native_figures_replays_and_cantools_agrees() 
     );
     let last = tx.last().unwrap();
     assert_eq!(
-        d.status(&last.frame).map(|s| s.0),
+        d.status_of(last).map(|s| s.0),
         Some(5),
         "last frame: status stopped"
     );
@@ -263,7 +273,7 @@ fn closed_loop_on_vcan_reaches_the_native_figures_replays_and_cantools_agrees() 
     let mut matched = 0;
     for h in &heard {
         let data = h["data"].as_str().unwrap();
-        let id = h["id"].as_u64().unwrap() as u32;
+        let id = CanId::Standard(h["id"].as_u64().unwrap() as u16);
         assert!(
             h["crc_ok"].as_bool().unwrap(),
             "cantools rejects a CRC: {h}"
@@ -271,11 +281,14 @@ fn closed_loop_on_vcan_reaches_the_native_figures_replays_and_cantools_agrees() 
         // The same frame, in order, in the gateway's log.
         let l = it
             .by_ref()
-            .find(|l| l.frame.id == id && hex(l.frame.bytes()) == data)
+            .find(|l| {
+                l.frame()
+                    .is_some_and(|f| f.id == id && hex(f.bytes()) == data)
+            })
             .unwrap_or_else(|| panic!("cantools heard a frame the gateway did not log: {h}"));
         let m = &d.plan.messages[d.plan.by_id(id).unwrap()];
         let mut v = [0.0; MAX_SIGNALS];
-        m.decode(l.frame.bytes(), &mut v).unwrap();
+        m.decode(l.frame().unwrap().bytes(), &mut v).unwrap();
         for (i, sig) in m.signals.iter().enumerate() {
             assert_eq!(
                 h["decoded"][&sig.name].as_u64().unwrap(),
@@ -370,17 +383,14 @@ fn faults_on_vcan_give_the_specified_behaviour() {
 
     let log = read_log(&dir.join("gateway.log"));
     let d = Decoded { plan: Plan::wmr() };
-    let enc_r = 0x110;
-    let is_run = |l: &LogLine| {
-        l.dir == Some(Direction::Tx) && d.torque(&l.frame).is_some_and(|t| t.0 == 1.0)
-    };
-    let is_zero = |l: &LogLine| {
-        l.dir == Some(Direction::Tx) && d.torque(&l.frame).is_some_and(|t| t.0 == 0.0)
-    };
+    let enc_r = CanId::Standard(0x110);
+    let is_enc_r = |l: &LogLine| l.frame().is_some_and(|f| f.id == enc_r);
+    let is_run = |l: &LogLine| l.is_tx() && d.torque_of(l).is_some_and(|t| t.0 == 1.0);
+    let is_zero = |l: &LogLine| l.is_tx() && d.torque_of(l).is_some_and(|t| t.0 == 0.0);
     // Silence: the robot's sim time 3.0 s; find the gap in encoder frames.
     let rx_enc: Vec<u64> = log
         .iter()
-        .filter(|l| l.dir == Some(Direction::Rx) && l.frame.id == enc_r)
+        .filter(|l| !l.is_tx() && is_enc_r(l))
         .map(|l| l.t_us)
         .collect();
     let (gap_from, gap_to) = rx_enc
@@ -412,8 +422,8 @@ fn faults_on_vcan_give_the_specified_behaviour() {
     );
     let statuses: Vec<(u8, u8, u8)> = log
         .iter()
-        .filter(|l| l.t_us > gap_from && l.t_us < gap_to && l.dir == Some(Direction::Tx))
-        .filter_map(|l| d.status(&l.frame))
+        .filter(|l| l.t_us > gap_from && l.t_us < gap_to && l.is_tx())
+        .filter_map(|l| d.status_of(l))
         .collect();
     assert!(
         statuses.iter().any(|s| s.0 == 2 && s.1 & 0b011 == 0b011),
@@ -436,27 +446,20 @@ fn faults_on_vcan_give_the_specified_behaviour() {
         .expect("torques resume after the link comes back")
         .t_us;
     assert!(
-        log.iter().any(|l| l.dir == Some(Direction::Rx)
-            && l.frame.id == enc_r
-            && l.t_us > up_wall
-            && l.t_us <= first_run_after_up),
+        log.iter()
+            .any(|l| !l.is_tx() && is_enc_r(l) && l.t_us > up_wall && l.t_us <= first_run_after_up),
         "a torque after the link fault was not computed from fresh feedback"
     );
     assert!(
         !log.iter()
-            .any(|l| l.t_us > down_wall && l.t_us < up_start && l.dir == Some(Direction::Tx)),
+            .any(|l| l.t_us > down_wall && l.t_us < up_start && l.is_tx()),
         "nothing goes out while the link is down"
     );
 
     // Flood: the loop keeps answering every drive cycle.
     let pairs = log
         .iter()
-        .filter(|l| {
-            l.dir == Some(Direction::Rx)
-                && l.frame.id == enc_r
-                && l.t_us > flood_from
-                && l.t_us < flood_to
-        })
+        .filter(|l| !l.is_tx() && is_enc_r(l) && l.t_us > flood_from && l.t_us < flood_to)
         .count();
     let answered = log
         .iter()
@@ -479,24 +482,25 @@ fn faults_on_vcan_give_the_specified_behaviour() {
     // time stamp; that one is not "during the hold".
     let busoff_at = log
         .iter()
-        .position(|l| l.frame.id & 0x2000_0040 == 0x2000_0040 && l.t_us >= busoff_wall - 1_000_000)
+        .position(|l| {
+            matches!(l.entry, Entry::Error(bits, _) if bits & 0x2000_0040 == 0x2000_0040)
+                && l.t_us >= busoff_wall - 1_000_000
+        })
         .expect("the bus-off error frame is logged");
     let busoff_t = log[busoff_at].t_us;
     let hold = 100 * period_us;
     let raced = log[..busoff_at]
         .iter()
-        .filter(|l| {
-            l.t_us > busoff_t && l.dir == Some(Direction::Tx) && d.torque(&l.frame).is_some()
-        })
+        .filter(|l| l.t_us > busoff_t && l.is_tx() && d.torque_of(l).is_some())
         .count();
     eprintln!(
         "bus-off: {raced} torque frame(s) stamped after the error frame but sent before the gateway read it"
     );
-    let during_hold = |l: &&LogLine| l.t_us < busoff_t + hold && l.dir == Some(Direction::Tx);
+    let during_hold = |l: &&LogLine| l.t_us < busoff_t + hold && l.is_tx();
     let torque_in_hold: Vec<_> = log[busoff_at + 1..]
         .iter()
         .filter(during_hold)
-        .filter(|l| d.torque(&l.frame).is_some())
+        .filter(|l| d.torque_of(l).is_some())
         .map(|l| l.t_us - busoff_t)
         .collect();
     assert!(
@@ -507,7 +511,7 @@ fn faults_on_vcan_give_the_specified_behaviour() {
         log[busoff_at + 1..]
             .iter()
             .filter(during_hold)
-            .filter_map(|l| d.status(&l.frame))
+            .filter_map(|l| d.status_of(l))
             .any(|s| s.0 == 4 && s.2 == 3),
         "the status frame says bus fault, bus-off"
     );
@@ -517,11 +521,10 @@ fn faults_on_vcan_give_the_specified_behaviour() {
     );
 
     // SIGTERM: zero torque last.
-    let last_torque = log.iter().rev().find_map(|l| {
-        (l.dir == Some(Direction::Tx))
-            .then(|| d.torque(&l.frame))
-            .flatten()
-    });
+    let last_torque = log
+        .iter()
+        .rev()
+        .find_map(|l| (l.is_tx()).then(|| d.torque_of(l)).flatten());
     assert_eq!(last_torque, Some((0.0, 0.0, 0.0)));
 }
 
@@ -558,11 +561,11 @@ fn bench(s: u32) {
     let stop_flag = std::sync::Arc::new(std::sync::atomic::AtomicBool::new(false));
     let flag = stop_flag.clone();
     let observer = std::thread::spawn(move || {
-        let mut seen: Vec<(u64, u32, bool)> = Vec::with_capacity(200_000);
+        let mut seen: Vec<(u64, CanId, bool)> = Vec::with_capacity(200_000);
         while !flag.load(std::sync::atomic::Ordering::SeqCst) {
             let deadline = wmr::can::socket::now_us() + 50_000;
             if let Ok(wmr::can::socket::Rx::Frame(t, f)) = bus.recv_until(deadline) {
-                let run = f.len > 1 && (f.data[1] >> 4) == 1;
+                let run = f.bytes().get(1).is_some_and(|b| b >> 4 == 1);
                 seen.push((t, f.id, run));
             }
         }
@@ -575,17 +578,7 @@ fn bench(s: u32) {
         .spawn()
         .unwrap();
     let mut py = Guard(py);
-    let t0 = Instant::now();
-    while !std::fs::read_to_string(dir.join("py.out"))
-        .unwrap_or_default()
-        .contains("ready")
-    {
-        assert!(
-            t0.elapsed() < Duration::from_secs(60),
-            "python loop did not start"
-        );
-        std::thread::sleep(Duration::from_millis(50));
-    }
+    wait_for(&dir.join("py.out"), "ready", "the python loop");
     let mut gw = Guard(start_gateway(&dir, s));
     let ok = robot(s, &["--duration-s", &seconds.to_string()], &dir)
         .wait()
@@ -599,11 +592,16 @@ fn bench(s: u32) {
     keep(&dir, &format!("bench-{s}"));
     let report = report(&dir);
     // Per drive cycle (EncR frame), the first answer of each loop before the next cycle.
-    let enc: Vec<u64> = seen.iter().filter(|x| x.1 == 0x110).map(|x| x.0).collect();
-    let lat = |id: u32| -> (Vec<u64>, Vec<u64>, usize) {
+    let enc: Vec<u64> = seen
+        .iter()
+        .filter(|x| x.1 == CanId::Standard(0x110))
+        .map(|x| x.0)
+        .collect();
+    let lat = |raw: u16| -> (Vec<u64>, Vec<u64>, usize) {
+        let id = CanId::Standard(raw);
         let answers: Vec<u64> = seen
             .iter()
-            .filter(|x| x.1 == id && (id == 0x101 || x.2))
+            .filter(|x| x.1 == id && (raw == 0x101 || x.2))
             .map(|x| x.0)
             .collect();
         let mut l = Vec::new();

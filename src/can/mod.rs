@@ -8,13 +8,13 @@
 //! - [`robot`]: the plant playing both motor drivers, the IMU and localization;
 //! - [`log`]: candump log lines (write and parse) and the replay of a log through a law.
 
-pub mod cli;
 pub mod frame;
 pub mod gateway;
 pub mod log;
+pub mod profile;
 pub mod protocol;
 pub mod robot;
 pub mod rt;
 pub mod socket;
 
-pub use frame::Frame;
+pub use frame::{CanId, Frame};

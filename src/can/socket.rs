@@ -1,14 +1,16 @@
-//! The SocketCAN adapter (socketcan crate): open with receive timestamps and error frames,
-//! wait for a frame until an absolute deadline, send. Times are CLOCK_REALTIME µs, the clock
-//! of SO_TIMESTAMPNS and of candump logs.
+//! The SocketCAN adapter (socketcan crate): open with receive timestamps, error frames and
+//! kernel filters for the ids the gateway uses, wait for a frame until an absolute deadline,
+//! send. Ids keep their kind (standard or extended) both ways. Times are CLOCK_REALTIME µs,
+//! the clock of SO_TIMESTAMPNS and of candump logs.
 
 use std::io;
 
 use socketcan::{
-    CanDataFrame, CanFrame, CanSocket, EmbeddedFrame, Frame as _, Socket, SocketOptions, StandardId,
+    CanDataFrame, CanFilter, CanFrame, CanSocket, EmbeddedFrame, ExtendedId, Id, Socket,
+    SocketOptions, StandardId,
 };
 
-use super::Frame;
+use super::{CanId, Frame};
 
 /// CLOCK_REALTIME now [µs].
 pub fn now_us() -> u64 {
@@ -42,28 +44,106 @@ pub fn sleep_until_us(t_us: u64) {
     };
 }
 
+/// What an error frame reports, as far as the gateway acts on it (decoded by socketcan's
+/// typed `CanError`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum BusError {
+    /// The controller went bus-off.
+    BusOff,
+    /// A controller problem (error warning or passive, overflow).
+    Controller,
+    /// The controller restarted after a bus-off.
+    Restarted,
+    /// Any other error class (protocol violation, no ack, …): counted, not acted on.
+    Other,
+}
+
+impl BusError {
+    fn of(frame: socketcan::CanErrorFrame) -> BusError {
+        // `into_error` holds up to two causes inline; a frame with three or more (rare: only
+        // some controllers report that many at once) allocates once.
+        let e = frame.into_error();
+        if e.is_bus_off() {
+            BusError::BusOff
+        } else if e.controller().is_some() {
+            BusError::Controller
+        } else if e
+            .causes()
+            .any(|c| matches!(c, socketcan::ErrorCause::Restarted))
+        {
+            BusError::Restarted
+        } else {
+            BusError::Other
+        }
+    }
+}
+
+/// An error frame: what it means, and its id bits (CAN_ERR_FLAG | class) and data for the log.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct ErrorFrame {
+    pub error: BusError,
+    pub id_bits: u32,
+    pub data: [u8; 8],
+}
+
 /// What waiting on the bus gave.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Rx {
     Frame(u64, Frame),
-    /// An error frame: its CAN ID's error class bits (CAN_ERR_*) and data.
-    Error(u64, u32, [u8; 8]),
+    Error(u64, ErrorFrame),
     /// The deadline passed.
     Deadline,
 }
 
-pub const CAN_ERR_BUSOFF: u32 = 0x40;
-pub const CAN_ERR_CRTL: u32 = 0x04;
+/// The kernel filter passing data frames on exactly `id` (its kind included).
+fn filter_of(id: CanId) -> CanFilter {
+    const EFF: u32 = libc::CAN_EFF_FLAG;
+    const RTR: u32 = libc::CAN_RTR_FLAG;
+    match id {
+        CanId::Standard(i) => CanFilter::new(u32::from(i), EFF | RTR | libc::CAN_SFF_MASK),
+        CanId::Extended(i) => CanFilter::new(i | EFF, EFF | RTR | libc::CAN_EFF_MASK),
+    }
+}
+
+fn socketcan_id(id: CanId) -> Option<Id> {
+    match id {
+        CanId::Standard(i) => StandardId::new(i).map(Id::Standard),
+        CanId::Extended(i) => ExtendedId::new(i).map(Id::Extended),
+    }
+}
+
+fn frame_of(d: &CanDataFrame) -> Frame {
+    let id = match d.id() {
+        Id::Standard(s) => CanId::Standard(s.as_raw()),
+        Id::Extended(e) => CanId::Extended(e.as_raw()),
+    };
+    Frame::new(id, d.data())
+}
 
 pub struct Bus {
     sock: CanSocket,
 }
 
 impl Bus {
+    /// Opens `iface` for every data frame (an observer's view).
     pub fn open(iface: &str) -> io::Result<Bus> {
+        Self::open_filtered(iface, None)
+    }
+
+    /// Opens `iface`; with `only`, the kernel passes data frames on exactly those ids (both
+    /// kinds kept apart) and error frames, nothing else.
+    pub fn open_filtered(iface: &str, only: Option<&[CanId]>) -> io::Result<Bus> {
         let sock = CanSocket::open(iface)?;
         sock.set_recv_timestamp(true)?;
         sock.set_error_filter_accept_all()?;
+        if let Some(ids) = only {
+            let filters: Vec<CanFilter> = ids.iter().map(|&i| filter_of(i)).collect();
+            if filters.is_empty() {
+                sock.set_filter_drop_all()?;
+            } else {
+                sock.set_filters(&filters)?;
+            }
+        }
         sock.set_nonblocking(true)?;
         Ok(Bus { sock })
     }
@@ -80,13 +160,21 @@ impl Bus {
                         .map(|d| d.as_micros() as u64)
                         .unwrap_or_else(now_us);
                     return Ok(match frame {
-                        CanFrame::Data(d) => {
-                            Rx::Frame(t_us, Frame::new(d.raw_id() & 0x1FFF_FFFF, d.data()))
-                        }
+                        CanFrame::Data(d) => Rx::Frame(t_us, frame_of(&d)),
                         CanFrame::Error(e) => {
                             let mut data = [0; 8];
-                            data[..e.data().len()].copy_from_slice(e.data());
-                            Rx::Error(t_us, e.error_bits(), data)
+                            for (d, b) in data.iter_mut().zip(e.data()) {
+                                *d = *b;
+                            }
+                            let id_bits = libc::CAN_ERR_FLAG | e.error_bits();
+                            Rx::Error(
+                                t_us,
+                                ErrorFrame {
+                                    error: BusError::of(e),
+                                    id_bits,
+                                    data,
+                                },
+                            )
                         }
                         CanFrame::Remote(_) => continue,
                     });
@@ -128,10 +216,19 @@ impl Bus {
     /// Sends one frame once (never retried: a command that cannot go now is dropped, so an old
     /// torque never goes out late).
     pub fn send(&self, f: &Frame) -> io::Result<()> {
-        let id = StandardId::new(f.id as u16)
-            .ok_or_else(|| io::Error::new(io::ErrorKind::InvalidInput, "not an 11-bit ID"))?;
-        let frame = CanDataFrame::new(id, f.bytes())
+        let frame = socketcan_id(f.id)
+            .and_then(|id| CanDataFrame::new(id, f.bytes()))
             .ok_or_else(|| io::Error::new(io::ErrorKind::InvalidInput, "bad frame"))?;
         self.sock.write_frame(&frame)
+    }
+}
+
+impl BusError {
+    /// What a logged error frame (CAN_ERR_FLAG | class bits, data) reports; `None` when the
+    /// bits do not make an error frame.
+    pub fn from_logged(id_bits: u32, data: &[u8; 8]) -> Option<BusError> {
+        socketcan::CanErrorFrame::new_error(id_bits & libc::CAN_ERR_MASK, data)
+            .ok()
+            .map(BusError::of)
     }
 }

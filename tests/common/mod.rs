@@ -27,6 +27,10 @@ unsafe impl GlobalAlloc for Counting {
 #[global_allocator]
 static GLOBAL: Counting = Counting;
 
+#[allow(dead_code)]
 pub fn allocations() -> usize {
     ALLOCATIONS.with(|n| n.get())
 }
+
+#[allow(dead_code)]
+pub mod bus;

@@ -1,33 +1,38 @@
-//! The gateway's state machine: supervised frames and times in, torque and status frames out.
+//! The gateway's state machine: supervised frames and times in, drive and status frames out.
 //! No socket and no clock: the loop (`io.rs`) feeds it, the tests and `wmr replay` feed it the
-//! same way, so a log reproduces bit for bit.
+//! same way, so a log reproduces bit for bit. What differs between motor drivers is behind the
+//! drive profile ([`Drives`]); supervision, the law and safety are this one logic.
 //!
-//! Trigger: a control step runs when both encoder frames of a new drive cycle have arrived and
-//! been accepted (the drives' clock sets the rate; computing on our own clock instead would add
-//! up to one period of random phase between sensing and acting). A watchdog tick on absolute
-//! deadlines every control period checks the inputs' ages, so a silent bus still gives zero
-//! torque within a period of the timeout.
+//! Trigger: a control step runs when both wheels' feedback of a new drive cycle has arrived and
+//! been accepted (the drives' clock, or the SYNC the gateway produces, sets the rate; computing
+//! on an own clock instead would add up to one period of random phase between sensing and
+//! acting). A watchdog tick on absolute deadlines every control period checks the inputs' ages,
+//! so a silent bus still gives zero torque within a period of the timeout.
 
 use nalgebra::Vector2;
 
-use super::mapping::{AngleUnwrap, FeedbackMap};
-use super::supervision::{Input, Supervisor};
-use crate::can::Frame;
-use crate::can::protocol::{MAX_SIGNALS, Plan, PlanError};
+use super::mapping::{AngleUnwrap, ReadingSource, WmrSignals};
+use super::supervision::{Input, Protected, RejectCounts};
+use crate::can::profile::{Command, DriveRx, Drives, Health, ProfileError};
+use crate::can::protocol::{MAX_SIGNALS, Plan};
+use crate::can::{CanId, Frame};
 use crate::config::MetricWindows;
 use crate::laws::{AnyLaw, ControlInput, Law, LawKind, StepError};
-use crate::model::{Reading, Trajectory};
+use crate::model::{Measurement, Reading, Trajectory};
 use crate::sim::{Figures, Run, Sample};
 
 /// The status frame's state.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum GatewayState {
+    /// No feedback yet, or the drives are starting (not yet accepting torque).
     Init = 0,
     Run = 1,
     Stale = 2,
     Invalid = 3,
     BusFault = 4,
     Stopped = 5,
+    /// A drive reports a fault (or its heartbeat is lost).
+    DriveFault = 6,
 }
 
 /// A fault the I/O layer reports.
@@ -40,10 +45,11 @@ pub enum Fault {
     Controller = 4,
 }
 
-/// Up to four frames to send, in order (no allocation).
+/// Up to twelve frames to send, in order (no allocation; a tick of the busiest profile makes
+/// fewer).
 #[derive(Debug, Clone, Copy, Default)]
 pub struct TxFrames {
-    frames: [Frame; 4],
+    frames: [Frame; 12],
     n: usize,
 }
 
@@ -51,14 +57,16 @@ impl TxFrames {
     pub fn clear(&mut self) {
         self.n = 0;
     }
-    fn push(&mut self, f: Frame) {
-        if self.n < self.frames.len() {
-            self.frames[self.n] = f;
+
+    pub fn push(&mut self, f: Frame) {
+        if let Some(slot) = self.frames.get_mut(self.n) {
+            *slot = f;
             self.n += 1;
         }
     }
+
     pub fn as_slice(&self) -> &[Frame] {
-        &self.frames[..self.n]
+        self.frames.get(..self.n).unwrap_or(&[])
     }
 }
 
@@ -77,95 +85,121 @@ impl Fault {
     }
 }
 
+/// What the status frame's masks say (bit 0 right drive, 1 left drive, 2 pose, 3 IMU).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct Masks {
+    pub stale: u8,
+    pub invalid: u8,
+    /// Drives in fault (bit 0 right, 1 left).
+    pub drive_fault: u8,
+}
+
 pub struct GatewayCore {
     pub plan: Plan,
-    pub map: FeedbackMap,
-    pub sup: Supervisor,
+    pub sig: WmrSignals,
+    pose: Protected,
+    imu: Protected,
+    pub drives: Drives,
+    /// Rejected input frames, by cause.
+    pub counts: RejectCounts,
+    /// Accepted input frames (every received frame is accepted, rejected, foreign or held).
+    pub accepted: u64,
     law: AnyLaw,
     target: Trajectory,
     period_us: u64,
     dt_s: f64,
+    /// Per reading, for those the bus carries modulo 2π.
     unwrap: [AngleUnwrap; Reading::COUNT],
-    /// Control step index k (t = k·dt), advanced by the drives' alive counter.
+    /// Control step index k (t = k·dt), advanced by the drives' cycles.
     step: u64,
     started: bool,
-    enc_fresh: [bool; 2],
-    last_step_counter: u8,
     pub state: GatewayState,
     pub fault: Fault,
     fault_until_us: u64,
-    torque_counter: u8,
     status_counter: u8,
-    /// The stale and invalid masks the last status frame carried.
-    reported_masks: (u8, u8),
+    /// The masks the last status frame carried.
+    reported: Masks,
     next_status_us: u64,
     status_period_us: u64,
     pub overruns: u32,
     pub steps_run: u64,
+    /// Frames the core asked the drives to hold torque with (zero or safe stop).
     pub zero_frames: u64,
     /// Control steps refused because an input was not a finite number.
     pub refused_inputs: u32,
+    /// Frames that could not be encoded (a NaN reached a codec): not sent, counted.
+    pub encode_errors: u32,
+    /// Received frames on ids the gateway does not use (the kernel filters keep these out on
+    /// a real bus; counted, never acted on).
+    pub foreign_frames: u64,
+    /// Frames received while a bus fault held the gateway (ignored, counted).
+    pub held_frames: u64,
     /// The control steps, as the native simulator records them (for its figures of merit).
     records: Vec<Sample>,
-    torque_limits: (f64, f64),
 }
 
 impl GatewayCore {
     /// `capacity`: how many step records to keep (preallocated; later steps are not recorded).
     pub fn new(
         plan: Plan,
+        drives: Drives,
         law: AnyLaw,
         target: Trajectory,
         capacity: usize,
-    ) -> Result<GatewayCore, PlanError> {
-        Self::with_time_scale(plan, law, target, capacity, 1)
+    ) -> Result<GatewayCore, ProfileError> {
+        Self::with_time_scale(plan, drives, law, target, capacity, 1)
     }
 
     /// With the bus slowed down `scale` times in wall-clock time (control period, timeouts,
     /// status cycle), the law still stepping by the DBC's control period: for emulators too
-    /// slow for 1 kHz. Scale 1 is the real thing.
+    /// slow for 1 kHz. Scale 1 is the real thing. `drives` must have been made with the same
+    /// scale.
     pub fn with_time_scale(
         plan: Plan,
+        drives: Drives,
         law: AnyLaw,
         target: Trajectory,
         capacity: usize,
         scale: u32,
-    ) -> Result<GatewayCore, PlanError> {
-        let scale = u64::from(scale.max(1));
-        let map = FeedbackMap::new(&plan)?;
-        let sup = Supervisor::with_time_scale(&plan, scale as u32)?;
+    ) -> Result<GatewayCore, ProfileError> {
+        let scale32 = scale.max(1);
+        let scale = u64::from(scale32);
+        let sig = WmrSignals::new(&plan)?;
+        let pose = Protected::new(&plan, "WMR_Pose", scale32)?;
+        let imu = Protected::new(&plan, "WMR_Imu", scale32)?;
         let period_us = plan.control_period_us() * scale;
         let dt_s = plan.control_period_s();
-        let status_period_us = u64::from(plan.messages[map.status.msg].cycle_us.max(1000)) * scale;
-        let tsig = &plan.messages[map.torque.message].signals[map.torque.right];
-        let torque_limits = (tsig.min, tsig.max);
+        let status_period_us = u64::from(plan.messages[sig.status.msg].cycle_us.max(1000)) * scale;
         Ok(GatewayCore {
             plan,
-            map,
-            sup,
+            sig,
+            pose,
+            imu,
+            drives,
+            counts: RejectCounts::default(),
+            accepted: 0,
             law,
             target,
             period_us,
             dt_s,
-            unwrap: Default::default(),
+            unwrap: [AngleUnwrap::default(); Reading::COUNT],
             step: 0,
             started: false,
-            enc_fresh: [false; 2],
-            last_step_counter: 0,
             state: GatewayState::Init,
             fault: Fault::None,
             fault_until_us: 0,
-            torque_counter: 0,
             status_counter: 0,
-            reported_masks: (0, 0),
+            reported: Masks::default(),
             next_status_us: 0,
             status_period_us,
             overruns: 0,
             steps_run: 0,
             zero_frames: 0,
             refused_inputs: 0,
+            encode_errors: 0,
+            foreign_frames: 0,
+            held_frames: 0,
             records: Vec::with_capacity(capacity),
-            torque_limits,
         })
     }
 
@@ -187,111 +221,156 @@ impl GatewayCore {
         Figures::of(&run, windows)
     }
 
-    fn torque_frame(&mut self, run: bool, torque: &Vector2<f64>) -> Frame {
-        let (lo, hi) = self.torque_limits;
-        let t = torque.map(|x| x.clamp(lo, hi));
-        let v = self.map.torque_values(run, &t);
-        let f = self.plan.messages[self.map.torque.message]
-            .encode(&v, self.torque_counter)
-            .expect("torque clamped to its DBC range");
-        self.torque_counter = (self.torque_counter + 1) & 0x0F;
-        if !run {
-            self.zero_frames += 1;
+    /// The ids the gateway receives (what the kernel filters pass).
+    pub fn rx_ids(&self) -> Vec<CanId> {
+        let mut ids = vec![self.pose.id(), self.imu.id()];
+        self.drives.rx_ids(&mut ids);
+        ids
+    }
+
+    /// The inputs' health at `now_us`, as the status frame carries it.
+    pub fn masks(&self, now_us: u64) -> Masks {
+        let h = self.drives.health(now_us);
+        let bit = |on: bool, i: Input| if on { i.bit() } else { 0 };
+        Masks {
+            stale: h.stale
+                | bit(self.pose.stale(now_us), Input::Pose)
+                | bit(self.imu.stale(now_us), Input::Imu),
+            invalid: h.invalid
+                | bit(self.pose.invalid(), Input::Pose)
+                | bit(self.imu.invalid(), Input::Imu),
+            drive_fault: h.fault,
         }
-        f
     }
 
-    /// (stale, invalid) input masks at `now_us`, as the status frame carries them.
-    fn masks(&self, now_us: u64) -> (u8, u8) {
-        (self.sup.stale_mask(now_us), self.sup.invalid_mask())
+    /// Whether the inputs and the drives allow a law step.
+    fn can_run(&self, m: Masks, h: &Health) -> bool {
+        m.stale == 0 && m.drive_fault == 0 && self.fault == Fault::None && h.ready
     }
 
-    fn status_frame(&mut self, now_us: u64, masks: (u8, u8)) -> Frame {
-        let s = self.map.status;
+    fn status_frame(&mut self, now_us: u64, m: Masks, out: &mut TxFrames) {
+        let s = self.sig.status;
         let mut v = [0.0; MAX_SIGNALS];
-        self.reported_masks = masks;
+        self.reported = m;
         v[s.state] = f64::from(self.state as u8);
-        v[s.stale] = f64::from(masks.0);
-        v[s.invalid] = f64::from(masks.1);
-        v[s.rejected] = f64::from(self.sup.counts.total().min(65535));
+        v[s.stale] = f64::from(m.stale);
+        v[s.invalid] = f64::from(m.invalid);
+        v[s.rejected] = f64::from(self.counts.total());
         v[s.fault] = f64::from(self.fault as u8);
-        v[s.overruns] = f64::from(self.overruns.min(65535));
-        let f = self.plan.messages[s.msg]
-            .encode(&v, self.status_counter)
-            .expect("status values within range");
+        v[s.drive_fault] = f64::from(m.drive_fault);
+        v[s.overruns] = f64::from(self.overruns);
+        // Counts beyond what the DBC declares saturate at its maximum.
+        let frame = self
+            .plan
+            .messages
+            .get(s.msg)
+            .map(|msg| msg.encode_saturated(&v, self.status_counter));
+        match frame {
+            Some(Ok(f)) => out.push(f),
+            _ => self.encode_errors = self.encode_errors.saturating_add(1),
+        }
         self.status_counter = (self.status_counter + 1) & 0x0F;
-        self.next_status_us = now_us + self.status_period_us;
-        f
+        self.next_status_us = now_us.saturating_add(self.status_period_us);
     }
 
     /// A status frame goes out when the state changes, and, while not running, when the reason
-    /// (which inputs are stale or invalid) changes: the status always says why.
-    fn set_state(&mut self, now_us: u64, state: GatewayState, masks: (u8, u8), out: &mut TxFrames) {
-        let reason_changed = state != GatewayState::Run && masks != self.reported_masks;
+    /// (which inputs are stale or invalid, which drives are in fault) changes: the status
+    /// always says why.
+    fn set_state(&mut self, now_us: u64, state: GatewayState, m: Masks, out: &mut TxFrames) {
+        let reason_changed = state != GatewayState::Run && m != self.reported;
         if state != self.state || reason_changed {
             self.state = state;
-            let f = self.status_frame(now_us, masks);
-            out.push(f);
+            self.status_frame(now_us, m, out);
         }
     }
 
     /// The state the inputs call for when they cannot run the law.
-    fn unhealthy_state(&self, (stale, invalid): (u8, u8)) -> GatewayState {
+    fn unhealthy_state(&self, m: Masks) -> GatewayState {
         if self.fault != Fault::None {
             GatewayState::BusFault
-        } else if stale & invalid != 0 {
+        } else if m.drive_fault != 0 {
+            GatewayState::DriveFault
+        } else if m.stale & m.invalid != 0 {
             GatewayState::Invalid
-        } else if self.started {
+        } else if m.stale != 0 && self.started {
             GatewayState::Stale
         } else {
             GatewayState::Init
         }
     }
 
+    fn drive(&mut self, cmd: Command, out: &mut TxFrames) {
+        if !matches!(cmd, Command::Run(_)) {
+            self.zero_frames += 1;
+        }
+        if self.drives.command(&self.plan, cmd, out).is_err() {
+            self.encode_errors = self.encode_errors.saturating_add(1);
+        }
+    }
+
+    /// No law torque now: a safe stop when feedback is stale or a drive is in fault, zero
+    /// torque otherwise (drives starting, an input invalid).
+    fn hold(&mut self, m: Masks, out: &mut TxFrames) {
+        let cmd = if m.stale != 0 || m.drive_fault != 0 {
+            Command::Stop
+        } else {
+            Command::Zero
+        };
+        self.drive(cmd, out);
+    }
+
     /// A received frame at `t_us` (µs, the receive timestamp).
     pub fn on_frame(&mut self, t_us: u64, frame: &Frame, out: &mut TxFrames) {
         if self.fault != Fault::None && t_us < self.fault_until_us {
+            self.held_frames += 1;
             return;
         }
-        let Some(verdict) = self.sup.on_frame(&self.plan, t_us, frame) else {
-            return;
+        self.end_fault_hold(t_us);
+        let sensor = if frame.id == self.pose.id() {
+            Some(&mut self.pose)
+        } else if frame.id == self.imu.id() {
+            Some(&mut self.imu)
+        } else {
+            None
         };
-        let input = match verdict {
-            Ok(i) => i,
-            Err(_) => return,
-        };
-        match input {
-            Input::EncR => self.enc_fresh[0] = true,
-            Input::EncL => self.enc_fresh[1] = true,
-            _ => return,
-        }
-        if !(self.enc_fresh[0] && self.enc_fresh[1]) {
+        if let Some(p) = sensor {
+            if p.check(&self.plan, t_us, frame, &mut self.counts).is_ok() {
+                self.accepted += 1;
+            }
             return;
         }
-        self.enc_fresh = [false; 2];
-        // A new drive cycle: advance control time by the drives' counter.
-        let counter = self.sup.counter(Input::EncR);
+        match self
+            .drives
+            .on_frame(&self.plan, t_us, frame, &mut self.counts, out)
+        {
+            DriveRx::NotMine => self.foreign_frames += 1,
+            DriveRx::Consumed | DriveRx::Feedback(_) => self.accepted += 1,
+            DriveRx::Rejected(_) => {}
+        }
+        if let Some(dk) = self.drives.take_cycle() {
+            self.cycle(t_us, dk, out);
+        }
+    }
+
+    /// A new drive cycle: control time moves on, and the law steps if everything allows.
+    fn cycle(&mut self, t_us: u64, dk: u64, out: &mut TxFrames) {
         if self.started {
-            // The drives' counter only: an outage of 16 cycles or more loses a multiple of 16
-            // (the protocol carries no time stamp; see the README).
-            let dk = u64::from((counter.wrapping_sub(self.last_step_counter) & 0x0F).max(1));
             if dk > 1 {
-                self.overruns += 1;
+                self.overruns = self.overruns.saturating_add(1);
             }
             self.step += dk;
         }
-        self.last_step_counter = counter;
-        let masks = self.masks(t_us);
-        if masks.0 != 0 || self.fault != Fault::None {
-            let st = self.unhealthy_state(masks);
-            self.set_state(t_us, st, masks, out);
-            let f = self.torque_frame(false, &Vector2::zeros());
-            out.push(f);
+        let m = self.masks(t_us);
+        let h = self.drives.health(t_us);
+        if !self.can_run(m, &h) {
+            let st = self.unhealthy_state(m);
+            self.set_state(t_us, st, m, out);
+            self.hold(m, out);
             return;
         }
         self.started = true;
         let t_s = self.step as f64 * self.dt_s;
-        let measurement = self.map.measurement(&self.sup, &mut self.unwrap, t_s);
+        let measurement = self.measurement(t_s);
         let input = ControlInput {
             measurement,
             target: self.target.at(t_s),
@@ -300,15 +379,18 @@ impl GatewayCore {
             Ok(o) => (o, true),
             Err(StepError::Torque { output, .. }) => (output, false),
             Err(StepError::Input(_)) => {
-                self.refused_inputs += 1;
-                let f = self.torque_frame(false, &Vector2::zeros());
-                out.push(f);
+                self.refused_inputs = self.refused_inputs.saturating_add(1);
+                self.drive(Command::Zero, out);
                 return;
             }
         };
-        self.set_state(t_us, GatewayState::Run, masks, out);
-        let f = self.torque_frame(finite, &o.torque_nm);
-        out.push(f);
+        self.set_state(t_us, GatewayState::Run, m, out);
+        let cmd = if finite {
+            Command::Run([o.torque_nm[0], o.torque_nm[1]])
+        } else {
+            Command::Zero
+        };
+        self.drive(cmd, out);
         self.steps_run += 1;
         if self.records.len() < self.records.capacity() {
             self.records.push(Sample {
@@ -325,28 +407,69 @@ impl GatewayCore {
         }
     }
 
-    /// The watchdog, every control period on absolute deadlines: stale inputs give zero torque
-    /// now; the status frame goes out at its cycle.
-    pub fn on_tick(&mut self, now_us: u64, out: &mut TxFrames) {
-        if self.fault != Fault::None && now_us >= self.fault_until_us {
-            // Recovered: inputs count again once fresh frames arrive after the fault.
-            self.fault = Fault::None;
-            self.sup.resync();
-            self.enc_fresh = [false; 2];
+    /// The measurement the supervised inputs hold, reading by reading of the core's layout.
+    fn measurement(&mut self, t_s: f64) -> Measurement {
+        let wheels = self.drives.wheels();
+        let mut m = Measurement {
+            t_s,
+            ..Measurement::default()
+        };
+        for ((r, src), u) in Reading::ALL
+            .into_iter()
+            .zip(self.sig.readings)
+            .zip(&mut self.unwrap)
+        {
+            let value = match src {
+                ReadingSource::Drive { wheel, speed: true } => wheels[wheel.index()].speed_rad_s,
+                ReadingSource::Drive {
+                    wheel,
+                    speed: false,
+                } => wheels[wheel.index()].angle_rad,
+                ReadingSource::Sensor(s) => {
+                    let slot = if s.input == Input::Imu {
+                        &self.imu
+                    } else {
+                        &self.pose
+                    };
+                    let v = slot.value(s.signal);
+                    if s.single_turn { u.update(v) } else { v }
+                }
+            };
+            m.set(r, value);
         }
-        let masks = self.masks(now_us);
-        let healthy = masks.0 == 0 && self.fault == Fault::None;
-        if !healthy {
-            let st = self.unhealthy_state(masks);
-            self.set_state(now_us, st, masks, out);
+        m
+    }
+
+    /// The watchdog, every control period on absolute deadlines: the drives' own periodic work
+    /// (start-up, SYNC, heartbeats), then no law torque unless everything is healthy; the
+    /// status frame goes out at its cycle.
+    pub fn on_tick(&mut self, now_us: u64, out: &mut TxFrames) {
+        self.end_fault_hold(now_us);
+        if self.fault == Fault::None {
+            self.drives.on_tick(now_us, out);
+        }
+        let m = self.masks(now_us);
+        let h = self.drives.health(now_us);
+        if !self.can_run(m, &h) {
+            let st = self.unhealthy_state(m);
+            self.set_state(now_us, st, m, out);
             if self.fault == Fault::None || self.fault == Fault::Controller {
-                let f = self.torque_frame(false, &Vector2::zeros());
-                out.push(f);
+                self.hold(m, out);
             }
         }
         if now_us >= self.next_status_us {
-            let f = self.status_frame(now_us, masks);
-            out.push(f);
+            self.status_frame(now_us, m, out);
+        }
+    }
+
+    /// A fault whose hold has passed is over: inputs count again once fresh frames arrive
+    /// after it (counters and ages are forgotten).
+    fn end_fault_hold(&mut self, now_us: u64) {
+        if self.fault != Fault::None && now_us >= self.fault_until_us {
+            self.fault = Fault::None;
+            self.pose.resync();
+            self.imu.resync();
+            self.drives.resync();
         }
     }
 
@@ -357,17 +480,17 @@ impl GatewayCore {
             self.fault = fault;
         }
         let hold_us = fault.hold_periods() * self.period_us;
-        self.fault_until_us = self.fault_until_us.max(now_us + hold_us);
-        self.enc_fresh = [false; 2];
-        self.set_state(now_us, GatewayState::BusFault, self.masks(now_us), out);
+        self.fault_until_us = self.fault_until_us.max(now_us.saturating_add(hold_us));
+        self.drives.resync();
+        let m = self.masks(now_us);
+        self.set_state(now_us, GatewayState::BusFault, m, out);
     }
 
-    /// Stopping (SIGINT/SIGTERM): zero torque and a last status.
+    /// Stopping (SIGINT/SIGTERM): the drives' safe stop and a last status.
     pub fn on_stop(&mut self, now_us: u64, out: &mut TxFrames) {
-        let f = self.torque_frame(false, &Vector2::zeros());
-        out.push(f);
+        self.drive(Command::Stop, out);
         self.state = GatewayState::Stopped;
-        let f = self.status_frame(now_us, self.masks(now_us));
-        out.push(f);
+        let m = self.masks(now_us);
+        self.status_frame(now_us, m, out);
     }
 }

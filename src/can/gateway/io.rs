@@ -1,63 +1,20 @@
 //! The gateway's SocketCAN loop: frames in (receive timestamps), the state machine, frames out;
 //! watchdog ticks on absolute deadlines; bus faults, reopening, signals; the candump log and
-//! the latency and jitter histograms. Nothing in the loop allocates.
+//! the latency and jitter histograms. Setup, loop and report are separate steps; nothing in the
+//! loop allocates.
 
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 use std::sync::atomic::{AtomicBool, Ordering};
 
-use serde::Deserialize;
+use serde::Serialize;
 
+use super::config::{ConfigError, Loaded};
 use super::core::{Fault, GatewayCore, TxFrames};
+use super::report::{FiguresReport, GatewayReport, Histogram};
+use crate::can::CanId;
 use crate::can::log::{Direction, LogWriter};
-use crate::can::protocol::Plan;
 use crate::can::rt;
-use crate::can::socket::{Bus, CAN_ERR_BUSOFF, CAN_ERR_CRTL, Rx, now_us, sleep_until_us};
-use crate::config::Scenario;
-use crate::laws::{AnyLaw, LawKind};
-
-/// The gateway's config file (TOML); paths are relative to the file.
-#[derive(Debug, Clone, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct GatewayConfig {
-    /// The scenario whose target, nominal robot and gains the law uses.
-    pub scenario: PathBuf,
-    /// Law (default: the scenario's).
-    pub law: Option<LawKind>,
-    /// Another DBC than the built-in `can-dbc/wmr.dbc`.
-    pub dbc: Option<PathBuf>,
-    /// SCHED_FIFO priority (default 50; 0 = neither SCHED_FIFO nor mlockall).
-    pub rt_priority: Option<i32>,
-}
-
-impl GatewayConfig {
-    pub fn load(path: &Path) -> Result<(GatewayConfig, Scenario, Plan), String> {
-        let text = std::fs::read_to_string(path)
-            .map_err(|e| format!("cannot read `{}`: {e}", path.display()))?;
-        let mut c: GatewayConfig =
-            toml::from_str(&text).map_err(|e| format!("`{}`: {e}", path.display()))?;
-        let dir = path.parent().unwrap_or(Path::new("."));
-        c.scenario = dir.join(&c.scenario);
-        let scenario = Scenario::load(&c.scenario).map_err(|e| e.to_string())?;
-        let plan = Plan::load(c.dbc.as_ref().map(|p| dir.join(p)).as_deref())?;
-        Ok((c, scenario, plan))
-    }
-
-    /// The state machine this config describes, with room for `capacity` step records.
-    pub fn core(
-        &self,
-        scenario: &Scenario,
-        plan: Plan,
-        capacity: usize,
-        time_scale: u32,
-    ) -> Result<GatewayCore, String> {
-        let law_kind = self.law.unwrap_or(scenario.default_law);
-        let dt_s = plan.control_period_s();
-        let law = AnyLaw::new(law_kind, &scenario.laws, &scenario.nominal_robot(), dt_s)
-            .map_err(|e| e.to_string())?;
-        GatewayCore::with_time_scale(plan, law, scenario.target, capacity, time_scale)
-            .map_err(|e| e.to_string())
-    }
-}
+use crate::can::socket::{Bus, BusError, Rx, now_us, sleep_until_us};
 
 /// Command-line options of a gateway run.
 #[derive(Debug, Clone, Default)]
@@ -66,10 +23,29 @@ pub struct GatewayOptions {
     pub log: Option<PathBuf>,
     /// Stop by itself after this long [s].
     pub duration_s: Option<f64>,
-    /// Write the run's figures and counters as JSON here.
+    /// Write the run's report as JSON here.
     pub report: Option<PathBuf>,
     /// Wall-clock slow-down of the bus (1 = real time); see [`GatewayCore::with_time_scale`].
     pub time_scale: u32,
+}
+
+/// Why a gateway could not run (or could not write its report).
+#[derive(Debug, thiserror::Error)]
+pub enum GatewayError {
+    #[error(transparent)]
+    Config(#[from] ConfigError),
+    #[error("cannot open `{iface}`: {source}")]
+    Open {
+        iface: String,
+        #[source]
+        source: std::io::Error,
+    },
+    #[error("cannot write `{path}`: {source}")]
+    Write {
+        path: PathBuf,
+        #[source]
+        source: std::io::Error,
+    },
 }
 
 static STOP: AtomicBool = AtomicBool::new(false);
@@ -78,59 +54,31 @@ extern "C" fn on_signal(_: libc::c_int) {
     STOP.store(true, Ordering::SeqCst);
 }
 
-/// A fixed histogram in µs (0..=99 999 µs; larger values go to the last bin).
-pub struct Histogram {
-    bins: Box<[u32; 100_000]>,
-    n: u64,
-    max: u64,
-}
-
-impl Default for Histogram {
-    fn default() -> Self {
-        Histogram {
-            bins: Box::new([0; 100_000]),
-            n: 0,
-            max: 0,
-        }
-    }
-}
-
-impl Histogram {
-    pub fn add(&mut self, us: u64) {
-        self.bins[(us as usize).min(99_999)] += 1;
-        self.n += 1;
-        self.max = self.max.max(us);
-    }
-    pub fn quantile(&self, q: f64) -> u64 {
-        let target = ((self.n as f64) * q).ceil().max(1.0) as u64;
-        let mut acc = 0u64;
-        for (i, &c) in self.bins.iter().enumerate() {
-            acc += u64::from(c);
-            if acc >= target {
-                return i as u64;
-            }
-        }
-        self.max
-    }
-    pub fn summary(&self) -> serde_json::Value {
-        serde_json::json!({
-            "n": self.n, "p50_us": self.quantile(0.5), "p99_us": self.quantile(0.99),
-            "p999_us": self.quantile(0.999), "max_us": self.max,
-        })
-    }
+/// Counters of the I/O side.
+#[derive(Debug, Clone, Copy, Default, Serialize)]
+pub struct IoCounts {
+    pub tx_errors: u64,
+    pub rx_errors: u64,
+    pub reopens: u64,
+    pub error_frames: u64,
 }
 
 struct Loop {
     bus: Option<Bus>,
     iface: String,
+    filters: Vec<CanId>,
     log: Option<LogWriter>,
     out: TxFrames,
-    tx_errors: u64,
-    reopens: u64,
-    error_frames: u64,
+    counts: IoCounts,
+    latency: Histogram,
+    jitter: Histogram,
 }
 
 impl Loop {
+    fn open(iface: &str, filters: &[CanId]) -> std::io::Result<Bus> {
+        Bus::open_filtered(iface, Some(filters))
+    }
+
     /// Sends what the core produced; a frame that cannot go now is dropped, never retried.
     fn flush(&mut self, core: &mut GatewayCore) {
         let mut fault = None;
@@ -149,7 +97,7 @@ impl Loop {
                     }
                 }
                 Err(e) => {
-                    self.tx_errors += 1;
+                    self.counts.tx_errors += 1;
                     fault = Some(match e.raw_os_error() {
                         Some(libc::ENOBUFS) => Fault::TxQueueFull,
                         _ => Fault::LinkDown,
@@ -173,156 +121,190 @@ impl Loop {
             self.bus = None;
         }
     }
+
+    fn on_rx(&mut self, core: &mut GatewayCore, rx: std::io::Result<Rx>) {
+        match rx {
+            Ok(Rx::Frame(t, f)) => {
+                if let Some(l) = &mut self.log {
+                    let _ = l.frame(t, &f, Direction::Rx);
+                }
+                let before = core.steps_run;
+                core.on_frame(t, &f, &mut self.out);
+                self.flush(core);
+                if core.steps_run != before {
+                    self.latency.add(now_us().saturating_sub(t));
+                }
+            }
+            Ok(Rx::Error(t, e)) => {
+                self.counts.error_frames += 1;
+                if let Some(l) = &mut self.log {
+                    let _ = l.error(t, e.id_bits, &e.data);
+                }
+                match e.error {
+                    BusError::BusOff => {
+                        core.on_fault(t, Fault::BusOff, &mut self.out);
+                        // Bus-off: no torque goes out (the core makes none while the fault
+                        // holds); the status saying why is tried once; the controller restarts
+                        // on its own (restart-ms) and the socket is reopened to drop anything
+                        // left in it.
+                        self.flush(core);
+                        self.bus = None;
+                    }
+                    BusError::Controller => {
+                        core.on_fault(t, Fault::Controller, &mut self.out);
+                        self.flush(core);
+                    }
+                    BusError::Restarted | BusError::Other => {}
+                }
+            }
+            Ok(Rx::Deadline) => {}
+            Err(_) => {
+                self.counts.rx_errors += 1;
+                self.fault(core, Fault::LinkDown);
+            }
+        }
+    }
+
+    /// The watchdog tick due at `next_tick` (if it is due); returns the next deadline.
+    fn tick(&mut self, core: &mut GatewayCore, next_tick: u64, last_reopen: &mut u64) -> u64 {
+        let period = core.period_us();
+        let now = now_us();
+        if now < next_tick {
+            return next_tick;
+        }
+        self.jitter.add(now - next_tick);
+        let mut next = next_tick;
+        if now >= next + period {
+            core.overruns += 1;
+            next = now - (now - next) % period;
+        }
+        core.on_tick(now, &mut self.out);
+        self.flush(core);
+        if self.bus.is_none() && now >= *last_reopen + 10 * period {
+            *last_reopen = now;
+            if let Ok(b) = Self::open(&self.iface, &self.filters) {
+                self.bus = Some(b);
+                self.counts.reopens += 1;
+            }
+        }
+        next + period
+    }
+
+    /// Runs until SIGINT/SIGTERM or `end_us`; then zero torque and a last status.
+    fn run(&mut self, core: &mut GatewayCore, end_us: Option<u64>) {
+        let mut next_tick = now_us() + core.period_us();
+        let mut last_reopen = 0u64;
+        while !(STOP.load(Ordering::SeqCst) || end_us.is_some_and(|e| now_us() >= e)) {
+            let rx = match &self.bus {
+                Some(bus) => bus.recv_until(next_tick),
+                None => {
+                    sleep_until_us(next_tick);
+                    Ok(Rx::Deadline)
+                }
+            };
+            self.on_rx(core, rx);
+            next_tick = self.tick(core, next_tick, &mut last_reopen);
+        }
+        core.on_stop(now_us(), &mut self.out);
+        self.flush(core);
+        if let Some(l) = &mut self.log {
+            let _ = l.flush();
+        }
+    }
 }
 
-/// Runs the gateway until SIGINT/SIGTERM (or `duration_s`); returns its report.
-pub fn run_gateway(
-    config: &GatewayConfig,
-    scenario: &Scenario,
-    plan: Plan,
+/// Everything a run needs, made before the loop starts: the core (with its preallocated
+/// records), real-time setup, the bus with its filters, the log. Returns the notes of the
+/// real-time setup (what was refused), for the caller to show.
+fn setup(
+    loaded: &Loaded,
     opts: &GatewayOptions,
-) -> Result<serde_json::Value, String> {
+) -> Result<(GatewayCore, Loop, Vec<String>), GatewayError> {
+    let rate = f64::from(loaded.plan.control_rate_hz);
+    let capacity = opts.duration_s.map_or(loaded.scenario.steps() + 1000, |d| {
+        (d * rate) as usize / opts.time_scale.max(1) as usize + 1000
+    });
+    let core = loaded.core(capacity, opts.time_scale)?;
+    // Real-time setup first (mlockall can take a while), then the bus.
+    let notes = match loaded.config.rt_priority.unwrap_or(50) {
+        0 => vec!["rt_priority = 0: no mlockall, no SCHED_FIFO".to_string()],
+        p => rt::setup(p),
+    };
+    let filters = core.rx_ids();
+    let bus = Loop::open(&opts.iface, &filters).map_err(|source| GatewayError::Open {
+        iface: opts.iface.clone(),
+        source,
+    })?;
+    let log = match &opts.log {
+        Some(p) => {
+            Some(
+                LogWriter::create(p, &opts.iface).map_err(|source| GatewayError::Write {
+                    path: p.clone(),
+                    source,
+                })?,
+            )
+        }
+        None => None,
+    };
+    let lp = Loop {
+        bus: Some(bus),
+        iface: opts.iface.clone(),
+        filters,
+        log,
+        out: TxFrames::default(),
+        counts: IoCounts::default(),
+        latency: Histogram::default(),
+        jitter: Histogram::default(),
+    };
+    Ok((core, lp, notes))
+}
+
+fn report(loaded: &Loaded, core: &GatewayCore, lp: &Loop) -> GatewayReport {
+    let law = loaded.law_kind();
+    GatewayReport {
+        steps: core.steps_run,
+        zero_torque_frames: core.zero_frames,
+        rejected: core.counts,
+        overruns: core.overruns,
+        refused_inputs: core.refused_inputs,
+        encode_errors: core.encode_errors,
+        tx_errors: lp.counts.tx_errors,
+        rx_errors: lp.counts.rx_errors,
+        reopens: lp.counts.reopens,
+        error_frames: lp.counts.error_frames,
+        latency_rx_to_tx: lp.latency.summary(),
+        tick_lateness: lp.jitter.summary(),
+        figures: FiguresReport {
+            law: law.name(),
+            last_t_s: core.records().last().map_or(0.0, |r| r.t_s),
+            figures: core.figures(law, &loaded.scenario.metrics),
+        },
+    }
+}
+
+/// Runs the gateway until SIGINT/SIGTERM (or `duration_s`); returns its report. `on_ready`
+/// gets the real-time notes once the bus is open, before the loop starts.
+pub fn run_gateway(
+    loaded: &Loaded,
+    opts: &GatewayOptions,
+    on_ready: impl FnOnce(&[String]),
+) -> Result<GatewayReport, GatewayError> {
     // SAFETY: installing a handler that only stores an atomic.
     unsafe {
         libc::signal(libc::SIGINT, on_signal as *const () as libc::sighandler_t);
         libc::signal(libc::SIGTERM, on_signal as *const () as libc::sighandler_t);
     }
-    let capacity = opts
-        .duration_s
-        .map(|d| {
-            (d * f64::from(plan.control_rate_hz)) as usize / opts.time_scale.max(1) as usize + 1000
-        })
-        .unwrap_or(scenario.steps() + 1000);
-    let mut core = config.core(scenario, plan, capacity, opts.time_scale)?;
-    let period = core.period_us();
-    let mut latency = Histogram::default();
-    let mut jitter = Histogram::default();
-    // Real-time setup first (mlockall can take a while), then the bus.
-    match config.rt_priority.unwrap_or(50) {
-        0 => eprintln!("wmr gateway: rt_priority = 0: no mlockall, no SCHED_FIFO"),
-        p => rt::setup(p)
-            .iter()
-            .for_each(|n| eprintln!("wmr gateway: {n}")),
-    }
-    let mut lp = Loop {
-        bus: Some(
-            Bus::open(&opts.iface).map_err(|e| format!("cannot open `{}`: {e}", opts.iface))?,
-        ),
-        iface: opts.iface.clone(),
-        log: match &opts.log {
-            Some(p) => Some(
-                LogWriter::create(p, &opts.iface)
-                    .map_err(|e| format!("cannot write `{}`: {e}", p.display()))?,
-            ),
-            None => None,
-        },
-        out: TxFrames::default(),
-        tx_errors: 0,
-        reopens: 0,
-        error_frames: 0,
-    };
-    eprintln!("wmr gateway: ready on {}", opts.iface);
-    let start = now_us();
-    let end = opts.duration_s.map(|d| start + (d * 1e6) as u64);
-    let mut next_tick = start + period;
-    let mut last_reopen_try = 0u64;
-    loop {
-        if STOP.load(Ordering::SeqCst) || end.is_some_and(|e| now_us() >= e) {
-            break;
-        }
-        let rx = match &lp.bus {
-            Some(bus) => bus.recv_until(next_tick),
-            None => {
-                sleep_until_us(next_tick);
-                Ok(Rx::Deadline)
-            }
-        };
-        match rx {
-            Ok(Rx::Frame(t, f)) => {
-                if let Some(l) = &mut lp.log {
-                    let _ = l.frame(t, &f, Direction::Rx);
-                }
-                let before = core.steps_run;
-                core.on_frame(t, &f, &mut lp.out);
-                lp.flush(&mut core);
-                if core.steps_run != before {
-                    latency.add(now_us().saturating_sub(t));
-                }
-            }
-            Ok(Rx::Error(t, bits, data)) => {
-                lp.error_frames += 1;
-                if let Some(l) = &mut lp.log {
-                    let _ = l.write(t, 0x2000_0000 | bits, &data, Direction::Rx);
-                }
-                if bits & CAN_ERR_BUSOFF != 0 {
-                    core.on_fault(t, Fault::BusOff, &mut lp.out);
-                    // Bus-off: no torque goes out (the core makes none while the fault holds);
-                    // the status saying why is tried once; the controller restarts on its own
-                    // (restart-ms) and the socket is reopened to drop anything left in it.
-                    lp.flush(&mut core);
-                    lp.bus = None;
-                } else if bits & CAN_ERR_CRTL != 0 {
-                    core.on_fault(t, Fault::Controller, &mut lp.out);
-                    lp.flush(&mut core);
-                }
-            }
-            Ok(Rx::Deadline) => {}
-            Err(e) => {
-                eprintln!("wmr gateway: receive: {e}");
-                lp.fault(&mut core, Fault::LinkDown);
-            }
-        }
-        let now = now_us();
-        if now >= next_tick {
-            jitter.add(now - next_tick);
-            if now >= next_tick + period {
-                core.overruns += 1;
-                next_tick = now - (now - next_tick) % period;
-            }
-            core.on_tick(now, &mut lp.out);
-            lp.flush(&mut core);
-            next_tick += period;
-            if lp.bus.is_none() && now >= last_reopen_try + 10 * period {
-                last_reopen_try = now;
-                if let Ok(b) = Bus::open(&lp.iface) {
-                    lp.bus = Some(b);
-                    lp.reopens += 1;
-                }
-            }
-        }
-    }
-    // Stop: zero torque, then a last status.
-    core.on_stop(now_us(), &mut lp.out);
-    lp.flush(&mut core);
-    if let Some(l) = &mut lp.log {
-        let _ = l.flush();
-    }
-    let law = config.law.unwrap_or(scenario.default_law);
-    let last_t_s = core.records().last().map_or(0.0, |r| r.t_s);
-    let report = serde_json::json!({
-        "steps": core.steps_run,
-        "zero_torque_frames": core.zero_frames,
-        "rejected": {
-            "total": core.sup.counts.total(), "crc": core.sup.counts.crc,
-            "length": core.sup.counts.length, "repeated": core.sup.counts.repeated,
-            "skipped": core.sup.counts.skipped, "range": core.sup.counts.range,
-        },
-        "overruns": core.overruns,
-        "refused_inputs": core.refused_inputs,
-        "tx_errors": lp.tx_errors,
-        "reopens": lp.reopens,
-        "error_frames": lp.error_frames,
-        "latency_rx_to_tx": latency.summary(),
-        "tick_lateness": jitter.summary(),
-        "figures": {
-            "law": law.name(),
-            "last_t_s": last_t_s,
-            "figures": core.figures(law, &scenario.metrics),
-        },
-    });
+    let (mut core, mut lp, notes) = setup(loaded, opts)?;
+    on_ready(&notes);
+    let end = opts.duration_s.map(|d| now_us() + (d * 1e6) as u64);
+    lp.run(&mut core, end);
+    let r = report(loaded, &core, &lp);
     if let Some(p) = &opts.report {
-        std::fs::write(p, serde_json::to_string_pretty(&report).unwrap_or_default())
-            .map_err(|e| format!("cannot write `{}`: {e}", p.display()))?;
+        let text = serde_json::to_string_pretty(&r).unwrap_or_default();
+        std::fs::write(p, text).map_err(|source| GatewayError::Write {
+            path: p.clone(),
+            source,
+        })?;
     }
-    Ok(report)
+    Ok(r)
 }

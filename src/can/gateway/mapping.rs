@@ -1,12 +1,14 @@
-//! Frames ↔ measurement: which signal of which message carries which sensor reading, looked up
-//! by name in the plan once, and the unwrapping of the single-turn angles the bus carries.
+//! Frames ↔ measurement: where each reading of the core's measurement layout
+//! ([`Reading`]) travels (the drives' feedback for the wheels, a `wmr.dbc` signal for the
+//! pose and the IMU), which signal of which message carries which command or status field,
+//! looked up by name in the plan once into named structs, and the unwrapping of the
+//! single-turn angles the bus carries.
 
 use std::f64::consts::{PI, TAU};
 
-use nalgebra::Vector2;
-
-use super::supervision::{Input, Supervisor};
-use crate::can::protocol::{Plan, PlanError, Values};
+use super::supervision::Input;
+use crate::can::profile::Wheel;
+use crate::can::protocol::{MAX_SIGNALS, MessagePlan, Plan, PlanError, Values};
 use crate::model::{Measurement, Reading};
 
 /// `x` modulo 2π in [0, 2π).
@@ -47,167 +49,241 @@ impl AngleUnwrap {
     }
 }
 
-/// Where one reading of the measurement travels: a signal of a supervised input's message.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub struct ReadingSignal {
-    pub input: Input,
-    pub message: usize,
-    pub signal: usize,
-    /// The bus carries the angle modulo 2π; the gateway unwraps it.
-    pub single_turn: bool,
+/// One message and the signal index of each named field, resolved once.
+fn lookup<const N: usize>(
+    plan: &Plan,
+    message: &str,
+    signals: [&str; N],
+) -> Result<(usize, [usize; N]), PlanError> {
+    let msg = plan.message(message)?;
+    let m = &plan.messages[msg];
+    let mut idx = [0; N];
+    for (i, s) in idx.iter_mut().zip(signals) {
+        *i = m.signal(s)?;
+    }
+    Ok((msg, idx))
 }
 
-/// Where the torque command's values go.
+/// A wheel encoder message of the `wmr` drives.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub struct TorqueMap {
-    pub message: usize,
+pub struct EncoderSignals {
+    pub msg: usize,
+    pub speed: usize,
+    pub angle: usize,
+}
+
+/// The localization's pose message.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct PoseSignals {
+    pub msg: usize,
+    pub x: usize,
+    pub y: usize,
+    pub theta: usize,
+}
+
+/// The IMU's message.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct ImuSignals {
+    pub msg: usize,
+    pub yaw_rate: usize,
+}
+
+/// The `wmr` drives' torque command.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct TorqueSignals {
+    pub msg: usize,
     pub mode: usize,
     pub right: usize,
     pub left: usize,
 }
 
-/// Signal indices of every sensor reading and command, resolved by name.
+/// The gateway's status and heartbeat.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub struct FeedbackMap {
-    /// Per reading of the core's measurement layout, in [`Reading`] order.
-    pub readings: [ReadingSignal; Reading::COUNT],
-    pub torque: TorqueMap,
-    pub status: StatusMap,
-}
-
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub struct StatusMap {
+pub struct StatusSignals {
     pub msg: usize,
     pub state: usize,
     pub stale: usize,
     pub invalid: usize,
     pub rejected: usize,
     pub fault: usize,
+    pub drive_fault: usize,
     pub overruns: usize,
 }
 
-/// The input and signal names that carry each reading in `can-dbc/wmr.dbc`, and whether the
-/// bus wraps it to one turn.
-const fn reading_signal(r: Reading) -> (Input, &'static str, bool) {
-    match r {
-        Reading::WheelAngleR => (Input::EncR, "EncR_Angle", true),
-        Reading::WheelAngleL => (Input::EncL, "EncL_Angle", true),
-        Reading::WheelSpeedR => (Input::EncR, "EncR_Speed", false),
-        Reading::WheelSpeedL => (Input::EncL, "EncL_Speed", false),
-        Reading::YawRate => (Input::Imu, "Imu_YawRate", false),
-        Reading::X => (Input::Pose, "Pose_X", false),
-        Reading::Y => (Input::Pose, "Pose_Y", false),
-        Reading::Theta => (Input::Pose, "Pose_Theta", true),
+/// A sensor reading's signal on the bus.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct SensorSignal {
+    /// [`Input::Pose`] or [`Input::Imu`].
+    pub input: Input,
+    pub signal: usize,
+    /// The bus carries the angle modulo 2π; the gateway unwraps it.
+    pub single_turn: bool,
+}
+
+/// Where a reading of the measurement comes from.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum ReadingSource {
+    /// A wheel's angle or speed, as the drive profile reports it.
+    Drive {
+        wheel: Wheel,
+        speed: bool,
+    },
+    Sensor(SensorSignal),
+}
+
+/// Every sensor reading and command of `wmr.dbc`, by name.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct WmrSignals {
+    /// Right, left.
+    pub enc: [EncoderSignals; 2],
+    pub pose: PoseSignals,
+    pub imu: ImuSignals,
+    pub torque: TorqueSignals,
+    pub status: StatusSignals,
+    /// Per reading of the core's measurement layout, in [`Reading`] order.
+    pub readings: [ReadingSource; Reading::COUNT],
+}
+
+impl WmrSignals {
+    pub fn new(plan: &Plan) -> Result<WmrSignals, PlanError> {
+        let enc = |name: &str, p: &str| -> Result<EncoderSignals, PlanError> {
+            let (msg, [speed, angle]) =
+                lookup(plan, name, [&format!("{p}_Speed"), &format!("{p}_Angle")])?;
+            Ok(EncoderSignals { msg, speed, angle })
+        };
+        let (msg, [x, y, theta]) = lookup(plan, "WMR_Pose", ["Pose_X", "Pose_Y", "Pose_Theta"])?;
+        let pose = PoseSignals { msg, x, y, theta };
+        let (msg, [yaw_rate]) = lookup(plan, "WMR_Imu", ["Imu_YawRate"])?;
+        let imu = ImuSignals { msg, yaw_rate };
+        let (msg, [mode, right, left]) = lookup(
+            plan,
+            "WMR_TorqueCmd",
+            ["Torque_Mode", "Torque_R", "Torque_L"],
+        )?;
+        let torque = TorqueSignals {
+            msg,
+            mode,
+            right,
+            left,
+        };
+        let (
+            msg,
+            [
+                state,
+                stale,
+                invalid,
+                rejected,
+                fault,
+                drive_fault,
+                overruns,
+            ],
+        ) = lookup(
+            plan,
+            "WMR_GatewayStatus",
+            [
+                "Status_State",
+                "Status_StaleMask",
+                "Status_InvalidMask",
+                "Status_Rejected",
+                "Status_Fault",
+                "Status_DriveFault",
+                "Status_Overruns",
+            ],
+        )?;
+        let status = StatusSignals {
+            msg,
+            state,
+            stale,
+            invalid,
+            rejected,
+            fault,
+            drive_fault,
+            overruns,
+        };
+        let readings = Reading::ALL.map(|r| {
+            let sensor = |input, signal, single_turn| {
+                ReadingSource::Sensor(SensorSignal {
+                    input,
+                    signal,
+                    single_turn,
+                })
+            };
+            let drive = |wheel, speed| ReadingSource::Drive { wheel, speed };
+            match r {
+                Reading::WheelAngleR => drive(Wheel::Right, false),
+                Reading::WheelAngleL => drive(Wheel::Left, false),
+                Reading::WheelSpeedR => drive(Wheel::Right, true),
+                Reading::WheelSpeedL => drive(Wheel::Left, true),
+                Reading::YawRate => sensor(Input::Imu, imu.yaw_rate, false),
+                Reading::X => sensor(Input::Pose, pose.x, false),
+                Reading::Y => sensor(Input::Pose, pose.y, false),
+                Reading::Theta => sensor(Input::Pose, pose.theta, true),
+            }
+        });
+        Ok(WmrSignals {
+            enc: [enc("WMR_EncR", "EncR")?, enc("WMR_EncL", "EncL")?],
+            pose,
+            imu,
+            torque,
+            status,
+            readings,
+        })
     }
 }
 
-impl FeedbackMap {
-    pub fn new(plan: &Plan) -> Result<FeedbackMap, PlanError> {
-        let sig = |m: usize, s: &str| plan.messages[m].signal(s);
-        let mut readings = [ReadingSignal {
-            input: Input::EncR,
-            message: 0,
-            signal: 0,
-            single_turn: false,
-        }; Reading::COUNT];
-        for (slot, r) in readings.iter_mut().zip(Reading::ALL) {
-            let (input, name, single_turn) = reading_signal(r);
-            let message = plan.message(Input::MESSAGES[input as usize])?;
-            *slot = ReadingSignal {
-                input,
-                message,
-                signal: sig(message, name)?,
-                single_turn,
-            };
-        }
-        let torque = plan.message("WMR_TorqueCmd")?;
-        let status = plan.message("WMR_GatewayStatus")?;
-        Ok(FeedbackMap {
-            readings,
-            torque: TorqueMap {
-                message: torque,
-                mode: sig(torque, "Torque_Mode")?,
-                right: sig(torque, "Torque_R")?,
-                left: sig(torque, "Torque_L")?,
-            },
-            status: StatusMap {
-                msg: status,
-                state: sig(status, "Status_State")?,
-                stale: sig(status, "Status_StaleMask")?,
-                invalid: sig(status, "Status_InvalidMask")?,
-                rejected: sig(status, "Status_Rejected")?,
-                fault: sig(status, "Status_Fault")?,
-                overruns: sig(status, "Status_Overruns")?,
-            },
-        })
+/// A single-turn angle ready to encode: wrapped into [0, 2π); one just below 2π, which would
+/// round up to the raw value 2^n (one past the last), goes out as 0.
+pub fn single_turn(m: &MessagePlan, signal: usize, x: f64) -> f64 {
+    let w = wrap_two_pi(x);
+    match m.signals.get(signal) {
+        Some(s) if s.to_raw(w) > s.raw_max => 0.0,
+        _ => w,
     }
+}
 
-    /// Where `r` travels.
-    pub fn reading(&self, r: Reading) -> &ReadingSignal {
-        &self.readings[r.index()]
-    }
+/// The values of a `wmr` sensor message for a measurement (the robot side).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SensorValues {
+    pub enc: [Values; 2],
+    pub pose: Values,
+    pub imu: Values,
+}
 
-    /// The measurement the supervised inputs hold; the single-turn angles are unwrapped by
-    /// `unwrap` (one per reading, used by those the bus wraps).
-    pub fn measurement(
-        &self,
-        sup: &Supervisor,
-        unwrap: &mut [AngleUnwrap; Reading::COUNT],
-        t_s: f64,
-    ) -> Measurement {
-        let mut m = Measurement {
-            t_s,
-            ..Measurement::default()
+impl WmrSignals {
+    pub fn sensor_values(&self, plan: &Plan, m: &Measurement) -> SensorValues {
+        let mut v = SensorValues {
+            enc: [[0.0; MAX_SIGNALS]; 2],
+            pose: [0.0; MAX_SIGNALS],
+            imu: [0.0; MAX_SIGNALS],
         };
-        for ((r, at), u) in Reading::ALL.into_iter().zip(&self.readings).zip(unwrap) {
-            let value = sup.values(at.input)[at.signal];
-            m.set(
-                r,
-                if at.single_turn {
-                    u.update(value)
-                } else {
-                    value
-                },
-            );
+        for (w, (vals, e)) in v.enc.iter_mut().zip(self.enc).enumerate() {
+            vals[e.speed] = m.wheel_speed_rad_s[w];
+            vals[e.angle] = single_turn(&plan.messages[e.msg], e.angle, m.wheel_angle_rad[w]);
         }
-        m
-    }
-
-    /// The robot side: the values of each sensor message (in [`Input`] order) for a
-    /// measurement.
-    pub fn sensor_values(&self, plan: &Plan, m: &Measurement) -> [Values; 4] {
-        let mut v = [[0.0; crate::can::protocol::MAX_SIGNALS]; 4];
-        for (r, at) in Reading::ALL.into_iter().zip(&self.readings) {
-            let x = m.get(r);
-            v[at.input as usize][at.signal] = if at.single_turn {
-                // An angle just below 2π rounds up to the raw value 2^n, one past the last:
-                // send 0.
-                let s = &plan.messages[at.message].signals[at.signal];
-                let w = wrap_two_pi(x);
-                if s.to_raw(w) > s.raw_max { 0.0 } else { w }
+        for (r, src) in Reading::ALL.into_iter().zip(self.readings) {
+            let ReadingSource::Sensor(s) = src else {
+                continue;
+            };
+            let (vals, msg) = match s.input {
+                Input::Imu => (&mut v.imu, self.imu.msg),
+                _ => (&mut v.pose, self.pose.msg),
+            };
+            vals[s.signal] = if s.single_turn {
+                single_turn(&plan.messages[msg], s.signal, m.get(r))
             } else {
-                x
+                m.get(r)
             };
         }
         v
     }
 
-    /// Message indices of the sensor messages, in [`Input`] order.
-    pub fn sensor_messages(&self) -> [usize; 4] {
-        Input::ALL.map(|input| {
-            self.readings
-                .iter()
-                .find(|at| at.input == input)
-                .map_or(0, |at| at.message)
-        })
-    }
-
-    pub fn torque_values(&self, run: bool, torque_nm: &Vector2<f64>) -> Values {
-        let mut v = [0.0; crate::can::protocol::MAX_SIGNALS];
-        v[self.torque.mode] = if run { 1.0 } else { 0.0 };
-        if run {
-            v[self.torque.right] = torque_nm[0];
-            v[self.torque.left] = torque_nm[1];
+    pub fn torque_values(&self, torque_nm: Option<[f64; 2]>) -> Values {
+        let t = self.torque;
+        let mut v = [0.0; MAX_SIGNALS];
+        if let Some([r, l]) = torque_nm {
+            v[t.mode] = 1.0;
+            v[t.right] = r;
+            v[t.left] = l;
         }
         v
     }

@@ -1,13 +1,17 @@
 //! The gateway: input supervision and the frames ↔ measurement mapping (pure logic), the
 //! gateway's state machine (frames and times in, frames out; no sockets, so it is unit-tested
-//! and replayed bit for bit), and its SocketCAN loop.
+//! and replayed bit for bit), its config, its SocketCAN loop and its report.
 
+mod config;
 mod core;
 mod io;
-mod mapping;
-mod supervision;
+pub mod mapping;
+mod report;
+pub mod supervision;
 
-pub use core::{Fault, GatewayCore, GatewayState, TxFrames};
-pub use io::{GatewayConfig, GatewayOptions, run_gateway};
-pub use mapping::{AngleUnwrap, FeedbackMap, wrap_two_pi};
-pub use supervision::{Input, Reject, RejectCounts, Supervisor};
+pub use config::{ConfigError, GatewayConfig, Loaded};
+pub use core::{Fault, GatewayCore, GatewayState, Masks, TxFrames};
+pub use io::{GatewayError, GatewayOptions, IoCounts, run_gateway};
+pub use mapping::{AngleUnwrap, WmrSignals, wrap_two_pi};
+pub use report::{FiguresReport, GatewayReport, Histogram, Quantiles};
+pub use supervision::{Input, Protected, Reject, RejectCounts};

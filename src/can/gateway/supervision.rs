@@ -1,22 +1,26 @@
-//! Input supervision: every feedback frame is checked (length, E2E CRC, alive counter, DBC
+//! Input supervision: every E2E-protected frame is checked (length, E2E CRC, alive counter, DBC
 //! range) before its values may be used, and every input has a timeout. Pure logic over
-//! (time, frame): no socket, no clock, no allocation.
+//! (time, frame): no socket, no clock, no allocation. The localization and the IMU are such
+//! inputs on every bus; so are the `wmr` profile's encoder frames.
 
-use crate::can::Frame;
-use crate::can::protocol::{CodecError, CounterCheck, CounterState, Plan, PlanError, Values};
+use serde::ser::{Serialize, SerializeStruct, Serializer};
 
-/// The feedback inputs, in the order of the status frame's masks.
+use crate::can::protocol::{
+    CodecError, CounterCheck, CounterState, MAX_SIGNALS, Plan, PlanError, Values,
+};
+use crate::can::{CanId, Frame};
+
+/// The feedback inputs, in the order of the status frame's masks: the right and left drives'
+/// feedback (whatever the profile), the pose, the IMU.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Input {
-    EncR = 0,
-    EncL = 1,
+    DriveR = 0,
+    DriveL = 1,
     Pose = 2,
     Imu = 3,
 }
 
 impl Input {
-    pub const ALL: [Input; 4] = [Input::EncR, Input::EncL, Input::Pose, Input::Imu];
-    pub const MESSAGES: [&'static str; 4] = ["WMR_EncR", "WMR_EncL", "WMR_Pose", "WMR_Imu"];
     pub fn bit(self) -> u8 {
         1 << self as u8
     }
@@ -44,157 +48,182 @@ pub struct RejectCounts {
 
 impl RejectCounts {
     pub fn total(&self) -> u32 {
-        self.length + self.crc + self.repeated + self.skipped + self.range
+        self.length
+            .saturating_add(self.crc)
+            .saturating_add(self.repeated)
+            .saturating_add(self.skipped)
+            .saturating_add(self.range)
     }
-    fn add(&mut self, r: Reject) {
-        match r {
-            Reject::Length => self.length += 1,
-            Reject::Crc => self.crc += 1,
-            Reject::Repeated => self.repeated += 1,
-            Reject::Skipped => self.skipped += 1,
-            Reject::Range => self.range += 1,
-        }
+
+    pub fn add(&mut self, r: Reject) {
+        let c = match r {
+            Reject::Length => &mut self.length,
+            Reject::Crc => &mut self.crc,
+            Reject::Repeated => &mut self.repeated,
+            Reject::Skipped => &mut self.skipped,
+            Reject::Range => &mut self.range,
+        };
+        *c = c.saturating_add(1);
     }
 }
 
-#[derive(Debug, Clone, Copy)]
-struct Slot {
-    msg: usize,
-    /// The message's CAN ID (what a received frame is matched on).
-    id: u32,
+impl Serialize for RejectCounts {
+    fn serialize<S: Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        let mut st = s.serialize_struct("RejectCounts", 6)?;
+        st.serialize_field("total", &self.total())?;
+        st.serialize_field("length", &self.length)?;
+        st.serialize_field("crc", &self.crc)?;
+        st.serialize_field("repeated", &self.repeated)?;
+        st.serialize_field("skipped", &self.skipped)?;
+        st.serialize_field("range", &self.range)?;
+        st.end()
+    }
+}
+
+/// How long an input may go without a valid frame, and whether its last frame was rejected.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Freshness {
     timeout_us: u64,
-    counter: CounterState,
     last_valid_us: Option<u64>,
     last_rejected: bool,
+}
+
+impl Freshness {
+    pub fn new(timeout_us: u64) -> Freshness {
+        Freshness {
+            timeout_us,
+            last_valid_us: None,
+            last_rejected: false,
+        }
+    }
+
+    pub fn valid(&mut self, t_us: u64) {
+        self.last_valid_us = Some(t_us);
+        self.last_rejected = false;
+    }
+
+    pub fn rejected(&mut self) {
+        self.last_rejected = true;
+    }
+
+    /// No valid frame within the timeout at `now_us` (never seen = stale).
+    pub fn stale(&self, now_us: u64) -> bool {
+        self.last_valid_us
+            .is_none_or(|t| now_us.saturating_sub(t) > self.timeout_us)
+    }
+
+    pub fn invalid(&self) -> bool {
+        self.last_rejected
+    }
+
+    /// Only frames after this count.
+    pub fn forget(&mut self) {
+        self.last_valid_us = None;
+    }
+}
+
+/// One E2E-protected input message.
+#[derive(Debug, Clone, Copy)]
+pub struct Protected {
+    msg: usize,
+    id: CanId,
+    counter: CounterState,
+    fresh: Freshness,
     values: Values,
 }
 
-/// The supervisor of the four feedback inputs.
-#[derive(Debug, Clone)]
-pub struct Supervisor {
-    slots: [Slot; 4],
-    pub counts: RejectCounts,
-    scratch: Values,
-}
-
-impl Supervisor {
-    pub fn new(plan: &Plan) -> Result<Supervisor, PlanError> {
-        Self::with_time_scale(plan, 1)
-    }
-
-    /// With every timeout stretched `scale` times (a slowed-down bus, e.g. in an emulator).
-    pub fn with_time_scale(plan: &Plan, scale: u32) -> Result<Supervisor, PlanError> {
-        let mut slots = [Slot {
-            msg: 0,
-            id: 0,
-            timeout_us: 0,
-            counter: CounterState::default(),
-            last_valid_us: None,
-            last_rejected: false,
-            values: [0.0; crate::can::protocol::MAX_SIGNALS],
-        }; 4];
-        for (slot, name) in slots.iter_mut().zip(Input::MESSAGES) {
-            slot.msg = plan.message(name)?;
-            let m = &plan.messages[slot.msg];
-            slot.id = m.id;
-            if m.timeout_us == 0 || m.e2e.is_none() {
-                return Err(PlanError::Message {
-                    message: name.to_string(),
-                    reason: "a feedback input needs a WmrTimeoutUs and E2E protection".into(),
-                });
-            }
-            slot.timeout_us = u64::from(m.timeout_us) * u64::from(scale.max(1));
+impl Protected {
+    /// The message `name` of `plan`, which must carry a timeout and E2E protection; timeouts
+    /// stretched `scale` times (a slowed-down bus).
+    pub fn new(plan: &Plan, name: &str, scale: u32) -> Result<Protected, PlanError> {
+        let msg = plan.message(name)?;
+        let m = &plan.messages[msg];
+        if m.timeout_us == 0 || m.e2e.is_none() {
+            return Err(PlanError::Message {
+                message: name.to_string(),
+                reason: "a feedback input needs a WmrTimeoutUs and E2E protection".into(),
+            });
         }
-        Ok(Supervisor {
-            slots,
-            counts: RejectCounts::default(),
-            scratch: [0.0; crate::can::protocol::MAX_SIGNALS],
+        Ok(Protected {
+            msg,
+            id: m.id,
+            counter: CounterState::default(),
+            fresh: Freshness::new(u64::from(m.timeout_us) * u64::from(scale.max(1))),
+            values: [0.0; MAX_SIGNALS],
         })
     }
 
-    /// Which input a CAN ID belongs to.
-    pub fn input_of(&self, id: u32) -> Option<Input> {
-        Input::ALL
-            .into_iter()
-            .find(|&i| self.slots[i as usize].id == id)
+    pub fn id(&self) -> CanId {
+        self.id
     }
 
-    /// Checks one received frame at time `t_us`: `None` when it is not a feedback frame,
-    /// `Some(Ok(input))` when accepted (its values replace the input's), `Some(Err(..))` when
-    /// rejected (counted; the input keeps its last valid values and ages).
-    pub fn on_frame(
+    pub fn msg(&self) -> usize {
+        self.msg
+    }
+
+    /// Checks a frame on this input's id received at `t_us`: accepted (its values replace the
+    /// input's) or rejected (counted; the input keeps its last valid values and ages).
+    pub fn check(
         &mut self,
         plan: &Plan,
         t_us: u64,
         frame: &Frame,
-    ) -> Option<Result<Input, (Input, Reject)>> {
-        let input = self.input_of(frame.id)?;
-        let slot = &mut self.slots[input as usize];
-        let m = &plan.messages[slot.msg];
-        let verdict = match m.decode_checked(frame.bytes(), &mut self.scratch) {
+        counts: &mut RejectCounts,
+    ) -> Result<(), Reject> {
+        let Some(m) = plan.messages.get(self.msg) else {
+            return Err(Reject::Length);
+        };
+        let mut scratch = [0.0; MAX_SIGNALS];
+        let verdict = match m.decode_checked(frame.bytes(), &mut scratch) {
             Err(CodecError::Length { .. }) => Err(Reject::Length),
             Err(_) => Err(Reject::Crc),
-            Ok(counter) => match slot.counter.check(counter) {
+            Ok(counter) => match self.counter.check(counter) {
                 CounterCheck::Repeated => Err(Reject::Repeated),
                 CounterCheck::Skipped(_) => Err(Reject::Skipped),
-                CounterCheck::First | CounterCheck::Next => {
-                    if m.out_of_range(&self.scratch).is_some() {
-                        Err(Reject::Range)
-                    } else {
-                        Ok(())
-                    }
-                }
+                CounterCheck::First | CounterCheck::Next => match m.out_of_range(&scratch) {
+                    Some(_) => Err(Reject::Range),
+                    None => Ok(()),
+                },
             },
         };
-        Some(match verdict {
+        match verdict {
             Ok(()) => {
-                slot.values = self.scratch;
-                slot.last_valid_us = Some(t_us);
-                slot.last_rejected = false;
-                Ok(input)
+                self.values = scratch;
+                self.fresh.valid(t_us);
             }
             Err(r) => {
-                slot.last_rejected = true;
-                self.counts.add(r);
-                Err((input, r))
+                self.fresh.rejected();
+                counts.add(r);
             }
-        })
+        }
+        verdict
     }
 
-    /// Inputs with no valid frame within their timeout at `now_us` (never seen = stale).
-    pub fn stale_mask(&self, now_us: u64) -> u8 {
-        Input::ALL
-            .into_iter()
-            .filter(|&i| {
-                let s = &self.slots[i as usize];
-                s.last_valid_us
-                    .is_none_or(|t| now_us.saturating_sub(t) > s.timeout_us)
-            })
-            .fold(0, |m, i| m | i.bit())
+    pub fn stale(&self, now_us: u64) -> bool {
+        self.fresh.stale(now_us)
     }
 
-    /// Inputs whose last frame was rejected.
-    pub fn invalid_mask(&self) -> u8 {
-        Input::ALL
-            .into_iter()
-            .filter(|&i| self.slots[i as usize].last_rejected)
-            .fold(0, |m, i| m | i.bit())
+    pub fn invalid(&self) -> bool {
+        self.fresh.invalid()
     }
 
-    pub fn values(&self, input: Input) -> &Values {
-        &self.slots[input as usize].values
+    pub fn values(&self) -> &Values {
+        &self.values
+    }
+
+    /// One value of the last valid frame (0 for an index the message does not have).
+    pub fn value(&self, signal: usize) -> f64 {
+        self.values.get(signal).copied().unwrap_or(0.0)
     }
 
     /// The alive counter of the input's last CRC-valid frame (0 before any, or after a resync).
-    pub fn counter(&self, input: Input) -> u8 {
-        self.slots[input as usize].counter.last().unwrap_or(0)
+    pub fn counter(&self) -> u8 {
+        self.counter.last().unwrap_or(0)
     }
 
-    /// After a bus fault: forget counters and ages, so only frames received after it count.
+    /// After a bus fault: forget counter and age, so only frames received after it count.
     pub fn resync(&mut self) {
-        for s in &mut self.slots {
-            s.counter.resync();
-            s.last_valid_us = None;
-        }
+        self.counter.resync();
+        self.fresh.forget();
     }
 }

@@ -1,11 +1,16 @@
-//! candump `-L -x` lines: `(sec.usec) iface ID#DATA R|T`; written without allocation (a fixed
-//! line buffer into a BufWriter), parsed for replay.
+//! candump `-L -x` logs: `(sec.usec) iface ID#DATA R|T`. Written without allocation (a fixed
+//! line buffer into a BufWriter); read back through socketcan's `dump` reader, which gives a
+//! typed error for a line it cannot parse. An id's width carries its kind (3 hex digits
+//! standard, 8 extended); error frames carry CAN_ERR_FLAG in an 8-digit id.
 
 use std::fs::File;
-use std::io::{self, BufWriter, Write};
+use std::io::{self, BufReader, BufWriter, Write};
 use std::path::Path;
 
-use crate::can::Frame;
+use socketcan::dump::{CanDumpRecord, ParseError, Reader};
+use socketcan::{CanAnyFrame, EmbeddedFrame, Id};
+
+use crate::can::{CanId, Frame};
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Direction {
@@ -14,6 +19,40 @@ pub enum Direction {
 }
 
 const HEX: &[u8; 16] = b"0123456789ABCDEF";
+
+/// One line being assembled in a fixed buffer (the longest line is well under its size).
+struct Line {
+    buf: [u8; 128],
+    n: usize,
+}
+
+impl Line {
+    fn put(&mut self, b: u8) {
+        if let Some(slot) = self.buf.get_mut(self.n) {
+            *slot = b;
+            self.n += 1;
+        }
+    }
+
+    fn hex(&mut self, value: u32, digits: u32) {
+        for i in (0..digits).rev() {
+            self.put(HEX[((value >> (4 * i)) & 0xF) as usize]);
+        }
+    }
+
+    fn decimal(&mut self, mut v: u64, min_digits: usize) {
+        let mut digits = [0u8; 20];
+        let mut k = 0;
+        while k < digits.len() && (v > 0 || k < min_digits.max(1)) {
+            digits[k] = b'0' + (v % 10) as u8;
+            v /= 10;
+            k += 1;
+        }
+        for &d in digits[..k].iter().rev() {
+            self.put(d);
+        }
+    }
+}
 
 pub struct LogWriter {
     out: BufWriter<File>,
@@ -33,63 +72,47 @@ impl LogWriter {
         })
     }
 
-    /// One line; an error frame is written with CAN_ERR_FLAG set in `id`.
-    pub fn write(&mut self, t_us: u64, id: u32, data: &[u8], dir: Direction) -> io::Result<()> {
-        let mut line = [0u8; 96];
-        let mut n = 0;
-        let mut put = |b: u8, n: &mut usize| {
-            line[*n] = b;
-            *n += 1;
+    fn write(&mut self, t_us: u64, id: (u32, u32), data: &[u8], dir: Direction) -> io::Result<()> {
+        let mut l = Line {
+            buf: [0; 128],
+            n: 0,
         };
-        put(b'(', &mut n);
-        let mut digits = [0u8; 20];
-        let mut secs = t_us / 1_000_000;
-        let mut k = 0;
-        loop {
-            digits[k] = b'0' + (secs % 10) as u8;
-            secs /= 10;
-            k += 1;
-            if secs == 0 {
-                break;
-            }
+        l.put(b'(');
+        l.decimal(t_us / 1_000_000, 1);
+        l.put(b'.');
+        l.decimal(t_us % 1_000_000, 6);
+        l.put(b')');
+        l.put(b' ');
+        for &b in self.iface.iter().take(self.iface_len) {
+            l.put(b);
         }
-        for i in (0..k).rev() {
-            put(digits[i], &mut n);
+        l.put(b' ');
+        l.hex(id.0, id.1);
+        l.put(b'#');
+        for &b in data.iter().take(8) {
+            l.hex(u32::from(b), 2);
         }
-        put(b'.', &mut n);
-        let usec = t_us % 1_000_000;
-        for p in [100_000, 10_000, 1000, 100, 10, 1] {
-            put(b'0' + (usec / p % 10) as u8, &mut n);
-        }
-        put(b')', &mut n);
-        put(b' ', &mut n);
-        for i in 0..self.iface_len {
-            put(self.iface[i], &mut n);
-        }
-        put(b' ', &mut n);
-        let width = if id > 0x7FF { 8 } else { 3 };
-        for i in (0..width).rev() {
-            put(HEX[((id >> (4 * i)) & 0xF) as usize], &mut n);
-        }
-        put(b'#', &mut n);
-        for &b in data {
-            put(HEX[usize::from(b >> 4)], &mut n);
-            put(HEX[usize::from(b & 0xF)], &mut n);
-        }
-        put(b' ', &mut n);
-        put(
-            match dir {
-                Direction::Rx => b'R',
-                Direction::Tx => b'T',
-            },
-            &mut n,
-        );
-        put(b'\n', &mut n);
-        self.out.write_all(&line[..n])
+        l.put(b' ');
+        l.put(match dir {
+            Direction::Rx => b'R',
+            Direction::Tx => b'T',
+        });
+        l.put(b'\n');
+        self.out.write_all(&l.buf[..l.n])
     }
 
+    /// A data frame.
     pub fn frame(&mut self, t_us: u64, f: &Frame, dir: Direction) -> io::Result<()> {
-        self.write(t_us, f.id, f.bytes(), dir)
+        let id = match f.id {
+            CanId::Standard(i) => (u32::from(i), 3),
+            CanId::Extended(i) => (i, 8),
+        };
+        self.write(t_us, id, f.bytes(), dir)
+    }
+
+    /// An error frame: `id_bits` = CAN_ERR_FLAG | its error class bits.
+    pub fn error(&mut self, t_us: u64, id_bits: u32, data: &[u8; 8]) -> io::Result<()> {
+        self.write(t_us, (id_bits, 8), data, Direction::Rx)
     }
 
     pub fn flush(&mut self) -> io::Result<()> {
@@ -97,41 +120,113 @@ impl LogWriter {
     }
 }
 
+/// What a log line holds.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Entry {
+    Data(Frame),
+    /// A remote (RTR) request on this id.
+    Remote(CanId),
+    /// An error frame: CAN_ERR_FLAG | class bits, and its data.
+    Error(u32, [u8; 8]),
+}
+
 /// One parsed log line.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct LogLine {
     pub t_us: u64,
-    /// The frame; its `id` keeps CAN_ERR_FLAG (0x2000_0000) for error frames.
-    pub frame: Frame,
+    pub entry: Entry,
     pub dir: Option<Direction>,
 }
 
-/// Parses `(sec.usec) iface ID#DATA [R|T]`.
-pub fn parse_line(line: &str) -> Option<LogLine> {
-    let mut parts = line.split_whitespace();
-    let ts = parts.next()?.strip_prefix('(')?.strip_suffix(')')?;
-    let (sec, usec) = ts.split_once('.')?;
-    let t_us = sec.parse::<u64>().ok()? * 1_000_000 + usec.get(..6)?.parse::<u64>().ok()?;
-    let _iface = parts.next()?;
-    let (id, data) = parts.next()?.split_once('#')?;
-    let id = u32::from_str_radix(id, 16).ok()?;
-    if data.len() % 2 != 0 || data.len() > 16 {
-        return None;
+impl LogLine {
+    /// The data frame of this line, if it is one.
+    pub fn frame(&self) -> Option<&Frame> {
+        match &self.entry {
+            Entry::Data(f) => Some(f),
+            _ => None,
+        }
     }
-    let mut bytes = [0u8; 8];
-    for (i, b) in bytes.iter_mut().enumerate().take(data.len() / 2) {
-        *b = u8::from_str_radix(data.get(2 * i..2 * i + 2)?, 16).ok()?;
+
+    pub fn is_tx(&self) -> bool {
+        self.dir == Some(Direction::Tx)
     }
-    let dir = match parts.next() {
-        Some("R") | Some("r") => Some(Direction::Rx),
-        Some("T") | Some("t") => Some(Direction::Tx),
-        _ => None,
-    };
-    Some(LogLine {
-        t_us,
-        frame: Frame::new(id, &bytes[..data.len() / 2]),
-        dir,
-    })
+
+    pub fn is_rx(&self) -> bool {
+        self.dir != Some(Direction::Tx)
+    }
+}
+
+/// Why a log cannot be read.
+#[derive(Debug, thiserror::Error)]
+pub enum LogError {
+    #[error("cannot read `{path}`: {source}")]
+    Open { path: String, source: io::Error },
+    #[error("`{path}` line {line}: {source}")]
+    Parse {
+        path: String,
+        line: usize,
+        source: ParseError,
+    },
+    #[error("`{path}` line {line}: CAN FD frames are not used here")]
+    Fd { path: String, line: usize },
+}
+
+fn can_id(id: Id) -> CanId {
+    match id {
+        Id::Standard(s) => CanId::Standard(s.as_raw()),
+        Id::Extended(e) => CanId::Extended(e.as_raw()),
+    }
+}
+
+fn entry_of(r: &CanDumpRecord) -> Option<Entry> {
+    match &r.frame {
+        CanAnyFrame::Normal(d) => Some(Entry::Data(Frame::new(can_id(d.id()), d.data()))),
+        CanAnyFrame::Error(e) => {
+            let mut data = [0u8; 8];
+            for (d, b) in data.iter_mut().zip(e.data()) {
+                *d = *b;
+            }
+            Some(Entry::Error(libc::CAN_ERR_FLAG | e.error_bits(), data))
+        }
+        CanAnyFrame::Remote(r) => Some(Entry::Remote(can_id(r.id()))),
+        CanAnyFrame::Fd(_) => None,
+    }
+}
+
+/// Reads a whole candump log; the first line that does not parse is an error naming it.
+pub fn read_log(path: &Path) -> Result<Vec<LogLine>, LogError> {
+    let p = || path.display().to_string();
+    let file = File::open(path).map_err(|source| LogError::Open { path: p(), source })?;
+    let mut reader = Reader::from_reader(file);
+    read_records(&mut reader, &p())
+}
+
+fn read_records(
+    reader: &mut Reader<BufReader<File>>,
+    path: &str,
+) -> Result<Vec<LogLine>, LogError> {
+    let mut lines = Vec::new();
+    for (i, rec) in reader.by_ref().enumerate() {
+        let line = i + 1;
+        let rec = rec.map_err(|source| LogError::Parse {
+            path: path.to_string(),
+            line,
+            source,
+        })?;
+        let entry = entry_of(&rec).ok_or_else(|| LogError::Fd {
+            path: path.to_string(),
+            line,
+        })?;
+        lines.push(LogLine {
+            t_us: rec.t_us,
+            entry,
+            dir: rec.direction.map(|d| match d {
+                socketcan::dump::Direction::Received => Direction::Rx,
+                socketcan::dump::Direction::Transmitted => Direction::Tx,
+            }),
+        });
+    }
+    Ok(lines)
 }
 
 #[cfg(test)]
@@ -139,23 +234,33 @@ mod tests {
     use super::*;
 
     #[test]
-    fn lines_round_trip() {
-        let dir = std::env::temp_dir().join(format!("wmr-log-{}", std::process::id()));
-        let mut w = LogWriter::create(&dir, "vcan0").unwrap();
-        w.write(
-            1_702_467_600_000_123,
-            0x110,
-            &[0xAB, 0x01, 0xFF],
-            Direction::Rx,
-        )
-        .unwrap();
+    fn lines_round_trip_with_their_id_kind() {
+        let path = std::env::temp_dir().join(format!("wmr-log-{}", std::process::id()));
+        let mut w = LogWriter::create(&path, "vcan0").unwrap();
+        let std_frame = Frame::std(0x110, &[0xAB, 0x01, 0xFF]);
+        let ext_frame = Frame::new(CanId::Extended(0x110), &[1, 2]);
+        w.frame(1_702_467_600_000_123, &std_frame, Direction::Rx)
+            .unwrap();
+        w.frame(1_702_467_600_000_124, &ext_frame, Direction::Tx)
+            .unwrap();
+        w.error(5, 0x2000_0040, &[0; 8]).unwrap();
         w.flush().unwrap();
-        let text = std::fs::read_to_string(&dir).unwrap();
-        assert_eq!(text, "(1702467600.000123) vcan0 110#AB01FF R\n");
-        let l = parse_line(text.trim()).unwrap();
-        assert_eq!(l.t_us, 1_702_467_600_000_123);
-        assert_eq!(l.frame.bytes(), &[0xAB, 0x01, 0xFF]);
-        assert_eq!(l.dir, Some(Direction::Rx));
-        std::fs::remove_file(dir).ok();
+        let text = std::fs::read_to_string(&path).unwrap();
+        assert_eq!(
+            text,
+            "(1702467600.000123) vcan0 110#AB01FF R\n\
+             (1702467600.000124) vcan0 00000110#0102 T\n\
+             (0.000005) vcan0 20000040#0000000000000000 R\n"
+        );
+        let lines = read_log(&path).unwrap();
+        assert_eq!(lines[0].t_us, 1_702_467_600_000_123);
+        assert_eq!(lines[0].entry, Entry::Data(std_frame));
+        assert_eq!(lines[0].dir, Some(Direction::Rx));
+        assert_eq!(lines[1].entry, Entry::Data(ext_frame));
+        assert_eq!(lines[2].entry, Entry::Error(0x2000_0040, [0; 8]));
+        std::fs::write(&path, "(1.000000) vcan0 110#ABC R\n").unwrap();
+        let e = read_log(&path).unwrap_err().to_string();
+        assert!(e.contains("line 1"), "{e}");
+        std::fs::remove_file(path).ok();
     }
 }

@@ -3,5 +3,5 @@
 mod candump;
 mod replay;
 
-pub use candump::{Direction, LogLine, LogWriter, parse_line};
-pub use replay::{ReplayReport, replay};
+pub use candump::{Direction, Entry, LogError, LogLine, LogWriter, read_log};
+pub use replay::{ReplayError, ReplayReport, replay};

@@ -1,15 +1,19 @@
 //! `wmr replay`: feeds a gateway's candump log through the same state machine and law, and
 //! checks that it reproduces the logged torque commands. Received frames go in at their logged
-//! timestamps and watchdog ticks at every control period in between, as the loop did; the
-//! commands compared are the law's (mode = run) torques, signal by signal in raw units, in order.
+//! timestamps, bus-off and controller error frames as the faults the loop made of them, and
+//! watchdog ticks at every control period in between, as the loop did. Compared: the law's
+//! torques of every step, as the drive profile's command frames carry them, in order.
 
 use std::path::Path;
 
-use crate::can::gateway::{GatewayConfig, TxFrames};
-use crate::can::log::{Direction, parse_line};
-use crate::can::protocol::MAX_SIGNALS;
+use serde::Serialize;
 
-#[derive(Debug, Clone, PartialEq)]
+use super::candump::{Entry, LogError, LogLine, read_log};
+use crate::can::Frame;
+use crate::can::gateway::{ConfigError, Fault, GatewayConfig, GatewayCore, TxFrames};
+use crate::can::socket::BusError;
+
+#[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct ReplayReport {
     pub rx_frames: u64,
     pub logged_run_torques: u64,
@@ -17,6 +21,7 @@ pub struct ReplayReport {
     pub matching: u64,
     /// Largest difference between a logged and a replayed torque [N·m].
     pub max_abs_diff_nm: f64,
+    /// The first command that differs: its index, logged and replayed (τ_R, τ_L) [N·m].
     pub first_mismatch: Option<(u64, [f64; 2], [f64; 2])>,
 }
 
@@ -28,58 +33,84 @@ impl ReplayReport {
     }
 }
 
-pub fn replay(log: &Path, config: &Path, time_scale: u32) -> Result<ReplayReport, String> {
-    let text = std::fs::read_to_string(log)
-        .map_err(|e| format!("cannot read `{}`: {e}", log.display()))?;
-    let (cfg, scenario, plan) = GatewayConfig::load(config)?;
-    let mut core = cfg.core(&scenario, plan, 0, time_scale)?;
-    let tm = core.map.torque;
-    let torque_id = core.plan.messages[tm.message].id;
+/// Why a log could not be replayed.
+#[derive(Debug, thiserror::Error)]
+pub enum ReplayError {
+    #[error(transparent)]
+    Config(#[from] ConfigError),
+    #[error(transparent)]
+    Log(#[from] LogError),
+}
+
+/// Feeds the received lines through `core` as the loop did; returns the law torques of each
+/// step it ran, and how many frames went in.
+fn feed(core: &mut GatewayCore, lines: &[LogLine]) -> (Vec<[f64; 2]>, u64) {
     let period = core.period_us();
-    let mut logged = Vec::new();
-    let mut replayed = Vec::new();
     let mut out = TxFrames::default();
-    let mut values = [0.0; MAX_SIGNALS];
+    let mut replayed = Vec::new();
     let mut rx = 0;
     let mut next_tick: Option<u64> = None;
-    let mut run_torque =
-        |f: &crate::can::Frame, into: &mut Vec<[f64; 2]>, plan: &crate::can::protocol::Plan| {
-            if f.id == torque_id
-                && plan.messages[tm.message]
-                    .decode(f.bytes(), &mut values)
-                    .is_ok()
-                && values[tm.mode] == 1.0
-            {
-                into.push([values[tm.right], values[tm.left]]);
-            }
-        };
-    for line in text.lines() {
-        let Some(l) = parse_line(line) else { continue };
-        match l.dir {
-            Some(Direction::Tx) => run_torque(&l.frame, &mut logged, &core.plan),
-            _ => {
-                if l.frame.id & 0x2000_0000 != 0 {
-                    continue;
-                }
-                let t0 = *next_tick.get_or_insert(l.t_us - l.t_us % period + period);
-                let mut t = t0;
-                while t <= l.t_us {
-                    out.clear();
-                    core.on_tick(t, &mut out);
-                    t += period;
-                }
-                next_tick = Some(t);
+    for l in lines.iter().filter(|l| l.is_rx()) {
+        let mut t = *next_tick.get_or_insert(l.t_us - l.t_us % period + period);
+        while t <= l.t_us {
+            out.clear();
+            core.on_tick(t, &mut out);
+            t += period;
+        }
+        next_tick = Some(t);
+        out.clear();
+        let before = core.steps_run;
+        match l.entry {
+            Entry::Data(f) => {
                 rx += 1;
-                out.clear();
-                core.on_frame(l.t_us, &l.frame, &mut out);
-                for f in out.as_slice() {
-                    run_torque(f, &mut replayed, &core.plan);
-                }
+                core.on_frame(l.t_us, &f, &mut out);
             }
+            Entry::Error(bits, data) => match BusError::from_logged(bits, &data) {
+                Some(BusError::BusOff) => core.on_fault(l.t_us, Fault::BusOff, &mut out),
+                Some(BusError::Controller) => core.on_fault(l.t_us, Fault::Controller, &mut out),
+                _ => {}
+            },
+            Entry::Remote(_) => {}
+        }
+        if core.steps_run != before
+            && let Some(t) = core.drives.run_torques(&core.plan, out.as_slice())
+        {
+            replayed.push(t);
         }
     }
+    (replayed, rx)
+}
+
+/// The law torques the gateway logged: the frames it sent after each frame it received
+/// (its answer, and whatever a tick sent before the next one), in order.
+fn logged(core: &GatewayCore, lines: &[LogLine]) -> Vec<[f64; 2]> {
+    let mut torques = Vec::new();
+    let mut group: Vec<Frame> = Vec::new();
+    let mut flush = |group: &mut Vec<Frame>| {
+        if let Some(t) = core.drives.run_torques(&core.plan, group) {
+            torques.push(t);
+        }
+        group.clear();
+    };
+    for l in lines {
+        match (l.is_tx(), l.frame()) {
+            (true, Some(f)) => group.push(*f),
+            (false, _) => flush(&mut group),
+            _ => {}
+        }
+    }
+    flush(&mut group);
+    torques
+}
+
+pub fn replay(log: &Path, config: &Path, time_scale: u32) -> Result<ReplayReport, ReplayError> {
+    let lines = read_log(log)?;
+    let loaded = GatewayConfig::load(config)?;
+    let mut core = loaded.core(0, time_scale)?;
+    let logged = logged(&core, &lines);
+    let (replayed, rx_frames) = feed(&mut core, &lines);
     let mut report = ReplayReport {
-        rx_frames: rx,
+        rx_frames,
         logged_run_torques: logged.len() as u64,
         replayed_run_torques: replayed.len() as u64,
         matching: 0,

@@ -1,26 +1,28 @@
 //! Bus load from the DBC: every cyclic message at its `GenMsgCycleTime`, worst case with bit
 //! stuffing (Davis et al. 2007: an 11-bit frame of n bytes has at most 8n + 47 + ⌊(34 + 8n − 1)/4⌋
-//! bits including the 3-bit interframe space), and nominal without stuffing (8n + 47).
+//! bits including the 3-bit interframe space, a 29-bit one 8n + 67 + ⌊(54 + 8n − 1)/4⌋), and
+//! nominal without stuffing (8n + 47, 8n + 67).
 
 use std::fmt;
 
 use super::plan::Plan;
 
-/// Bits on the wire of an 11-bit data frame with `len` bytes, worst-case stuffing.
-pub fn frame_bits_worst(len: u8) -> u32 {
+/// Bits on the wire of a data frame with `len` bytes, worst-case stuffing.
+pub fn frame_bits_worst(len: u8, extended: bool) -> u32 {
     let n = u32::from(len);
-    8 * n + 47 + (34 + 8 * n - 1) / 4
+    let stuffable = if extended { 54 } else { 34 } + 8 * n;
+    frame_bits_nominal(len, extended) + (stuffable - 1) / 4
 }
 
 /// Bits on the wire without stuffing.
-pub fn frame_bits_nominal(len: u8) -> u32 {
-    8 * u32::from(len) + 47
+pub fn frame_bits_nominal(len: u8, extended: bool) -> u32 {
+    8 * u32::from(len) + if extended { 67 } else { 47 }
 }
 
 #[derive(Debug, Clone, PartialEq)]
 pub struct BusLoadRow {
     pub name: String,
-    pub id: u32,
+    pub id: crate::can::CanId,
     pub len: u8,
     pub rate_hz: f64,
     pub worst_bits: u32,
@@ -46,7 +48,8 @@ impl BusLoad {
             .filter(|m| m.cycle_us > 0)
             .map(|m| {
                 let rate_hz = 1e6 / f64::from(m.cycle_us);
-                let worst_bits = frame_bits_worst(m.len);
+                let ext = m.id.is_extended();
+                let worst_bits = frame_bits_worst(m.len, ext);
                 let share = |bits: u32| 100.0 * f64::from(bits) * rate_hz / f64::from(plan.bitrate);
                 BusLoadRow {
                     name: m.name.clone(),
@@ -55,7 +58,7 @@ impl BusLoad {
                     rate_hz,
                     worst_bits,
                     worst_percent: share(worst_bits),
-                    nominal_percent: share(frame_bits_nominal(m.len)),
+                    nominal_percent: share(frame_bits_nominal(m.len, ext)),
                 }
             })
             .collect();
@@ -72,24 +75,30 @@ impl fmt::Display for BusLoad {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         writeln!(
             f,
-            "bus load at {} kbit/s (11-bit IDs, worst case = maximal bit stuffing)",
+            "bus load at {} kbit/s (worst case = maximal bit stuffing)",
             self.bitrate / 1000
         )?;
         writeln!(
             f,
-            "{:<20} {:>6} {:>4} {:>9} {:>11} {:>10} {:>10}",
+            "{:<20} {:>8} {:>4} {:>9} {:>11} {:>10} {:>10}",
             "message", "id", "len", "rate Hz", "worst bits", "worst %", "nominal %"
         )?;
         for r in &self.rows {
             writeln!(
                 f,
-                "{:<20} {:>#6x} {:>4} {:>9.1} {:>11} {:>10.2} {:>10.2}",
-                r.name, r.id, r.len, r.rate_hz, r.worst_bits, r.worst_percent, r.nominal_percent
+                "{:<20} {:>8} {:>4} {:>9.1} {:>11} {:>10.2} {:>10.2}",
+                r.name,
+                r.id.to_string(),
+                r.len,
+                r.rate_hz,
+                r.worst_bits,
+                r.worst_percent,
+                r.nominal_percent
             )?;
         }
         writeln!(
             f,
-            "{:<20} {:>6} {:>4} {:>9} {:>11} {:>10.2} {:>10.2}",
+            "{:<20} {:>8} {:>4} {:>9} {:>11} {:>10.2} {:>10.2}",
             "total", "", "", "", "", self.worst_percent, self.nominal_percent
         )
     }
@@ -101,7 +110,9 @@ mod tests {
 
     #[test]
     fn frame_times_match_the_literature() {
-        assert_eq!(frame_bits_worst(8), 135);
-        assert_eq!(frame_bits_nominal(8), 111);
+        assert_eq!(frame_bits_worst(8, false), 135);
+        assert_eq!(frame_bits_nominal(8, false), 111);
+        assert_eq!(frame_bits_worst(8, true), 160);
+        assert_eq!(frame_bits_nominal(8, true), 131);
     }
 }

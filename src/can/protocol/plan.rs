@@ -2,13 +2,18 @@
 
 use std::path::Path;
 
-use can_dbc::{AttributeValue, ByteOrder, Dbc, MessageId, NumericValue, ValueType};
+use can_dbc::{
+    AttributeValue, ByteOrder, Dbc, MessageId, NumericValue, SignalExtendedValueType, ValueType,
+};
 
 use super::codec::MAX_SIGNALS;
+use crate::can::CanId;
 
 /// A DBC this gateway cannot use, naming what is wrong.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum PlanError {
+    #[error("cannot read `{path}`: {reason}")]
+    Read { path: String, reason: String },
     #[error("DBC does not parse: {0}")]
     Parse(String),
     #[error("message `{message}`: {reason}")]
@@ -25,14 +30,24 @@ pub enum PlanError {
     NoSignal { message: String, signal: String },
 }
 
-/// One signal, ready to pack: little-endian (Intel) integer, scaled linearly.
+/// How a signal's bits hold its raw value.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum RawKind {
+    Unsigned,
+    Signed,
+    /// IEEE 754 binary32 (`SIG_VALTYPE_ … : 1`), as ODrive sends positions and torques.
+    Float32,
+}
+
+/// One signal, ready to pack: little-endian (Intel), an integer or an IEEE float, scaled
+/// linearly.
 #[derive(Debug, Clone, PartialEq)]
 pub struct SignalPlan {
     pub name: String,
     /// Position of the least significant bit in the 64-bit little-endian payload.
     pub start_bit: u32,
     pub size: u32,
-    pub signed: bool,
+    pub kind: RawKind,
     pub factor: f64,
     pub offset: f64,
     /// Physical range from the DBC; a value outside it is invalid.
@@ -44,9 +59,29 @@ pub struct SignalPlan {
 }
 
 impl SignalPlan {
-    /// The raw value a physical value packs to, before the range check (cantools' rounding).
+    /// The raw value a physical value packs to, before the range check (cantools' rounding;
+    /// a float signal is not rounded).
     pub fn to_raw(&self, value: f64) -> f64 {
-        ((value - self.offset) / self.factor).round_ties_even()
+        let raw = (value - self.offset) / self.factor;
+        match self.kind {
+            RawKind::Float32 => raw,
+            _ => raw.round_ties_even(),
+        }
+    }
+
+    /// The physical interval the signal's bits can carry.
+    pub fn carried(&self) -> (f64, f64) {
+        let (a, b) = (
+            self.to_physical(self.raw_min),
+            self.to_physical(self.raw_max),
+        );
+        (a.min(b), a.max(b))
+    }
+
+    /// Whether the DBC gives the signal a range ([min, max] with min < max; cantools reads
+    /// [0|0] as "none").
+    pub fn has_range(&self) -> bool {
+        self.min < self.max
     }
 
     /// The physical value of a raw one.
@@ -68,7 +103,7 @@ pub struct E2e {
 #[derive(Debug, Clone, PartialEq)]
 pub struct MessagePlan {
     pub name: String,
-    pub id: u32,
+    pub id: CanId,
     pub len: u8,
     /// `GenMsgCycleTime` [ms] as µs; 0 = not cyclic.
     pub cycle_us: u32,
@@ -127,14 +162,24 @@ impl Plan {
             .find(|a| a.name == "Baudrate")
             .and_then(|a| attr_u64(Some(&a.value)))
             .or_else(|| attr_u64(dbc.attribute_default("Baudrate")))
-            .unwrap_or(500_000) as u32;
+            .unwrap_or(500_000);
+        let bitrate = u32::try_from(bitrate)
+            .ok()
+            .filter(|&b| b > 0)
+            .ok_or_else(|| PlanError::Parse(format!("Baudrate {bitrate} out of range")))?;
         let control_rate_hz = dbc
             .attribute_values_node
             .iter()
             .find(|a| a.name == "WmrControlRateHz")
             .and_then(|a| attr_u64(Some(&a.value)))
             .or_else(|| attr_u64(dbc.attribute_default("WmrControlRateHz")))
-            .unwrap_or(1000) as u32;
+            .unwrap_or(1000);
+        let control_rate_hz = u32::try_from(control_rate_hz)
+            .ok()
+            .filter(|&r| (1..=1_000_000).contains(&r))
+            .ok_or_else(|| {
+                PlanError::Parse(format!("WmrControlRateHz {control_rate_hz} out of range"))
+            })?;
         let mut messages = Vec::new();
         for m in &dbc.messages {
             let msg_err = |reason: String| PlanError::Message {
@@ -142,13 +187,12 @@ impl Plan {
                 reason,
             };
             let id = match m.id {
-                MessageId::Standard(id) => u32::from(id),
-                MessageId::Extended(_) => {
-                    return Err(msg_err("extended (29-bit) IDs are not used here".into()));
-                }
-            };
-            if m.size == 0 || m.size > 8 {
-                return Err(msg_err(format!("length {} not in 1..=8", m.size)));
+                MessageId::Standard(id) => CanId::standard(id),
+                MessageId::Extended(id) => CanId::extended(id),
+            }
+            .ok_or_else(|| msg_err("the id does not fit its kind".into()))?;
+            if m.size > 8 {
+                return Err(msg_err(format!("length {} not in 0..=8", m.size)));
             }
             if m.signals.len() > MAX_SIGNALS {
                 return Err(msg_err(format!("more than {MAX_SIGNALS} signals")));
@@ -160,50 +204,23 @@ impl Plan {
                     signal: s.name.clone(),
                     reason: reason.to_string(),
                 };
-                if s.byte_order != ByteOrder::LittleEndian {
-                    return Err(sig_err(
-                        "big-endian signals are not supported by this codec",
-                    ));
+                let plan = signal_plan(&dbc, m.id, s, m.size).map_err(|r| sig_err(&r))?;
+                if let Some(other) = signals.iter().find(|o: &&SignalPlan| o.overlaps(&plan)) {
+                    return Err(sig_err(&format!("overlaps `{}`", other.name)));
                 }
-                if dbc
-                    .extended_value_type_for_signal(m.id, &s.name)
-                    .is_some_and(|t| {
-                        *t != can_dbc::SignalExtendedValueType::SignedOrUnsignedInteger
-                    })
-                {
-                    return Err(sig_err(
-                        "IEEE float signals are not supported by this codec",
-                    ));
-                }
-                if s.size == 0 || s.size > 32 || s.start_bit + s.size > 8 * m.size {
-                    return Err(sig_err("does not fit the message (or wider than 32 bits)"));
-                }
-                if !(s.factor.is_finite() && s.factor != 0.0 && s.offset.is_finite()) {
-                    return Err(sig_err("factor must be finite and non-zero"));
-                }
-                let signed = s.value_type == ValueType::Signed;
-                let size = s.size as i32;
-                signals.push(SignalPlan {
-                    name: s.name.clone(),
-                    start_bit: s.start_bit as u32,
-                    size: s.size as u32,
-                    signed,
-                    factor: s.factor,
-                    offset: s.offset,
-                    min: num(&s.min),
-                    max: num(&s.max),
-                    raw_min: if signed { -(2f64.powi(size - 1)) } else { 0.0 },
-                    raw_max: if signed {
-                        2f64.powi(size - 1) - 1.0
-                    } else {
-                        2f64.powi(size) - 1.0
-                    },
-                });
+                signals.push(plan);
             }
-            let cycle_ms =
-                attr_u64(dbc.resolved_message_attribute(m.id, "GenMsgCycleTime")).unwrap_or(0);
-            let timeout_us =
-                attr_u64(dbc.resolved_message_attribute(m.id, "WmrTimeoutUs")).unwrap_or(0);
+            if messages.iter().any(|o: &MessagePlan| o.id == id) {
+                return Err(msg_err(format!("id {id} is used twice")));
+            }
+            let cycle_us = attr_u64(dbc.resolved_message_attribute(m.id, "GenMsgCycleTime"))
+                .unwrap_or(0)
+                .checked_mul(1000)
+                .and_then(|us| u32::try_from(us).ok())
+                .ok_or_else(|| msg_err("GenMsgCycleTime out of range".into()))?;
+            let timeout_us = attr_u64(dbc.resolved_message_attribute(m.id, "WmrTimeoutUs"))
+                .map_or(Some(0), |t| u32::try_from(t).ok())
+                .ok_or_else(|| msg_err("WmrTimeoutUs out of range".into()))?;
             let profile = match dbc.resolved_message_attribute(m.id, "WmrE2EProfile") {
                 Some(AttributeValue::String(s)) => s.clone(),
                 _ => String::new(),
@@ -242,8 +259,8 @@ impl Plan {
                 name: m.name.clone(),
                 id,
                 len: m.size as u8,
-                cycle_us: (cycle_ms * 1000) as u32,
-                timeout_us: timeout_us as u32,
+                cycle_us,
+                timeout_us,
                 e2e,
                 signals,
             });
@@ -261,13 +278,15 @@ impl Plan {
     }
 
     /// The DBC file at `path`, or the project's own when there is none.
-    pub fn load(path: Option<&Path>) -> Result<Plan, String> {
+    pub fn load(path: Option<&Path>) -> Result<Plan, PlanError> {
         let Some(p) = path else {
             return Ok(Plan::wmr());
         };
-        let text = std::fs::read_to_string(p)
-            .map_err(|e| format!("cannot read `{}`: {e}", p.display()))?;
-        Plan::from_dbc(&text).map_err(|e| format!("`{}`: {e}", p.display()))
+        let text = std::fs::read_to_string(p).map_err(|e| PlanError::Read {
+            path: p.display().to_string(),
+            reason: e.to_string(),
+        })?;
+        Plan::from_dbc(&text)
     }
 
     /// The control period the DBC's control rate sets, in whole µs (the bus's timing).
@@ -288,7 +307,83 @@ impl Plan {
     }
 
     /// The message with this CAN ID (a linear scan over a handful of messages: no allocation).
-    pub fn by_id(&self, id: u32) -> Option<usize> {
+    pub fn by_id(&self, id: CanId) -> Option<usize> {
         self.messages.iter().position(|m| m.id == id)
+    }
+}
+
+/// One DBC signal checked against what this codec and its message can carry, or why not.
+fn signal_plan(
+    dbc: &Dbc,
+    msg: MessageId,
+    s: &can_dbc::Signal,
+    msg_len: u64,
+) -> Result<SignalPlan, String> {
+    if s.byte_order != ByteOrder::LittleEndian {
+        return Err("big-endian signals are not supported by this codec".into());
+    }
+    let kind = match dbc.extended_value_type_for_signal(msg, &s.name) {
+        Some(SignalExtendedValueType::IEEEfloat32Bit) => RawKind::Float32,
+        Some(SignalExtendedValueType::IEEEdouble64bit) => {
+            return Err("IEEE double signals are not supported by this codec".into());
+        }
+        _ if s.value_type == ValueType::Signed => RawKind::Signed,
+        _ => RawKind::Unsigned,
+    };
+    if s.size == 0 || s.size > 32 || s.start_bit + s.size > 8 * msg_len {
+        return Err("does not fit the message (or wider than 32 bits)".into());
+    }
+    if kind == RawKind::Float32 && s.size != 32 {
+        return Err("an IEEE float32 signal must be 32 bits wide".into());
+    }
+    if !(s.factor.is_finite() && s.factor != 0.0 && s.offset.is_finite()) {
+        return Err("factor must be finite and non-zero, offset finite".into());
+    }
+    let size = s.size as i32;
+    let (raw_min, raw_max) = match kind {
+        RawKind::Unsigned => (0.0, 2f64.powi(size) - 1.0),
+        RawKind::Signed => (-(2f64.powi(size - 1)), 2f64.powi(size - 1) - 1.0),
+        RawKind::Float32 => (f64::from(f32::MIN), f64::from(f32::MAX)),
+    };
+    let plan = SignalPlan {
+        name: s.name.clone(),
+        start_bit: s.start_bit as u32,
+        size: s.size as u32,
+        kind,
+        factor: s.factor,
+        offset: s.offset,
+        min: num(&s.min),
+        max: num(&s.max),
+        raw_min,
+        raw_max,
+    };
+    if !(plan.min.is_finite() && plan.max.is_finite()) {
+        return Err("range must be finite".into());
+    }
+    // Every value the DBC calls valid must be encodable: a range wider than the raw width
+    // would make the gateway fail to send a value it accepted.
+    if plan.has_range() {
+        let fits = |v: f64| {
+            let raw = plan.to_raw(v);
+            raw >= plan.raw_min && raw <= plan.raw_max
+        };
+        if !(fits(plan.min) && fits(plan.max)) {
+            let (lo, hi) = plan.carried();
+            return Err(format!(
+                "range [{}, {}] does not fit its {} bits ({lo} to {hi})",
+                plan.min, plan.max, plan.size
+            ));
+        }
+    }
+    Ok(plan)
+}
+
+impl SignalPlan {
+    fn bits(&self) -> u64 {
+        ((1u64 << self.size) - 1) << self.start_bit
+    }
+
+    fn overlaps(&self, other: &SignalPlan) -> bool {
+        self.bits() & other.bits() != 0
     }
 }

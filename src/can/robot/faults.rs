@@ -21,9 +21,18 @@ pub struct FaultPlan {
     pub count: u64,
 }
 
+/// A fault option that does not parse.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+pub enum FaultParseError {
+    #[error("fault `{0}`: expected KIND@START_MS+COUNT")]
+    Form(String),
+    #[error("fault `{0}`: unknown kind `{1}`")]
+    Kind(String, String),
+}
+
 impl FaultPlan {
-    pub fn parse(s: &str, period_us: u64) -> Result<FaultPlan, String> {
-        let err = || format!("fault `{s}`: expected KIND@START_MS+COUNT");
+    pub fn parse(s: &str, period_us: u64) -> Result<FaultPlan, FaultParseError> {
+        let err = || FaultParseError::Form(s.to_string());
         let (kind, rest) = s.split_once('@').ok_or_else(err)?;
         let (start, count) = rest.split_once('+').ok_or_else(err)?;
         let kind = match kind {
@@ -33,12 +42,12 @@ impl FaultPlan {
             "silence" => FaultKind::Silence,
             "bad-length" => FaultKind::BadLength,
             "out-of-range" => FaultKind::OutOfRange,
-            _ => return Err(format!("fault `{s}`: unknown kind `{kind}`")),
+            _ => return Err(FaultParseError::Kind(s.to_string(), kind.to_string())),
         };
         let start_ms: u64 = start.parse().map_err(|_| err())?;
         Ok(FaultPlan {
             kind,
-            start: start_ms * 1000 / period_us,
+            start: start_ms.saturating_mul(1000) / period_us.max(1),
             count: count.parse().map_err(|_| err())?,
         })
     }

@@ -1,8 +1,11 @@
-//! The simulated robot node: the plant model plays both motor drivers, the IMU and
-//! localization on the bus, so the gateway can be tried (and tested) without hardware.
+//! The simulated robot node: the plant model plays both motor drivers (the drive side of the
+//! configured profile), the IMU and localization on the bus, so the gateway can be tried (and
+//! tested) without hardware. A pure core ([`RobotCore`]) and its SocketCAN loop.
 
+mod core;
 mod faults;
 mod node;
 
-pub use faults::{FaultKind, FaultPlan};
-pub use node::{RobotOptions, run_robot};
+pub use core::{DriveSim, RobotCore, RobotReport};
+pub use faults::{FaultKind, FaultParseError, FaultPlan};
+pub use node::{RobotError, RobotOptions, run_robot};

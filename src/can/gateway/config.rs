@@ -1,0 +1,174 @@
+//! The gateway's config file (TOML): which scenario's target, nominal robot and gains the law
+//! uses, which law, which DBC, the real-time priority, which drive profile and, per wheel, its
+//! drive (node id, gear ratio, direction, torque scale, encoder resolution). Paths are relative
+//! to the file. Every way it can be wrong is a [`ConfigError`] naming the file and the field.
+
+use std::path::{Path, PathBuf};
+
+use serde::Deserialize;
+
+use super::core::GatewayCore;
+use crate::can::profile::{Drives, ProfileError, ProfileKind, Wheels};
+use crate::can::protocol::{Plan, PlanError};
+use crate::config::{Scenario, ScenarioError};
+use crate::laws::{AnyLaw, LawError, LawKind};
+
+/// The gateway's config file.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct GatewayConfig {
+    /// The scenario whose target, nominal robot and gains the law uses.
+    pub scenario: PathBuf,
+    /// Law (default: the scenario's).
+    pub law: Option<LawKind>,
+    /// Another DBC than the built-in `can-dbc/wmr.dbc`.
+    pub dbc: Option<PathBuf>,
+    /// SCHED_FIFO priority (default 50; 0 = neither SCHED_FIFO nor mlockall).
+    pub rt_priority: Option<i32>,
+    /// The motor drivers' protocol (default `wmr`).
+    #[serde(default)]
+    pub profile: ProfileKind,
+    /// Each wheel's drive.
+    #[serde(default)]
+    pub wheels: Wheels,
+}
+
+/// A config that cannot run a gateway.
+#[derive(Debug, thiserror::Error)]
+pub enum ConfigError {
+    #[error("cannot read `{path}`: {source}")]
+    Read {
+        path: PathBuf,
+        #[source]
+        source: std::io::Error,
+    },
+    #[error("`{path}`: {message}")]
+    Parse { path: PathBuf, message: String },
+    #[error(transparent)]
+    Scenario(#[from] ScenarioError),
+    #[error("`{path}`: DBC: {source}")]
+    Dbc {
+        path: PathBuf,
+        #[source]
+        source: PlanError,
+    },
+    #[error("`{path}`: profile `{profile}`: {source}")]
+    Profile {
+        path: PathBuf,
+        profile: &'static str,
+        #[source]
+        source: ProfileError,
+    },
+    #[error("`{path}`: law: {source}")]
+    Law {
+        path: PathBuf,
+        #[source]
+        source: LawError,
+    },
+    #[error("`{path}`: `{field}` {reason}")]
+    Invalid {
+        path: PathBuf,
+        field: &'static str,
+        reason: String,
+    },
+}
+
+/// A loaded config: the file's content, the scenario and the protocol plan it names.
+#[derive(Debug, Clone)]
+pub struct Loaded {
+    pub path: PathBuf,
+    pub config: GatewayConfig,
+    pub scenario: Scenario,
+    pub plan: Plan,
+}
+
+impl GatewayConfig {
+    /// Parses config text; `path` names it in errors and anchors its relative paths.
+    pub fn from_toml(text: &str, path: &Path) -> Result<Loaded, ConfigError> {
+        let mut config: GatewayConfig = toml::from_str(text).map_err(|e| ConfigError::Parse {
+            path: path.to_path_buf(),
+            message: e.to_string(),
+        })?;
+        if config.rt_priority.is_some_and(|p| !(0..=99).contains(&p)) {
+            return Err(ConfigError::Invalid {
+                path: path.to_path_buf(),
+                field: "rt_priority",
+                reason: "must be in 0..=99".into(),
+            });
+        }
+        let dir = path.parent().unwrap_or(Path::new("."));
+        config.scenario = dir.join(&config.scenario);
+        let scenario = Scenario::load(&config.scenario)?;
+        let plan =
+            Plan::load(config.dbc.as_ref().map(|p| dir.join(p)).as_deref()).map_err(|source| {
+                ConfigError::Dbc {
+                    path: path.to_path_buf(),
+                    source,
+                }
+            })?;
+        Ok(Loaded {
+            path: path.to_path_buf(),
+            config,
+            scenario,
+            plan,
+        })
+    }
+
+    pub fn load(path: &Path) -> Result<Loaded, ConfigError> {
+        let text = std::fs::read_to_string(path).map_err(|source| ConfigError::Read {
+            path: path.to_path_buf(),
+            source,
+        })?;
+        Self::from_toml(&text, path)
+    }
+}
+
+impl Loaded {
+    /// The law this config runs.
+    pub fn law_kind(&self) -> LawKind {
+        self.config.law.unwrap_or(self.scenario.default_law)
+    }
+
+    fn profile_error(&self, source: ProfileError) -> ConfigError {
+        ConfigError::Profile {
+            path: self.path.clone(),
+            profile: self.config.profile.name(),
+            source,
+        }
+    }
+
+    /// The gateway's side of the configured drives.
+    pub fn drives(&self, time_scale: u32) -> Result<Drives, ConfigError> {
+        Drives::new(
+            self.config.profile,
+            &self.plan,
+            &self.config.wheels,
+            time_scale,
+        )
+        .map_err(|e| self.profile_error(e))
+    }
+
+    /// The state machine this config describes, with room for `capacity` step records.
+    pub fn core(&self, capacity: usize, time_scale: u32) -> Result<GatewayCore, ConfigError> {
+        let dt_s = self.plan.control_period_s();
+        let law = AnyLaw::new(
+            self.law_kind(),
+            &self.scenario.laws,
+            &self.scenario.nominal_robot(),
+            dt_s,
+        )
+        .map_err(|source| ConfigError::Law {
+            path: self.path.clone(),
+            source,
+        })?;
+        GatewayCore::with_time_scale(
+            self.plan.clone(),
+            self.drives(time_scale)?,
+            law,
+            self.scenario.target,
+            capacity,
+            time_scale,
+        )
+        .map_err(|e| self.profile_error(e))
+    }
+}

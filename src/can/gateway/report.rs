@@ -1,0 +1,94 @@
+//! What a gateway run reports: counters, the rx → tx latency and tick lateness histograms, and
+//! the figures of merit of the steps it ran, as one typed, serializable value.
+
+use serde::Serialize;
+
+use super::supervision::RejectCounts;
+use crate::sim::Figures;
+
+/// A fixed histogram in µs (0..=99 999 µs; larger values go to the last bin); `add` does not
+/// allocate.
+pub struct Histogram {
+    bins: Box<[u32; 100_000]>,
+    n: u64,
+    max: u64,
+}
+
+impl Default for Histogram {
+    fn default() -> Self {
+        Histogram {
+            bins: Box::new([0; 100_000]),
+            n: 0,
+            max: 0,
+        }
+    }
+}
+
+/// Quantiles of a histogram [µs].
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+pub struct Quantiles {
+    pub n: u64,
+    pub p50_us: u64,
+    pub p99_us: u64,
+    pub p999_us: u64,
+    pub max_us: u64,
+}
+
+impl Histogram {
+    pub fn add(&mut self, us: u64) {
+        if let Some(b) = self.bins.get_mut((us as usize).min(99_999)) {
+            *b = b.saturating_add(1);
+        }
+        self.n += 1;
+        self.max = self.max.max(us);
+    }
+
+    pub fn quantile(&self, q: f64) -> u64 {
+        let target = ((self.n as f64) * q).ceil().max(1.0) as u64;
+        let mut acc = 0u64;
+        for (i, &c) in self.bins.iter().enumerate() {
+            acc += u64::from(c);
+            if acc >= target {
+                return i as u64;
+            }
+        }
+        self.max
+    }
+
+    pub fn summary(&self) -> Quantiles {
+        Quantiles {
+            n: self.n,
+            p50_us: self.quantile(0.5),
+            p99_us: self.quantile(0.99),
+            p999_us: self.quantile(0.999),
+            max_us: self.max,
+        }
+    }
+}
+
+/// The law's figures over the steps the gateway ran.
+#[derive(Debug, Clone, Copy, Serialize)]
+pub struct FiguresReport {
+    pub law: &'static str,
+    pub last_t_s: f64,
+    pub figures: Figures,
+}
+
+/// A gateway run's report.
+#[derive(Debug, Clone, Copy, Serialize)]
+pub struct GatewayReport {
+    pub steps: u64,
+    pub zero_torque_frames: u64,
+    pub rejected: RejectCounts,
+    pub overruns: u32,
+    pub refused_inputs: u32,
+    /// Frames the gateway could not encode (a NaN reaching a codec); none is sent.
+    pub encode_errors: u32,
+    pub tx_errors: u64,
+    pub rx_errors: u64,
+    pub reopens: u64,
+    pub error_frames: u64,
+    pub latency_rx_to_tx: Quantiles,
+    pub tick_lateness: Quantiles,
+    pub figures: FiguresReport,
+}

@@ -1,0 +1,186 @@
+//! Per wheel, what the gateway must know of its drive: node id, gear ratio, mounting direction,
+//! torque scale and encoder resolution; and the conversions between the drive's motor-side
+//! units and the wheel's (the law's) units.
+
+use std::f64::consts::TAU;
+
+use serde::Deserialize;
+
+/// Which wheel (index into the law's vectors: 0 = right, 1 = left).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Wheel {
+    Right = 0,
+    Left = 1,
+}
+
+impl Wheel {
+    pub const BOTH: [Wheel; 2] = [Wheel::Right, Wheel::Left];
+
+    /// Its bit in the status frame's masks.
+    pub fn bit(self) -> u8 {
+        1 << self as u8
+    }
+
+    pub fn index(self) -> usize {
+        self as usize
+    }
+}
+
+/// How a motor is mounted: `1` turns the wheel forward for a positive motor angle, `-1` the
+/// other way (the mirrored motor of a differential drive).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
+#[serde(try_from = "i8")]
+pub struct Direction(i8);
+
+impl TryFrom<i8> for Direction {
+    type Error = String;
+    fn try_from(v: i8) -> Result<Self, String> {
+        match v {
+            1 | -1 => Ok(Direction(v)),
+            _ => Err(format!("direction must be 1 or -1, not {v}")),
+        }
+    }
+}
+
+impl Default for Direction {
+    fn default() -> Self {
+        Direction(1)
+    }
+}
+
+impl Direction {
+    pub fn sign(self) -> f64 {
+        f64::from(self.0)
+    }
+}
+
+/// One wheel's drive in the gateway config.
+#[derive(Debug, Clone, Copy, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct WheelConfig {
+    /// The drive's node id on the bus (CANopen 1..=127, ODrive 0..=63; unused by `wmr`).
+    #[serde(default)]
+    pub node_id: u8,
+    /// Motor turns per wheel turn (≥ 1 for a reduction).
+    #[serde(default = "one")]
+    pub gear_ratio: f64,
+    #[serde(default)]
+    pub direction: Direction,
+    /// CiA 402: the motor's rated torque (0x6076) [N·m]; target torque is in per mille of it.
+    pub rated_torque_nm: Option<f64>,
+    /// ODrive: the motor's torque constant [N·m/A] (the drive turns torque into current).
+    pub torque_constant_nm_per_a: Option<f64>,
+    /// CiA 402: position units per motor turn (0x6064 in increments, 0x606C in increments/s).
+    pub encoder_counts_per_rev: Option<u32>,
+}
+
+fn one() -> f64 {
+    1.0
+}
+
+impl Default for WheelConfig {
+    fn default() -> Self {
+        WheelConfig {
+            node_id: 0,
+            gear_ratio: 1.0,
+            direction: Direction::default(),
+            rated_torque_nm: None,
+            torque_constant_nm_per_a: None,
+            encoder_counts_per_rev: None,
+        }
+    }
+}
+
+/// The two wheels' drives.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Wheels {
+    #[serde(default)]
+    pub right: WheelConfig,
+    #[serde(default)]
+    pub left: WheelConfig,
+}
+
+impl Wheels {
+    pub fn get(&self, w: Wheel) -> &WheelConfig {
+        match w {
+            Wheel::Right => &self.right,
+            Wheel::Left => &self.left,
+        }
+    }
+}
+
+/// What a wheel's feedback says, in the law's units.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct WheelState {
+    /// Continuous wheel angle [rad].
+    pub angle_rad: f64,
+    pub speed_rad_s: f64,
+}
+
+impl WheelConfig {
+    /// Wheel angle [rad] of a motor angle [rev].
+    pub fn wheel_angle_rad(&self, motor_rev: f64) -> f64 {
+        self.direction.sign() * TAU * motor_rev / self.gear_ratio
+    }
+
+    /// Wheel speed [rad/s] of a motor speed [rev/s].
+    pub fn wheel_speed_rad_s(&self, motor_rev_s: f64) -> f64 {
+        self.direction.sign() * TAU * motor_rev_s / self.gear_ratio
+    }
+
+    /// Motor angle [rev] of a wheel angle [rad] (the drive's side).
+    pub fn motor_rev(&self, wheel_rad: f64) -> f64 {
+        self.direction.sign() * wheel_rad * self.gear_ratio / TAU
+    }
+
+    /// Motor torque [N·m] for a wheel torque [N·m] (an ideal gear).
+    pub fn motor_torque_nm(&self, wheel_nm: f64) -> f64 {
+        self.direction.sign() * wheel_nm / self.gear_ratio
+    }
+
+    /// Wheel torque [N·m] of a motor torque [N·m].
+    pub fn wheel_torque_nm(&self, motor_nm: f64) -> f64 {
+        self.direction.sign() * motor_nm * self.gear_ratio
+    }
+
+    /// Checks the values every profile needs; `Err` names the field.
+    pub fn validate(&self) -> Result<(), (&'static str, String)> {
+        if !(self.gear_ratio.is_finite() && self.gear_ratio > 0.0) {
+            return Err((
+                "gear_ratio",
+                format!("must be positive, not {}", self.gear_ratio),
+            ));
+        }
+        let positive = |v: Option<f64>| v.is_none_or(|x| x.is_finite() && x > 0.0);
+        if !positive(self.rated_torque_nm) {
+            return Err(("rated_torque_nm", "must be positive".into()));
+        }
+        if !positive(self.torque_constant_nm_per_a) {
+            return Err(("torque_constant_nm_per_a", "must be positive".into()));
+        }
+        if self.encoder_counts_per_rev == Some(0) {
+            return Err(("encoder_counts_per_rev", "must be positive".into()));
+        }
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn conversions_invert_each_other_and_respect_the_mirror() {
+        let w = WheelConfig {
+            gear_ratio: 15.0,
+            direction: Direction(-1),
+            ..WheelConfig::default()
+        };
+        let rev = w.motor_rev(1.25);
+        assert!((w.wheel_angle_rad(rev) - 1.25).abs() < 1e-12);
+        assert!(rev < 0.0);
+        assert!((w.wheel_torque_nm(w.motor_torque_nm(30.0)) - 30.0).abs() < 1e-12);
+        assert!((w.motor_torque_nm(30.0) + 2.0).abs() < 1e-12);
+    }
+}

@@ -1,0 +1,243 @@
+//! The robot node's pure core: the plant model plays the robot's drives (the configured
+//! profile's drive side), its IMU and its localization. Frames and times in, frames out; no
+//! socket and no clock, so the gateway core and this one close the loop in process, and the
+//! SocketCAN loop (`node.rs`) only moves frames.
+
+use nalgebra::Vector2;
+
+use super::faults::{FaultKind, FaultPlan};
+use crate::can::Frame;
+use crate::can::gateway::TxFrames;
+use crate::can::gateway::mapping::WmrSignals;
+use crate::can::profile::wmr::{FeedbackFaults, WmrDriveSim};
+use crate::can::profile::{ProfileError, ProfileKind, Wheels};
+use crate::can::protocol::{CodecError, Plan};
+use crate::config::Scenario;
+use crate::model::{Plant, PlantState};
+
+/// The drive side of a profile, as the robot node plays it.
+#[derive(Debug, Clone)]
+pub enum DriveSim {
+    Wmr(WmrDriveSim),
+}
+
+impl DriveSim {
+    pub fn new(
+        kind: ProfileKind,
+        plan: &Plan,
+        wheels: &Wheels,
+        scale: u32,
+    ) -> Result<DriveSim, ProfileError> {
+        let _ = wheels;
+        match kind {
+            ProfileKind::Wmr => Ok(DriveSim::Wmr(WmrDriveSim::new(plan, scale)?)),
+            other => Err(ProfileError::Setup(format!(
+                "profile `{}` is not available",
+                other.name()
+            ))),
+        }
+    }
+
+    fn on_frame(&mut self, plan: &Plan, t_us: u64, f: &Frame, _out: &mut TxFrames) {
+        match self {
+            DriveSim::Wmr(d) => d.on_frame(plan, t_us, f),
+        }
+    }
+
+    fn applied(&self, now_us: u64) -> Option<[f64; 2]> {
+        match self {
+            DriveSim::Wmr(d) => d.applied(now_us),
+        }
+    }
+
+    fn answered(&self) -> bool {
+        match self {
+            DriveSim::Wmr(d) => d.answered(),
+        }
+    }
+
+    fn feedback(
+        &mut self,
+        plan: &Plan,
+        m: &crate::model::Measurement,
+        faults: FeedbackFaults,
+        out: &mut TxFrames,
+    ) -> Result<(), CodecError> {
+        match self {
+            DriveSim::Wmr(d) => d.feedback(plan, m, faults, out),
+        }
+    }
+
+    fn counts(&self) -> (u64, u64) {
+        match self {
+            DriveSim::Wmr(d) => (d.accepted, d.rejected),
+        }
+    }
+}
+
+/// What the robot node did.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+pub struct RobotReport {
+    pub cycles: u64,
+    pub commands_accepted: u64,
+    pub commands_rejected: u64,
+    /// Cycles the drives applied zero torque because no valid command came in time.
+    pub watchdog_cycles: u64,
+    pub final_pose: crate::model::Pose,
+}
+
+impl std::fmt::Display for RobotReport {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(
+            f,
+            "robot: {} cycles, commands accepted {}, rejected {}, watchdog zero-torque cycles {}, \
+             final pose ({:.4}, {:.4}, {:.4})",
+            self.cycles,
+            self.commands_accepted,
+            self.commands_rejected,
+            self.watchdog_cycles,
+            self.final_pose.x_m,
+            self.final_pose.y_m,
+            self.final_pose.theta_rad
+        )
+    }
+}
+
+/// The robot: plant, sensors, drives.
+pub struct RobotCore {
+    plan: Plan,
+    sig: WmrSignals,
+    plant: Plant,
+    drives: DriveSim,
+    faults: Vec<FaultPlan>,
+    /// Pose, IMU alive counters.
+    counters: [u8; 2],
+    substeps: u32,
+    h_s: f64,
+    imu_every: u64,
+    /// The cycle the next `sense` reports.
+    k: u64,
+    applied: [f64; 2],
+    watchdog_cycles: u64,
+}
+
+impl RobotCore {
+    pub fn new(
+        scenario: &Scenario,
+        plan: Plan,
+        drives: DriveSim,
+        faults: Vec<FaultPlan>,
+    ) -> Result<RobotCore, ProfileError> {
+        let sig = WmrSignals::new(&plan)?;
+        let period = plan.control_period_us().max(1);
+        let imu_cycle = u64::from(plan.messages[sig.imu.msg].cycle_us).max(period);
+        Ok(RobotCore {
+            sig,
+            plant: scenario.plant(),
+            drives,
+            faults,
+            counters: [0; 2],
+            substeps: scenario.plant_substeps,
+            h_s: scenario.plant_step_s(),
+            imu_every: imu_cycle / period,
+            k: 0,
+            applied: [0.0; 2],
+            watchdog_cycles: 0,
+            plan,
+        })
+    }
+
+    fn on(&self, kind: FaultKind) -> bool {
+        self.faults
+            .iter()
+            .any(|f| f.kind == kind && f.active(self.k))
+    }
+
+    /// A frame from the bus at `t_us` (commands, and whatever else the drives answer).
+    pub fn on_frame(&mut self, t_us: u64, f: &Frame, out: &mut TxFrames) {
+        self.drives.on_frame(&self.plan, t_us, f, out);
+    }
+
+    /// Whether the drives got a command since the last `sense` (the answer to it, in lockstep).
+    pub fn answered(&self) -> bool {
+        self.drives.answered()
+    }
+
+    /// What the sensors read now, as frames: pose, IMU (at its cycle), then the drives'
+    /// feedback (the right drive's frame closes the cycle). Injected faults apply.
+    pub fn sense(&mut self, out: &mut TxFrames) -> Result<(), CodecError> {
+        let m = self.plant.measure();
+        let silent = self.on(FaultKind::Silence);
+        let stale = self.on(FaultKind::StaleCounter);
+        if !silent {
+            let vals = self.sig.sensor_values(&self.plan, &m);
+            let imu_due = self.k.is_multiple_of(self.imu_every.max(1));
+            for (i, (msg, v)) in [(self.sig.pose.msg, vals.pose), (self.sig.imu.msg, vals.imu)]
+                .into_iter()
+                .enumerate()
+            {
+                if i == 1 && !imu_due {
+                    continue;
+                }
+                let m = &self.plan.messages[msg];
+                let c = self.counters[i];
+                let mut v = v;
+                m.saturate(&mut v);
+                out.push(m.encode(&v, if stale { c.wrapping_sub(1) & 0x0F } else { c })?);
+                if !stale {
+                    self.counters[i] = (c + 1) & 0x0F;
+                }
+            }
+            let faults = FeedbackFaults {
+                drop: self.on(FaultKind::DropEnc),
+                bad_crc: self.on(FaultKind::BadCrc),
+                stale_counter: stale,
+                bad_length: self.on(FaultKind::BadLength),
+                out_of_range: self.on(FaultKind::OutOfRange),
+            };
+            self.drives.feedback(&self.plan, &m, faults, out)?;
+        }
+        self.k += 1;
+        Ok(())
+    }
+
+    /// Integrates the plant over one control period with the torques the drives apply at
+    /// `now_us` (zero-order hold, as the native simulator).
+    pub fn advance(&mut self, now_us: u64) {
+        self.applied = match self.drives.applied(now_us) {
+            Some(t) => t,
+            None => {
+                self.watchdog_cycles += 1;
+                [0.0; 2]
+            }
+        };
+        let tau = Vector2::new(self.applied[0], self.applied[1]);
+        for _ in 0..self.substeps {
+            self.plant.step(self.h_s, &tau);
+        }
+    }
+
+    pub fn plant_state(&self) -> PlantState {
+        self.plant.state()
+    }
+
+    pub fn t_s(&self) -> f64 {
+        self.plant.t_s()
+    }
+
+    /// The torques applied over the last period [N·m].
+    pub fn applied(&self) -> [f64; 2] {
+        self.applied
+    }
+
+    pub fn report(&self, cycles: u64) -> RobotReport {
+        let (accepted, rejected) = self.drives.counts();
+        RobotReport {
+            cycles,
+            commands_accepted: accepted,
+            commands_rejected: rejected,
+            watchdog_cycles: self.watchdog_cycles,
+            final_pose: self.plant.state().pose,
+        }
+    }
+}

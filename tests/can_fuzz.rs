@@ -1,0 +1,400 @@
+//! Nothing the gateway accepts can crash it. Frames: a closed loop with the plant, in process,
+//! with ≥ 10 000 random and mutated frames mixed in (random ids of both kinds, lengths 0–8,
+//! flipped bits, swapped id kinds, bus faults and error frames); checked: no panic, every frame
+//! accounted for (accepted, rejected and counted, foreign, or held by a fault), and never a law
+//! torque while feedback is stale. Files: random mutations of the DBC and of the config give a
+//! clear error or a working gateway, never a panic.
+
+use std::path::Path;
+
+use wmr::can::gateway::{Fault, GatewayConfig, GatewayCore, TxFrames};
+use wmr::can::profile::{Drives, ProfileKind, Wheels};
+use wmr::can::protocol::{MAX_SIGNALS, Plan, WMR_DBC};
+use wmr::can::{CanId, Frame};
+use wmr::config::Scenario;
+use wmr::laws::{AnyLaw, LawKind};
+
+mod common;
+use common::bus::{loaded, robot_for};
+
+/// xorshift64*: a small deterministic generator (the seed makes a failure reproducible).
+struct Rng(u64);
+
+impl Rng {
+    fn next(&mut self) -> u64 {
+        self.0 ^= self.0 >> 12;
+        self.0 ^= self.0 << 25;
+        self.0 ^= self.0 >> 27;
+        self.0.wrapping_mul(0x2545_F491_4F6C_DD1D)
+    }
+    fn below(&mut self, n: u64) -> u64 {
+        self.next() % n.max(1)
+    }
+    fn chance(&mut self, p: f64) -> bool {
+        (self.next() >> 11) as f64 / (1u64 << 53) as f64 > 1.0 - p
+    }
+    fn bytes(&mut self) -> [u8; 8] {
+        self.next().to_le_bytes()
+    }
+}
+
+fn scenario() -> Scenario {
+    Scenario::load(Path::new("scenarios/circle.toml")).unwrap()
+}
+
+/// A frame nobody sent: random id of either kind, random length and data.
+fn random_frame(rng: &mut Rng, near: &[CanId]) -> Frame {
+    let id = match rng.below(4) {
+        0 => CanId::Standard(rng.below(0x800) as u16),
+        1 => CanId::Extended(rng.below(0x2000_0000) as u32),
+        // The gateway's own ids, with the other kind: must never alias.
+        2 => match near[rng.below(near.len() as u64) as usize] {
+            CanId::Standard(i) => CanId::Extended(u32::from(i)),
+            CanId::Extended(i) => CanId::Standard((i & 0x7FF) as u16),
+        },
+        _ => near[rng.below(near.len() as u64) as usize],
+    };
+    let len = rng.below(9) as usize;
+    Frame::new(id, &rng.bytes()[..len])
+}
+
+/// A valid frame, mutated: a flipped bit, another length, or the other id kind.
+fn mutate(rng: &mut Rng, f: &Frame) -> Frame {
+    let mut g = *f;
+    match rng.below(4) {
+        0 => {
+            let n = g.len().max(1);
+            let bit = rng.below(8 * n as u64) as usize;
+            if let Some(b) = g.bytes_mut().get_mut(bit / 8) {
+                *b ^= 1 << (bit % 8);
+            }
+        }
+        1 => g.set_len(rng.below(9) as usize),
+        2 => g.id = CanId::Extended(g.id.raw()),
+        _ => {
+            let b = rng.bytes();
+            g = Frame::new(g.id, &b[..g.len()]);
+        }
+    }
+    g
+}
+
+/// The gateway and the robot node in process, ≥ 10 000 random and mutated frames among the
+/// real ones, bus faults now and then, bursts of silence.
+fn fuzz_frames(profile: ProfileKind, seed: u64) {
+    let l = loaded(profile);
+    let plan = l.plan.clone();
+    let mut core = l.core(100, 1).unwrap();
+    let mut robot = robot_for(&l);
+    let ids: Vec<CanId> = core.rx_ids();
+    let mut rng = Rng(seed);
+    let (mut rb, mut gw, mut back) = (
+        TxFrames::default(),
+        TxFrames::default(),
+        TxFrames::default(),
+    );
+    let (mut fed, mut injected, mut law_torques, mut stale_holds) = (0u64, 0u64, 0u64, 0u64);
+    // A law torque goes out only when every input is fresh; while one is stale, the drives
+    // are told to hold.
+    let mut check = |core: &GatewayCore, out: &TxFrames, t: u64| {
+        let stale = core.masks(t).stale;
+        for f in out.as_slice() {
+            if core
+                .drives
+                .run_torques(&plan, std::slice::from_ref(f))
+                .is_some()
+            {
+                assert_eq!(
+                    stale,
+                    0,
+                    "{}: law torque on stale feedback at {t}",
+                    profile.name()
+                );
+                law_torques += 1;
+            }
+        }
+        if stale != 0 {
+            stale_holds += 1;
+        }
+    };
+    for k in 0..20_000u64 {
+        let t = 1_000_000 + k * 1000;
+        let silent = (k / 500) % 7 == 3 && k % 500 < 30;
+        rb.clear();
+        robot.sense(&mut rb).unwrap();
+        if rng.chance(0.002) {
+            let fault = [
+                Fault::BusOff,
+                Fault::Controller,
+                Fault::LinkDown,
+                Fault::TxQueueFull,
+            ][rng.below(4) as usize];
+            gw.clear();
+            core.on_fault(t + 10, fault, &mut gw);
+            check(&core, &gw, t + 10);
+        }
+        let mut frames: Vec<Frame> = if silent {
+            Vec::new()
+        } else {
+            rb.as_slice().to_vec()
+        };
+        gw.clear();
+        core.on_tick(t + 500, &mut gw);
+        check(&core, &gw, t + 500);
+        back.clear();
+        for f in gw.as_slice() {
+            robot.on_frame(t + 510, f, &mut back);
+        }
+        if !silent {
+            frames.extend_from_slice(back.as_slice());
+        }
+        for (i, f) in frames.iter().enumerate() {
+            let tf = t + 520 + i as u64;
+            let mut feed = |core: &mut GatewayCore, f: &Frame, out: &mut TxFrames| {
+                out.clear();
+                core.on_frame(tf, f, out);
+                fed += 1;
+            };
+            if rng.chance(0.3) {
+                let g = mutate(&mut rng, f);
+                feed(&mut core, &g, &mut gw);
+                check(&core, &gw, tf);
+                injected += 1;
+            }
+            if rng.chance(0.3) {
+                let g = random_frame(&mut rng, &ids);
+                feed(&mut core, &g, &mut gw);
+                check(&core, &gw, tf);
+                injected += 1;
+            }
+            feed(&mut core, f, &mut gw);
+            check(&core, &gw, tf);
+            let mut none = TxFrames::default();
+            for g in gw.as_slice() {
+                robot.on_frame(tf + 1, g, &mut none);
+            }
+        }
+        robot.advance(t + 999);
+    }
+    let accounted =
+        core.accepted + u64::from(core.counts.total()) + core.foreign_frames + core.held_frames;
+    eprintln!(
+        "{}: fed {fed} frames ({injected} random or mutated): accepted {}, rejected {:?}, \
+         foreign {}, held {}; law torques {law_torques}, holds while stale {stale_holds}",
+        profile.name(),
+        core.accepted,
+        core.counts,
+        core.foreign_frames,
+        core.held_frames
+    );
+    assert!(injected >= 10_000, "{injected}");
+    assert_eq!(
+        accounted, fed,
+        "every frame is accepted, rejected, foreign or held"
+    );
+    assert!(core.counts.total() > 0);
+    assert!(law_torques > 5_000, "the loop still ran: {law_torques}");
+    assert!(stale_holds > 0, "stale feedback was seen and held");
+    assert_eq!(core.encode_errors, 0);
+}
+
+#[test]
+fn random_and_mutated_frames_never_crash_the_gateway_and_are_all_counted() {
+    fuzz_frames(ProfileKind::Wmr, 0x5EED_CAFE_F00D_0001);
+}
+
+/// One random edit of a DBC line: a number changed, a sign or byte order flipped, a line
+/// dropped or doubled.
+fn mutate_text(rng: &mut Rng, text: &str) -> String {
+    let mut lines: Vec<String> = text.lines().map(str::to_string).collect();
+    for _ in 0..1 + rng.below(3) {
+        let i = rng.below(lines.len() as u64) as usize;
+        match rng.below(6) {
+            0 => {
+                lines.remove(i);
+            }
+            1 => {
+                let l = lines[i].clone();
+                lines.insert(i, l);
+            }
+            2 => lines[i] = lines[i].replace("@1+", "@1-").replace("@1-", "@0+"),
+            _ => {
+                // Replace one number in the line with another.
+                let l = &lines[i];
+                let starts: Vec<usize> = l
+                    .char_indices()
+                    .filter(|&(j, c)| {
+                        c.is_ascii_digit() && (j == 0 || !l.as_bytes()[j - 1].is_ascii_digit())
+                    })
+                    .map(|(j, _)| j)
+                    .collect();
+                if starts.is_empty() {
+                    continue;
+                }
+                let j = starts[rng.below(starts.len() as u64) as usize];
+                let end = l[j..]
+                    .find(|c: char| !c.is_ascii_digit())
+                    .map_or(l.len(), |e| j + e);
+                let new = match rng.below(5) {
+                    0 => "0".to_string(),
+                    1 => "64".to_string(),
+                    2 => "4294967296".to_string(),
+                    3 => (rng.below(70)).to_string(),
+                    _ => (rng.next() % 100_000).to_string(),
+                };
+                lines[i] = format!("{}{}{}", &l[..j], new, &l[end..]);
+            }
+        }
+    }
+    lines.join("\n")
+}
+
+#[test]
+fn mutated_dbcs_give_a_clear_error_or_a_working_gateway() {
+    let sc = scenario();
+    let mut rng = Rng(0xDBC0_0000_0000_0042);
+    let (mut refused, mut working) = (0, 0);
+    for _ in 0..600 {
+        let text = mutate_text(&mut rng, WMR_DBC);
+        let plan = match Plan::from_dbc(&text) {
+            Ok(p) => p,
+            Err(e) => {
+                assert!(!e.to_string().is_empty());
+                refused += 1;
+                continue;
+            }
+        };
+        let law = AnyLaw::new(
+            LawKind::Ch4,
+            &sc.laws,
+            &sc.nominal_robot(),
+            plan.control_period_s(),
+        )
+        .unwrap();
+        let Ok(drives) = Drives::new(ProfileKind::Wmr, &plan, &Wheels::default(), 1) else {
+            refused += 1;
+            continue;
+        };
+        let Ok(mut core) = GatewayCore::new(plan.clone(), drives, law, sc.target, 10) else {
+            refused += 1;
+            continue;
+        };
+        // It runs: random frames on its own ids, ticks, a stop.
+        let ids = core.rx_ids();
+        let mut out = TxFrames::default();
+        for k in 0..300u64 {
+            out.clear();
+            core.on_tick(1_000_000 + k * 1000, &mut out);
+            let f = random_frame(&mut rng, &ids);
+            core.on_frame(1_000_000 + k * 1000 + 10, &f, &mut out);
+        }
+        out.clear();
+        core.on_stop(2_000_000, &mut out);
+        working += 1;
+    }
+    eprintln!("mutated DBCs: {refused} refused with an error, {working} ran");
+    assert!(refused > 100 && working > 50, "{refused} / {working}");
+}
+
+#[test]
+fn a_dbc_whose_ranges_exceed_their_bits_is_refused_at_load() {
+    // The review's case: Status_Rejected narrowed to 8 bits but still declared 0..65535.
+    let bad = WMR_DBC.replace(
+        "Status_Rejected : 24|16@1+ (1,0) [0|65535]",
+        "Status_Rejected : 24|8@1+ (1,0) [0|65535]",
+    );
+    assert_ne!(bad, WMR_DBC);
+    let e = Plan::from_dbc(&bad).unwrap_err().to_string();
+    assert!(
+        e.contains("Status_Rejected") && e.contains("does not fit"),
+        "{e}"
+    );
+    // Declared honestly as 0..255: accepted, and counts beyond 255 saturate, never panic.
+    let ok = bad.replace("24|8@1+ (1,0) [0|65535]", "24|8@1+ (1,0) [0|255]");
+    let plan = Plan::from_dbc(&ok).unwrap();
+    let sc = scenario();
+    let law = AnyLaw::new(LawKind::Ch4, &sc.laws, &sc.nominal_robot(), 0.001).unwrap();
+    let drives = Drives::new(ProfileKind::Wmr, &plan, &Wheels::default(), 1).unwrap();
+    let mut core = GatewayCore::new(plan.clone(), drives, law, sc.target, 10).unwrap();
+    let mut out = TxFrames::default();
+    let enc = &plan.messages[plan.message("WMR_EncR").unwrap()];
+    let v = [0.0; MAX_SIGNALS];
+    let good = enc.encode(&v, 0).unwrap();
+    for k in 0..300u64 {
+        let mut f = good;
+        f.bytes_mut()[0] ^= 0xFF; // bad CRC
+        out.clear();
+        core.on_frame(1_000_000 + k, &f, &mut out);
+    }
+    for k in 0..20u64 {
+        out.clear();
+        core.on_tick(2_000_000 + k * 1000, &mut out);
+    }
+    assert_eq!(core.counts.crc, 300);
+    assert_eq!(core.encode_errors, 0);
+    out.clear();
+    core.on_stop(3_000_000, &mut out);
+    let status = &plan.messages[plan.message("WMR_GatewayStatus").unwrap()];
+    let last = out.as_slice().last().unwrap();
+    let mut s = [0.0; MAX_SIGNALS];
+    status.decode_checked(last.bytes(), &mut s).unwrap();
+    assert_eq!(s[status.signal("Status_Rejected").unwrap()], 255.0);
+    let torque = &plan.messages[plan.message("WMR_TorqueCmd").unwrap()];
+    let mut t = [0.0; MAX_SIGNALS];
+    let zero = out.as_slice().iter().any(|f| {
+        f.id == torque.id
+            && torque.decode_checked(f.bytes(), &mut t).is_ok()
+            && ["Torque_Mode", "Torque_R", "Torque_L"]
+                .iter()
+                .all(|n| t[torque.signal(n).unwrap()] == 0.0)
+    });
+    assert!(zero, "the final zero torque goes out");
+}
+
+#[test]
+fn mutated_configs_give_a_clear_error_or_a_gateway() {
+    let path = Path::new("can-dbc/gateway.toml");
+    let text = std::fs::read_to_string(path).unwrap();
+    let mut rng = Rng(0xC0F1_6000_0000_0007);
+    let (mut refused, mut built) = (0, 0);
+    let edits = [
+        "law = \"nope\"",
+        "rt_priority = 500",
+        "rt_priority = -1",
+        "scenario = \"missing.toml\"",
+        "dbc = \"missing.dbc\"",
+        "unknown = 1",
+        "law = 3",
+        "[table]",
+        "scenario = ",
+    ];
+    for _ in 0..200 {
+        let mut t = text.clone();
+        match rng.below(3) {
+            0 => t.push_str(&format!(
+                "\n{}\n",
+                edits[rng.below(edits.len() as u64) as usize]
+            )),
+            1 => t = mutate_text(&mut rng, &t),
+            _ => {
+                let cut = rng.below(t.len() as u64) as usize;
+                t.truncate(cut);
+            }
+        }
+        match GatewayConfig::from_toml(&t, path) {
+            Ok(loaded) => match loaded.core(10, 1) {
+                Ok(_) => built += 1,
+                Err(e) => {
+                    assert!(!e.to_string().is_empty());
+                    refused += 1
+                }
+            },
+            Err(e) => {
+                assert!(e.to_string().contains("gateway.toml") || e.to_string().contains("toml"));
+                refused += 1;
+            }
+        }
+    }
+    eprintln!("mutated configs: {refused} refused with an error, {built} built a gateway");
+    assert!(refused > 50 && built > 5, "{refused} / {built}");
+}

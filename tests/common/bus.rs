@@ -1,0 +1,106 @@
+//! A perfect bus in process: the gateway's pure core and the robot node's pure core, with
+//! every frame one sends delivered to the other at once, and ticks and plant steps on a
+//! simulated clock. What the robot node and the gateway do on vcan, without the kernel.
+
+use std::collections::VecDeque;
+use std::path::Path;
+
+use wmr::can::Frame;
+use wmr::can::gateway::{GatewayConfig, GatewayCore, Loaded, TxFrames};
+use wmr::can::profile::ProfileKind;
+use wmr::can::robot::{DriveSim, RobotCore};
+
+/// The shipped gateway config of a profile.
+pub fn config_path(profile: ProfileKind) -> &'static Path {
+    Path::new(match profile {
+        ProfileKind::Wmr => "can-dbc/gateway.toml",
+        ProfileKind::Odrive => "can-dbc/gateway-odrive.toml",
+        ProfileKind::Cia402 => "can-dbc/gateway-cia402.toml",
+    })
+}
+
+pub fn loaded(profile: ProfileKind) -> Loaded {
+    GatewayConfig::load(config_path(profile)).unwrap()
+}
+
+pub fn robot_for(l: &Loaded) -> RobotCore {
+    let drives = DriveSim::new(l.config.profile, &l.plan, &l.config.wheels, 1).unwrap();
+    RobotCore::new(&l.scenario, l.plan.clone(), drives, Vec::new()).unwrap()
+}
+
+/// Both cores on a perfect bus; `t_us` is the simulated clock.
+pub struct Bus {
+    pub gateway: GatewayCore,
+    pub robot: RobotCore,
+    pub t_us: u64,
+    pub period_us: u64,
+    /// Every frame the gateway sent, with its time.
+    pub sent: Vec<(u64, Frame)>,
+    /// Deliver the robot's frames to the gateway (false: the robot is silent on the bus).
+    pub robot_heard: bool,
+}
+
+impl Bus {
+    pub fn new(l: &Loaded, capacity: usize) -> Bus {
+        let gateway = l.core(capacity, 1).unwrap();
+        Bus {
+            period_us: gateway.period_us(),
+            gateway,
+            robot: robot_for(l),
+            t_us: 1_000_000,
+            sent: Vec::new(),
+            robot_heard: true,
+        }
+    }
+
+    /// Delivers frames both ways until nobody has anything more to say.
+    fn exchange(&mut self, t_us: u64, from_robot: &TxFrames, from_gateway: &TxFrames) {
+        let mut to_gw: VecDeque<Frame> = from_robot.as_slice().iter().copied().collect();
+        let mut to_robot: VecDeque<Frame> = from_gateway.as_slice().iter().copied().collect();
+        for f in from_gateway.as_slice() {
+            self.sent.push((t_us, *f));
+        }
+        if !self.robot_heard {
+            to_gw.clear();
+        }
+        let mut out = TxFrames::default();
+        let mut rounds = 0;
+        while !(to_gw.is_empty() && to_robot.is_empty()) {
+            rounds += 1;
+            assert!(rounds < 10_000, "the cores keep talking");
+            if let Some(f) = to_robot.pop_front() {
+                out.clear();
+                self.robot.on_frame(t_us + 20, &f, &mut out);
+                if self.robot_heard {
+                    to_gw.extend(out.as_slice().iter().copied());
+                }
+            }
+            if let Some(f) = to_gw.pop_front() {
+                out.clear();
+                self.gateway.on_frame(t_us + 50, &f, &mut out);
+                for g in out.as_slice() {
+                    self.sent.push((t_us + 50, *g));
+                }
+                to_robot.extend(out.as_slice().iter().copied());
+            }
+        }
+    }
+
+    /// One control period: the robot's sensors at its start, the gateway's tick at its middle
+    /// (a CiA 402 gateway's SYNC), every answer at once, the plant's step at its end. Returns
+    /// the gateway's frames of this period.
+    pub fn cycle(&mut self) -> Vec<Frame> {
+        let first = self.sent.len();
+        let none = TxFrames::default();
+        let mut rb = TxFrames::default();
+        self.robot.sense(&mut rb).unwrap();
+        self.exchange(self.t_us, &rb, &none);
+        let mut gw = TxFrames::default();
+        let tick = self.t_us + self.period_us / 2;
+        self.gateway.on_tick(tick, &mut gw);
+        self.exchange(tick, &none, &gw);
+        self.robot.advance(self.t_us + self.period_us - 1);
+        self.t_us += self.period_us;
+        self.sent[first..].iter().map(|(_, f)| *f).collect()
+    }
+}
