@@ -6,6 +6,7 @@
 //! they are compared against, as one pure-Rust core (`model`, `nets`, `laws`) behind thin
 //! adapters (`sim`). Equation numbers in comments refer to the dissertation.
 
+pub mod campaign;
 pub mod can;
 pub mod config;
 pub mod fmi;

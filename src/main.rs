@@ -59,6 +59,9 @@ enum Command {
         #[arg(long)]
         json: bool,
     },
+    /// Monte Carlo over a distribution of scenarios (TOML): every law on every sample, JSON
+    /// lines, a summary of the claims and the laws, an SVG.
+    Campaign(wmr::campaign::cli::Args),
     /// Package the FMUs: WmrController and WmrRobot, FMI 2.0 and 3.0, from the one library.
     Fmu {
         /// Output folder.
@@ -221,6 +224,7 @@ fn run(cli: Cli) -> Result<(), String> {
             }
             Ok(())
         }
+        Command::Campaign(args) => wmr::campaign::cli::campaign(&args),
         Command::Fmu { out, library } => {
             let library = match library {
                 Some(l) => l,

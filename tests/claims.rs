@@ -1,11 +1,15 @@
 //! The six claims of the dissertation (`shared/spec/reference-scenario.md`, "What the
 //! dissertation claims"), each asserted as its ratio on the circle scenario, through the
-//! `wmr compare --json` the README shows.
+//! `wmr compare --json` the README shows. The claims themselves (ratios, thresholds) are
+//! defined once, in `wmr::sim::claims`.
 
+use std::collections::HashMap;
 use std::process::Command;
 use std::sync::OnceLock;
 
 use serde_json::Value;
+use wmr::laws::LawKind;
+use wmr::sim::claims::{CLAIMS, LawFigures};
 
 const KEYS: [&str; 8] = [
     "ss_max_abs_e1_m",
@@ -44,25 +48,32 @@ fn compare() -> &'static Value {
     })
 }
 
-fn figure(law: &str, key: &str) -> f64 {
-    compare()["laws"][law][key]
-        .as_f64()
-        .unwrap_or_else(|| panic!("{law}.{key} is not a number"))
+/// The figures of every law, as `wmr compare --json` gives them.
+fn laws() -> &'static HashMap<LawKind, LawFigures> {
+    static LAWS: OnceLock<HashMap<LawKind, LawFigures>> = OnceLock::new();
+    LAWS.get_or_init(|| {
+        LawKind::ALL
+            .iter()
+            .map(|&law| {
+                let figures = LawFigures::from_json(&compare()["laws"][law.name()])
+                    .unwrap_or_else(|e| panic!("{law}: {e}"));
+                (law, figures)
+            })
+            .collect()
+    })
 }
 
-/// Steady-state max ‖e‖ [m].
-fn e_max(law: &str) -> f64 {
-    figure(law, "ss_max_norm_e_m")
-}
-
-/// Peak initial torque over both wheels [N·m].
-fn tau0(law: &str) -> f64 {
-    figure(law, "peak_tau_r_nm").max(figure(law, "peak_tau_l_nm"))
-}
-
-/// Steady-state max |s| over both wheels [rad/s].
-fn s_max(law: &str) -> f64 {
-    figure(law, "ss_max_abs_s1_rad_s").max(figure(law, "ss_max_abs_s2_rad_s"))
+/// Claim `number` (one definition, `wmr::sim::claims::CLAIMS`, shared with `wmr campaign`)
+/// holds on the circle.
+fn assert_claim(number: u8) {
+    let claim = CLAIMS
+        .iter()
+        .find(|c| c.number == number)
+        .expect("claims 1 to 6");
+    let outcome = claim
+        .evaluate(&|law| laws().get(&law))
+        .expect("every figure a claim reads");
+    assert!(outcome.holds(), "{outcome}");
 }
 
 #[test]
@@ -83,64 +94,30 @@ fn json_has_the_documented_shape() {
 
 #[test]
 fn claim_1_ch2_compensates_slip_where_the_baseline_cannot() {
-    let ratio = e_max("baseline") / e_max("ch2");
-    assert!(
-        ratio >= 3.0,
-        "baseline/ch2 steady-state max ‖e‖ = {ratio:.2}, claim: ≥ 3"
-    );
+    assert_claim(1);
 }
 
 #[test]
 fn claim_2_ch3_is_more_accurate_than_ch2() {
-    let ratio = e_max("ch2") / e_max("ch3");
-    assert!(
-        ratio >= 10.0,
-        "ch2/ch3 steady-state max ‖e‖ = {ratio:.2}, claim: ≥ 10"
-    );
+    assert_claim(2);
 }
 
 #[test]
 fn claim_3_ch3_asks_for_large_initial_torques() {
-    let (ch2, ch3) = (tau0("ch2"), tau0("ch3"));
-    assert!(
-        ch3 > ch2,
-        "peak initial |τ|: ch3 {ch3:.1} N·m vs ch2 {ch2:.1} N·m, claim: ch3 above"
-    );
+    assert_claim(3);
 }
 
 #[test]
 fn claim_4_ch4_removes_the_initial_torque_peak() {
-    let ratio = tau0("ch4") / tau0("ch3");
-    assert!(
-        ratio <= 1.0 / 3.0,
-        "ch4/ch3 peak initial |τ| = {ratio:.3}, claim: ≤ 1/3"
-    );
+    assert_claim(4);
 }
 
 #[test]
 fn claim_5_ch4_is_more_accurate_at_the_dynamic_level() {
-    let ratio = s_max("ch4") / s_max("ch3");
-    assert!(
-        ratio <= 1.0 / 3.0,
-        "ch4/ch3 steady-state max |s| = {ratio:.3}, claim: ≤ 1/3"
-    );
-    let (e3, e4) = (e_max("ch3"), e_max("ch4"));
-    assert!(
-        e4 <= e3,
-        "steady-state max ‖e‖: ch4 {e4:.3e} m vs ch3 {e3:.3e} m, claim: no worse"
-    );
+    assert_claim(5);
 }
 
 #[test]
 fn claim_6_the_anti_chattering_version_smooths_torque() {
-    let ratio = figure("ch3", "ss_tv_tau_nm") / figure("ch3-bl", "ss_tv_tau_nm");
-    assert!(
-        ratio >= 5.0,
-        "ch3/ch3-bl total variation of τ = {ratio:.1}, claim: ≥ 5"
-    );
-    let e_ratio = e_max("ch3-bl") / e_max("ch3");
-    assert!(
-        e_ratio <= 2.0,
-        "ch3-bl/ch3 steady-state max ‖e‖ = {e_ratio:.2}, claim: ≤ 2"
-    );
+    assert_claim(6);
 }

@@ -1,5 +1,6 @@
 //! The simulator: the native closed loop, figures of merit, CSV and plots.
 
+pub mod claims;
 mod closed_loop;
 mod metrics;
 mod output;

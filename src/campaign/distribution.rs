@@ -1,0 +1,271 @@
+//! The campaign file: a base scenario and the ranges its parameters are drawn from (TOML,
+//! unknown keys rejected, every range checked with an error naming its field).
+
+use std::fmt;
+use std::path::{Path, PathBuf};
+
+use serde::de::{self, Deserializer, Visitor};
+use serde::{Deserialize, Serialize, Serializer};
+
+use super::CampaignError;
+use crate::config::rule::Fields;
+use crate::config::{Rule, Scenario};
+
+/// A campaign as declared: what to vary around which scenario.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Distribution {
+    pub name: String,
+    pub description: String,
+    /// The base scenario file, relative to the campaign file.
+    pub base: PathBuf,
+    /// Samples when the command line names none.
+    pub samples: u64,
+    /// Seed when the command line names none.
+    pub seed: u64,
+    #[serde(default)]
+    pub slip: SlipRanges,
+    #[serde(default)]
+    pub disturbance: DisturbanceRanges,
+    #[serde(default)]
+    pub start: StartRanges,
+    #[serde(default)]
+    pub model: ModelRanges,
+    #[serde(default)]
+    pub control: ControlRanges,
+    #[serde(default)]
+    pub actuator: ActuatorChoices,
+    #[serde(default)]
+    pub target: TargetRanges,
+}
+
+/// A number drawn uniformly from [min, max] (min = max fixes it).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Range {
+    pub min: f64,
+    pub max: f64,
+}
+
+impl Range {
+    /// The value at `u` in [0, 1).
+    pub fn at(&self, u: f64) -> f64 {
+        self.min + (self.max - self.min) * u
+    }
+
+    fn check(&self, field: &str, rule: Rule) -> Result<(), CampaignError> {
+        let fields = Fields { prefix: field };
+        fields.check("min", self.min, rule)?;
+        fields.check("max", self.max, rule)?;
+        if self.min > self.max {
+            return Err(CampaignError::Invalid {
+                field: field.to_owned(),
+                reason: format!("min {} exceeds max {}", self.min, self.max),
+            });
+        }
+        Ok(())
+    }
+}
+
+/// Slip: the base profile's amplitudes (γ̇_R, γ̇_L, η̇) times one factor, so its shape stays.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SlipRanges {
+    pub scale: Option<Range>,
+}
+
+/// Disturbance: both amplitudes of the base's τ_d times one factor.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct DisturbanceRanges {
+    pub scale: Option<Range>,
+}
+
+/// Offsets added to the base's initial pose.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct StartRanges {
+    pub x_offset_m: Option<Range>,
+    pub y_offset_m: Option<Range>,
+    pub heading_offset_rad: Option<Range>,
+}
+
+/// The laws' belief about the robot: m̂ = mass_factor·m, Î = inertia_factor·I_G (drawn
+/// independently; they replace the base's `uncertainty`).
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ModelRanges {
+    pub mass_factor: Option<Range>,
+    pub inertia_factor: Option<Range>,
+}
+
+/// The control period. The plant's RK4 step stays at most `plant_step_max_s` (default: the
+/// base's plant step), so a longer period changes the controller, not the plant's accuracy.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ControlRanges {
+    pub period_s: Option<Range>,
+    pub plant_step_max_s: Option<f64>,
+}
+
+/// The actuators' torque limit, one of `torque_limit_nm` with equal odds.
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ActuatorChoices {
+    pub torque_limit_nm: Option<Vec<TorqueLimit>>,
+}
+
+/// The target trajectory (2.1): its parameters, replacing the base's.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TargetRanges {
+    pub radius_m: Option<Range>,
+    pub rate_rad_s: Option<Range>,
+    pub drift_m_s: Option<Range>,
+    pub drift_slope: Option<Range>,
+}
+
+/// A torque limit: `"none"` or a limit per wheel [N·m].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum TorqueLimit {
+    Unlimited,
+    Nm(f64),
+}
+
+impl Serialize for TorqueLimit {
+    fn serialize<S: Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        match *self {
+            TorqueLimit::Unlimited => s.serialize_str("none"),
+            TorqueLimit::Nm(x) => s.serialize_f64(x),
+        }
+    }
+}
+
+impl<'de> Deserialize<'de> for TorqueLimit {
+    fn deserialize<D: Deserializer<'de>>(d: D) -> Result<TorqueLimit, D::Error> {
+        struct V;
+        impl Visitor<'_> for V {
+            type Value = TorqueLimit;
+            fn expecting(&self, f: &mut fmt::Formatter) -> fmt::Result {
+                f.write_str("\"none\" or a torque limit in N·m")
+            }
+            fn visit_str<E: de::Error>(self, v: &str) -> Result<TorqueLimit, E> {
+                match v {
+                    "none" => Ok(TorqueLimit::Unlimited),
+                    _ => Err(E::invalid_value(de::Unexpected::Str(v), &self)),
+                }
+            }
+            fn visit_f64<E: de::Error>(self, v: f64) -> Result<TorqueLimit, E> {
+                Ok(TorqueLimit::Nm(v))
+            }
+            fn visit_i64<E: de::Error>(self, v: i64) -> Result<TorqueLimit, E> {
+                Ok(TorqueLimit::Nm(v as f64))
+            }
+            fn visit_u64<E: de::Error>(self, v: u64) -> Result<TorqueLimit, E> {
+                Ok(TorqueLimit::Nm(v as f64))
+            }
+        }
+        d.deserialize_any(V)
+    }
+}
+
+impl Distribution {
+    /// Reads and checks a campaign file and its base scenario.
+    pub fn load(path: &Path) -> Result<(Distribution, Scenario), CampaignError> {
+        let text = std::fs::read_to_string(path).map_err(|source| CampaignError::Read {
+            path: path.to_path_buf(),
+            source,
+        })?;
+        Self::from_toml_str(&text, path)
+    }
+
+    /// Parses and checks campaign text; `base` resolves against `origin`'s folder.
+    pub fn from_toml_str(
+        text: &str,
+        origin: &Path,
+    ) -> Result<(Distribution, Scenario), CampaignError> {
+        let table: toml::Table =
+            text.parse()
+                .map_err(|e: toml::de::Error| CampaignError::Parse {
+                    message: e.to_string(),
+                })?;
+        // serde_path_to_error names the field of a type error (`slip.scale.min: invalid type …`).
+        let dist: Distribution = serde_path_to_error::deserialize(toml::Value::Table(table))
+            .map_err(|e| CampaignError::Parse {
+                message: format!("`{}`: {}", e.path(), e.inner().message()),
+            })?;
+        let base_path = origin.parent().unwrap_or(Path::new(".")).join(&dist.base);
+        let base = Scenario::load(&base_path)?;
+        dist.validate(&base)?;
+        Ok((dist, base))
+    }
+
+    /// Checks every range against what its parameter allows.
+    pub fn validate(&self, base: &Scenario) -> Result<(), CampaignError> {
+        if self.samples == 0 {
+            return Err(CampaignError::Invalid {
+                field: "samples".into(),
+                reason: "must be ≥ 1".into(),
+            });
+        }
+        let ranges: [(&str, Option<Range>, Rule); 12] = [
+            ("slip.scale", self.slip.scale, Rule::NonNegative),
+            (
+                "disturbance.scale",
+                self.disturbance.scale,
+                Rule::NonNegative,
+            ),
+            ("start.x_offset_m", self.start.x_offset_m, Rule::Finite),
+            ("start.y_offset_m", self.start.y_offset_m, Rule::Finite),
+            (
+                "start.heading_offset_rad",
+                self.start.heading_offset_rad,
+                Rule::Finite,
+            ),
+            ("model.mass_factor", self.model.mass_factor, Rule::Positive),
+            (
+                "model.inertia_factor",
+                self.model.inertia_factor,
+                Rule::Positive,
+            ),
+            ("control.period_s", self.control.period_s, Rule::Positive),
+            ("target.radius_m", self.target.radius_m, Rule::Finite),
+            ("target.rate_rad_s", self.target.rate_rad_s, Rule::Finite),
+            ("target.drift_m_s", self.target.drift_m_s, Rule::Finite),
+            ("target.drift_slope", self.target.drift_slope, Rule::Finite),
+        ];
+        for (field, range, rule) in ranges {
+            if let Some(r) = range {
+                r.check(field, rule)?;
+            }
+        }
+        if let Some(period) = self.control.period_s
+            && period.max > base.duration_s
+        {
+            return Err(CampaignError::Invalid {
+                field: "control.period_s.max".into(),
+                reason: format!(
+                    "{} s exceeds the base scenario's duration_s {} s",
+                    period.max, base.duration_s
+                ),
+            });
+        }
+        if let Some(h) = self.control.plant_step_max_s {
+            Rule::Positive.check("control.plant_step_max_s", h)?;
+        }
+        if let Some(choices) = &self.actuator.torque_limit_nm {
+            if choices.is_empty() {
+                return Err(CampaignError::Invalid {
+                    field: "actuator.torque_limit_nm".into(),
+                    reason: "must name at least one choice".into(),
+                });
+            }
+            for (i, c) in choices.iter().enumerate() {
+                if let TorqueLimit::Nm(x) = c {
+                    Rule::Positive.check(&format!("actuator.torque_limit_nm[{i}]"), *x)?;
+                }
+            }
+        }
+        Ok(())
+    }
+}

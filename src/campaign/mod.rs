@@ -1,0 +1,131 @@
+//! `wmr campaign`: seeded Monte Carlo over a distribution of scenarios declared in TOML
+//! (`campaigns/robustness.toml`). Every law runs on every sample, on all cores; each
+//! (sample, law) gives one JSON line with the sample's overrides, the run's status and its
+//! figures. Sample i is a pure function of (seed, i), so the lines do not depend on the thread
+//! count and a run can be resumed or merged with another. A summary counts how often each of
+//! the six claims ([`crate::sim::claims`]) holds, and how the laws' figures are distributed.
+
+pub mod cli;
+mod distribution;
+mod figure;
+pub mod json;
+mod record;
+mod runner;
+mod sample;
+mod summary;
+
+use std::path::{Path, PathBuf};
+
+pub use distribution::{
+    ActuatorChoices, ControlRanges, Distribution, DisturbanceRanges, ModelRanges, Range,
+    SlipRanges, StartRanges, TargetRanges, TorqueLimit,
+};
+pub use record::{Record, Status};
+pub use runner::{Known, Options, Progress, run};
+pub use sample::{Overrides, draw};
+pub use summary::{ClaimSummary, ConditionSummary, LawSummary, Quantiles, Report, Summary};
+
+use crate::config::{BadValue, Scenario, ScenarioError};
+use crate::laws::LawError;
+use crate::sim::claims::MissingFigure;
+
+/// A campaign that cannot be read, run or resumed, with the field, file or line at fault.
+#[derive(Debug, thiserror::Error)]
+pub enum CampaignError {
+    #[error("cannot read `{path}`: {source}")]
+    Read {
+        path: PathBuf,
+        #[source]
+        source: std::io::Error,
+    },
+    #[error("{message}")]
+    Parse { message: String },
+    #[error(transparent)]
+    Value(#[from] BadValue),
+    #[error("`{field}` {reason}")]
+    Invalid { field: String, reason: String },
+    #[error("base scenario: {0}")]
+    Base(#[from] ScenarioError),
+    #[error("sample {sample}: {source}")]
+    Sample {
+        sample: u64,
+        #[source]
+        source: ScenarioError,
+    },
+    #[error("sample {sample}, law {law}: {source}")]
+    Law {
+        sample: u64,
+        law: &'static str,
+        #[source]
+        source: LawError,
+    },
+    #[error("`{path}` line {line}: {reason}")]
+    Resume {
+        path: PathBuf,
+        line: usize,
+        reason: String,
+    },
+    #[error("cannot write the campaign's lines: {0}")]
+    Write(#[source] std::io::Error),
+    #[error("line {line} of the results: {reason}")]
+    Record { line: usize, reason: String },
+    #[error("sample {sample}: {source}")]
+    Figure {
+        sample: u64,
+        #[source]
+        source: MissingFigure,
+    },
+    #[error(transparent)]
+    Json(#[from] json::JsonError),
+}
+
+/// A campaign ready to run: its distribution, the base scenario, and the fingerprint every
+/// line carries, so that lines of another configuration are never resumed or merged.
+#[derive(Debug, Clone)]
+pub struct Campaign {
+    pub distribution: Distribution,
+    pub base: Scenario,
+    /// Where sampled scenarios say they come from in an error.
+    pub origin: PathBuf,
+    config_hash: String,
+}
+
+impl Campaign {
+    /// Reads and checks a campaign file and its base scenario.
+    pub fn load(path: &Path) -> Result<Campaign, CampaignError> {
+        let (distribution, base) = Distribution::load(path)?;
+        Ok(Self::new(distribution, base, path))
+    }
+
+    /// Parses and checks campaign text; its `base` resolves against `origin`'s folder.
+    pub fn from_toml_str(text: &str, origin: &Path) -> Result<Campaign, CampaignError> {
+        let (distribution, base) = Distribution::from_toml_str(text, origin)?;
+        Ok(Self::new(distribution, base, origin))
+    }
+
+    fn new(distribution: Distribution, base: Scenario, origin: &Path) -> Campaign {
+        // What the results depend on: the ranges and the base scenario as resolved (its gains
+        // included); not the sample count, the seed (each line has its own), the names.
+        let mut ranges = distribution.clone();
+        ranges.samples = 0;
+        ranges.seed = 0;
+        ranges.description.clear();
+        ranges.base = PathBuf::new();
+        let text = serde_json::to_string(&(&ranges, &base)).expect("a validated campaign");
+        Campaign {
+            distribution,
+            base,
+            origin: origin.to_path_buf(),
+            config_hash: format!("{:016x}", sample::fnv1a(&text)),
+        }
+    }
+
+    pub fn name(&self) -> &str {
+        &self.distribution.name
+    }
+
+    /// The fingerprint of the ranges and the base scenario (hex FNV-1a of their JSON).
+    pub fn config_hash(&self) -> &str {
+        &self.config_hash
+    }
+}

@@ -1,0 +1,237 @@
+//! One JSON line per (sample, law): who wrote it (campaign, configuration fingerprint, seed),
+//! the sample and its overrides, the law, how its run ended and its figures. Non-finite
+//! figures are written as "NaN", "inf" or "-inf" (never `null`, which means "does not apply").
+
+use serde::{Deserialize, Serialize};
+use serde_json::Value;
+
+use super::sample::{Overrides, draw};
+use super::{Campaign, CampaignError, json};
+use crate::laws::LawKind;
+use crate::sim::claims::LawFigures;
+use crate::sim::{Figures, Run, simulate};
+
+/// How a run ended.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Status {
+    Completed,
+    /// The run produced a value it must not have, first at `at_s`.
+    Diverged {
+        reason: String,
+        at_s: f64,
+    },
+}
+
+/// One line as read back.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Record {
+    pub sample: u64,
+    pub law: LawKind,
+    pub overrides: Overrides,
+    pub status: Status,
+    pub figures: LawFigures,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+enum StatusKind {
+    Completed,
+    Diverged,
+}
+
+/// The line's layout, field by field.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct Line {
+    campaign: String,
+    config_hash: String,
+    seed: u64,
+    sample: u64,
+    law: LawKind,
+    overrides: Overrides,
+    status: StatusKind,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    reason: Option<String>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    diverged_at_s: Option<f64>,
+    figures: Value,
+}
+
+/// Runs `law` on sample `sample` of the campaign under `seed`: its JSON line.
+pub(super) fn run_one(
+    campaign: &Campaign,
+    seed: u64,
+    sample: u64,
+    law: LawKind,
+) -> Result<String, CampaignError> {
+    let overrides = draw(&campaign.distribution, &campaign.base, seed, sample);
+    let scenario = overrides.apply(&campaign.base);
+    scenario
+        .validate(&campaign.origin)
+        .map_err(|source| CampaignError::Sample { sample, source })?;
+    let run = simulate(&scenario, law).map_err(|source| CampaignError::Law {
+        sample,
+        law: law.name(),
+        source,
+    })?;
+    let figures = Figures::of(&run, &scenario.metrics);
+    let figures = json::to_value(&figures)?;
+    let status = status_of(&run, &figures);
+    let (status, reason, diverged_at_s) = match status {
+        Status::Completed => (StatusKind::Completed, None, None),
+        Status::Diverged { reason, at_s } => (StatusKind::Diverged, Some(reason), Some(at_s)),
+    };
+    let line = Line {
+        campaign: campaign.name().to_owned(),
+        config_hash: campaign.config_hash().to_owned(),
+        seed,
+        sample,
+        law,
+        overrides,
+        status,
+        reason,
+        diverged_at_s,
+        figures,
+    };
+    Ok(serde_json::to_string(&line).expect("a line of finite numbers and strings"))
+}
+
+/// The run's status. Until the simulator reports one (issue 7, deliverable 5), a run diverged
+/// at its first sample holding a non-finite pose, error, torque or wheel speed, or, if none
+/// does, at its end when a figure is non-finite.
+fn status_of(run: &Run, figures: &Value) -> Status {
+    let first_bad = run.samples.iter().find(|s| {
+        let values = [s.pose.x_m, s.pose.y_m, s.pose.theta_rad];
+        !(values.iter().all(|v| v.is_finite())
+            && s.e_m.iter().all(|v| v.is_finite())
+            && s.torque_nm.iter().all(|v| v.is_finite())
+            && s.wheel_speed_rad_s.iter().all(|v| v.is_finite()))
+    });
+    if let Some(s) = first_bad {
+        return Status::Diverged {
+            reason: "non-finite value".into(),
+            at_s: s.t_s,
+        };
+    }
+    let bad_figure = figures
+        .as_object()
+        .and_then(|m| m.iter().find(|(_, v)| v.is_string()));
+    match bad_figure {
+        Some((name, _)) => Status::Diverged {
+            reason: format!("non-finite figure `{name}`"),
+            at_s: run.samples.last().map_or(0.0, |s| s.t_s),
+        },
+        None => Status::Completed,
+    }
+}
+
+/// The campaign a line must come from to be resumed or merged.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub(super) struct Identity<'a> {
+    pub campaign: &'a str,
+    pub config_hash: &'a str,
+    pub seed: u64,
+}
+
+impl Record {
+    /// Reads one line, checking that `identity` wrote it; the error is the reason.
+    pub(super) fn parse(text: &str, identity: &Identity) -> Result<Record, String> {
+        let line: Line = serde_json::from_str(text).map_err(|e| e.to_string())?;
+        if line.campaign != identity.campaign || line.config_hash != identity.config_hash {
+            return Err(format!(
+                "written by campaign `{}` with configuration {}, not `{}` with {} \
+                 (the ranges or the base scenario changed)",
+                line.campaign, line.config_hash, identity.campaign, identity.config_hash
+            ));
+        }
+        if line.seed != identity.seed {
+            return Err(format!(
+                "written with seed {}, not {}",
+                line.seed, identity.seed
+            ));
+        }
+        let status = match (line.status, line.reason, line.diverged_at_s) {
+            (StatusKind::Completed, None, None) => Status::Completed,
+            (StatusKind::Diverged, Some(reason), Some(at_s)) => Status::Diverged { reason, at_s },
+            _ => {
+                return Err(
+                    "a diverged run needs `reason` and `diverged_at_s`, a completed one neither"
+                        .into(),
+                );
+            }
+        };
+        Ok(Record {
+            sample: line.sample,
+            law: line.law,
+            overrides: line.overrides,
+            status,
+            figures: LawFigures::from_json(&line.figures).map_err(|e| e.to_string())?,
+        })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::config::Scenario;
+
+    #[test]
+    fn a_non_finite_sample_is_a_divergence_at_its_time() {
+        let mut scenario = Scenario::builtin_circle();
+        scenario.duration_s = 0.01;
+        let mut run = simulate(&scenario, LawKind::Ch4).unwrap();
+        let figures = json::to_value(&Figures::of(&run, &scenario.metrics)).unwrap();
+        assert_eq!(status_of(&run, &figures), Status::Completed);
+        run.samples[4].torque_nm[1] = f64::NAN;
+        let Status::Diverged { reason, at_s } = status_of(&run, &figures) else {
+            panic!("a NaN torque is a divergence");
+        };
+        assert_eq!(reason, "non-finite value");
+        assert_eq!(at_s, run.samples[4].t_s);
+        let blown = serde_json::json!({ "ss_max_norm_e_m": "inf" });
+        let run = simulate(&scenario, LawKind::Ch4).unwrap();
+        assert!(matches!(status_of(&run, &blown), Status::Diverged { .. }));
+    }
+
+    #[test]
+    fn a_diverged_line_reads_back_with_its_nan_figures() {
+        let identity = Identity {
+            campaign: "c",
+            config_hash: "h",
+            seed: 3,
+        };
+        let line = Line {
+            campaign: "c".into(),
+            config_hash: "h".into(),
+            seed: 3,
+            sample: 2,
+            law: LawKind::Ch3,
+            overrides: Overrides::default(),
+            status: StatusKind::Diverged,
+            reason: Some("non-finite value".into()),
+            diverged_at_s: Some(1.5),
+            figures: json::to_value(&serde_json::json!({ "a": 1.0 })).unwrap(),
+        };
+        let mut text = serde_json::to_string(&line).unwrap();
+        text = text.replace("{\"a\":1.0}", "{\"a\":\"NaN\",\"b\":null}");
+        let record = Record::parse(&text, &identity).unwrap();
+        assert_eq!(
+            record.status,
+            Status::Diverged {
+                reason: "non-finite value".into(),
+                at_s: 1.5
+            }
+        );
+        assert!(record.figures.get("a").unwrap().unwrap().is_nan());
+        assert_eq!(record.figures.get("b").unwrap(), None);
+        let other = Identity {
+            seed: 4,
+            ..identity
+        };
+        assert!(
+            Record::parse(&text, &other)
+                .unwrap_err()
+                .contains("seed 3, not 4")
+        );
+    }
+}

@@ -1,0 +1,162 @@
+//! Samples: what sample i changes in the base scenario is a pure function of (seed, i) and the
+//! distribution, so a campaign gives the same scenarios on any number of threads, and one run
+//! can be resumed or merged with another. Each parameter has its own random stream, so
+//! declaring a further range does not move the values drawn for the others.
+
+use serde::{Deserialize, Serialize};
+
+use super::distribution::{Distribution, Range, TorqueLimit};
+use crate::config::{Actuator, Scenario, Uncertainty};
+use crate::nets::SplitMix64;
+
+/// What one sample changes in the base scenario: the drawn values (absent: the base's).
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Overrides {
+    /// Factor on the slip profile's amplitudes.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub slip_scale: Option<f64>,
+    /// Factor on the disturbance torque's amplitudes.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub disturbance_scale: Option<f64>,
+    /// Added to the base's initial pose.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub start_x_offset_m: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub start_y_offset_m: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub start_heading_offset_rad: Option<f64>,
+    /// The laws' m̂/m and Î/I_G.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub mass_factor: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub inertia_factor: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub control_period_s: Option<f64>,
+    /// RK4 steps per control period, set with the period (plant step ≤ `plant_step_max_s`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub plant_substeps: Option<u32>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub torque_limit_nm: Option<TorqueLimit>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub target_radius_m: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub target_rate_rad_s: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub target_drift_m_s: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub target_drift_slope: Option<f64>,
+}
+
+/// One 64-bit SplitMix64 output: a bijective mix of `x`.
+fn mix(x: u64) -> u64 {
+    SplitMix64::new(x).next_u64()
+}
+
+/// FNV-1a of a parameter's name: a hash that does not change between Rust versions.
+pub(super) fn fnv1a(text: &str) -> u64 {
+    text.bytes().fold(0xCBF2_9CE4_8422_2325, |h, b| {
+        (h ^ u64::from(b)).wrapping_mul(0x0000_0100_0000_01B3)
+    })
+}
+
+/// The uniform number in [0, 1) that `parameter` of sample `index` draws under `seed`.
+fn unit(seed: u64, index: u64, parameter: &str) -> f64 {
+    SplitMix64::new(mix(mix(mix(seed) ^ index) ^ fnv1a(parameter))).next_f64()
+}
+
+/// The values sample `index` draws under `seed`.
+pub fn draw(dist: &Distribution, base: &Scenario, seed: u64, index: u64) -> Overrides {
+    let value = |name: &str, range: Option<Range>| range.map(|r| r.at(unit(seed, index, name)));
+    let control_period_s = value("control.period_s", dist.control.period_s);
+    let plant_step_max_s = dist
+        .control
+        .plant_step_max_s
+        .unwrap_or_else(|| base.plant_step_s());
+    let torque_limit_nm = dist.actuator.torque_limit_nm.as_ref().map(|choices| {
+        let u = unit(seed, index, "actuator.torque_limit_nm");
+        choices[((u * choices.len() as f64) as usize).min(choices.len() - 1)]
+    });
+    Overrides {
+        slip_scale: value("slip.scale", dist.slip.scale),
+        disturbance_scale: value("disturbance.scale", dist.disturbance.scale),
+        start_x_offset_m: value("start.x_offset_m", dist.start.x_offset_m),
+        start_y_offset_m: value("start.y_offset_m", dist.start.y_offset_m),
+        start_heading_offset_rad: value("start.heading_offset_rad", dist.start.heading_offset_rad),
+        mass_factor: value("model.mass_factor", dist.model.mass_factor),
+        inertia_factor: value("model.inertia_factor", dist.model.inertia_factor),
+        control_period_s,
+        // The tolerance keeps 5 ms / 1 ms from rounding up to 6 steps.
+        plant_substeps: control_period_s
+            .map(|dt| ((dt / plant_step_max_s - 1e-9).ceil() as u32).max(1)),
+        torque_limit_nm,
+        target_radius_m: value("target.radius_m", dist.target.radius_m),
+        target_rate_rad_s: value("target.rate_rad_s", dist.target.rate_rad_s),
+        target_drift_m_s: value("target.drift_m_s", dist.target.drift_m_s),
+        target_drift_slope: value("target.drift_slope", dist.target.drift_slope),
+    }
+}
+
+impl Overrides {
+    /// The base scenario with these values in place.
+    pub fn apply(&self, base: &Scenario) -> Scenario {
+        let mut s = base.clone();
+        if let Some(k) = self.slip_scale {
+            s.slip.right_m_s *= k;
+            s.slip.left_m_s *= k;
+            s.slip.lateral_m_s *= k;
+        }
+        if let Some(k) = self.disturbance_scale {
+            s.disturbance.right_amplitude_nm *= k;
+            s.disturbance.left_amplitude_nm *= k;
+        }
+        let pose = &mut s.initial.pose;
+        pose.x_m += self.start_x_offset_m.unwrap_or(0.0);
+        pose.y_m += self.start_y_offset_m.unwrap_or(0.0);
+        pose.theta_rad += self.start_heading_offset_rad.unwrap_or(0.0);
+        s.uncertainty = Uncertainty {
+            mass_factor: self.mass_factor.unwrap_or(s.uncertainty.mass_factor),
+            inertia_factor: self.inertia_factor.unwrap_or(s.uncertainty.inertia_factor),
+        };
+        if let Some(dt) = self.control_period_s {
+            s.control_period_s = dt;
+        }
+        if let Some(n) = self.plant_substeps {
+            s.plant_substeps = n;
+        }
+        match self.torque_limit_nm {
+            Some(TorqueLimit::Unlimited) => s.actuator = None,
+            Some(TorqueLimit::Nm(limit)) => {
+                s.actuator = Some(Actuator {
+                    torque_limit_nm: limit,
+                })
+            }
+            None => {}
+        }
+        let t = &mut s.target;
+        t.radius_m = self.target_radius_m.unwrap_or(t.radius_m);
+        t.rate_rad_s = self.target_rate_rad_s.unwrap_or(t.rate_rad_s);
+        t.drift_m_s = self.target_drift_m_s.unwrap_or(t.drift_m_s);
+        t.drift_slope = self.target_drift_slope.unwrap_or(t.drift_slope);
+        s
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn streams_are_pure_and_separate() {
+        assert_eq!(unit(1, 7, "slip.scale"), unit(1, 7, "slip.scale"));
+        assert_ne!(unit(1, 7, "slip.scale"), unit(1, 8, "slip.scale"));
+        assert_ne!(unit(1, 7, "slip.scale"), unit(2, 7, "slip.scale"));
+        assert_ne!(unit(1, 7, "slip.scale"), unit(1, 7, "disturbance.scale"));
+        // Roughly uniform: the mean of 4000 draws is within 5 sd of 1/2.
+        let mean = (0..4000).map(|i| unit(3, i, "x")).sum::<f64>() / 4000.0;
+        assert!(
+            (mean - 0.5).abs() < 5.0 * (1.0 / 12.0_f64 / 4000.0).sqrt(),
+            "{mean}"
+        );
+    }
+}
