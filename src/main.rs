@@ -70,6 +70,9 @@ enum Command {
         /// The shared library to package (default: libwmr.so next to this binary).
         #[arg(long)]
         library: Option<PathBuf>,
+        /// Bake this scenario file into the FMUs: their default configuration and start values.
+        #[arg(long)]
+        scenario: Option<PathBuf>,
     },
     /// CAN: the worst-case bus load the DBC's cycle times give (fails above the limit).
     BusLoad {
@@ -225,13 +228,17 @@ fn run(cli: Cli) -> Result<(), String> {
             Ok(())
         }
         Command::Campaign(args) => wmr::campaign::cli::campaign(&args),
-        Command::Fmu { out, library } => {
+        Command::Fmu {
+            out,
+            library,
+            scenario,
+        } => {
             let library = match library {
                 Some(l) => l,
                 None => wmr::fmi::package::default_library().map_err(|e| e.to_string())?,
             };
-            let written =
-                wmr::fmi::package::write_fmus(&library, &out).map_err(|e| e.to_string())?;
+            let written = wmr::fmi::package::write_fmus(&library, &out, scenario.as_deref())
+                .map_err(|e| e.to_string())?;
             for path in written {
                 println!("wrote {}", path.display());
             }

@@ -34,7 +34,7 @@ def test_real_parameters_override_the_scenario_and_read_back(version):
     c = wmrfmu.Slave("WmrController", version, name=f"over{version}")
     c.initialize(params={"C": 1.5, "law": 0})
     assert c.get_reals(["C", "lambda_1"]) == [1.5, 1.0]
-    get_int = c.slave.getInteger if version == 2 else c.slave.getInt32
+    get_int = c.slave.getInteger if version == 2 else c.slave.getInt64  # an Enumeration
     assert get_int([c.vr["law"]]) == [0]
     base = wmrfmu.Slave("WmrController", version, name=f"base{version}")
     base.initialize()

@@ -36,10 +36,10 @@ def fmu_path(model, version):
 _extracted = {}
 
 
-def unpacked(model, version):
-    key = (model, version)
+def unpacked(model, version, fmu_dir=None):
+    path = fmu_path(model, version) if fmu_dir is None else pathlib.Path(fmu_dir) / f"{model}-fmi{version}.fmu"
+    key = str(path)
     if key not in _extracted:
-        path = fmu_path(model, version)
         _extracted[key] = (read_model_description(str(path)), extract(str(path)))
     return _extracted[key]
 
@@ -85,11 +85,12 @@ def _fmi2_callbacks():
 class Slave:
     """One FMU instance (FMI 2.0 or 3.0) with value references by name and a log."""
 
-    def __init__(self, model, version, name=None, logging_on=True):
+    def __init__(self, model, version, name=None, logging_on=True, fmu_dir=None):
         self.version = version
-        md, unzip = unpacked(model, version)
+        md, unzip = unpacked(model, version, fmu_dir)
         self.md = md
         self.vr = {v.name: v.valueReference for v in md.modelVariables}
+        self.types = {v.name: v.type for v in md.modelVariables}
         self.log = Log()
         name = name or f"{model}{version}"
         if version == 2:
@@ -122,7 +123,12 @@ class Slave:
         if isinstance(value, bool):
             self.slave.setBoolean(vr, [value])
         elif isinstance(value, int):
-            (self.slave.setInteger if self.version == 2 else self.slave.setInt32)(vr, [value])
+            if self.version == 2:
+                self.slave.setInteger(vr, [value])
+            elif self.types[name] == "Enumeration":
+                self.slave.setInt64(vr, [value])  # FMI 3.0 enumerations are Int64
+            else:
+                self.slave.setInt32(vr, [value])
         elif isinstance(value, str):
             self.slave.setString(vr, [value])
         else:
@@ -176,9 +182,9 @@ class Pair:
     robot outputs at t → controller inputs → controller outputs τ(t) → robot inputs →
     both step from t to t + h."""
 
-    def __init__(self, version, name="pair", ctrl_params=None, robot_params=None):
-        self.ctrl = Slave("WmrController", version, name=f"{name}-ctrl")
-        self.robot = Slave("WmrRobot", version, name=f"{name}-robot")
+    def __init__(self, version, name="pair", ctrl_params=None, robot_params=None, fmu_dir=None):
+        self.ctrl = Slave("WmrController", version, name=f"{name}-ctrl", fmu_dir=fmu_dir)
+        self.robot = Slave("WmrRobot", version, name=f"{name}-robot", fmu_dir=fmu_dir)
         self.ctrl.initialize(params=ctrl_params)
         self.robot.initialize(params=robot_params)
         self.t = 0.0

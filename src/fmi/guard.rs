@@ -157,6 +157,7 @@ mod tests {
             ModelKind::Controller,
             FmiVersion::Fmi2,
             None,
+            None,
             logger,
         )));
         let c = inst as *mut c_void;

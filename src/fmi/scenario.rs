@@ -13,6 +13,32 @@ pub fn builtin() -> &'static Scenario {
     CIRCLE.get_or_init(Scenario::builtin_circle)
 }
 
+/// The file name of a scenario baked into an FMU (`wmr fmu --scenario F`), in its resources
+/// folder: the FMU's default configuration and its `scenario` start value.
+pub const BAKED: &str = "default.toml";
+
+/// The scenario files every FMU ships in `resources/` (a `base` names its sibling).
+pub const SHIPPED: &[(&str, &str)] = &[
+    ("circle.toml", include_str!("../../scenarios/circle.toml")),
+    (
+        "wet-patch.toml",
+        include_str!("../../scenarios/wet-patch.toml"),
+    ),
+    ("payload.toml", include_str!("../../scenarios/payload.toml")),
+    (
+        "saturated.toml",
+        include_str!("../../scenarios/saturated.toml"),
+    ),
+];
+
+/// The baked scenario in an FMU's resources folder, if there is one.
+pub fn baked(resources: Option<&Path>) -> Result<Option<Scenario>, FmuError> {
+    match resources.map(|dir| dir.join(BAKED)) {
+        Some(path) if path.exists() => Ok(Some(Scenario::load(&path)?)),
+        _ => Ok(None),
+    }
+}
+
 /// The scenario a `scenario` parameter names: "" is the built-in circle, an absolute path a
 /// file anywhere, any other name a file in the FMU's `resources` folder.
 pub fn load(name: &str, resources: Option<&Path>) -> Result<Scenario, FmuError> {
@@ -57,6 +83,23 @@ pub fn decode(text: &str) -> Result<Scenario, toml::de::Error> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn every_scenario_file_is_shipped() {
+        let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios");
+        let mut files: Vec<String> = std::fs::read_dir(&dir)
+            .unwrap()
+            .map(|e| e.unwrap().file_name().into_string().unwrap())
+            .filter(|n| n.ends_with(".toml"))
+            .collect();
+        files.sort();
+        let mut shipped: Vec<String> = SHIPPED.iter().map(|(n, _)| n.to_string()).collect();
+        shipped.sort();
+        assert_eq!(
+            files, shipped,
+            "add new scenario files to fmi::scenario::SHIPPED"
+        );
+    }
 
     #[test]
     fn encoding_round_trips_bit_for_bit() {

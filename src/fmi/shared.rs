@@ -123,7 +123,11 @@ pub unsafe fn instantiate(
         let resources = unsafe { c_str(resources, "resource location") }
             .ok()
             .and_then(|l| resource_dir(version, l));
-        let inst = Box::new(Instance::new(kind, version, resources, logger));
+        let baked = match crate::fmi::scenario::baked(resources.as_deref()) {
+            Ok(b) => b,
+            Err(e) => return refuse(&format!("the FMU's baked scenario: {e}")),
+        };
+        let inst = Box::new(Instance::new(kind, version, resources, baked, logger));
         inst.log_event(&format!(
             "instantiated {} (FMI {})",
             kind.name(),

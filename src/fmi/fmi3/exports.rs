@@ -259,6 +259,12 @@ getter!(
     })
 );
 getter!(fmi3GetInt32, fmi3Int32, get_each(|i, r| i.get_integer(r)));
+// Enumerations are read and written as Int64 in FMI 3.0.
+getter!(
+    fmi3GetInt64,
+    fmi3Int64,
+    get_each(|i, r| i.get_enumeration(r))
+);
 getter!(
     fmi3GetBoolean,
     fmi3Boolean,
@@ -272,6 +278,7 @@ setter!(fmi3SetFloat64, fmi3Float64, |i, r, v| if r == 0 {
     i.set_real(r, v)
 });
 setter!(fmi3SetInt32, fmi3Int32, |i, r, v| i.set_integer(r, v));
+setter!(fmi3SetInt64, fmi3Int64, |i, r, v| i.set_enumeration(r, v));
 // Read as bytes: a C caller may pass any byte, which is not a valid Rust bool.
 setter!(fmi3SetBoolean, fmi3Boolean as u8, |i, r, v| {
     i.set_boolean(r, v != 0)
@@ -320,7 +327,6 @@ no_variables_of!(fmi3GetUInt8, fmi3SetUInt8, fmi3UInt8, "UInt8");
 no_variables_of!(fmi3GetInt16, fmi3SetInt16, fmi3Int16, "Int16");
 no_variables_of!(fmi3GetUInt16, fmi3SetUInt16, fmi3UInt16, "UInt16");
 no_variables_of!(fmi3GetUInt32, fmi3SetUInt32, fmi3UInt32, "UInt32");
-no_variables_of!(fmi3GetInt64, fmi3SetInt64, fmi3Int64, "Int64");
 no_variables_of!(fmi3GetUInt64, fmi3SetUInt64, fmi3UInt64, "UInt64");
 
 #[unsafe(no_mangle)]

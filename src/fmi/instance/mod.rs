@@ -12,8 +12,10 @@ pub mod slot;
 use std::ffi::CString;
 use std::path::PathBuf;
 
+use crate::config::Scenario;
 use crate::fmi::error::{FmuError, StateFormatError};
 use crate::fmi::identity::FmiVersion;
+use crate::fmi::variables::Type;
 pub use calls::Call;
 
 pub use controller::Controller;
@@ -110,10 +112,11 @@ macro_rules! with_slot {
 pub(crate) use with_slot;
 
 impl AnyModel {
-    pub fn new(kind: ModelKind) -> AnyModel {
+    /// A fresh model of `kind`: the baked scenario's configuration, if any, else the circle's.
+    pub fn new(kind: ModelKind, baked: Option<&Scenario>) -> AnyModel {
         match kind {
-            ModelKind::Controller => AnyModel::Controller(Slot::default()),
-            ModelKind::Robot => AnyModel::Robot(Slot::default()),
+            ModelKind::Controller => AnyModel::Controller(Slot::new(baked)),
+            ModelKind::Robot => AnyModel::Robot(Slot::new(baked)),
         }
     }
 
@@ -153,6 +156,8 @@ pub struct Instance {
     pub model: AnyModel,
     /// The unzipped FMU's `resources` folder, if the importer named it at instantiation.
     pub resources: Option<PathBuf>,
+    /// The scenario baked into the FMU (its default configuration), read at instantiation.
+    pub baked: Option<Scenario>,
     /// After a panic the instance's values cannot be trusted: every call but reset,
     /// set-state and free fails.
     pub poisoned: bool,
@@ -170,18 +175,21 @@ fn finite_time(what: &str, t: f64) -> Result<f64, Fail> {
 }
 
 impl Instance {
+    /// A new instance, its configuration the baked scenario's if there is one.
     pub fn new(
         kind: ModelKind,
         version: FmiVersion,
         resources: Option<PathBuf>,
+        baked: Option<Scenario>,
         logger: Logger,
     ) -> Instance {
         Instance {
             logger,
             version,
             mode: Mode::Instantiated,
-            model: AnyModel::new(kind),
+            model: AnyModel::new(kind, baked.as_ref()),
             resources,
+            baked,
             poisoned: false,
             strings: Vec::new(),
         }
@@ -280,7 +288,7 @@ impl Instance {
     }
 
     pub fn reset(&mut self) {
-        self.model = AnyModel::new(self.model.kind());
+        self.model = AnyModel::new(self.model.kind(), self.baked.as_ref());
         self.mode = Mode::Instantiated;
         self.poisoned = false;
         self.log_event("reset");
@@ -323,15 +331,36 @@ impl Instance {
         with_slot!(&mut self.model, s => s.set_real(vr, v, mode))
     }
 
+    /// FMI 2.0 Integer (integers and enumerations) or FMI 3.0 Int32 (integers).
     pub fn get_integer(&mut self, vr: u32) -> Result<i32, Fail> {
-        self.require(Call::GetValues)?;
-        with_slot!(&mut self.model, s => s.get_integer(vr))
+        self.get_int(vr, Type::Integer)
     }
 
     pub fn set_integer(&mut self, vr: u32, v: i32) -> Result<(), Fail> {
+        self.set_int(vr, v, Type::Integer)
+    }
+
+    /// FMI 3.0 Int64: the enumerations.
+    pub fn get_enumeration(&mut self, vr: u32) -> Result<i64, Fail> {
+        self.get_int(vr, Type::Enumeration).map(i64::from)
+    }
+
+    pub fn set_enumeration(&mut self, vr: u32, v: i64) -> Result<(), Fail> {
+        // Beyond i32 is beyond every declared range: saturate and let the range refuse it.
+        let v = v.clamp(i64::from(i32::MIN), i64::from(i32::MAX)) as i32;
+        self.set_int(vr, v, Type::Enumeration)
+    }
+
+    fn get_int(&mut self, vr: u32, ty: Type) -> Result<i32, Fail> {
+        self.require(Call::GetValues)?;
+        let fmi2 = self.version == FmiVersion::Fmi2;
+        with_slot!(&mut self.model, s => s.get_integer(vr, ty, fmi2))
+    }
+
+    fn set_int(&mut self, vr: u32, v: i32, ty: Type) -> Result<(), Fail> {
         self.require(Call::SetValues)?;
-        let mode = self.mode;
-        with_slot!(&mut self.model, s => s.set_integer(vr, v, mode))
+        let (mode, fmi2) = (self.mode, self.version == FmiVersion::Fmi2);
+        with_slot!(&mut self.model, s => s.set_integer(vr, v, mode, ty, fmi2))
     }
 
     pub fn get_boolean(&mut self, vr: u32) -> Result<bool, Fail> {

@@ -6,6 +6,7 @@ use std::path::Path;
 use super::bytes::{self, Reader, Writer};
 use super::model::Model;
 use super::{Fail, Mode};
+use crate::config::Scenario;
 use crate::fmi::error::{FmuError, StateFormatError};
 use crate::fmi::scenario;
 use crate::fmi::variables::{Access, Causality, ScenarioConfig, Type, Var};
@@ -37,9 +38,10 @@ pub struct Slot<M: Model> {
     pub stop_time: Option<f64>,
 }
 
-impl<M: Model> Default for Slot<M> {
-    fn default() -> Self {
-        let config = M::Config::builtin();
+impl<M: Model> Slot<M> {
+    /// A fresh instance's values: the default configuration, the start inputs.
+    pub fn new(baked: Option<&Scenario>) -> Self {
+        let config = M::Config::default_of(baked);
         let inputs = M::start_inputs(&config);
         Slot {
             inputs_set: vec![false; inputs.len()],
@@ -56,7 +58,7 @@ impl<M: Model> Default for Slot<M> {
 fn out_of_range<C>(var: &Var<C>, v: f64) -> FmuError {
     let (min, max) = var.range.unwrap_or((f64::NEG_INFINITY, f64::INFINITY));
     let show = |x: f64| {
-        if var.ty() == Type::Integer {
+        if matches!(var.ty(), Type::Integer | Type::Enumeration) {
             format!("{}", x as i64)
         } else {
             format!("{x:?}")
@@ -74,12 +76,22 @@ fn type_name(t: Type) -> &'static str {
     match t {
         Type::Real => "Real (Float64)",
         Type::Integer => "Integer (Int32)",
+        Type::Enumeration => "Enumeration (FMI 2.0 Integer, FMI 3.0 Int64)",
         Type::Boolean => "Boolean",
         Type::String => "String",
     }
 }
 
 impl<M: Model> Slot<M> {
+    /// An Integer row read or written as `ty`: FMI 2.0 reaches enumerations through its
+    /// Integer functions (`Type::Integer` accepts both there), FMI 3.0 through Int64.
+    fn int_var(vr: u32, ty: Type, fmi2: bool) -> Result<&'static Var<M::Config>, Fail> {
+        match Self::var(vr, ty) {
+            Err(_) if fmi2 && ty == Type::Integer => Self::var(vr, Type::Enumeration),
+            r => r,
+        }
+    }
+
     fn var(vr: u32, ty: Type) -> Result<&'static Var<M::Config>, Fail> {
         // The tables are sorted by value reference (a unit test checks it).
         let table = M::table();
@@ -206,21 +218,28 @@ impl<M: Model> Slot<M> {
         Ok(())
     }
 
-    pub fn get_integer(&mut self, vr: u32) -> Result<i32, Fail> {
-        match &Self::var(vr, Type::Integer)?.access {
+    pub fn get_integer(&mut self, vr: u32, ty: Type, fmi2: bool) -> Result<i32, Fail> {
+        match &Self::int_var(vr, ty, fmi2)?.access {
             Access::Integer { get, .. } => Ok(get(&self.config)),
             _ => unreachable!(),
         }
     }
 
-    pub fn set_integer(&mut self, vr: u32, v: i32, mode: Mode) -> Result<(), Fail> {
-        let var = Self::var(vr, Type::Integer)?;
+    pub fn set_integer(
+        &mut self,
+        vr: u32,
+        v: i32,
+        mode: Mode,
+        ty: Type,
+        fmi2: bool,
+    ) -> Result<(), Fail> {
+        let var = Self::int_var(vr, ty, fmi2)?;
         Self::check_settable(var, mode)?;
         if !var.admits(f64::from(v)) {
             return Err(Fail::error(format!(
                 "{}: rejected, the previous value {} is kept",
                 out_of_range(var, f64::from(v)),
-                self.get_integer(vr)?
+                self.get_integer(vr, ty, fmi2)?
             )));
         }
         match &var.access {

@@ -11,7 +11,9 @@ use std::path::{Path, PathBuf};
 use super::error::FmuError;
 use super::identity::FmiVersion;
 use super::instance::{Controller, Model, Robot};
+use super::scenario;
 use super::xml::{Generated, documentation, model_description, terminals_and_icons};
+use crate::config::Scenario;
 
 /// documentation/licenses/LICENSE.txt: the crate's license terms.
 const LICENSE_TEXT: &str = include_str!("../../../fmu/LICENSE.txt");
@@ -35,7 +37,12 @@ pub fn fmu_name(model: &str, version: FmiVersion) -> String {
 
 /// One `.fmu`: modelDescription.xml, the binary, documentation (with the license), the icon
 /// (FMI 2.0 `model.png`; FMI 3.0 `terminalsAndIcons/icon.png` with terminalsAndIcons.xml).
-fn one<M: Model>(version: FmiVersion, library: &[u8], generated: &Generated) -> Vec<u8> {
+fn one<M: Model>(
+    version: FmiVersion,
+    library: &[u8],
+    generated: &Generated,
+    baked_text: Option<&str>,
+) -> Vec<u8> {
     let name = M::KIND.name();
     let mut files = vec![
         (
@@ -48,13 +55,22 @@ fn one<M: Model>(version: FmiVersion, library: &[u8], generated: &Generated) -> 
         ),
         (
             "documentation/index.html".into(),
-            documentation::<M>(version).into_bytes(),
+            documentation::<M>(version, generated).into_bytes(),
         ),
         (
             "documentation/licenses/LICENSE.txt".into(),
             LICENSE_TEXT.as_bytes().to_vec(),
         ),
     ];
+    for (name, text) in scenario::SHIPPED {
+        files.push((format!("resources/{name}"), text.as_bytes().to_vec()));
+    }
+    if let Some(text) = baked_text {
+        files.push((
+            format!("resources/{}", scenario::BAKED),
+            text.as_bytes().to_vec(),
+        ));
+    }
     match version {
         FmiVersion::Fmi2 => files.push(("model.png".into(), icon::icon_png())),
         FmiVersion::Fmi3 => {
@@ -68,14 +84,23 @@ fn one<M: Model>(version: FmiVersion, library: &[u8], generated: &Generated) -> 
     zip(&files)
 }
 
-/// Writes the four FMUs into `out`, the shared library `library` inside each; returns their
-/// paths.
-pub fn write_fmus(library: &Path, out: &Path) -> Result<Vec<PathBuf>, FmuError> {
+/// Writes the four FMUs into `out`, the shared library `library` inside each, every shipped
+/// scenario in their resources and, if `bake` names a scenario file, that scenario as their
+/// default (its values the start values, the file flattened into `resources/default.toml`);
+/// returns their paths.
+pub fn write_fmus(
+    library: &Path,
+    out: &Path,
+    bake: Option<&Path>,
+) -> Result<Vec<PathBuf>, FmuError> {
     let io = |what, path: &Path| {
         let path = path.to_path_buf();
         move |source| FmuError::Io { what, path, source }
     };
-    let generated = Generated::from_env().map_err(FmuError::NoLibrary)?;
+    let mut generated = Generated::from_env().map_err(FmuError::NoLibrary)?;
+    generated.baked = bake.map(Scenario::load).transpose()?;
+    let baked_text = generated.baked.as_ref().map(scenario::encode).transpose()?;
+    let baked_text = baked_text.as_deref();
     let lib = std::fs::read(library).map_err(io("read the FMU binary", library))?;
     std::fs::create_dir_all(out).map_err(io("create", out))?;
     let mut written = Vec::new();
@@ -83,9 +108,12 @@ pub fn write_fmus(library: &Path, out: &Path) -> Result<Vec<PathBuf>, FmuError> 
         for (name, bytes) in [
             (
                 Controller::KIND.name(),
-                one::<Controller>(version, &lib, &generated),
+                one::<Controller>(version, &lib, &generated, baked_text),
             ),
-            (Robot::KIND.name(), one::<Robot>(version, &lib, &generated)),
+            (
+                Robot::KIND.name(),
+                one::<Robot>(version, &lib, &generated, baked_text),
+            ),
         ] {
             let path = out.join(fmu_name(name, version));
             std::fs::write(&path, bytes).map_err(io("write", &path))?;

@@ -1,7 +1,8 @@
 //! `WmrController`: what the robot measures in, wheel torques and diagnostics out.
 
 use super::{
-    Access, Causality, Depends, ScenarioConfig, Var, Variability, real_param, substeps_param,
+    Access, Causality, Depends, EnumType, ScenarioConfig, Var, Variability, real_param,
+    substeps_param,
 };
 use crate::config::Scenario;
 use crate::laws::{ControlInput, LawKind};
@@ -146,6 +147,41 @@ pub static CONTROLLER_TERMINALS: &[super::Terminal] = &[
 
 /// The largest `law` code: an index into [`LawKind::ALL`] (-1 is the scenario's default).
 pub const LAW_CODE_MAX: i32 = LawKind::ALL.len() as i32 - 1;
+
+/// The `law` parameter's enumeration type: -1 the scenario's default, then [`LawKind::ALL`]
+/// in order (a unit test checks the names against it).
+pub static LAW: EnumType = EnumType {
+    name: "Law",
+    description: "control law of the dissertation",
+    items: &[
+        ("scenario_default", -1, "the scenario's default_law"),
+        (
+            "baseline",
+            0,
+            "Fierro-Lewis backstepping (the comparison baseline)",
+        ),
+        (
+            "ch2",
+            1,
+            "ch. 2: adaptive computed torque with a three-layer network",
+        ),
+        (
+            "ch3",
+            2,
+            "ch. 3: robust adaptive backstepping with a wavelet network",
+        ),
+        (
+            "ch3-bl",
+            3,
+            "ch. 3 with a boundary layer against chattering",
+        ),
+        (
+            "ch4",
+            4,
+            "ch. 4: finite-time backstepping with an RBF network",
+        ),
+    ],
+};
 
 /// 0 N·m means "no saturation".
 fn limit_get(limit: Option<f64>) -> f64 {
@@ -320,12 +356,13 @@ pub static CONTROLLER: &[Var<ControllerConfig>] = &[
         variability: Variability::Fixed,
         unit: None,
         display_unit: None,
-        description: "-1: the scenario's default law; 0 baseline, 1 ch2, 2 ch3, 3 ch3-bl, 4 ch4",
+        description: "the control law; scenario_default: the scenario's default_law",
         range: Some((-1.0, LAW_CODE_MAX as f64)),
         depends: Depends::ALL,
         access: Access::Integer {
             get: |c| c.law,
             set: |c, v| c.law = v,
+            enumeration: Some(&LAW),
         },
     },
     Var {

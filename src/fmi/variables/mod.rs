@@ -25,6 +25,16 @@ pub trait ScenarioConfig: Sized {
         Self::from_scenario(String::new(), crate::fmi::scenario::builtin().clone())
     }
 
+    /// The configuration an instance starts with: the FMU's baked scenario
+    /// ([`BAKED`](crate::fmi::scenario::BAKED) in its resources) if it has one, else the
+    /// built-in circle.
+    fn default_of(baked: Option<&Scenario>) -> Self {
+        match baked {
+            Some(sc) => Self::from_scenario(crate::fmi::scenario::BAKED.into(), sc.clone()),
+            None => Self::builtin(),
+        }
+    }
+
     /// The configuration of the scenario a `scenario` parameter names, a relative name
     /// resolving against the FMU's `resources` folder (see [`crate::fmi::scenario::load`]).
     fn load(path: String, resources: Option<&std::path::Path>) -> Result<Self, FmuError> {
@@ -103,10 +113,13 @@ pub enum Access<C: 'static> {
         get: fn(&C) -> f64,
         set: fn(&mut C, f64),
     },
-    /// Set only with a value inside the row's `range` (checked before `set`).
+    /// Set only with a value inside the row's `range` (checked before `set`). With an
+    /// `enumeration`, the XML declares an Enumeration of that type (FMI 2.0: through the
+    /// Integer functions; FMI 3.0: through the Int64 functions).
     Integer {
         get: fn(&C) -> i32,
         set: fn(&mut C, i32),
+        enumeration: Option<&'static EnumType>,
     },
     Boolean {
         get: fn(&C) -> bool,
@@ -114,6 +127,13 @@ pub enum Access<C: 'static> {
     },
     /// The scenario file parameter (setting it loads the file).
     Scenario,
+}
+
+/// An enumeration type (TypeDefinitions): its name and its items (name, value, description).
+pub struct EnumType {
+    pub name: &'static str,
+    pub description: &'static str,
+    pub items: &'static [(&'static str, i32, &'static str)],
 }
 
 /// One row of a model's table.
@@ -157,14 +177,27 @@ impl Depends {
 pub enum Type {
     Real,
     Integer,
+    Enumeration,
     Boolean,
     String,
 }
 
 impl<C> Var<C> {
+    /// The enumeration type of an Enumeration row.
+    pub fn enumeration(&self) -> Option<&'static EnumType> {
+        match self.access {
+            Access::Integer { enumeration, .. } => enumeration,
+            _ => None,
+        }
+    }
+
     pub fn ty(&self) -> Type {
         match self.access {
             Access::Input(_) | Access::Output(_) | Access::Real { .. } => Type::Real,
+            Access::Integer {
+                enumeration: Some(_),
+                ..
+            } => Type::Enumeration,
             Access::Integer { .. } => Type::Integer,
             Access::Boolean { .. } => Type::Boolean,
             Access::Scenario => Type::String,
@@ -263,6 +296,7 @@ macro_rules! substeps_param {
                 // Within the declared range (checked before set): the cast is exact.
                 get: |c| c.scenario.plant_substeps.min(i32::MAX as u32) as i32,
                 set: |c, v| c.scenario.plant_substeps = v.max(1) as u32,
+                enumeration: None,
             },
         }
     };

@@ -2,7 +2,7 @@
 
 use std::fmt::Write as _;
 
-use super::{description_of, esc, rows};
+use super::{Generated, description_of, esc, rows};
 use crate::fmi::identity::FmiVersion;
 use crate::fmi::instance::Model;
 use crate::fmi::variables::Start;
@@ -10,7 +10,7 @@ use crate::fmi::variables::Start;
 /// How the FMUs step, feed through, save state and fail (hand-written, shared by all four).
 const SEMANTICS: &str = include_str!("../../../fmu/semantics.html");
 
-pub fn documentation<M: Model>(version: FmiVersion) -> String {
+pub fn documentation<M: Model>(version: FmiVersion, generated: &Generated) -> String {
     let kind = M::KIND;
     let mut out = format!(
         "<!DOCTYPE html>\n<html><head><meta charset=\"utf-8\"><title>{0} (FMI {1})</title>\
@@ -22,7 +22,7 @@ pub fn documentation<M: Model>(version: FmiVersion) -> String {
     );
     out.push_str(SEMANTICS);
     out.push_str("<h2>Variables</h2>\n<table><tr><th>name</th><th>VR</th><th>causality</th><th>variability</th><th>unit</th><th>start</th><th>description</th></tr>\n");
-    for (v, start) in rows::<M>() {
+    for (v, start) in rows::<M>(generated) {
         let start = match start {
             None => String::new(),
             Some(Start::Real(x)) => format!("{x:?}"),

@@ -20,7 +20,7 @@ pub fn description<M: Model>(generated: &Generated) -> String {
          canGetAndSetFMUstate=\"true\" canSerializeFMUstate=\"true\" providesDirectionalDerivative=\"false\"",
     );
     out.push_str("  <ModelVariables>\n");
-    let rows = rows::<M>();
+    let rows = rows::<M>(generated);
     for (index, (v, start)) in rows.iter().enumerate() {
         let _ = writeln!(out, "    <!-- {} -->", index + 1);
         variable_head(&mut out, "ScalarVariable", v);
@@ -31,7 +31,11 @@ pub fn description<M: Model>(generated: &Generated) -> String {
                 real_attributes(&mut out, v, start);
             }
             Some(Start::Integer(i)) => {
-                out.push_str("<Integer");
+                out.push_str(if v.enumeration().is_some() {
+                    "<Enumeration"
+                } else {
+                    "<Integer"
+                });
                 integer_attributes(&mut out, v, *i);
             }
             Some(Start::Boolean(b)) => {

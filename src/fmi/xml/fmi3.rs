@@ -7,13 +7,13 @@ use super::{
 };
 use crate::fmi::identity::FmiVersion;
 use crate::fmi::instance::Model;
-use crate::fmi::variables::{ScenarioConfig, Start};
+use crate::fmi::variables::Start;
 
 /// The co-simulation capabilities as they are. `fixedInternalStepSize` is the internal step
 /// of the default configuration (the built-in circle's, or the baked scenario's): a parameter
 /// that changes the control period or plant_substeps changes it too.
 pub fn description<M: Model>(generated: &Generated) -> String {
-    let step = M::internal_step_of(&M::Config::builtin());
+    let step = M::internal_step_of(&generated.config::<M>());
     let capabilities = format!(
         "fixedInternalStepSize=\"{step:?}\" needsExecutionTool=\"false\" \
          canBeInstantiatedOnlyOncePerProcess=\"false\" canGetAndSetFMUState=\"true\" \
@@ -34,7 +34,7 @@ pub fn description<M: Model>(generated: &Generated) -> String {
     out.push_str(
         "    <Float64 name=\"time\" valueReference=\"0\" causality=\"independent\" variability=\"continuous\" unit=\"s\" description=\"simulation time\"/>\n",
     );
-    let rows = rows::<M>();
+    let rows = rows::<M>(generated);
     for (v, start) in &rows {
         match start {
             Some(Start::Real(_)) | None => {
@@ -42,7 +42,12 @@ pub fn description<M: Model>(generated: &Generated) -> String {
                 real_attributes(&mut out, v, start);
             }
             Some(Start::Integer(i)) => {
-                variable_head(&mut out, "Int32", v);
+                let tag = if v.enumeration().is_some() {
+                    "Enumeration"
+                } else {
+                    "Int32"
+                };
+                variable_head(&mut out, tag, v);
                 integer_attributes(&mut out, v, *i);
             }
             Some(Start::Boolean(b)) => {

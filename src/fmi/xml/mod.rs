@@ -14,7 +14,8 @@ use std::fmt::Write as _;
 use super::identity::{FmiVersion, token};
 use super::instance::log::CATEGORIES;
 use super::instance::{Model, ModelKind};
-use super::variables::{Causality, ScenarioConfig, Start, UNITS, Var, start_value};
+use super::variables::{Causality, EnumType, ScenarioConfig, Start, UNITS, Var, start_value};
+use crate::config::Scenario;
 
 /// Escapes text for an XML attribute.
 pub fn esc(s: &str) -> String {
@@ -33,10 +34,13 @@ pub fn model_description<M: Model>(version: FmiVersion, generated: &Generated) -
     }
 }
 
-/// Who made the FMUs and when: the metadata both XML versions carry.
+/// Who made the FMUs and when, and from which default scenario: what the generated files
+/// say beyond the tables.
 pub struct Generated {
     /// Seconds since 1970-01-01 UTC: `SOURCE_DATE_EPOCH` when set (reproducible builds).
     pub epoch_s: u64,
+    /// A scenario baked in (`wmr fmu --scenario F`): the start values are its values.
+    pub baked: Option<Scenario>,
 }
 
 pub const AUTHOR: &str = "the wmr project";
@@ -51,14 +55,23 @@ impl Generated {
             Ok(v) => v
                 .trim()
                 .parse()
-                .map(|epoch_s| Generated { epoch_s })
+                .map(|epoch_s| Generated {
+                    epoch_s,
+                    baked: None,
+                })
                 .map_err(|_| format!("SOURCE_DATE_EPOCH = `{v}` is not a whole number of seconds")),
             Err(_) => Ok(Generated {
                 epoch_s: std::time::SystemTime::now()
                     .duration_since(std::time::UNIX_EPOCH)
                     .map_or(0, |d| d.as_secs()),
+                baked: None,
             }),
         }
+    }
+
+    /// The configuration the start values come from.
+    pub fn config<M: Model>(&self) -> M::Config {
+        M::Config::default_of(self.baked.as_ref())
     }
 
     /// xs:dateTime in UTC, `2026-12-15T16:14:03Z`.
@@ -122,6 +135,52 @@ fn unit_definitions(out: &mut String) {
     out.push_str("  </UnitDefinitions>\n");
 }
 
+/// TypeDefinitions: the enumeration types the table's rows use (FMI 2.0 `SimpleType`, FMI 3.0
+/// `EnumerationType`).
+fn type_definitions<M: Model>(out: &mut String, version: FmiVersion) {
+    let mut types: Vec<&EnumType> = Vec::new();
+    for t in M::table().iter().filter_map(|v| v.enumeration()) {
+        if !types.iter().any(|u| u.name == t.name) {
+            types.push(t);
+        }
+    }
+    if types.is_empty() {
+        return;
+    }
+    out.push_str("  <TypeDefinitions>\n");
+    for t in types {
+        let (open, close) = match version {
+            FmiVersion::Fmi2 => (
+                format!(
+                    "    <SimpleType name=\"{}\" description=\"{}\">\n      <Enumeration>\n",
+                    esc(t.name),
+                    esc(t.description)
+                ),
+                "      </Enumeration>\n    </SimpleType>\n",
+            ),
+            FmiVersion::Fmi3 => (
+                format!(
+                    "    <EnumerationType name=\"{}\" description=\"{}\">\n",
+                    esc(t.name),
+                    esc(t.description)
+                ),
+                "    </EnumerationType>\n",
+            ),
+        };
+        out.push_str(&open);
+        for (name, value, description) in t.items {
+            let _ = writeln!(
+                out,
+                "        <Item name=\"{}\" value=\"{value}\" description=\"{}\"/>",
+                esc(name),
+                esc(description)
+            );
+        }
+        out.push_str(close);
+    }
+    out.push_str("  </TypeDefinitions>\n");
+}
+
 fn log_categories(out: &mut String) {
     out.push_str("  <LogCategories>\n");
     for (name, desc) in CATEGORIES {
@@ -135,8 +194,8 @@ fn log_categories(out: &mut String) {
 }
 
 /// DefaultExperiment: the scenario's duration, stepped at its control period.
-fn default_experiment<M: Model>(out: &mut String) {
-    let config = M::Config::builtin();
+fn default_experiment<M: Model>(out: &mut String, generated: &Generated) {
+    let config = generated.config::<M>();
     let sc = config.scenario();
     let _ = writeln!(
         out,
@@ -146,8 +205,8 @@ fn default_experiment<M: Model>(out: &mut String) {
 }
 
 /// The table's rows with their start values from the default configuration.
-fn rows<M: Model>() -> Vec<(&'static Var<M::Config>, Option<Start>)> {
-    let config = M::Config::builtin();
+fn rows<M: Model>(generated: &Generated) -> Vec<(&'static Var<M::Config>, Option<Start>)> {
+    let config = generated.config::<M>();
     let inputs = M::start_inputs(&config);
     M::table()
         .iter()
@@ -194,8 +253,9 @@ fn head<M: Model>(
         kind.name()
     );
     unit_definitions(&mut out);
+    type_definitions::<M>(&mut out, version);
     log_categories(&mut out);
-    default_experiment::<M>(&mut out);
+    default_experiment::<M>(&mut out, generated);
     out
 }
 
@@ -234,8 +294,12 @@ fn real_attributes<C: 'static>(out: &mut String, v: &Var<C>, start: &Option<Star
     out.push_str("/>\n");
 }
 
-/// An integer variable's `min`, `max` and `start` attributes, and the element's end.
+/// An integer or enumeration variable's `declaredType`, `min`, `max` and `start` attributes,
+/// and the element's end.
 fn integer_attributes<C: 'static>(out: &mut String, v: &Var<C>, start: i32) {
+    if let Some(t) = v.enumeration() {
+        let _ = write!(out, " declaredType=\"{}\"", esc(t.name));
+    }
     if let Some((lo, hi)) = v.range {
         let _ = write!(out, " min=\"{}\" max=\"{}\"", lo as i64, hi as i64);
     }
@@ -321,8 +385,24 @@ mod tests {
     use crate::fmi::instance::{Controller, Robot};
 
     #[test]
+    fn the_law_enumeration_names_every_law_in_order() {
+        let items = crate::fmi::variables::controller::LAW.items;
+        assert_eq!(items[0].1, -1);
+        for (k, law) in crate::laws::LawKind::ALL.iter().enumerate() {
+            assert_eq!((items[k + 1].0, items[k + 1].1), (law.name(), k as i32));
+        }
+        assert_eq!(items.len(), crate::laws::LawKind::ALL.len() + 1);
+    }
+
+    #[test]
     fn generation_dates_are_utc_date_times() {
-        let at = |epoch_s| Generated { epoch_s }.date_time();
+        let at = |epoch_s| {
+            Generated {
+                epoch_s,
+                baked: None,
+            }
+            .date_time()
+        };
         assert_eq!(at(0), "1970-01-01T00:00:00Z");
         assert_eq!(at(951_782_400), "2000-02-29T00:00:00Z");
         assert_eq!(at(1_797_351_243), "2026-12-15T16:14:03Z");
@@ -367,7 +447,13 @@ mod tests {
     #[test]
     fn descriptions_name_every_variable() {
         for v in [FmiVersion::Fmi2, FmiVersion::Fmi3] {
-            let xml = model_description::<Controller>(v, &Generated { epoch_s: 0 });
+            let xml = model_description::<Controller>(
+                v,
+                &Generated {
+                    epoch_s: 0,
+                    baked: None,
+                },
+            );
             for var in crate::fmi::variables::CONTROLLER {
                 assert!(
                     xml.contains(&format!("name=\"{}\"", var.name)),
@@ -375,7 +461,13 @@ mod tests {
                     var.name
                 );
             }
-            let xml = model_description::<Robot>(v, &Generated { epoch_s: 0 });
+            let xml = model_description::<Robot>(
+                v,
+                &Generated {
+                    epoch_s: 0,
+                    baked: None,
+                },
+            );
             for var in crate::fmi::variables::ROBOT {
                 assert!(
                     xml.contains(&format!("name=\"{}\"", var.name)),
