@@ -35,8 +35,9 @@ def test_fmutool_check_says_compliant(model, version):
     assert "ERROR" not in text and "WARNING" not in text, text
 
 
-def libcosim_run():
-    """The FMI 2.0 closed loop in libcosim, 1 ms steps to 60 s: per step the robot's pose
+def libcosim_run(ssp=False):
+    """The FMI 2.0 closed loop in libcosim, 1 ms steps to 60 s — the FMUs connected through
+    libcosimpy's API, or `WmrClosedLoop.ssp` as `wmr fmu` wrote it: per step the robot's pose
     and the controller's τ_R, e1, e2 as libcosim's time-series observer recorded them."""
     from libcosimpy.CosimEnums import CosimVariableType
     from libcosimpy.CosimExecution import CosimExecution
@@ -44,18 +45,28 @@ def libcosim_run():
     from libcosimpy.CosimObserver import CosimObserver
     from libcosimpy.CosimSlave import CosimLocalSlave
 
-    log_output_level(CosimLogLevel.WARNING)
-    ex = CosimExecution.from_step_size(step_size=int(H * 1e9))  # ns
-    c = ex.add_local_slave(CosimLocalSlave(fmu_path=str(wmrfmu.fmu_path("WmrController", 2)),
-                                           instance_name="controller"))
-    r = ex.add_local_slave(CosimLocalSlave(fmu_path=str(wmrfmu.fmu_path("WmrRobot", 2)),
-                                           instance_name="robot"))
+    log_output_level(CosimLogLevel.ERROR)
+    if ssp:
+        path = wmrfmu.FMU_DIR / "WmrClosedLoop.ssp"
+        assert path.exists(), f"{path} is missing: `wmr fmu` writes it"
+        # The step size comes from the SSD's DefaultExperiment (osp:FixedStepAlgorithm).
+        ex = CosimExecution.from_ssp_file(ssp_path=str(path))
+        c = ex.slave_index_from_instance_name("controller")
+        r = ex.slave_index_from_instance_name("robot")
+    else:
+        ex = CosimExecution.from_step_size(step_size=int(H * 1e9))  # ns
+        c = ex.add_local_slave(CosimLocalSlave(fmu_path=str(wmrfmu.fmu_path("WmrController", 2)),
+                                               instance_name="controller"))
+        r = ex.add_local_slave(CosimLocalSlave(fmu_path=str(wmrfmu.fmu_path("WmrRobot", 2)),
+                                               instance_name="robot"))
+    assert ex.num_slaves() == 2
     cv = {v.name.decode(): v.reference for v in ex.slave_variables(c)}
     rv = {v.name.decode(): v.reference for v in ex.slave_variables(r)}
-    for name in CTRL_IN:
-        assert ex.connect_real_variables(r, rv[name], c, cv[name]) == 0, name
-    for name in ["tau_R", "tau_L"]:
-        assert ex.connect_real_variables(c, cv[name], r, rv[name]) == 0, name
+    if not ssp:
+        for name in CTRL_IN:
+            assert ex.connect_real_variables(r, rv[name], c, cv[name]) == 0, name
+        for name in ["tau_R", "tau_L"]:
+            assert ex.connect_real_variables(c, cv[name], r, rv[name]) == 0, name
     obs = CosimObserver.create_time_series(buffer_size=N + 1000)
     assert ex.add_observer(obs)
     series = [(r, rv, "x"), (r, rv, "y"), (c, cv, "tau_R"), (c, cv, "e1"), (c, cv, "e2")]
@@ -113,6 +124,39 @@ def test_libcosim_runs_the_closed_loop_as_an_fmpy_master_in_its_coupling_order(c
         assert mismatches == 0, f"{name}: {mismatches} of {N} samples differ"
 
 
+def test_libcosim_runs_the_ssp_of_the_closed_loop(cosim):
+    """WmrClosedLoop.ssp (SSP 1.0: both FMUs, their connections, the circle's parameters as
+    SSVs, a 1 ms fixed-step experiment) loaded by libcosim gives the run of the FMUs
+    connected by hand, bit for bit: the same coupling order (see the module doc; its
+    distance to `wmr simulate` is the next test's)."""
+    from_ssp = libcosim_run(ssp=True)
+    for name in ["x", "y", "tau_R", "e1", "e2"]:
+        mismatches = sum(1 for a, b in zip(from_ssp[name], cosim[name]) if a != b)
+        assert mismatches == 0, f"{name}: {mismatches} of {N} samples differ"
+
+
+def test_the_ssp_is_well_formed():
+    import zipfile
+
+    from lxml import etree
+
+    z = zipfile.ZipFile(wmrfmu.FMU_DIR / "WmrClosedLoop.ssp")
+    assert sorted(z.namelist()) == ["SystemStructure.ssd", "resources/WmrController.fmu",
+                                    "resources/WmrRobot.fmu", "resources/controller.ssv",
+                                    "resources/robot.ssv"]
+    assert z.read("resources/WmrRobot.fmu") == wmrfmu.fmu_path("WmrRobot", 2).read_bytes()
+    ns = {"ssd": "http://ssp-standard.org/SSP1/SystemStructureDescription",
+          "ssv": "http://ssp-standard.org/SSP1/SystemStructureParameterValues"}
+    ssd = etree.fromstring(z.read("SystemStructure.ssd"))
+    links = {(c.get("startElement"), c.get("startConnector"), c.get("endElement"), c.get("endConnector"))
+             for c in ssd.iterfind(".//ssd:Connection", ns)}
+    assert links == {("robot", n, "controller", n) for n in CTRL_IN} | \
+        {("controller", n, "robot", n) for n in ["tau_R", "tau_L"]}
+    robot = etree.fromstring(z.read("resources/robot.ssv"))
+    values = {p.get("name"): p[0].get("value") for p in robot.iterfind(".//ssv:Parameter", ns)}
+    assert values["mass"] == "12.0" and values["x0"] == "-4.0" and values["scenario"] == ""
+
+
 def test_libcosim_closed_loop_tracks_like_the_native_run_within_tolerance(cosim, reference):
     header, ref = reference
     ix, iy, it = header.index("x_m"), header.index("y_m"), header.index("tau_r_nm")
@@ -130,3 +174,32 @@ def test_libcosim_closed_loop_tracks_like_the_native_run_within_tolerance(cosim,
           f"rms {rms:.3e} vs {rms_native:.3e} m")
     assert pose < 5e-3
     assert e_max < 10 * e_max_native and rms < 2.5 * rms_native
+
+
+def test_libcosim_applies_the_ssps_parameter_values(tmp_path):
+    """The SSV is what sets the parameters: the SSP with the robot's x0 edited to -3.5 starts
+    there in libcosim."""
+    import zipfile
+
+    from libcosimpy.CosimExecution import CosimExecution
+    from libcosimpy.CosimLogging import CosimLogLevel, log_output_level
+    from libcosimpy.CosimObserver import CosimObserver
+
+    log_output_level(CosimLogLevel.ERROR)
+    src = zipfile.ZipFile(wmrfmu.FMU_DIR / "WmrClosedLoop.ssp")
+    edited = tmp_path / "edited.ssp"
+    with zipfile.ZipFile(edited, "w") as z:
+        for name in src.namelist():
+            data = src.read(name)
+            if name == "resources/robot.ssv":
+                old = b'<ssv:Parameter name="x0"><ssv:Real value="-4.0"'
+                assert old in data
+                data = data.replace(old, b'<ssv:Parameter name="x0"><ssv:Real value="-3.5"')
+            z.writestr(name, data)
+    ex = CosimExecution.from_ssp_file(ssp_path=str(edited))
+    r = ex.slave_index_from_instance_name("robot")
+    x = next(v.reference for v in ex.slave_variables(r) if v.name.decode() == "x")
+    obs = CosimObserver.create_last_value()
+    assert ex.add_observer(obs)
+    assert ex.step(1)
+    assert abs(obs.last_real_values(r, [x])[0] + 3.5) < 1e-3

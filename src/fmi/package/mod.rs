@@ -2,7 +2,10 @@
 
 mod icon;
 mod png;
+mod ssp;
 mod zip;
+
+pub use ssp::SSP_NAME;
 
 pub use zip::{crc32, zip};
 
@@ -104,6 +107,7 @@ pub fn write_fmus(
     let lib = std::fs::read(library).map_err(io("read the FMU binary", library))?;
     std::fs::create_dir_all(out).map_err(io("create", out))?;
     let mut written = Vec::new();
+    let mut fmi2 = Vec::new();
     for version in [FmiVersion::Fmi2, FmiVersion::Fmi3] {
         for (name, bytes) in [
             (
@@ -116,10 +120,17 @@ pub fn write_fmus(
             ),
         ] {
             let path = out.join(fmu_name(name, version));
-            std::fs::write(&path, bytes).map_err(io("write", &path))?;
+            std::fs::write(&path, &bytes).map_err(io("write", &path))?;
             written.push(path);
+            if version == FmiVersion::Fmi2 {
+                fmi2.push(bytes);
+            }
         }
     }
+    // The closed loop as SSP 1.0, around the FMI 2.0 FMUs (what libcosim imports).
+    let path = out.join(SSP_NAME);
+    std::fs::write(&path, ssp::ssp(&fmi2[0], &fmi2[1], &generated)).map_err(io("write", &path))?;
+    written.push(path);
     Ok(written)
 }
 

@@ -205,7 +205,9 @@ fn default_experiment<M: Model>(out: &mut String, generated: &Generated) {
 }
 
 /// The table's rows with their start values from the default configuration.
-fn rows<M: Model>(generated: &Generated) -> Vec<(&'static Var<M::Config>, Option<Start>)> {
+pub(crate) fn rows<M: Model>(
+    generated: &Generated,
+) -> Vec<(&'static Var<M::Config>, Option<Start>)> {
     let config = generated.config::<M>();
     let inputs = M::start_inputs(&config);
     M::table()
