@@ -48,12 +48,13 @@ fn compare() -> &'static Value {
     })
 }
 
-/// The figures of every law, as `wmr compare --json` gives them.
+/// The figures of every law that did not diverge, as `wmr compare --json` gives them.
 fn laws() -> &'static HashMap<LawKind, LawFigures> {
     static LAWS: OnceLock<HashMap<LawKind, LawFigures>> = OnceLock::new();
     LAWS.get_or_init(|| {
         LawKind::ALL
             .iter()
+            .filter(|law| compare()["laws"][law.name()]["status"] != "diverged")
             .map(|&law| {
                 let figures = LawFigures::from_json(&compare()["laws"][law.name()])
                     .unwrap_or_else(|e| panic!("{law}: {e}"));
@@ -73,7 +74,12 @@ fn assert_claim(number: u8) {
     let outcome = claim
         .evaluate(&|law| laws().get(&law))
         .expect("every figure a claim reads");
-    assert!(outcome.holds(), "{outcome}");
+    let diverged: Vec<&str> = LawKind::ALL
+        .iter()
+        .filter(|law| !laws().contains_key(law))
+        .map(|law| law.name())
+        .collect();
+    assert!(outcome.holds(), "{outcome} (diverged: {diverged:?})");
 }
 
 #[test]

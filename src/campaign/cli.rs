@@ -3,7 +3,7 @@
 //! `<name>.svg`, and the summary table on stdout.
 
 use std::fs::{self, File};
-use std::io::BufWriter;
+use std::io::LineWriter;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
@@ -77,7 +77,8 @@ pub fn campaign(args: &Args) -> Result<(), String> {
     let name = campaign.name();
     let lines_path = args.out.join(format!("{name}.jsonl"));
     // Lines go to a .part file, renamed when complete: an interrupted run leaves what it did
-    // for --resume, and a resumed file is never truncated before its lines are rewritten.
+    // for --resume (each line is flushed as written), and a resumed file is never truncated
+    // before its lines are rewritten.
     let part = args.out.join(format!("{name}.jsonl.part"));
     let file =
         File::create(&part).map_err(|e| format!("cannot write `{}`: {e}", part.display()))?;
@@ -90,7 +91,7 @@ pub fn campaign(args: &Args) -> Result<(), String> {
         &campaign,
         &options,
         &known,
-        &mut BufWriter::new(file),
+        &mut LineWriter::new(file),
         &mut |p| {
             bar.set_length(p.total as u64);
             bar.set_position(p.done as u64);

@@ -262,11 +262,8 @@ impl Report {
         );
         let _ = writeln!(
             out,
-            "{:<9} {:>9}   {:<40}   {:<40}",
-            "law",
-            "diverged",
-            "steady max‖e‖ m: p5 p50 p95 max",
-            "peak initial |τ| N·m: p5 p50 p95 max"
+            "{:<9} {:>9}   {:<40}   peak initial |τ| N·m: p5 p50 p95 max",
+            "law", "diverged", "steady max‖e‖ m: p5 p50 p95 max",
         );
         for l in &s.laws {
             let q = |q: &Option<Quantiles>| {
@@ -276,7 +273,7 @@ impl Report {
             };
             let _ = writeln!(
                 out,
-                "{:<9} {:>9}   {:<40}   {:<40}",
+                "{:<9} {:>9}   {:<40}   {}",
                 l.law.name(),
                 percent(l.diverged_fraction),
                 q(&l.ss_max_norm_e_m),

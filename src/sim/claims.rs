@@ -21,43 +21,30 @@ pub struct LawFigures {
 
 /// A figures object that cannot be read.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
-pub enum FiguresError {
-    #[error("figures must be a JSON object, got {0}")]
-    NotAnObject(String),
-    #[error("figure `{name}` must be a number, null, \"NaN\", \"inf\" or \"-inf\", got {value}")]
-    BadValue { name: String, value: String },
-}
+#[error("figures must be a JSON object, got {0}")]
+pub struct NotAnObject(pub String);
 
 impl LawFigures {
-    /// Reads a JSON figures object. Scalars only: a nested object or array (a compound figure
-    /// no claim reads) is passed over.
-    pub fn from_json(value: &Value) -> Result<LawFigures, FiguresError> {
+    /// Reads the figures of a JSON object (a law's entry of `wmr compare --json`, a campaign
+    /// line's `figures`): every number, `null` (does not apply) and "NaN", "inf" or "-inf".
+    /// Other members (the law's name, its status, nested objects) are not figures and are
+    /// passed over; a claim that needs a figure the object lacks says so.
+    pub fn from_json(value: &Value) -> Result<LawFigures, NotAnObject> {
         let Value::Object(map) = value else {
-            return Err(FiguresError::NotAnObject(value.to_string()));
+            return Err(NotAnObject(value.to_string()));
         };
-        let mut values = BTreeMap::new();
-        for (name, v) in map {
-            let number = match v {
-                Value::Null => None,
-                Value::Number(n) => n.as_f64(),
-                Value::String(s) => {
-                    Some(
-                        non_finite_from_str(s).ok_or_else(|| FiguresError::BadValue {
-                            name: name.clone(),
-                            value: v.to_string(),
-                        })?,
-                    )
-                }
-                Value::Object(_) | Value::Array(_) => continue,
-                Value::Bool(_) => {
-                    return Err(FiguresError::BadValue {
-                        name: name.clone(),
-                        value: v.to_string(),
-                    });
-                }
-            };
-            values.insert(name.clone(), number);
-        }
+        let values = map
+            .iter()
+            .filter_map(|(name, v)| {
+                let number = match v {
+                    Value::Null => None,
+                    Value::Number(n) => n.as_f64(),
+                    Value::String(s) => Some(non_finite_from_str(s)?),
+                    Value::Bool(_) | Value::Object(_) | Value::Array(_) => return None,
+                };
+                Some((name.clone(), number))
+            })
+            .collect();
         Ok(LawFigures { values })
     }
 
@@ -441,6 +428,9 @@ mod tests {
             SteadyTvTau.of(&blown).unwrap_err(),
             MissingFigure("ss_tv_tau_nm".into())
         );
-        assert!(LawFigures::from_json(&json!({ "x": "nan?" })).is_err());
+        let named = LawFigures::from_json(&json!({ "law": "ch2", "x": 1.0 })).unwrap();
+        assert_eq!(named.get("law"), Err(MissingFigure("law".into())));
+        assert_eq!(named.get("x"), Ok(Some(1.0)));
+        assert!(LawFigures::from_json(&json!([1.0])).is_err());
     }
 }
