@@ -369,6 +369,21 @@ fn the_shipped_campaign_summarizes_in_its_documented_shape() {
             .filter(|r| r["law"] == l["law"] && r["status"] == "diverged")
             .count();
         assert_eq!(l["diverged"], diverged as u64);
+        // The largest steady max‖e‖ of the completed runs, and the median between the 10th
+        // and 11th of 20 when none diverged.
+        let mut e: Vec<f64> = records
+            .iter()
+            .filter(|r| r["law"] == l["law"] && r["status"] == "completed")
+            .map(|r| r["figures"]["ss_max_norm_e_m"].as_f64().unwrap())
+            .collect();
+        e.sort_by(f64::total_cmp);
+        if let Some(&max) = e.last() {
+            assert_eq!(l["ss_max_norm_e_m"]["max"].as_f64().unwrap(), max);
+        }
+        if e.len() == 20 {
+            let p50 = l["ss_max_norm_e_m"]["p50"].as_f64().unwrap();
+            assert!(e[9] <= p50 && p50 <= e[10], "{p50} vs {} {}", e[9], e[10]);
+        }
     }
     for r in &records {
         assert!(
