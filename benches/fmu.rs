@@ -13,7 +13,7 @@ use wmr::fmi::identity::{FmiVersion, token};
 use wmr::fmi::instance::ModelKind;
 use wmr::fmi::scenario::builtin;
 use wmr::fmi::variables::CONTROLLER;
-use wmr::laws::{AnyLaw, ControlInput, Law, LawKind};
+use wmr::laws::{ControlInput, Law, LawKind};
 use wmr::sim::record_inputs;
 
 /// The measurement inputs, in the order of [`measurement`]'s values, and the outputs.
@@ -50,13 +50,7 @@ fn main() {
     for (code, law) in LawKind::ALL.into_iter().enumerate() {
         let inputs = record_inputs(builtin(), law, steps).unwrap();
         let bare = median(repeats, || {
-            let mut c = AnyLaw::new(
-                law,
-                &scenario.laws,
-                &scenario.nominal_robot(),
-                scenario.control_period_s,
-            )
-            .unwrap();
+            let mut c = scenario.build_law(law).unwrap();
             let start = Instant::now();
             for input in &inputs {
                 black_box(c.step(black_box(input)));

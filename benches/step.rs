@@ -6,7 +6,7 @@ use std::path::Path;
 use std::time::Instant;
 
 use wmr::config::Scenario;
-use wmr::laws::{AnyLaw, Law, LawKind};
+use wmr::laws::{Law, LawKind};
 use wmr::sim::{record_inputs, simulate};
 
 fn main() {
@@ -30,13 +30,7 @@ fn main() {
         let inputs = record_inputs(&scenario, law, scenario.steps()).unwrap();
         let mut per_step = Vec::new();
         for _ in 0..repeats {
-            let mut controller = AnyLaw::new(
-                law,
-                &scenario.laws,
-                &scenario.nominal_robot(),
-                scenario.control_period_s,
-            )
-            .unwrap();
+            let mut controller = scenario.build_law(law).unwrap();
             for chunk in inputs.chunks(1000) {
                 let start = Instant::now();
                 for input in chunk {

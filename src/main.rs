@@ -14,7 +14,10 @@ use wmr::can::protocol::{BusLoad, Plan};
 use wmr::can::robot::{RobotOptions, run_robot};
 use wmr::config::Scenario;
 use wmr::laws::LawKind;
-use wmr::sim::{Figures, Run, compare_figure, figures_table, run_figure, simulate, write_csv};
+use wmr::sim::{
+    DIVERGED_EXIT_CODE, LawReport, Run, Status, compare_figure, figures_table, learning_table,
+    run_figure, run_with_ablation, simulate, write_csv,
+};
 
 #[derive(Parser)]
 #[command(
@@ -153,7 +156,8 @@ struct BusTime {
 
 fn main() -> ExitCode {
     match run(Cli::parse()) {
-        Ok(()) => ExitCode::SUCCESS,
+        Ok(Outcome::Done) => ExitCode::SUCCESS,
+        Ok(Outcome::Diverged) => ExitCode::from(DIVERGED_EXIT_CODE),
         Err(message) => {
             eprintln!("wmr: {message}");
             ExitCode::FAILURE
@@ -161,13 +165,30 @@ fn main() -> ExitCode {
     }
 }
 
-fn run(cli: Cli) -> Result<(), String> {
+/// How a command that ran ended: `Diverged` when a law it ran diverged (exit code
+/// [`DIVERGED_EXIT_CODE`], after its outputs are written).
+enum Outcome {
+    Done,
+    Diverged,
+}
+
+impl Outcome {
+    fn of(reports: &[LawReport]) -> Outcome {
+        if reports.iter().any(|r| r.status == Status::Diverged) {
+            Outcome::Diverged
+        } else {
+            Outcome::Done
+        }
+    }
+}
+
+fn run(cli: Cli) -> Result<Outcome, String> {
     match cli.command {
         Command::Simulate { scenario, law, out } => {
             let sc = load(scenario.as_deref())?;
             let law = law.unwrap_or(sc.default_law);
             let run = simulate(&sc, law).map_err(|e| e.to_string())?;
-            let figures = Figures::of(&run, &sc.metrics);
+            let report = LawReport::of(&run, &sc);
             fs::create_dir_all(&out)
                 .map_err(|e| format!("cannot create `{}`: {e}", out.display()))?;
             let stem = format!("{}-{}", sc.name, law);
@@ -181,9 +202,12 @@ fn run(cli: Cli) -> Result<(), String> {
                 sc.name, sc.description, sc.duration_s, sc.control_period_s
             );
             println!("reference robot (chosen values, not the dissertation's)\n");
-            print!("{}", figures_table(&[(law.name(), figures)]));
+            let reports = [report];
+            print!("{}", figures_table(&reports));
+            println!();
+            print!("{}", learning_table(&reports));
             println!("\nwrote {} and {}", csv.display(), svg.display());
-            Ok(())
+            Ok(Outcome::of(&reports))
         }
         Command::Compare {
             scenario,
@@ -192,14 +216,12 @@ fn run(cli: Cli) -> Result<(), String> {
             json,
         } => {
             let sc = load(scenario.as_deref())?;
-            let runs = laws
+            let (runs, reports): (Vec<Run>, Vec<LawReport>) = laws
                 .iter()
-                .map(|&law| simulate(&sc, law).map_err(|e| e.to_string()))
-                .collect::<Result<Vec<Run>, String>>()?;
-            let figures: Vec<(&str, Figures)> = runs
-                .iter()
-                .map(|r| (r.law.name(), Figures::of(r, &sc.metrics)))
-                .collect();
+                .map(|&law| run_with_ablation(&sc, law).map_err(|e| e.to_string()))
+                .collect::<Result<Vec<_>, String>>()?
+                .into_iter()
+                .unzip();
             fs::create_dir_all(&out)
                 .map_err(|e| format!("cannot create `{}`: {e}", out.display()))?;
             let svg = write_text(
@@ -210,7 +232,8 @@ fn run(cli: Cli) -> Result<(), String> {
                 write_run_csv(&out, &format!("{}-{}", sc.name, run.law), run)?;
             }
             if json {
-                let laws: BTreeMap<&str, Figures> = figures.iter().copied().collect();
+                let laws: BTreeMap<&str, &LawReport> =
+                    reports.iter().map(|r| (r.law.name(), r)).collect();
                 let doc = serde_json::json!({ "scenario": sc.name, "laws": laws });
                 println!("{doc}");
             } else {
@@ -218,16 +241,18 @@ fn run(cli: Cli) -> Result<(), String> {
                     "scenario {} ({}): reference robot (chosen values, not the dissertation's)\n",
                     sc.name, sc.description
                 );
-                print!("{}", figures_table(&figures));
+                print!("{}", figures_table(&reports));
+                println!();
+                print!("{}", learning_table(&reports));
                 println!(
                     "\nwrote {} and one CSV per law in {}",
                     svg.display(),
                     out.display()
                 );
             }
-            Ok(())
+            Ok(Outcome::of(&reports))
         }
-        Command::Campaign(args) => wmr::campaign::cli::campaign(&args),
+        Command::Campaign(args) => wmr::campaign::cli::campaign(&args).map(|()| Outcome::Done),
         Command::Fmu {
             out,
             library,
@@ -242,9 +267,11 @@ fn run(cli: Cli) -> Result<(), String> {
             for path in written {
                 println!("wrote {}", path.display());
             }
-            Ok(())
+            Ok(Outcome::Done)
         }
-        Command::BusLoad { dbc, limit_percent } => bus_load(dbc.as_deref(), limit_percent),
+        Command::BusLoad { dbc, limit_percent } => {
+            bus_load(dbc.as_deref(), limit_percent).map(|()| Outcome::Done)
+        }
         Command::Gateway {
             iface,
             config,
@@ -269,7 +296,7 @@ fn run(cli: Cli) -> Result<(), String> {
             })
             .map_err(|e| e.to_string())?;
             println!("{}", serde_json::to_string_pretty(&r).unwrap_or_default());
-            Ok(())
+            Ok(Outcome::Done)
         }
         Command::Robot {
             iface,
@@ -304,13 +331,13 @@ fn run(cli: Cli) -> Result<(), String> {
             let r =
                 run_robot(&load(scenario.as_deref())?, &plan, &opts).map_err(|e| e.to_string())?;
             println!("{r}");
-            Ok(())
+            Ok(Outcome::Done)
         }
         Command::Replay {
             log,
             config,
             bus_time,
-        } => replay(&log, &config, bus_time.time_scale),
+        } => replay(&log, &config, bus_time.time_scale).map(|()| Outcome::Done),
     }
 }
 

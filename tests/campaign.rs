@@ -390,8 +390,17 @@ fn the_shipped_campaign_summarizes_in_its_documented_shape() {
             r["status"] == "completed" || r["status"] == "diverged",
             "{r}"
         );
+        if r["status"] == "diverged" {
+            assert!(
+                r["figures"].is_null(),
+                "a diverged run reports no figures: {r}"
+            );
+            continue;
+        }
         for (key, v) in r["figures"].as_object().unwrap() {
-            let not_applicable = r["law"] == "ch2" && key.starts_with("ss_max_abs_s");
+            let not_applicable = (r["law"] == "ch2" && key.starts_with("ss_max_abs_s"))
+                || (r["law"] != "ch4" && key.ends_with("_hat_m_s"))
+                || (r["law"] != "ch4" && key.ends_with("_hat_nm"));
             assert_eq!(v.is_null(), not_applicable, "{key} = {v} in {r}");
         }
     }

@@ -264,13 +264,11 @@ fn mutated_dbcs_give_a_clear_error_or_a_working_gateway() {
                 continue;
             }
         };
-        let law = AnyLaw::new(
-            LawKind::Ch4,
-            &sc.laws,
-            &sc.nominal_robot(),
-            plan.control_period_s(),
-        )
-        .unwrap();
+        let ctx = wmr::laws::LawContext {
+            dt_s: plan.control_period_s(),
+            ..sc.law_context()
+        };
+        let law = AnyLaw::new(LawKind::Ch4, &sc.laws, &ctx).unwrap();
         let Ok(drives) = Drives::new(ProfileKind::Wmr, &plan, &Wheels::default(), 1) else {
             refused += 1;
             continue;
@@ -313,7 +311,7 @@ fn a_dbc_whose_ranges_exceed_their_bits_is_refused_at_load() {
     let ok = bad.replace("24|8@1+ (1,0) [0|65535]", "24|8@1+ (1,0) [0|255]");
     let plan = Plan::from_dbc(&ok).unwrap();
     let sc = scenario();
-    let law = AnyLaw::new(LawKind::Ch4, &sc.laws, &sc.nominal_robot(), 0.001).unwrap();
+    let law = sc.build_law(LawKind::Ch4).unwrap();
     let drives = Drives::new(ProfileKind::Wmr, &plan, &Wheels::default(), 1).unwrap();
     let mut core = GatewayCore::new(plan.clone(), drives, law, sc.target, 10).unwrap();
     let mut out = TxFrames::default();

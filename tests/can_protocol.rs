@@ -10,7 +10,7 @@ use wmr::can::profile::ProfileKind;
 use wmr::can::protocol::{BusLoad, MAX_SIGNALS, Plan, crc8_h2f, e2e_crc};
 use wmr::can::{CanId, Frame};
 use wmr::laws::LawKind;
-use wmr::sim::{Figures, simulate};
+use wmr::sim::simulate;
 
 mod common;
 use common::bus::{Bus, loaded};
@@ -215,13 +215,14 @@ fn in_process_closed_loop_through_the_codec_reaches_the_native_figures() {
         bus.cycle();
     }
     assert_eq!(bus.gateway.steps_run, sc.steps() as u64);
-    let native = Figures::of(&simulate(sc, LawKind::Ch4).unwrap(), &sc.metrics);
+    let native = simulate(sc, LawKind::Ch4).unwrap().figures(&sc.metrics);
     let can = bus.gateway.figures(LawKind::Ch4, &sc.metrics);
     eprintln!("native {native:?}\ncan    {can:?}");
     // Quantization (0.1 mm pose, 96 µrad heading, 0.1 mrad/s speeds, 0.01 N·m torques) is all
-    // that differs. The law differentiates its kinematic command, whose 1 mm boundary layer
-    // turns 0.1 mm pose steps into s and torque chatter (max |s| and TV(τ) grow ~200× and ~20×;
-    // even 0.01 mm would give ~25×/8×): those two figures are not compared. The error is.
+    // that differs. The law differentiates its kinematic command (into its network's input),
+    // whose 2 mm boundary layer turns 0.1 mm pose steps into s and torque chatter (max |s| and
+    // TV(τ) grow by orders of magnitude, and ϒ̂ adapts to that chatter, which moves the initial
+    // torque peak by a few per cent): s and TV(τ) are not compared. The error is.
     let rel = |a: f64, b: f64| (a - b).abs() / b.abs();
     assert!(
         rel(can.ss_max_norm_e_m, native.ss_max_norm_e_m) < 0.5,
@@ -229,7 +230,7 @@ fn in_process_closed_loop_through_the_codec_reaches_the_native_figures() {
     );
     assert!(rel(can.ss_rms_e_m, native.ss_rms_e_m) < 0.05, "{can:?}");
     assert!(
-        rel(can.peak_tau_nm(), native.peak_tau_nm()) < 0.01,
+        rel(can.peak_tau_nm(), native.peak_tau_nm()) < 0.05,
         "{can:?}"
     );
 }

@@ -87,6 +87,15 @@ fn json_has_the_documented_shape() {
     let doc = compare();
     assert_eq!(doc["scenario"], "circle");
     for law in ["baseline", "ch2", "ch3", "ch3-bl", "ch4"] {
+        assert_eq!(doc["laws"][law]["status"], "completed", "{law}");
+        assert_eq!(doc["laws"][law]["law"], law);
+        let ablation = &doc["laws"][law]["ablation"];
+        assert!(
+            ablation["ablation_ratio"]
+                .as_f64()
+                .is_some_and(f64::is_finite),
+            "{law}: ablation {ablation}"
+        );
         for key in KEYS {
             let v = &doc["laws"][law][key];
             let expect_null = law == "ch2" && key.starts_with("ss_max_abs_s");

@@ -41,9 +41,16 @@ fn simulate_with_defaults_runs_the_circle_and_writes_csv_and_svg() {
     assert_eq!(rows.len(), 60_000);
     let cols = header.split(',').count();
     assert!(rows.iter().all(|r| r.split(',').count() == cols));
+    // Empty cells are "none" (f_true of the last instant, which has no next period).
     let last: Vec<f64> = rows[rows.len() - 1]
         .split(',')
-        .map(|v| v.parse().unwrap())
+        .map(|v| {
+            if v.is_empty() {
+                f64::NAN
+            } else {
+                v.parse().unwrap()
+            }
+        })
         .collect();
     assert!(
         (last[0] - 59.999).abs() < 1e-6,
@@ -77,7 +84,11 @@ fn compare_prints_one_table_and_draws_shared_axes() {
     ]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let stdout = String::from_utf8_lossy(&o.stdout);
+    // The figures table comes first; the learning table follows after a blank line.
     let table: Vec<&str> = stdout
+        .split("\n\n")
+        .find(|block| block.starts_with("law "))
+        .unwrap_or("")
         .lines()
         .filter(|l| l.starts_with("ch2 ") || l.starts_with("ch3 "))
         .collect();

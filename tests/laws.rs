@@ -28,8 +28,7 @@ fn the_counter_sees_allocations() {
 fn a_step_of_every_law_makes_no_heap_allocation() {
     let sc = circle();
     for law in LawKind::ALL {
-        let mut controller =
-            AnyLaw::new(law, &sc.laws, &sc.nominal_robot(), sc.control_period_s).unwrap();
+        let mut controller = sc.build_law(law).unwrap();
         let mut plant = sc.plant();
         let mut stepped_allocations = 0;
         // Two seconds of closed loop: the transient, where every branch is exercised.
@@ -83,8 +82,7 @@ fn a_run_is_deterministic_to_the_bit() {
 fn reset_brings_a_law_back_to_its_first_step() {
     let sc = circle();
     for law in LawKind::ALL {
-        let mut controller =
-            AnyLaw::new(law, &sc.laws, &sc.nominal_robot(), sc.control_period_s).unwrap();
+        let mut controller = sc.build_law(law).unwrap();
         let mut plant = sc.plant();
         let first_input = {
             let m = plant.measure();
@@ -122,8 +120,7 @@ fn torques_stay_finite_where_h_is_singular() {
             Vector2::new(0.0, 0.5),
             Vector2::new(1e-14, -0.3),
         ] {
-            let mut controller =
-                AnyLaw::new(law, &sc.laws, &sc.nominal_robot(), sc.control_period_s).unwrap();
+            let mut controller = sc.build_law(law).unwrap();
             for k in 0..3 {
                 let input = ControlInput {
                     measurement: Measurement {
@@ -158,7 +155,9 @@ fn torques_stay_finite_where_h_is_singular() {
 fn torque_limit_bounds_every_command() {
     let mut sc = circle();
     sc.duration_s = 3.0;
-    sc.laws.common.torque_limit_nm = Some(5.0);
+    sc.actuator = Some(wmr::config::Actuator {
+        torque_limit_nm: 5.0,
+    });
     for law in LawKind::ALL {
         let run = simulate(&sc, law).unwrap();
         let peak = run
@@ -188,8 +187,7 @@ fn saved_state_restores_into_a_fresh_law_and_plant() {
     use wmr::state::{set_state_words, state_words};
     let sc = circle();
     for law in LawKind::ALL {
-        let build =
-            || AnyLaw::new(law, &sc.laws, &sc.nominal_robot(), sc.control_period_s).unwrap();
+        let build = || sc.build_law(law).unwrap();
         let (mut controller, mut plant) = (build(), sc.plant());
         let step = |c: &mut AnyLaw, p: &mut wmr::model::Plant| {
             let m = p.measure();

@@ -94,8 +94,16 @@ fn h_inverse_inverts_h_and_is_guarded_near_the_singularity() {
     let z = Vector2::new(0.8, -0.2);
     let det = h_matrix(&P, &z).determinant();
     assert!((det + P.wheel_radius_m.powi(2) * z[0] / (2.0 * P.half_track_m)).abs() < 1e-15);
-    // At and near ζ1 = 0 the guarded inverse stays bounded by its value at |ζ1| = ζ1_min.
+    // At and near ζ1 = 0 the guarded inverse stays bounded by its value at |ζ1| = ζ1_min, and
+    // it is continuous: no jump as ζ1 crosses 0 or ±ζ1_min.
     let bound = h_inverse(&P, &Vector2::new(0.1, 0.5), 0.1).norm();
+    let at = |z1: f64| h_inverse(&P, &Vector2::new(z1, 0.5), 0.1);
+    for z1 in [0.0, 0.1, -0.1] {
+        assert!(
+            (at(z1 + 1e-9) - at(z1 - 1e-9)).norm() < 1e-4,
+            "jump at ζ1 = {z1}"
+        );
+    }
     for z1 in [0.0, 1e-12, -1e-12, 0.05, -0.05] {
         let inv = h_inverse(&P, &Vector2::new(z1, 0.5), 0.1);
         assert!(inv.iter().all(|x| x.is_finite()));

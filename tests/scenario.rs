@@ -33,7 +33,13 @@ fn rejects(replace: &str, with: &str, expect: &[&str]) {
 
 #[test]
 fn every_shipped_scenario_loads() {
-    for name in ["circle", "wet-patch", "payload", "saturated"] {
+    for name in [
+        "circle",
+        "figure-eight",
+        "wet-patch",
+        "payload",
+        "saturated",
+    ] {
         let sc =
             Scenario::load(&dir().join(format!("{name}.toml"))).unwrap_or_else(|e| panic!("{e}"));
         assert_eq!(sc.name, name);
@@ -51,7 +57,6 @@ fn variants_change_only_what_they_say() {
     assert_eq!(wet.laws, circle.laws);
     assert_eq!(payload.laws, circle.laws);
     assert_eq!(saturated.laws.ch4, circle.laws.ch4);
-    assert_eq!(saturated.laws.common.torque_limit_nm, Some(20.0));
     assert_eq!(saturated.actuator.unwrap().torque_limit_nm, 20.0);
     assert_eq!(wet.slip.patch.unwrap().gain, 2.0);
     assert_eq!(payload.payload.unwrap().mass_factor, 1.5);
@@ -140,8 +145,13 @@ fn non_physical_values_are_rejected_by_name() {
     );
     rejects("hidden = 10", "hidden = 0", &["hidden"]);
     rejects(
-        "nodes_per_input = 2, gain_w = 1.0",
-        "nodes_per_input = 5, gain_w = 1.0",
+        "lost_target_m = 2.0",
+        "lost_target_m = -1.0",
+        &["divergence.lost_target_m"],
+    );
+    rejects(
+        "nodes_per_input = 2, gain_w = 1000.0",
+        "nodes_per_input = 5, gain_w = 1000.0",
         &["nodes_per_input"],
     );
 }

@@ -167,7 +167,7 @@ impl Decoded {
 fn native_figures() -> Figures {
     let sc = Scenario::load(&Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/circle.toml"))
         .unwrap();
-    Figures::of(&simulate(&sc, LawKind::Ch4).unwrap(), &sc.metrics)
+    simulate(&sc, LawKind::Ch4).unwrap().figures(&sc.metrics)
 }
 
 #[test]
@@ -221,15 +221,16 @@ fn closed_loop_on_vcan_reaches_the_native_figures_replays_and_cantools_agrees() 
     );
     assert!(r["steps"].as_u64().unwrap() >= 59_000, "{r}");
     let rel = |a: f64, b: f64| (a - b).abs() / b.abs();
-    // Tolerance: bus quantization alone gives +35 % on max‖e‖ and +1 % on rms‖e‖
-    // (tests/can_protocol.rs, in-process); on the bus: max‖e‖ within 2×, rms within 5 %.
+    // Tolerance: bus quantization alone gives +12 % on max‖e‖, +0.1 % on rms‖e‖ and +2.3 % on
+    // the initial torque peak (ϒ̂ adapts to the quantization chatter; tests/can_protocol.rs,
+    // in-process); on the bus: max‖e‖ within 2×, rms within 5 %, peak τ within 5 %.
     assert!(get("ss_max_norm_e_m") < 2.0 * native.ss_max_norm_e_m, "{f}");
     assert!(rel(get("ss_rms_e_m"), native.ss_rms_e_m) < 0.05, "{f}");
     assert!(
         rel(
             get("peak_tau_r_nm").max(get("peak_tau_l_nm")),
             native.peak_tau_nm()
-        ) < 0.01,
+        ) < 0.05,
         "{f}"
     );
 

@@ -9,7 +9,7 @@ use super::sample::{Overrides, draw};
 use super::{Campaign, CampaignError, json};
 use crate::laws::LawKind;
 use crate::sim::claims::LawFigures;
-use crate::sim::{Figures, Run, simulate};
+use crate::sim::{Run, simulate};
 
 /// How a run ended.
 #[derive(Debug, Clone, PartialEq)]
@@ -74,12 +74,18 @@ pub(super) fn run_one(
         law: law.name(),
         source,
     })?;
-    let figures = Figures::of(&run, &scenario.metrics);
+    let figures = run.figures(&scenario.metrics);
     let figures = json::to_value(&figures)?;
     let status = status_of(&run, &figures);
     let (status, reason, diverged_at_s) = match status {
         Status::Completed => (StatusKind::Completed, None, None),
         Status::Diverged { reason, at_s } => (StatusKind::Diverged, Some(reason), Some(at_s)),
+    };
+    // A diverged run has no figures: what it did before it stopped is not a result.
+    let figures = if status == StatusKind::Completed {
+        figures
+    } else {
+        Value::Null
     };
     let line = Line {
         campaign: campaign.name().to_owned(),
@@ -100,6 +106,12 @@ pub(super) fn run_one(
 /// at its first sample holding a non-finite pose, error, torque or wheel speed, or, if none
 /// does, at its end when a figure is non-finite.
 fn status_of(run: &Run, figures: &Value) -> Status {
+    if let Some(d) = run.status.diverged() {
+        return Status::Diverged {
+            reason: d.reason.to_string(),
+            at_s: d.t_s,
+        };
+    }
     let first_bad = run.samples.iter().find(|s| {
         let values = [s.pose.x_m, s.pose.y_m, s.pose.theta_rad];
         !(values.iter().all(|v| v.is_finite())
@@ -165,7 +177,12 @@ impl Record {
             law: line.law,
             overrides: line.overrides,
             status,
-            figures: LawFigures::from_json(&line.figures).map_err(|e| e.to_string())?,
+            // A diverged run's line carries no figures.
+            figures: match &line.figures {
+                Value::Null => LawFigures::from_json(&Value::Object(Default::default())),
+                figures => LawFigures::from_json(figures),
+            }
+            .map_err(|e| e.to_string())?,
         })
     }
 }
@@ -180,7 +197,7 @@ mod tests {
         let mut scenario = Scenario::builtin_circle();
         scenario.duration_s = 0.01;
         let mut run = simulate(&scenario, LawKind::Ch4).unwrap();
-        let figures = json::to_value(&Figures::of(&run, &scenario.metrics)).unwrap();
+        let figures = json::to_value(&run.figures(&scenario.metrics)).unwrap();
         assert_eq!(status_of(&run, &figures), Status::Completed);
         run.samples[4].torque_nm[1] = f64::NAN;
         let Status::Diverged { reason, at_s } = status_of(&run, &figures) else {

@@ -7,6 +7,7 @@ use serde::{Deserialize, Serialize};
 
 use super::distribution::{Distribution, Range, TorqueLimit};
 use crate::config::{Actuator, Scenario, Uncertainty};
+use crate::model::Trajectory;
 use crate::nets::SplitMix64;
 
 /// What one sample changes in the base scenario: the drawn values (absent: the base's).
@@ -133,11 +134,13 @@ impl Overrides {
             }
             None => {}
         }
-        let t = &mut s.target;
-        t.radius_m = self.target_radius_m.unwrap_or(t.radius_m);
-        t.rate_rad_s = self.target_rate_rad_s.unwrap_or(t.rate_rad_s);
-        t.drift_m_s = self.target_drift_m_s.unwrap_or(t.drift_m_s);
-        t.drift_slope = self.target_drift_slope.unwrap_or(t.drift_slope);
+        // The trajectory ranges are those of the family (2.1); another shape keeps its own.
+        if let Trajectory::DriftCircle(t) = &mut s.target {
+            t.radius_m = self.target_radius_m.unwrap_or(t.radius_m);
+            t.rate_rad_s = self.target_rate_rad_s.unwrap_or(t.rate_rad_s);
+            t.drift_m_s = self.target_drift_m_s.unwrap_or(t.drift_m_s);
+            t.drift_slope = self.target_drift_slope.unwrap_or(t.drift_slope);
+        }
         s
     }
 }

@@ -5,4 +5,6 @@ pub mod rule;
 mod scenario;
 
 pub use rule::{BadValue, Rule};
-pub use scenario::{Actuator, MetricWindows, Scenario, ScenarioError, Uncertainty};
+pub use scenario::{
+    Actuator, DivergenceLimits, MetricWindows, Scenario, ScenarioError, Uncertainty,
+};

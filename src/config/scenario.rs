@@ -7,7 +7,7 @@ use std::path::{Path, PathBuf};
 use serde::{Deserialize, Serialize};
 
 use super::rule::{BadValue, Fields, Rule};
-use crate::laws::{AnyLaw, LawError, LawKind, LawsConfig};
+use crate::laws::{AnyLaw, LawContext, LawError, LawKind, LawsConfig, MotionScale};
 use crate::model::{
     Disturbance, ModelError, Payload, Plant, PlantState, RobotParams, SlipProfile, Trajectory,
 };
@@ -64,6 +64,25 @@ pub struct Actuator {
     pub torque_limit_nm: f64,
 }
 
+/// When the simulator stops a run as diverged (besides a value that is not finite).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct DivergenceLimits {
+    /// In the steady-state window, ‖e‖ above this means the target is lost [m].
+    pub lost_target_m: f64,
+    /// A command above this is not a torque any wheel drive gives: the law has blown up [N·m].
+    pub max_torque_nm: f64,
+}
+
+impl Default for DivergenceLimits {
+    fn default() -> Self {
+        DivergenceLimits {
+            lost_target_m: 2.0,
+            max_torque_nm: 1000.0,
+        }
+    }
+}
+
 /// Time windows of the figures of merit [s].
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -99,6 +118,9 @@ pub struct Scenario {
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub actuator: Option<Actuator>,
     pub metrics: MetricWindows,
+    /// When a run counts as diverged; the defaults when absent.
+    #[serde(default)]
+    pub divergence: DivergenceLimits,
     /// The law `wmr simulate` runs when none is named.
     pub default_law: LawKind,
     pub laws: LawsConfig,
@@ -191,6 +213,21 @@ impl Scenario {
                     .into(),
             ));
         }
+        let d = Fields {
+            prefix: "divergence",
+        };
+        d.check(
+            "lost_target_m",
+            self.divergence.lost_target_m,
+            Rule::Positive,
+        )
+        .map_err(value)?;
+        d.check(
+            "max_torque_nm",
+            self.divergence.max_torque_nm,
+            Rule::Positive,
+        )
+        .map_err(value)?;
         self.robot.validate().map_err(model)?;
         self.target.validate().map_err(model)?;
         self.slip.validate().map_err(model)?;
@@ -205,13 +242,10 @@ impl Scenario {
                 .map_err(value)?;
         }
         // Building every law once checks what only construction can (network sizes).
-        let nominal = self.nominal_robot();
         for kind in LawKind::ALL {
-            AnyLaw::new(kind, &self.laws, &nominal, self.control_period_s).map_err(|source| {
-                ScenarioError::Law {
-                    path: path.to_path_buf(),
-                    source,
-                }
+            self.build_law(kind).map_err(|source| ScenarioError::Law {
+                path: path.to_path_buf(),
+                source,
             })?;
         }
         Ok(())
@@ -223,6 +257,22 @@ impl Scenario {
             self.uncertainty.mass_factor,
             self.uncertainty.inertia_factor,
         )
+    }
+
+    /// What the laws are told about their loop: the nominal robot, the control period, the
+    /// actuators' limit and the scale of the target's motion.
+    pub fn law_context(&self) -> LawContext {
+        LawContext {
+            nominal: self.nominal_robot(),
+            dt_s: self.control_period_s,
+            torque_limit_nm: self.actuator.map(|a| a.torque_limit_nm),
+            motion: MotionScale::of(&self.target, self.duration_s),
+        }
+    }
+
+    /// Law `kind` with this scenario's gains, in this scenario's loop.
+    pub fn build_law(&self, kind: LawKind) -> Result<AnyLaw, LawError> {
+        AnyLaw::new(kind, &self.laws, &self.law_context())
     }
 
     /// The plant's RK4 step [s]: the control period split into `plant_substeps`.
@@ -290,11 +340,18 @@ fn parse_table(text: &str, path: &Path, depth: usize) -> Result<toml::Table, Sce
     Ok(merged)
 }
 
-/// Overrides `base` with `over`, table by table; any other value replaces the base's.
+/// Overrides `base` with `over`, table by table; any other value replaces the base's. A table
+/// that names another `shape` than its base's (a figure-eight target over a circle's) replaces
+/// the base's table whole: the two shapes have different keys.
 fn merge(base: &mut toml::Table, over: toml::Table) {
     for (key, value) in over {
         match (base.get_mut(&key), value) {
-            (Some(toml::Value::Table(b)), toml::Value::Table(o)) => merge(b, o),
+            (Some(toml::Value::Table(b)), toml::Value::Table(o))
+                if o.get("shape")
+                    .is_none_or(|shape| b.get("shape") == Some(shape)) =>
+            {
+                merge(b, o)
+            }
             (_, value) => {
                 base.insert(key, value);
             }

@@ -21,6 +21,10 @@ pub const BAKED: &str = "default.toml";
 pub const SHIPPED: &[(&str, &str)] = &[
     ("circle.toml", include_str!("../../scenarios/circle.toml")),
     (
+        "figure-eight.toml",
+        include_str!("../../scenarios/figure-eight.toml"),
+    ),
+    (
         "wet-patch.toml",
         include_str!("../../scenarios/wet-patch.toml"),
     ),

@@ -1,8 +1,12 @@
-//! The kinematic level shared by the backstepping laws of chapters 3 and 4.
+//! The kinematic level shared by the backstepping laws of chapters 3 and 4, and what their
+//! networks see.
 
 use nalgebra::Vector2;
 
-use super::{BacksteppingGains, CommonGains, Tracking, unit_vector};
+use super::{
+    BacksteppingGains, CommonGains, KINEMATIC_GAIN_RATIO, LawContext, Tracking, sampled_layer,
+    unit_vector,
+};
 
 /// (3.9), (4.6): the wheel-speed command that would drive e to zero,
 ///
@@ -10,28 +14,38 @@ use super::{BacksteppingGains, CommonGains, Tracking, unit_vector};
 ///
 /// δ_e > 0 is needed in a sampled loop: with a pure unit vector, v_c jumps by about 2Γ‖h⁻¹‖
 /// each time e changes sign, and the dynamic level would have to follow that in one period.
+/// The layer is at least Γ·dt ([`sampled_layer`]), so it widens with the period and the gain.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct KinematicLaw {
     lambda_per_s: Vector2<f64>,
     lambda_i_per_s2: Vector2<f64>,
     layer_m: f64,
+    dt_s: f64,
     /// ∫₀ᵗ e dι [m·s].
     integral_e_m_s: Vector2<f64>,
 }
 
 impl KinematicLaw {
-    pub fn new(common: &CommonGains, gains: &BacksteppingGains) -> Self {
+    pub fn new(common: &CommonGains, gains: &BacksteppingGains, ctx: &LawContext) -> Self {
         KinematicLaw {
             lambda_per_s: Vector2::from(common.lambda_per_s),
             lambda_i_per_s2: Vector2::from(gains.lambda_i_per_s2),
             layer_m: gains.kinematic_layer_m,
+            dt_s: ctx.dt_s,
             integral_e_m_s: Vector2::zeros(),
         }
     }
 
     /// v_c [rad/s] for the robust gain Γ [m/s] (fixed in (3.10), adaptive in (4.7)).
     pub fn command(&self, tr: &Tracking, gamma_m_s: f64) -> Vector2<f64> {
-        let robust = unit_vector(&tr.e_m, self.layer_m) * gamma_m_s; // (3.10), (4.7)
+        let layer = sampled_layer(
+            self.layer_m,
+            gamma_m_s,
+            self.dt_s,
+            1.0,
+            KINEMATIC_GAIN_RATIO,
+        );
+        let robust = unit_vector(&tr.e_m, layer) * gamma_m_s; // (3.10), (4.7)
         let desired = -self.lambda_per_s.component_mul(&tr.e_m)
             - self.lambda_i_per_s2.component_mul(&self.integral_e_m_s)
             - tr.target_vel_body_m_s
@@ -39,9 +53,12 @@ impl KinematicLaw {
         tr.h_inv * desired
     }
 
-    /// Integrates e over one period (explicit Euler, after the command was formed).
-    pub fn advance(&mut self, e_m: &Vector2<f64>, dt_s: f64) {
-        self.integral_e_m_s += e_m * dt_s;
+    /// Integrates e over one period (explicit Euler, after the command was formed), unless the
+    /// actuators are saturated (conditional integration: no windup).
+    pub fn advance(&mut self, e_m: &Vector2<f64>, saturated: bool) {
+        if !saturated {
+            self.integral_e_m_s += e_m * self.dt_s;
+        }
     }
 
     pub fn reset(&mut self) {
@@ -63,16 +80,42 @@ pub(super) fn cross_term(tr: &Tracking, enabled: bool) -> Vector2<f64> {
     }
 }
 
-/// The network input of the dynamic level: [s1, s2, φ̇_R/scale, φ̇_L/scale].
-pub(super) fn dynamic_net_input(
-    s_rad_s: &Vector2<f64>,
-    v_rad_s: &Vector2<f64>,
-    velocity_scale_rad_s: f64,
-) -> [f64; 4] {
-    [
-        s_rad_s[0],
-        s_rad_s[1],
-        v_rad_s[0] / velocity_scale_rad_s,
-        v_rad_s[1] / velocity_scale_rad_s,
-    ]
+/// What the networks of ch. 3 and ch. 4 approximate depends on: f = −(B(v)v + d + M v̇_c)
+/// (spec §3.2) is a function of the wheel speeds v and of the command's rate v̇_c (the slip
+/// terms in d vary with time and are left to the robust term). The law measures v̇_c by the
+/// backward difference of its own command. Both are scaled from the scenario's target motion
+/// ([`MotionScale`](super::MotionScale)): v by the wheel speed of the peak target speed, v̇_c by
+/// the bound on the wheel accelerations exact tracking needs, so the network's grid covers
+/// the motion whatever the trajectory.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(super) struct DynamicNetInput {
+    speed_scale_rad_s: f64,
+    acceleration_scale_rad_s2: f64,
+}
+
+/// Inputs of [`DynamicNetInput`]: v_R, v_L, v̇_cR, v̇_cL, each scaled.
+pub(super) const DYNAMIC_NET_INPUTS: usize = 4;
+
+impl DynamicNetInput {
+    pub(super) fn new(ctx: &LawContext, common: &CommonGains) -> Self {
+        DynamicNetInput {
+            speed_scale_rad_s: ctx.motion.wheel_speed_rad_s(&ctx.nominal),
+            acceleration_scale_rad_s2: ctx
+                .motion
+                .wheel_acceleration_bound_rad_s2(&ctx.nominal, common.desired_distance_m),
+        }
+    }
+
+    pub(super) fn of(
+        &self,
+        v_rad_s: &Vector2<f64>,
+        vc_rate_rad_s2: &Vector2<f64>,
+    ) -> [f64; DYNAMIC_NET_INPUTS] {
+        [
+            v_rad_s[0] / self.speed_scale_rad_s,
+            v_rad_s[1] / self.speed_scale_rad_s,
+            vc_rate_rad_s2[0] / self.acceleration_scale_rad_s2,
+            vc_rate_rad_s2[1] / self.acceleration_scale_rad_s2,
+        ]
+    }
 }

@@ -8,30 +8,33 @@
 use nalgebra::Vector2;
 
 use super::{
-    ControlInput, ControlOutput, Differentiator, Law, LawError, LawsConfig, Tracking, saturate,
+    ControlInput, ControlOutput, Differentiator, Law, LawContext, LawError, LawsConfig, Learning,
+    Tracking, in_net_domain, limit,
 };
-use crate::model::RobotParams;
 use crate::nets::Mlp;
 
 #[derive(Debug, Clone)]
 pub struct Baseline {
-    nominal: RobotParams,
+    ctx: LawContext,
     config: LawsConfig,
-    dt_s: f64,
+    /// Wheel speed and acceleration of the scenario's peak motion: the network's input scale.
+    speed_scale_rad_s: f64,
+    acceleration_scale_rad_s2: f64,
     net: Mlp,
     vc_rate: Differentiator,
 }
 
 impl Baseline {
-    pub fn new(config: &LawsConfig, nominal: &RobotParams, dt_s: f64) -> Result<Self, LawError> {
+    pub fn new(config: &LawsConfig, ctx: &LawContext) -> Result<Self, LawError> {
         let net = Mlp::new(6, &config.baseline.net).map_err(|source| LawError::Net {
             law: "baseline",
             source,
         })?;
         Ok(Baseline {
-            nominal: *nominal,
+            ctx: *ctx,
             config: *config,
-            dt_s,
+            speed_scale_rad_s: ctx.motion.wheel_speed_rad_s(&ctx.nominal),
+            acceleration_scale_rad_s2: ctx.motion.wheel_acceleration_rad_s2(&ctx.nominal),
             net,
             vc_rate: Differentiator::default(),
         })
@@ -42,15 +45,16 @@ impl Law for Baseline {
     fn step(&mut self, input: &ControlInput) -> ControlOutput {
         let c = &self.config.common;
         let g = &self.config.baseline;
-        let tr = Tracking::new(&self.nominal, c.desired_distance_m, c.zeta1_min_m, input);
+        let dt_s = self.ctx.dt_s;
+        let tr = Tracking::new(&self.ctx.nominal, c, input);
         let lambda = Vector2::from(c.lambda_per_s);
         let v = input.measurement.wheel_speed_rad_s;
 
         let vc = tr.h_inv * (-lambda.component_mul(&tr.e_m) - tr.target_vel_body_m_s);
-        let vc_dot = self.vc_rate.rate(vc, self.dt_s, Vector2::zeros());
+        let vc_dot = self.vc_rate.rate(vc, dt_s, Vector2::zeros());
         let e_c = vc - v; // velocity error of [8]
 
-        let (vs, acs) = (g.velocity_scale_rad_s, g.acceleration_scale_rad_s2);
+        let (vs, acs) = (self.speed_scale_rad_s, self.acceleration_scale_rad_s2);
         let x = [
             v[0] / vs,
             v[1] / vs,
@@ -63,12 +67,17 @@ impl Law for Baseline {
         // τ = K4 e_c + Ŵᵀσ(V̂ᵀx) − γ,  γ = −K_Z(‖Ẑ‖_F + Z_M) e_c
         let robust = e_c * (g.robust_kz * (self.net.weight_norm() + g.weight_bound));
         let torque = Vector2::from(g.k_nm_s_per_rad).component_mul(&e_c) + f_hat + robust;
-        self.net.update(e_c, self.dt_s); // (2.24–2.25) with φ → e_c
+        let limited = limit(torque, self.ctx.torque_limit_nm);
+        if !limited.saturated && in_net_domain(&x) {
+            self.net.update(e_c, dt_s); // (2.24–2.25) with φ → e_c
+        }
 
         ControlOutput {
-            torque_nm: saturate(torque, c.torque_limit_nm),
+            torque_nm: limited.torque_nm,
             e_m: tr.e_m,
             s_rad_s: Some(-e_c),
+            saturated: limited.saturated,
+            learning: Some(Learning { f_hat, error: e_c }),
         }
     }
 

@@ -4,12 +4,14 @@
 use nalgebra::{Matrix2, Vector2};
 
 use super::{
-    ControlInput, ControlOutput, Differentiator, Law, LawError, LawsConfig, Tracking, saturate,
+    ControlInput, ControlOutput, Differentiator, Law, LawContext, LawError, LawsConfig, Learning,
+    Tracking, in_net_domain, limit,
 };
-use crate::model::{RobotParams, psi1, rotate_to_body};
+use crate::model::{psi1, rotate_to_body};
 use crate::nets::Mlp;
 
-/// Inputs of the network: e, ė, ζ, v/scale, R(θ)ᵀṗ_D, R(θ)ᵀp̈_D (the quantities f depends on).
+/// Inputs of the network: e, ė, ζ, v, R(θ)ᵀṗ_D, R(θ)ᵀp̈_D, each scaled (the quantities f
+/// depends on, spec §3.1).
 const NET_INPUTS: usize = 12;
 
 /// ζ̇ is not computable from the wheel speeds under slip (it holds χ), so the law measures it:
@@ -17,27 +19,66 @@ const NET_INPUTS: usize = 12;
 /// model hv + R(θ)ᵀṗ_D (spec §6.2).
 #[derive(Debug, Clone)]
 pub struct Ch2 {
-    nominal: RobotParams,
+    ctx: LawContext,
     config: LawsConfig,
-    dt_s: f64,
     /// M̂: the nominal mass matrix (2.19) [kg·m²].
     mass_matrix: Matrix2<f64>,
+    scale: InputScale,
     net: Mlp,
     zeta_rate: Differentiator,
 }
 
+/// The network's input scaling, from the scenario: positions by C, speeds by the target's peak
+/// speed, accelerations by its peak acceleration, wheel speeds by the wheel speed of the peak.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct InputScale {
+    position_m: f64,
+    speed_m_s: f64,
+    acceleration_m_s2: f64,
+    wheel_speed_rad_s: f64,
+}
+
 impl Ch2 {
-    pub fn new(config: &LawsConfig, nominal: &RobotParams, dt_s: f64) -> Result<Self, LawError> {
+    pub fn new(config: &LawsConfig, ctx: &LawContext) -> Result<Self, LawError> {
         let net = Mlp::new(NET_INPUTS, &config.ch2.net)
             .map_err(|source| LawError::Net { law: "ch2", source })?;
         Ok(Ch2 {
-            nominal: *nominal,
+            ctx: *ctx,
             config: *config,
-            dt_s,
-            mass_matrix: nominal.mass_matrix(),
+            mass_matrix: ctx.nominal.mass_matrix(),
+            scale: InputScale {
+                position_m: config.common.desired_distance_m,
+                speed_m_s: ctx.motion.speed_m_s,
+                acceleration_m_s2: ctx.motion.acceleration_m_s2,
+                wheel_speed_rad_s: ctx.motion.wheel_speed_rad_s(&ctx.nominal),
+            },
             net,
             zeta_rate: Differentiator::default(),
         })
+    }
+
+    fn net_input(
+        &self,
+        tr: &Tracking,
+        e_dot: &Vector2<f64>,
+        v: &Vector2<f64>,
+        acc_body: &Vector2<f64>,
+    ) -> [f64; NET_INPUTS] {
+        let sc = &self.scale;
+        [
+            tr.e_m[0] / sc.position_m,
+            tr.e_m[1] / sc.position_m,
+            e_dot[0] / sc.speed_m_s,
+            e_dot[1] / sc.speed_m_s,
+            tr.zeta_m[0] / sc.position_m,
+            tr.zeta_m[1] / sc.position_m,
+            v[0] / sc.wheel_speed_rad_s,
+            v[1] / sc.wheel_speed_rad_s,
+            tr.target_vel_body_m_s[0] / sc.speed_m_s,
+            tr.target_vel_body_m_s[1] / sc.speed_m_s,
+            acc_body[0] / sc.acceleration_m_s2,
+            acc_body[1] / sc.acceleration_m_s2,
+        ]
     }
 }
 
@@ -45,16 +86,17 @@ impl Law for Ch2 {
     fn step(&mut self, input: &ControlInput) -> ControlOutput {
         let c = &self.config.common;
         let g = &self.config.ch2;
-        let tr = Tracking::new(&self.nominal, c.desired_distance_m, c.zeta1_min_m, input);
+        let dt_s = self.ctx.dt_s;
+        let tr = Tracking::new(&self.ctx.nominal, c, input);
         let m = &input.measurement;
         let v = m.wheel_speed_rad_s;
         let lambda = Vector2::from(c.lambda_per_s);
 
         let no_slip_rate = tr.h * v + tr.target_vel_body_m_s;
-        let e_dot = self.zeta_rate.rate(tr.zeta_m, self.dt_s, no_slip_rate); // ė = ζ̇
+        let e_dot = self.zeta_rate.rate(tr.zeta_m, dt_s, no_slip_rate); // ė = ζ̇
         let phi = e_dot + lambda.component_mul(&tr.e_m); // (2.10)
         let psi1 = psi1(
-            &self.nominal,
+            &self.ctx.nominal,
             m.pose.theta_rad,
             &e_dot,
             &v,
@@ -64,31 +106,22 @@ impl Law for Ch2 {
         let kappa = tr.h_inv * (-lambda.component_mul(&e_dot) - psi1); // (2.14), ζ̈_d = 0
 
         let acc_body = rotate_to_body(m.pose.theta_rad, &input.target.acc_m_s2);
-        let vs = g.velocity_scale_rad_s;
-        let x = [
-            tr.e_m[0],
-            tr.e_m[1],
-            e_dot[0],
-            e_dot[1],
-            tr.zeta_m[0],
-            tr.zeta_m[1],
-            v[0] / vs,
-            v[1] / vs,
-            tr.target_vel_body_m_s[0],
-            tr.target_vel_body_m_s[1],
-            acc_body[0],
-            acc_body[1],
-        ];
+        let x = self.net_input(&tr, &e_dot, &v, &acc_body);
         let f_hat = self.net.forward(&x);
         let k = Vector2::from(g.k_per_s);
         // (2.19): τ = M̂ [κ − h⁻¹(Kφ + f̂)], so that φ̇ = −Kφ + (f − f̂) − hM⁻¹τ_d.
         let torque = self.mass_matrix * (kappa - tr.h_inv * (k.component_mul(&phi) + f_hat));
-        self.net.update(phi, self.dt_s); // (2.24), (2.25)
+        let limited = limit(torque, self.ctx.torque_limit_nm);
+        if !limited.saturated && in_net_domain(&x) {
+            self.net.update(phi, dt_s); // (2.24), (2.25)
+        }
 
         ControlOutput {
-            torque_nm: saturate(torque, c.torque_limit_nm),
+            torque_nm: limited.torque_nm,
             e_m: tr.e_m,
             s_rad_s: None,
+            saturated: limited.saturated,
+            learning: Some(Learning { f_hat, error: phi }),
         }
     }
 

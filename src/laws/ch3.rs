@@ -3,47 +3,58 @@
 
 use nalgebra::Vector2;
 
-use super::backstepping::{cross_term, dynamic_net_input};
+use super::backstepping::{DYNAMIC_NET_INPUTS, DynamicNetInput, cross_term};
 use super::{
-    ControlInput, ControlOutput, KinematicLaw, Law, LawError, LawsConfig, Tracking, saturate,
-    unit_vector,
+    Adaptation, ControlInput, ControlOutput, Differentiator, KinematicLaw, Law, LawContext,
+    LawError, LawsConfig, Learning, SAMPLED_GAIN_RATIO, Tracking, in_net_domain, limit,
+    sampled_layer, unit_vector,
 };
-use crate::model::RobotParams;
 use crate::nets::Gwn;
 
-/// GWN input spans: s [rad/s] and v/scale [-].
-const NET_SPAN: [f64; 4] = [1.0, 1.0, 1.0, 1.0];
+/// GWN input spans: every input is scaled so that ±1 is the scenario's peak motion.
+const NET_SPAN: [f64; DYNAMIC_NET_INPUTS] = [1.0; DYNAMIC_NET_INPUTS];
 
 #[derive(Debug, Clone)]
 pub struct Ch3 {
-    nominal: RobotParams,
+    ctx: LawContext,
     config: LawsConfig,
-    dt_s: f64,
-    /// δ_s of the robust term: 0 for plain ch. 3, the anti-chattering layer for `ch3-bl`.
+    /// δ_s of the robust term: 0 for plain ch. 3 (the pure unit vector of (3.25), which
+    /// chatters), the anti-chattering layer for `ch3-bl`, at least its sampled floor.
     layer_rad_s: f64,
     kinematic: KinematicLaw,
-    net: Gwn<4>,
+    input: DynamicNetInput,
+    /// v̇_c by backward difference: a network input.
+    vc_rate: Differentiator,
+    net: Gwn<DYNAMIC_NET_INPUTS>,
 }
 
 impl Ch3 {
     pub fn new(
         config: &LawsConfig,
-        nominal: &RobotParams,
-        dt_s: f64,
+        ctx: &LawContext,
         anti_chattering: bool,
     ) -> Result<Self, LawError> {
         let net = Gwn::new(&config.ch3.net, &NET_SPAN)
             .map_err(|source| LawError::Net { law: "ch3", source })?;
+        let g = &config.ch3;
+        let layer_rad_s = if anti_chattering {
+            sampled_layer(
+                g.anti_chattering_layer_rad_s,
+                g.upsilon_nm,
+                ctx.dt_s,
+                ctx.min_inertia_kg_m2(),
+                SAMPLED_GAIN_RATIO,
+            )
+        } else {
+            0.0
+        };
         Ok(Ch3 {
-            nominal: *nominal,
+            ctx: *ctx,
             config: *config,
-            dt_s,
-            layer_rad_s: if anti_chattering {
-                config.ch3.anti_chattering_layer_rad_s
-            } else {
-                0.0
-            },
-            kinematic: KinematicLaw::new(&config.common, &config.backstepping),
+            layer_rad_s,
+            kinematic: KinematicLaw::new(&config.common, &config.backstepping, ctx),
+            input: DynamicNetInput::new(ctx, &config.common),
+            vc_rate: Differentiator::default(),
             net,
         })
     }
@@ -54,34 +65,49 @@ impl Law for Ch3 {
         let c = &self.config.common;
         let bs = &self.config.backstepping;
         let g = &self.config.ch3;
-        let tr = Tracking::new(&self.nominal, c.desired_distance_m, c.zeta1_min_m, input);
+        let dt_s = self.ctx.dt_s;
+        let tr = Tracking::new(&self.ctx.nominal, c, input);
         let v = input.measurement.wheel_speed_rad_s;
 
         let vc = self.kinematic.command(&tr, g.gamma_m_s); // (3.9), (3.10)
+        let vc_rate = self.vc_rate.rate(vc, dt_s, Vector2::zeros());
         let s = v - vc; // (3.13)
-        let f_hat = self
-            .net
-            .forward(&dynamic_net_input(&s, &v, bs.velocity_scale_rad_s));
+        let x = self.input.of(&v, &vc_rate);
+        let f_hat = self.net.forward(&x);
         let d_hat = unit_vector(&s, self.layer_rad_s) * g.upsilon_nm; // (3.25)
         let torque =
             -Vector2::from(bs.k).component_mul(&s) - f_hat - d_hat - cross_term(&tr, bs.cross_term); // (3.14)
-        self.net.update(s, self.dt_s);
-        self.kinematic.advance(&tr.e_m, self.dt_s);
+        let limited = limit(torque, self.ctx.torque_limit_nm);
+        if !limited.saturated && in_net_domain(&x) {
+            self.net.update(s, dt_s);
+        }
+        self.kinematic.advance(&tr.e_m, limited.saturated);
 
         ControlOutput {
-            torque_nm: saturate(torque, c.torque_limit_nm),
+            torque_nm: limited.torque_nm,
             e_m: tr.e_m,
             s_rad_s: Some(s),
+            saturated: limited.saturated,
+            learning: Some(Learning { f_hat, error: s }),
         }
     }
 
     fn reset(&mut self) {
         self.kinematic.reset();
+        self.vc_rate.reset();
         self.net.reset();
     }
 
     fn visit_state(&mut self, f: &mut dyn FnMut(&mut f64)) {
         self.kinematic.visit_state(f);
+        self.vc_rate.visit_state(f);
         self.net.visit_state(f);
+    }
+
+    fn adaptation(&self) -> Adaptation {
+        Adaptation {
+            at_bound: self.net.dilations_at_floor(),
+            ..Adaptation::default()
+        }
     }
 }

@@ -3,24 +3,28 @@
 
 use nalgebra::Vector2;
 
-use super::backstepping::{cross_term, dynamic_net_input};
+use super::backstepping::{DYNAMIC_NET_INPUTS, DynamicNetInput, cross_term};
 use super::{
-    ControlInput, ControlOutput, KinematicLaw, Law, LawError, LawsConfig, Tracking, saturate,
-    sig_pow, unit_vector,
+    Adaptation, ControlInput, ControlOutput, Differentiator, KINEMATIC_GAIN_RATIO, KinematicLaw,
+    Law, LawContext, LawError, LawsConfig, Learning, SAMPLED_GAIN_RATIO, Tracking,
+    implicit_sig_pow, in_net_domain, limit, sampled_layer, unit_vector,
 };
-use crate::model::RobotParams;
 use crate::nets::Rbf;
 
-/// RBF input spans: s [rad/s] and v/scale [-].
-const NET_SPAN: [f64; 4] = [1.0, 1.0, 1.0, 1.0];
+/// RBF input spans: every input is scaled so that ±1 is the scenario's peak motion.
+const NET_SPAN: [f64; DYNAMIC_NET_INPUTS] = [1.0; DYNAMIC_NET_INPUTS];
 
 #[derive(Debug, Clone)]
 pub struct Ch4 {
-    nominal: RobotParams,
+    ctx: LawContext,
     config: LawsConfig,
-    dt_s: f64,
     kinematic: KinematicLaw,
-    net: Rbf<4>,
+    input: DynamicNetInput,
+    /// v̇_c by backward difference: a network input.
+    vc_rate: Differentiator,
+    net: Rbf<DYNAMIC_NET_INPUTS>,
+    /// c = K dt / λ_min(M̂) of the implicit sig^ρ, per wheel.
+    implicit_c: Vector2<f64>,
     /// Γ̂ of (4.7) [m/s].
     gamma_hat_m_s: f64,
     /// ϒ̂ of (4.16) [N·m].
@@ -28,31 +32,35 @@ pub struct Ch4 {
 }
 
 impl Ch4 {
-    pub fn new(config: &LawsConfig, nominal: &RobotParams, dt_s: f64) -> Result<Self, LawError> {
+    pub fn new(config: &LawsConfig, ctx: &LawContext) -> Result<Self, LawError> {
         let net = Rbf::new(&config.ch4.net, &NET_SPAN)
             .map_err(|source| LawError::Net { law: "ch4", source })?;
+        let implicit_c =
+            Vector2::from(config.backstepping.k) * (ctx.dt_s / ctx.min_inertia_kg_m2());
         Ok(Ch4 {
-            nominal: *nominal,
+            ctx: *ctx,
             config: *config,
-            dt_s,
-            kinematic: KinematicLaw::new(&config.common, &config.backstepping),
+            kinematic: KinematicLaw::new(&config.common, &config.backstepping, ctx),
+            input: DynamicNetInput::new(ctx, &config.common),
+            vc_rate: Differentiator::default(),
             net,
+            implicit_c,
             gamma_hat_m_s: config.ch4.gamma_init_m_s,
             upsilon_hat_nm: config.ch4.upsilon_init_nm,
         })
     }
-
-    /// The adaptive robust gains (Γ̂ [m/s], ϒ̂ [N·m]).
-    pub fn robust_gains(&self) -> (f64, f64) {
-        (self.gamma_hat_m_s, self.upsilon_hat_nm)
-    }
 }
 
-/// One Euler step of a monotone adaptive gain, frozen inside a dead zone and capped
-/// (spec §6.4: under sampling chatter the pure law drifts upward without bound).
-fn adapt(gain: f64, rate: f64, norm: f64, dead_zone: f64, max: f64, dt_s: f64) -> f64 {
+/// One Euler step of the adaptive gains (4.8), (4.17), Γ̂̇ = H‖e‖ and ϒ̂̇ = Ψ‖s‖, with a dead
+/// zone (Peterson & Narendra, "Bounded error adaptive control", IEEE TAC 27(6), 1982; Ioannou
+/// & Sun, *Robust Adaptive Control*, 1996, §8.5.4) whose width is the residual the sampled loop
+/// leaves at that gain, G·dt/J ([`sampled_layer`] with no configured layer): below it the
+/// error is set by the sampling, not by the gain, and the monotone law of the continuous-time
+/// design would only drift upward (spec §6.4). So a gain grows until its term covers what it
+/// has to (‖χ‖ for Γ̂, the uncompensated torque for ϒ̂) and then stays.
+fn adapt(gain: f64, rate: f64, norm: f64, dead_zone: f64, dt_s: f64) -> f64 {
     if norm > dead_zone {
-        (gain + rate * norm * dt_s).min(max)
+        gain + rate * norm * dt_s
     } else {
         gain
     }
@@ -63,50 +71,67 @@ impl Law for Ch4 {
         let c = &self.config.common;
         let bs = &self.config.backstepping;
         let g = &self.config.ch4;
-        let tr = Tracking::new(&self.nominal, c.desired_distance_m, c.zeta1_min_m, input);
+        let dt_s = self.ctx.dt_s;
+        let tr = Tracking::new(&self.ctx.nominal, c, input);
         let v = input.measurement.wheel_speed_rad_s;
 
         let vc = self.kinematic.command(&tr, self.gamma_hat_m_s); // (4.6), (4.7)
+        let vc_rate = self.vc_rate.rate(vc, dt_s, Vector2::zeros());
         let s = v - vc;
-        let f_hat = self
-            .net
-            .forward(&dynamic_net_input(&s, &v, bs.velocity_scale_rad_s));
-        let d_hat =
-            unit_vector(&s, g.layer_rad_s) * (self.upsilon_hat_nm + g.net.e_mod * g.weight_bound); // (4.16)
-        let torque = -Vector2::from(bs.k).component_mul(&sig_pow(&s, g.rho))
+        let x = self.input.of(&v, &vc_rate);
+        let f_hat = self.net.forward(&x);
+        let robust_nm = self.upsilon_hat_nm + g.net.e_mod * g.weight_bound;
+        let s_layer = sampled_layer(
+            g.layer_rad_s,
+            robust_nm,
+            dt_s,
+            self.ctx.min_inertia_kg_m2(),
+            SAMPLED_GAIN_RATIO,
+        );
+        let d_hat = unit_vector(&s, s_layer) * robust_nm; // (4.16)
+        let sig = implicit_sig_pow(&s, g.rho, &self.implicit_c);
+        let torque = -Vector2::from(bs.k).component_mul(&sig)
             - f_hat
             - d_hat
             - cross_term(&tr, bs.cross_term); // (4.12)
+        let limited = limit(torque, self.ctx.torque_limit_nm);
 
-        self.net.update(s, self.dt_s);
-        self.kinematic.advance(&tr.e_m, self.dt_s);
-        let (e_norm, s_norm) = (tr.e_m.norm(), s.norm());
-        self.gamma_hat_m_s = adapt(
-            self.gamma_hat_m_s,
-            g.gamma_rate,
-            e_norm,
-            g.e_dead_zone_m,
-            g.gamma_max_m_s,
-            self.dt_s,
-        ); // (4.8)
-        self.upsilon_hat_nm = adapt(
-            self.upsilon_hat_nm,
-            g.upsilon_rate,
-            s_norm,
-            g.s_dead_zone_rad_s,
-            g.upsilon_max_nm,
-            self.dt_s,
-        ); // (4.17)
+        if !limited.saturated {
+            if in_net_domain(&x) {
+                self.net.update(s, dt_s);
+            }
+            let e_zone = sampled_layer(0.0, self.gamma_hat_m_s, dt_s, 1.0, KINEMATIC_GAIN_RATIO);
+            let s_zone = sampled_layer(
+                0.0,
+                robust_nm,
+                dt_s,
+                self.ctx.min_inertia_kg_m2(),
+                SAMPLED_GAIN_RATIO,
+            );
+            self.gamma_hat_m_s = adapt(
+                self.gamma_hat_m_s,
+                g.gamma_rate,
+                tr.e_m.norm(),
+                e_zone,
+                dt_s,
+            ); // (4.8)
+            self.upsilon_hat_nm =
+                adapt(self.upsilon_hat_nm, g.upsilon_rate, s.norm(), s_zone, dt_s); // (4.17)
+        }
+        self.kinematic.advance(&tr.e_m, limited.saturated);
 
         ControlOutput {
-            torque_nm: saturate(torque, c.torque_limit_nm),
+            torque_nm: limited.torque_nm,
             e_m: tr.e_m,
             s_rad_s: Some(s),
+            saturated: limited.saturated,
+            learning: Some(Learning { f_hat, error: s }),
         }
     }
 
     fn reset(&mut self) {
         self.kinematic.reset();
+        self.vc_rate.reset();
         self.net.reset();
         self.gamma_hat_m_s = self.config.ch4.gamma_init_m_s;
         self.upsilon_hat_nm = self.config.ch4.upsilon_init_nm;
@@ -114,8 +139,17 @@ impl Law for Ch4 {
 
     fn visit_state(&mut self, f: &mut dyn FnMut(&mut f64)) {
         self.kinematic.visit_state(f);
+        self.vc_rate.visit_state(f);
         self.net.visit_state(f);
         f(&mut self.gamma_hat_m_s);
         f(&mut self.upsilon_hat_nm);
+    }
+
+    fn adaptation(&self) -> Adaptation {
+        Adaptation {
+            gamma_hat_m_s: Some(self.gamma_hat_m_s),
+            upsilon_hat_nm: Some(self.upsilon_hat_nm),
+            at_bound: false,
+        }
     }
 }

@@ -19,9 +19,6 @@ pub struct CommonGains {
     pub zeta1_min_m: f64,
     /// Λ: diagonal error gain of (2.10) and (3.9) [1/s].
     pub lambda_per_s: [f64; 2],
-    /// Torque saturation of the command [N·m], per wheel; none when absent.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub torque_limit_nm: Option<f64>,
 }
 
 /// Fierro–Lewis baseline [8] (spec §3.4).
@@ -34,10 +31,6 @@ pub struct BaselineGains {
     pub robust_kz: f64,
     /// Z_M: bound on the ideal weights' norm [-].
     pub weight_bound: f64,
-    /// Scale of wheel speeds at the network input [rad/s].
-    pub velocity_scale_rad_s: f64,
-    /// Scale of wheel accelerations at the network input [rad/s²].
-    pub acceleration_scale_rad_s2: f64,
     pub net: MlpConfig,
 }
 
@@ -47,8 +40,6 @@ pub struct BaselineGains {
 pub struct Ch2Gains {
     /// K of (2.19): diagonal gain on the filtered error φ [1/s].
     pub k_per_s: [f64; 2],
-    /// Scale of wheel speeds at the network input [rad/s].
-    pub velocity_scale_rad_s: f64,
     pub net: MlpConfig,
 }
 
@@ -60,12 +51,11 @@ pub struct BacksteppingGains {
     pub lambda_i_per_s2: [f64; 2],
     /// K of (3.14) [N·m·s/rad] and of (4.12) [N·m/(rad/s)^ρ].
     pub k: [f64; 2],
-    /// δ_e: boundary layer of the kinematic unit vector e/(‖e‖ + δ_e) in (3.10), (4.7) [m].
+    /// δ_e: boundary layer of the kinematic unit vector e/(‖e‖ + δ_e) in (3.10), (4.7) [m];
+    /// at least Γ·dt (`laws::sampled_layer`).
     pub kinematic_layer_m: f64,
     /// Add −hᵀe to τ, the cross term strict backstepping needs (not shown in the summary).
     pub cross_term: bool,
-    /// Scale of wheel speeds at the network input [rad/s].
-    pub velocity_scale_rad_s: f64,
 }
 
 /// Chapter 3: robust adaptive backstepping with a Gaussian wavelet network.
@@ -76,7 +66,8 @@ pub struct Ch3Gains {
     pub gamma_m_s: f64,
     /// ϒ: dynamic robust gain of (3.25) [N·m].
     pub upsilon_nm: f64,
-    /// δ_s of the anti-chattering variant `ch3-bl`: ϒ s/(‖s‖ + δ_s) [rad/s]. Plain `ch3` uses 0.
+    /// δ_s of the anti-chattering variant `ch3-bl`: ϒ s/(‖s‖ + δ_s) [rad/s], at least
+    /// ϒ·dt/λ_min(M̂) (`laws::sampled_layer`). Plain `ch3` uses 0.
     pub anti_chattering_layer_rad_s: f64,
     pub net: GwnConfig,
 }
@@ -87,25 +78,18 @@ pub struct Ch3Gains {
 pub struct Ch4Gains {
     /// ρ of sig^ρ (4.12), 0 < ρ < 1.
     pub rho: f64,
-    /// H of Γ̂̇ = H‖e‖ (4.8) [1/s].
+    /// H of Γ̂̇ = H‖e‖ (4.8) [1/s]; no adaptation while ‖e‖ is inside the kinematic layer.
     pub gamma_rate: f64,
     /// Γ̂(0) [m/s].
     pub gamma_init_m_s: f64,
-    /// Cap on Γ̂ against drift under sampling (spec §6.4) [m/s].
-    pub gamma_max_m_s: f64,
-    /// No adaptation of Γ̂ while ‖e‖ is below this [m].
-    pub e_dead_zone_m: f64,
-    /// Ψ of ϒ̂̇ = Ψ‖s‖ (4.17) [N·m/rad].
+    /// Ψ of ϒ̂̇ = Ψ‖s‖ (4.17) [N·m/rad]; no adaptation while ‖s‖ is inside `layer_rad_s`.
     pub upsilon_rate: f64,
     /// ϒ̂(0) [N·m].
     pub upsilon_init_nm: f64,
-    /// Cap on ϒ̂ [N·m].
-    pub upsilon_max_nm: f64,
-    /// No adaptation of ϒ̂ while ‖s‖ is below this [rad/s].
-    pub s_dead_zone_rad_s: f64,
     /// W_M ≥ ‖W‖ of (4.16) [-].
     pub weight_bound: f64,
-    /// δ_s: boundary layer of the robust unit vector in (4.16) [rad/s]; 0 for none.
+    /// δ_s: boundary layer of the robust unit vector in (4.16) [rad/s], at least
+    /// (ϒ̂ + βW_M)·dt/λ_min(M̂) (`laws::sampled_layer`).
     pub layer_rad_s: f64,
     /// The RBF network; its e-modification gain `e_mod` is the β of (4.16) as well.
     pub net: RbfConfig,
@@ -136,9 +120,6 @@ impl LawsConfig {
         )?;
         c.check("zeta1_min_m", self.common.zeta1_min_m, Rule::Positive)?;
         c.check2("lambda_per_s", self.common.lambda_per_s, Rule::Positive)?;
-        if let Some(l) = self.common.torque_limit_nm {
-            c.check("torque_limit_nm", l, Rule::Positive)?;
-        }
         let c = Fields {
             prefix: "laws.baseline",
         };
@@ -146,23 +127,8 @@ impl LawsConfig {
         c.check2("k_nm_s_per_rad", b.k_nm_s_per_rad, Rule::Positive)?;
         c.check("robust_kz", b.robust_kz, Rule::NonNegative)?;
         c.check("weight_bound", b.weight_bound, Rule::NonNegative)?;
-        c.check(
-            "velocity_scale_rad_s",
-            b.velocity_scale_rad_s,
-            Rule::Positive,
-        )?;
-        c.check(
-            "acceleration_scale_rad_s2",
-            b.acceleration_scale_rad_s2,
-            Rule::Positive,
-        )?;
         let c = Fields { prefix: "laws.ch2" };
         c.check2("k_per_s", self.ch2.k_per_s, Rule::Positive)?;
-        c.check(
-            "velocity_scale_rad_s",
-            self.ch2.velocity_scale_rad_s,
-            Rule::Positive,
-        )?;
         let c = Fields {
             prefix: "laws.backstepping",
         };
@@ -170,11 +136,6 @@ impl LawsConfig {
         c.check2("lambda_i_per_s2", bs.lambda_i_per_s2, Rule::NonNegative)?;
         c.check2("k", bs.k, Rule::Positive)?;
         c.check("kinematic_layer_m", bs.kinematic_layer_m, Rule::NonNegative)?;
-        c.check(
-            "velocity_scale_rad_s",
-            bs.velocity_scale_rad_s,
-            Rule::Positive,
-        )?;
         let c = Fields { prefix: "laws.ch3" };
         c.check("gamma_m_s", self.ch3.gamma_m_s, Rule::NonNegative)?;
         c.check("upsilon_nm", self.ch3.upsilon_nm, Rule::NonNegative)?;
@@ -188,14 +149,28 @@ impl LawsConfig {
         c.check("rho", g.rho, Rule::OpenUnit)?;
         c.check("gamma_rate", g.gamma_rate, Rule::NonNegative)?;
         c.check("gamma_init_m_s", g.gamma_init_m_s, Rule::NonNegative)?;
-        c.check("gamma_max_m_s", g.gamma_max_m_s, Rule::NonNegative)?;
-        c.check("e_dead_zone_m", g.e_dead_zone_m, Rule::NonNegative)?;
         c.check("upsilon_rate", g.upsilon_rate, Rule::NonNegative)?;
         c.check("upsilon_init_nm", g.upsilon_init_nm, Rule::NonNegative)?;
-        c.check("upsilon_max_nm", g.upsilon_max_nm, Rule::NonNegative)?;
-        c.check("s_dead_zone_rad_s", g.s_dead_zone_rad_s, Rule::NonNegative)?;
         c.check("weight_bound", g.weight_bound, Rule::NonNegative)?;
         c.check("layer_rad_s", g.layer_rad_s, Rule::NonNegative)?;
         Ok(())
+    }
+}
+
+impl LawsConfig {
+    /// The same gains with every network's learning switched off (its weights stay at their
+    /// initial values, so its output stays 0): the ablation `wmr compare` runs beside each law.
+    /// The adaptive robust gains of ch. 4 still adapt; they are not a network.
+    pub fn without_learning(&self) -> LawsConfig {
+        let mut c = *self;
+        for net in [&mut c.baseline.net, &mut c.ch2.net] {
+            net.gain_w = 0.0;
+            net.gain_v = 0.0;
+        }
+        c.ch3.net.gain_w = 0.0;
+        c.ch3.net.gain_dilation = 0.0;
+        c.ch3.net.gain_translation = 0.0;
+        c.ch4.net.gain_w = 0.0;
+        c
     }
 }

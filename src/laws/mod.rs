@@ -15,6 +15,7 @@ mod ch2;
 mod ch3;
 mod ch4;
 mod config;
+mod context;
 mod shaping;
 mod tracking;
 
@@ -31,13 +32,17 @@ pub use ch4::Ch4;
 pub use config::{
     BacksteppingGains, BaselineGains, Ch2Gains, Ch3Gains, Ch4Gains, CommonGains, LawsConfig,
 };
-pub use shaping::{Differentiator, saturate, sig_pow, sign, unit_vector};
+pub use context::{LawContext, MotionScale};
+pub use shaping::{
+    Differentiator, KINEMATIC_GAIN_RATIO, Limited, NET_DOMAIN, SAMPLED_GAIN_RATIO,
+    implicit_sig_pow, in_net_domain, limit, sampled_layer, saturate, sig_pow, sign, unit_vector,
+};
 pub use tracking::Tracking;
 
 use crate::config::BadValue;
 use crate::state::StateVisit;
 
-use crate::model::{Measurement, Reading, RobotParams, TargetComponent, TargetState};
+use crate::model::{Measurement, Reading, TargetComponent, TargetState};
 use crate::nets::NetError;
 
 /// One control instant's input: the sensors and the target's known motion.
@@ -120,12 +125,39 @@ pub enum StepError {
 /// One control instant's output.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct ControlOutput {
-    /// Wheel torque command τ = [τ_R, τ_L] [N·m].
+    /// Wheel torque command τ = [τ_R, τ_L] [N·m], within the actuators' limit.
     pub torque_nm: Vector2<f64>,
     /// Tracking error e = ζ − ζ_d [m] (2.9).
     pub e_m: Vector2<f64>,
     /// Velocity tracking error s = v − v_c [rad/s] (3.13), for the laws that have one.
     pub s_rad_s: Option<Vector2<f64>>,
+    /// The command reached the actuators' limit: the law froze its integrators and adaptive
+    /// laws over this period.
+    pub saturated: bool,
+    /// The network's part of this step.
+    pub learning: Option<Learning>,
+}
+
+/// What a law's network gave at one step and the error its tuning law used.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Learning {
+    /// f̂: the network's estimate of the function its law lumps into f (N·m for the torque-level
+    /// laws baseline, ch3, ch4; m/s² for ch2, whose f lives at the level of φ̇).
+    pub f_hat: Vector2<f64>,
+    /// The error that drives the network's tuning: s for ch3/ch4, e_c for the baseline, φ
+    /// for ch2.
+    pub error: Vector2<f64>,
+}
+
+/// A law's adaptive robust gains and whether an adapted quantity sits on a projection bound.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Adaptation {
+    /// Γ̂ of (4.7) [m/s], ch. 4.
+    pub gamma_hat_m_s: Option<f64>,
+    /// ϒ̂ of (4.16) [N·m], ch. 4.
+    pub upsilon_hat_nm: Option<f64>,
+    /// An adapted quantity is held at a bound now (the GWN's dilation floor).
+    pub at_bound: bool,
 }
 
 /// A control law run at a fixed period with zero-order hold.
@@ -150,6 +182,10 @@ pub trait Law {
     }
     /// Back to the initial state.
     fn reset(&mut self);
+    /// The adaptive robust gains now (after the last step).
+    fn adaptation(&self) -> Adaptation {
+        Adaptation::default()
+    }
     /// Visits every number of the law's evolving state (integrals, adaptive gains, network
     /// weights, previous samples) in a fixed order: what saving and restoring it needs.
     fn visit_state(&mut self, f: &mut dyn FnMut(&mut f64));
@@ -226,6 +262,8 @@ pub enum LawError {
     UnknownLaw(String),
     #[error("control period must be finite and > 0 s, got {0}")]
     Period(f64),
+    #[error("nominal robot: {0}")]
+    Nominal(crate::model::ModelError),
 }
 
 /// Any of the laws, dispatched statically (no allocation, no vtable).
@@ -241,23 +279,16 @@ pub enum AnyLaw {
 }
 
 impl AnyLaw {
-    /// Builds law `kind` for a robot believed to be `nominal`, run every `dt_s` seconds.
-    pub fn new(
-        kind: LawKind,
-        config: &LawsConfig,
-        nominal: &RobotParams,
-        dt_s: f64,
-    ) -> Result<AnyLaw, LawError> {
+    /// Builds law `kind` with gains `config` for the loop `ctx`.
+    pub fn new(kind: LawKind, config: &LawsConfig, ctx: &LawContext) -> Result<AnyLaw, LawError> {
         config.validate()?;
-        if !(dt_s.is_finite() && dt_s > 0.0) {
-            return Err(LawError::Period(dt_s));
-        }
+        ctx.validate()?;
         Ok(match kind {
-            LawKind::Baseline => AnyLaw::Baseline(Baseline::new(config, nominal, dt_s)?),
-            LawKind::Ch2 => AnyLaw::Ch2(Ch2::new(config, nominal, dt_s)?),
-            LawKind::Ch3 => AnyLaw::Ch3(Ch3::new(config, nominal, dt_s, false)?),
-            LawKind::Ch3Bl => AnyLaw::Ch3(Ch3::new(config, nominal, dt_s, true)?),
-            LawKind::Ch4 => AnyLaw::Ch4(Ch4::new(config, nominal, dt_s)?),
+            LawKind::Baseline => AnyLaw::Baseline(Baseline::new(config, ctx)?),
+            LawKind::Ch2 => AnyLaw::Ch2(Ch2::new(config, ctx)?),
+            LawKind::Ch3 => AnyLaw::Ch3(Ch3::new(config, ctx, false)?),
+            LawKind::Ch3Bl => AnyLaw::Ch3(Ch3::new(config, ctx, true)?),
+            LawKind::Ch4 => AnyLaw::Ch4(Ch4::new(config, ctx)?),
         })
     }
 }
@@ -287,6 +318,15 @@ impl Law for AnyLaw {
             AnyLaw::Ch2(l) => l.visit_state(f),
             AnyLaw::Ch3(l) => l.visit_state(f),
             AnyLaw::Ch4(l) => l.visit_state(f),
+        }
+    }
+
+    fn adaptation(&self) -> Adaptation {
+        match self {
+            AnyLaw::Baseline(l) => l.adaptation(),
+            AnyLaw::Ch2(l) => l.adaptation(),
+            AnyLaw::Ch3(l) => l.adaptation(),
+            AnyLaw::Ch4(l) => l.adaptation(),
         }
     }
 }

@@ -3,7 +3,7 @@
 
 use nalgebra::{Matrix2, Vector2};
 
-use super::ControlInput;
+use super::{CommonGains, ControlInput};
 use crate::model::{RobotParams, h_inverse, h_matrix, rotate_to_body, zeta};
 
 /// The geometry of the tracking task at one control instant.
@@ -22,13 +22,9 @@ pub struct Tracking {
 }
 
 impl Tracking {
-    /// `nominal` holds the wheel radius and track the law assumes; `desired_distance_m` is C.
-    pub fn new(
-        nominal: &RobotParams,
-        desired_distance_m: f64,
-        zeta1_min_m: f64,
-        input: &ControlInput,
-    ) -> Self {
+    /// `nominal` holds the wheel radius and track the law assumes; `common` C and the guard.
+    pub fn new(nominal: &RobotParams, common: &CommonGains, input: &ControlInput) -> Self {
+        let (desired_distance_m, zeta1_min_m) = (common.desired_distance_m, common.zeta1_min_m);
         let pose = &input.measurement.pose;
         let zeta_m = zeta(pose, &input.target.pos_m);
         Tracking {

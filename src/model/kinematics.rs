@@ -75,20 +75,23 @@ pub fn h_matrix(p: &RobotParams, zeta: &Vector2<f64>) -> Matrix2<f64> {
 
 /// (2.7): h⁻¹(ζ) [rad/m], guarded against the singularity at ζ1 = 0 (Remark 2.2).
 ///
-/// Rule: ζ1 is replaced by sign(ζ1)·max(|ζ1|, `zeta1_min_m`), with sign(0) taken as +1 (the
-/// target is meant to be ahead), so the inverse stays bounded by the value at |ζ1| = ζ1_min.
+/// Rule: 1/ζ1 is used as is for |ζ1| ≥ `zeta1_min_m` and replaced by ζ1/ζ1_min² inside: a
+/// continuous, odd guard, bounded by 1/ζ1_min and 0 at ζ1 = 0. With the target beside the axle
+/// the robot has no authority over ζ2 (h is singular), and the guarded inverse stops asking for
+/// it instead of flipping sign: a guard that jumps from +1/ζ1_min to −1/ζ1_min as ζ1 crosses 0
+/// made v_c, and the torques, jump by thousands.
 pub fn h_inverse(p: &RobotParams, zeta: &Vector2<f64>, zeta1_min_m: f64) -> Matrix2<f64> {
     let (r, b) = (p.wheel_radius_m, p.half_track_m);
-    let z1 = if zeta[0] < 0.0 {
-        zeta[0].min(-zeta1_min_m)
+    let inv_z1 = if zeta[0].abs() >= zeta1_min_m {
+        1.0 / zeta[0]
     } else {
-        zeta[0].max(zeta1_min_m)
+        zeta[0] / (zeta1_min_m * zeta1_min_m)
     };
     Matrix2::new(
         -1.0 / r,
-        -(b + zeta[1]) / (r * z1),
+        -(b + zeta[1]) * inv_z1 / r,
         -1.0 / r,
-        (b - zeta[1]) / (r * z1),
+        (b - zeta[1]) * inv_z1 / r,
     )
 }
 

@@ -20,7 +20,7 @@ pub use measurement::{Measurement, Reading, TargetComponent};
 pub use params::RobotParams;
 pub use plant::{Plant, PlantState};
 pub use profiles::{Disturbance, Payload, SlipPatch, SlipProfile};
-pub use target::{TargetState, Trajectory};
+pub use target::{DriftCircle, FigureEight, TargetState, Trajectory};
 
 use nalgebra::Vector3;
 

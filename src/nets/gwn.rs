@@ -26,8 +26,10 @@ pub struct GwnConfig {
     pub gain_dilation: f64,
     /// Translation gain Γ_c (finite, ≥ 0; 0 freezes the centres).
     pub gain_translation: f64,
-    /// σ-modification leakage on Ŵ (finite, ≥ 0; 0 disables).
-    pub leak: f64,
+    /// e-modification gain ν (Narendra & Annaswamy 1987), as the other networks have: every
+    /// adapted parameter leaks toward its initial value at ν‖s‖ (finite, ≥ 0; 0 disables), so
+    /// the dilations and translations cannot drift where the input does not excite them.
+    pub e_mod: f64,
     /// Floor on ξ_ij after each update (finite, > 0, and not above the
     /// initial dilations), so no node flattens out to zero.
     pub min_dilation: f64,
@@ -40,7 +42,7 @@ pub struct GwnConfig {
 ///
 /// Initial centres lie on a regular grid over [−span_i, +span_i] (end points
 /// included; a single node per input sits at 0), with ξ_ij(0) =
-/// nodes_per_input / span_i and Ŵ(0) = 0.
+/// (nodes_per_input − 1) / span_i (see `initial_dilation`) and Ŵ(0) = 0.
 ///
 /// φ is odd with φ(0) = 0, so node j is blind on every hyperplane
 /// x_i = c_ij. With an odd number of nodes per input one centre sits at 0,
@@ -63,6 +65,14 @@ pub struct Gwn<const N: usize> {
     dpsi_dctr: [[f64; N]; GWN_MAX_NODES],
 }
 
+/// ξ(0) for `m` nodes per input over [−span, span]: the wavelet's peaks (|z| = 1) sit half a
+/// grid spacing from its centre, so neighbouring wavelets meet where they are largest and a
+/// product over inputs is not vanishingly small between the grid points ((m − 1)/span; 1/span
+/// for a single node).
+fn initial_dilation(m: usize, span: f64) -> f64 {
+    (m.max(2) - 1) as f64 / span
+}
+
 /// Mother wavelet φ(z) = −z e^(−z²/2)   (3.2).
 fn phi(z: f64) -> f64 {
     -z * (-0.5 * z * z).exp()
@@ -78,7 +88,7 @@ impl<const N: usize> Gwn<N> {
     ///
     /// Errors name the offending field: `nodes_per_input`,
     /// `nodes_per_input^N` (too many nodes), `input_span`, `gain_w`,
-    /// `gain_dilation`, `gain_translation`, `leak`, `min_dilation`, or
+    /// `gain_dilation`, `gain_translation`, `e_mod`, `min_dilation`, or
     /// `N (number of inputs)` when N = 0.
     pub fn new(cfg: &GwnConfig, input_span: &[f64; N]) -> Result<Self, NetError> {
         check_spans(input_span)?;
@@ -86,18 +96,17 @@ impl<const N: usize> Gwn<N> {
         Rule::NonNegative.check("gain_w", cfg.gain_w)?;
         Rule::NonNegative.check("gain_dilation", cfg.gain_dilation)?;
         Rule::NonNegative.check("gain_translation", cfg.gain_translation)?;
-        Rule::NonNegative.check("leak", cfg.leak)?;
+        Rule::NonNegative.check("e_mod", cfg.e_mod)?;
         Rule::Positive.check("min_dilation", cfg.min_dilation)?;
-        let m = cfg.nodes_per_input as f64;
         let smallest_dil = input_span
             .iter()
-            .map(|s| m / s)
+            .map(|s| initial_dilation(cfg.nodes_per_input, *s))
             .fold(f64::INFINITY, f64::min);
         if cfg.min_dilation > smallest_dil {
             return Err(NetError::Bound {
                 field: "min_dilation",
                 value: cfg.min_dilation,
-                requirement: "<= the initial dilations nodes_per_input / input_span",
+                requirement: "<= the initial dilations (nodes_per_input − 1) / input_span",
             });
         }
         Ok(Self::initial(*cfg, *input_span, nodes))
@@ -111,7 +120,7 @@ impl<const N: usize> Gwn<N> {
         for j in 0..nodes {
             ctr[j] = grid_centre(j, m, &span);
             for (d, s) in dil[j].iter_mut().zip(&span) {
-                *d = m as f64 / s;
+                *d = initial_dilation(m, *s);
             }
         }
         Self {
@@ -177,10 +186,11 @@ impl<const N: usize> Gwn<N> {
     }
 
     /// One explicit-Euler step of length `dt_s` (seconds) of Lin's tuning laws
-    /// (first-order Taylor expansion of ψ about the estimates):
+    /// (first-order Taylor expansion of ψ about the estimates) with e-modification:
     ///
-    /// Ŵ̇ = Γ_W (ψ̂ sᵀ − leak·Ŵ),
-    /// ξ̂̇_ij = Γ_ξ (∂ψ_j/∂ξ_ij) (Ŵ s)_j,   ĉ̇_ij = Γ_c (∂ψ_j/∂c_ij) (Ŵ s)_j,
+    /// Ŵ̇ = Γ_W (ψ̂ sᵀ − ν‖s‖Ŵ),
+    /// ξ̂̇_ij = Γ_ξ ((∂ψ_j/∂ξ_ij) (Ŵ s)_j − ν‖s‖(ξ̂_ij − ξ_ij(0))),
+    /// ĉ̇_ij = Γ_c ((∂ψ_j/∂c_ij) (Ŵ s)_j − ν‖s‖(ĉ_ij − c_ij(0))),
     ///
     /// with (Ŵ s)_j = Σ_k w_jk s_k from the pre-update Ŵ; afterwards
     /// ξ_ij ≥ `min_dilation` is enforced (dilations start positive and so can
@@ -191,19 +201,30 @@ impl<const N: usize> Gwn<N> {
         let kw = self.cfg.gain_w * dt_s;
         let kxi = self.cfg.gain_dilation * dt_s;
         let kc = self.cfg.gain_translation * dt_s;
-        let (leak, floor) = (self.cfg.leak, self.cfg.min_dilation);
+        let leak = self.cfg.e_mod * s.norm();
+        let (m, floor) = (self.cfg.nodes_per_input, self.cfg.min_dilation);
         for j in 0..self.nodes {
             let ws = self.w[j][0] * s[0] + self.w[j][1] * s[1];
             for k in 0..2 {
                 self.w[j][k] += kw * (self.psi[j] * s[k] - leak * self.w[j][k]);
             }
-            for i in 0..N {
+            let c0 = grid_centre(j, m, &self.span);
+            for (i, c0i) in c0.iter().enumerate() {
+                let d0 = initial_dilation(m, self.span[i]);
                 // ξ starts positive; flooring keeps it off the degenerate ξ = 0.
-                let d = self.dil[j][i] + kxi * self.dpsi_ddil[j][i] * ws;
+                let d = self.dil[j][i]
+                    + kxi * (self.dpsi_ddil[j][i] * ws - leak * (self.dil[j][i] - d0));
                 self.dil[j][i] = d.max(floor);
-                self.ctr[j][i] += kc * self.dpsi_dctr[j][i] * ws;
+                self.ctr[j][i] += kc * (self.dpsi_dctr[j][i] * ws - leak * (self.ctr[j][i] - c0i));
             }
         }
+    }
+
+    /// Whether some dilation sits on its floor `min_dilation` (a projection bound of the
+    /// tuning law: it binds when ξ would fall below it).
+    pub fn dilations_at_floor(&self) -> bool {
+        let floor = self.cfg.min_dilation;
+        self.dil[..self.nodes].iter().flatten().any(|&d| d <= floor)
     }
 
     /// Frobenius norm of the output weights ‖Ŵ‖_F.
@@ -267,7 +288,7 @@ mod tests {
             gain_w: 5.0,
             gain_dilation: 1.0,
             gain_translation: 1.0,
-            leak: 0.0,
+            e_mod: 0.0,
             min_dilation: 0.1,
         }
     }
@@ -351,7 +372,10 @@ mod tests {
 
     #[test]
     fn update_matches_closed_form() {
-        let c = GwnConfig { leak: 0.2, ..cfg() };
+        let c = GwnConfig {
+            e_mod: 0.2,
+            ..cfg()
+        };
         let mut net = jittered();
         net.cfg = c;
         let x = [0.2, 0.5, -0.3];
@@ -361,16 +385,19 @@ mod tests {
         let s = Vector2::new(0.4, -0.7);
         let dt = 1e-3;
         net.update(s, dt);
+        let leak = c.e_mod * s.norm();
         for j in 0..net.nodes {
             let ws = w0[j][0] * s[0] + w0[j][1] * s[1];
             for k in 0..2 {
-                let want = c.gain_w * (psi[j] * s[k] - c.leak * w0[j][k]);
+                let want = c.gain_w * (psi[j] * s[k] - leak * w0[j][k]);
                 assert!(rel_err((net.w[j][k] - w0[j][k]) / dt, want) < 1e-9);
             }
+            let c0 = grid_centre(j, c.nodes_per_input, &net.span);
             for i in 0..3 {
-                let want = c.gain_dilation * dxi[j][i] * ws;
+                let d0 = initial_dilation(c.nodes_per_input, net.span[i]);
+                let want = c.gain_dilation * (dxi[j][i] * ws - leak * (dil0[j][i] - d0));
                 assert!(rel_err((net.dil[j][i] - dil0[j][i]) / dt, want) < 1e-9);
-                let want = c.gain_translation * dc[j][i] * ws;
+                let want = c.gain_translation * (dc[j][i] * ws - leak * (ctr0[j][i] - c0[i]));
                 assert!(rel_err((net.ctr[j][i] - ctr0[j][i]) / dt, want) < 1e-9);
             }
         }
@@ -417,22 +444,16 @@ mod tests {
     }
 
     #[test]
-    fn zero_error_changes_nothing_but_leakage() {
+    fn zero_error_changes_nothing() {
         let mut net = jittered();
         net.forward(&[0.1, 0.2, 0.3]);
         let (w, d, c) = (net.w, net.dil, net.ctr);
         net.update(Vector2::zeros(), 0.01);
         assert_eq!((net.w, net.dil, net.ctr), (w, d, c));
-        // σ-modification acts even at s = 0: Ŵ shrinks by (1 − leak Γ_W dt).
-        net.cfg.leak = 0.5;
+        // e-modification scales with ‖s‖: at s = 0 it does nothing either.
+        net.cfg.e_mod = 0.5;
         net.update(Vector2::zeros(), 0.01);
-        let shrink = 1.0 - 0.5 * net.cfg.gain_w * 0.01;
-        let now = net.w.iter().flatten();
-        assert!(
-            now.zip(w.iter().flatten())
-                .all(|(a, b)| (a - shrink * b).abs() < 1e-15)
-        );
-        assert_eq!((net.dil, net.ctr), (d, c));
+        assert_eq!((net.w, net.dil, net.ctr), (w, d, c));
     }
 
     #[test]
@@ -443,7 +464,8 @@ mod tests {
             net.translations(),
             &[[-1.0, -2.0], [1.0, -2.0], [-1.0, 2.0], [1.0, 2.0]]
         );
-        assert!(net.dilations().iter().all(|d| *d == [2.0, 1.0]));
+        // (m − 1)/span: peaks half a grid spacing from each centre.
+        assert!(net.dilations().iter().all(|d| *d == [1.0, 0.5]));
         let one = Gwn::<2>::new(
             &GwnConfig {
                 nodes_per_input: 1,
@@ -481,7 +503,7 @@ mod tests {
             gain_w: 20.0,
             gain_dilation: 10.0,
             gain_translation: 10.0,
-            leak: 0.001,
+            e_mod: 0.001,
             min_dilation: 0.2,
         };
         let dt = 0.01;
@@ -598,12 +620,12 @@ mod tests {
         assert_eq!(
             field(
                 GwnConfig {
-                    leak: -0.1,
+                    e_mod: -0.1,
                     ..cfg()
                 },
                 &ok
             ),
-            "leak"
+            "e_mod"
         );
         assert_eq!(
             field(

@@ -1,10 +1,11 @@
 //! Figures of merit of a run, over the windows the scenario defines
-//! (`shared/spec/reference-scenario.md`).
+//! (`shared/spec/reference-scenario.md`), and what the laws' learning and adaptation did.
 
 use serde::Serialize;
 
-use super::Run;
+use super::{Run, Sample};
 use crate::config::MetricWindows;
+use crate::laws::LawKind;
 
 /// The figures of one law on one scenario; `None` where a figure does not apply.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
@@ -27,6 +28,16 @@ pub struct Figures {
     pub ss_max_abs_s2_rad_s: Option<f64>,
     /// Total variation Σ(|Δτ_R| + |Δτ_L|) of the command over the steady-state window [N·m].
     pub ss_tv_tau_nm: f64,
+    /// rms(f̂ − f_true) / rms(f_true) over the steady-state window: how well the network has
+    /// learned the function it stands for (`sim::truth`); 1 is a network that learned nothing.
+    pub ss_net_nrmse: Option<f64>,
+    /// The largest adaptive robust gains reached, Γ̂ [m/s] and ϒ̂ [N·m] (ch. 4).
+    pub max_gamma_hat_m_s: Option<f64>,
+    pub max_upsilon_hat_nm: Option<f64>,
+    /// Fraction of the run an adapted quantity sat on a projection bound [-].
+    pub at_bound_fraction: f64,
+    /// Fraction of the run the command was at the actuators' limit [-].
+    pub saturated_fraction: f64,
 }
 
 impl Figures {
@@ -40,47 +51,75 @@ impl Figures {
         Some(self.ss_max_abs_s1_rad_s?.max(self.ss_max_abs_s2_rad_s?))
     }
 
-    pub fn of(run: &Run, windows: &MetricWindows) -> Figures {
+    /// The figures of `law`'s `samples` over `windows`.
+    pub fn of(law: LawKind, samples: &[Sample], windows: &MetricWindows) -> Figures {
         let steady = || {
-            run.samples.iter().filter(|s| {
+            samples.iter().filter(|s| {
                 s.t_s >= windows.steady_from_s - 1e-9 && s.t_s <= windows.steady_to_s + 1e-9
             })
         };
-        // NaN propagates: a run that blew up must not report a small figure.
-        let max = |it: &mut dyn Iterator<Item = f64>| {
-            it.fold(0.0_f64, |m, x| {
-                if m.is_nan() || x.is_nan() {
-                    f64::NAN
-                } else {
-                    m.max(x)
-                }
-            })
-        };
-        let count = steady().count().max(1) as f64;
-        let has_s = run.law.has_velocity_error();
-        let mut tv = 0.0;
-        let mut previous: Option<nalgebra::Vector2<f64>> = None;
-        for s in steady() {
-            if let Some(p) = previous {
-                tv += (s.torque_nm - p).abs().sum();
-            }
-            previous = Some(s.torque_nm);
-        }
         let initial = || {
-            run.samples
+            samples
                 .iter()
                 .filter(|s| s.t_s <= windows.initial_to_s + 1e-9)
         };
+        let count = steady().count().max(1) as f64;
+        let has_s = law.has_velocity_error();
+        let mut tv = 0.0;
+        for (a, b) in steady().zip(steady().skip(1)) {
+            tv += (b.torque_nm - a.torque_nm).abs().sum();
+        }
+        let fraction = |p: &dyn Fn(&Sample) -> bool| {
+            samples.iter().filter(|s| p(s)).count() as f64 / samples.len().max(1) as f64
+        };
+        let gain = |g: &dyn Fn(&Sample) -> Option<f64>| -> Option<f64> {
+            samples.iter().filter_map(g).reduce(f64::max)
+        };
         Figures {
-            ss_max_abs_e1_m: max(&mut steady().map(|s| s.e_m[0].abs())),
-            ss_max_abs_e2_m: max(&mut steady().map(|s| s.e_m[1].abs())),
-            ss_max_norm_e_m: max(&mut steady().map(|s| s.e_m.norm())),
+            ss_max_abs_e1_m: max(steady().map(|s| s.e_m[0].abs())),
+            ss_max_abs_e2_m: max(steady().map(|s| s.e_m[1].abs())),
+            ss_max_norm_e_m: max(steady().map(|s| s.e_m.norm())),
             ss_rms_e_m: (steady().map(|s| s.e_m.norm_squared()).sum::<f64>() / count).sqrt(),
-            peak_tau_r_nm: max(&mut initial().map(|s| s.torque_nm[0].abs())),
-            peak_tau_l_nm: max(&mut initial().map(|s| s.torque_nm[1].abs())),
-            ss_max_abs_s1_rad_s: has_s.then(|| max(&mut steady().map(|s| s.s_rad_s[0].abs()))),
-            ss_max_abs_s2_rad_s: has_s.then(|| max(&mut steady().map(|s| s.s_rad_s[1].abs()))),
+            peak_tau_r_nm: max(initial().map(|s| s.torque_nm[0].abs())),
+            peak_tau_l_nm: max(initial().map(|s| s.torque_nm[1].abs())),
+            ss_max_abs_s1_rad_s: has_s.then(|| max(steady().map(|s| s.s_rad_s[0].abs()))),
+            ss_max_abs_s2_rad_s: has_s.then(|| max(steady().map(|s| s.s_rad_s[1].abs()))),
             ss_tv_tau_nm: tv,
+            ss_net_nrmse: net_nrmse(steady()),
+            max_gamma_hat_m_s: gain(&|s| s.adaptation.gamma_hat_m_s),
+            max_upsilon_hat_nm: gain(&|s| s.adaptation.upsilon_hat_nm),
+            at_bound_fraction: fraction(&|s| s.adaptation.at_bound),
+            saturated_fraction: fraction(&|s| s.saturated),
         }
     }
+}
+
+impl Run {
+    /// [`Figures::of`] this run.
+    pub fn figures(&self, windows: &MetricWindows) -> Figures {
+        Figures::of(self.law, &self.samples, windows)
+    }
+}
+
+/// The largest value; NaN propagates, so a run that blew up never reports a small figure.
+fn max(values: impl Iterator<Item = f64>) -> f64 {
+    values.fold(0.0_f64, |m, x| {
+        if m.is_nan() || x.is_nan() {
+            f64::NAN
+        } else {
+            m.max(x)
+        }
+    })
+}
+
+/// rms(f̂ − f) / rms(f) over the samples where both are known; None without a network.
+fn net_nrmse<'a>(samples: impl Iterator<Item = &'a Sample>) -> Option<f64> {
+    let (mut err2, mut f2) = (0.0, 0.0);
+    let mut any = false;
+    for s in samples.filter(|s| s.f_true.iter().chain(s.f_hat.iter()).all(|v| v.is_finite())) {
+        err2 += (s.f_hat - s.f_true).norm_squared();
+        f2 += s.f_true.norm_squared();
+        any = true;
+    }
+    any.then(|| (err2 / f2).sqrt())
 }

@@ -5,7 +5,12 @@ mod closed_loop;
 mod metrics;
 mod output;
 pub mod plot;
+mod report;
+mod status;
+mod truth;
 
-pub use closed_loop::{Run, Sample, record_inputs, simulate};
+pub use closed_loop::{Run, Sample, record_inputs, simulate, simulate_with};
 pub use metrics::Figures;
-pub use output::{compare_figure, figures_table, run_figure, write_csv};
+pub use output::{compare_figure, figures_table, learning_table, run_figure, write_csv};
+pub use report::{Ablation, LawReport, Status, run_with_ablation};
+pub use status::{DIVERGED_EXIT_CODE, Divergence, DivergenceReason, RunStatus};

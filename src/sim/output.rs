@@ -5,19 +5,31 @@ use std::fmt::Write as _;
 use std::io::{self, Write};
 
 use super::plot::{Figure, Panel, Series, render_svg};
-use super::{Figures, Run};
+use super::{LawReport, Run};
 
-/// Writes the run as CSV, one row per control instant, units in the header.
+/// Writes the run as CSV, one row per control instant, units in the header. Beside the
+/// trajectory: the network's output f̂ and the function it stands for f_true (N·m, m/s² for
+/// ch2; empty where there is none), the adaptive gains Γ̂ [m/s] and ϒ̂ [N·m] (ch4) and whether
+/// the command was saturated and whether an adapted quantity sat on a bound (0/1).
 pub fn write_csv(run: &Run, out: &mut impl Write) -> io::Result<()> {
     writeln!(
         out,
         "t_s,x_m,y_m,theta_rad,x_d_m,y_d_m,e1_m,e2_m,s1_rad_s,s2_rad_s,tau_r_nm,tau_l_nm,\
-         tau_r_applied_nm,tau_l_applied_nm,phi_dot_r_rad_s,phi_dot_l_rad_s"
+         tau_r_applied_nm,tau_l_applied_nm,phi_dot_r_rad_s,phi_dot_l_rad_s,\
+         f_hat_1,f_hat_2,f_true_1,f_true_2,gamma_hat_m_s,upsilon_hat_nm,saturated,at_bound"
     )?;
+    let cell = |v: f64| {
+        if v.is_nan() {
+            String::new()
+        } else {
+            v.to_string()
+        }
+    };
+    let opt = |v: Option<f64>| v.map_or(String::new(), |v| v.to_string());
     for s in &run.samples {
         writeln!(
             out,
-            "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
+            "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
             s.t_s,
             s.pose.x_m,
             s.pose.y_m,
@@ -34,6 +46,14 @@ pub fn write_csv(run: &Run, out: &mut impl Write) -> io::Result<()> {
             s.applied_torque_nm[1],
             s.wheel_speed_rad_s[0],
             s.wheel_speed_rad_s[1],
+            cell(s.f_hat[0]),
+            cell(s.f_hat[1]),
+            cell(s.f_true[0]),
+            cell(s.f_true[1]),
+            opt(s.adaptation.gamma_hat_m_s),
+            opt(s.adaptation.upsilon_hat_nm),
+            u8::from(s.saturated),
+            u8::from(s.adaptation.at_bound),
         )?;
     }
     Ok(())
@@ -315,7 +335,7 @@ pub fn compare_figure(scenario: &str, runs: &[Run]) -> String {
 }
 
 /// The figures of several laws as one aligned text table.
-pub fn figures_table(rows: &[(&str, Figures)]) -> String {
+pub fn figures_table(rows: &[LawReport]) -> String {
     let mut out = String::new();
     let opt = |v: Option<f64>| v.map_or("—".to_string(), |x| format!("{x:.3e}"));
     let _ = writeln!(
@@ -332,7 +352,16 @@ pub fn figures_table(rows: &[(&str, Figures)]) -> String {
         "max|s2|",
         "TV(τ) N·m"
     );
-    for (name, f) in rows {
+    for r in rows {
+        let name = r.law.name();
+        let Some(f) = &r.figures else {
+            let why = r
+                .divergence
+                .as_ref()
+                .map_or(String::new(), |d| d.to_string());
+            let _ = writeln!(out, "{name:<9} {why}");
+            continue;
+        };
         let _ = writeln!(
             out,
             "{:<9} {:>11.3e} {:>11.3e} {:>11.3e} {:>11.3e} {:>10.2} {:>10.2} {:>11} {:>11} {:>11.3e}",
@@ -346,6 +375,35 @@ pub fn figures_table(rows: &[(&str, Figures)]) -> String {
             opt(f.ss_max_abs_s1_rad_s),
             opt(f.ss_max_abs_s2_rad_s),
             f.ss_tv_tau_nm
+        );
+    }
+    out
+}
+
+/// What the networks learned and what the adaptive gains did: the network's nrmse against the
+/// function it stands for, the ablation ratios (learning off ÷ on) and the largest ϒ̂.
+pub fn learning_table(rows: &[LawReport]) -> String {
+    let mut out = String::new();
+    let opt = |v: Option<f64>| v.map_or("—".to_string(), |x| format!("{x:.3}"));
+    let _ = writeln!(
+        out,
+        "{:<9} {:>11} {:>12} {:>12} {:>12} {:>10} {:>10} {:>10}",
+        "law", "net nrmse", "off/on ‖e‖", "off/on TV", "off/on ϒ̂", "max Γ̂", "max ϒ̂", "at bound"
+    );
+    for r in rows {
+        let Some(f) = &r.figures else { continue };
+        let a = r.ablation.as_ref();
+        let _ = writeln!(
+            out,
+            "{:<9} {:>11} {:>12} {:>12} {:>12} {:>10} {:>10} {:>10}",
+            r.law.name(),
+            opt(f.ss_net_nrmse),
+            opt(a.and_then(|a| a.ablation_ratio)),
+            opt(a.and_then(|a| a.ss_tv_tau_ratio)),
+            opt(a.and_then(|a| a.robust_gain_ratio)),
+            opt(f.max_gamma_hat_m_s),
+            opt(f.max_upsilon_hat_nm),
+            format!("{:.1} %", 100.0 * f.at_bound_fraction),
         );
     }
     out

@@ -11,7 +11,7 @@ use super::core::GatewayCore;
 use crate::can::profile::{Drives, ProfileError, ProfileKind, Wheels};
 use crate::can::protocol::{Plan, PlanError};
 use crate::config::{Scenario, ScenarioError};
-use crate::laws::{AnyLaw, LawError, LawKind};
+use crate::laws::{AnyLaw, LawContext, LawError, LawKind};
 
 /// The gateway's config file.
 #[derive(Debug, Clone, Deserialize)]
@@ -150,16 +150,15 @@ impl Loaded {
 
     /// The state machine this config describes, with room for `capacity` step records.
     pub fn core(&self, capacity: usize, time_scale: u32) -> Result<GatewayCore, ConfigError> {
-        let dt_s = self.plan.control_period_s();
-        let law = AnyLaw::new(
-            self.law_kind(),
-            &self.scenario.laws,
-            &self.scenario.nominal_robot(),
-            dt_s,
-        )
-        .map_err(|source| ConfigError::Law {
-            path: self.path.clone(),
-            source,
+        let ctx = LawContext {
+            dt_s: self.plan.control_period_s(),
+            ..self.scenario.law_context()
+        };
+        let law = AnyLaw::new(self.law_kind(), &self.scenario.laws, &ctx).map_err(|source| {
+            ConfigError::Law {
+                path: self.path.clone(),
+                source,
+            }
         })?;
         GatewayCore::with_time_scale(
             self.plan.clone(),

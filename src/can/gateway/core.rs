@@ -9,8 +9,6 @@
 //! acting). A watchdog tick on absolute deadlines every control period checks the inputs' ages,
 //! so a silent bus still gives zero torque within a period of the timeout.
 
-use nalgebra::Vector2;
-
 use super::mapping::{AngleUnwrap, ReadingSource, WmrSignals};
 use super::supervision::{Input, Protected, RejectCounts};
 use crate::can::profile::{Command, DriveRx, Drives, Health, ProfileError};
@@ -19,7 +17,7 @@ use crate::can::{CanId, Frame};
 use crate::config::MetricWindows;
 use crate::laws::{AnyLaw, ControlInput, Law, LawKind, StepError};
 use crate::model::{Measurement, Reading, Trajectory};
-use crate::sim::{Figures, Run, Sample};
+use crate::sim::{Figures, Sample};
 
 /// The status frame's state.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -214,11 +212,7 @@ impl GatewayCore {
 
     /// The figures of merit of the recorded steps, computed as for a native run of `law`.
     pub fn figures(&self, law: LawKind, windows: &MetricWindows) -> Figures {
-        let run = Run {
-            law,
-            samples: self.records.clone(),
-        };
-        Figures::of(&run, windows)
+        Figures::of(law, &self.records, windows)
     }
 
     /// The ids the gateway receives (what the kernel filters pass).
@@ -393,17 +387,10 @@ impl GatewayCore {
         self.drive(cmd, out);
         self.steps_run += 1;
         if self.records.len() < self.records.capacity() {
-            self.records.push(Sample {
-                t_s,
-                pose: measurement.pose,
-                target_m: input.target.pos_m,
-                e_m: o.e_m,
-                s_rad_s: o.s_rad_s.unwrap_or(Vector2::new(f64::NAN, f64::NAN)),
-                torque_nm: o.torque_nm,
-                // The drives' limits are not known here; the command is what was sent.
-                applied_torque_nm: o.torque_nm,
-                wheel_speed_rad_s: measurement.wheel_speed_rad_s,
-            });
+            // The drives' limits are not known here; the command is what was sent.
+            let adaptation = self.law.adaptation();
+            self.records
+                .push(Sample::of(&input, &o, o.torque_nm, adaptation));
         }
     }
 

@@ -16,7 +16,7 @@ use crate::config::Scenario;
 use crate::fmi::error::{FmuError, StateFormatError};
 use crate::fmi::variables::controller::{LAW_CODE_MAX, output as o};
 use crate::fmi::variables::{CONTROLLER, ControllerConfig, ScenarioConfig, Var, controller_inputs};
-use crate::laws::{AnyLaw, ControlInput, ControlOutput, Law};
+use crate::laws::{AnyLaw, ControlInput, ControlOutput, Law, LawContext};
 use crate::model::{RobotParams, Trajectory};
 
 pub struct Controller {
@@ -116,7 +116,11 @@ impl Model for Controller {
         let sc = &config.scenario;
         config.nominal.validate().map_err(FmuError::Nominal)?;
         let dt_s = sc.control_period_s;
-        let law = AnyLaw::new(config.law_kind(), &sc.laws, &config.nominal, dt_s)?;
+        let ctx = LawContext {
+            nominal: config.nominal,
+            ..sc.law_context()
+        };
+        let law = AnyLaw::new(config.law_kind(), &sc.laws, &ctx)?;
         Ok(Controller {
             laws: [law.clone(), law],
             active: 0,
@@ -278,6 +282,7 @@ impl Model for Controller {
                 torque_nm: Vector2::new(head[2], head[3]),
                 e_m: Vector2::new(head[4], head[5]),
                 s_rad_s: (flag == 1.0).then(|| Vector2::new(head[6], head[7])),
+                ..ControlOutput::default()
             }),
             _ => return Err(StateFormatError::Controller("bad held-output flag")),
         };

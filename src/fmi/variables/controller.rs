@@ -4,7 +4,7 @@ use super::{
     Access, Causality, Depends, EnumType, ScenarioConfig, Var, Variability, real_param,
     substeps_param,
 };
-use crate::config::Scenario;
+use crate::config::{Actuator, Scenario};
 use crate::laws::{ControlInput, LawKind};
 use crate::model::RobotParams;
 
@@ -436,12 +436,15 @@ pub static CONTROLLER: &[Var<ControllerConfig>] = &[
         variability: Variability::Fixed,
         unit: Some("N.m"),
         display_unit: None,
-        description: "saturation of the law's torque command per wheel; 0: none",
+        description: "the actuators' torque limit per wheel, which the law saturates its command at (and stops winding up at); 0: none",
         range: Some((0.0, 1e6)),
         depends: Depends::ALL,
         access: Access::Real {
-            get: |c| limit_get(c.scenario.laws.common.torque_limit_nm),
-            set: |c, v| c.scenario.laws.common.torque_limit_nm = limit_set(v),
+            get: |c| limit_get(c.scenario.actuator.map(|a| a.torque_limit_nm)),
+            set: |c, v| {
+                c.scenario.actuator =
+                    limit_set(v).map(|torque_limit_nm| Actuator { torque_limit_nm })
+            },
         },
     },
     real_param!(
