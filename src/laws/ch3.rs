@@ -70,6 +70,8 @@ impl Law for Ch3 {
         let v = input.measurement.wheel_speed_rad_s;
 
         let vc = self.kinematic.command(&tr, g.gamma_m_s); // (3.9), (3.10)
+        // The first rate is not a measured one: the network does not learn on it.
+        let measured = self.vc_rate.primed();
         let vc_rate = self.vc_rate.rate(vc, dt_s, Vector2::zeros());
         let s = v - vc; // (3.13)
         let x = self.input.of(&v, &vc_rate);
@@ -78,7 +80,7 @@ impl Law for Ch3 {
         let torque =
             -Vector2::from(bs.k).component_mul(&s) - f_hat - d_hat - cross_term(&tr, bs.cross_term); // (3.14)
         let limited = limit(torque, self.ctx.torque_limit_nm);
-        if !limited.saturated && in_net_domain(&x) {
+        if !limited.saturated && measured && in_net_domain(&x) {
             self.net.update(s, dt_s);
         }
         self.kinematic.advance(&tr.e_m, limited.saturated);

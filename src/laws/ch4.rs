@@ -76,6 +76,8 @@ impl Law for Ch4 {
         let v = input.measurement.wheel_speed_rad_s;
 
         let vc = self.kinematic.command(&tr, self.gamma_hat_m_s); // (4.6), (4.7)
+        // The first rate is not a measured one: the network does not learn on it.
+        let measured = self.vc_rate.primed();
         let vc_rate = self.vc_rate.rate(vc, dt_s, Vector2::zeros());
         let s = v - vc;
         let x = self.input.of(&v, &vc_rate);
@@ -97,7 +99,7 @@ impl Law for Ch4 {
         let limited = limit(torque, self.ctx.torque_limit_nm);
 
         if !limited.saturated {
-            if in_net_domain(&x) {
+            if measured && in_net_domain(&x) {
                 self.net.update(s, dt_s);
             }
             let e_zone = sampled_layer(0.0, self.gamma_hat_m_s, dt_s, 1.0, KINEMATIC_GAIN_RATIO);

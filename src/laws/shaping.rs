@@ -163,6 +163,11 @@ impl Differentiator {
         rate
     }
 
+    /// Whether a previous sample exists, so the next rate is a measured one.
+    pub fn primed(&self) -> bool {
+        self.previous.is_some()
+    }
+
     pub fn reset(&mut self) {
         self.previous = None;
     }

@@ -387,18 +387,27 @@ pub fn learning_table(rows: &[LawReport]) -> String {
     let opt = |v: Option<f64>| v.map_or("—".to_string(), |x| format!("{x:.3}"));
     let _ = writeln!(
         out,
-        "{:<9} {:>11} {:>12} {:>12} {:>12} {:>10} {:>10} {:>10}",
-        "law", "net nrmse", "off/on ‖e‖", "off/on TV", "off/on ϒ̂", "max Γ̂", "max ϒ̂", "at bound"
+        "{:<9} {:>11} {:>12} {:>12} {:>12} {:>12} {:>10} {:>10} {:>10}",
+        "law",
+        "net nrmse",
+        "off/on ‖e‖",
+        "off/on |s|",
+        "off/on TV",
+        "off/on ϒ̂",
+        "max Γ̂",
+        "max ϒ̂",
+        "at bound"
     );
     for r in rows {
         let Some(f) = &r.figures else { continue };
         let a = r.ablation.as_ref();
         let _ = writeln!(
             out,
-            "{:<9} {:>11} {:>12} {:>12} {:>12} {:>10} {:>10} {:>10}",
+            "{:<9} {:>11} {:>12} {:>12} {:>12} {:>12} {:>10} {:>10} {:>10}",
             r.law.name(),
             opt(f.ss_net_nrmse),
             opt(a.and_then(|a| a.ablation_ratio)),
+            opt(a.and_then(|a| a.ss_max_abs_s_ratio)),
             opt(a.and_then(|a| a.ss_tv_tau_ratio)),
             opt(a.and_then(|a| a.robust_gain_ratio)),
             opt(f.max_gamma_hat_m_s),

@@ -40,6 +40,8 @@ pub struct Ablation {
     pub ss_tv_tau_ratio: Option<f64>,
     /// Largest adaptive robust gain ϒ̂ ratio (ch. 4; the fixed-gain laws have none).
     pub robust_gain_ratio: Option<f64>,
+    /// Steady max|s| ratio: the dynamic level, where the networks of ch. 3 and ch. 4 act.
+    pub ss_max_abs_s_ratio: Option<f64>,
 }
 
 impl LawReport {
@@ -73,6 +75,7 @@ impl LawReport {
             ablation_ratio: ratio(&|f| Some(f.ss_max_norm_e_m)),
             ss_tv_tau_ratio: ratio(&|f| Some(f.ss_tv_tau_nm)),
             robust_gain_ratio: ratio(&|f| f.max_upsilon_hat_nm),
+            ss_max_abs_s_ratio: ratio(&|f| f.ss_max_abs_s_rad_s()),
         });
         self
     }

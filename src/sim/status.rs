@@ -104,6 +104,6 @@ impl Divergence {
 
 impl std::fmt::Display for Divergence {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        write!(f, "diverged at t = {} s: {}", self.t_s, self.reason)
+        write!(f, "diverged at t = {:.3} s: {}", self.t_s, self.reason)
     }
 }
