@@ -78,7 +78,7 @@ impl Default for DivergenceLimits {
     fn default() -> Self {
         DivergenceLimits {
             lost_target_m: 2.0,
-            max_torque_nm: 1000.0,
+            max_torque_nm: 1.0e4,
         }
     }
 }

@@ -74,6 +74,7 @@ impl Law for Baseline {
 
         ControlOutput {
             torque_nm: limited.torque_nm,
+            demand_nm: torque,
             e_m: tr.e_m,
             s_rad_s: Some(-e_c),
             saturated: limited.saturated,

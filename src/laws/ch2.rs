@@ -118,6 +118,7 @@ impl Law for Ch2 {
 
         ControlOutput {
             torque_nm: limited.torque_nm,
+            demand_nm: torque,
             e_m: tr.e_m,
             s_rad_s: None,
             saturated: limited.saturated,

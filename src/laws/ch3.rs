@@ -87,6 +87,7 @@ impl Law for Ch3 {
 
         ControlOutput {
             torque_nm: limited.torque_nm,
+            demand_nm: torque,
             e_m: tr.e_m,
             s_rad_s: Some(s),
             saturated: limited.saturated,

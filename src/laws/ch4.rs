@@ -124,6 +124,7 @@ impl Law for Ch4 {
 
         ControlOutput {
             torque_nm: limited.torque_nm,
+            demand_nm: torque,
             e_m: tr.e_m,
             s_rad_s: Some(s),
             saturated: limited.saturated,

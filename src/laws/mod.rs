@@ -127,6 +127,8 @@ pub enum StepError {
 pub struct ControlOutput {
     /// Wheel torque command τ = [τ_R, τ_L] [N·m], within the actuators' limit.
     pub torque_nm: Vector2<f64>,
+    /// What the law asked before the actuators' limit [N·m] (= `torque_nm` when unsaturated).
+    pub demand_nm: Vector2<f64>,
     /// Tracking error e = ζ − ζ_d [m] (2.9).
     pub e_m: Vector2<f64>,
     /// Velocity tracking error s = v − v_c [rad/s] (3.13), for the laws that have one.

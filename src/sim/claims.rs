@@ -89,7 +89,7 @@ fn non_finite_from_str(s: &str) -> Option<f64> {
 pub enum Quantity {
     /// Steady-state max ‖e‖ [m].
     SteadyMaxNormE,
-    /// Peak initial |τ| over both wheels [N·m].
+    /// Peak initial |τ| the law asked over both wheels, before its actuators' limit [N·m].
     PeakInitialTorque,
     /// Steady-state max |s| over both wheels [rad/s].
     SteadyMaxAbsS,
@@ -102,7 +102,7 @@ impl Quantity {
     pub fn label(self) -> &'static str {
         match self {
             Quantity::SteadyMaxNormE => "steady max‖e‖",
-            Quantity::PeakInitialTorque => "peak initial |τ|",
+            Quantity::PeakInitialTorque => "peak initial |τ| asked",
             Quantity::SteadyMaxAbsS => "steady max|s|",
             Quantity::SteadyTvTau => "steady TV(τ)",
         }
@@ -122,7 +122,7 @@ impl Quantity {
     fn figures(self) -> &'static [&'static str] {
         match self {
             Quantity::SteadyMaxNormE => &["ss_max_norm_e_m"],
-            Quantity::PeakInitialTorque => &["peak_tau_r_nm", "peak_tau_l_nm"],
+            Quantity::PeakInitialTorque => &["peak_demand_r_nm", "peak_demand_l_nm"],
             Quantity::SteadyMaxAbsS => &["ss_max_abs_s1_rad_s", "ss_max_abs_s2_rad_s"],
             Quantity::SteadyTvTau => &["ss_tv_tau_nm"],
         }
@@ -382,8 +382,8 @@ mod tests {
     fn figures(e: f64, tau: [f64; 2], s: Option<f64>, tv: f64) -> LawFigures {
         LawFigures::from_json(&json!({
             "ss_max_norm_e_m": e,
-            "peak_tau_r_nm": tau[0],
-            "peak_tau_l_nm": tau[1],
+            "peak_demand_r_nm": tau[0],
+            "peak_demand_l_nm": tau[1],
             "ss_max_abs_s1_rad_s": s,
             "ss_max_abs_s2_rad_s": s,
             "ss_tv_tau_nm": tv,
@@ -420,7 +420,7 @@ mod tests {
         let ch2 = figures(0.048, [9.7, 15.6], None, 12.9);
         assert!(SteadyMaxAbsS.of(&ch2).unwrap().is_nan());
         let blown = LawFigures::from_json(&json!({
-            "peak_tau_r_nm": "NaN", "peak_tau_l_nm": 3.0
+            "peak_demand_r_nm": "NaN", "peak_demand_l_nm": 3.0
         }))
         .unwrap();
         assert!(PeakInitialTorque.of(&blown).unwrap().is_nan());

@@ -23,6 +23,8 @@ pub struct Sample {
     pub torque_nm: Vector2<f64>,
     /// What the actuators deliver (after their limit) [N·m].
     pub applied_torque_nm: Vector2<f64>,
+    /// What the law asked before its actuators' limit [N·m].
+    pub demand_nm: Vector2<f64>,
     pub wheel_speed_rad_s: Vector2<f64>,
     /// The command was at the actuators' limit.
     pub saturated: bool,
@@ -55,6 +57,7 @@ impl Sample {
             s_rad_s: out.s_rad_s.unwrap_or(NAN2),
             torque_nm: out.torque_nm,
             applied_torque_nm: applied,
+            demand_nm: out.demand_nm,
             wheel_speed_rad_s: m.wheel_speed_rad_s,
             saturated: out.saturated,
             f_hat: out.learning.map_or(NAN2, |l| l.f_hat),

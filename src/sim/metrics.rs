@@ -22,6 +22,11 @@ pub struct Figures {
     pub peak_tau_r_nm: f64,
     /// Peak |τ_L| of the command over the initial window [N·m].
     pub peak_tau_l_nm: f64,
+    /// Peak |τ_R| the law asked over the initial window, before its actuators' limit [N·m]: what
+    /// "asks for large initial torques" compares (under a limit every law's command is clamped
+    /// to the same value).
+    pub peak_demand_r_nm: f64,
+    pub peak_demand_l_nm: f64,
     /// max |s1| over the steady-state window, backstepping laws [rad/s].
     pub ss_max_abs_s1_rad_s: Option<f64>,
     /// max |s2| over the steady-state window, backstepping laws [rad/s].
@@ -82,6 +87,8 @@ impl Figures {
             ss_rms_e_m: (steady().map(|s| s.e_m.norm_squared()).sum::<f64>() / count).sqrt(),
             peak_tau_r_nm: max(initial().map(|s| s.torque_nm[0].abs())),
             peak_tau_l_nm: max(initial().map(|s| s.torque_nm[1].abs())),
+            peak_demand_r_nm: max(initial().map(|s| s.demand_nm[0].abs())),
+            peak_demand_l_nm: max(initial().map(|s| s.demand_nm[1].abs())),
             ss_max_abs_s1_rad_s: has_s.then(|| max(steady().map(|s| s.s_rad_s[0].abs()))),
             ss_max_abs_s2_rad_s: has_s.then(|| max(steady().map(|s| s.s_rad_s[1].abs()))),
             ss_tv_tau_nm: tv,
