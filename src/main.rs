@@ -182,6 +182,14 @@ impl Outcome {
     }
 }
 
+/// The learning table after a blank line, when some law completed.
+fn print_learning(reports: &[LawReport]) {
+    let table = learning_table(reports);
+    if !table.is_empty() {
+        print!("\n{table}");
+    }
+}
+
 fn run(cli: Cli) -> Result<Outcome, String> {
     match cli.command {
         Command::Simulate { scenario, law, out } => {
@@ -204,8 +212,7 @@ fn run(cli: Cli) -> Result<Outcome, String> {
             println!("reference robot (chosen values, not the dissertation's)\n");
             let reports = [report];
             print!("{}", figures_table(&reports));
-            println!();
-            print!("{}", learning_table(&reports));
+            print_learning(&reports);
             println!("\nwrote {} and {}", csv.display(), svg.display());
             Ok(Outcome::of(&reports))
         }
@@ -242,8 +249,7 @@ fn run(cli: Cli) -> Result<Outcome, String> {
                     sc.name, sc.description
                 );
                 print!("{}", figures_table(&reports));
-                println!();
-                print!("{}", learning_table(&reports));
+                print_learning(&reports);
                 println!(
                     "\nwrote {} and one CSV per law in {}",
                     svg.display(),

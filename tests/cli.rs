@@ -127,3 +127,67 @@ fn an_unknown_law_is_a_clear_error() {
     let err = String::from_utf8_lossy(&o.stderr);
     assert!(err.contains("ch7") && err.contains("ch3-bl"), "{err}");
 }
+
+/// A law that loses the target says so, still writes its outputs, and exits with code 3 (what
+/// a script or CI checks); the JSON carries the status, not a figure that looks ordinary.
+#[test]
+fn a_diverged_run_says_so_and_exits_with_code_3() {
+    let out = scratch("diverged");
+    std::fs::create_dir_all(&out).unwrap();
+    let circle = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("scenarios/circle.toml");
+    let scenario = out.join("weak.toml");
+    std::fs::write(
+        &scenario,
+        format!(
+            "base = {:?}\nname = \"weak\"\ndescription = \"circle, ±1 N·m wheels\"\n\
+             [actuator]\ntorque_limit_nm = 1.0\n",
+            circle.to_str().unwrap()
+        ),
+    )
+    .unwrap();
+    let (scenario, dir) = (scenario.to_str().unwrap(), out.to_str().unwrap());
+
+    let o = wmr(&[
+        "simulate",
+        "--scenario",
+        scenario,
+        "--law",
+        "ch3",
+        "--out",
+        dir,
+    ]);
+    let stdout = String::from_utf8_lossy(&o.stdout);
+    assert_eq!(o.status.code(), Some(3), "{stdout}");
+    assert!(stdout.contains("ch3       diverged at t = "), "{stdout}");
+    assert!(stdout.contains("target lost"), "{stdout}");
+    assert!(out.join("weak-ch3.csv").exists() && out.join("weak-ch3.svg").exists());
+
+    // ch4 keeps the target with the same wheels: the run completes and exits 0.
+    let o = wmr(&[
+        "simulate",
+        "--scenario",
+        scenario,
+        "--law",
+        "ch4",
+        "--out",
+        dir,
+    ]);
+    assert_eq!(
+        o.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&o.stdout)
+    );
+
+    let o = wmr(&["compare", "--scenario", scenario, "--out", dir, "--json"]);
+    assert_eq!(o.status.code(), Some(3));
+    let doc: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let ch3 = &doc["laws"]["ch3"];
+    assert_eq!(ch3["status"], "diverged", "{ch3}");
+    assert_eq!(ch3["divergence"]["reason"]["kind"], "lost-target", "{ch3}");
+    assert!(
+        ch3["divergence"]["reason"]["error_m"].as_f64().unwrap() > 2.0,
+        "{ch3}"
+    );
+    assert_eq!(doc["laws"]["ch4"]["status"], "completed");
+}

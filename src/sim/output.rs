@@ -382,8 +382,12 @@ pub fn figures_table(rows: &[LawReport]) -> String {
 
 /// What the networks learned and what the adaptive gains did: the network's nrmse against the
 /// function it stands for, the ablation ratios (learning off ÷ on) and the largest ϒ̂.
+/// Empty when no law completed (a diverged law has no figures to show).
 pub fn learning_table(rows: &[LawReport]) -> String {
     let mut out = String::new();
+    if rows.iter().all(|r| r.figures.is_none()) {
+        return out;
+    }
     let opt = |v: Option<f64>| v.map_or("—".to_string(), |x| format!("{x:.3}"));
     let _ = writeln!(
         out,
