@@ -113,13 +113,17 @@ pub enum InputError {
 }
 
 /// Why a checked step gave no torque.
-#[derive(Debug, Clone, Copy, PartialEq, thiserror::Error)]
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum StepError {
     #[error(transparent)]
     Input(InputError),
-    /// The law stepped, but its torque is not finite; `output` is what it gave.
+    /// The law stepped, but its torque is not finite; `output` is what it gave (boxed: the
+    /// error stays small on every Ok path; the box is allocated only when a law has failed).
     #[error("the law's torque is not finite ({}, {}) at t = {t_s} s", output.torque_nm[0], output.torque_nm[1])]
-    Torque { t_s: f64, output: ControlOutput },
+    Torque {
+        t_s: f64,
+        output: Box<ControlOutput>,
+    },
 }
 
 /// One control instant's output.
@@ -178,7 +182,7 @@ pub trait Law {
         } else {
             Err(StepError::Torque {
                 t_s: input.measurement.t_s,
-                output: out,
+                output: Box::new(out),
             })
         }
     }

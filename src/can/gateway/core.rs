@@ -371,7 +371,7 @@ impl GatewayCore {
         };
         let (o, finite) = match self.law.step_checked(&input) {
             Ok(o) => (o, true),
-            Err(StepError::Torque { output, .. }) => (output, false),
+            Err(StepError::Torque { output, .. }) => (*output, false),
             Err(StepError::Input(_)) => {
                 self.refused_inputs = self.refused_inputs.saturating_add(1);
                 self.drive(Command::Zero, out);
