@@ -2,6 +2,7 @@
 master that connects WmrController and WmrRobot the way `wmr simulate` connects law and plant."""
 
 import csv
+import math
 import os
 import pathlib
 import subprocess
@@ -228,7 +229,8 @@ def reference_csv(out_dir):
     with open(csv_path) as f:
         rows = csv.reader(f)
         header = next(rows)
-        return header, [[float(v) for v in row] for row in rows]
+        # An empty cell is "none" (f_true of the last instant, which has no next period).
+        return header, [[float(v) if v else math.nan for v in row] for row in rows]
 
 
 def status_of(call, *args, **kwargs):
