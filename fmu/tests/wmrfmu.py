@@ -218,12 +218,141 @@ class Pair:
         self.robot.free()
 
 
-def reference_csv(out_dir):
-    """`wmr simulate` of the circle (law ch4): its CSV rows as floats, parsed exactly."""
+class _NoInput:
+    """fmpy's CVodeSolver applies an input object in its root function, which a model
+    without event indicators never calls."""
+
+    def apply(self, *args, **kwargs):
+        pass
+
+
+EVENT_TOLERANCE = 1e-9  # two times closer than this are one event instant (as the FMU's)
+
+
+class ExchangeRobot:
+    """WmrRobot as model exchange (FMI 2.0 FMU2Model or 3.0 FMU3Model), integrated by fmpy's
+    CVode (BDF, relative tolerance `rtol`, absolute tolerance rtol × the FMU's nominals) with
+    its torque inputs held over each `advance`: the solver restarts where they jump, and it
+    stops at every time event the FMU announces, where the master runs the event update."""
+
+    def __init__(self, version, rtol, name="me-robot", params=None):
+        from fmpy.fmi2 import FMU2Model
+        from fmpy.fmi3 import FMU3Model
+        from fmpy.sundials import CVodeSolver
+
+        self.version = version
+        md, unzip = unpacked("WmrRobot", version)
+        assert md.modelExchange is not None, "WmrRobot declares no ModelExchange interface"
+        self.vr = {v.name: v.valueReference for v in md.modelVariables}
+        self.log = Log()
+        ident = md.modelExchange.modelIdentifier
+        if version == 2:
+            f = FMU2Model(guid=md.guid, unzipDirectory=unzip, modelIdentifier=ident, instanceName=name)
+            _LOGS[name] = self.log
+            f.instantiate(callbacks=_fmi2_callbacks(), loggingOn=False)
+            f.setupExperiment(startTime=0.0)
+            f.enterInitializationMode()
+            self.get_dx = f.getDerivatives
+        else:
+            f = FMU3Model(guid=md.guid, unzipDirectory=unzip, modelIdentifier=ident, instanceName=name)
+
+            def logger(env, status, cat, msg):
+                self.log.lines.append((status, cat.decode(), msg.decode()))
+
+            f.instantiate(loggingOn=False, logMessage=logger)
+            f.enterInitializationMode(startTime=0.0)
+            self.get_dx = f.getContinuousStateDerivatives
+        self.fmu = f
+        for key, value in (params or {}).items():
+            vr = [self.vr[key]]
+            if isinstance(value, str):
+                f.setString(vr, [value])
+            else:
+                self.set([key], [value])
+        f.exitInitializationMode()
+        self.event_times = []
+        self.next_event = None
+        self.update()
+        f.enterContinuousTimeMode()
+        self.solver = CVodeSolver(nx=md.numberOfContinuousStates, nz=md.numberOfEventIndicators,
+                                  get_x=f.getContinuousStates, set_x=f.setContinuousStates,
+                                  get_dx=self.get_dx, get_z=f.getEventIndicators,
+                                  get_nominals=f.getNominalsOfContinuousStates, set_time=f.setTime,
+                                  input=_NoInput(), startTime=0.0, relativeTolerance=rtol,
+                                  maxNumSteps=100000)
+
+    def update(self):
+        """The event iteration: event updates until no discrete state needs another."""
+        update = self.fmu.newDiscreteStates if self.version == 2 else self.fmu.updateDiscreteStates
+        while True:
+            need, terminate, _, _, defined, next_time = update()
+            assert not terminate
+            if not need:
+                break
+        self.next_event = next_time if defined else None
+
+    def get(self, names):
+        vrs = [self.vr[n] for n in names]
+        return self.fmu.getReal(vrs) if self.version == 2 else self.fmu.getFloat64(vrs)
+
+    def set(self, names, values):
+        vrs = [self.vr[n] for n in names]
+        (self.fmu.setReal if self.version == 2 else self.fmu.setFloat64)(vrs, values)
+
+    def advance(self, t, t_end):
+        """Integrates from t to t_end with the inputs held, handling the time events on the
+        way (an event within EVENT_TOLERANCE of t_end is taken at t_end)."""
+        self.solver.reset(t)
+        while t < t_end - EVENT_TOLERANCE:
+            event = self.next_event is not None and self.next_event <= t_end + EVENT_TOLERANCE
+            target = t_end if not event or abs(self.next_event - t_end) <= EVENT_TOLERANCE \
+                else self.next_event
+            _, _, t = self.solver.step(t, target)
+            self.fmu.setTime(t)
+            if event and t >= self.next_event - EVENT_TOLERANCE:
+                self.event_times.append(t)
+                self.fmu.enterEventMode()
+                self.update()
+                self.fmu.enterContinuousTimeMode()
+                self.solver.reset(t)
+
+    def free(self):
+        self.fmu.terminate()
+        self.fmu.freeInstance()
+
+
+def exchange_loop(version, rtol, t_end=60.0, scenario=None, name="me"):
+    """The closed loop with the robot as model exchange under CVode and the controller as
+    co-simulation, coupled as `Pair` couples them: robot outputs at t → controller inputs →
+    controller outputs τ(t) → robot inputs (held over [t, t + H]) → controller doStep, robot
+    integrated to t + H. Returns the rows (as `Pair`'s) and the robot."""
+    params = {"scenario": scenario} if scenario else None
+    ctrl = Slave("WmrController", version, name=f"{name}-ctrl")
+    ctrl.initialize(params=params)
+    robot = ExchangeRobot(version, rtol, name=f"{name}-robot", params=params)
+    t, rows = 0.0, []
+    for _ in range(round(t_end / H)):
+        y = robot.get(ROBOT_OUT)
+        ctrl.set_reals(CTRL_IN, y)
+        u = ctrl.get_reals(CTRL_OUT)
+        robot.set(["tau_R", "tau_L"], u[:2])
+        rows.append((t, *y, *u))
+        ctrl.step(t, H)
+        robot.advance(t, t + H)
+        t += H  # by repeated addition, as the native clock
+    ctrl.free()
+    robot.free()
+    return rows, robot
+
+
+def reference_csv(out_dir, scenario=None, name="circle"):
+    """`wmr simulate` of the circle (or of the scenario file `scenario`, whose `name` is
+    `name`), law ch4: its CSV rows as floats, parsed exactly."""
     out_dir = pathlib.Path(out_dir)
-    csv_path = out_dir / "circle-ch4.csv"
+    csv_path = out_dir / f"{name}-ch4.csv"
     # Always rerun (≈ 0.1 s): a CSV left by an older binary would compare against stale rows.
-    subprocess.run([str(WMR), "simulate", "--out", str(out_dir)], cwd=ROOT, check=True,
+    args = ["--scenario", str(scenario)] if scenario else []
+    subprocess.run([str(WMR), "simulate", *args, "--out", str(out_dir)], cwd=ROOT, check=True,
                    stdout=subprocess.DEVNULL)
     with open(csv_path) as f:
         rows = csv.reader(f)

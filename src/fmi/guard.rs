@@ -147,7 +147,7 @@ pub unsafe fn slice_mut<'a, T>(p: *mut T, n: usize, what: &str) -> Result<&'a mu
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::fmi::identity::FmiVersion;
+    use crate::fmi::identity::{FmiVersion, Interface};
     use crate::fmi::instance::{Call, Callback, Logger, ModelKind};
 
     #[test]
@@ -155,7 +155,7 @@ mod tests {
         let logger = Logger::new(Callback::None, "t", true);
         let inst = Box::into_raw(Box::new(Instance::new(
             ModelKind::Controller,
-            FmiVersion::Fmi2,
+            (FmiVersion::Fmi2, Interface::CoSimulation),
             None,
             None,
             logger,

@@ -20,6 +20,23 @@ impl FmiVersion {
     }
 }
 
+/// What an instance was instantiated for: both interfaces of `WmrRobot` live in one FMU
+/// (one model identifier, one binary, one token), the controller is co-simulation only.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Interface {
+    CoSimulation,
+    ModelExchange,
+}
+
+impl Interface {
+    pub fn name(self) -> &'static str {
+        match self {
+            Interface::CoSimulation => "co-simulation",
+            Interface::ModelExchange => "model exchange",
+        }
+    }
+}
+
 fn fnv1a(seed: u64, bytes: &[u8]) -> u64 {
     bytes.iter().fold(seed, |h, b| {
         (h ^ u64::from(*b)).wrapping_mul(0x0000_0100_0000_01b3)

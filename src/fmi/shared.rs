@@ -7,8 +7,8 @@ use std::ffi::{CString, c_char, c_void};
 use std::path::PathBuf;
 
 use super::guard::{c_str, call_free, slice, slice_mut};
-use super::identity::{FmiVersion, model_of};
-use super::instance::{AnyModel, Callback, Fail, Instance, Logger, SavedState, Status};
+use super::identity::{FmiVersion, Interface, model_of};
+use super::instance::{AnyModel, Callback, Fail, Instance, Logger, ModelKind, SavedState, Status};
 
 /// Generates `extern "C"` functions that only refuse, each from its name and its arguments
 /// after the instance (ignored); an optional `=> " (why)"` adds to the name in the message.
@@ -66,15 +66,16 @@ fn percent_decode(s: &str) -> Option<String> {
     String::from_utf8(out).ok()
 }
 
-/// `fmi2Instantiate` / `fmi3InstantiateCoSimulation` once the version's own arguments are
-/// read: a new instance of the model `token` names (a GUID in 2.0), or NULL with the reason
-/// logged through `callback`. `refusal` is why the version's own arguments are refused, if
-/// they are (checked after the name, before the token).
+/// `fmi2Instantiate` / `fmi3InstantiateCoSimulation` / `fmi3InstantiateModelExchange` once
+/// the version's own arguments are read: a new instance of the model `token` names (a GUID
+/// in 2.0) for `interface`, or NULL with the reason logged through `callback` (model
+/// exchange is the robot's only). `refusal` is why the version's own arguments are refused,
+/// if they are (checked after the name, before the token).
 ///
 /// # Safety
 /// As [`c_str`], for `instance_name`, `token` and `resources` (which may be NULL).
 pub unsafe fn instantiate(
-    version: FmiVersion,
+    (version, interface): (FmiVersion, Interface),
     instance_name: *const c_char,
     token: *const c_char,
     resources: *const c_char,
@@ -82,10 +83,15 @@ pub unsafe fn instantiate(
     logging_on: bool,
     refusal: Option<&str>,
 ) -> *mut c_void {
-    let (function, token_arg, token_noun) = match version {
-        FmiVersion::Fmi2 => ("fmi2Instantiate", "fmuGUID", "GUID"),
-        FmiVersion::Fmi3 => (
+    let (function, token_arg, token_noun) = match (version, interface) {
+        (FmiVersion::Fmi2, _) => ("fmi2Instantiate", "fmuGUID", "GUID"),
+        (FmiVersion::Fmi3, Interface::CoSimulation) => (
             "fmi3InstantiateCoSimulation",
+            "instantiationToken",
+            "instantiation token",
+        ),
+        (FmiVersion::Fmi3, Interface::ModelExchange) => (
+            "fmi3InstantiateModelExchange",
             "instantiationToken",
             "instantiation token",
         ),
@@ -119,6 +125,12 @@ pub unsafe fn instantiate(
                 version.name()
             ));
         };
+        if interface == Interface::ModelExchange && kind != ModelKind::Robot {
+            return refuse(&format!(
+                "{} is co-simulation only (model exchange is WmrRobot's)",
+                kind.name()
+            ));
+        }
         // SAFETY: as for the name; NULL means "no resources".
         let resources = unsafe { c_str(resources, "resource location") }
             .ok()
@@ -127,11 +139,18 @@ pub unsafe fn instantiate(
             Ok(b) => b,
             Err(e) => return refuse(&format!("the FMU's baked scenario: {e}")),
         };
-        let inst = Box::new(Instance::new(kind, version, resources, baked, logger));
+        let inst = Box::new(Instance::new(
+            kind,
+            (version, interface),
+            resources,
+            baked,
+            logger,
+        ));
         inst.log_event(&format!(
-            "instantiated {} (FMI {})",
+            "instantiated {} (FMI {}, {})",
             kind.name(),
-            version.name()
+            version.name(),
+            interface.name()
         ));
         Box::into_raw(inst) as *mut c_void
     })

@@ -166,6 +166,23 @@ impl Plant {
         StateVector::from([pose[0], pose[1], pose[2], v[0], v[1], acc[0], acc[1]])
     }
 
+    /// The state's derivative ẋ = f(t, x, τ) at time `t_s` [s], state `state` and torque
+    /// command `command_nm` (the actuators' limit applied, as in [`Plant::step`]), with the
+    /// `dynamics` in force ([`Plant::dynamics_at`]: a model-exchange importer switches them at
+    /// the payload's time event). The integrator's own right-hand side, in the order of
+    /// [`Plant::visit_state`]: [ẋ, ẏ, θ̇, φ̇_R, φ̇_L, φ̈_R, φ̈_L] (m/s, rad/s, rad/s²).
+    pub fn state_derivative(
+        &self,
+        dynamics: &Dynamics,
+        t_s: f64,
+        state: &PlantState,
+        command_nm: &Vector2<f64>,
+    ) -> [f64; 7] {
+        let torque = self.applied_torque(command_nm);
+        self.derivative(dynamics, t_s, &state.to_vector(), &torque)
+            .into()
+    }
+
     /// Advances by `dt_s` with the command held (zero-order hold), by one RK4 step.
     /// The dynamics (payload) are those in force at the step's start for the whole step.
     pub fn step(&mut self, dt_s: f64, command_nm: &Vector2<f64>) {

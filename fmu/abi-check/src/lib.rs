@@ -66,6 +66,15 @@ same_signatures! {
     e2::fmi2GetIntegerStatus => fmi2::fmi2GetIntegerStatusTYPE,
     e2::fmi2GetBooleanStatus => fmi2::fmi2GetBooleanStatusTYPE,
     e2::fmi2GetStringStatus => fmi2::fmi2GetStringStatusTYPE,
+    e2::fmi2EnterEventMode => fmi2::fmi2EnterEventModeTYPE,
+    e2::fmi2EnterContinuousTimeMode => fmi2::fmi2EnterContinuousTimeModeTYPE,
+    e2::fmi2CompletedIntegratorStep => fmi2::fmi2CompletedIntegratorStepTYPE,
+    e2::fmi2SetTime => fmi2::fmi2SetTimeTYPE,
+    e2::fmi2SetContinuousStates => fmi2::fmi2SetContinuousStatesTYPE,
+    e2::fmi2GetDerivatives => fmi2::fmi2GetDerivativesTYPE,
+    e2::fmi2GetEventIndicators => fmi2::fmi2GetEventIndicatorsTYPE,
+    e2::fmi2GetContinuousStates => fmi2::fmi2GetContinuousStatesTYPE,
+    e2::fmi2GetNominalsOfContinuousStates => fmi2::fmi2GetNominalsOfContinuousStatesTYPE,
     e3::fmi3GetVersion => fmi3::fmi3GetVersionTYPE,
     e3::fmi3SetDebugLogging => fmi3::fmi3SetDebugLoggingTYPE,
     e3::fmi3InstantiateModelExchange => fmi3::fmi3InstantiateModelExchangeTYPE,
@@ -192,20 +201,19 @@ pub fn fmi3_callback_types(
     let _: fmi3::fmi3ClockUpdateCallback = clock;
 }
 
-/// Model-exchange-only functions of FMI 2.0: not exported (the FMUs are co-simulation only,
-/// and FMI 2.0 importers load only the declared interface's functions).
-pub const FMI2_MODEL_EXCHANGE_ONLY: &[&str] = &[
-    "fmi2EnterEventModeTYPE",
-    "fmi2NewDiscreteStatesTYPE",
-    "fmi2EnterContinuousTimeModeTYPE",
-    "fmi2CompletedIntegratorStepTYPE",
-    "fmi2SetTimeTYPE",
-    "fmi2SetContinuousStatesTYPE",
-    "fmi2GetDerivativesTYPE",
-    "fmi2GetEventIndicatorsTYPE",
-    "fmi2GetContinuousStatesTYPE",
-    "fmi2GetNominalsOfContinuousStatesTYPE",
-];
+/// fmi2NewDiscreteStates takes a pointer to the event-info struct, which is declared by hand
+/// (its layout is compared field by field below): its signature is the header's with only
+/// that pointee substituted.
+pub fn coerce_fmi2_new_discrete_states() {
+    use fmi2 as h;
+    type Mine = unsafe extern "C" fn(
+        h::fmi2Component,
+        *mut wmr::fmi::fmi2::types::fmi2EventInfo,
+    ) -> h::fmi2Status;
+    let _: Mine = e2::fmi2NewDiscreteStates;
+    let _: h::fmi2NewDiscreteStatesTYPE =
+        None::<unsafe extern "C" fn(h::fmi2Component, *mut h::fmi2EventInfo) -> h::fmi2Status>;
+}
 
 #[cfg(test)]
 mod tests {
@@ -218,7 +226,7 @@ mod tests {
         for t in HEADER_FUNCTION_TYPES {
             let covered = CHECKED.contains(t)
                 || *t == "fmi2InstantiateTYPE"
-                || FMI2_MODEL_EXCHANGE_ONLY.contains(t);
+                || *t == "fmi2NewDiscreteStatesTYPE";
             if !covered {
                 missing.push(*t);
             }
@@ -231,6 +239,38 @@ mod tests {
         );
         coerce_every_export();
         coerce_fmi2_instantiate();
+        coerce_fmi2_new_discrete_states();
+    }
+
+    #[test]
+    fn fmi2_event_info_has_the_headers_layout() {
+        use fmi2::fmi2EventInfo as Theirs;
+        use wmr::fmi::fmi2::types::fmi2EventInfo as Mine;
+        assert_eq!(size_of::<Mine>(), size_of::<Theirs>());
+        assert_eq!(align_of::<Mine>(), align_of::<Theirs>());
+        macro_rules! same_field {
+            ($($f:ident),*) => {$(
+                assert_eq!(offset_of!(Mine, $f), offset_of!(Theirs, $f), stringify!($f));
+            )*};
+        }
+        same_field!(
+            newDiscreteStatesNeeded,
+            terminateSimulation,
+            nominalsOfContinuousStatesChanged,
+            valuesOfContinuousStatesChanged,
+            nextEventTimeDefined,
+            nextEventTime
+        );
+        let m = Mine {
+            newDiscreteStatesNeeded: 0,
+            terminateSimulation: 0,
+            nominalsOfContinuousStatesChanged: 0,
+            valuesOfContinuousStatesChanged: 0,
+            nextEventTimeDefined: 0,
+            nextEventTime: 0.0,
+        };
+        let _: fmi2::fmi2Boolean = m.nextEventTimeDefined;
+        let _: fmi2::fmi2Real = m.nextEventTime;
     }
 
     #[test]
@@ -265,6 +305,7 @@ mod tests {
         assert_eq!(m2::fmi2Error, fmi2::fmi2Status_fmi2Error);
         assert_eq!(m2::fmi2Fatal, fmi2::fmi2Status_fmi2Fatal);
         assert_eq!(m2::fmi2CoSimulation, fmi2::fmi2Type_fmi2CoSimulation);
+        assert_eq!(m2::fmi2ModelExchange, fmi2::fmi2Type_fmi2ModelExchange);
         assert_eq!(
             m2::fmi2LastSuccessfulTime,
             fmi2::fmi2StatusKind_fmi2LastSuccessfulTime

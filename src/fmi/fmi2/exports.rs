@@ -1,13 +1,13 @@
-//! The FMI 2.0 co-simulation API, `extern "C"`, each function a thin shell over
-//! [`Instance`](crate::fmi::instance::Instance) run through [`guard::call`]. Every `unsafe`
-//! here relies on the FMI safety contract written in [`crate::fmi::guard`].
+//! The FMI 2.0 API (co-simulation and model exchange), `extern "C"`, each function a thin
+//! shell over [`Instance`](crate::fmi::instance::Instance) run through [`guard::call`].
+//! Every `unsafe` here relies on the FMI safety contract written in [`crate::fmi::guard`].
 #![allow(non_snake_case, non_upper_case_globals, clippy::missing_safety_doc)]
 
 use std::ffi::c_char;
 
 use super::types::*;
 use crate::fmi::guard::{c_str, call, call_free, slice, slice_mut};
-use crate::fmi::identity::FmiVersion;
+use crate::fmi::identity::{FmiVersion, Interface};
 use crate::fmi::instance::{Call, Callback, Fail, Instance, Status};
 use crate::fmi::shared::{self, get_each, get_strings, set_each, unsupported_fns};
 
@@ -38,7 +38,8 @@ pub unsafe extern "C" fn fmi2SetDebugLogging(
     }))
 }
 
-/// Returns NULL for a GUID of neither model, a model-exchange request or missing callbacks.
+/// Returns NULL for a GUID of neither model, model exchange of the controller, an unknown
+/// fmuType or missing callbacks.
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn fmi2Instantiate(
     instanceName: fmi2String,
@@ -58,11 +59,18 @@ pub unsafe extern "C" fn fmi2Instantiate(
         logger: f.logger,
         env: f.componentEnvironment,
     };
-    let refusal = (fmuType != fmi2CoSimulation).then_some("only co-simulation is supported");
+    let (interface, refusal) = match fmuType {
+        fmi2ModelExchange => (Interface::ModelExchange, None),
+        fmi2CoSimulation => (Interface::CoSimulation, None),
+        _ => (
+            Interface::CoSimulation,
+            Some("fmuType is neither fmi2ModelExchange nor fmi2CoSimulation"),
+        ),
+    };
     // SAFETY: the strings are NULL or NUL-terminated (FMI contract).
     unsafe {
         shared::instantiate(
-            FmiVersion::Fmi2,
+            (FmiVersion::Fmi2, interface),
             instanceName,
             fmuGUID,
             fmuResourceLocation,
@@ -415,3 +423,119 @@ pub unsafe extern "C" fn fmi2GetStringStatus(
         })
     }))
 }
+
+// Model exchange (WmrRobot only; a co-simulation instance refuses these through the call
+// table).
+
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn fmi2EnterEventMode(c: fmi2Component) -> fmi2Status {
+    st(call(c, "fmi2EnterEventMode", |i| i.enter_event_mode()))
+}
+
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn fmi2NewDiscreteStates(
+    c: fmi2Component,
+    eventInfo: *mut fmi2EventInfo,
+) -> fmi2Status {
+    st(call(c, "fmi2NewDiscreteStates", |i| {
+        if eventInfo.is_null() {
+            return Err(Fail::error("eventInfo is NULL"));
+        }
+        let info = i.update_discrete_states()?;
+        // SAFETY: non-null, the importer's writable struct (FMI contract).
+        unsafe {
+            *eventInfo = fmi2EventInfo {
+                newDiscreteStatesNeeded: fmi2False,
+                terminateSimulation: fmi2False,
+                nominalsOfContinuousStatesChanged: fmi2False,
+                valuesOfContinuousStatesChanged: fmi2False,
+                nextEventTimeDefined: fmi2Boolean::from(info.next_event_time.is_some()),
+                nextEventTime: info.next_event_time.unwrap_or(0.0),
+            }
+        };
+        Ok(())
+    }))
+}
+
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn fmi2EnterContinuousTimeMode(c: fmi2Component) -> fmi2Status {
+    st(call(c, "fmi2EnterContinuousTimeMode", |i| {
+        i.enter_continuous_time_mode()
+    }))
+}
+
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn fmi2CompletedIntegratorStep(
+    c: fmi2Component,
+    _noSetFMUStatePriorToCurrentPoint: fmi2Boolean,
+    enterEventMode: *mut fmi2Boolean,
+    terminateSimulation: *mut fmi2Boolean,
+) -> fmi2Status {
+    st(call(c, "fmi2CompletedIntegratorStep", |i| {
+        i.completed_integrator_step()?;
+        // SAFETY: each out pointer is NULL or the importer's writable variable.
+        unsafe {
+            for p in [enterEventMode, terminateSimulation] {
+                if !p.is_null() {
+                    *p = fmi2False;
+                }
+            }
+        }
+        Ok(())
+    }))
+}
+
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn fmi2SetTime(c: fmi2Component, time: fmi2Real) -> fmi2Status {
+    st(call(c, "fmi2SetTime", |i| i.set_time(time)))
+}
+
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn fmi2SetContinuousStates(
+    c: fmi2Component,
+    x: *const fmi2Real,
+    nx: usize,
+) -> fmi2Status {
+    st(call(c, "fmi2SetContinuousStates", |i| {
+        // SAFETY: NULL or nx elements (FMI contract).
+        i.set_continuous_states(unsafe { slice(x, nx, "x")? })
+    }))
+}
+
+/// Generates a model-exchange array getter from its name and the instance's fill.
+///
+/// `me_getter!(fmi2GetDerivatives, derivatives, get_derivatives);` expands to
+/// ```text
+/// #[unsafe(no_mangle)]
+/// pub unsafe extern "C" fn fmi2GetDerivatives(
+///     c: fmi2Component, derivatives: *mut fmi2Real, n: usize,
+/// ) -> fmi2Status {
+///     st(call(c, "fmi2GetDerivatives", |i| {
+///         i.get_derivatives(unsafe { slice_mut(derivatives, n, "derivatives")? })
+///     }))
+/// }
+/// ```
+macro_rules! me_getter {
+    ($name:ident, $arg:ident, $fill:ident) => {
+        #[unsafe(no_mangle)]
+        pub unsafe extern "C" fn $name(
+            c: fmi2Component,
+            $arg: *mut fmi2Real,
+            n: usize,
+        ) -> fmi2Status {
+            st(call(c, stringify!($name), |i| {
+                // SAFETY: NULL or n writable elements (FMI contract).
+                i.$fill(unsafe { slice_mut($arg, n, stringify!($arg))? })
+            }))
+        }
+    };
+}
+
+me_getter!(fmi2GetDerivatives, derivatives, get_derivatives);
+me_getter!(
+    fmi2GetEventIndicators,
+    eventIndicators,
+    get_event_indicators
+);
+me_getter!(fmi2GetContinuousStates, x, get_continuous_states);
+me_getter!(fmi2GetNominalsOfContinuousStates, x_nominal, get_nominals);

@@ -1,13 +1,14 @@
-//! The FMI 3.0 co-simulation API (and the common functions), `extern "C"`, each a thin shell
-//! over [`Instance`](crate::fmi::instance::Instance) run through [`guard::call`]. Every
-//! `unsafe` here relies on the FMI safety contract written in [`crate::fmi::guard`].
+//! The FMI 3.0 API (co-simulation, model exchange and the common functions), `extern "C"`,
+//! each a thin shell over [`Instance`](crate::fmi::instance::Instance) run through
+//! [`guard::call`]. Every `unsafe` here relies on the FMI safety contract written in
+//! [`crate::fmi::guard`].
 #![allow(non_snake_case, clippy::missing_safety_doc, clippy::too_many_arguments)]
 
 use std::ffi::c_char;
 
 use super::types::*;
 use crate::fmi::guard::{c_str, call, call_free, slice, slice_mut};
-use crate::fmi::identity::FmiVersion;
+use crate::fmi::identity::{FmiVersion, Interface};
 use crate::fmi::instance::{Callback, Fail, Instance, Status, with_slot};
 use crate::fmi::shared::{self, get_each, get_strings, set_each, unsupported_fns};
 
@@ -60,18 +61,34 @@ pub unsafe extern "C" fn fmi3SetDebugLogging(
     }))
 }
 
-/// Model exchange is not provided: NULL.
+/// Returns NULL for a token of neither model, the controller's (co-simulation only) or an
+/// empty name.
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn fmi3InstantiateModelExchange(
-    _instanceName: fmi3String,
-    _instantiationToken: fmi3String,
-    _resourcePath: fmi3String,
+    instanceName: fmi3String,
+    instantiationToken: fmi3String,
+    resourcePath: fmi3String,
     _visible: fmi3Boolean,
-    _loggingOn: fmi3Boolean,
-    _instanceEnvironment: fmi3InstanceEnvironment,
-    _logMessage: fmi3LogMessageCallback,
+    loggingOn: fmi3Boolean,
+    instanceEnvironment: fmi3InstanceEnvironment,
+    logMessage: fmi3LogMessageCallback,
 ) -> fmi3Instance {
-    std::ptr::null_mut()
+    let callback = Callback::Fmi3 {
+        log: logMessage,
+        env: instanceEnvironment,
+    };
+    // SAFETY: the strings are NULL or NUL-terminated (FMI contract).
+    unsafe {
+        shared::instantiate(
+            (FmiVersion::Fmi3, Interface::ModelExchange),
+            instanceName,
+            instantiationToken,
+            resourcePath,
+            callback,
+            loggingOn,
+            None,
+        )
+    }
 }
 
 /// Returns NULL for a token of neither model or an empty name.
@@ -98,7 +115,7 @@ pub unsafe extern "C" fn fmi3InstantiateCoSimulation(
     // SAFETY: the strings are NULL or NUL-terminated (FMI contract).
     unsafe {
         shared::instantiate(
-            FmiVersion::Fmi3,
+            (FmiVersion::Fmi3, Interface::CoSimulation),
             instanceName,
             instantiationToken,
             resourcePath,
@@ -141,12 +158,11 @@ pub unsafe extern "C" fn fmi3ExitInitializationMode(instance: fmi3Instance) -> f
     }))
 }
 
+/// Model exchange only: co-simulation has no event mode (hasEventMode=false).
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn fmi3EnterEventMode(instance: fmi3Instance) -> fmi3Status {
-    st(call(instance, "fmi3EnterEventMode", |_| {
-        Err(Fail::error(
-            "event mode is not provided (hasEventMode=false)",
-        ))
+    st(call(instance, "fmi3EnterEventMode", |i| {
+        i.enter_event_mode()
     }))
 }
 
@@ -541,14 +557,6 @@ unsupported_fns!(fmi3Instance => fmi3Status;
         _resolutions: *const fmi3UInt64,
     );
     fn fmi3EvaluateDiscreteStates();
-    fn fmi3UpdateDiscreteStates(
-        _discreteStatesNeedUpdate: *mut fmi3Boolean,
-        _terminateSimulation: *mut fmi3Boolean,
-        _nominalsOfContinuousStatesChanged: *mut fmi3Boolean,
-        _valuesOfContinuousStatesChanged: *mut fmi3Boolean,
-        _nextEventTimeDefined: *mut fmi3Boolean,
-        _nextEventTime: *mut fmi3Float64,
-    ) => " (no event mode)";
     fn fmi3EnterStepMode() => " (no event mode)";
     fn fmi3GetOutputDerivatives(
         _valueReferences: *const fmi3ValueReference,
@@ -587,8 +595,8 @@ pub unsafe extern "C" fn fmi3DoStep(
     }))
 }
 
-// Model exchange and scheduled execution are not declared in modelDescription.xml; their
-// functions exist because importers load the whole API, and they refuse.
+// Scheduled execution is not declared in modelDescription.xml; its functions exist because
+// importers load the whole API, and they refuse.
 
 /// Scheduled execution is not provided: NULL.
 #[unsafe(no_mangle)]
@@ -612,21 +620,173 @@ unsupported_fns!(fmi3Instance => fmi3Status;
         _clockReference: fmi3ValueReference,
         _activationTime: fmi3Float64,
     );
-    fn fmi3EnterContinuousTimeMode();
-    fn fmi3CompletedIntegratorStep(
-        _noSetFMUStatePriorToCurrentPoint: fmi3Boolean,
-        _enterEventMode: *mut fmi3Boolean,
-        _terminateSimulation: *mut fmi3Boolean,
-    );
-    fn fmi3SetTime(_time: fmi3Float64);
-    fn fmi3SetContinuousStates(_continuousStates: *const fmi3Float64, _nContinuousStates: usize);
-    fn fmi3GetContinuousStateDerivatives(
-        _derivatives: *mut fmi3Float64,
-        _nContinuousStates: usize,
-    );
-    fn fmi3GetEventIndicators(_eventIndicators: *mut fmi3Float64, _nEventIndicators: usize);
-    fn fmi3GetContinuousStates(_continuousStates: *mut fmi3Float64, _nContinuousStates: usize);
-    fn fmi3GetNominalsOfContinuousStates(_nominals: *mut fmi3Float64, _nContinuousStates: usize);
-    fn fmi3GetNumberOfEventIndicators(_nEventIndicators: *mut usize);
-    fn fmi3GetNumberOfContinuousStates(_nContinuousStates: *mut usize);
 );
+
+// Model exchange (WmrRobot only; a co-simulation instance refuses these through the call
+// table).
+
+/// Writes `value` through an out pointer the importer passed; NULL is an error naming it.
+///
+/// # Safety
+/// `p` is NULL or the importer's writable variable (FMI contract).
+unsafe fn put<T>(p: *mut T, value: T, what: &str) -> Result<(), Fail> {
+    if p.is_null() {
+        return Err(Fail::error(format!("{what} is NULL")));
+    }
+    // SAFETY: non-null and writable (the caller's contract).
+    unsafe { *p = value };
+    Ok(())
+}
+
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn fmi3UpdateDiscreteStates(
+    instance: fmi3Instance,
+    discreteStatesNeedUpdate: *mut fmi3Boolean,
+    terminateSimulation: *mut fmi3Boolean,
+    nominalsOfContinuousStatesChanged: *mut fmi3Boolean,
+    valuesOfContinuousStatesChanged: *mut fmi3Boolean,
+    nextEventTimeDefined: *mut fmi3Boolean,
+    nextEventTime: *mut fmi3Float64,
+) -> fmi3Status {
+    st(call(instance, "fmi3UpdateDiscreteStates", |i| {
+        let info = i.update_discrete_states()?;
+        // SAFETY: each is NULL or the importer's writable variable (FMI contract).
+        unsafe {
+            put(discreteStatesNeedUpdate, false, "discreteStatesNeedUpdate")?;
+            put(terminateSimulation, false, "terminateSimulation")?;
+            put(
+                nominalsOfContinuousStatesChanged,
+                false,
+                "nominalsOfContinuousStatesChanged",
+            )?;
+            put(
+                valuesOfContinuousStatesChanged,
+                false,
+                "valuesOfContinuousStatesChanged",
+            )?;
+            put(
+                nextEventTimeDefined,
+                info.next_event_time.is_some(),
+                "nextEventTimeDefined",
+            )?;
+            put(
+                nextEventTime,
+                info.next_event_time.unwrap_or(0.0),
+                "nextEventTime",
+            )
+        }
+    }))
+}
+
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn fmi3EnterContinuousTimeMode(instance: fmi3Instance) -> fmi3Status {
+    st(call(instance, "fmi3EnterContinuousTimeMode", |i| {
+        i.enter_continuous_time_mode()
+    }))
+}
+
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn fmi3CompletedIntegratorStep(
+    instance: fmi3Instance,
+    _noSetFMUStatePriorToCurrentPoint: fmi3Boolean,
+    enterEventMode: *mut fmi3Boolean,
+    terminateSimulation: *mut fmi3Boolean,
+) -> fmi3Status {
+    st(call(instance, "fmi3CompletedIntegratorStep", |i| {
+        i.completed_integrator_step()?;
+        // SAFETY: each is NULL or the importer's writable variable (FMI contract).
+        unsafe {
+            put(enterEventMode, false, "enterEventMode")?;
+            put(terminateSimulation, false, "terminateSimulation")
+        }
+    }))
+}
+
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn fmi3SetTime(instance: fmi3Instance, time: fmi3Float64) -> fmi3Status {
+    st(call(instance, "fmi3SetTime", |i| i.set_time(time)))
+}
+
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn fmi3SetContinuousStates(
+    instance: fmi3Instance,
+    continuousStates: *const fmi3Float64,
+    nContinuousStates: usize,
+) -> fmi3Status {
+    st(call(instance, "fmi3SetContinuousStates", |i| {
+        // SAFETY: NULL or nContinuousStates elements (FMI contract).
+        i.set_continuous_states(unsafe {
+            slice(continuousStates, nContinuousStates, "continuousStates")?
+        })
+    }))
+}
+
+/// Generates a model-exchange array getter from its name and the instance's fill.
+///
+/// `me_getter!(fmi3GetContinuousStates, continuousStates, get_continuous_states);` expands to
+/// ```text
+/// #[unsafe(no_mangle)]
+/// pub unsafe extern "C" fn fmi3GetContinuousStates(
+///     instance: fmi3Instance, continuousStates: *mut fmi3Float64, n: usize,
+/// ) -> fmi3Status {
+///     st(call(instance, "fmi3GetContinuousStates", |i| {
+///         i.get_continuous_states(unsafe { slice_mut(continuousStates, n, "continuousStates")? })
+///     }))
+/// }
+/// ```
+macro_rules! me_getter {
+    ($name:ident, $arg:ident, $fill:ident) => {
+        #[unsafe(no_mangle)]
+        pub unsafe extern "C" fn $name(
+            instance: fmi3Instance,
+            $arg: *mut fmi3Float64,
+            n: usize,
+        ) -> fmi3Status {
+            st(call(instance, stringify!($name), |i| {
+                // SAFETY: NULL or n writable elements (FMI contract).
+                i.$fill(unsafe { slice_mut($arg, n, stringify!($arg))? })
+            }))
+        }
+    };
+}
+
+me_getter!(
+    fmi3GetContinuousStateDerivatives,
+    derivatives,
+    get_derivatives
+);
+me_getter!(
+    fmi3GetEventIndicators,
+    eventIndicators,
+    get_event_indicators
+);
+me_getter!(
+    fmi3GetContinuousStates,
+    continuousStates,
+    get_continuous_states
+);
+me_getter!(fmi3GetNominalsOfContinuousStates, nominals, get_nominals);
+
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn fmi3GetNumberOfEventIndicators(
+    instance: fmi3Instance,
+    nEventIndicators: *mut usize,
+) -> fmi3Status {
+    st(call(instance, "fmi3GetNumberOfEventIndicators", |i| {
+        let (_, n) = i.numbers()?;
+        // SAFETY: NULL or the importer's writable variable (FMI contract).
+        unsafe { put(nEventIndicators, n, "nEventIndicators") }
+    }))
+}
+
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn fmi3GetNumberOfContinuousStates(
+    instance: fmi3Instance,
+    nContinuousStates: *mut usize,
+) -> fmi3Status {
+    st(call(instance, "fmi3GetNumberOfContinuousStates", |i| {
+        let (n, _) = i.numbers()?;
+        // SAFETY: NULL or the importer's writable variable (FMI contract).
+        unsafe { put(nContinuousStates, n, "nContinuousStates") }
+    }))
+}

@@ -11,8 +11,9 @@
 use crate::fmi::error::StateFormatError;
 
 pub const MAGIC: &[u8; 8] = b"WMRFMUST";
-/// 2: the stop time after the start time.
-pub const VERSION: u32 = 2;
+/// 2: the stop time after the start time. 3: the robot's state ends with its dynamics regime
+/// (model exchange), modes 4 and 5 (Event, Continuous-Time).
+pub const VERSION: u32 = 3;
 
 #[derive(Default)]
 pub struct Writer {

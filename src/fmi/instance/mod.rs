@@ -4,6 +4,7 @@
 pub mod bytes;
 pub mod calls;
 pub mod controller;
+pub mod exchange;
 pub mod log;
 pub mod model;
 pub mod robot;
@@ -14,7 +15,7 @@ use std::path::PathBuf;
 
 use crate::config::Scenario;
 use crate::fmi::error::{FmuError, StateFormatError};
-use crate::fmi::identity::FmiVersion;
+use crate::fmi::identity::{FmiVersion, Interface};
 use crate::fmi::variables::Type;
 pub use calls::Call;
 
@@ -62,13 +63,16 @@ impl From<StateFormatError> for Fail {
     }
 }
 
-/// The FMI state machine, as far as co-simulation needs it.
+/// The FMI state machines' modes: co-simulation steps in Step Mode, model exchange
+/// alternates Event Mode and Continuous-Time Mode.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Mode {
     Instantiated = 0,
     Initialization = 1,
     Step = 2,
     Terminated = 3,
+    Event = 4,
+    ContinuousTime = 5,
 }
 
 impl Mode {
@@ -78,6 +82,8 @@ impl Mode {
             Mode::Initialization => "initialization mode",
             Mode::Step => "step mode",
             Mode::Terminated => "the terminated state",
+            Mode::Event => "event mode",
+            Mode::ContinuousTime => "continuous-time mode",
         }
     }
 
@@ -87,9 +93,20 @@ impl Mode {
             Mode::Initialization,
             Mode::Step,
             Mode::Terminated,
+            Mode::Event,
+            Mode::ContinuousTime,
         ]
         .into_iter()
         .find(|m| *m as u32 == code)
+    }
+
+    /// Whether an instance of `interface` can be in this mode.
+    pub fn belongs_to(self, interface: Interface) -> bool {
+        match self {
+            Mode::Step => interface == Interface::CoSimulation,
+            Mode::Event | Mode::ContinuousTime => interface == Interface::ModelExchange,
+            Mode::Instantiated | Mode::Initialization | Mode::Terminated => true,
+        }
     }
 }
 
@@ -152,6 +169,8 @@ pub struct Instance {
     pub logger: Logger,
     /// Which standard's rules apply (the table of [`calls`]).
     pub version: FmiVersion,
+    /// Co-simulation or model exchange (the robot only).
+    pub interface: Interface,
     pub mode: Mode,
     pub model: AnyModel,
     /// The unzipped FMU's `resources` folder, if the importer named it at instantiation.
@@ -178,7 +197,7 @@ impl Instance {
     /// A new instance, its configuration the baked scenario's if there is one.
     pub fn new(
         kind: ModelKind,
-        version: FmiVersion,
+        (version, interface): (FmiVersion, Interface),
         resources: Option<PathBuf>,
         baked: Option<Scenario>,
         logger: Logger,
@@ -186,6 +205,7 @@ impl Instance {
         Instance {
             logger,
             version,
+            interface,
             mode: Mode::Instantiated,
             model: AnyModel::new(kind, baked.as_ref()),
             resources,
@@ -216,8 +236,15 @@ impl Instance {
                 "the instance failed internally; reset it, restore a state or free it",
             ));
         }
-        if call.allowed(self.version).contains(self.mode) {
+        let allowed = call.allowed(self.version, self.interface);
+        if allowed.contains(self.mode) {
             Ok(())
+        } else if allowed.is_empty() {
+            Err(Fail::error(format!(
+                "{} is not a function of {} (this instance was instantiated for it)",
+                call.name(),
+                self.interface.name()
+            )))
         } else {
             Err(Fail::error(format!(
                 "{} is not allowed in {}",
@@ -268,15 +295,19 @@ impl Instance {
         Ok(())
     }
 
-    /// Checks every parameter against its declared range, then builds the model.
+    /// Checks every parameter against its declared range, then builds the model; a
+    /// co-simulation instance goes to Step Mode, a model-exchange one to Event Mode.
     pub fn exit_initialization(&mut self) -> Result<(), Fail> {
         self.require(Call::ExitInitializationMode)?;
         with_slot!(&mut self.model, s => {
             s.check_ranges()?;
             s.core().map(|_| ())
         })?;
-        self.mode = Mode::Step;
-        self.log_event("step mode");
+        self.mode = match self.interface {
+            Interface::CoSimulation => Mode::Step,
+            Interface::ModelExchange => Mode::Event,
+        };
+        self.log_event(self.mode.name());
         Ok(())
     }
 
@@ -309,9 +340,16 @@ impl Instance {
         Ok(SavedState { bytes })
     }
 
-    /// Restores a saved state (of this model, from this process or another).
+    /// Restores a saved state (of this model and interface, from this process or another).
     pub fn restore(&mut self, bytes: &[u8]) -> Result<(), Fail> {
         let (model, mode) = AnyModel::deserialize(self.model.kind(), bytes)?;
+        if !mode.belongs_to(self.interface) {
+            return Err(Fail::error(format!(
+                "the state was saved in {}, which a {} instance does not have",
+                mode.name(),
+                self.interface.name()
+            )));
+        }
         self.model = model;
         self.mode = mode;
         self.poisoned = false;

@@ -2,7 +2,7 @@
 //! save and restore its evolving state as plain numbers.
 
 use crate::fmi::error::{FmuError, StateFormatError};
-use crate::fmi::variables::{ScenarioConfig, Terminal, Var};
+use crate::fmi::variables::{ScenarioConfig, States, Terminal, Var};
 
 /// Which of the two models an instance is.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -30,6 +30,10 @@ pub trait Model: Sized {
     fn table() -> &'static [Var<Self::Config>];
     /// The groups of variables importers connect as one (terminalsAndIcons.xml).
     fn terminals() -> &'static [Terminal];
+    /// The continuous states model exchange integrates (none: co-simulation only).
+    fn states() -> States {
+        &[]
+    }
     /// The inputs' start values for a configuration.
     fn start_inputs(config: &Self::Config) -> Vec<f64>;
 
@@ -52,6 +56,10 @@ pub trait Model: Sized {
     fn work(&self, n: u64) -> u64;
     /// The i-th output for the current inputs (computing it if needed).
     fn output(&mut self, index: usize, inputs: &[f64]) -> Result<f64, FmuError>;
+    /// The derivative of the i-th continuous state ([`Model::states`]) for the current inputs.
+    fn derivative(&mut self, index: usize, _inputs: &[f64]) -> Result<f64, FmuError> {
+        Err(FmuError::NoSuchOutput(index))
+    }
     /// The inputs changed: outputs that depend on them must be recomputed.
     fn inputs_changed(&mut self);
     /// Advances by `n` internal steps with the inputs held; on error nothing has changed.

@@ -114,7 +114,7 @@ impl<M: Model> Slot<M> {
         let ok = match var.causality {
             Causality::Parameter => matches!(mode, Mode::Instantiated | Mode::Initialization),
             Causality::Input => !matches!(mode, Mode::Terminated),
-            Causality::Output => false,
+            Causality::Output | Causality::Local => false,
         };
         if ok {
             Ok(())
@@ -180,6 +180,17 @@ impl<M: Model> Slot<M> {
                 let r = self.core().and_then(|c| Ok(c.output(*i, &inputs)?));
                 self.inputs = inputs;
                 r
+            }
+            Access::Derivative(i) => {
+                if mode == Mode::Instantiated {
+                    return Err(Fail::error(format!(
+                        "`{}` cannot be read before initialization mode",
+                        var.name
+                    )));
+                }
+                self.core()?;
+                let core = self.core.as_mut().expect("just built");
+                Ok(core.derivative(*i, &self.inputs)?)
             }
             Access::Real { get, .. } => Ok(get(&self.config)),
             _ => unreachable!("typed by var()"),

@@ -57,6 +57,8 @@ pub enum Causality {
     Parameter,
     Input,
     Output,
+    /// Computed, neither input nor output: the state derivatives of model exchange.
+    Local,
 }
 
 /// FMI variability.
@@ -80,6 +82,7 @@ impl Causality {
             Causality::Parameter => "parameter",
             Causality::Input => "input",
             Causality::Output => "output",
+            Causality::Local => "local",
         }
     }
 }
@@ -109,6 +112,9 @@ pub enum Access<C: 'static> {
     Input(usize),
     /// The i-th output (computed by the model).
     Output(usize),
+    /// The derivative of the model's i-th continuous state ([`States`] order), computed by
+    /// the model at the current time, states and inputs.
+    Derivative(usize),
     Real {
         get: fn(&C) -> f64,
         set: fn(&mut C, f64),
@@ -154,14 +160,18 @@ pub struct Var<C: 'static> {
     pub access: Access<C>,
 }
 
-/// An output's dependencies besides its model's inputs (which every controller output and no
-/// robot output depends on): on time, and, at initialization, on parameters.
+/// What an output or a state derivative depends on: time, the knowns of continuous time
+/// (inputs and continuous states) and, at initialization, parameters.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Depends {
     /// It changes with time at fixed inputs (FMI 3.0 lists `time`, VR 0).
     pub time: bool,
     /// The parameters its initial value depends on, by name; `None`: all of them.
     pub parameters: Option<&'static [&'static str]>,
+    /// The inputs and continuous states it depends on, by name; `None`: the model's default
+    /// (every controller output on every input, a robot output on none: the pose and wheel
+    /// outputs are the states themselves).
+    pub knowns: Option<&'static [&'static str]>,
 }
 
 impl Depends {
@@ -169,8 +179,13 @@ impl Depends {
     pub const ALL: Depends = Depends {
         time: true,
         parameters: None,
+        knowns: None,
     };
 }
+
+/// A model's continuous states (model exchange): each the name of the variable that holds it
+/// and the name of its derivative's variable, in the order of the state vector.
+pub type States = &'static [(&'static str, &'static str)];
 
 /// The scalar types the FMI sees.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -193,7 +208,9 @@ impl<C> Var<C> {
 
     pub fn ty(&self) -> Type {
         match self.access {
-            Access::Input(_) | Access::Output(_) | Access::Real { .. } => Type::Real,
+            Access::Input(_) | Access::Output(_) | Access::Derivative(_) | Access::Real { .. } => {
+                Type::Real
+            }
             Access::Integer {
                 enumeration: Some(_),
                 ..
@@ -204,11 +221,12 @@ impl<C> Var<C> {
         }
     }
 
-    /// Parameters and inputs carry a start value (`exact`); outputs are calculated.
+    /// Parameters and inputs carry a start value (`exact`); outputs and derivatives are
+    /// calculated.
     pub fn initial(&self) -> Initial {
         match self.causality {
-            Causality::Output => Initial::Calculated,
-            _ => Initial::Exact,
+            Causality::Output | Causality::Local => Initial::Calculated,
+            Causality::Parameter | Causality::Input => Initial::Exact,
         }
     }
 }
@@ -254,6 +272,30 @@ impl<C> Var<C> {
         }
     }
 
+    /// A state derivative row: local, continuous, the derivative of the model's `index`-th
+    /// continuous state ([`States`] order); it depends on `knowns` (inputs and states, by
+    /// name) and, if `time`, on time at fixed knowns.
+    pub const fn derivative(
+        name: &'static str,
+        vr: u32,
+        index: usize,
+        unit: &'static str,
+        description: &'static str,
+        time: bool,
+        knowns: &'static [&'static str],
+    ) -> Self {
+        Var {
+            causality: Causality::Local,
+            access: Access::Derivative(index),
+            depends: Depends {
+                time,
+                parameters: None,
+                knowns: Some(knowns),
+            },
+            ..Self::output(name, vr, index, unit, None, description)
+        }
+    }
+
     /// The row, changing only at communication points.
     pub const fn discrete(mut self) -> Self {
         self.variability = Variability::Discrete;
@@ -265,7 +307,14 @@ impl<C> Var<C> {
         self.depends = Depends {
             time,
             parameters: Some(parameters),
+            knowns: self.depends.knowns,
         };
+        self
+    }
+
+    /// The row with the inputs and states it depends on stated (see [`Depends::knowns`]).
+    pub const fn knowns(mut self, knowns: &'static [&'static str]) -> Self {
+        self.depends.knowns = Some(knowns);
         self
     }
 
@@ -343,7 +392,7 @@ pub fn start_value<C>(
 ) -> Option<Start> {
     Some(match &var.access {
         Access::Input(i) => Start::Real(inputs[*i]),
-        Access::Output(_) => return None,
+        Access::Output(_) | Access::Derivative(_) => return None,
         Access::Real { get, .. } => Start::Real(get(config)),
         Access::Integer { get, .. } => Start::Integer(get(config)),
         Access::Boolean { get, .. } => Start::Boolean(get(config)),
@@ -410,6 +459,14 @@ pub const UNITS: &[UnitDef] = &[
         s: -1,
         rad: 1,
         display: &[("deg/s", 57.29577951308232), ("rpm", 9.549296585513721)],
+    },
+    UnitDef {
+        name: "rad/s2",
+        kg: 0,
+        m: 0,
+        s: -2,
+        rad: 1,
+        display: &[],
     },
     UnitDef {
         name: "N.m",

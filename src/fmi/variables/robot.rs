@@ -52,6 +52,30 @@ pub mod output {
     pub const THETA: usize = Reading::Theta.index();
 }
 
+/// The continuous states (model exchange), in the order of the plant's state vector
+/// ([`Plant::visit_state`](crate::model::Plant::visit_state)).
+pub mod state {
+    pub const X: usize = 0;
+    pub const Y: usize = 1;
+    pub const THETA: usize = 2;
+    pub const WHEEL_ANGLE_R: usize = 3;
+    pub const WHEEL_ANGLE_L: usize = 4;
+    pub const WHEEL_SPEED_R: usize = 5;
+    pub const WHEEL_SPEED_L: usize = 6;
+    pub const COUNT: usize = 7;
+}
+
+/// Each continuous state's variable (an output) and its derivative's, in [`state`] order.
+pub static ROBOT_STATES: super::States = &[
+    ("x", "der(x)"),
+    ("y", "der(y)"),
+    ("theta", "der(theta)"),
+    ("wheel_angle_R", "der(wheel_angle_R)"),
+    ("wheel_angle_L", "der(wheel_angle_L)"),
+    ("wheel_speed_R", "der(wheel_speed_R)"),
+    ("wheel_speed_L", "der(wheel_speed_L)"),
+];
+
 /// The inputs' start values: no torque.
 pub fn robot_inputs(_config: &RobotConfig) -> Vec<f64> {
     vec![0.0; input::COUNT]
@@ -165,7 +189,8 @@ pub static ROBOT: &[Var<RobotConfig>] = &[
         Some("deg/s"),
         "yaw rate θ̇ as the gyro reads it (slip included)",
     )
-    .depends(true, YAW_RATE_PARAMETERS),
+    .depends(true, YAW_RATE_PARAMETERS)
+    .knowns(&["wheel_speed_R", "wheel_speed_L"]),
     Var {
         name: "scenario",
         vr: 201,
@@ -374,4 +399,69 @@ pub static ROBOT: &[Var<RobotConfig>] = &[
             },
         },
     },
+    // The state derivatives (model exchange), in the order of ROBOT_STATES: the plant's own
+    // right-hand side, Plant::state_derivative.
+    Var::derivative(
+        "der(x)",
+        301,
+        state::X,
+        "m/s",
+        "ẋ of M (1.8), slip included",
+        true,
+        &["theta", "wheel_speed_R", "wheel_speed_L"],
+    ),
+    Var::derivative(
+        "der(y)",
+        302,
+        state::Y,
+        "m/s",
+        "ẏ of M (1.8), slip included",
+        true,
+        &["theta", "wheel_speed_R", "wheel_speed_L"],
+    ),
+    Var::derivative(
+        "der(theta)",
+        303,
+        state::THETA,
+        "rad/s",
+        "θ̇ (1.8), slip included",
+        true,
+        &["wheel_speed_R", "wheel_speed_L"],
+    ),
+    Var::derivative(
+        "der(wheel_angle_R)",
+        304,
+        state::WHEEL_ANGLE_R,
+        "rad/s",
+        "φ̇_R, the right wheel speed",
+        false,
+        &["wheel_speed_R"],
+    ),
+    Var::derivative(
+        "der(wheel_angle_L)",
+        305,
+        state::WHEEL_ANGLE_L,
+        "rad/s",
+        "φ̇_L, the left wheel speed",
+        false,
+        &["wheel_speed_L"],
+    ),
+    Var::derivative(
+        "der(wheel_speed_R)",
+        306,
+        state::WHEEL_SPEED_R,
+        "rad/s2",
+        "φ̈_R from (1.23) with slip and disturbance, the torque after the actuators' limit",
+        true,
+        &["wheel_speed_R", "wheel_speed_L", "tau_R", "tau_L"],
+    ),
+    Var::derivative(
+        "der(wheel_speed_L)",
+        307,
+        state::WHEEL_SPEED_L,
+        "rad/s2",
+        "φ̈_L from (1.23) with slip and disturbance, the torque after the actuators' limit",
+        true,
+        &["wheel_speed_R", "wheel_speed_L", "tau_R", "tau_L"],
+    ),
 ];

@@ -15,10 +15,15 @@ pub fn documentation<M: Model>(version: FmiVersion, generated: &Generated) -> St
     let mut out = format!(
         "<!DOCTYPE html>\n<html><head><meta charset=\"utf-8\"><title>{0} (FMI {1})</title>\
          <style>body{{font-family:sans-serif;max-width:60em;margin:auto}}td,th{{border:1px solid #ccc;padding:2px 6px}}table{{border-collapse:collapse}}</style></head><body>\n\
-         <h1>{0} — FMI {1} co-simulation</h1>\n<p>{2}</p>\n",
+         <h1>{0} — FMI {1} {3}</h1>\n<p>{2}</p>\n",
         kind.name(),
         version.name(),
-        esc(description_of(kind))
+        esc(description_of(kind)),
+        if M::states().is_empty() {
+            "co-simulation"
+        } else {
+            "co-simulation and model exchange"
+        }
     );
     out.push_str(SEMANTICS);
     out.push_str("<h2>Variables</h2>\n<table><tr><th>name</th><th>VR</th><th>causality</th><th>variability</th><th>unit</th><th>start</th><th>description</th></tr>\n");

@@ -108,7 +108,7 @@ pub fn description_of(kind: super::instance::ModelKind) -> &'static str {
             "Slip-compensating motion controller of a differential-drive robot (laws of Nguyen Van Tinh 2018: baseline, ch2, ch3, ch3-bl, ch4): measurements in, wheel torques out"
         }
         super::instance::ModelKind::Robot => {
-            "Differential-drive robot with wheel slip and disturbance torque (RK4 plant of the wmr project): wheel torques in, sensor readings out"
+            "Differential-drive robot with wheel slip and disturbance torque (the wmr project's plant: RK4 in co-simulation, the importer's integrator in model exchange): wheel torques in, sensor readings out"
         }
     }
 }
@@ -219,14 +219,16 @@ pub(crate) fn rows<M: Model>(
 /// What both versions' descriptions open with: the XML declaration, `<fmiModelDescription`
 /// with `fmiVersion`, `modelName`, the token (`token_attr`: `guid` or `instantiationToken`),
 /// `description`, `version`, `generationTool` and `variableNamingConvention` (then `attrs`),
-/// `<CoSimulation modelIdentifier=… canHandleVariableCommunicationStepSize="true"` (then
-/// `capabilities`), the units, the log categories and the default experiment.
+/// for a model with continuous states `<ModelExchange modelIdentifier=…` (then
+/// `exchange`), `<CoSimulation modelIdentifier=… canHandleVariableCommunicationStepSize="true"`
+/// (then `capabilities`), the units, the log categories and the default experiment. Both
+/// interfaces share the model identifier: one binary answers both.
 fn head<M: Model>(
     version: FmiVersion,
     generated: &Generated,
     token_attr: &str,
     attrs: &str,
-    capabilities: &str,
+    (exchange, capabilities): (&str, &str),
 ) -> String {
     let kind = M::KIND;
     let mut out = String::from("<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n");
@@ -249,6 +251,13 @@ fn head<M: Model>(
     generation(&mut out);
     let _ = write!(out, " generationDateAndTime=\"{}\"", generated.date_time());
     let _ = writeln!(out, " variableNamingConvention=\"flat\"{attrs}>");
+    if !M::states().is_empty() {
+        let _ = writeln!(
+            out,
+            "  <ModelExchange modelIdentifier=\"{}\" {exchange}/>",
+            kind.name()
+        );
+    }
     let _ = writeln!(
         out,
         "  <CoSimulation modelIdentifier=\"{}\" canHandleVariableCommunicationStepSize=\"true\" {capabilities}/>",
@@ -278,9 +287,18 @@ fn variable_head<C: 'static>(out: &mut String, tag: &str, v: &Var<C>) {
     }
 }
 
-/// A real variable's `unit`, `displayUnit`, `min`, `max` and `start` attributes, and the
-/// element's end.
-fn real_attributes<C: 'static>(out: &mut String, v: &Var<C>, start: &Option<Start>) {
+/// A real variable's `derivative` (the key of the state it is the derivative of: 2.0 its
+/// 1-based index, 3.0 its value reference), `unit`, `displayUnit`, `min`, `max` and `start`
+/// attributes, and the element's end.
+fn real_attributes<C: 'static>(
+    out: &mut String,
+    v: &Var<C>,
+    start: &Option<Start>,
+    derivative_of: Option<u32>,
+) {
+    if let Some(k) = derivative_of {
+        let _ = write!(out, " derivative=\"{k}\"");
+    }
     if let Some(u) = v.unit {
         let _ = write!(out, " unit=\"{}\"", esc(u));
     }
@@ -308,22 +326,27 @@ fn integer_attributes<C: 'static>(out: &mut String, v: &Var<C>, start: i32) {
     let _ = writeln!(out, " start=\"{start}\"/>");
 }
 
-/// One output's ModelStructure entries: its key and its dependencies in Outputs and in
-/// InitialUnknowns.
+/// One unknown's ModelStructure entries: its key and its dependencies in continuous time
+/// (Outputs, Derivatives) and in InitialUnknowns.
 pub struct Unknown {
     pub key: u32,
     pub outputs: Vec<u32>,
     pub initial: Vec<u32>,
 }
 
-/// ModelStructure's outputs and their dependencies, each variable named by `key` (2.0: the
-/// 1-based index in ModelVariables, 3.0: the value reference). The controller's outputs are
-/// computed from its inputs (direct feedthrough), the robot's from its state. In FMI 3.0 an
-/// output that changes with time at fixed inputs also depends on `time` (VR 0). Initial
-/// values depend on the parameters the table names (all of them if it names none).
+/// ModelStructure's unknowns of `causality` (the outputs, or the state derivatives, which
+/// are local) and their dependencies, each variable named by `key` (2.0: the 1-based index
+/// in ModelVariables, 3.0: the value reference); derivatives in the order of the model's
+/// states, which that order defines. An unknown depends on the knowns its row names
+/// ([`Depends::knowns`](crate::fmi::variables::Depends)), else on the model's default: the
+/// controller's outputs on every input (direct feedthrough), the robot's on nothing (its pose
+/// and wheel outputs are its states). In FMI 3.0 an unknown that changes with time at fixed
+/// knowns also depends on `time` (VR 0). Initial values depend on those knowns and on the
+/// parameters the row names (all of them if it names none).
 fn unknowns<M: Model>(
     rows: &[(&Var<M::Config>, Option<Start>)],
     version: FmiVersion,
+    causality: Causality,
     key: impl Fn(usize, &Var<M::Config>) -> u32,
 ) -> Vec<Unknown> {
     let keys = |keep: &dyn Fn(&Var<M::Config>) -> bool| -> Vec<u32> {
@@ -333,21 +356,33 @@ fn unknowns<M: Model>(
             .map(|(i, (v, _))| key(i, v))
             .collect()
     };
-    let inputs = if M::KIND == ModelKind::Controller {
-        keys(&|v| v.causality == Causality::Input)
-    } else {
-        Vec::new()
-    };
-    rows.iter()
+    let mut unknowns: Vec<(usize, &Var<M::Config>)> = rows
+        .iter()
         .enumerate()
-        .filter(|(_, (v, _))| v.causality == Causality::Output)
-        .map(|(i, (v, _))| {
+        .filter(|(_, (v, _))| v.causality == causality)
+        .map(|(i, (v, _))| (i, *v))
+        .collect();
+    if causality == Causality::Local {
+        let position = |v: &Var<M::Config>| M::states().iter().position(|(_, d)| *d == v.name);
+        unknowns.retain(|(_, v)| position(v).is_some());
+        unknowns.sort_by_key(|(_, v)| position(v));
+    }
+    unknowns
+        .into_iter()
+        .map(|(i, v)| {
             let time: &[u32] = if version == FmiVersion::Fmi3 && v.depends.time {
                 &[0]
             } else {
                 &[]
             };
-            let outputs = [time, &inputs].concat();
+            let is_known = |k: &Var<M::Config>| match v.depends.knowns {
+                Some(names) => names.contains(&k.name),
+                None => M::KIND == ModelKind::Controller && k.causality == Causality::Input,
+            };
+            let outputs = [time, &keys(&is_known)].concat();
+            // At initialization the states are unknowns themselves: the initial values
+            // depend on the inputs among the knowns and on parameters.
+            let inputs = keys(&|k| is_known(k) && k.causality == Causality::Input);
             let parameters = keys(&|p| {
                 p.causality == Causality::Parameter
                     && v.depends
@@ -365,12 +400,61 @@ fn unknowns<M: Model>(
         .collect()
 }
 
+/// The key of the state each derivative row is the derivative of, by the row's name.
+fn state_keys<M: Model>(
+    rows: &[(&Var<M::Config>, Option<Start>)],
+    key: impl Fn(usize, &Var<M::Config>) -> u32,
+) -> impl Fn(&Var<M::Config>) -> Option<u32> {
+    let pairs: Vec<(&'static str, u32)> = M::states()
+        .iter()
+        .map(|(state, der)| {
+            let (i, (v, _)) = rows
+                .iter()
+                .enumerate()
+                .find(|(_, (v, _))| v.name == *state)
+                .expect("every state is a variable of the table (unit-tested)");
+            (*der, key(i, v))
+        })
+        .collect();
+    move |v| pairs.iter().find(|(d, _)| *d == v.name).map(|(_, k)| *k)
+}
+
 /// `dependencies="k1 k2 …"`.
 fn list(keys: &[u32]) -> String {
     keys.iter()
         .map(u32::to_string)
         .collect::<Vec<_>>()
         .join(" ")
+}
+
+/// Which dependencies of an [`Unknown`] a ModelStructure element lists.
+#[derive(Clone, Copy)]
+enum Phase {
+    /// Continuous time and events (Outputs, Derivatives).
+    Running,
+    /// InitialUnknowns.
+    Initial,
+}
+
+/// One ModelStructure line per unknown: `{indent}<{element} {key_attr}="k" dependencies="…"/>`.
+fn unknown_lines<'a>(
+    out: &mut String,
+    (indent, element, key_attr): (&str, &str, &str),
+    unknowns: impl IntoIterator<Item = &'a Unknown>,
+    phase: Phase,
+) {
+    for u in unknowns {
+        let deps = match phase {
+            Phase::Running => &u.outputs,
+            Phase::Initial => &u.initial,
+        };
+        let _ = writeln!(
+            out,
+            "{indent}<{element} {key_attr}=\"{}\" dependencies=\"{}\"/>",
+            u.key,
+            list(deps)
+        );
+    }
 }
 
 fn generation(out: &mut String) {
@@ -444,6 +528,44 @@ mod tests {
         }
         check(crate::fmi::variables::CONTROLLER);
         check(crate::fmi::variables::ROBOT);
+    }
+
+    #[test]
+    fn knowns_are_inputs_or_states_and_states_have_derivative_rows() {
+        use crate::fmi::variables::{Access, ROBOT, robot::ROBOT_STATES};
+        let states: Vec<&str> = ROBOT_STATES.iter().map(|(s, _)| *s).collect();
+        for v in ROBOT {
+            for name in v.depends.knowns.unwrap_or(&[]) {
+                let k = ROBOT.iter().find(|k| k.name == *name).expect(name);
+                assert!(
+                    k.causality == Causality::Input || states.contains(name),
+                    "{}: {name}",
+                    v.name
+                );
+            }
+        }
+        for (k, (state, der)) in ROBOT_STATES.iter().enumerate() {
+            let s = ROBOT.iter().find(|v| v.name == *state).unwrap();
+            assert_eq!(s.causality, Causality::Output);
+            let d = ROBOT.iter().find(|v| v.name == *der).unwrap();
+            assert_eq!(d.causality, Causality::Local);
+            assert!(matches!(d.access, Access::Derivative(i) if i == k));
+        }
+        let g = Generated {
+            epoch_s: 0,
+            baked: None,
+        };
+        for v in [FmiVersion::Fmi2, FmiVersion::Fmi3] {
+            let robot = model_description::<Robot>(v, &g);
+            assert!(robot.contains("<ModelExchange modelIdentifier=\"WmrRobot\""));
+            assert_eq!(robot.matches(" derivative=\"").count(), ROBOT_STATES.len());
+            let controller = model_description::<Controller>(v, &g);
+            assert!(!controller.contains("<ModelExchange"));
+        }
+        let fmi3 = model_description::<Robot>(FmiVersion::Fmi3, &g);
+        assert!(fmi3.contains(
+            "<ContinuousStateDerivative valueReference=\"306\" dependencies=\"0 1 2 106 107\"/>"
+        ));
     }
 
     #[test]
