@@ -79,6 +79,9 @@ enum Command {
         /// DBC file (default: the built-in can-dbc/wmr.dbc).
         #[arg(long)]
         dbc: Option<PathBuf>,
+        /// A gateway config: the load with its drive profile's frames.
+        #[arg(long)]
+        config: Option<PathBuf>,
         #[arg(long, default_value_t = 50.0)]
         limit_percent: f64,
     },
@@ -244,7 +247,11 @@ fn run(cli: Cli) -> Result<(), String> {
             }
             Ok(())
         }
-        Command::BusLoad { dbc, limit_percent } => bus_load(dbc.as_deref(), limit_percent),
+        Command::BusLoad {
+            dbc,
+            config,
+            limit_percent,
+        } => bus_load(dbc.as_deref(), config.as_deref(), limit_percent),
         Command::Gateway {
             iface,
             config,
@@ -286,9 +293,12 @@ fn run(cli: Cli) -> Result<(), String> {
             let (plan, drives) = match &config {
                 Some(c) => {
                     let l = GatewayConfig::load(c).map_err(|e| e.to_string())?;
-                    (l.plan, (l.config.profile, l.config.wheels))
+                    (l.plan, (l.config.profile, l.config.wheels, l.config.sync))
                 }
-                None => (Plan::wmr(), (ProfileKind::Wmr, Wheels::default())),
+                None => (
+                    Plan::wmr(),
+                    (ProfileKind::Wmr, Wheels::default(), Default::default()),
+                ),
             };
             let opts = RobotOptions {
                 iface,
@@ -300,6 +310,7 @@ fn run(cli: Cli) -> Result<(), String> {
                 lockstep,
                 profile: profile.unwrap_or(drives.0),
                 wheels: drives.1,
+                sync: drives.2,
             };
             let r =
                 run_robot(&load(scenario.as_deref())?, &plan, &opts).map_err(|e| e.to_string())?;
@@ -314,10 +325,22 @@ fn run(cli: Cli) -> Result<(), String> {
     }
 }
 
-/// `wmr bus-load`: the worst-case load the DBC's cycle times put on the bus.
-fn bus_load(dbc: Option<&Path>, limit_percent: f64) -> Result<(), String> {
-    let plan = Plan::load(dbc).map_err(|e| e.to_string())?;
-    let load = BusLoad::of(&plan);
+/// `wmr bus-load`: the worst-case load the DBC's cycle times (and a profile's drives) put on
+/// the bus.
+fn bus_load(dbc: Option<&Path>, config: Option<&Path>, limit_percent: f64) -> Result<(), String> {
+    let (plan, load) = match config {
+        Some(c) => {
+            let l = GatewayConfig::load(c).map_err(|e| e.to_string())?;
+            let load = wmr::can::profile::bus_load(l.config.profile, &l.plan, &l.config.wheels)
+                .map_err(|e| e.to_string())?;
+            (l.plan, load)
+        }
+        None => {
+            let plan = Plan::load(dbc).map_err(|e| e.to_string())?;
+            let load = BusLoad::of(&plan);
+            (plan, load)
+        }
+    };
     print!("{load}");
     println!(
         "control rate {} Hz; worst case {:.2} % (limit {limit_percent} %)",

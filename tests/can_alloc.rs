@@ -38,21 +38,22 @@ fn count(profile: ProfileKind, law: LawKind) {
             core.on_frame(t + 50, f, &mut gw);
         }
         core.on_tick(t + 500, &mut gw);
-        // What the gateway sent goes to the drives; their answers (SDO, TPDOs on SYNC) back
-        // to the gateway, and its answer to the drives.
-        back.clear();
-        for f in gw.as_slice() {
-            log.frame(t + 510, f, Direction::Tx).unwrap();
-            robot.on_frame(t + 520, f, &mut back);
-        }
-        gw.clear();
-        for f in back.as_slice() {
-            log.frame(t + 530, f, Direction::Rx).unwrap();
-            core.on_frame(t + 530, f, &mut gw);
-        }
-        for f in gw.as_slice() {
-            log.frame(t + 540, f, Direction::Tx).unwrap();
-            robot.on_frame(t + 550, f, &mut back);
+        // What the gateway sent goes to the drives, their answers (SDO, TPDOs on SYNC) back
+        // to the gateway, and so on until nobody answers.
+        for round in 0..8u64 {
+            back.clear();
+            for f in gw.as_slice() {
+                log.frame(t + 510 + round, f, Direction::Tx).unwrap();
+                robot.on_frame(t + 520 + round, f, &mut back);
+            }
+            gw.clear();
+            for f in back.as_slice() {
+                log.frame(t + 530 + round, f, Direction::Rx).unwrap();
+                core.on_frame(t + 530 + round, f, &mut gw);
+            }
+            if gw.as_slice().is_empty() {
+                break;
+            }
         }
         robot.advance(t + 999);
     };
@@ -83,4 +84,6 @@ fn decode_supervise_step_encode_and_log_make_no_allocation() {
     for law in LawKind::ALL {
         count(ProfileKind::Wmr, law);
     }
+    count(ProfileKind::Odrive, LawKind::Ch4);
+    count(ProfileKind::Cia402, LawKind::Ch4);
 }

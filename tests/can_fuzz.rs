@@ -79,6 +79,41 @@ fn mutate(rng: &mut Rng, f: &Frame) -> Frame {
     g
 }
 
+/// What the gateway sent: law torques, and holds while an input was stale.
+#[derive(Debug, Clone, Copy, Default)]
+struct Tally {
+    law_torques: u64,
+    stale_holds: u64,
+}
+
+impl Tally {
+    /// A law torque goes out only when every input is fresh; while one is stale, the drives
+    /// are told to hold. Returns the tally so far.
+    fn check(
+        &mut self,
+        core: &GatewayCore,
+        plan: &Plan,
+        out: &TxFrames,
+        t: u64,
+        p: ProfileKind,
+    ) -> Tally {
+        let stale = core.masks(t).stale;
+        if core.drives.run_torques(plan, out.as_slice()).is_some() {
+            assert_eq!(
+                stale,
+                0,
+                "{}: law torque on stale feedback at {t}",
+                p.name()
+            );
+            self.law_torques += 1;
+        }
+        if stale != 0 && !out.as_slice().is_empty() {
+            self.stale_holds += 1;
+        }
+        *self
+    }
+}
+
 /// The gateway and the robot node in process, ≥ 10 000 random and mutated frames among the
 /// real ones, bus faults now and then, bursts of silence.
 fn fuzz_frames(profile: ProfileKind, seed: u64) {
@@ -88,41 +123,26 @@ fn fuzz_frames(profile: ProfileKind, seed: u64) {
     let mut robot = robot_for(&l);
     let ids: Vec<CanId> = core.rx_ids();
     let mut rng = Rng(seed);
-    let (mut rb, mut gw, mut back) = (
-        TxFrames::default(),
-        TxFrames::default(),
-        TxFrames::default(),
-    );
-    let (mut fed, mut injected, mut law_torques, mut stale_holds) = (0u64, 0u64, 0u64, 0u64);
-    // A law torque goes out only when every input is fresh; while one is stale, the drives
-    // are told to hold.
-    let mut check = |core: &GatewayCore, out: &TxFrames, t: u64| {
-        let stale = core.masks(t).stale;
-        for f in out.as_slice() {
-            if core
-                .drives
-                .run_torques(&plan, std::slice::from_ref(f))
-                .is_some()
-            {
-                assert_eq!(
-                    stale,
-                    0,
-                    "{}: law torque on stale feedback at {t}",
-                    profile.name()
-                );
-                law_torques += 1;
-            }
-        }
-        if stale != 0 {
-            stale_holds += 1;
-        }
-    };
-    for k in 0..20_000u64 {
+    let (mut rb, mut gw) = (TxFrames::default(), TxFrames::default());
+    let (mut fed, mut injected) = (0u64, 0u64);
+    let mut tally = Tally::default();
+    let mut check =
+        |core: &GatewayCore, out: &TxFrames, t: u64| tally.check(core, &plan, out, t, profile);
+    // 20 000 cycles of garbage, faults and silences, then 4000 clean ones. With the wmr
+    // profile (E2E-protected) the law must run again through all of them. ODrive and CANopen
+    // frames carry no CRC: garbage on their ids passes as feedback, a heartbeat or an EMCY,
+    // can drive the plant out of its sensors' range, and the gateway then holds the drives
+    // stopped (stale or invalid inputs), which is what it must do; for them the checks are
+    // the others (no panic, every frame accounted for, no law torque on stale feedback).
+    let mut fuzz_torques = 0;
+    let mut ready_after = 0u64;
+    for k in 0..24_000u64 {
         let t = 1_000_000 + k * 1000;
-        let silent = (k / 500) % 7 == 3 && k % 500 < 30;
+        let clean = k >= 20_000;
+        let silent = !clean && (k / 500) % 7 == 3 && k % 500 < 30;
         rb.clear();
         robot.sense(&mut rb).unwrap();
-        if rng.chance(0.002) {
+        if !clean && rng.chance(0.002) {
             let fault = [
                 Fault::BusOff,
                 Fault::Controller,
@@ -133,59 +153,80 @@ fn fuzz_frames(profile: ProfileKind, seed: u64) {
             core.on_fault(t + 10, fault, &mut gw);
             check(&core, &gw, t + 10);
         }
-        let mut frames: Vec<Frame> = if silent {
-            Vec::new()
+        // The robot's frames, then whatever each side answers the other, in order.
+        let mut queue: std::collections::VecDeque<Frame> = if silent {
+            Default::default()
         } else {
-            rb.as_slice().to_vec()
+            rb.as_slice().iter().copied().collect()
         };
         gw.clear();
         core.on_tick(t + 500, &mut gw);
         check(&core, &gw, t + 500);
-        back.clear();
-        for f in gw.as_slice() {
-            robot.on_frame(t + 510, f, &mut back);
-        }
-        if !silent {
-            frames.extend_from_slice(back.as_slice());
-        }
-        for (i, f) in frames.iter().enumerate() {
-            let tf = t + 520 + i as u64;
+        let mut answers = TxFrames::default();
+        let mut deliver =
+            |gw: &TxFrames, queue: &mut std::collections::VecDeque<Frame>, tf: u64| {
+                answers.clear();
+                for g in gw.as_slice() {
+                    robot.on_frame(tf, g, &mut answers);
+                }
+                if !silent {
+                    queue.extend(answers.as_slice().iter().copied());
+                }
+            };
+        deliver(&gw, &mut queue, t + 510);
+        let mut i = 0u64;
+        while let Some(f) = queue.pop_front() {
+            i += 1;
+            assert!(i < 1000, "the cores keep talking");
+            let tf = t + 520 + i;
             let mut feed = |core: &mut GatewayCore, f: &Frame, out: &mut TxFrames| {
                 out.clear();
                 core.on_frame(tf, f, out);
                 fed += 1;
             };
-            if rng.chance(0.3) {
-                let g = mutate(&mut rng, f);
+            if !clean && rng.chance(0.3) {
+                let g = mutate(&mut rng, &f);
                 feed(&mut core, &g, &mut gw);
                 check(&core, &gw, tf);
+                deliver(&gw, &mut queue, tf);
                 injected += 1;
             }
-            if rng.chance(0.3) {
+            if !clean && rng.chance(0.3) {
                 let g = random_frame(&mut rng, &ids);
                 feed(&mut core, &g, &mut gw);
                 check(&core, &gw, tf);
+                deliver(&gw, &mut queue, tf);
                 injected += 1;
             }
-            feed(&mut core, f, &mut gw);
+            feed(&mut core, &f, &mut gw);
             check(&core, &gw, tf);
-            let mut none = TxFrames::default();
-            for g in gw.as_slice() {
-                robot.on_frame(tf + 1, g, &mut none);
-            }
+            deliver(&gw, &mut queue, tf);
         }
         robot.advance(t + 999);
+        if k + 1 == 20_000 {
+            fuzz_torques = check(&core, &TxFrames::default(), t).law_torques;
+        }
+        let h = core.drives.health(t + 999);
+        if clean && h.ready && h.fault == 0 {
+            ready_after += 1;
+        }
     }
+    let Tally {
+        law_torques,
+        stale_holds,
+    } = check(&core, &TxFrames::default(), 0);
     let accounted =
         core.accepted + u64::from(core.counts.total()) + core.foreign_frames + core.held_frames;
     eprintln!(
         "{}: fed {fed} frames ({injected} random or mutated): accepted {}, rejected {:?}, \
-         foreign {}, held {}; law torques {law_torques}, holds while stale {stale_holds}",
+         foreign {}, held {}; law torques {fuzz_torques} under garbage, {} after it (drives \
+         ready in {ready_after} clean cycles), holds while stale {stale_holds}",
         profile.name(),
         core.accepted,
         core.counts,
         core.foreign_frames,
-        core.held_frames
+        core.held_frames,
+        law_torques - fuzz_torques
     );
     assert!(injected >= 10_000, "{injected}");
     assert_eq!(
@@ -193,7 +234,19 @@ fn fuzz_frames(profile: ProfileKind, seed: u64) {
         "every frame is accepted, rejected, foreign or held"
     );
     assert!(core.counts.total() > 0);
-    assert!(law_torques > 5_000, "the loop still ran: {law_torques}");
+    assert!(
+        fuzz_torques > 100,
+        "{}: the law ran: {fuzz_torques}",
+        profile.name()
+    );
+    if profile == ProfileKind::Wmr {
+        assert_eq!(ready_after, 4000);
+        assert!(
+            law_torques - fuzz_torques > 3_000,
+            "running again after the garbage: {}",
+            law_torques - fuzz_torques
+        );
+    }
     assert!(stale_holds > 0, "stale feedback was seen and held");
     assert_eq!(core.encode_errors, 0);
 }
@@ -201,6 +254,16 @@ fn fuzz_frames(profile: ProfileKind, seed: u64) {
 #[test]
 fn random_and_mutated_frames_never_crash_the_gateway_and_are_all_counted() {
     fuzz_frames(ProfileKind::Wmr, 0x5EED_CAFE_F00D_0001);
+}
+
+#[test]
+fn random_and_mutated_frames_never_crash_an_odrive_gateway() {
+    fuzz_frames(ProfileKind::Odrive, 0x5EED_CAFE_F00D_0002);
+}
+
+#[test]
+fn random_and_mutated_frames_never_crash_a_cia402_gateway() {
+    fuzz_frames(ProfileKind::Cia402, 0x5EED_CAFE_F00D_0003);
 }
 
 /// One random edit of a DBC line: a number changed, a sign or byte order flipped, a line
@@ -353,9 +416,16 @@ fn a_dbc_whose_ranges_exceed_their_bits_is_refused_at_load() {
 
 #[test]
 fn mutated_configs_give_a_clear_error_or_a_gateway() {
-    let path = Path::new("can-dbc/gateway.toml");
+    mutate_config(Path::new("can-dbc/gateway.toml"), 0xC0F1_6000_0000_0007);
+    mutate_config(
+        Path::new("can-dbc/gateway-odrive.toml"),
+        0xC0F1_6000_0000_0008,
+    );
+}
+
+fn mutate_config(path: &Path, seed: u64) {
     let text = std::fs::read_to_string(path).unwrap();
-    let mut rng = Rng(0xC0F1_6000_0000_0007);
+    let mut rng = Rng(seed);
     let (mut refused, mut built) = (0, 0);
     let edits = [
         "law = \"nope\"",
@@ -367,6 +437,17 @@ fn mutated_configs_give_a_clear_error_or_a_gateway() {
         "law = 3",
         "[table]",
         "scenario = ",
+        "profile = \"canopen\"",
+        "profile = \"odrive\"",
+        "profile = \"wmr\"",
+        "[wheels.right]\ngear_ratio = -2.0",
+        "[wheels.left]\ndirection = 0",
+        "[wheels.left]\nnode_id = 300",
+        "[wheels.right]\nnode_id = 70",
+        "[wheels.front]\nnode_id = 1",
+        "sync = \"robot\"",
+        "sync = \"external\"",
+        "[wheels.right]\nrated_torque_nm = 0",
     ];
     for _ in 0..200 {
         let mut t = text.clone();
@@ -390,11 +471,14 @@ fn mutated_configs_give_a_clear_error_or_a_gateway() {
                 }
             },
             Err(e) => {
-                assert!(e.to_string().contains("gateway.toml") || e.to_string().contains("toml"));
+                assert!(e.to_string().contains("gateway"), "{e}");
                 refused += 1;
             }
         }
     }
-    eprintln!("mutated configs: {refused} refused with an error, {built} built a gateway");
+    eprintln!(
+        "mutated {}: {refused} refused with an error, {built} built a gateway",
+        path.display()
+    );
     assert!(refused > 50 && built > 5, "{refused} / {built}");
 }

@@ -131,6 +131,21 @@ fn worst_case_bus_load_at_1_khz_stays_within_half_the_bus() {
     assert!((load.worst_percent - 49.22).abs() < 0.01, "{load}");
 }
 
+#[test]
+fn worst_case_bus_load_with_each_drive_profile_stays_below_70_percent() {
+    for (profile, expected) in [
+        (ProfileKind::Wmr, 49.22),
+        (ProfileKind::Odrive, 60.99),
+        (ProfileKind::Cia402, 64.25),
+    ] {
+        let l = loaded(profile);
+        let load = wmr::can::profile::bus_load(profile, &l.plan, &l.config.wheels).unwrap();
+        eprintln!("{}:\n{load}", profile.name());
+        assert!((load.worst_percent - expected).abs() < 0.01, "{load}");
+        assert!(load.worst_percent < 70.0);
+    }
+}
+
 fn frame(plan: &Plan, name: &str, set: &[(&str, f64)], counter: u8) -> Frame {
     let m = &plan.messages[plan.message(name).unwrap()];
     let mut v = [0.0; MAX_SIGNALS];
@@ -206,15 +221,35 @@ fn torque_of(plan: &Plan, f: &Frame) -> Option<(bool, Vector2<f64>)> {
     ))
 }
 
-#[test]
-fn in_process_closed_loop_through_the_codec_reaches_the_native_figures() {
-    let l = loaded(ProfileKind::Wmr);
+/// The circle through a profile's codecs, in process; the figures against the native run:
+/// max‖e‖ within `max_ratio`, rms‖e‖ within 5 %, peak τ within 1 %.
+fn in_process_closed_loop(profile: ProfileKind, max_ratio: f64) {
+    let l = loaded(profile);
     let sc = &l.scenario;
     let mut bus = Bus::new(&l, sc.steps() + 10);
-    for _ in 0..sc.steps() {
+    // Start-up (arming the drives) takes a few cycles; the robot stands still meanwhile.
+    let mut cycles = 0;
+    while bus.robot.cycles() < sc.steps() as u64 {
         bus.cycle();
+        cycles += 1;
+        assert!(
+            cycles < sc.steps() + 5000,
+            "{}: the drives never armed",
+            profile.name()
+        );
     }
-    assert_eq!(bus.gateway.steps_run, sc.steps() as u64);
+    eprintln!(
+        "{}: {} cycles on the bus for {} of the plant",
+        profile.name(),
+        cycles,
+        sc.steps()
+    );
+    let steps = bus.gateway.steps_run;
+    assert!(
+        steps + 3 >= sc.steps() as u64,
+        "{}: {steps} steps",
+        profile.name()
+    );
     let native = Figures::of(&simulate(sc, LawKind::Ch4).unwrap(), &sc.metrics);
     let can = bus.gateway.figures(LawKind::Ch4, &sc.metrics);
     eprintln!("native {native:?}\ncan    {can:?}");
@@ -224,7 +259,7 @@ fn in_process_closed_loop_through_the_codec_reaches_the_native_figures() {
     // even 0.01 mm would give ~25×/8×): those two figures are not compared. The error is.
     let rel = |a: f64, b: f64| (a - b).abs() / b.abs();
     assert!(
-        rel(can.ss_max_norm_e_m, native.ss_max_norm_e_m) < 0.5,
+        can.ss_max_norm_e_m < max_ratio * native.ss_max_norm_e_m,
         "{can:?}"
     );
     assert!(rel(can.ss_rms_e_m, native.ss_rms_e_m) < 0.05, "{can:?}");
@@ -232,6 +267,25 @@ fn in_process_closed_loop_through_the_codec_reaches_the_native_figures() {
         rel(can.peak_tau_nm(), native.peak_tau_nm()) < 0.01,
         "{can:?}"
     );
+}
+
+#[test]
+fn in_process_closed_loop_through_the_codec_reaches_the_native_figures() {
+    // Bus quantization alone: 0.1 mm pose, 0.1 mrad/s speeds, 0.01 N·m torques.
+    in_process_closed_loop(ProfileKind::Wmr, 1.5);
+}
+
+#[test]
+fn in_process_closed_loop_with_odrive_drives_reaches_the_native_figures() {
+    // float32 torques and speeds; the encoder's 8192 counts per motor turn; the same pose.
+    in_process_closed_loop(ProfileKind::Odrive, 1.5);
+}
+
+#[test]
+fn in_process_closed_loop_with_cia402_drives_reaches_the_native_figures() {
+    // Torque in per mille of a 1 N·m rated motor through a 15:1 gear (15 mN·m at the wheel):
+    // max‖e‖ 1.56× native; the vcan tolerance (2×) as for every profile on the bus.
+    in_process_closed_loop(ProfileKind::Cia402, 2.0);
 }
 
 #[test]

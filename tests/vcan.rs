@@ -54,9 +54,18 @@ fn tmp(name: &str) -> PathBuf {
 }
 
 fn start_gateway(dir: &Path, scale: u32) -> Child {
+    start_gateway_with(dir, scale, "can-dbc/gateway.toml")
+}
+
+fn repo(path: &str) -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join(path)
+}
+
+/// The gateway with the config at `config` (relative to the repository).
+fn start_gateway_with(dir: &Path, scale: u32, config: &str) -> Child {
     let c = Command::new(WMR)
         .args(["gateway", "--iface", "vcan0", "--config"])
-        .arg(Path::new(env!("CARGO_MANIFEST_DIR")).join("can-dbc/gateway.toml"))
+        .arg(repo(config))
         .arg("--log")
         .arg(dir.join("gateway.log"))
         .arg("--report")
@@ -82,6 +91,15 @@ fn wait_for(file: &Path, word: &str, what: &str) {
             t0.elapsed() < Duration::from_secs(300),
             "{what} did not start"
         );
+        std::thread::sleep(Duration::from_millis(50));
+    }
+}
+
+/// Waits until `cond` holds (a liveness guard of 300 s, not a timing property).
+fn wait_until(cond: &dyn Fn() -> bool, what: &str) {
+    let t0 = Instant::now();
+    while !cond() {
+        assert!(t0.elapsed() < Duration::from_secs(300), "never: {what}");
         std::thread::sleep(Duration::from_millis(50));
     }
 }
@@ -674,4 +692,497 @@ fn bench(s: u32) {
     eprintln!("{table}");
     std::fs::write(out_dir(&format!("bench-{s}")).join("latency.txt"), &table).unwrap();
     assert!(!rl.is_empty() && !pl.is_empty(), "both loops answered");
+}
+
+/// The closed loop of a profile on vcan0: the gateway with `config`, the robot node playing the
+/// same drives (lockstep), the circle's 60 s; figures against the native run; replay; the
+/// gateway's log (for the profile's own checks). In lockstep the bus time scale only stretches
+/// the timeouts: ODrive and CiA 402 stop their drives on stale feedback (idle, quick stop) and
+/// take cycles to re-arm, so their runs get 8× the guest's scale (timeouts of 100 ms for the
+/// 2.5 ms feedback timeout), against the emulator's stalls.
+fn closed_loop(name: &str, config: &str, s: u32) -> Vec<LogLine> {
+    require_vcan();
+    let dir = tmp(name);
+    let mut gw = Guard(start_gateway_with(&dir, s, config));
+    let t0 = Instant::now();
+    let st = robot(
+        s,
+        &["--lockstep", "--config", repo(config).to_str().unwrap()],
+        &dir,
+    )
+    .wait()
+    .unwrap();
+    let wall = t0.elapsed();
+    assert!(st.success(), "robot node failed");
+    stop(&mut gw.0);
+    keep(&dir, name);
+    let r = report(&dir);
+    let f = &r["figures"]["figures"];
+    let native = native_figures();
+    let get = |k: &str| f[k].as_f64().unwrap();
+    eprintln!(
+        "{name} (lockstep, time scale {s}, {:.1} s wall for 60 s):\n  \
+         max‖e‖ {:.3e} m (native {:.3e}), rms‖e‖ {:.3e} m (native {:.3e}), \
+         peak τ {:.2} N·m (native {:.2}), steps {}, rejected {}",
+        wall.as_secs_f64(),
+        get("ss_max_norm_e_m"),
+        native.ss_max_norm_e_m,
+        get("ss_rms_e_m"),
+        native.ss_rms_e_m,
+        get("peak_tau_r_nm").max(get("peak_tau_l_nm")),
+        native.peak_tau_nm(),
+        r["steps"],
+        r["rejected"]
+    );
+    assert!(r["steps"].as_u64().unwrap() >= 59_000, "{r}");
+    // The same tolerance as the wmr profile's closed loop.
+    let rel = |a: f64, b: f64| (a - b).abs() / b.abs();
+    assert!(get("ss_max_norm_e_m") < 2.0 * native.ss_max_norm_e_m, "{f}");
+    assert!(rel(get("ss_rms_e_m"), native.ss_rms_e_m) < 0.05, "{f}");
+    assert!(
+        rel(
+            get("peak_tau_r_nm").max(get("peak_tau_l_nm")),
+            native.peak_tau_nm()
+        ) < 0.01,
+        "{f}"
+    );
+    let out = Command::new(WMR)
+        .arg("replay")
+        .arg(dir.join("gateway.log"))
+        .arg("--config")
+        .arg(repo(config))
+        .args(["--time-scale", &s.to_string()])
+        .output()
+        .unwrap();
+    let text = String::from_utf8_lossy(&out.stdout);
+    eprintln!("{text}");
+    assert!(out.status.success(), "replay: {text}");
+    read_log(&dir.join("gateway.log"))
+}
+
+/// An ODrive CANSimple frame's (node, cmd_id, payload).
+fn odrive(l: &LogLine) -> Option<(u16, u16, Vec<u8>)> {
+    let f = l.frame()?;
+    match f.id {
+        CanId::Standard(id) if l.is_tx() => Some((id >> 5, id & 0x1F, f.bytes().to_vec())),
+        _ => None,
+    }
+}
+
+#[test]
+fn odrive_closed_loop_on_vcan_reaches_the_native_figures_and_stops_with_torque_zero_then_idle() {
+    let log = closed_loop(
+        "odrive-closed-loop",
+        "can-dbc/gateway-odrive.toml",
+        8 * scale(),
+    );
+    // SIGTERM: per axis, the last commands are Set_Input_Torque 0.0, then Set_Axis_State IDLE.
+    for node in [1u16, 2] {
+        let cmds: Vec<(u16, Vec<u8>)> = log
+            .iter()
+            .filter_map(odrive)
+            .filter(|c| c.0 == node)
+            .map(|c| (c.1, c.2))
+            .collect();
+        let n = cmds.len();
+        assert!(n > 1000, "node {node}: {n} commands");
+        assert_eq!(
+            cmds[n - 2],
+            (0x0E, 0f32.to_le_bytes().to_vec()),
+            "node {node}"
+        );
+        assert_eq!(
+            cmds[n - 1],
+            (0x07, 1u32.to_le_bytes().to_vec()),
+            "node {node}"
+        );
+    }
+}
+
+#[test]
+fn odrive_gateway_against_a_python_emulator_written_from_the_protocol_facts() {
+    require_vcan();
+    let python = std::env::var("WMR_CAN_PYTHON")
+        .expect("WMR_CAN_PYTHON (the venv's python with cantools) is set by scripts/test-vcan");
+    // Bus time ×20 (python is slow in the emulated guest): the drive's watchdog is 0.1 s × 20,
+    // so only a frozen gateway trips it.
+    let s = 20u32;
+    let dir = tmp("odrive-emulator");
+    let emulator = Command::new(&python)
+        .arg(repo("can-dbc/odrive_emulator.py"))
+        .args(["vcan0", "1", "2", "600", &s.to_string()])
+        .arg(dir.join("emulator.json"))
+        .stdout(std::fs::File::create(dir.join("emulator.out")).unwrap())
+        .spawn()
+        .expect("start the ODrive emulator");
+    let mut emulator = Guard(emulator);
+    wait_for(&dir.join("emulator.out"), "ready", "the ODrive emulator");
+    let mut gw = Guard(start_gateway_with(&dir, s, "can-dbc/gateway-odrive.toml"));
+    let pid = gw.0.id() as i32;
+    // The gateway freezes while both axes are in closed loop: nothing feeds their watchdogs.
+    // (The emulator's status file says so; if an axis left closed loop just before the
+    // freeze, the freeze is repeated.)
+    let status = dir.join("emulator.json.status");
+    let both_closed = || {
+        std::fs::read_to_string(&status)
+            .ok()
+            .and_then(|t| serde_json::from_str::<serde_json::Value>(&t).ok())
+            .is_some_and(|v| v["1"] == 8 && v["2"] == 8)
+    };
+    let mut freezes: Vec<(f64, f64)> = Vec::new();
+    for _ in 0..3 {
+        wait_until(&both_closed, "both axes in closed loop");
+        std::thread::sleep(Duration::from_secs(3));
+        if !both_closed() {
+            continue;
+        }
+        let frozen_at = wmr::can::socket::now_us() as f64 * 1e-6;
+        // SAFETY: signalling our own child by its pid.
+        unsafe { libc::kill(pid, libc::SIGSTOP) };
+        std::thread::sleep(Duration::from_secs(5));
+        let thawed_at = wmr::can::socket::now_us() as f64 * 1e-6;
+        // SAFETY: as above.
+        unsafe { libc::kill(pid, libc::SIGCONT) };
+        freezes.push((frozen_at, thawed_at));
+        if !both_closed() {
+            break; // the watchdogs disarmed them
+        }
+    }
+    // Recovery: Clear_Errors and closed loop again (the fault pause is 0.5 s × scale).
+    wait_until(&both_closed, "both axes in closed loop again");
+    std::thread::sleep(Duration::from_secs(3));
+    stop(&mut gw.0);
+    std::thread::sleep(Duration::from_secs(2));
+    // SAFETY: our own child.
+    unsafe { libc::kill(emulator.0.id() as i32, libc::SIGTERM) };
+    assert!(emulator.0.wait().unwrap().success(), "the emulator failed");
+    keep(&dir, "odrive-emulator");
+    let r: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("emulator.json")).unwrap()).unwrap();
+    eprintln!(
+        "ODrive emulator: {} cycles, cantools decoded {} gateway commands, mismatches {}",
+        r["cycles"], r["cantools_decoded"], r["cantools_mismatches"]
+    );
+    assert!(
+        r["cantools_decoded"].as_u64().unwrap() > 1000,
+        "{}",
+        r["cantools_decoded"]
+    );
+    assert_eq!(r["cantools_mismatches"], serde_json::json!([]));
+    for node in ["1", "2"] {
+        let events: Vec<(f64, String, serde_json::Value)> = r["axes"][node]["events"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|e| {
+                (
+                    e[0].as_f64().unwrap(),
+                    e[1].as_str().unwrap().to_string(),
+                    e[2].clone(),
+                )
+            })
+            .collect();
+        let find = |from: usize, pred: &dyn Fn(&(f64, String, serde_json::Value)) -> bool| {
+            events[from..].iter().position(pred).map(|i| i + from)
+        };
+        let is = |name: &'static str, v: serde_json::Value| {
+            move |e: &(f64, String, serde_json::Value)| e.1 == name && e.2 == v
+        };
+        let summary = |e: &[(f64, String, serde_json::Value)]| -> Vec<String> {
+            e.iter()
+                .filter(|e| e.1 != "torque")
+                .map(|e| format!("{} {}", e.1, e.2))
+                .collect()
+        };
+        eprintln!("axis {node}: {:?}", summary(&events));
+        // Start-up: torque control with passthrough input before closed loop is asked for.
+        let mode = find(0, &|e| e.1 == "controller_mode").expect("Set_Controller_Mode sent");
+        assert_eq!(events[mode].2, serde_json::json!([1, 1]), "axis {node}");
+        let armed = find(0, &is("request_state", 8.into())).expect("closed loop asked for");
+        assert!(mode < armed, "axis {node}: mode after closed loop");
+        let closed = find(armed, &is("state", 8.into())).expect("closed loop reached");
+        // Fed while the gateway runs: the watchdog expires only while it is frozen, and then
+        // it does, on the last freeze.
+        let expired = find(0, &|e| e.1 == "watchdog_expired").expect("the watchdog expired");
+        let (frozen_at, thawed_at) = *freezes.last().expect("a freeze in closed loop");
+        for e in events.iter().filter(|e| e.1 == "watchdog_expired") {
+            assert!(
+                freezes.iter().any(|&(f, t)| e.0 > f && e.0 < t + 1.0),
+                "axis {node}: watchdog expired at {} outside the freezes {freezes:?}",
+                e.0
+            );
+        }
+        assert!(
+            events[expired..]
+                .iter()
+                .any(|e| e.1 == "watchdog_expired" && e.0 > frozen_at),
+            "axis {node}: not on the last freeze"
+        );
+        let torques = events[closed..expired]
+            .iter()
+            .filter(|e| e.1 == "torque" && e.2.as_f64().unwrap() != 0.0)
+            .count();
+        assert!(
+            torques > 100,
+            "axis {node}: {torques} torques in closed loop"
+        );
+        // Recovery: Clear_Errors, closed loop again, torques again.
+        let last_expiry = events
+            .iter()
+            .rposition(|e| e.1 == "watchdog_expired")
+            .unwrap();
+        let cleared = find(last_expiry, &|e| e.1 == "clear_errors").expect("Clear_Errors after it");
+        assert!(events[cleared].0 > thawed_at);
+        let rearmed = find(cleared, &is("state", 8.into())).expect("closed loop again");
+        assert!(
+            events[rearmed..]
+                .iter()
+                .any(|e| e.1 == "torque" && e.2.as_f64().unwrap() != 0.0),
+            "axis {node}: torques again"
+        );
+        // SIGTERM: torque 0, then idle.
+        let last_torque = events.iter().rposition(|e| e.1 == "torque").unwrap();
+        assert_eq!(events[last_torque].2.as_f64(), Some(0.0), "axis {node}");
+        assert!(
+            events[last_torque..]
+                .iter()
+                .any(|e| e.1 == "request_state" && e.2 == 1),
+            "axis {node}: idle after the last torque"
+        );
+    }
+}
+
+/// A copy of the CiA 402 config where another node (the robot node) produces SYNC: the
+/// lockstep closed loop, whose cycle the robot node sets.
+fn cia402_external_sync_config(dir: &Path) -> String {
+    let text = std::fs::read_to_string(repo("can-dbc/gateway-cia402.toml")).unwrap();
+    let text = text.replace(
+        "scenario = \"../scenarios/circle.toml\"",
+        &format!(
+            "scenario = {:?}\nsync = \"external\"",
+            repo("scenarios/circle.toml")
+        ),
+    );
+    assert!(text.contains("sync = \"external\""));
+    let path = dir.join("gateway-cia402-external-sync.toml");
+    std::fs::write(&path, text).unwrap();
+    path.to_str().unwrap().to_string()
+}
+
+#[test]
+fn cia402_closed_loop_on_vcan_reaches_the_native_figures_and_stops_with_a_quick_stop() {
+    let dir = tmp("cia402-config");
+    let config = cia402_external_sync_config(&dir);
+    let log = closed_loop("cia402-closed-loop", &config, 8 * scale());
+    // SIGTERM: each drive's last RPDO1 is a quick stop (controlword 0x0002) with torque 0.
+    for node in [1u16, 2] {
+        let last = log
+            .iter()
+            .filter(|l| l.is_tx())
+            .filter_map(|l| l.frame())
+            .filter(|f| f.id == CanId::Standard(0x200 + node))
+            .last()
+            .expect("RPDO1 sent")
+            .bytes()
+            .to_vec();
+        assert_eq!(last, vec![0x02, 0x00, 0x00, 0x00], "node {node}");
+    }
+}
+
+#[test]
+fn cia402_robot_drives_under_python_canopen_as_master() {
+    require_vcan();
+    let python = std::env::var("WMR_CAN_PYTHON")
+        .expect("WMR_CAN_PYTHON (the venv's python with canopen) is set by scripts/test-vcan");
+    let s = 10u32;
+    let dir = tmp("cia402-canopen-master");
+    let rb = Command::new(WMR)
+        .args(["robot", "--iface", "vcan0", "--config"])
+        .arg(repo("can-dbc/gateway-cia402.toml"))
+        .args(["--time-scale", &s.to_string()])
+        .stdout(std::fs::File::create(dir.join("robot.out")).unwrap())
+        .spawn()
+        .expect("start the robot node");
+    let _rb = Guard(rb);
+    let out = Command::new(&python)
+        .arg(repo("can-dbc/cia402/canopen_master.py"))
+        .args(["vcan0", "1", "2", &s.to_string()])
+        .arg(dir.join("master.json"))
+        .output()
+        .unwrap();
+    eprintln!(
+        "{}{}",
+        String::from_utf8_lossy(&out.stdout),
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert!(out.status.success(), "python-canopen master failed");
+    keep(&dir, "cia402-canopen-master");
+    let r: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("master.json")).unwrap()).unwrap();
+    eprintln!("python-canopen master: {r}");
+    for node in ["1", "2"] {
+        let n = &r["nodes"][node];
+        assert_eq!(n["device_type"].as_u64().unwrap() & 0xFFFF, 0x0192, "{n}");
+        assert_eq!(n["op_mode"], "CYCLIC SYNCHRONOUS TORQUE", "{n}");
+        assert_eq!(n["rated_torque_mnm"], 1000, "{n}");
+        assert_eq!(n["tpdo1"], serde_json::json!([0x6041, 0x6064]), "{n}");
+        assert_eq!(n["tpdo2"], serde_json::json!([0x606C]), "{n}");
+        assert_eq!(n["rpdo1"], serde_json::json!([0x6040, 0x6071]), "{n}");
+        assert_eq!(n["state_enabled"], "OPERATION ENABLED", "{n}");
+        assert_eq!(n["nmt"], "OPERATIONAL", "{n}");
+        assert_eq!(n["state_stopped"], "QUICK STOP ACTIVE", "{n}");
+    }
+    // Torque forward on both wheels: the right motor turns forward, the mirrored left one
+    // backward, and their positions follow.
+    let v = |when: &str, node: &str, k: &str| r[when][node][k].as_i64().unwrap();
+    assert!(
+        v("driving", "1", "vel") > 0 && v("driving", "2", "vel") < 0,
+        "{r}"
+    );
+    assert!(v("driving", "1", "pos") > v("before", "1", "pos"), "{r}");
+    assert!(v("driving", "2", "pos") < v("before", "2", "pos"), "{r}");
+}
+
+#[test]
+fn cia402_gateway_against_a_python_canopen_drive_emulator() {
+    require_vcan();
+    let python = std::env::var("WMR_CAN_PYTHON")
+        .expect("WMR_CAN_PYTHON (the venv's python with canopen) is set by scripts/test-vcan");
+    // Bus time ×20: python in the emulated guest is slow.
+    let s = 20u32;
+    let dir = tmp("cia402-emulator");
+    let emulator = Command::new(&python)
+        .arg(repo("can-dbc/cia402/drive_emulator.py"))
+        .args(["vcan0", "1", "2", "600", &s.to_string(), "6", "4"])
+        .arg(dir.join("emulator.json"))
+        .stdout(std::fs::File::create(dir.join("emulator.out")).unwrap())
+        .spawn()
+        .expect("start the CiA 402 drive emulator");
+    let mut emulator = Guard(emulator);
+    wait_for(
+        &dir.join("emulator.out"),
+        "ready",
+        "the CiA 402 drive emulator",
+    );
+    let mut gw = Guard(start_gateway_with(&dir, s, "can-dbc/gateway-cia402.toml"));
+    // Start-up, 6 s of operation, 4 s of silence, then running again: wall time enough for
+    // all of it, whatever the guest's speed (checked below by what happened, not when).
+    std::thread::sleep(Duration::from_secs(40));
+    stop(&mut gw.0);
+    std::thread::sleep(Duration::from_secs(2));
+    // SAFETY: our own child.
+    unsafe { libc::kill(emulator.0.id() as i32, libc::SIGTERM) };
+    assert!(emulator.0.wait().unwrap().success(), "the emulator failed");
+    keep(&dir, "cia402-emulator");
+    let r: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("emulator.json")).unwrap()).unwrap();
+    let events: Vec<(f64, u64, String, serde_json::Value)> = r["events"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|e| {
+            (
+                e[0].as_f64().unwrap(),
+                e[1].as_u64().unwrap(),
+                e[2].as_str().unwrap().into(),
+                e[3].clone(),
+            )
+        })
+        .collect();
+    let at = |name: &str| events.iter().position(|e| e.2 == name);
+    let silent = at("silent").expect("the emulator went silent");
+    let loud = at("loud").expect("and came back");
+    eprintln!(
+        "CiA 402 emulator: torques {} states {}",
+        r["torques"], r["states"]
+    );
+    for node in [1u64, 2] {
+        let mine: Vec<(usize, &(f64, u64, String, serde_json::Value))> = events
+            .iter()
+            .enumerate()
+            .filter(|(_, e)| e.1 == node)
+            .collect();
+        let writes: Vec<&serde_json::Value> = mine
+            .iter()
+            .filter(|(_, e)| e.2 == "sdo_write")
+            .map(|(_, e)| &e.3)
+            .collect();
+        let wrote = |i: u64, sub: u64, v: u64| writes.contains(&&serde_json::json!([i, sub, v]));
+        // SDO configuration: mode, heartbeat, PDO mapping and transmission types.
+        assert!(
+            wrote(0x6060, 0, 10),
+            "node {node}: 0x6060 = 10 not written: {writes:?}"
+        );
+        assert!(
+            wrote(0x1017, 0, 100 * u64::from(s)),
+            "node {node}: heartbeat: {writes:?}"
+        );
+        for (i, sub, v) in [
+            (0x1600, 1, 0x6040_0010),
+            (0x1600, 2, 0x6071_0010),
+            (0x1A00, 1, 0x6041_0010),
+            (0x1A00, 2, 0x606C_0020),
+            (0x1A01, 1, 0x6064_0020),
+            (0x1400, 2, 255),
+            (0x1800, 2, 1),
+            (0x1801, 2, 10),
+        ] {
+            assert!(
+                wrote(i, sub, v),
+                "node {node}: {i:#x}:{sub} = {v:#x} not written"
+            );
+        }
+        let mapping = mine
+            .iter()
+            .find(|(_, e)| e.2 == "pdo_mapping")
+            .expect("mapping read");
+        assert_eq!(
+            mapping.1.3,
+            serde_json::json!([[0x6041, 0x606C], [0x6064], [0x6040, 0x6071]])
+        );
+        // The power state machine: shutdown, switch on, enable operation.
+        let cws: Vec<(usize, u64)> = mine
+            .iter()
+            .filter(|(_, e)| e.2 == "controlword")
+            .map(|(i, e)| (*i, e.3.as_u64().unwrap()))
+            .collect();
+        let first = |v: u64| cws.iter().find(|c| c.1 == v).map(|c| c.0);
+        let (a, b, c) = (first(6).unwrap(), first(7).unwrap(), first(15).unwrap());
+        assert!(a < b && b < c, "node {node}: controlwords {cws:?}");
+        let enabled = mine
+            .iter()
+            .find(|(_, e)| e.2 == "state" && e.3 == "OPERATION ENABLED")
+            .expect("operation enabled")
+            .0;
+        let torques_before = mine
+            .iter()
+            .filter(|(i, e)| e.2 == "torque" && *i > enabled && *i < silent)
+            .count();
+        assert!(
+            torques_before > 100,
+            "node {node}: {torques_before} torques in 0x6071"
+        );
+        // Silence: quick stop; back: enabled again, torques again.
+        let quick = cws
+            .iter()
+            .find(|c| c.1 == 2 && c.0 > silent)
+            .expect("a quick stop");
+        assert!(quick.0 < loud || quick.0 > silent, "node {node}");
+        assert!(
+            mine.iter()
+                .any(|(i, e)| *i > silent && e.2 == "state" && e.3 == "QUICK STOP ACTIVE"),
+            "node {node}: quick stop active"
+        );
+        let again = mine
+            .iter()
+            .find(|(i, e)| *i > loud && e.2 == "state" && e.3 == "OPERATION ENABLED")
+            .expect("enabled again after the silence")
+            .0;
+        assert!(
+            mine.iter().any(|(i, e)| *i > again && e.2 == "torque"),
+            "node {node}: torques again"
+        );
+        // SIGTERM: the last controlword is a quick stop.
+        assert_eq!(cws.last().map(|c| c.1), Some(2), "node {node}: {cws:?}");
+    }
 }

@@ -24,12 +24,29 @@ pub fn loaded(profile: ProfileKind) -> Loaded {
 }
 
 pub fn robot_for(l: &Loaded) -> RobotCore {
-    let drives = DriveSim::new(l.config.profile, &l.plan, &l.config.wheels, 1).unwrap();
+    let drives = DriveSim::new(
+        l.config.profile,
+        &l.plan,
+        &l.config.wheels,
+        1,
+        l.config.sync,
+    )
+    .unwrap();
     RobotCore::new(&l.scenario, l.plan.clone(), drives, Vec::new()).unwrap()
+}
+
+/// What the gateway was given, in order (to replay it, e.g. in a benchmark).
+#[derive(Debug, Clone, Copy)]
+pub enum GatewayInput {
+    Frame(u64, Frame),
+    Tick(u64),
 }
 
 /// Both cores on a perfect bus; `t_us` is the simulated clock.
 pub struct Bus {
+    /// Everything the gateway was given, when `record` is set.
+    pub inputs: Vec<GatewayInput>,
+    pub record: bool,
     pub gateway: GatewayCore,
     pub robot: RobotCore,
     pub t_us: u64,
@@ -44,6 +61,8 @@ impl Bus {
     pub fn new(l: &Loaded, capacity: usize) -> Bus {
         let gateway = l.core(capacity, 1).unwrap();
         Bus {
+            inputs: Vec::new(),
+            record: false,
             period_us: gateway.period_us(),
             gateway,
             robot: robot_for(l),
@@ -77,6 +96,9 @@ impl Bus {
             }
             if let Some(f) = to_gw.pop_front() {
                 out.clear();
+                if self.record {
+                    self.inputs.push(GatewayInput::Frame(t_us + 50, f));
+                }
                 self.gateway.on_frame(t_us + 50, &f, &mut out);
                 for g in out.as_slice() {
                     self.sent.push((t_us + 50, *g));
@@ -97,6 +119,9 @@ impl Bus {
         self.exchange(self.t_us, &rb, &none);
         let mut gw = TxFrames::default();
         let tick = self.t_us + self.period_us / 2;
+        if self.record {
+            self.inputs.push(GatewayInput::Tick(tick));
+        }
         self.gateway.on_tick(tick, &mut gw);
         self.exchange(tick, &none, &gw);
         self.robot.advance(self.t_us + self.period_us - 1);

@@ -8,7 +8,7 @@ use std::path::{Path, PathBuf};
 use serde::Deserialize;
 
 use super::core::GatewayCore;
-use crate::can::profile::{Drives, ProfileError, ProfileKind, Wheels};
+use crate::can::profile::{Drives, ProfileError, ProfileKind, SyncProducer, Wheels};
 use crate::can::protocol::{Plan, PlanError};
 use crate::config::{Scenario, ScenarioError};
 use crate::laws::{AnyLaw, LawError, LawKind};
@@ -31,6 +31,9 @@ pub struct GatewayConfig {
     /// Each wheel's drive.
     #[serde(default)]
     pub wheels: Wheels,
+    /// CANopen: who produces SYNC (`gateway`, the default, or `external`).
+    #[serde(default)]
+    pub sync: SyncProducer,
 }
 
 /// A config that cannot run a gateway.
@@ -139,11 +142,12 @@ impl Loaded {
 
     /// The gateway's side of the configured drives.
     pub fn drives(&self, time_scale: u32) -> Result<Drives, ConfigError> {
-        Drives::new(
+        Drives::with_sync(
             self.config.profile,
             &self.plan,
             &self.config.wheels,
             time_scale,
+            self.config.sync,
         )
         .map_err(|e| self.profile_error(e))
     }

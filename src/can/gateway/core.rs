@@ -299,24 +299,25 @@ impl GatewayCore {
         }
     }
 
-    fn drive(&mut self, cmd: Command, out: &mut TxFrames) {
+    fn drive(&mut self, cmd: Command, now_us: u64, out: &mut TxFrames) {
         if !matches!(cmd, Command::Run(_)) {
             self.zero_frames += 1;
         }
-        if self.drives.command(&self.plan, cmd, out).is_err() {
+        if self.drives.command(&self.plan, cmd, now_us, out).is_err() {
             self.encode_errors = self.encode_errors.saturating_add(1);
         }
     }
 
-    /// No law torque now: a safe stop when feedback is stale or a drive is in fault, zero
-    /// torque otherwise (drives starting, an input invalid).
-    fn hold(&mut self, m: Masks, out: &mut TxFrames) {
-        let cmd = if m.stale != 0 || m.drive_fault != 0 {
+    /// No law torque now: a safe stop when feedback is stale, zero torque otherwise (drives
+    /// starting, an input invalid, a drive in fault: its profile recovers it, e.g. a CiA 402
+    /// fault reset or ODrive's Clear_Errors, after a pause).
+    fn hold(&mut self, now_us: u64, m: Masks, out: &mut TxFrames) {
+        let cmd = if m.stale != 0 {
             Command::Stop
         } else {
             Command::Zero
         };
-        self.drive(cmd, out);
+        self.drive(cmd, now_us, out);
     }
 
     /// A received frame at `t_us` (µs, the receive timestamp).
@@ -365,7 +366,7 @@ impl GatewayCore {
         if !self.can_run(m, &h) {
             let st = self.unhealthy_state(m);
             self.set_state(t_us, st, m, out);
-            self.hold(m, out);
+            self.hold(t_us, m, out);
             return;
         }
         self.started = true;
@@ -380,7 +381,7 @@ impl GatewayCore {
             Err(StepError::Torque { output, .. }) => (output, false),
             Err(StepError::Input(_)) => {
                 self.refused_inputs = self.refused_inputs.saturating_add(1);
-                self.drive(Command::Zero, out);
+                self.drive(Command::Zero, t_us, out);
                 return;
             }
         };
@@ -390,7 +391,7 @@ impl GatewayCore {
         } else {
             Command::Zero
         };
-        self.drive(cmd, out);
+        self.drive(cmd, t_us, out);
         self.steps_run += 1;
         if self.records.len() < self.records.capacity() {
             self.records.push(Sample {
@@ -445,8 +446,8 @@ impl GatewayCore {
     /// status frame goes out at its cycle.
     pub fn on_tick(&mut self, now_us: u64, out: &mut TxFrames) {
         self.end_fault_hold(now_us);
-        if self.fault == Fault::None {
-            self.drives.on_tick(now_us, out);
+        if self.fault == Fault::None && self.drives.on_tick(now_us, out).is_err() {
+            self.encode_errors = self.encode_errors.saturating_add(1);
         }
         let m = self.masks(now_us);
         let h = self.drives.health(now_us);
@@ -454,7 +455,7 @@ impl GatewayCore {
             let st = self.unhealthy_state(m);
             self.set_state(now_us, st, m, out);
             if self.fault == Fault::None || self.fault == Fault::Controller {
-                self.hold(m, out);
+                self.hold(now_us, m, out);
             }
         }
         if now_us >= self.next_status_us {
@@ -488,7 +489,7 @@ impl GatewayCore {
 
     /// Stopping (SIGINT/SIGTERM): the drives' safe stop and a last status.
     pub fn on_stop(&mut self, now_us: u64, out: &mut TxFrames) {
-        self.drive(Command::Stop, out);
+        self.drive(Command::Stop, now_us, out);
         self.state = GatewayState::Stopped;
         let m = self.masks(now_us);
         self.status_frame(now_us, m, out);

@@ -12,6 +12,8 @@
 //! Each profile also has its drive side ([`DriveSim`]), which the robot node plays, so that a
 //! gateway with any profile closes the loop on a bus without hardware.
 
+pub mod cia402;
+pub mod odrive;
 pub mod wheel;
 pub mod wmr;
 
@@ -55,6 +57,76 @@ impl std::str::FromStr for ProfileKind {
     }
 }
 
+/// The bus load with this profile's drives: the sensors and the status of `plan` (its `wmr`
+/// drive messages only with the `wmr` profile) and the drives' cyclic frames at the control
+/// rate `plan` sets.
+pub fn bus_load(
+    kind: ProfileKind,
+    plan: &Plan,
+    wheels: &Wheels,
+) -> Result<crate::can::protocol::BusLoad, ProfileError> {
+    use crate::can::protocol::{BusLoad, BusLoadRow};
+    let rate = f64::from(plan.control_rate_hz);
+    let b = plan.bitrate;
+    let wmr_drive = |n: &str| matches!(n, "WMR_EncR" | "WMR_EncL" | "WMR_TorqueCmd");
+    let mut rows = Vec::new();
+    match kind {
+        ProfileKind::Wmr => return Ok(BusLoad::of(plan)),
+        ProfileKind::Odrive => {
+            let (_, _, axes) = odrive::axes(wheels)?;
+            for (w, a) in Wheel::BOTH.iter().zip(&axes) {
+                for m in [&a.estimates, &a.set_torque, &a.heartbeat] {
+                    let hz = if m.cycle_us > 0 {
+                        1e6 / f64::from(m.cycle_us)
+                    } else {
+                        rate
+                    };
+                    rows.push(BusLoadRow::new(
+                        &format!("{} {}", w.name(), m.name),
+                        m.id,
+                        m.len,
+                        hz,
+                        b,
+                    ));
+                }
+            }
+        }
+        ProfileKind::Cia402 => {
+            rows.push(BusLoadRow::new(
+                "SYNC",
+                CanId::Standard(cia402::COB_SYNC),
+                0,
+                rate,
+                b,
+            ));
+            for w in Wheel::BOTH {
+                let c = cia402::Cobs::of(wheels.get(w).node_id);
+                let every = f64::from(cia402::master::TPDO2_EVERY);
+                for (name, id, len, hz) in [
+                    ("TPDO1", c.tpdo1, 6, rate),
+                    ("TPDO2", c.tpdo2, 4, rate / every),
+                    ("RPDO1", c.rpdo1, 4, rate),
+                    (
+                        "heartbeat",
+                        c.heartbeat,
+                        1,
+                        1000.0 / f64::from(cia402::master::HEARTBEAT_MS),
+                    ),
+                ] {
+                    rows.push(BusLoadRow::new(
+                        &format!("{} {name}", w.name()),
+                        CanId::Standard(id),
+                        len,
+                        hz,
+                        b,
+                    ));
+                }
+            }
+        }
+    }
+    Ok(BusLoad::of_messages(plan, |n| !wmr_drive(n), rows))
+}
+
 /// A drive configuration this profile cannot use.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum ProfileError {
@@ -68,6 +140,16 @@ pub enum ProfileError {
     },
     #[error("{0}")]
     Setup(String),
+}
+
+/// Who produces SYNC on a CANopen bus: the gateway (at its control rate), or another node
+/// (the gateway counts the SYNCs it hears).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum SyncProducer {
+    #[default]
+    Gateway,
+    External,
 }
 
 /// What the core asks of the drives.
@@ -107,8 +189,13 @@ pub struct Health {
 
 /// The gateway's side of the drives: one of the profiles (static dispatch, no allocation).
 #[derive(Debug, Clone)]
+// One value per gateway, built once; boxing the larger variants would add a pointer chase to
+// every frame.
+#[allow(clippy::large_enum_variant)]
 pub enum Drives {
     Wmr(wmr::WmrDrives),
+    Odrive(odrive::OdriveDrives),
+    Cia402(cia402::master::Cia402Drives),
 }
 
 impl Drives {
@@ -119,29 +206,48 @@ impl Drives {
         wheels: &Wheels,
         scale: u32,
     ) -> Result<Drives, ProfileError> {
+        Self::with_sync(kind, plan, wheels, scale, SyncProducer::Gateway)
+    }
+
+    /// As [`Drives::new`], saying who produces SYNC on a CANopen bus.
+    pub fn with_sync(
+        kind: ProfileKind,
+        plan: &Plan,
+        wheels: &Wheels,
+        scale: u32,
+        sync: SyncProducer,
+    ) -> Result<Drives, ProfileError> {
         for w in Wheel::BOTH {
-            let name = ["right", "left"][w.index()];
             wheels
                 .get(w)
                 .validate()
                 .map_err(|(field, reason)| ProfileError::Wheel {
-                    wheel: name,
+                    wheel: w.name(),
                     field,
                     reason,
                 })?;
         }
         match kind {
             ProfileKind::Wmr => Ok(Drives::Wmr(wmr::WmrDrives::new(plan, scale)?)),
-            other => Err(ProfileError::Setup(format!(
-                "profile `{}` is not available",
-                other.name()
-            ))),
+            ProfileKind::Odrive => Ok(Drives::Odrive(odrive::OdriveDrives::new(wheels, scale)?)),
+            ProfileKind::Cia402 => {
+                let timing = cia402::master::Timing {
+                    period_us: plan.control_period_us() * u64::from(scale.max(1)),
+                    scale,
+                    sync_producer: sync == SyncProducer::Gateway,
+                };
+                Ok(Drives::Cia402(cia402::master::Cia402Drives::new(
+                    wheels, timing,
+                )?))
+            }
         }
     }
 
     pub fn kind(&self) -> ProfileKind {
         match self {
             Drives::Wmr(_) => ProfileKind::Wmr,
+            Drives::Odrive(_) => ProfileKind::Odrive,
+            Drives::Cia402(_) => ProfileKind::Cia402,
         }
     }
 
@@ -149,6 +255,8 @@ impl Drives {
     pub fn rx_ids(&self, out: &mut Vec<CanId>) {
         match self {
             Drives::Wmr(d) => d.rx_ids(out),
+            Drives::Odrive(d) => d.rx_ids(out),
+            Drives::Cia402(d) => d.rx_ids(out),
         }
     }
 
@@ -162,14 +270,19 @@ impl Drives {
     ) -> DriveRx {
         match self {
             Drives::Wmr(d) => d.on_frame(plan, t_us, f, counts, out),
+            Drives::Odrive(d) => d.on_frame(t_us, f, counts, out),
+            Drives::Cia402(d) => d.on_frame(t_us, f, counts, out),
         }
     }
 
     /// Every control period (not during a bus fault): start-up steps, SYNC, supervision.
-    pub fn on_tick(&mut self, now_us: u64, out: &mut TxFrames) {
+    pub fn on_tick(&mut self, now_us: u64, out: &mut TxFrames) -> Result<(), CodecError> {
         match self {
-            Drives::Wmr(_) => {
-                let _ = (now_us, out);
+            Drives::Wmr(_) => Ok(()),
+            Drives::Odrive(d) => d.on_tick(now_us, out),
+            Drives::Cia402(d) => {
+                d.on_tick(now_us, out);
+                Ok(())
             }
         }
     }
@@ -177,6 +290,8 @@ impl Drives {
     pub fn health(&self, now_us: u64) -> Health {
         match self {
             Drives::Wmr(d) => d.health(now_us),
+            Drives::Odrive(d) => d.health(now_us),
+            Drives::Cia402(d) => d.health(now_us),
         }
     }
 
@@ -185,6 +300,8 @@ impl Drives {
     pub fn take_cycle(&mut self) -> Option<u64> {
         match self {
             Drives::Wmr(d) => d.take_cycle(),
+            Drives::Odrive(d) => d.take_cycle(),
+            Drives::Cia402(d) => d.take_cycle(),
         }
     }
 
@@ -192,6 +309,8 @@ impl Drives {
     pub fn wheels(&mut self) -> [WheelState; 2] {
         match self {
             Drives::Wmr(d) => d.wheels(),
+            Drives::Odrive(d) => d.wheels(),
+            Drives::Cia402(d) => d.wheels(),
         }
     }
 
@@ -199,10 +318,16 @@ impl Drives {
         &mut self,
         plan: &Plan,
         cmd: Command,
+        now_us: u64,
         out: &mut TxFrames,
     ) -> Result<(), CodecError> {
         match self {
             Drives::Wmr(d) => d.command(plan, cmd, out),
+            Drives::Odrive(d) => d.command(cmd, out),
+            Drives::Cia402(d) => {
+                d.command(cmd, now_us, out);
+                Ok(())
+            }
         }
     }
 
@@ -211,6 +336,8 @@ impl Drives {
     pub fn run_torques(&self, plan: &Plan, frames: &[Frame]) -> Option<[f64; 2]> {
         match self {
             Drives::Wmr(d) => frames.iter().find_map(|f| d.run_torques(plan, f)),
+            Drives::Odrive(d) => d.run_torques(frames),
+            Drives::Cia402(d) => d.run_torques(frames),
         }
     }
 
@@ -218,6 +345,8 @@ impl Drives {
     pub fn resync(&mut self) {
         match self {
             Drives::Wmr(d) => d.resync(),
+            Drives::Odrive(d) => d.resync(),
+            Drives::Cia402(d) => d.resync(),
         }
     }
 }

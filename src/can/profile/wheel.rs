@@ -24,6 +24,14 @@ impl Wheel {
     pub fn index(self) -> usize {
         self as usize
     }
+
+    /// Its name in the config (`wheels.right`, `wheels.left`).
+    pub fn name(self) -> &'static str {
+        match self {
+            Wheel::Right => "right",
+            Wheel::Left => "left",
+        }
+    }
 }
 
 /// How a motor is mounted: `1` turns the wheel forward for a positive motor angle, `-1` the

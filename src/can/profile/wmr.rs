@@ -244,11 +244,15 @@ impl WmrDriveSim {
     }
 
     /// The wheel torques the drives apply at `now_us` [N·m]: the last command, or zero when
-    /// none came within the timeout.
-    pub fn applied(&self, now_us: u64) -> Option<[f64; 2]> {
-        self.last_cmd_us
+    /// none came within the timeout (then `true`: the watchdog zeroed them).
+    pub fn applied(&self, now_us: u64) -> ([f64; 2], bool) {
+        match self
+            .last_cmd_us
             .filter(|&t| now_us.saturating_sub(t) <= self.cmd_timeout_us)
-            .map(|_| self.cmd)
+        {
+            Some(_) => (self.cmd, false),
+            None => ([0.0; 2], true),
+        }
     }
 
     pub fn answered(&self) -> bool {

@@ -40,28 +40,53 @@ pub struct BusLoad {
     pub nominal_percent: f64,
 }
 
+impl BusLoadRow {
+    /// A frame of `len` bytes on `id` at `rate_hz` on a bus of `bitrate`.
+    pub fn new(
+        name: &str,
+        id: crate::can::CanId,
+        len: u8,
+        rate_hz: f64,
+        bitrate: u32,
+    ) -> BusLoadRow {
+        let ext = id.is_extended();
+        let worst_bits = frame_bits_worst(len, ext);
+        let share = |bits: u32| 100.0 * f64::from(bits) * rate_hz / f64::from(bitrate.max(1));
+        BusLoadRow {
+            name: name.to_string(),
+            id,
+            len,
+            rate_hz,
+            worst_bits,
+            worst_percent: share(worst_bits),
+            nominal_percent: share(frame_bits_nominal(len, ext)),
+        }
+    }
+}
+
 impl BusLoad {
+    /// Every cyclic message of the plan.
     pub fn of(plan: &Plan) -> BusLoad {
-        let rows: Vec<BusLoadRow> = plan
+        Self::of_messages(plan, |_| true, Vec::new())
+    }
+
+    /// The cyclic messages of the plan that `keep` keeps, and `more` rows.
+    pub fn of_messages(plan: &Plan, keep: impl Fn(&str) -> bool, more: Vec<BusLoadRow>) -> BusLoad {
+        let mut rows: Vec<BusLoadRow> = plan
             .messages
             .iter()
-            .filter(|m| m.cycle_us > 0)
+            .filter(|m| m.cycle_us > 0 && keep(&m.name))
             .map(|m| {
-                let rate_hz = 1e6 / f64::from(m.cycle_us);
-                let ext = m.id.is_extended();
-                let worst_bits = frame_bits_worst(m.len, ext);
-                let share = |bits: u32| 100.0 * f64::from(bits) * rate_hz / f64::from(plan.bitrate);
-                BusLoadRow {
-                    name: m.name.clone(),
-                    id: m.id,
-                    len: m.len,
-                    rate_hz,
-                    worst_bits,
-                    worst_percent: share(worst_bits),
-                    nominal_percent: share(frame_bits_nominal(m.len, ext)),
-                }
+                BusLoadRow::new(
+                    &m.name,
+                    m.id,
+                    m.len,
+                    1e6 / f64::from(m.cycle_us),
+                    plan.bitrate,
+                )
             })
             .collect();
+        rows.extend(more);
         BusLoad {
             bitrate: plan.bitrate,
             worst_percent: rows.iter().map(|r| r.worst_percent).sum(),

@@ -9,50 +9,98 @@ use super::faults::{FaultKind, FaultPlan};
 use crate::can::Frame;
 use crate::can::gateway::TxFrames;
 use crate::can::gateway::mapping::WmrSignals;
+use crate::can::profile::cia402::drive::Drive;
+use crate::can::profile::cia402::{COB_SYNC, DRIVE_EDS};
+use crate::can::profile::odrive::sim::OdriveSim;
 use crate::can::profile::wmr::{FeedbackFaults, WmrDriveSim};
-use crate::can::profile::{ProfileError, ProfileKind, Wheels};
+use crate::can::profile::{ProfileError, ProfileKind, SyncProducer, Wheel, Wheels};
 use crate::can::protocol::{CodecError, Plan};
 use crate::config::Scenario;
 use crate::model::{Plant, PlantState};
 
 /// The drive side of a profile, as the robot node plays it.
 #[derive(Debug, Clone)]
+// One value per gateway, built once; boxing the larger variants would add a pointer chase to
+// every frame.
+#[allow(clippy::large_enum_variant)]
 pub enum DriveSim {
     Wmr(WmrDriveSim),
+    Odrive(OdriveSim),
+    /// Two CiA 402 drives; with `sync`, the robot node also produces SYNC (as the bus's
+    /// external SYNC producer, one per cycle, before its drives answer).
+    Cia402 {
+        drives: [Drive; 2],
+        sync: bool,
+    },
 }
 
 impl DriveSim {
+    /// The drives of `kind` with the wheels' configs; `sync` = external: this node produces
+    /// SYNC on a CANopen bus.
     pub fn new(
         kind: ProfileKind,
         plan: &Plan,
         wheels: &Wheels,
         scale: u32,
+        sync: SyncProducer,
     ) -> Result<DriveSim, ProfileError> {
-        let _ = wheels;
+        let period = plan.control_period_us();
         match kind {
             ProfileKind::Wmr => Ok(DriveSim::Wmr(WmrDriveSim::new(plan, scale)?)),
-            other => Err(ProfileError::Setup(format!(
-                "profile `{}` is not available",
-                other.name()
-            ))),
+            ProfileKind::Odrive => Ok(DriveSim::Odrive(OdriveSim::new(wheels, period, scale)?)),
+            ProfileKind::Cia402 => {
+                let drive = |w: Wheel| {
+                    Drive::new(DRIVE_EDS, wheels.get(w), period, scale)
+                        .map_err(|e| ProfileError::Setup(e.to_string()))
+                };
+                Ok(DriveSim::Cia402 {
+                    drives: [drive(Wheel::Right)?, drive(Wheel::Left)?],
+                    sync: sync == SyncProducer::External,
+                })
+            }
         }
     }
 
-    fn on_frame(&mut self, plan: &Plan, t_us: u64, f: &Frame, _out: &mut TxFrames) {
+    fn on_frame(&mut self, plan: &Plan, t_us: u64, f: &Frame, out: &mut TxFrames) {
         match self {
             DriveSim::Wmr(d) => d.on_frame(plan, t_us, f),
+            DriveSim::Odrive(d) => d.on_frame(t_us, f),
+            DriveSim::Cia402 { drives, .. } => {
+                for d in drives {
+                    d.on_frame(t_us, f, out);
+                }
+            }
         }
     }
 
-    fn applied(&self, now_us: u64) -> Option<[f64; 2]> {
+    /// The wheel torques applied at `now_us` [N·m], and whether a drive's watchdog zeroed
+    /// them.
+    fn applied(&mut self, now_us: u64) -> ([f64; 2], bool) {
         match self {
             DriveSim::Wmr(d) => d.applied(now_us),
+            DriveSim::Odrive(d) => d.applied(now_us),
+            DriveSim::Cia402 { drives, .. } => {
+                let [r, l] = drives;
+                ([r.applied(now_us), l.applied(now_us)], false)
+            }
+        }
+    }
+
+    /// The drives accept torque (the robot's scenario time runs only then: a robot whose
+    /// drives are not armed stands still).
+    fn enabled(&self) -> bool {
+        match self {
+            DriveSim::Wmr(_) => true,
+            DriveSim::Odrive(d) => d.enabled(),
+            DriveSim::Cia402 { drives, .. } => drives.iter().all(Drive::enabled),
         }
     }
 
     fn answered(&self) -> bool {
         match self {
             DriveSim::Wmr(d) => d.answered(),
+            DriveSim::Odrive(d) => d.answered(),
+            DriveSim::Cia402 { drives, .. } => drives.iter().all(Drive::answered),
         }
     }
 
@@ -65,12 +113,31 @@ impl DriveSim {
     ) -> Result<(), CodecError> {
         match self {
             DriveSim::Wmr(d) => d.feedback(plan, m, faults, out),
+            DriveSim::Odrive(d) => d.feedback(m, faults.drop, out),
+            DriveSim::Cia402 { drives, sync } => {
+                for (i, d) in drives.iter_mut().enumerate() {
+                    d.sense(m, i);
+                    d.cycle(out);
+                }
+                if *sync && !faults.drop {
+                    let s = Frame::std(COB_SYNC, &[]);
+                    out.push(s);
+                    for d in drives {
+                        d.on_frame(0, &s, out);
+                    }
+                }
+                Ok(())
+            }
         }
     }
 
     fn counts(&self) -> (u64, u64) {
         match self {
             DriveSim::Wmr(d) => (d.accepted, d.rejected),
+            DriveSim::Odrive(d) => (d.accepted, d.rejected),
+            DriveSim::Cia402 { drives, .. } => {
+                (drives.iter().map(|d| d.rpdos + d.sdo_requests).sum(), 0)
+            }
         }
     }
 }
@@ -119,6 +186,9 @@ pub struct RobotCore {
     k: u64,
     applied: [f64; 2],
     watchdog_cycles: u64,
+    /// Control periods the plant has run (since the drives were first enabled).
+    cycles: u64,
+    started: bool,
 }
 
 impl RobotCore {
@@ -143,6 +213,8 @@ impl RobotCore {
             k: 0,
             applied: [0.0; 2],
             watchdog_cycles: 0,
+            cycles: 0,
+            started: false,
             plan,
         })
     }
@@ -202,15 +274,20 @@ impl RobotCore {
     }
 
     /// Integrates the plant over one control period with the torques the drives apply at
-    /// `now_us` (zero-order hold, as the native simulator).
+    /// `now_us` (zero-order hold, as the native simulator). Until the drives are first
+    /// enabled the robot stands still and its scenario time does not run (the run starts when
+    /// its drives are armed); afterwards time runs whatever the drives do.
     pub fn advance(&mut self, now_us: u64) {
-        self.applied = match self.drives.applied(now_us) {
-            Some(t) => t,
-            None => {
-                self.watchdog_cycles += 1;
-                [0.0; 2]
-            }
-        };
+        let (applied, watchdog) = self.drives.applied(now_us);
+        self.applied = applied;
+        if watchdog {
+            self.watchdog_cycles += 1;
+        }
+        self.started |= self.drives.enabled();
+        if !self.started {
+            return;
+        }
+        self.cycles += 1;
         let tau = Vector2::new(self.applied[0], self.applied[1]);
         for _ in 0..self.substeps {
             self.plant.step(self.h_s, &tau);
@@ -230,10 +307,15 @@ impl RobotCore {
         self.applied
     }
 
-    pub fn report(&self, cycles: u64) -> RobotReport {
+    /// Control periods the plant has run.
+    pub fn cycles(&self) -> u64 {
+        self.cycles
+    }
+
+    pub fn report(&self) -> RobotReport {
         let (accepted, rejected) = self.drives.counts();
         RobotReport {
-            cycles,
+            cycles: self.cycles,
             commands_accepted: accepted,
             commands_rejected: rejected,
             watchdog_cycles: self.watchdog_cycles,

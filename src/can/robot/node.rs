@@ -12,7 +12,7 @@ use super::core::{DriveSim, RobotCore, RobotReport};
 use super::faults::{FaultParseError, FaultPlan};
 use crate::can::gateway::TxFrames;
 use crate::can::log::{Direction, LogWriter};
-use crate::can::profile::{ProfileError, ProfileKind, Wheels};
+use crate::can::profile::{ProfileError, ProfileKind, SyncProducer, Wheels};
 use crate::can::protocol::{CodecError, Plan};
 use crate::can::socket::{Bus, Rx, now_us, sleep_until_us};
 use crate::config::Scenario;
@@ -35,6 +35,8 @@ pub struct RobotOptions {
     /// The drives' protocol and the wheels' drives (as in the gateway's config).
     pub profile: ProfileKind,
     pub wheels: Wheels,
+    /// CANopen: `external` = this node produces SYNC (the gateway then does not).
+    pub sync: SyncProducer,
 }
 
 /// Why the robot node could not run.
@@ -121,7 +123,7 @@ pub fn run_robot(
         .iter()
         .map(|f| FaultPlan::parse(f, control_period_us))
         .collect::<Result<Vec<_>, _>>()?;
-    let drives = DriveSim::new(opts.profile, plan, &opts.wheels, opts.time_scale)?;
+    let drives = DriveSim::new(opts.profile, plan, &opts.wheels, opts.time_scale, opts.sync)?;
     let mut core = RobotCore::new(scenario, plan.clone(), drives, faults)?;
     let bus = Bus::open(&opts.iface).map_err(|source| RobotError::Open {
         iface: opts.iface.clone(),
@@ -148,7 +150,10 @@ pub fn run_robot(
     if !opts.lockstep {
         sleep_until_us(t0);
     }
-    for k in 0..=steps {
+    // The plant runs `steps` periods once the drives are enabled (they may take a few cycles
+    // to arm); `k` counts the periods on the bus.
+    let mut k = 0u64;
+    loop {
         if k > 0 {
             core.advance(now_us());
             if opts.trace.is_some() {
@@ -164,7 +169,9 @@ pub fn run_robot(
                 );
             }
         }
-        if k == steps {
+        // Drives that never arm (no gateway) leave the robot standing: give up after 30 s of
+        // bus time more than the run needs.
+        if core.cycles() >= steps || k >= steps + 30_000_000 / control_period_us.max(1) {
             break;
         }
         if opts.lockstep {
@@ -184,6 +191,7 @@ pub fn run_robot(
             t0 + (k + 1) * period_us
         };
         io.collect(&mut core, deadline, opts.lockstep);
+        k += 1;
     }
     if let Some(l) = &mut io.log {
         let _ = l.flush();
@@ -198,5 +206,5 @@ pub fn run_robot(
             source,
         })?;
     }
-    Ok(core.report(steps))
+    Ok(core.report())
 }

@@ -1,0 +1,47 @@
+"""The robot's localization and IMU frames of wmr.dbc (E2E profile 2, by cantools), for the
+python drive emulators: the gateway needs fresh pose and yaw rate to run its law, whatever
+drives the robot has. A unicycle integrates the pose from the two wheel speeds."""
+import math
+import pathlib
+
+import can
+import cantools
+from cantools.autosar import apply_profile2_crc
+
+HERE = pathlib.Path(__file__).resolve().parent
+WMR = cantools.database.load_file(str(HERE / "wmr.dbc"))
+POSE = WMR.get_message_by_name("WMR_Pose")
+IMU = WMR.get_message_by_name("WMR_Imu")
+WHEEL_R_M, TRACK_M = 0.1, 0.5
+
+
+class Sensors:
+    def __init__(self, bus):
+        self.bus = bus
+        self.x = self.y = self.theta = 0.0
+        self.counters = {"Pose": 0, "Imu": 0}
+        self.k = 0
+
+    def _send(self, msg, values, key):
+        values[key + "_CRC"] = 0
+        values[key + "_Counter"] = self.counters[key]
+        self.counters[key] = (self.counters[key] + 1) % 16
+        payload = apply_profile2_crc(msg.encode(values), msg.dbc.attributes["WmrE2EDataID"].value)
+        try:
+            self.bus.send(can.Message(arbitration_id=msg.frame_id, data=bytes(payload),
+                                      is_extended_id=False))
+        except can.CanError:
+            pass
+
+    def step(self, wheel_r_rad_s, wheel_l_rad_s, dt):
+        """Integrate over dt [s] and send the pose (every call) and the IMU (every 10th)."""
+        v = WHEEL_R_M * (wheel_r_rad_s + wheel_l_rad_s) / 2
+        w = WHEEL_R_M * (wheel_r_rad_s - wheel_l_rad_s) / TRACK_M
+        self.x += v * math.cos(self.theta) * dt
+        self.y += v * math.sin(self.theta) * dt
+        self.theta += w * dt
+        self._send(POSE, {"Pose_X": max(-13, min(13, self.x)), "Pose_Y": max(-13, min(13, self.y)),
+                          "Pose_Theta": self.theta % (2 * math.pi) % 6.28308}, "Pose")
+        if self.k % 10 == 0:
+            self._send(IMU, {"Imu_YawRate": max(-20, min(20, w))}, "Imu")
+        self.k += 1

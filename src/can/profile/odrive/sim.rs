@@ -1,0 +1,209 @@
+//! The drive side of the `odrive` profile, as the robot node plays it: two ODrive axes
+//! speaking CANSimple. Each axis is IDLE until asked for CLOSED_LOOP_CONTROL (refused while it
+//! has an error), applies its Set_Input_Torque only in closed loop with torque control and
+//! passthrough input, and disarms with WATCHDOG_TIMER_EXPIRED when no message reaches it within
+//! its watchdog timeout (the Set_Input_Torque message's `WmrTimeoutUs`). It sends its heartbeat
+//! cyclically and, unlike some firmware, also at once on a state change (start-up is then a
+//! matter of cycles); its encoder estimates each cycle, the position quantized to the encoder's
+//! counts when the wheel config gives them.
+
+use super::{
+    AXIS_STATE_CLOSED_LOOP, AXIS_STATE_IDLE, AxisMessages, CONTROL_MODE_TORQUE,
+    ERROR_ESTOP_REQUESTED, ERROR_WATCHDOG_TIMER_EXPIRED, INPUT_MODE_PASSTHROUGH, OdriveSignals,
+    axes,
+};
+use crate::can::Frame;
+use crate::can::gateway::TxFrames;
+use crate::can::profile::{ProfileError, Wheel, Wheels};
+use crate::can::protocol::{CodecError, MAX_SIGNALS, Values};
+use crate::model::Measurement;
+
+#[derive(Debug, Clone, Copy)]
+struct Axis {
+    state: u32,
+    error: u32,
+    control_mode: u32,
+    input_mode: u32,
+    input_torque_nm: f64,
+    last_msg_us: Option<u64>,
+    torque_since_sense: bool,
+    state_changed: bool,
+}
+
+/// Two emulated ODrive axes.
+#[derive(Debug, Clone)]
+pub struct OdriveSim {
+    sig: OdriveSignals,
+    msgs: [AxisMessages; 2],
+    wheels: Wheels,
+    axis: [Axis; 2],
+    watchdog_us: u64,
+    heartbeat_every: u64,
+    k: u64,
+    pub accepted: u64,
+    pub rejected: u64,
+    /// Watchdog expiries, per wheel.
+    pub watchdog_trips: [u32; 2],
+}
+
+impl OdriveSim {
+    pub fn new(wheels: &Wheels, period_us: u64, scale: u32) -> Result<OdriveSim, ProfileError> {
+        let (_, sig, msgs) = axes(wheels)?;
+        let scale = u64::from(scale.max(1));
+        let watchdog_us = u64::from(msgs[0].set_torque.timeout_us.max(1)) * scale;
+        let heartbeat_every = (u64::from(msgs[0].heartbeat.cycle_us) / period_us.max(1)).max(1);
+        let axis = Axis {
+            state: AXIS_STATE_IDLE,
+            error: 0,
+            control_mode: 0,
+            input_mode: 0,
+            input_torque_nm: 0.0,
+            last_msg_us: None,
+            torque_since_sense: false,
+            state_changed: true,
+        };
+        Ok(OdriveSim {
+            sig,
+            msgs,
+            wheels: *wheels,
+            axis: [axis; 2],
+            watchdog_us,
+            heartbeat_every,
+            k: 0,
+            accepted: 0,
+            rejected: 0,
+            watchdog_trips: [0; 2],
+        })
+    }
+
+    fn set_state(a: &mut Axis, state: u32) {
+        if a.state != state {
+            a.state = state;
+            a.state_changed = true;
+        }
+    }
+
+    /// A command to one of the axes (anything else is not for them).
+    pub fn on_frame(&mut self, t_us: u64, f: &Frame) {
+        let s = self.sig;
+        let mut v: Values = [0.0; MAX_SIGNALS];
+        for w in Wheel::BOTH {
+            let (m, a) = (&self.msgs[w.index()], &mut self.axis[w.index()]);
+            let is = |p: &crate::can::protocol::MessagePlan| f.id == p.id;
+            if !(is(&m.set_state)
+                || is(&m.set_mode)
+                || is(&m.set_torque)
+                || is(&m.clear_errors)
+                || is(&m.estop))
+            {
+                continue;
+            }
+            // Any message to the axis feeds its watchdog.
+            a.last_msg_us = Some(t_us);
+            let ok = |p: &crate::can::protocol::MessagePlan, v: &mut Values| {
+                p.decode(f.bytes(), v).is_ok()
+            };
+            if is(&m.set_torque) && ok(&m.set_torque, &mut v) {
+                a.input_torque_nm = v[s.input_torque];
+                a.torque_since_sense = true;
+            } else if is(&m.set_state) && ok(&m.set_state, &mut v) {
+                match v[s.requested_state] as u32 {
+                    AXIS_STATE_CLOSED_LOOP if a.error == 0 => {
+                        Self::set_state(a, AXIS_STATE_CLOSED_LOOP)
+                    }
+                    AXIS_STATE_IDLE => Self::set_state(a, AXIS_STATE_IDLE),
+                    _ => {}
+                }
+            } else if is(&m.set_mode) && ok(&m.set_mode, &mut v) {
+                a.control_mode = v[s.control_mode] as u32;
+                a.input_mode = v[s.input_mode] as u32;
+            } else if is(&m.clear_errors) && ok(&m.clear_errors, &mut v) {
+                a.error = 0;
+                a.state_changed = true;
+            } else if is(&m.estop) && ok(&m.estop, &mut v) {
+                a.error |= ERROR_ESTOP_REQUESTED;
+                Self::set_state(a, AXIS_STATE_IDLE);
+            } else {
+                self.rejected += 1;
+                return;
+            }
+            self.accepted += 1;
+            return;
+        }
+    }
+
+    /// Checks each axis' watchdog at `now_us`; returns the wheel torques applied [N·m] and
+    /// whether an axis is disarmed by its watchdog.
+    pub fn applied(&mut self, now_us: u64) -> ([f64; 2], bool) {
+        let mut t = [0.0; 2];
+        for w in Wheel::BOTH {
+            let a = &mut self.axis[w.index()];
+            let fed = a
+                .last_msg_us
+                .is_some_and(|l| now_us.saturating_sub(l) <= self.watchdog_us);
+            if a.state == AXIS_STATE_CLOSED_LOOP && !fed {
+                a.error |= ERROR_WATCHDOG_TIMER_EXPIRED;
+                Self::set_state(a, AXIS_STATE_IDLE);
+                self.watchdog_trips[w.index()] += 1;
+            }
+            if a.state == AXIS_STATE_CLOSED_LOOP
+                && a.control_mode == CONTROL_MODE_TORQUE
+                && a.input_mode == INPUT_MODE_PASSTHROUGH
+            {
+                t[w.index()] = self.wheels.get(w).wheel_torque_nm(a.input_torque_nm);
+            }
+        }
+        let tripped = self
+            .axis
+            .iter()
+            .any(|a| a.error & ERROR_WATCHDOG_TIMER_EXPIRED != 0);
+        (t, tripped)
+    }
+
+    /// Both axes in closed loop: the robot's time runs.
+    pub fn enabled(&self) -> bool {
+        self.axis.iter().all(|a| a.state == AXIS_STATE_CLOSED_LOOP)
+    }
+
+    /// Both axes got a torque since the last feedback (the answer to it, in lockstep).
+    pub fn answered(&self) -> bool {
+        self.axis.iter().all(|a| a.torque_since_sense)
+    }
+
+    /// Each axis' heartbeat (cyclic, or on a state change) and encoder estimates; `drop`
+    /// sends no estimates this cycle.
+    pub fn feedback(
+        &mut self,
+        m: &Measurement,
+        drop: bool,
+        out: &mut TxFrames,
+    ) -> Result<(), CodecError> {
+        let s = self.sig;
+        let cyclic = self.k.is_multiple_of(self.heartbeat_every);
+        self.k += 1;
+        for w in [Wheel::Left, Wheel::Right] {
+            let (msgs, a) = (&self.msgs[w.index()], &mut self.axis[w.index()]);
+            a.torque_since_sense = false;
+            let mut v: Values = [0.0; MAX_SIGNALS];
+            if cyclic || a.state_changed {
+                a.state_changed = false;
+                v[s.axis_error] = f64::from(a.error);
+                v[s.axis_state] = f64::from(a.state);
+                out.push(msgs.heartbeat.encode_saturated(&v, 0)?);
+            }
+            if drop {
+                continue;
+            }
+            let c = self.wheels.get(w);
+            let mut pos = c.motor_rev(m.wheel_angle_rad[w.index()]);
+            if let Some(cpr) = c.encoder_counts_per_rev {
+                pos = (pos * f64::from(cpr)).round() / f64::from(cpr);
+            }
+            let mut v: Values = [0.0; MAX_SIGNALS];
+            v[s.pos] = pos;
+            v[s.vel] = c.motor_rev(m.wheel_speed_rad_s[w.index()]);
+            out.push(msgs.estimates.encode_saturated(&v, 0)?);
+        }
+        Ok(())
+    }
+}
