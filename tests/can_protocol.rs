@@ -372,6 +372,60 @@ fn after_a_bus_fault_no_torque_until_the_hold_passed_and_fresh_feedback_arrived(
     );
 }
 
+/// A drive faults for 300 cycles (a CiA 402 EMCY and FAULT state, an ODrive axis error): the
+/// gateway reports a drive fault and sends no law torque while it lasts, then resets it
+/// (fault reset, Clear_Errors) and runs again.
+fn drive_fault_is_reported_held_and_recovered(profile: ProfileKind) {
+    let l = loaded(profile);
+    let mut bus = Bus::new(&l, 100);
+    bus.robot = common::bus::robot_with_faults(&l, &["drive-fault@1000+300"]);
+    let run =
+        |bus: &Bus, frames: &[Frame]| bus.gateway.drives.run_torques(&l.plan, frames).is_some();
+    let mut states = Vec::new();
+    for k in 0..3000u64 {
+        let frames = bus.cycle();
+        let ran = run(&bus, &frames);
+        let m = bus.gateway.masks(bus.t_us);
+        states.push((k, bus.gateway.state, m.drive_fault, ran));
+    }
+    let name = profile.name();
+    // The robot's cycle count starts when its drives armed; the fault begins 1000 cycles after.
+    let first_fault = states
+        .iter()
+        .find(|s| s.2 & 1 == 1)
+        .unwrap_or_else(|| panic!("{name}: no drive fault reported"));
+    assert!(
+        states.iter().any(|s| s.1 == GatewayState::DriveFault),
+        "{name}"
+    );
+    let recovered = states
+        .iter()
+        .skip_while(|s| s.0 <= first_fault.0 + 300)
+        .find(|s| s.3)
+        .unwrap_or_else(|| panic!("{name}: never ran again"));
+    // No law torque from the first fault report until its cause went away and it was reset.
+    assert!(
+        !states[first_fault.0 as usize..(first_fault.0 + 300) as usize]
+            .iter()
+            .any(|s| s.3),
+        "{name}: a law torque during the fault"
+    );
+    eprintln!(
+        "{name}: drive fault reported at cycle {}, law torques again at {}",
+        first_fault.0, recovered.0
+    );
+}
+
+#[test]
+fn a_cia402_drive_fault_is_reported_held_and_reset() {
+    drive_fault_is_reported_held_and_recovered(ProfileKind::Cia402);
+}
+
+#[test]
+fn an_odrive_axis_error_is_reported_held_and_cleared() {
+    drive_fault_is_reported_held_and_recovered(ProfileKind::Odrive);
+}
+
 #[test]
 fn replay_reproduces_an_in_process_log() {
     use wmr::can::log::{Direction, LogWriter};

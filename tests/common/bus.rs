@@ -24,6 +24,15 @@ pub fn loaded(profile: ProfileKind) -> Loaded {
 }
 
 pub fn robot_for(l: &Loaded) -> RobotCore {
+    robot_with_faults(l, &[])
+}
+
+/// The robot node with faults injected (`KIND@START_MS+COUNT`).
+pub fn robot_with_faults(l: &Loaded, faults: &[&str]) -> RobotCore {
+    let faults = faults
+        .iter()
+        .map(|f| wmr::can::robot::FaultPlan::parse(f, l.plan.control_period_us()).unwrap())
+        .collect();
     let drives = DriveSim::new(
         l.config.profile,
         &l.plan,
@@ -32,7 +41,7 @@ pub fn robot_for(l: &Loaded) -> RobotCore {
         l.config.sync,
     )
     .unwrap();
-    RobotCore::new(&l.scenario, l.plan.clone(), drives, Vec::new()).unwrap()
+    RobotCore::new(&l.scenario, l.plan.clone(), drives, faults).unwrap()
 }
 
 /// What the gateway was given, in order (to replay it, e.g. in a benchmark).

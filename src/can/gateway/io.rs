@@ -262,6 +262,8 @@ fn setup(
 fn report(loaded: &Loaded, core: &GatewayCore, lp: &Loop) -> GatewayReport {
     let law = loaded.law_kind();
     GatewayReport {
+        profile: core.drives.kind().name(),
+        drive_problems: core.drives.problems(),
         steps: core.steps_run,
         zero_torque_frames: core.zero_frames,
         rejected: core.counts,

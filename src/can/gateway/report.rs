@@ -75,8 +75,13 @@ pub struct FiguresReport {
 }
 
 /// A gateway run's report.
-#[derive(Debug, Clone, Copy, Serialize)]
+#[derive(Debug, Clone, Serialize)]
 pub struct GatewayReport {
+    /// The drive profile.
+    pub profile: &'static str,
+    /// What keeps a drive from running, when something does at the end (a failed start-up
+    /// step of a CiA 402 drive).
+    pub drive_problems: Vec<String>,
     pub steps: u64,
     pub zero_torque_frames: u64,
     pub rejected: RejectCounts,

@@ -341,6 +341,18 @@ impl Drives {
         }
     }
 
+    /// What keeps a drive from running that the status frame cannot say (a failed start-up
+    /// step), for the report: one line per drive.
+    pub fn problems(&self) -> Vec<String> {
+        match self {
+            Drives::Cia402(d) => d
+                .problems()
+                .map(|p| format!("{} drive: {}", p.wheel.name(), p.reason))
+                .collect(),
+            _ => Vec::new(),
+        }
+    }
+
     /// After a bus fault: only frames received after it count.
     pub fn resync(&mut self) {
         match self {

@@ -131,6 +131,21 @@ impl DriveSim {
         }
     }
 
+    /// The right drive's fault cause present (`drive-fault@…`) or gone.
+    fn drive_fault(&mut self, on: bool) {
+        match self {
+            DriveSim::Wmr(_) => {}
+            DriveSim::Odrive(d) => d.drive_fault(on),
+            DriveSim::Cia402 { drives, .. } => {
+                if on {
+                    drives[0].fault(crate::can::profile::cia402::EMCY_GENERIC);
+                } else {
+                    drives[0].clear_fault_cause();
+                }
+            }
+        }
+    }
+
     fn counts(&self) -> (u64, u64) {
         match self {
             DriveSim::Wmr(d) => (d.accepted, d.rejected),
@@ -189,6 +204,7 @@ pub struct RobotCore {
     /// Control periods the plant has run (since the drives were first enabled).
     cycles: u64,
     started: bool,
+    drive_fault: bool,
 }
 
 impl RobotCore {
@@ -215,6 +231,7 @@ impl RobotCore {
             watchdog_cycles: 0,
             cycles: 0,
             started: false,
+            drive_fault: false,
             plan,
         })
     }
@@ -239,6 +256,11 @@ impl RobotCore {
     /// feedback (the right drive's frame closes the cycle). Injected faults apply.
     pub fn sense(&mut self, out: &mut TxFrames) -> Result<(), CodecError> {
         let m = self.plant.measure();
+        let fault_now = self.on(FaultKind::DriveFault);
+        if fault_now != self.drive_fault {
+            self.drive_fault = fault_now;
+            self.drives.drive_fault(fault_now);
+        }
         let silent = self.on(FaultKind::Silence);
         let stale = self.on(FaultKind::StaleCounter);
         if !silent {

@@ -1,7 +1,9 @@
 //! Faults the robot node can inject into its own frames, for the tests:
 //! `KIND@START_MS+COUNT`, e.g. `drop-enc@5000+3` drops 3 cycles of both encoder frames from
 //! t = 5 s, `bad-crc@…`, `stale-counter@…` (the counter does not advance), `silence@…`
-//! (no sensor frame at all for COUNT cycles), `bad-length@…`, `out-of-range@…`.
+//! (no sensor frame at all for COUNT cycles), `bad-length@…`, `out-of-range@…`, `drive-fault@…`
+//! (the right drive faults: a CiA 402 EMCY and FAULT state, an ODrive axis error; the cause
+//! stays for COUNT cycles, a reset takes only after it).
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum FaultKind {
@@ -11,6 +13,7 @@ pub enum FaultKind {
     Silence,
     BadLength,
     OutOfRange,
+    DriveFault,
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -42,6 +45,7 @@ impl FaultPlan {
             "silence" => FaultKind::Silence,
             "bad-length" => FaultKind::BadLength,
             "out-of-range" => FaultKind::OutOfRange,
+            "drive-fault" => FaultKind::DriveFault,
             _ => return Err(FaultParseError::Kind(s.to_string(), kind.to_string())),
         };
         let start_ms: u64 = start.parse().map_err(|_| err())?;

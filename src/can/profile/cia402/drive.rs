@@ -335,7 +335,10 @@ impl Drive {
         for (comm, map) in [(0x1800u16, 0x1A00u16), (0x1801, 0x1A01)] {
             let cob = self.get(comm, 1);
             let ttype = u64::from(self.get(comm, 2) as u8);
-            if cob & 0x8000_0000 != 0 || !(1..=240).contains(&ttype) || self.syncs % ttype != 0 {
+            if cob & 0x8000_0000 != 0
+                || !(1..=240).contains(&ttype)
+                || !self.syncs.is_multiple_of(ttype)
+            {
                 continue;
             }
             let Ok(mapping) = self.mapping(map, self.get(map, 0)) else {

@@ -28,6 +28,7 @@ struct Axis {
     last_msg_us: Option<u64>,
     torque_since_sense: bool,
     state_changed: bool,
+    fault_cause: bool,
 }
 
 /// Two emulated ODrive axes.
@@ -61,6 +62,7 @@ impl OdriveSim {
             last_msg_us: None,
             torque_since_sense: false,
             state_changed: true,
+            fault_cause: false,
         };
         Ok(OdriveSim {
             sig,
@@ -118,7 +120,9 @@ impl OdriveSim {
                 a.control_mode = v[s.control_mode] as u32;
                 a.input_mode = v[s.input_mode] as u32;
             } else if is(&m.clear_errors) && ok(&m.clear_errors, &mut v) {
-                a.error = 0;
+                if !a.fault_cause {
+                    a.error = 0;
+                }
                 a.state_changed = true;
             } else if is(&m.estop) && ok(&m.estop, &mut v) {
                 a.error |= ERROR_ESTOP_REQUESTED;
@@ -158,6 +162,18 @@ impl OdriveSim {
             .iter()
             .any(|a| a.error & ERROR_WATCHDOG_TIMER_EXPIRED != 0);
         (t, tripped)
+    }
+
+    /// An axis error on the right axis (DRV_FAULT), present while `on`: it disarms the axis,
+    /// and Clear_Errors does not clear it until the cause is gone.
+    pub fn drive_fault(&mut self, on: bool) {
+        const DRV_FAULT: u32 = 0x20;
+        let a = &mut self.axis[0];
+        if on {
+            a.error |= DRV_FAULT;
+            Self::set_state(a, AXIS_STATE_IDLE);
+        }
+        a.fault_cause = on;
     }
 
     /// Both axes in closed loop: the robot's time runs.
