@@ -188,6 +188,39 @@ fn native_figures() -> Figures {
     Figures::of(&simulate(&sc, LawKind::Ch4).unwrap(), &sc.metrics)
 }
 
+/// The gateway's closed-loop figures (its report `r`) against the native run of the same
+/// scenario and law, printed, then checked with the one tolerance every profile shares.
+/// Tolerance: bus quantization alone gives +35 % on max‖e‖ and +1 % on rms‖e‖
+/// (tests/can_protocol.rs, in-process); on the bus: max‖e‖ within 2×, rms within 5 %, peak τ
+/// within 1 %.
+fn gateway_vs_native(name: &str, s: u32, wall: Duration, r: &serde_json::Value) {
+    let f = &r["figures"]["figures"];
+    let native = native_figures();
+    let get = |k: &str| f[k].as_f64().unwrap();
+    eprintln!(
+        "{name} (lockstep, time scale {s}, {:.1} s wall for 60 s):\n  \
+         max‖e‖ {:.3e} m (native {:.3e}), rms‖e‖ {:.3e} m (native {:.3e}), \
+         peak τ {:.2} N·m (native {:.2}), max|s| {:.3e} (native {:.3e}), steps {}, rejected {}",
+        wall.as_secs_f64(),
+        get("ss_max_norm_e_m"),
+        native.ss_max_norm_e_m,
+        get("ss_rms_e_m"),
+        native.ss_rms_e_m,
+        get("peak_tau_r_nm").max(get("peak_tau_l_nm")),
+        native.peak_tau_nm(),
+        get("ss_max_abs_s1_rad_s").max(get("ss_max_abs_s2_rad_s")),
+        native.ss_max_abs_s_rad_s().unwrap_or(f64::NAN),
+        r["steps"],
+        r["rejected"]
+    );
+    assert!(r["steps"].as_u64().unwrap() >= 59_000, "{r}");
+    let rel = |a: f64, b: f64| (a - b).abs() / b.abs();
+    assert!(get("ss_max_norm_e_m") < 2.0 * native.ss_max_norm_e_m, "{f}");
+    assert!(rel(get("ss_rms_e_m"), native.ss_rms_e_m) < 0.05, "{f}");
+    let peak = get("peak_tau_r_nm").max(get("peak_tau_l_nm"));
+    assert!(rel(peak, native.peak_tau_nm()) < 0.01, "{f}");
+}
+
 #[test]
 fn closed_loop_on_vcan_reaches_the_native_figures_replays_and_cantools_agrees() {
     require_vcan();
@@ -219,37 +252,7 @@ fn closed_loop_on_vcan_reaches_the_native_figures_replays_and_cantools_agrees() 
     listener.0.wait().unwrap();
     keep(&dir, "closed-loop");
     let r = report(&dir);
-    let f = &r["figures"]["figures"];
-    let native = native_figures();
-    let get = |k: &str| f[k].as_f64().unwrap();
-    eprintln!(
-        "closed loop on vcan (lockstep, time scale {s}, {:.1} s wall for 60 s):\n  \
-         max‖e‖ {:.3e} m (native {:.3e}), rms‖e‖ {:.3e} m (native {:.3e}), \
-         peak τ {:.2} N·m (native {:.2}), max|s| {:.3e} (native {:.3e}), steps {}",
-        wall.as_secs_f64(),
-        get("ss_max_norm_e_m"),
-        native.ss_max_norm_e_m,
-        get("ss_rms_e_m"),
-        native.ss_rms_e_m,
-        get("peak_tau_r_nm").max(get("peak_tau_l_nm")),
-        native.peak_tau_nm(),
-        get("ss_max_abs_s1_rad_s").max(get("ss_max_abs_s2_rad_s")),
-        native.ss_max_abs_s_rad_s().unwrap(),
-        r["steps"]
-    );
-    assert!(r["steps"].as_u64().unwrap() >= 59_000, "{r}");
-    let rel = |a: f64, b: f64| (a - b).abs() / b.abs();
-    // Tolerance: bus quantization alone gives +35 % on max‖e‖ and +1 % on rms‖e‖
-    // (tests/can_protocol.rs, in-process); on the bus: max‖e‖ within 2×, rms within 5 %.
-    assert!(get("ss_max_norm_e_m") < 2.0 * native.ss_max_norm_e_m, "{f}");
-    assert!(rel(get("ss_rms_e_m"), native.ss_rms_e_m) < 0.05, "{f}");
-    assert!(
-        rel(
-            get("peak_tau_r_nm").max(get("peak_tau_l_nm")),
-            native.peak_tau_nm()
-        ) < 0.01,
-        "{f}"
-    );
+    gateway_vs_native("closed loop on vcan", s, wall, &r);
 
     // SIGTERM: zero torque, then a last status "stopped".
     let log = read_log(&dir.join("gateway.log"));
@@ -725,35 +728,7 @@ fn closed_loop(name: &str, config: &str, s: u32) -> Vec<LogLine> {
     stop(&mut gw.0);
     keep(&dir, name);
     let r = report(&dir);
-    let f = &r["figures"]["figures"];
-    let native = native_figures();
-    let get = |k: &str| f[k].as_f64().unwrap();
-    eprintln!(
-        "{name} (lockstep, time scale {s}, {:.1} s wall for 60 s):\n  \
-         max‖e‖ {:.3e} m (native {:.3e}), rms‖e‖ {:.3e} m (native {:.3e}), \
-         peak τ {:.2} N·m (native {:.2}), steps {}, rejected {}",
-        wall.as_secs_f64(),
-        get("ss_max_norm_e_m"),
-        native.ss_max_norm_e_m,
-        get("ss_rms_e_m"),
-        native.ss_rms_e_m,
-        get("peak_tau_r_nm").max(get("peak_tau_l_nm")),
-        native.peak_tau_nm(),
-        r["steps"],
-        r["rejected"]
-    );
-    assert!(r["steps"].as_u64().unwrap() >= 59_000, "{r}");
-    // The same tolerance as the wmr profile's closed loop.
-    let rel = |a: f64, b: f64| (a - b).abs() / b.abs();
-    assert!(get("ss_max_norm_e_m") < 2.0 * native.ss_max_norm_e_m, "{f}");
-    assert!(rel(get("ss_rms_e_m"), native.ss_rms_e_m) < 0.05, "{f}");
-    assert!(
-        rel(
-            get("peak_tau_r_nm").max(get("peak_tau_l_nm")),
-            native.peak_tau_nm()
-        ) < 0.01,
-        "{f}"
-    );
+    gateway_vs_native(name, s, wall, &r);
     // Replay, printed: these profiles' start-up and safe stops are driven by the watchdog
     // tick too (arming, idling on stale feedback), whose times the candump log does not carry,
     // so a run with a stall the tick saw replays only up to it (asserted for wmr).

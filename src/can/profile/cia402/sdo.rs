@@ -77,6 +77,18 @@ fn expedited(cs: u8, len: u8) -> u8 {
     cs | ((4 - len) << 2) | 0b11
 }
 
+/// An expedited frame's value and length from its command byte: with the size indicated
+/// (bit 0), n = 4 − len in bits 2–3 and the unused bytes masked off; otherwise all 4 bytes.
+fn expedited_value(cs: u8, value: u32) -> (u32, u8) {
+    let len = if cs & 0b01 != 0 {
+        4 - ((cs >> 2) & 0b11)
+    } else {
+        4
+    };
+    let mask = u32::MAX.checked_shr(32 - 8 * u32::from(len)).unwrap_or(0);
+    (value & mask, len)
+}
+
 impl Request {
     pub fn encode(self) -> [u8; 8] {
         match self {
@@ -96,21 +108,8 @@ impl Request {
         let value = u32::from_le_bytes([d[4], d[5], d[6], d[7]]);
         Some(match d[0] & 0xE0 {
             CCS_DOWNLOAD_INITIATE if d[0] & 0b10 != 0 => {
-                let len = if d[0] & 0b01 != 0 {
-                    4 - ((d[0] >> 2) & 0b11)
-                } else {
-                    4
-                };
-                let mask = if len >= 4 {
-                    u32::MAX
-                } else {
-                    (1 << (8 * len)) - 1
-                };
-                Ok(Request::Download {
-                    at,
-                    value: value & mask,
-                    len,
-                })
+                let (value, len) = expedited_value(d[0], value);
+                Ok(Request::Download { at, value, len })
             }
             CCS_UPLOAD_INITIATE => Ok(Request::Upload { at }),
             _ => Err((at, abort::COMMAND_SPECIFIER)),
@@ -137,21 +136,8 @@ impl Response {
         match d[0] & 0xE0 {
             SCS_DOWNLOAD_INITIATE => Some(Response::Downloaded { at }),
             SCS_UPLOAD_INITIATE if d[0] & 0b10 != 0 => {
-                let len = if d[0] & 0b01 != 0 {
-                    4 - ((d[0] >> 2) & 0b11)
-                } else {
-                    4
-                };
-                let mask = if len >= 4 {
-                    u32::MAX
-                } else {
-                    (1 << (8 * len)) - 1
-                };
-                Some(Response::Uploaded {
-                    at,
-                    value: value & mask,
-                    len,
-                })
+                let (value, len) = expedited_value(d[0], value);
+                Some(Response::Uploaded { at, value, len })
             }
             CS_ABORT => Some(Response::Aborted { at, code: value }),
             _ => None,
