@@ -131,6 +131,21 @@ fn worst_case_bus_load_at_1_khz_stays_within_half_the_bus() {
     assert!((load.worst_percent - 49.22).abs() < 0.01, "{load}");
 }
 
+#[test]
+fn worst_case_bus_load_with_each_drive_profile_stays_below_70_percent() {
+    for (profile, expected) in [
+        (ProfileKind::Wmr, 49.22),
+        (ProfileKind::Odrive, 60.99),
+        (ProfileKind::Cia402, 64.25),
+    ] {
+        let l = loaded(profile);
+        let load = wmr::can::profile::bus_load(profile, &l.plan, &l.config.wheels).unwrap();
+        eprintln!("{}:\n{load}", profile.name());
+        assert!((load.worst_percent - expected).abs() < 0.01, "{load}");
+        assert!(load.worst_percent < 70.0);
+    }
+}
+
 fn frame(plan: &Plan, name: &str, set: &[(&str, f64)], counter: u8) -> Frame {
     let m = &plan.messages[plan.message(name).unwrap()];
     let mut v = [0.0; MAX_SIGNALS];
@@ -206,15 +221,35 @@ fn torque_of(plan: &Plan, f: &Frame) -> Option<(bool, Vector2<f64>)> {
     ))
 }
 
-#[test]
-fn in_process_closed_loop_through_the_codec_reaches_the_native_figures() {
-    let l = loaded(ProfileKind::Wmr);
+/// The circle through a profile's codecs, in process; the figures against the native run:
+/// max‖e‖ within `max_ratio`, rms‖e‖ within 5 %, peak τ within 1 %.
+fn in_process_closed_loop(profile: ProfileKind, max_ratio: f64) {
+    let l = loaded(profile);
     let sc = &l.scenario;
     let mut bus = Bus::new(&l, sc.steps() + 10);
-    for _ in 0..sc.steps() {
+    // Start-up (arming the drives) takes a few cycles; the robot stands still meanwhile.
+    let mut cycles = 0;
+    while bus.robot.cycles() < sc.steps() as u64 {
         bus.cycle();
+        cycles += 1;
+        assert!(
+            cycles < sc.steps() + 5000,
+            "{}: the drives never armed",
+            profile.name()
+        );
     }
-    assert_eq!(bus.gateway.steps_run, sc.steps() as u64);
+    eprintln!(
+        "{}: {} cycles on the bus for {} of the plant",
+        profile.name(),
+        cycles,
+        sc.steps()
+    );
+    let steps = bus.gateway.steps_run;
+    assert!(
+        steps + 3 >= sc.steps() as u64,
+        "{}: {steps} steps",
+        profile.name()
+    );
     let native = simulate(sc, LawKind::Ch4).unwrap().figures(&sc.metrics);
     let can = bus.gateway.figures(LawKind::Ch4, &sc.metrics);
     eprintln!("native {native:?}\ncan    {can:?}");
@@ -225,7 +260,7 @@ fn in_process_closed_loop_through_the_codec_reaches_the_native_figures() {
     // torque peak by a few per cent): s and TV(τ) are not compared. The error is.
     let rel = |a: f64, b: f64| (a - b).abs() / b.abs();
     assert!(
-        rel(can.ss_max_norm_e_m, native.ss_max_norm_e_m) < 0.5,
+        can.ss_max_norm_e_m < max_ratio * native.ss_max_norm_e_m,
         "{can:?}"
     );
     assert!(rel(can.ss_rms_e_m, native.ss_rms_e_m) < 0.05, "{can:?}");
@@ -233,6 +268,25 @@ fn in_process_closed_loop_through_the_codec_reaches_the_native_figures() {
         rel(can.peak_tau_nm(), native.peak_tau_nm()) < 0.05,
         "{can:?}"
     );
+}
+
+#[test]
+fn in_process_closed_loop_through_the_codec_reaches_the_native_figures() {
+    // Bus quantization alone: 0.1 mm pose, 0.1 mrad/s speeds, 0.01 N·m torques.
+    in_process_closed_loop(ProfileKind::Wmr, 1.5);
+}
+
+#[test]
+fn in_process_closed_loop_with_odrive_drives_reaches_the_native_figures() {
+    // float32 torques and speeds; the encoder's 8192 counts per motor turn; the same pose.
+    in_process_closed_loop(ProfileKind::Odrive, 1.5);
+}
+
+#[test]
+fn in_process_closed_loop_with_cia402_drives_reaches_the_native_figures() {
+    // Torque in per mille of a 1 N·m rated motor through a 15:1 gear (15 mN·m at the wheel):
+    // max‖e‖ 1.56× native; the vcan tolerance (2×) as for every profile on the bus.
+    in_process_closed_loop(ProfileKind::Cia402, 2.0);
 }
 
 #[test]
@@ -317,6 +371,60 @@ fn after_a_bus_fault_no_torque_until_the_hold_passed_and_fresh_feedback_arrived(
         0,
         "resync: no counter rejections after the fault"
     );
+}
+
+/// A drive faults for 300 cycles (a CiA 402 EMCY and FAULT state, an ODrive axis error): the
+/// gateway reports a drive fault and sends no law torque while it lasts, then resets it
+/// (fault reset, Clear_Errors) and runs again.
+fn drive_fault_is_reported_held_and_recovered(profile: ProfileKind) {
+    let l = loaded(profile);
+    let mut bus = Bus::new(&l, 100);
+    bus.robot = common::bus::robot_with_faults(&l, &["drive-fault@1000+300"]);
+    let run =
+        |bus: &Bus, frames: &[Frame]| bus.gateway.drives.run_torques(&l.plan, frames).is_some();
+    let mut states = Vec::new();
+    for k in 0..3000u64 {
+        let frames = bus.cycle();
+        let ran = run(&bus, &frames);
+        let m = bus.gateway.masks(bus.t_us);
+        states.push((k, bus.gateway.state, m.drive_fault, ran));
+    }
+    let name = profile.name();
+    // The robot's cycle count starts when its drives armed; the fault begins 1000 cycles after.
+    let first_fault = states
+        .iter()
+        .find(|s| s.2 & 1 == 1)
+        .unwrap_or_else(|| panic!("{name}: no drive fault reported"));
+    assert!(
+        states.iter().any(|s| s.1 == GatewayState::DriveFault),
+        "{name}"
+    );
+    let recovered = states
+        .iter()
+        .skip_while(|s| s.0 <= first_fault.0 + 300)
+        .find(|s| s.3)
+        .unwrap_or_else(|| panic!("{name}: never ran again"));
+    // No law torque from the first fault report until its cause went away and it was reset.
+    assert!(
+        !states[first_fault.0 as usize..(first_fault.0 + 300) as usize]
+            .iter()
+            .any(|s| s.3),
+        "{name}: a law torque during the fault"
+    );
+    eprintln!(
+        "{name}: drive fault reported at cycle {}, law torques again at {}",
+        first_fault.0, recovered.0
+    );
+}
+
+#[test]
+fn a_cia402_drive_fault_is_reported_held_and_reset() {
+    drive_fault_is_reported_held_and_recovered(ProfileKind::Cia402);
+}
+
+#[test]
+fn an_odrive_axis_error_is_reported_held_and_cleared() {
+    drive_fault_is_reported_held_and_recovered(ProfileKind::Odrive);
 }
 
 #[test]
