@@ -61,10 +61,11 @@ def test_cvode_on_the_me_robot_tracks_wmr_simulate_within_1e_5_m_over_60_s(circl
 def test_the_difference_is_cvodes_tolerance_down_to_the_loops_sensitivity(circle_runs, reference,
                                                                           tmp_path):
     """Where the difference comes from. CVode's tolerance: at 1e-6 the run is far worse than
-    at RTOL (over the first 2 s, where the start's transient makes it largest). RK4 at 1 kHz: against RK4 at 10 kHz (plant_substeps = 10) the native run moves by
-    no more than CVode's tight run does. And the closed loop's own sensitivity: x(0) moved
-    by 1e-12 m moves the native run by as much (printed: it is the floor any two
-    integrators meet at)."""
+    at RTOL (over the first 2 s, where the start's transient makes it largest). RK4 at 1 kHz:
+    against RK4 at 10 kHz (plant_substeps = 10) the native run moves by about as much as
+    CVode's tight run does. And the closed loop's own sensitivity: x(0) moved by 1e-12 m
+    moves the native run by about as much too — the floor any two integrators meet at, so
+    the tight run's difference is no integrator's error but that floor."""
     header, ref = reference
     tight, _ = pose_difference(circle_runs[2][0], header, ref)
     loose_rows, _ = wmrfmu.exchange_loop(2, 1e-6, t_end=2.0, name="me-loose")
@@ -83,6 +84,8 @@ def test_the_difference_is_cvodes_tolerance_down_to_the_loops_sensitivity(circle
           f"native with x(0) + 1e-12 m {sensitivity:.3g} m (t = {s_at:.3f} s)")
     assert loose > 10 * tight_2s
     assert rk4 < 1e-5
+    floor = min(rk4, sensitivity)
+    assert floor / 3 < tight < 3 * floor, (tight, rk4, sensitivity)
 
 
 EVENTS = f"""base = "{ROOT}/scenarios/wet-patch.toml"
@@ -111,19 +114,20 @@ def test_time_events_are_announced_where_the_profiles_switch(version, events_sce
     accelerations from its event update on, not before."""
     r = wmrfmu.ExchangeRobot(version, RTOL, name=f"ev{version}", params={"scenario": events_scenario})
     f = r.fmu
-    seen, accel = [], {}
-    der = [r.vr["der(wheel_speed_R)"]]
+    seen = []
     while r.next_event is not None:
         t = r.next_event
         seen.append(t)
         f.setTime(t)
-        accel[t] = r.get(["der(wheel_speed_R)"])[0] if der else None
+        before = r.get(["der(wheel_speed_R)"])[0]
         f.enterEventMode()
         r.update()
         f.enterContinuousTimeMode()
+        after = r.get(["der(wheel_speed_R)"])[0]
         if t == 25.5:
-            after = r.get(["der(wheel_speed_R)"])[0]
-            assert after != accel[t], "the payload did not switch the dynamics at its event"
+            assert after != before, "the payload did not switch the dynamics at its event"
+        else:
+            assert after == before, f"t = {t}: a slip switch changed the right-hand side"
     assert seen == SWITCHES
     assert r.next_event is None
     r.free()
