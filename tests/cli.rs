@@ -191,3 +191,39 @@ fn a_diverged_run_says_so_and_exits_with_code_3() {
     );
     assert_eq!(doc["laws"]["ch4"]["status"], "completed");
 }
+
+/// `compare --json` never writes a non-finite figure as null (which means "does not apply"):
+/// a run shorter than its steady window has NaN steady figures, written "NaN".
+#[test]
+fn compare_json_writes_nan_as_a_string_not_null() {
+    let out = scratch("nan");
+    std::fs::create_dir_all(&out).unwrap();
+    let circle = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("scenarios/circle.toml");
+    let scenario = out.join("short.toml");
+    std::fs::write(
+        &scenario,
+        format!(
+            "base = {:?}\nname = \"short\"\ndescription = \"10 s of the circle\"\n\
+             duration_s = 10.0\n",
+            circle.to_str().unwrap()
+        ),
+    )
+    .unwrap();
+    let o = wmr(&[
+        "compare",
+        "--scenario",
+        scenario.to_str().unwrap(),
+        "--laws",
+        "ch2,ch4",
+        "--out",
+        out.to_str().unwrap(),
+        "--json",
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let doc: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let ch4 = &doc["laws"]["ch4"];
+    assert_eq!(ch4["ss_max_norm_e_m"], "NaN", "{ch4}");
+    assert!(ch4["peak_tau_r_nm"].as_f64().unwrap() > 1.0, "{ch4}");
+    // ch2 has no velocity error: that figure does not apply, and stays null.
+    assert!(doc["laws"]["ch2"]["ss_max_abs_s1_rad_s"].is_null());
+}

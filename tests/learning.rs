@@ -203,3 +203,21 @@ fn a_start_beside_the_axle_stays_finite() {
         assert!(peak < 500.0, "{law}: peak torque {peak} N·m");
     }
 }
+
+/// A run that ends before its steady window has no steady figures: NaN (written "NaN" in the
+/// JSON), never a 0 that reads as perfect tracking.
+#[test]
+fn a_run_shorter_than_its_steady_window_has_no_steady_figures() {
+    let mut sc = scenario("circle");
+    sc.duration_s = 10.0;
+    let f = simulate(&sc, LawKind::Ch4).unwrap().figures(&sc.metrics);
+    for (name, v) in [
+        ("max‖e‖", f.ss_max_norm_e_m),
+        ("rms‖e‖", f.ss_rms_e_m),
+        ("TV(τ)", f.ss_tv_tau_nm),
+        ("max|s1|", f.ss_max_abs_s1_rad_s.unwrap()),
+    ] {
+        assert!(v.is_nan(), "{name} = {v} over an empty window");
+    }
+    assert!(f.peak_tau_nm() > 1.0, "the initial window was run: {f:?}");
+}

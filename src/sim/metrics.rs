@@ -68,9 +68,10 @@ impl Figures {
                 .iter()
                 .filter(|s| s.t_s <= windows.initial_to_s + 1e-9)
         };
-        let count = steady().count().max(1) as f64;
+        let count = steady().count() as f64;
         let has_s = law.has_velocity_error();
-        let mut tv = 0.0;
+        // A run that ends before its steady window has no steady figures: NaN, not 0.
+        let mut tv = if count > 0.0 { 0.0 } else { f64::NAN };
         for (a, b) in steady().zip(steady().skip(1)) {
             tv += (b.torque_nm - a.torque_nm).abs().sum();
         }
@@ -109,14 +110,15 @@ impl Run {
 }
 
 /// The largest value; NaN propagates, so a run that blew up never reports a small figure.
+/// NaN for no values (a window the run did not reach).
 fn max(values: impl Iterator<Item = f64>) -> f64 {
-    values.fold(0.0_f64, |m, x| {
-        if m.is_nan() || x.is_nan() {
-            f64::NAN
-        } else {
-            m.max(x)
-        }
-    })
+    values
+        .fold(None, |m: Option<f64>, x| match m {
+            Some(m) if m.is_nan() || x.is_nan() => Some(f64::NAN),
+            Some(m) => Some(m.max(x)),
+            None => Some(x),
+        })
+        .unwrap_or(f64::NAN)
 }
 
 /// rms(f̂ − f) / rms(f) over the samples where both are known; None without a network.
