@@ -102,9 +102,9 @@ pub(super) fn run_one(
     Ok(serde_json::to_string(&line).expect("a line of finite numbers and strings"))
 }
 
-/// The run's status. Until the simulator reports one (issue 7, deliverable 5), a run diverged
-/// at its first sample holding a non-finite pose, error, torque or wheel speed, or, if none
-/// does, at its end when a figure is non-finite.
+/// The run's status: the simulator's when it stopped the run as diverged; else, as a second
+/// line of defence, diverged at its first sample holding a non-finite pose, error, torque or
+/// wheel speed, or at its end when a figure is non-finite.
 fn status_of(run: &Run, figures: &Value) -> Status {
     if let Some(d) = run.status.diverged() {
         return Status::Diverged {
@@ -196,6 +196,10 @@ mod tests {
     fn a_non_finite_sample_is_a_divergence_at_its_time() {
         let mut scenario = Scenario::builtin_circle();
         scenario.duration_s = 0.01;
+        // Windows the short run reaches (over a window it does not, the figures are NaN).
+        scenario.metrics.steady_from_s = 0.005;
+        scenario.metrics.steady_to_s = 0.01;
+        scenario.metrics.initial_to_s = 0.005;
         let mut run = simulate(&scenario, LawKind::Ch4).unwrap();
         let figures = json::to_value(&run.figures(&scenario.metrics)).unwrap();
         assert_eq!(status_of(&run, &figures), Status::Completed);
