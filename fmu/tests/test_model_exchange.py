@@ -58,14 +58,14 @@ def test_cvode_on_the_me_robot_tracks_wmr_simulate_within_1e_5_m_over_60_s(circl
     assert circle_runs[2][0] == circle_runs[3][0]
 
 
-def test_the_difference_is_cvodes_tolerance_down_to_the_loops_sensitivity(circle_runs, reference,
-                                                                          tmp_path):
-    """Where the difference comes from. CVode's tolerance: at 1e-6 the run is far worse than
-    at RTOL (over the first 2 s, where the start's transient makes it largest). RK4 at 1 kHz:
-    against RK4 at 10 kHz (plant_substeps = 10) the native run moves by about as much as
-    CVode's tight run does. And the closed loop's own sensitivity: x(0) moved by 1e-12 m
-    moves the native run by about as much too — the floor any two integrators meet at, so
-    the tight run's difference is no integrator's error but that floor."""
+def test_the_difference_is_cvodes_own_error(circle_runs, reference, tmp_path):
+    """Where the difference comes from. Not RK4's error: against RK4 at 10 kHz
+    (plant_substeps = 10) the native run moves far less than CVode's tight run differs. Not
+    the closed loop amplifying rounding: x(0) moved by 1e-12 m moves the native run by about
+    1e-12 m (the laws are smooth since issue 7; ch4's old switching term amplified such a
+    difference to 2e-7 m). It is CVode's own global error: at rtol 1e-6 the run is far worse
+    than at RTOL (over the first 2 s, where the start's transient makes it largest), and the
+    difference scales with rtol to a power near 1."""
     header, ref = reference
     tight, _ = pose_difference(circle_runs[2][0], header, ref)
     loose_rows, _ = wmrfmu.exchange_loop(2, 1e-6, t_end=2.0, name="me-loose")
@@ -83,9 +83,9 @@ def test_the_difference_is_cvodes_tolerance_down_to_the_loops_sensitivity(circle
           f"rtol {RTOL} {tight_2s:.3g} m; over 60 s rtol {RTOL} {tight:.3g} m; RK4 10 kHz vs 1 kHz {rk4:.3g} m (t = {rk4_at:.3f} s); "
           f"native with x(0) + 1e-12 m {sensitivity:.3g} m (t = {s_at:.3f} s)")
     assert loose > 10 * tight_2s
-    assert rk4 < 1e-5
-    floor = min(rk4, sensitivity)
-    assert floor / 3 < tight < 3 * floor, (tight, rk4, sensitivity)
+    assert max(rk4, sensitivity) < tight / 10, (tight, rk4, sensitivity)
+    order = math.log(loose / tight_2s) / math.log(1e-6 / RTOL)
+    assert 0.6 < order < 1.2, (order, loose, tight_2s)
 
 
 EVENTS = f"""base = "{ROOT}/scenarios/wet-patch.toml"
