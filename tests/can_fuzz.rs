@@ -131,14 +131,18 @@ fn fuzz_frames(profile: ProfileKind, seed: u64) {
     // 20 000 cycles of garbage, faults and silences, then 4000 clean ones. With the wmr
     // profile (E2E-protected) the law must run again through all of them. ODrive and CANopen
     // frames carry no CRC: garbage on their ids passes as feedback, a heartbeat or an EMCY,
-    // can drive the plant out of its sensors' range, and the gateway then holds the drives
-    // stopped (stale or invalid inputs), which is what it must do; for them the checks are
-    // the others (no panic, every frame accounted for, no law torque on stale feedback).
+    // and can drive the plant out of its sensors' range (the pose then stays invalid and the
+    // gateway holds the drives stopped, which is what it must do). For them the robot is put
+    // back when the bus turns clean (a fresh robot node: drives booting, plant at its start),
+    // and the gateway must bring its drives up and run the law again by itself.
     let mut fuzz_torques = 0;
     let mut ready_after = 0u64;
     for k in 0..24_000u64 {
         let t = 1_000_000 + k * 1000;
         let clean = k >= 20_000;
+        if k == 20_000 && profile != ProfileKind::Wmr {
+            robot = robot_for(&l);
+        }
         let silent = !clean && (k / 500) % 7 == 3 && k % 500 < 30;
         rb.clear();
         robot.sense(&mut rb).unwrap();
@@ -239,14 +243,19 @@ fn fuzz_frames(profile: ProfileKind, seed: u64) {
         "{}: the law ran: {fuzz_torques}",
         profile.name()
     );
-    if profile == ProfileKind::Wmr {
-        assert_eq!(ready_after, 4000);
-        assert!(
-            law_torques - fuzz_torques > 3_000,
-            "running again after the garbage: {}",
-            law_torques - fuzz_torques
-        );
-    }
+    // Ready again within the first clean second (the wmr drives at once; ODrive and CiA 402
+    // drives after their start-up and the fault reset's pause), the law running after it.
+    assert!(
+        ready_after >= 3_000,
+        "{}: ready in {ready_after} clean cycles",
+        profile.name()
+    );
+    assert!(
+        law_torques - fuzz_torques > 2_500,
+        "{}: running again after the garbage: {}",
+        profile.name(),
+        law_torques - fuzz_torques
+    );
     assert!(stale_holds > 0, "stale feedback was seen and held");
     assert_eq!(core.encode_errors, 0);
 }
@@ -421,6 +430,112 @@ fn mutated_configs_give_a_clear_error_or_a_gateway() {
         Path::new("can-dbc/gateway-odrive.toml"),
         0xC0F1_6000_0000_0008,
     );
+    mutate_config(
+        Path::new("can-dbc/gateway-cia402.toml"),
+        0xC0F1_6000_0000_0009,
+    );
+}
+
+/// The drives' EDS, mutated (another drive than the one the config describes): the drive
+/// emulator refuses it with an error naming the line or object, or the gateway, as the
+/// drives' master, either runs the law with them or names the start-up step that failed.
+/// Never a panic, and never a drive left silently unusable.
+#[test]
+fn mutated_edss_give_a_clear_error_a_running_gateway_or_a_named_problem() {
+    use wmr::can::profile::cia402::DRIVE_EDS;
+    use wmr::can::robot::{DriveSim, RobotCore};
+    let l = loaded(ProfileKind::Cia402);
+    let mut rng = Rng(0xED50_0000_0000_0402);
+    let (mut refused, mut ran, mut named) = (0, 0, 0);
+    let mut problems = std::collections::BTreeMap::<String, u32>::new();
+    for _ in 0..300 {
+        let eds = mutate_text(&mut rng, DRIVE_EDS);
+        let drives = match DriveSim::cia402(&eds, &l.plan, &l.config.wheels, 1, l.config.sync) {
+            Ok(d) => d,
+            Err(e) => {
+                let e = e.to_string();
+                assert!(e.contains("EDS"), "{e}");
+                refused += 1;
+                continue;
+            }
+        };
+        let mut bus = common::bus::Bus::new(&l, 100);
+        bus.robot = RobotCore::new(&l.scenario, l.plan.clone(), drives, Vec::new()).unwrap();
+        let mut law_torques = 0;
+        for _ in 0..1500 {
+            let frames = bus.cycle();
+            if bus.gateway.drives.run_torques(&l.plan, &frames).is_some() {
+                law_torques += 1;
+            }
+        }
+        let p = bus.gateway.drives.problems();
+        if law_torques > 500 {
+            ran += 1;
+        } else {
+            assert!(
+                !p.is_empty(),
+                "neither running ({law_torques} law torques) nor a named problem"
+            );
+            named += 1;
+            for q in p {
+                *problems.entry(q).or_default() += 1;
+            }
+        }
+    }
+    eprintln!(
+        "mutated EDSs: {refused} refused by the drive, {ran} ran the law, {named} a named \
+         start-up problem: {problems:#?}"
+    );
+    assert!(
+        refused > 20 && ran > 20 && named > 5,
+        "{refused} / {ran} / {named}"
+    );
+}
+
+/// ODrive's DBC (compiled in), mutated: the plan and both axes' messages are refused with an
+/// error naming what does not fit, or every message decodes and encodes anything without a
+/// panic.
+#[test]
+fn mutated_odrive_dbcs_give_a_clear_error_or_a_codec_that_never_panics() {
+    use wmr::can::profile::odrive::{AxisMessages, ODRIVE_DBC, OdriveSignals};
+    let mut rng = Rng(0xDBC0_0000_0D21_0E00);
+    let (mut refused, mut working) = (0, 0);
+    for _ in 0..400 {
+        let text = mutate_text(&mut rng, ODRIVE_DBC);
+        let built = Plan::from_dbc(&text).and_then(|plan| {
+            OdriveSignals::new(&plan)?;
+            let axes = [AxisMessages::new(&plan, 1)?, AxisMessages::new(&plan, 2)?];
+            Ok((plan, axes))
+        });
+        let (plan, _axes) = match built {
+            Ok(b) => b,
+            Err(e) => {
+                assert!(!e.to_string().is_empty());
+                refused += 1;
+                continue;
+            }
+        };
+        for m in &plan.messages {
+            let mut v = [0.0; MAX_SIGNALS];
+            for _ in 0..50 {
+                let f = random_frame(&mut rng, &[m.id]);
+                let _ = m.decode_checked(f.bytes(), &mut v);
+                for x in v.iter_mut() {
+                    *x = match rng.below(4) {
+                        0 => f64::NAN,
+                        1 => f64::INFINITY,
+                        2 => -1e30,
+                        _ => (rng.next() as i64) as f64 / 1e9,
+                    };
+                }
+                let _ = m.encode(&v, 0);
+                let _ = m.encode_saturated(&v, 0);
+            }
+        }
+        working += 1;
+    }
+    eprintln!("mutated ODrive DBCs: {refused} refused with an error, {working} worked");
+    assert!(refused > 50 && working > 50, "{refused} / {working}");
 }
 
 fn mutate_config(path: &Path, seed: u64) {

@@ -122,9 +122,13 @@ fn stop(child: &mut Child) {
 }
 
 fn robot(scale: u32, args: &[&str], dir: &Path) -> Child {
+    robot_on(&repo("scenarios/circle.toml"), scale, args, dir)
+}
+
+fn robot_on(scenario: &Path, scale: u32, args: &[&str], dir: &Path) -> Child {
     Command::new(WMR)
         .args(["robot", "--iface", "vcan0", "--scenario"])
-        .arg(Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/circle.toml"))
+        .arg(scenario)
         .args(["--time-scale", &scale.to_string()])
         .args(args)
         .stdout(std::fs::File::create(dir.join("robot.out")).unwrap())
@@ -182,10 +186,27 @@ impl Decoded {
     }
 }
 
-fn native_figures() -> Figures {
-    let sc = Scenario::load(&Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/circle.toml"))
-        .unwrap();
-    Figures::of(&simulate(&sc, LawKind::Ch4).unwrap(), &sc.metrics)
+/// The native run's figures, and how many law steps its duration holds.
+fn native_figures(scenario: &Path) -> (Figures, u64) {
+    let sc = Scenario::load(scenario).unwrap();
+    let steps = (sc.duration_s / sc.control_period_s).round() as u64;
+    (
+        Figures::of(&simulate(&sc, LawKind::Ch4).unwrap(), &sc.metrics),
+        steps,
+    )
+}
+
+/// A copy of the gateway config `config` (in the repository) in `dir`, on `scenario`, with
+/// `extra` lines at its top level.
+fn config_on(dir: &Path, config: &str, scenario: &Path, extra: &str) -> String {
+    let text = std::fs::read_to_string(repo(config)).unwrap();
+    let line = "scenario = \"../scenarios/circle.toml\"";
+    assert!(text.contains(line), "{config} names the circle");
+    let text = text.replace(line, &format!("scenario = {scenario:?}\n{extra}"));
+    let name = Path::new(config).file_name().unwrap();
+    let path = dir.join(name);
+    std::fs::write(&path, text).unwrap();
+    path.to_str().unwrap().to_string()
 }
 
 /// The gateway's closed-loop figures (its report `r`) against the native run of the same
@@ -193,12 +214,12 @@ fn native_figures() -> Figures {
 /// Tolerance: bus quantization alone gives +35 % on max‖e‖ and +1 % on rms‖e‖
 /// (tests/can_protocol.rs, in-process); on the bus: max‖e‖ within 2×, rms within 5 %, peak τ
 /// within 1 %.
-fn gateway_vs_native(name: &str, s: u32, wall: Duration, r: &serde_json::Value) {
+fn gateway_vs_native(name: &str, scenario: &Path, s: u32, wall: Duration, r: &serde_json::Value) {
     let f = &r["figures"]["figures"];
-    let native = native_figures();
+    let (native, steps) = native_figures(scenario);
     let get = |k: &str| f[k].as_f64().unwrap();
     eprintln!(
-        "{name} (lockstep, time scale {s}, {:.1} s wall for 60 s):\n  \
+        "{name} (lockstep, time scale {s}, {:.1} s wall for {steps} periods):\n  \
          max‖e‖ {:.3e} m (native {:.3e}), rms‖e‖ {:.3e} m (native {:.3e}), \
          peak τ {:.2} N·m (native {:.2}), max|s| {:.3e} (native {:.3e}), steps {}, rejected {}",
         wall.as_secs_f64(),
@@ -213,7 +234,8 @@ fn gateway_vs_native(name: &str, s: u32, wall: Duration, r: &serde_json::Value) 
         r["steps"],
         r["rejected"]
     );
-    assert!(r["steps"].as_u64().unwrap() >= 59_000, "{r}");
+    // A few cycles go to the start-up and the stop.
+    assert!(r["steps"].as_u64().unwrap() >= steps * 98 / 100, "{r}");
     let rel = |a: f64, b: f64| (a - b).abs() / b.abs();
     assert!(get("ss_max_norm_e_m") < 2.0 * native.ss_max_norm_e_m, "{f}");
     assert!(rel(get("ss_rms_e_m"), native.ss_rms_e_m) < 0.05, "{f}");
@@ -252,7 +274,13 @@ fn closed_loop_on_vcan_reaches_the_native_figures_replays_and_cantools_agrees() 
     listener.0.wait().unwrap();
     keep(&dir, "closed-loop");
     let r = report(&dir);
-    gateway_vs_native("closed loop on vcan", s, wall, &r);
+    gateway_vs_native(
+        "closed loop on vcan",
+        &repo("scenarios/circle.toml"),
+        s,
+        wall,
+        &r,
+    );
 
     // SIGTERM: zero torque, then a last status "stopped".
     let log = read_log(&dir.join("gateway.log"));
@@ -705,18 +733,22 @@ fn bench(s: u32) {
     assert!(!rl.is_empty() && !pl.is_empty(), "both loops answered");
 }
 
-/// The closed loop of a profile on vcan0: the gateway with `config`, the robot node playing the
-/// same drives (lockstep), the circle's 60 s; figures against the native run; replay; the
-/// gateway's log (for the profile's own checks). In lockstep the bus time scale only stretches
+/// The closed loop of a profile on vcan0: the gateway with `config` (in the repository) on the
+/// circle, with `extra` config lines, the robot node playing the same drives (lockstep);
+/// figures against the native run; replay; the gateway's log (for the profile's own checks). In lockstep the bus time scale only stretches
 /// the timeouts: ODrive and CiA 402 stop their drives on stale feedback (idle, quick stop) and
 /// take cycles to re-arm, so their runs get 8× the guest's scale (timeouts of 100 ms for the
 /// 2.5 ms feedback timeout), against the emulator's stalls.
-fn closed_loop(name: &str, config: &str, s: u32) -> Vec<LogLine> {
+fn closed_loop(name: &str, config: &str, extra: &str, s: u32) -> Vec<LogLine> {
     require_vcan();
     let dir = tmp(name);
+    let scenario = repo("scenarios/circle.toml");
+    let config = config_on(&dir, config, &scenario, extra);
+    let config = config.as_str();
     let mut gw = Guard(start_gateway_with(&dir, s, config));
     let t0 = Instant::now();
-    let st = robot(
+    let st = robot_on(
+        &scenario,
         s,
         &["--lockstep", "--config", repo(config).to_str().unwrap()],
         &dir,
@@ -728,7 +760,7 @@ fn closed_loop(name: &str, config: &str, s: u32) -> Vec<LogLine> {
     stop(&mut gw.0);
     keep(&dir, name);
     let r = report(&dir);
-    gateway_vs_native(name, s, wall, &r);
+    gateway_vs_native(name, &scenario, s, wall, &r);
     // Replay, printed: these profiles' start-up and safe stops are driven by the watchdog
     // tick too (arming, idling on stale feedback), whose times the candump log does not carry,
     // so a run with a stall the tick saw replays only up to it (asserted for wmr).
@@ -758,6 +790,7 @@ fn odrive_closed_loop_on_vcan_reaches_the_native_figures_and_stops_with_torque_z
     let log = closed_loop(
         "odrive-closed-loop",
         "can-dbc/gateway-odrive.toml",
+        "",
         8 * scale(),
     );
     // SIGTERM: per axis, the last commands are Set_Input_Torque 0.0, then Set_Axis_State IDLE.
@@ -924,40 +957,31 @@ fn odrive_gateway_against_a_python_emulator_written_from_the_protocol_facts() {
                 .any(|e| e.1 == "torque" && e.2.as_f64().unwrap() != 0.0),
             "axis {node}: torques again"
         );
-        // SIGTERM: torque 0, then idle.
+        // SIGTERM: the last torque is 0 and the last state requested idle. (Idle may have
+        // been requested before the last torque 0: when the python emulator, slow in the
+        // guest, lets the estimates go stale, the gateway stops the axis, torque 0 and idle,
+        // and on SIGTERM an axis already stopped gets its torque 0 again, not a second idle.)
         let last_torque = events.iter().rposition(|e| e.1 == "torque").unwrap();
         assert_eq!(events[last_torque].2.as_f64(), Some(0.0), "axis {node}");
-        assert!(
-            events[last_torque..]
-                .iter()
-                .any(|e| e.1 == "request_state" && e.2 == 1),
-            "axis {node}: idle after the last torque"
-        );
+        let last_request = events
+            .iter()
+            .rev()
+            .find(|e| e.1 == "request_state")
+            .expect("state requests");
+        assert_eq!(last_request.2, 1, "axis {node}: idle requested last");
     }
-}
-
-/// A copy of the CiA 402 config where another node (the robot node) produces SYNC: the
-/// lockstep closed loop, whose cycle the robot node sets.
-fn cia402_external_sync_config(dir: &Path) -> String {
-    let text = std::fs::read_to_string(repo("can-dbc/gateway-cia402.toml")).unwrap();
-    let text = text.replace(
-        "scenario = \"../scenarios/circle.toml\"",
-        &format!(
-            "scenario = {:?}\nsync = \"external\"",
-            repo("scenarios/circle.toml")
-        ),
-    );
-    assert!(text.contains("sync = \"external\""));
-    let path = dir.join("gateway-cia402-external-sync.toml");
-    std::fs::write(&path, text).unwrap();
-    path.to_str().unwrap().to_string()
 }
 
 #[test]
 fn cia402_closed_loop_on_vcan_reaches_the_native_figures_and_stops_with_a_quick_stop() {
-    let dir = tmp("cia402-config");
-    let config = cia402_external_sync_config(&dir);
-    let log = closed_loop("cia402-closed-loop", &config, 8 * scale());
+    // The robot node produces SYNC (another node than the gateway): in lockstep it sets the
+    // cycle.
+    let log = closed_loop(
+        "cia402-closed-loop",
+        "can-dbc/gateway-cia402.toml",
+        "sync = \"external\"",
+        8 * scale(),
+    );
     // SIGTERM: each drive's last RPDO1 is a quick stop (controlword 0x0002) with torque 0.
     for node in [1u16, 2] {
         let last = log

@@ -345,10 +345,7 @@ impl Drives {
     /// step), for the report: one line per drive.
     pub fn problems(&self) -> Vec<String> {
         match self {
-            Drives::Cia402(d) => d
-                .problems()
-                .map(|p| format!("{} drive: {}", p.wheel.name(), p.reason))
-                .collect(),
+            Drives::Cia402(d) => d.problems().map(|p| p.to_string()).collect(),
             _ => Vec::new(),
         }
     }

@@ -48,17 +48,28 @@ impl DriveSim {
         match kind {
             ProfileKind::Wmr => Ok(DriveSim::Wmr(WmrDriveSim::new(plan, scale)?)),
             ProfileKind::Odrive => Ok(DriveSim::Odrive(OdriveSim::new(wheels, period, scale)?)),
-            ProfileKind::Cia402 => {
-                let drive = |w: Wheel| {
-                    Drive::new(DRIVE_EDS, wheels.get(w), period, scale)
-                        .map_err(|e| ProfileError::Setup(e.to_string()))
-                };
-                Ok(DriveSim::Cia402 {
-                    drives: [drive(Wheel::Right)?, drive(Wheel::Left)?],
-                    sync: sync == SyncProducer::External,
-                })
-            }
+            ProfileKind::Cia402 => Self::cia402(DRIVE_EDS, plan, wheels, scale, sync),
         }
+    }
+
+    /// Two CiA 402 drives described by the EDS `eds` (the project's, or another one: a
+    /// different drive).
+    pub fn cia402(
+        eds: &str,
+        plan: &Plan,
+        wheels: &Wheels,
+        scale: u32,
+        sync: SyncProducer,
+    ) -> Result<DriveSim, ProfileError> {
+        let period = plan.control_period_us();
+        let drive = |w: Wheel| {
+            Drive::new(eds, wheels.get(w), period, scale)
+                .map_err(|e| ProfileError::Setup(e.to_string()))
+        };
+        Ok(DriveSim::Cia402 {
+            drives: [drive(Wheel::Right)?, drive(Wheel::Left)?],
+            sync: sync == SyncProducer::External,
+        })
     }
 
     fn on_frame(&mut self, plan: &Plan, t_us: u64, f: &Frame, out: &mut TxFrames) {

@@ -120,6 +120,9 @@ enum Phase {
     Failed {
         since_us: u64,
         reason: &'static str,
+        /// The object of the step that failed, and the drive's SDO abort code when it gave one.
+        at: Option<Address>,
+        abort_code: Option<u32>,
     },
 }
 
@@ -148,6 +151,22 @@ struct Node {
 pub struct DriveProblem {
     pub wheel: Wheel,
     pub reason: &'static str,
+    pub at: Option<Address>,
+    pub abort_code: Option<u32>,
+}
+
+impl std::fmt::Display for DriveProblem {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "{} drive: {}", self.wheel.name(), self.reason)?;
+        if let Some(a) = self.at {
+            write!(f, " (object 0x{:04X}:{:02X}", a.index, a.sub)?;
+            if let Some(c) = self.abort_code {
+                write!(f, ", abort code 0x{c:08X}")?;
+            }
+            write!(f, ")")?;
+        }
+        Ok(())
+    }
 }
 
 /// The CANopen master of two CiA 402 drives.
@@ -260,7 +279,17 @@ impl Cia402Drives {
         Wheel::BOTH
             .into_iter()
             .filter_map(|w| match self.nodes[w.index()].phase {
-                Phase::Failed { reason, .. } => Some(DriveProblem { wheel: w, reason }),
+                Phase::Failed {
+                    reason,
+                    at,
+                    abort_code,
+                    ..
+                } => Some(DriveProblem {
+                    wheel: w,
+                    reason,
+                    at,
+                    abort_code,
+                }),
                 _ => None,
             })
     }
@@ -286,10 +315,20 @@ impl Cia402Drives {
         };
     }
 
-    fn fail(&mut self, w: Wheel, now_us: u64, reason: &'static str) {
+    /// The start-up of drive `w` failed at the object `at` (with the drive's abort code).
+    fn fail(
+        &mut self,
+        w: Wheel,
+        now_us: u64,
+        reason: &'static str,
+        at: Option<Address>,
+        abort_code: Option<u32>,
+    ) {
         self.nodes[w.index()].phase = Phase::Failed {
             since_us: now_us,
             reason,
+            at,
+            abort_code,
         };
     }
 
@@ -317,12 +356,16 @@ impl Cia402Drives {
                 if value & mask == expect {
                     self.send_step(w, step + 1, 0, t_us, out);
                 } else {
-                    self.fail(w, t_us, what);
+                    self.fail(w, t_us, what, Some(at), None);
                 }
             }
-            (_, Response::Aborted { .. }) => {
-                self.fail(w, t_us, "an SDO of the start-up was aborted")
-            }
+            (_, Response::Aborted { at, code }) => self.fail(
+                w,
+                t_us,
+                "the drive aborted an SDO of the start-up",
+                Some(at),
+                Some(code),
+            ),
             _ => {}
         }
     }
@@ -445,7 +488,16 @@ impl Cia402Drives {
                     tries,
                 } if now_us.saturating_sub(sent_us) >= self.sdo_timeout_us => {
                     if tries + 1 >= SDO_TRIES {
-                        self.fail(w, now_us, "the drive does not answer SDO requests");
+                        let at = n.script.get(step).map(|s| match *s {
+                            Step::Write(at, ..) | Step::Check { at, .. } => at,
+                        });
+                        self.fail(
+                            w,
+                            now_us,
+                            "the drive does not answer SDO requests",
+                            at,
+                            None,
+                        );
                     } else {
                         self.send_step(w, step, tries + 1, now_us, out);
                     }
