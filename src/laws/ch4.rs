@@ -23,6 +23,8 @@ pub struct Ch4 {
     /// v̇_c by backward difference: a network input.
     vc_rate: Differentiator,
     net: Rbf<DYNAMIC_NET_INPUTS>,
+    /// λ_min(M̂) [kg·m²], the plant gain the sampled layer and dead zone of ϒ̂ use.
+    inertia_kg_m2: f64,
     /// c = K dt / λ_min(M̂) of the implicit sig^ρ, per wheel.
     implicit_c: Vector2<f64>,
     /// Γ̂ of (4.7) [m/s].
@@ -35,8 +37,8 @@ impl Ch4 {
     pub fn new(config: &LawsConfig, ctx: &LawContext) -> Result<Self, LawError> {
         let net = Rbf::new(&config.ch4.net, &NET_SPAN)
             .map_err(|source| LawError::Net { law: "ch4", source })?;
-        let implicit_c =
-            Vector2::from(config.backstepping.k) * (ctx.dt_s / ctx.min_inertia_kg_m2());
+        let inertia_kg_m2 = ctx.min_inertia_kg_m2();
+        let implicit_c = Vector2::from(config.backstepping.k) * (ctx.dt_s / inertia_kg_m2);
         Ok(Ch4 {
             ctx: *ctx,
             config: *config,
@@ -44,6 +46,7 @@ impl Ch4 {
             input: DynamicNetInput::new(ctx, &config.common),
             vc_rate: Differentiator::default(),
             net,
+            inertia_kg_m2,
             implicit_c,
             gamma_hat_m_s: config.ch4.gamma_init_m_s,
             upsilon_hat_nm: config.ch4.upsilon_init_nm,
@@ -83,13 +86,9 @@ impl Law for Ch4 {
         let x = self.input.of(&v, &vc_rate);
         let f_hat = self.net.forward(&x);
         let robust_nm = self.upsilon_hat_nm + g.net.e_mod * g.weight_bound;
-        let s_layer = sampled_layer(
-            g.layer_rad_s,
-            robust_nm,
-            dt_s,
-            self.ctx.min_inertia_kg_m2(),
-            SAMPLED_GAIN_RATIO,
-        );
+        // The residual the sampled loop leaves at gain ϒ̂: the layer's floor and ϒ̂'s dead zone.
+        let s_zone = sampled_layer(0.0, robust_nm, dt_s, self.inertia_kg_m2, SAMPLED_GAIN_RATIO);
+        let s_layer = g.layer_rad_s.max(s_zone);
         let d_hat = unit_vector(&s, s_layer) * robust_nm; // (4.16)
         let sig = implicit_sig_pow(&s, g.rho, &self.implicit_c);
         let torque = -Vector2::from(bs.k).component_mul(&sig)
@@ -103,13 +102,6 @@ impl Law for Ch4 {
                 self.net.update(s, dt_s);
             }
             let e_zone = sampled_layer(0.0, self.gamma_hat_m_s, dt_s, 1.0, KINEMATIC_GAIN_RATIO);
-            let s_zone = sampled_layer(
-                0.0,
-                robust_nm,
-                dt_s,
-                self.ctx.min_inertia_kg_m2(),
-                SAMPLED_GAIN_RATIO,
-            );
             self.gamma_hat_m_s = adapt(
                 self.gamma_hat_m_s,
                 g.gamma_rate,
