@@ -22,24 +22,58 @@ fn report(sc: &Scenario, law: LawKind) -> LawReport {
     r
 }
 
-fn nrmse(r: &LawReport) -> f64 {
-    r.figures.unwrap().ss_net_nrmse.unwrap()
+fn nrmse(r: &LawReport) -> (f64, f64) {
+    let f = r.figures.unwrap();
+    (
+        f.ss_net_nrmse.unwrap(),
+        f.ss_net_nrmse_with_disturbance.unwrap(),
+    )
 }
 
 #[test]
 fn networks_learn_the_function_they_stand_for_on_the_figure_eight() {
     let sc = scenario("figure-eight");
-    // rms(f̂ − f_true)/rms(f_true) over the steady window; 1 is a network that learned nothing.
-    // Targets of the issue: ≤ 0.3. ch4 meets it; ch3's network (ch3-bl: plain ch3's pure sign
-    // term chatters into it) reaches 0.32, ch2's 0.63: its error φ carries the disturbance as
-    // much as f, and a network that learns fast compensates both (README, "What the networks
-    // learn"). These bounds keep what is measured from regressing.
-    let ch4 = nrmse(&report(&sc, LawKind::Ch4));
-    assert!(ch4 <= 0.3, "ch4 nrmse {ch4}");
-    let ch3 = nrmse(&report(&sc, LawKind::Ch3Bl));
-    assert!(ch3 <= 0.35, "ch3-bl nrmse {ch3}");
-    let ch2 = nrmse(&report(&sc, LawKind::Ch2));
-    assert!(ch2 <= 0.7, "ch2 nrmse {ch2}");
+    // rms(f̂ − f)/rms(f) over the steady window; 1 is a network that learned nothing. The
+    // issue's target, ≤ 0.3 against f_true (τ_d excluded), is met by ch4 alone; against
+    // f_true + τ_d's term, what the networks' error signals drive them toward, ch2, ch3-bl and
+    // ch4 meet it (README, "What the networks learn"). Bounds keep what is measured.
+    let (ch4, ch4_d) = nrmse(&report(&sc, LawKind::Ch4));
+    assert!(ch4 <= 0.3 && ch4_d <= 0.1, "ch4 nrmse {ch4} / {ch4_d}");
+    let (ch3, ch3_d) = nrmse(&report(&sc, LawKind::Ch3Bl));
+    assert!(ch3 <= 0.35 && ch3_d <= 0.3, "ch3-bl nrmse {ch3} / {ch3_d}");
+    let (ch2, ch2_d) = nrmse(&report(&sc, LawKind::Ch2));
+    assert!(ch2 <= 0.7 && ch2_d <= 0.3, "ch2 nrmse {ch2} / {ch2_d}");
+    // ch2 has no robust term: its network learns τ_d with f. Without τ_d the two truths are one
+    // and it has learned f.
+    let mut calm = sc.clone();
+    calm.disturbance.right_amplitude_nm = 0.0;
+    calm.disturbance.left_amplitude_nm = 0.0;
+    let (ch2_calm, _) = nrmse(&report(&calm, LawKind::Ch2));
+    assert!(ch2_calm <= 0.3, "ch2 without τ_d: nrmse {ch2_calm}");
+}
+
+/// Plain ch3's robust term ϒ s/‖s‖ is a sliding mode: with ϒ above what f̂ leaves, it drives s
+/// to a chattering zero-mean signal, and the tuning law Ŵ̇ ∝ ψ sᵀ has nothing to learn from.
+/// The same law with ϒ below the network's residual learns: the negative is the law's, not the
+/// network's. (ϒ = 1 N·m is what the circle's τ_d needs; 0.05 does not bound it.)
+#[test]
+fn plain_ch3s_sliding_mode_starves_its_network() {
+    let sc = scenario("figure-eight");
+    let learned = |upsilon_nm: f64| {
+        let mut sc = sc.clone();
+        sc.laws.ch3.upsilon_nm = upsilon_nm;
+        let run = simulate(&sc, LawKind::Ch3).unwrap();
+        assert_eq!(run.status, RunStatus::Completed, "ϒ = {upsilon_nm}");
+        run.figures(&sc.metrics)
+            .ss_net_nrmse_with_disturbance
+            .unwrap()
+    };
+    let (dominant, small) = (learned(1.0), learned(0.05));
+    assert!(dominant > 0.5, "ϒ = 1 N·m: nrmse {dominant}");
+    assert!(
+        small < 0.5 * dominant,
+        "ϒ = 0.05 N·m: nrmse {small} vs {dominant}"
+    );
 }
 
 #[test]

@@ -35,6 +35,9 @@ pub struct Sample {
     /// The function f̂ stands for, computed from the true plant and slip after the run
     /// (`sim::truth`); NaN where it cannot be (the last sample, a law without a network).
     pub f_true: Vector2<f64>,
+    /// τ_d as it enters the same error equation (`sim::truth`): the network's error signal is
+    /// driven by f_true + f_disturbance. NaN where f_true is.
+    pub f_disturbance: Vector2<f64>,
     pub adaptation: Adaptation,
 }
 
@@ -63,6 +66,7 @@ impl Sample {
             f_hat: out.learning.map_or(NAN2, |l| l.f_hat),
             learning_error: out.learning.map_or(NAN2, |l| l.error),
             f_true: NAN2,
+            f_disturbance: NAN2,
             adaptation,
         }
     }

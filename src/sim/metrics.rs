@@ -1,6 +1,7 @@
 //! Figures of merit of a run, over the windows the scenario defines
 //! (`shared/spec/reference-scenario.md`), and what the laws' learning and adaptation did.
 
+use nalgebra::Vector2;
 use serde::Serialize;
 
 use super::{Run, Sample};
@@ -36,6 +37,10 @@ pub struct Figures {
     /// rms(f̂ − f_true) / rms(f_true) over the steady-state window: how well the network has
     /// learned the function it stands for (`sim::truth`); 1 is a network that learned nothing.
     pub ss_net_nrmse: Option<f64>,
+    /// The same against f_true + f_disturbance, everything the network's error signal drives
+    /// it toward: a network with no robust term to leave τ_d to learns τ_d as well, and then
+    /// reads badly against f_true alone (README, "What the networks learn").
+    pub ss_net_nrmse_with_disturbance: Option<f64>,
     /// The largest adaptive robust gains reached, Γ̂ [m/s] and ϒ̂ [N·m] (ch. 4).
     pub max_gamma_hat_m_s: Option<f64>,
     pub max_upsilon_hat_nm: Option<f64>,
@@ -93,7 +98,8 @@ impl Figures {
             ss_max_abs_s1_rad_s: has_s.then(|| max(steady().map(|s| s.s_rad_s[0].abs()))),
             ss_max_abs_s2_rad_s: has_s.then(|| max(steady().map(|s| s.s_rad_s[1].abs()))),
             ss_tv_tau_nm: tv,
-            ss_net_nrmse: net_nrmse(steady()),
+            ss_net_nrmse: net_nrmse(steady(), |s| s.f_true),
+            ss_net_nrmse_with_disturbance: net_nrmse(steady(), |s| s.f_true + s.f_disturbance),
             max_gamma_hat_m_s: gain(&|s| s.adaptation.gamma_hat_m_s),
             max_upsilon_hat_nm: gain(&|s| s.adaptation.upsilon_hat_nm),
             at_bound_fraction: fraction(&|s| s.adaptation.at_bound),
@@ -121,13 +127,21 @@ fn max(values: impl Iterator<Item = f64>) -> f64 {
         .unwrap_or(f64::NAN)
 }
 
-/// rms(f̂ − f) / rms(f) over the samples where both are known; None without a network.
-fn net_nrmse<'a>(samples: impl Iterator<Item = &'a Sample>) -> Option<f64> {
+/// rms(f̂ − f) / rms(f) over the samples where both are known, f = `truth` of the sample;
+/// None without a network.
+fn net_nrmse<'a>(
+    samples: impl Iterator<Item = &'a Sample>,
+    truth: impl Fn(&Sample) -> Vector2<f64>,
+) -> Option<f64> {
     let (mut err2, mut f2) = (0.0, 0.0);
     let mut any = false;
-    for s in samples.filter(|s| s.f_true.iter().chain(s.f_hat.iter()).all(|v| v.is_finite())) {
-        err2 += (s.f_hat - s.f_true).norm_squared();
-        f2 += s.f_true.norm_squared();
+    for s in samples {
+        let f = truth(s);
+        if !f.iter().chain(s.f_hat.iter()).all(|v| v.is_finite()) {
+            continue;
+        }
+        err2 += (s.f_hat - f).norm_squared();
+        f2 += f.norm_squared();
         any = true;
     }
     any.then(|| (err2 / f2).sqrt())

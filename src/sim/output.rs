@@ -8,15 +8,15 @@ use super::plot::{Figure, Panel, Series, render_svg};
 use super::{LawReport, Run};
 
 /// Writes the run as CSV, one row per control instant, units in the header. Beside the
-/// trajectory: the network's output f̂ and the function it stands for f_true (N·m, m/s² for
-/// ch2; empty where there is none), the adaptive gains Γ̂ [m/s] and ϒ̂ [N·m] (ch4) and whether
+/// trajectory: the network's output f̂, the function it stands for f_true and the disturbance's
+/// term in the same error equation f_tau_d (N·m, m/s² for ch2; empty where there is none), the adaptive gains Γ̂ [m/s] and ϒ̂ [N·m] (ch4) and whether
 /// the command was saturated and whether an adapted quantity sat on a bound (0/1).
 pub fn write_csv(run: &Run, out: &mut impl Write) -> io::Result<()> {
     writeln!(
         out,
         "t_s,x_m,y_m,theta_rad,x_d_m,y_d_m,e1_m,e2_m,s1_rad_s,s2_rad_s,tau_r_nm,tau_l_nm,\
          tau_r_applied_nm,tau_l_applied_nm,phi_dot_r_rad_s,phi_dot_l_rad_s,\
-         f_hat_1,f_hat_2,f_true_1,f_true_2,gamma_hat_m_s,upsilon_hat_nm,saturated,at_bound"
+         f_hat_1,f_hat_2,f_true_1,f_true_2,f_tau_d_1,f_tau_d_2,gamma_hat_m_s,upsilon_hat_nm,saturated,at_bound"
     )?;
     let cell = |v: f64| {
         if v.is_nan() {
@@ -29,7 +29,7 @@ pub fn write_csv(run: &Run, out: &mut impl Write) -> io::Result<()> {
     for s in &run.samples {
         writeln!(
             out,
-            "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
+            "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
             s.t_s,
             s.pose.x_m,
             s.pose.y_m,
@@ -50,6 +50,8 @@ pub fn write_csv(run: &Run, out: &mut impl Write) -> io::Result<()> {
             cell(s.f_hat[1]),
             cell(s.f_true[0]),
             cell(s.f_true[1]),
+            cell(s.f_disturbance[0]),
+            cell(s.f_disturbance[1]),
             opt(s.adaptation.gamma_hat_m_s),
             opt(s.adaptation.upsilon_hat_nm),
             u8::from(s.saturated),
@@ -381,7 +383,7 @@ pub fn figures_table(rows: &[LawReport]) -> String {
 }
 
 /// What the networks learned and what the adaptive gains did: the network's nrmse against the
-/// function it stands for, the ablation ratios (learning off ÷ on) and the largest ϒ̂.
+/// function it stands for (and against it with the disturbance's term), the ablation ratios (learning off ÷ on) and the largest ϒ̂.
 /// Empty when no law completed (a diverged law has no figures to show).
 pub fn learning_table(rows: &[LawReport]) -> String {
     let mut out = String::new();
@@ -391,9 +393,10 @@ pub fn learning_table(rows: &[LawReport]) -> String {
     let opt = |v: Option<f64>| v.map_or("—".to_string(), |x| format!("{x:.3}"));
     let _ = writeln!(
         out,
-        "{:<9} {:>11} {:>12} {:>12} {:>12} {:>12} {:>10} {:>10} {:>10}",
+        "{:<9} {:>11} {:>11} {:>12} {:>12} {:>12} {:>12} {:>10} {:>10} {:>10}",
         "law",
         "net nrmse",
+        "with τ_d",
         "off/on ‖e‖",
         "off/on |s|",
         "off/on TV",
@@ -407,9 +410,10 @@ pub fn learning_table(rows: &[LawReport]) -> String {
         let a = r.ablation.as_ref();
         let _ = writeln!(
             out,
-            "{:<9} {:>11} {:>12} {:>12} {:>12} {:>12} {:>10} {:>10} {:>10}",
+            "{:<9} {:>11} {:>11} {:>12} {:>12} {:>12} {:>12} {:>10} {:>10} {:>10}",
             r.law.name(),
             opt(f.ss_net_nrmse),
+            opt(f.ss_net_nrmse_with_disturbance),
             opt(a.and_then(|a| a.ablation_ratio)),
             opt(a.and_then(|a| a.ss_max_abs_s_ratio)),
             opt(a.and_then(|a| a.ss_tv_tau_ratio)),
