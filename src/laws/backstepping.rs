@@ -4,9 +4,10 @@
 use nalgebra::Vector2;
 
 use super::{
-    BacksteppingGains, CommonGains, KINEMATIC_GAIN_RATIO, LawContext, Tracking, sampled_layer,
-    unit_vector,
+    BacksteppingGains, CommonGains, Differentiator, KINEMATIC_GAIN_RATIO, LawContext, Tracking,
+    in_net_domain, sampled_layer, unit_vector,
 };
+use crate::nets::{Gwn, Rbf};
 
 /// (3.9), (4.6): the wheel-speed command that would drive e to zero,
 ///
@@ -96,6 +97,9 @@ pub(super) struct DynamicNetInput {
 /// Inputs of [`DynamicNetInput`]: v_R, v_L, v̇_cR, v̇_cL, each scaled.
 pub(super) const DYNAMIC_NET_INPUTS: usize = 4;
 
+/// The networks' input spans: every input is scaled so that ±1 is the scenario's peak motion.
+pub(super) const NET_SPAN: [f64; DYNAMIC_NET_INPUTS] = [1.0; DYNAMIC_NET_INPUTS];
+
 impl DynamicNetInput {
     pub(super) fn new(ctx: &LawContext, common: &CommonGains) -> Self {
         DynamicNetInput {
@@ -117,5 +121,111 @@ impl DynamicNetInput {
             vc_rate_rad_s2[0] / self.acceleration_scale_rad_s2,
             vc_rate_rad_s2[1] / self.acceleration_scale_rad_s2,
         ]
+    }
+}
+
+/// A network of the dynamic level: the GWN of ch. 3, the RBF network of ch. 4.
+pub(super) trait DynamicNet {
+    fn forward(&mut self, x: &[f64; DYNAMIC_NET_INPUTS]) -> Vector2<f64>;
+    /// One step of the tuning law, driven by s.
+    fn update(&mut self, s_rad_s: Vector2<f64>, dt_s: f64);
+    fn reset(&mut self);
+    fn visit_state(&mut self, f: &mut dyn FnMut(&mut f64));
+}
+
+impl DynamicNet for Gwn<DYNAMIC_NET_INPUTS> {
+    fn forward(&mut self, x: &[f64; DYNAMIC_NET_INPUTS]) -> Vector2<f64> {
+        Gwn::forward(self, x)
+    }
+    fn update(&mut self, s_rad_s: Vector2<f64>, dt_s: f64) {
+        Gwn::update(self, s_rad_s, dt_s);
+    }
+    fn reset(&mut self) {
+        Gwn::reset(self);
+    }
+    fn visit_state(&mut self, f: &mut dyn FnMut(&mut f64)) {
+        Gwn::visit_state(self, f);
+    }
+}
+
+impl DynamicNet for Rbf<DYNAMIC_NET_INPUTS> {
+    fn forward(&mut self, x: &[f64; DYNAMIC_NET_INPUTS]) -> Vector2<f64> {
+        Rbf::forward(self, x)
+    }
+    fn update(&mut self, s_rad_s: Vector2<f64>, dt_s: f64) {
+        Rbf::update(self, s_rad_s, dt_s);
+    }
+    fn reset(&mut self) {
+        Rbf::reset(self);
+    }
+    fn visit_state(&mut self, f: &mut dyn FnMut(&mut f64)) {
+        Rbf::visit_state(self, f);
+    }
+}
+
+/// The dynamic level's network with what it sees: s = v − v_c (3.13) and f̂(v, v̇_c), with v̇_c
+/// the backward difference of the law's own command.
+#[derive(Debug, Clone)]
+pub(super) struct DynamicLevel<N> {
+    input: DynamicNetInput,
+    vc_rate: Differentiator,
+    pub(super) net: N,
+}
+
+/// One period of [`DynamicLevel`]: s, f̂ and what learning on them needs.
+#[derive(Debug, Clone, Copy)]
+pub(super) struct NetStep {
+    pub(super) s_rad_s: Vector2<f64>,
+    pub(super) f_hat_nm: Vector2<f64>,
+    x: [f64; DYNAMIC_NET_INPUTS],
+    /// v̇_c is a measured rate (not the first sample's).
+    measured: bool,
+}
+
+impl<N: DynamicNet> DynamicLevel<N> {
+    pub(super) fn new(ctx: &LawContext, common: &CommonGains, net: N) -> Self {
+        DynamicLevel {
+            input: DynamicNetInput::new(ctx, common),
+            vc_rate: Differentiator::default(),
+            net,
+        }
+    }
+
+    /// s and f̂ for the wheel speeds `v_rad_s` and the command `vc_rad_s` of this period.
+    pub(super) fn observe(
+        &mut self,
+        v_rad_s: &Vector2<f64>,
+        vc_rad_s: Vector2<f64>,
+        dt_s: f64,
+    ) -> NetStep {
+        let measured = self.vc_rate.primed();
+        let vc_rate = self.vc_rate.rate(vc_rad_s, dt_s, Vector2::zeros());
+        let x = self.input.of(v_rad_s, &vc_rate);
+        NetStep {
+            s_rad_s: v_rad_s - vc_rad_s, // (3.13)
+            f_hat_nm: self.net.forward(&x),
+            x,
+            measured,
+        }
+    }
+
+    /// The tuning law on `step`, except while the actuators are saturated (no windup), on the
+    /// first period (whose v̇_c is not measured) and outside the compact set the network is
+    /// trained on ([`NET_DOMAIN`](super::NET_DOMAIN)).
+    pub(super) fn learn(&mut self, step: &NetStep, saturated: bool, dt_s: f64) {
+        if !saturated && step.measured && in_net_domain(&step.x) {
+            self.net.update(step.s_rad_s, dt_s);
+        }
+    }
+
+    pub(super) fn reset(&mut self) {
+        self.vc_rate.reset();
+        self.net.reset();
+    }
+
+    /// Visits the differentiator's state, then the network's.
+    pub(super) fn visit_state(&mut self, f: &mut dyn FnMut(&mut f64)) {
+        self.vc_rate.visit_state(f);
+        self.net.visit_state(f);
     }
 }

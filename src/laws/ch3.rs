@@ -3,16 +3,12 @@
 
 use nalgebra::Vector2;
 
-use super::backstepping::{DYNAMIC_NET_INPUTS, DynamicNetInput, cross_term};
+use super::backstepping::{DYNAMIC_NET_INPUTS, DynamicLevel, NET_SPAN, cross_term};
 use super::{
-    Adaptation, ControlInput, ControlOutput, Differentiator, KinematicLaw, Law, LawContext,
-    LawError, LawsConfig, Learning, SAMPLED_GAIN_RATIO, Tracking, in_net_domain, limit,
-    sampled_layer, unit_vector,
+    Adaptation, ControlInput, ControlOutput, KinematicLaw, Law, LawContext, LawError, LawsConfig,
+    Learning, SAMPLED_GAIN_RATIO, Tracking, limit, sampled_layer, unit_vector,
 };
 use crate::nets::Gwn;
-
-/// GWN input spans: every input is scaled so that ±1 is the scenario's peak motion.
-const NET_SPAN: [f64; DYNAMIC_NET_INPUTS] = [1.0; DYNAMIC_NET_INPUTS];
 
 #[derive(Debug, Clone)]
 pub struct Ch3 {
@@ -22,10 +18,7 @@ pub struct Ch3 {
     /// chatters), the anti-chattering layer for `ch3-bl`, at least its sampled floor.
     layer_rad_s: f64,
     kinematic: KinematicLaw,
-    input: DynamicNetInput,
-    /// v̇_c by backward difference: a network input.
-    vc_rate: Differentiator,
-    net: Gwn<DYNAMIC_NET_INPUTS>,
+    dynamic: DynamicLevel<Gwn<DYNAMIC_NET_INPUTS>>,
 }
 
 impl Ch3 {
@@ -53,9 +46,7 @@ impl Ch3 {
             config: *config,
             layer_rad_s,
             kinematic: KinematicLaw::new(&config.common, &config.backstepping, ctx),
-            input: DynamicNetInput::new(ctx, &config.common),
-            vc_rate: Differentiator::default(),
-            net,
+            dynamic: DynamicLevel::new(ctx, &config.common, net),
         })
     }
 }
@@ -70,19 +61,13 @@ impl Law for Ch3 {
         let v = input.measurement.wheel_speed_rad_s;
 
         let vc = self.kinematic.command(&tr, g.gamma_m_s); // (3.9), (3.10)
-        // The first rate is not a measured one: the network does not learn on it.
-        let measured = self.vc_rate.primed();
-        let vc_rate = self.vc_rate.rate(vc, dt_s, Vector2::zeros());
-        let s = v - vc; // (3.13)
-        let x = self.input.of(&v, &vc_rate);
-        let f_hat = self.net.forward(&x);
+        let net = self.dynamic.observe(&v, vc, dt_s);
+        let (s, f_hat) = (net.s_rad_s, net.f_hat_nm);
         let d_hat = unit_vector(&s, self.layer_rad_s) * g.upsilon_nm; // (3.25)
         let torque =
             -Vector2::from(bs.k).component_mul(&s) - f_hat - d_hat - cross_term(&tr, bs.cross_term); // (3.14)
         let limited = limit(torque, self.ctx.torque_limit_nm);
-        if !limited.saturated && measured && in_net_domain(&x) {
-            self.net.update(s, dt_s);
-        }
+        self.dynamic.learn(&net, limited.saturated, dt_s);
         self.kinematic.advance(&tr.e_m, limited.saturated);
 
         ControlOutput {
@@ -97,19 +82,17 @@ impl Law for Ch3 {
 
     fn reset(&mut self) {
         self.kinematic.reset();
-        self.vc_rate.reset();
-        self.net.reset();
+        self.dynamic.reset();
     }
 
     fn visit_state(&mut self, f: &mut dyn FnMut(&mut f64)) {
         self.kinematic.visit_state(f);
-        self.vc_rate.visit_state(f);
-        self.net.visit_state(f);
+        self.dynamic.visit_state(f);
     }
 
     fn adaptation(&self) -> Adaptation {
         Adaptation {
-            at_bound: self.net.dilations_at_floor(),
+            at_bound: self.dynamic.net.dilations_at_floor(),
             ..Adaptation::default()
         }
     }

@@ -3,26 +3,20 @@
 
 use nalgebra::Vector2;
 
-use super::backstepping::{DYNAMIC_NET_INPUTS, DynamicNetInput, cross_term};
+use super::backstepping::{DYNAMIC_NET_INPUTS, DynamicLevel, NET_SPAN, cross_term};
 use super::{
-    Adaptation, ControlInput, ControlOutput, Differentiator, KINEMATIC_GAIN_RATIO, KinematicLaw,
-    Law, LawContext, LawError, LawsConfig, Learning, SAMPLED_GAIN_RATIO, Tracking,
-    implicit_sig_pow, in_net_domain, limit, sampled_layer, unit_vector,
+    Adaptation, ControlInput, ControlOutput, KINEMATIC_GAIN_RATIO, KinematicLaw, Law, LawContext,
+    LawError, LawsConfig, Learning, SAMPLED_GAIN_RATIO, Tracking, implicit_sig_pow, limit,
+    sampled_layer, unit_vector,
 };
 use crate::nets::Rbf;
-
-/// RBF input spans: every input is scaled so that ±1 is the scenario's peak motion.
-const NET_SPAN: [f64; DYNAMIC_NET_INPUTS] = [1.0; DYNAMIC_NET_INPUTS];
 
 #[derive(Debug, Clone)]
 pub struct Ch4 {
     ctx: LawContext,
     config: LawsConfig,
     kinematic: KinematicLaw,
-    input: DynamicNetInput,
-    /// v̇_c by backward difference: a network input.
-    vc_rate: Differentiator,
-    net: Rbf<DYNAMIC_NET_INPUTS>,
+    dynamic: DynamicLevel<Rbf<DYNAMIC_NET_INPUTS>>,
     /// λ_min(M̂) [kg·m²], the plant gain the sampled layer and dead zone of ϒ̂ use.
     inertia_kg_m2: f64,
     /// c = K dt / λ_min(M̂) of the implicit sig^ρ, per wheel.
@@ -43,9 +37,7 @@ impl Ch4 {
             ctx: *ctx,
             config: *config,
             kinematic: KinematicLaw::new(&config.common, &config.backstepping, ctx),
-            input: DynamicNetInput::new(ctx, &config.common),
-            vc_rate: Differentiator::default(),
-            net,
+            dynamic: DynamicLevel::new(ctx, &config.common, net),
             inertia_kg_m2,
             implicit_c,
             gamma_hat_m_s: config.ch4.gamma_init_m_s,
@@ -79,12 +71,8 @@ impl Law for Ch4 {
         let v = input.measurement.wheel_speed_rad_s;
 
         let vc = self.kinematic.command(&tr, self.gamma_hat_m_s); // (4.6), (4.7)
-        // The first rate is not a measured one: the network does not learn on it.
-        let measured = self.vc_rate.primed();
-        let vc_rate = self.vc_rate.rate(vc, dt_s, Vector2::zeros());
-        let s = v - vc;
-        let x = self.input.of(&v, &vc_rate);
-        let f_hat = self.net.forward(&x);
+        let net = self.dynamic.observe(&v, vc, dt_s);
+        let (s, f_hat) = (net.s_rad_s, net.f_hat_nm);
         let robust_nm = self.upsilon_hat_nm + g.net.e_mod * g.weight_bound;
         // The residual the sampled loop leaves at gain ϒ̂: the layer's floor and ϒ̂'s dead zone.
         let s_zone = sampled_layer(0.0, robust_nm, dt_s, self.inertia_kg_m2, SAMPLED_GAIN_RATIO);
@@ -97,10 +85,8 @@ impl Law for Ch4 {
             - cross_term(&tr, bs.cross_term); // (4.12)
         let limited = limit(torque, self.ctx.torque_limit_nm);
 
+        self.dynamic.learn(&net, limited.saturated, dt_s);
         if !limited.saturated {
-            if measured && in_net_domain(&x) {
-                self.net.update(s, dt_s);
-            }
             let e_zone = sampled_layer(0.0, self.gamma_hat_m_s, dt_s, 1.0, KINEMATIC_GAIN_RATIO);
             self.gamma_hat_m_s = adapt(
                 self.gamma_hat_m_s,
@@ -126,16 +112,14 @@ impl Law for Ch4 {
 
     fn reset(&mut self) {
         self.kinematic.reset();
-        self.vc_rate.reset();
-        self.net.reset();
+        self.dynamic.reset();
         self.gamma_hat_m_s = self.config.ch4.gamma_init_m_s;
         self.upsilon_hat_nm = self.config.ch4.upsilon_init_nm;
     }
 
     fn visit_state(&mut self, f: &mut dyn FnMut(&mut f64)) {
         self.kinematic.visit_state(f);
-        self.vc_rate.visit_state(f);
-        self.net.visit_state(f);
+        self.dynamic.visit_state(f);
         f(&mut self.gamma_hat_m_s);
         f(&mut self.upsilon_hat_nm);
     }
