@@ -245,7 +245,7 @@ fn run(cli: Cli) -> Result<Outcome, String> {
                 let laws: BTreeMap<&str, &LawReport> =
                     reports.iter().map(|r| (r.law.name(), r)).collect();
                 // Non-finite figures as "NaN"/"inf" strings; null only means "does not apply".
-                let laws = wmr::campaign::json::to_value(&laws).map_err(|e| e.to_string())?;
+                let laws = wmr::sim::json::to_value(&laws).map_err(|e| e.to_string())?;
                 let doc = serde_json::json!({ "scenario": sc.name, "laws": laws });
                 println!("{doc}");
             } else {

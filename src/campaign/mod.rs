@@ -8,7 +8,6 @@
 pub mod cli;
 mod distribution;
 mod figure;
-pub mod json;
 mod record;
 mod runner;
 mod sample;
@@ -76,7 +75,7 @@ pub enum CampaignError {
         source: MissingFigure,
     },
     #[error(transparent)]
-    Json(#[from] json::JsonError),
+    Json(#[from] crate::sim::json::JsonError),
 }
 
 /// A campaign ready to run: its distribution, the base scenario, and the fingerprint every

@@ -6,9 +6,10 @@ use serde::{Deserialize, Serialize};
 use serde_json::Value;
 
 use super::sample::{Overrides, draw};
-use super::{Campaign, CampaignError, json};
+use super::{Campaign, CampaignError};
 use crate::laws::LawKind;
 use crate::sim::claims::LawFigures;
+use crate::sim::json;
 use crate::sim::{Run, simulate};
 
 /// How a run ended.
@@ -102,27 +103,14 @@ pub(super) fn run_one(
     Ok(serde_json::to_string(&line).expect("a line of finite numbers and strings"))
 }
 
-/// The run's status: the simulator's when it stopped the run as diverged; else, as a second
-/// line of defence, diverged at its first sample holding a non-finite pose, error, torque or
-/// wheel speed, or at its end when a figure is non-finite.
+/// The run's status: the simulator's, which stops a run at its first non-finite value (every
+/// step is checked); else, as a second line of defence, diverged at its end when a figure is
+/// non-finite.
 fn status_of(run: &Run, figures: &Value) -> Status {
     if let Some(d) = run.status.diverged() {
         return Status::Diverged {
             reason: d.reason.to_string(),
             at_s: d.t_s,
-        };
-    }
-    let first_bad = run.samples.iter().find(|s| {
-        let values = [s.pose.x_m, s.pose.y_m, s.pose.theta_rad];
-        !(values.iter().all(|v| v.is_finite())
-            && s.e_m.iter().all(|v| v.is_finite())
-            && s.torque_nm.iter().all(|v| v.is_finite())
-            && s.wheel_speed_rad_s.iter().all(|v| v.is_finite()))
-    });
-    if let Some(s) = first_bad {
-        return Status::Diverged {
-            reason: "non-finite value".into(),
-            at_s: s.t_s,
         };
     }
     let bad_figure = figures
@@ -193,25 +181,28 @@ mod tests {
     use crate::config::Scenario;
 
     #[test]
-    fn a_non_finite_sample_is_a_divergence_at_its_time() {
+    fn a_divergence_keeps_the_simulators_reason_and_time() {
         let mut scenario = Scenario::builtin_circle();
         scenario.duration_s = 0.01;
         // Windows the short run reaches (over a window it does not, the figures are NaN).
         scenario.metrics.steady_from_s = 0.005;
         scenario.metrics.steady_to_s = 0.01;
         scenario.metrics.initial_to_s = 0.005;
-        let mut run = simulate(&scenario, LawKind::Ch4).unwrap();
+        let run = simulate(&scenario, LawKind::Ch4).unwrap();
         let figures = json::to_value(&run.figures(&scenario.metrics)).unwrap();
         assert_eq!(status_of(&run, &figures), Status::Completed);
-        run.samples[4].torque_nm[1] = f64::NAN;
-        let Status::Diverged { reason, at_s } = status_of(&run, &figures) else {
-            panic!("a NaN torque is a divergence");
-        };
-        assert_eq!(reason, "non-finite value");
-        assert_eq!(at_s, run.samples[4].t_s);
         let blown = serde_json::json!({ "ss_max_norm_e_m": "inf" });
-        let run = simulate(&scenario, LawKind::Ch4).unwrap();
         assert!(matches!(status_of(&run, &blown), Status::Diverged { .. }));
+
+        // The plant overflows: the simulator stops the run at the first non-finite input.
+        scenario.slip.right_m_s = 1e200;
+        let run = simulate(&scenario, LawKind::Ch4).unwrap();
+        let stop = run.status.diverged().expect("the simulator stops the run");
+        let figures = json::to_value(&run.figures(&scenario.metrics)).unwrap();
+        let Status::Diverged { reason, at_s } = status_of(&run, &figures) else {
+            panic!("a stopped run is a divergence");
+        };
+        assert_eq!((reason, at_s), (stop.reason.to_string(), stop.t_s));
     }
 
     #[test]

@@ -9,9 +9,10 @@ use serde::Serialize;
 
 use super::record::{Identity, Record, Status};
 use super::runner::Options;
-use super::{Campaign, CampaignError, figure, json};
+use super::{Campaign, CampaignError, figure};
 use crate::laws::LawKind;
 use crate::sim::claims::{CLAIMS, Claim, Condition, LawFigures, Quantity};
+use crate::sim::json;
 
 /// p5, p50, p95 (linear interpolation between order statistics) and the maximum.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]

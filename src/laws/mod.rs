@@ -117,13 +117,10 @@ pub enum InputError {
 pub enum StepError {
     #[error(transparent)]
     Input(InputError),
-    /// The law stepped, but its torque is not finite; `output` is what it gave (boxed: the
-    /// error stays small on every Ok path; the box is allocated only when a law has failed).
-    #[error("the law's torque is not finite ({}, {}) at t = {t_s} s", output.torque_nm[0], output.torque_nm[1])]
-    Torque {
-        t_s: f64,
-        output: Box<ControlOutput>,
-    },
+    /// The law stepped, but its torque is not finite (small by value: a law whose state is
+    /// poisoned fails every period, and the real-time loop that reports it must not allocate).
+    #[error("the law's torque is not finite ({}, {}) at t = {t_s} s", torque_nm[0], torque_nm[1])]
+    Torque { t_s: f64, torque_nm: Vector2<f64> },
 }
 
 /// One control instant's output.
@@ -182,7 +179,7 @@ pub trait Law {
         } else {
             Err(StepError::Torque {
                 t_s: input.measurement.t_s,
-                output: Box::new(out),
+                torque_nm: out.torque_nm,
             })
         }
     }

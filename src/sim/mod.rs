@@ -2,6 +2,7 @@
 
 pub mod claims;
 mod closed_loop;
+pub mod json;
 mod metrics;
 mod output;
 pub mod plot;

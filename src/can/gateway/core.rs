@@ -15,7 +15,7 @@ use crate::can::profile::{Command, DriveRx, Drives, Health, ProfileError};
 use crate::can::protocol::{MAX_SIGNALS, Plan};
 use crate::can::{CanId, Frame};
 use crate::config::MetricWindows;
-use crate::laws::{AnyLaw, ControlInput, Law, LawKind, StepError};
+use crate::laws::{AnyLaw, ControlInput, ControlOutput, Law, LawKind, StepError};
 use crate::model::{Measurement, Reading, Trajectory};
 use crate::sim::{Figures, Sample};
 
@@ -372,7 +372,16 @@ impl GatewayCore {
         };
         let (o, finite) = match self.law.step_checked(&input) {
             Ok(o) => (o, true),
-            Err(StepError::Torque { output, .. }) => (*output, false),
+            // Recorded as what is known of it: the torque; the rest is unknown (NaN, none).
+            Err(StepError::Torque { torque_nm, .. }) => (
+                ControlOutput {
+                    torque_nm,
+                    demand_nm: torque_nm,
+                    e_m: nalgebra::Vector2::repeat(f64::NAN),
+                    ..ControlOutput::default()
+                },
+                false,
+            ),
             Err(StepError::Input(_)) => {
                 self.refused_inputs = self.refused_inputs.saturating_add(1);
                 self.drive(Command::Zero, t_us, out);
