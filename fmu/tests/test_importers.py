@@ -172,8 +172,9 @@ def test_libcosim_closed_loop_tracks_like_the_native_run_within_tolerance(cosim,
     print(f"libcosim (Jacobi, one period of actuation delay) vs wmr simulate: max pose "
           f"difference {pose:.3e} m; steady max|e| {e_max:.3e} vs {e_max_native:.3e} m, "
           f"rms {rms:.3e} vs {rms_native:.3e} m")
-    assert pose < 5e-3
-    assert e_max < 10 * e_max_native and rms < 2.5 * rms_native
+    # Measured: 1.07e-3 m; 1.147e-3 vs 1.140e-3 m; 1.108e-3 vs 1.115e-3 m.
+    assert pose < 3e-3
+    assert e_max < 1.5 * e_max_native and rms < 1.5 * rms_native
 
 
 def test_libcosim_applies_the_ssps_parameter_values(tmp_path):
