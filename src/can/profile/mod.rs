@@ -359,3 +359,12 @@ impl Drives {
         }
     }
 }
+
+/// The law's torques [N·m] a cycle's frames carried, one per wheel: only when both wheels got
+/// one and they are not the zero of a hold (for replay).
+fn run_pair(torques: [Option<f64>; 2]) -> Option<[f64; 2]> {
+    match torques {
+        [Some(r), Some(l)] if r != 0.0 || l != 0.0 => Some([r, l]),
+        _ => None,
+    }
+}

@@ -645,10 +645,7 @@ impl Cia402Drives {
                 }
             }
         }
-        match t {
-            [Some(r), Some(l)] if r != 0.0 || l != 0.0 => Some([r, l]),
-            _ => None,
-        }
+        crate::can::profile::run_pair(t)
     }
 
     pub fn resync(&mut self) {

@@ -394,10 +394,7 @@ impl OdriveDrives {
                 }
             }
         }
-        match t {
-            [Some(r), Some(l)] if r != 0.0 || l != 0.0 => Some([r, l]),
-            _ => None,
-        }
+        super::run_pair(t)
     }
 
     pub fn resync(&mut self) {
