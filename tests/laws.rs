@@ -264,3 +264,38 @@ fn the_backstepping_cross_term_switch_acts_and_keeps_the_loop_stable() {
         );
     }
 }
+
+/// The plant runs 0.2 s on zero torque while the law is not stepped (a hold), then the law
+/// resumes: its first torque is no larger than the next ones, for every law (without
+/// `resume`, ch2's ζ̇ spans the gap with one period's dt: 72 N·m, then 1.0).
+#[test]
+fn a_law_resumed_after_a_gap_gives_no_one_period_spike() {
+    let sc = circle();
+    let (hold_from, gap) = (20_000, 200);
+    for law in LawKind::ALL {
+        let mut plant = sc.plant();
+        let mut c = sc.build_law(law).unwrap();
+        let mut after = Vec::new();
+        for k in 0..hold_from + gap + 4 {
+            let m = plant.measure();
+            let torque = if (hold_from..hold_from + gap).contains(&k) {
+                Vector2::zeros()
+            } else {
+                if k == hold_from + gap {
+                    c.resume();
+                }
+                let out = c.step(&ControlInput {
+                    measurement: m,
+                    target: sc.target.at(m.t_s),
+                });
+                if k >= hold_from + gap {
+                    after.push(out.torque_nm.amax());
+                }
+                out.torque_nm
+            };
+            plant.step(sc.plant_step_s(), &torque);
+        }
+        let next = after[1..].iter().copied().fold(0.0, f64::max);
+        assert!(after[0] <= 1.5 * next, "{law}: {after:?}");
+    }
+}

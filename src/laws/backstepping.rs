@@ -223,6 +223,12 @@ impl<N: DynamicNet> DynamicLevel<N> {
         self.net.reset();
     }
 
+    /// After a gap: v̇_c restarts (its first rate is not measured, so the network does not
+    /// learn on it); the network keeps what it learned.
+    pub(super) fn resume(&mut self) {
+        self.vc_rate.reset();
+    }
+
     /// Visits the differentiator's state, then the network's.
     pub(super) fn visit_state(&mut self, f: &mut dyn FnMut(&mut f64)) {
         self.vc_rate.visit_state(f);

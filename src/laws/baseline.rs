@@ -87,6 +87,10 @@ impl Law for Baseline {
         self.vc_rate.reset();
     }
 
+    fn resume(&mut self) {
+        self.vc_rate.reset();
+    }
+
     fn visit_state(&mut self, f: &mut dyn FnMut(&mut f64)) {
         self.net.visit_state(f);
         self.vc_rate.visit_state(f);

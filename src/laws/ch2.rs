@@ -16,7 +16,9 @@ const NET_INPUTS: usize = 12;
 
 /// ζ̇ is not computable from the wheel speeds under slip (it holds χ), so the law measures it:
 /// the backward difference of ζ from localization, seeded on the first sample by the no-slip
-/// model hv + R(θ)ᵀṗ_D (spec §6.2).
+/// model hv + R(θ)ᵀṗ_D (spec §6.2), and after a gap ([`Law::resume`]) by that model plus what
+/// it missed at the last measured sample (slip varies slowly; the model alone would be off by
+/// χ's effect for one period).
 #[derive(Debug, Clone)]
 pub struct Ch2 {
     ctx: LawContext,
@@ -26,6 +28,8 @@ pub struct Ch2 {
     scale: InputScale,
     net: Mlp,
     zeta_rate: Differentiator,
+    /// ζ̇ − (hv + R(θ)ᵀṗ_D) at the last measured sample [m/s]: what the no-slip model misses.
+    unmodelled_rate_m_s: Vector2<f64>,
 }
 
 /// The network's input scaling, from the scenario: positions by C, speeds by the target's peak
@@ -54,6 +58,7 @@ impl Ch2 {
             },
             net,
             zeta_rate: Differentiator::default(),
+            unmodelled_rate_m_s: Vector2::zeros(),
         })
     }
 
@@ -93,7 +98,12 @@ impl Law for Ch2 {
         let lambda = Vector2::from(c.lambda_per_s);
 
         let no_slip_rate = tr.h * v + tr.target_vel_body_m_s;
-        let e_dot = self.zeta_rate.rate(tr.zeta_m, dt_s, no_slip_rate); // ė = ζ̇
+        let measured = self.zeta_rate.primed();
+        let seed = no_slip_rate + self.unmodelled_rate_m_s;
+        let e_dot = self.zeta_rate.rate(tr.zeta_m, dt_s, seed); // ė = ζ̇
+        if measured {
+            self.unmodelled_rate_m_s = e_dot - no_slip_rate;
+        }
         let phi = e_dot + lambda.component_mul(&tr.e_m); // (2.10)
         let psi1 = psi1(
             &self.ctx.nominal,
@@ -129,10 +139,16 @@ impl Law for Ch2 {
     fn reset(&mut self) {
         self.net.reset();
         self.zeta_rate.reset();
+        self.unmodelled_rate_m_s = Vector2::zeros();
+    }
+
+    fn resume(&mut self) {
+        self.zeta_rate.reset(); // ζ̇ restarts from the model plus what it last missed
     }
 
     fn visit_state(&mut self, f: &mut dyn FnMut(&mut f64)) {
         self.net.visit_state(f);
         self.zeta_rate.visit_state(f);
+        self.unmodelled_rate_m_s.iter_mut().for_each(f);
     }
 }

@@ -85,6 +85,10 @@ impl Law for Ch3 {
         self.dynamic.reset();
     }
 
+    fn resume(&mut self) {
+        self.dynamic.resume();
+    }
+
     fn visit_state(&mut self, f: &mut dyn FnMut(&mut f64)) {
         self.kinematic.visit_state(f);
         self.dynamic.visit_state(f);

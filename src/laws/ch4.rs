@@ -117,6 +117,10 @@ impl Law for Ch4 {
         self.upsilon_hat_nm = self.config.ch4.upsilon_init_nm;
     }
 
+    fn resume(&mut self) {
+        self.dynamic.resume();
+    }
+
     fn visit_state(&mut self, f: &mut dyn FnMut(&mut f64)) {
         self.kinematic.visit_state(f);
         self.dynamic.visit_state(f);

@@ -185,6 +185,11 @@ pub trait Law {
     }
     /// Back to the initial state.
     fn reset(&mut self);
+    /// The next step does not follow the last one by one period (the law was not stepped for
+    /// a while: a hold, an overrun). Rates the law measures by backward difference restart
+    /// from their first-sample seed instead of spanning the gap with one period's dt (which
+    /// turns the motion over the gap into a one-period spike); everything learned is kept.
+    fn resume(&mut self);
     /// The adaptive robust gains now (after the last step).
     fn adaptation(&self) -> Adaptation {
         Adaptation::default()
@@ -312,6 +317,15 @@ impl Law for AnyLaw {
             AnyLaw::Ch2(l) => l.reset(),
             AnyLaw::Ch3(l) => l.reset(),
             AnyLaw::Ch4(l) => l.reset(),
+        }
+    }
+
+    fn resume(&mut self) {
+        match self {
+            AnyLaw::Baseline(l) => l.resume(),
+            AnyLaw::Ch2(l) => l.resume(),
+            AnyLaw::Ch3(l) => l.resume(),
+            AnyLaw::Ch4(l) => l.resume(),
         }
     }
 

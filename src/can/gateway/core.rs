@@ -111,6 +111,9 @@ pub struct GatewayCore {
     /// Control step index k (t = k·dt), advanced by the drives' cycles.
     step: u64,
     started: bool,
+    /// The law was not stepped for one or more periods since its last step (a hold, an
+    /// overrun): its next step follows a gap ([`Law::resume`]).
+    gap: bool,
     pub state: GatewayState,
     pub fault: Fault,
     fault_until_us: u64,
@@ -183,6 +186,7 @@ impl GatewayCore {
             unwrap: [AngleUnwrap::default(); Reading::COUNT],
             step: 0,
             started: false,
+            gap: false,
             state: GatewayState::Init,
             fault: Fault::None,
             fault_until_us: 0,
@@ -352,6 +356,7 @@ impl GatewayCore {
         if self.started {
             if dk > 1 {
                 self.overruns = self.overruns.saturating_add(1);
+                self.gap = true;
             }
             self.step += dk;
         }
@@ -361,9 +366,13 @@ impl GatewayCore {
             let st = self.unhealthy_state(m);
             self.set_state(t_us, st, m, out);
             self.hold(t_us, m, out);
+            self.gap |= self.started;
             return;
         }
         self.started = true;
+        if std::mem::take(&mut self.gap) {
+            self.law.resume();
+        }
         let t_s = self.step as f64 * self.dt_s;
         let measurement = self.measurement(t_s);
         let input = ControlInput {
@@ -384,6 +393,7 @@ impl GatewayCore {
             ),
             Err(StepError::Input(_)) => {
                 self.refused_inputs = self.refused_inputs.saturating_add(1);
+                self.gap = true; // refused before the law stepped
                 self.drive(Command::Zero, t_us, out);
                 return;
             }
