@@ -285,7 +285,8 @@ fn in_process_closed_loop_with_odrive_drives_reaches_the_native_figures() {
 #[test]
 fn in_process_closed_loop_with_cia402_drives_reaches_the_native_figures() {
     // Torque in per mille of a 1 N·m rated motor through a 15:1 gear (15 mN·m at the wheel):
-    // max‖e‖ 1.56× native; the vcan tolerance (2×) as for every profile on the bus.
+    // max‖e‖ 1.11× native (1.56× with the laws before issue 7); the vcan tolerance (2×) as for
+    // every profile on the bus.
     in_process_closed_loop(ProfileKind::Cia402, 2.0);
 }
 
