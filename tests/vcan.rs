@@ -823,9 +823,11 @@ fn odrive_gateway_against_a_python_emulator_written_from_the_protocol_facts() {
     require_vcan();
     let python = std::env::var("WMR_CAN_PYTHON")
         .expect("WMR_CAN_PYTHON (the venv's python with cantools) is set by scripts/test-vcan");
-    // Bus time ×20 (python is slow in the emulated guest): the drive's watchdog is 0.1 s × 20,
-    // so only a frozen gateway trips it.
-    let s = 20u32;
+    // Bus time ×40 (python is slow in the emulated guest, slower still when the host is busy:
+    // at ×20 the gateway saw the emulator's estimates go stale and idled the axes so often
+    // that no freeze found both in closed loop): the drive's watchdog is 0.1 s × 40, so only
+    // a frozen gateway trips it, and the freeze lasts twice that.
+    let s = 40u32;
     let dir = tmp("odrive-emulator");
     let emulator = Command::new(&python)
         .arg(repo("can-dbc/odrive_emulator.py"))
@@ -849,7 +851,7 @@ fn odrive_gateway_against_a_python_emulator_written_from_the_protocol_facts() {
             .is_some_and(|v| v["1"] == 8 && v["2"] == 8)
     };
     let mut freezes: Vec<(f64, f64)> = Vec::new();
-    for _ in 0..3 {
+    for _ in 0..6 {
         wait_until(&both_closed, "both axes in closed loop");
         std::thread::sleep(Duration::from_secs(3));
         if !both_closed() {
@@ -858,7 +860,7 @@ fn odrive_gateway_against_a_python_emulator_written_from_the_protocol_facts() {
         let frozen_at = wmr::can::socket::now_us() as f64 * 1e-6;
         // SAFETY: signalling our own child by its pid.
         unsafe { libc::kill(pid, libc::SIGSTOP) };
-        std::thread::sleep(Duration::from_secs(5));
+        std::thread::sleep(Duration::from_secs(8));
         let thawed_at = wmr::can::socket::now_us() as f64 * 1e-6;
         // SAFETY: as above.
         unsafe { libc::kill(pid, libc::SIGCONT) };
