@@ -853,7 +853,8 @@ fn odrive_gateway_against_a_python_emulator_written_from_the_protocol_facts() {
     let mut freezes: Vec<(f64, f64)> = Vec::new();
     for _ in 0..6 {
         wait_until(&both_closed, "both axes in closed loop");
-        std::thread::sleep(Duration::from_secs(3));
+        // 6 s: 150 cycles at 1 kHz / 40, torques in closed loop before the freeze.
+        std::thread::sleep(Duration::from_secs(6));
         if !both_closed() {
             continue;
         }
