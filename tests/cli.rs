@@ -227,3 +227,45 @@ fn compare_json_writes_nan_as_a_string_not_null() {
     // ch2 has no velocity error: that figure does not apply, and stays null.
     assert!(doc["laws"]["ch2"]["ss_max_abs_s1_rad_s"].is_null());
 }
+
+/// What ch4's network stands for, re-computed from the CSV by an implementation written from
+/// the spec alone (`tests/independent/network_truth.py`, Python standard library): the
+/// recorded f_true agrees to rounding, and so do the nrmse figures `compare --json` reports.
+#[test]
+fn an_independent_recomputation_of_f_true_agrees_with_the_csv_and_the_json() {
+    let out = scratch("truth");
+    let o = wmr(&[
+        "compare",
+        "--laws",
+        "ch4",
+        "--json",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let ours: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let script = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/tests/independent/network_truth.py"
+    );
+    let py = Command::new("python3")
+        .arg(script)
+        .arg(out.join("circle-ch4.csv"))
+        .output()
+        .expect("python3 (on every machine this project runs on) runs the re-computation");
+    assert!(
+        py.status.success(),
+        "{}",
+        String::from_utf8_lossy(&py.stderr)
+    );
+    let theirs: serde_json::Value = serde_json::from_slice(&py.stdout).unwrap();
+    let get = |v: &serde_json::Value, k: &str| v[k].as_f64().unwrap_or_else(|| panic!("{k}: {v}"));
+    assert!(get(&theirs, "max_abs_diff_rel") < 1e-9, "{theirs}");
+    for key in ["ss_net_nrmse", "ss_net_nrmse_with_disturbance"] {
+        let (a, b) = (get(&ours["laws"]["ch4"], key), get(&theirs, key));
+        assert!(
+            (a - b).abs() <= 1e-9 * b.abs(),
+            "{key}: ours {a}, independent {b}"
+        );
+    }
+}
