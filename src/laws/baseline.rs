@@ -51,6 +51,8 @@ impl Law for Baseline {
         let v = input.measurement.wheel_speed_rad_s;
 
         let vc = tr.h_inv * (-lambda.component_mul(&tr.e_m) - tr.target_vel_body_m_s);
+        // The first rate (after a start or a gap) is not a measured one: no learning on it.
+        let measured = self.vc_rate.primed();
         let vc_dot = self.vc_rate.rate(vc, dt_s, Vector2::zeros());
         let e_c = vc - v; // velocity error of [8]
 
@@ -68,7 +70,7 @@ impl Law for Baseline {
         let robust = e_c * (g.robust_kz * (self.net.weight_norm() + g.weight_bound));
         let torque = Vector2::from(g.k_nm_s_per_rad).component_mul(&e_c) + f_hat + robust;
         let limited = limit(torque, self.ctx.torque_limit_nm);
-        if !limited.saturated && in_net_domain(&x) {
+        if !limited.saturated && measured && in_net_domain(&x) {
             self.net.update(e_c, dt_s); // (2.24–2.25) with φ → e_c
         }
 
