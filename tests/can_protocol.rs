@@ -379,36 +379,47 @@ fn after_a_bus_fault_no_torque_until_the_hold_passed_and_fresh_feedback_arrived(
 /// the robot's and the target's motion over the hold would come back as a one-period spike.
 #[test]
 fn after_a_stale_hold_the_law_resumes_without_a_torque_spike() {
-    let mut l = loaded(ProfileKind::Wmr);
+    for profile in [ProfileKind::Wmr, ProfileKind::Odrive, ProfileKind::Cia402] {
+        resumes_after_a_stale_hold(profile);
+    }
+}
+
+fn resumes_after_a_stale_hold(profile: ProfileKind) {
+    let mut l = loaded(profile);
     l.config.law = Some(LawKind::Ch2);
     let plan = l.plan.clone();
     let mut bus = Bus::new(&l, 10);
-    let run_torques = |fs: &[Frame]| -> Vec<f64> {
-        fs.iter()
-            .filter_map(|f| torque_of(&plan, f))
-            .filter(|(run, _)| *run)
-            .map(|(_, t)| t.amax())
-            .collect()
+    // The law's torques a cycle's frames carry, as the profile's replay reads them.
+    let run_torque = |bus: &mut Bus| -> Option<f64> {
+        let frames = bus.cycle();
+        let t = bus.gateway.drives.run_torques(&plan, &frames)?;
+        Some(t[0].abs().max(t[1].abs()))
     };
     for _ in 0..5000 {
         bus.cycle();
     }
-    assert_eq!(bus.gateway.state, GatewayState::Run);
-    let before: Vec<f64> = (0..20).flat_map(|_| run_torques(&bus.cycle())).collect();
+    let name = profile.name();
+    assert_eq!(bus.gateway.state, GatewayState::Run, "{name}");
     bus.robot_heard = false;
     for _ in 0..200 {
         bus.cycle();
     }
-    assert_eq!(bus.gateway.state, GatewayState::Stale);
+    assert_eq!(bus.gateway.state, GatewayState::Stale, "{name}");
     bus.robot_heard = true;
-    let after: Vec<f64> = (0..50).flat_map(|_| run_torques(&bus.cycle())).collect();
-    assert!(after.len() >= 40, "the gateway runs again: {after:?}");
-    let steady = before.iter().copied().fold(0.0, f64::max);
+    let after: Vec<f64> = (0..200).filter_map(|_| run_torque(&mut bus)).collect();
+    assert!(
+        after.len() >= 40,
+        "{name}: the gateway runs again: {after:?}"
+    );
     let next = after[1..4].iter().copied().fold(0.0, f64::max);
-    eprintln!("before the hold ≤ {steady} N·m; after it {:?}", &after[..6]);
+    eprintln!("{name}: after the hold {:?}", &after[..6]);
     // The error the hold left is real and the law answers it; the first period is no larger
-    // than the next ones (a spanned rate made it 70× larger in the native loop).
-    assert!(after[0] <= 1.5 * next, "first {} vs next {next}", after[0]);
+    // than the next ones (a spanned rate made it 320 N·m with `wmr`).
+    assert!(
+        after[0] <= 1.5 * next,
+        "{name}: first {} vs next {next}",
+        after[0]
+    );
 }
 
 /// A drive faults for 300 cycles (a CiA 402 EMCY and FAULT state, an ODrive axis error): the

@@ -268,4 +268,5 @@ fn an_independent_recomputation_of_f_true_agrees_with_the_csv_and_the_json() {
             "{key}: ours {a}, independent {b}"
         );
     }
+    let _ = std::fs::remove_dir_all(&out);
 }

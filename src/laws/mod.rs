@@ -141,6 +141,19 @@ pub struct ControlOutput {
     pub learning: Option<Learning>,
 }
 
+impl ControlOutput {
+    /// A step whose torque `torque_nm` is not finite, as far as it is known: the torque; the
+    /// error is unknown (NaN), and nothing else is claimed.
+    pub fn failed(torque_nm: Vector2<f64>) -> ControlOutput {
+        ControlOutput {
+            torque_nm,
+            demand_nm: torque_nm,
+            e_m: Vector2::repeat(f64::NAN),
+            ..ControlOutput::default()
+        }
+    }
+}
+
 /// What a law's network gave at one step and the error its tuning law used.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct Learning {

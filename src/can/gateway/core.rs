@@ -381,16 +381,7 @@ impl GatewayCore {
         };
         let (o, finite) = match self.law.step_checked(&input) {
             Ok(o) => (o, true),
-            // Recorded as what is known of it: the torque; the rest is unknown (NaN, none).
-            Err(StepError::Torque { torque_nm, .. }) => (
-                ControlOutput {
-                    torque_nm,
-                    demand_nm: torque_nm,
-                    e_m: nalgebra::Vector2::repeat(f64::NAN),
-                    ..ControlOutput::default()
-                },
-                false,
-            ),
+            Err(StepError::Torque { torque_nm, .. }) => (ControlOutput::failed(torque_nm), false),
             Err(StepError::Input(_)) => {
                 self.refused_inputs = self.refused_inputs.saturating_add(1);
                 self.gap = true; // refused before the law stepped
