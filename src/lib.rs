@@ -9,9 +9,12 @@
 pub mod campaign;
 pub mod can;
 pub mod config;
+pub mod control;
+pub mod estimation;
 pub mod fmi;
 pub mod laws;
 pub mod model;
 pub mod nets;
+pub mod sensors;
 pub mod sim;
 pub mod state;

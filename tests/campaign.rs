@@ -400,7 +400,8 @@ fn the_shipped_campaign_summarizes_in_its_documented_shape() {
         for (key, v) in r["figures"].as_object().unwrap() {
             let not_applicable = (r["law"] == "ch2" && key.starts_with("ss_max_abs_s"))
                 || (r["law"] != "ch4" && key.ends_with("_hat_m_s"))
-                || (r["law"] != "ch4" && key.ends_with("_hat_nm"));
+                || (r["law"] != "ch4" && key.ends_with("_hat_nm"))
+                || (r["law"] != "ch4" && key.ends_with("_hat_growth"));
             assert_eq!(v.is_null(), not_applicable, "{key} = {v} in {r}");
         }
     }

@@ -37,6 +37,7 @@ fn a_step_of_every_law_makes_no_heap_allocation() {
             let input = ControlInput {
                 measurement,
                 target: sc.target.at(measurement.t_s),
+                pose_rate: None,
             };
             let before = allocations();
             let out = controller.step(&input);
@@ -89,6 +90,7 @@ fn reset_brings_a_law_back_to_its_first_step() {
             ControlInput {
                 measurement: m,
                 target: sc.target.at(m.t_s),
+                pose_rate: None,
             }
         };
         let first = controller.step(&first_input);
@@ -97,6 +99,7 @@ fn reset_brings_a_law_back_to_its_first_step() {
             let out = controller.step(&ControlInput {
                 measurement: m,
                 target: sc.target.at(m.t_s),
+                pose_rate: None,
             });
             plant.step(sc.control_period_s, &out.torque_nm);
         }
@@ -139,6 +142,7 @@ fn torques_stay_finite_where_h_is_singular() {
                         vel_m_s: Vector2::new(0.1, 0.0),
                         acc_m_s2: Vector2::zeros(),
                     },
+                    pose_rate: None,
                 };
                 let out = controller.step(&input);
                 assert!(
@@ -194,6 +198,7 @@ fn saved_state_restores_into_a_fresh_law_and_plant() {
             let out = c.step(&ControlInput {
                 measurement: m,
                 target: sc.target.at(m.t_s),
+                pose_rate: None,
             });
             p.step(sc.control_period_s, &out.torque_nm);
             out.torque_nm.map(f64::to_bits)
@@ -287,6 +292,7 @@ fn a_law_resumed_after_a_gap_gives_no_one_period_spike() {
                 let out = c.step(&ControlInput {
                     measurement: m,
                     target: sc.target.at(m.t_s),
+                    pose_rate: None,
                 });
                 if k >= hold_from + gap {
                     after.push(out.torque_nm.amax());

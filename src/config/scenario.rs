@@ -7,10 +7,13 @@ use std::path::{Path, PathBuf};
 use serde::{Deserialize, Serialize};
 
 use super::rule::{BadValue, Fields, Rule};
+use crate::control::Controller;
+use crate::estimation::{EstimatorConfig, EstimatorError};
 use crate::laws::{AnyLaw, LawContext, LawError, LawKind, LawsConfig, MotionScale};
 use crate::model::{
     Disturbance, ModelError, Payload, Plant, PlantState, RobotParams, SlipProfile, Trajectory,
 };
+use crate::sensors::{SensorError, Sensors, SensorsConfig};
 
 /// A scenario that cannot be run, with the field or file at fault.
 #[derive(Debug, thiserror::Error)]
@@ -40,6 +43,18 @@ pub enum ScenarioError {
         path: PathBuf,
         #[source]
         source: BadValue,
+    },
+    #[error("`{path}`: {source}")]
+    Sensor {
+        path: PathBuf,
+        #[source]
+        source: SensorError,
+    },
+    #[error("`{path}`: {source}")]
+    Estimator {
+        path: PathBuf,
+        #[source]
+        source: EstimatorError,
     },
     #[error("`{path}`: `{field}` {reason}")]
     Invalid {
@@ -121,6 +136,13 @@ pub struct Scenario {
     /// When a run counts as diverged; the defaults when absent.
     #[serde(default)]
     pub divergence: DivergenceLimits,
+    /// The sensors' models; absent, the laws read the plant exactly at every instant.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub sensors: Option<SensorsConfig>,
+    /// The estimator between sensors and laws (only with `[sensors]`); the defaults when
+    /// absent.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub estimator: Option<EstimatorConfig>,
     /// The law `wmr simulate` runs when none is named.
     pub default_law: LawKind,
     pub laws: LawsConfig,
@@ -241,6 +263,25 @@ impl Scenario {
                 .check("actuator.torque_limit_nm", a.torque_limit_nm)
                 .map_err(value)?;
         }
+        if let Some(sensors) = &self.sensors {
+            sensors
+                .validate(self.control_period_s)
+                .map_err(|source| ScenarioError::Sensor {
+                    path: path.to_path_buf(),
+                    source,
+                })?;
+            self.estimator_config()
+                .validate(sensors, self.control_period_s)
+                .map_err(|source| ScenarioError::Estimator {
+                    path: path.to_path_buf(),
+                    source,
+                })?;
+        } else if self.estimator.is_some() {
+            return Err(invalid(
+                "estimator",
+                "needs `[sensors]`: with exact sensing there is nothing to estimate".into(),
+            ));
+        }
         // Building every law once checks what only construction can (network sizes).
         for kind in LawKind::ALL {
             self.build_law(kind).map_err(|source| ScenarioError::Law {
@@ -249,6 +290,35 @@ impl Scenario {
             })?;
         }
         Ok(())
+    }
+
+    /// The estimator's table, its defaults where the scenario has none.
+    pub fn estimator_config(&self) -> EstimatorConfig {
+        self.estimator.unwrap_or_default()
+    }
+
+    /// Law `kind` with gains `gains`, fed as the scenario's sensing says: by the estimator when
+    /// it declares `[sensors]`, else by the plant's state exactly.
+    pub fn controller(&self, kind: LawKind, gains: &LawsConfig) -> Result<Controller, LawError> {
+        let law = AnyLaw::new(kind, gains, &self.law_context())?;
+        Ok(match &self.sensors {
+            Some(sensors) => Controller::estimated(
+                law,
+                &self.estimator_config(),
+                sensors,
+                &self.nominal_robot(),
+                self.control_period_s,
+            ),
+            None => Controller::direct(law),
+        })
+    }
+
+    /// The sensors at t = 0 (exact ones without `[sensors]`).
+    pub fn sensors(&self) -> Sensors {
+        match &self.sensors {
+            Some(s) => Sensors::new(s, self.initial.wheel_angle_rad, self.control_period_s),
+            None => Sensors::exact(),
+        }
     }
 
     /// The robot the laws believe in.

@@ -30,6 +30,10 @@ pub const SHIPPED: &[(&str, &str)] = &[
     ),
     ("payload.toml", include_str!("../../scenarios/payload.toml")),
     (
+        "realistic-sensing.toml",
+        include_str!("../../scenarios/realistic-sensing.toml"),
+    ),
+    (
         "saturated.toml",
         include_str!("../../scenarios/saturated.toml"),
     ),
@@ -69,7 +73,14 @@ pub fn load(name: &str, resources: Option<&Path>) -> Result<Scenario, FmuError> 
 /// Checks a scenario after parameters have overridden some of its values: the same
 /// validation as a file's, so a bad value is named.
 pub fn validate(scenario: &Scenario) -> Result<(), FmuError> {
-    Ok(scenario.validate(Path::new("<parameters>"))?)
+    scenario.validate(Path::new("<parameters>"))?;
+    if scenario.sensors.is_some() {
+        return Err(FmuError::ScenarioName {
+            name: scenario.name.clone(),
+            reason: "declares `[sensors]`: the FMUs do not model sensors yet".into(),
+        });
+    }
+    Ok(())
 }
 
 /// Encodes a scenario as text for a serialized FMU state; [`decode`] gives back the same

@@ -212,10 +212,13 @@ impl<N: DynamicNet> DynamicLevel<N> {
     /// The tuning law on `step`, except while the actuators are saturated (no windup), on the
     /// first period (whose v̇_c is not measured) and outside the compact set the network is
     /// trained on ([`NET_DOMAIN`](super::NET_DOMAIN)).
-    pub(super) fn learn(&mut self, step: &NetStep, saturated: bool, dt_s: f64) {
-        if !saturated && step.measured && in_net_domain(&step.x) {
+    /// Returns whether it learned.
+    pub(super) fn learn(&mut self, step: &NetStep, saturated: bool, dt_s: f64) -> bool {
+        let learns = !saturated && step.measured && in_net_domain(&step.x);
+        if learns {
             self.net.update(step.s_rad_s, dt_s);
         }
+        learns
     }
 
     pub(super) fn reset(&mut self) {

@@ -8,8 +8,8 @@
 use nalgebra::Vector2;
 
 use super::{
-    ControlInput, ControlOutput, Differentiator, Law, LawContext, LawError, LawsConfig, Learning,
-    Tracking, in_net_domain, limit,
+    Adaptation, ControlInput, ControlOutput, Differentiator, Law, LawContext, LawError, LawsConfig,
+    Learning, Tracking, in_net_domain, limit,
 };
 use crate::nets::Mlp;
 
@@ -70,7 +70,8 @@ impl Law for Baseline {
         let robust = e_c * (g.robust_kz * (self.net.weight_norm() + g.weight_bound));
         let torque = Vector2::from(g.k_nm_s_per_rad).component_mul(&e_c) + f_hat + robust;
         let limited = limit(torque, self.ctx.torque_limit_nm);
-        if !limited.saturated && measured && in_net_domain(&x) {
+        let learned = !limited.saturated && measured && in_net_domain(&x);
+        if learned {
             self.net.update(e_c, dt_s); // (2.24–2.25) with φ → e_c
         }
 
@@ -80,7 +81,11 @@ impl Law for Baseline {
             e_m: tr.e_m,
             s_rad_s: Some(-e_c),
             saturated: limited.saturated,
-            learning: Some(Learning { f_hat, error: e_c }),
+            learning: Some(Learning {
+                f_hat,
+                error: e_c,
+                learned,
+            }),
         }
     }
 
@@ -91,6 +96,13 @@ impl Law for Baseline {
 
     fn resume(&mut self) {
         self.vc_rate.reset();
+    }
+
+    fn adaptation(&self) -> Adaptation {
+        Adaptation {
+            weight_norm: Some(self.net.weight_norm()),
+            ..Adaptation::default()
+        }
     }
 
     fn visit_state(&mut self, f: &mut dyn FnMut(&mut f64)) {

@@ -4,10 +4,10 @@
 use nalgebra::{Matrix2, Vector2};
 
 use super::{
-    ControlInput, ControlOutput, Differentiator, Law, LawContext, LawError, LawsConfig, Learning,
-    Tracking, in_net_domain, limit,
+    Adaptation, ControlInput, ControlOutput, Differentiator, Law, LawContext, LawError, LawsConfig,
+    Learning, Tracking, in_net_domain, limit,
 };
-use crate::model::{psi1, rotate_to_body};
+use crate::model::{psi1, rotate_to_body, zeta_rate_of_motion};
 use crate::nets::Mlp;
 
 /// Inputs of the network: e, ė, ζ, v, R(θ)ᵀṗ_D, R(θ)ᵀp̈_D, each scaled (the quantities f
@@ -15,6 +15,7 @@ use crate::nets::Mlp;
 const NET_INPUTS: usize = 12;
 
 /// ζ̇ is not computable from the wheel speeds under slip (it holds χ), so the law measures it:
+/// from a state estimator's motion of M when one runs ([`ControlInput::pose_rate`]), else by
 /// the backward difference of ζ from localization, seeded on the first sample by the no-slip
 /// model hv + R(θ)ᵀṗ_D (spec §6.2), and after a gap ([`Law::resume`]) by that model plus what
 /// it missed at the last measured sample (slip varies slowly; the model alone would be off by
@@ -62,6 +63,24 @@ impl Ch2 {
         })
     }
 
+    /// ζ̇ by backward difference of ζ from localization (ė = ζ̇), seeded as the type's
+    /// documentation says.
+    fn differentiated_zeta_rate(
+        &mut self,
+        tr: &Tracking,
+        v: &Vector2<f64>,
+        dt_s: f64,
+    ) -> Vector2<f64> {
+        let no_slip_rate = tr.h * v + tr.target_vel_body_m_s;
+        let measured = self.zeta_rate.primed();
+        let seed = no_slip_rate + self.unmodelled_rate_m_s;
+        let e_dot = self.zeta_rate.rate(tr.zeta_m, dt_s, seed);
+        if measured {
+            self.unmodelled_rate_m_s = e_dot - no_slip_rate;
+        }
+        e_dot
+    }
+
     fn net_input(
         &self,
         tr: &Tracking,
@@ -89,21 +108,23 @@ impl Ch2 {
 
 impl Law for Ch2 {
     fn step(&mut self, input: &ControlInput) -> ControlOutput {
-        let c = &self.config.common;
-        let g = &self.config.ch2;
+        let (c, g) = (self.config.common, self.config.ch2);
         let dt_s = self.ctx.dt_s;
-        let tr = Tracking::new(&self.ctx.nominal, c, input);
+        let tr = Tracking::new(&self.ctx.nominal, &c, input);
         let m = &input.measurement;
         let v = m.wheel_speed_rad_s;
         let lambda = Vector2::from(c.lambda_per_s);
 
-        let no_slip_rate = tr.h * v + tr.target_vel_body_m_s;
-        let measured = self.zeta_rate.primed();
-        let seed = no_slip_rate + self.unmodelled_rate_m_s;
-        let e_dot = self.zeta_rate.rate(tr.zeta_m, dt_s, seed); // ė = ζ̇
-        if measured {
-            self.unmodelled_rate_m_s = e_dot - no_slip_rate;
-        }
+        let e_dot = match input.pose_rate {
+            Some(rate) => zeta_rate_of_motion(
+                &m.pose,
+                &input.target.pos_m,
+                &input.target.vel_m_s,
+                &rate.velocity_m_s,
+                rate.yaw_rate_rad_s,
+            ), // ė = ζ̇ from the estimator's motion
+            None => self.differentiated_zeta_rate(&tr, &v, dt_s),
+        };
         let phi = e_dot + lambda.component_mul(&tr.e_m); // (2.10)
         let psi1 = psi1(
             &self.ctx.nominal,
@@ -122,7 +143,8 @@ impl Law for Ch2 {
         // (2.19): τ = M̂ [κ − h⁻¹(Kφ + f̂)], so that φ̇ = −Kφ + (f − f̂) − hM⁻¹τ_d.
         let torque = self.mass_matrix * (kappa - tr.h_inv * (k.component_mul(&phi) + f_hat));
         let limited = limit(torque, self.ctx.torque_limit_nm);
-        if !limited.saturated && in_net_domain(&x) {
+        let learned = !limited.saturated && in_net_domain(&x);
+        if learned {
             self.net.update(phi, dt_s); // (2.24), (2.25)
         }
 
@@ -132,7 +154,11 @@ impl Law for Ch2 {
             e_m: tr.e_m,
             s_rad_s: None,
             saturated: limited.saturated,
-            learning: Some(Learning { f_hat, error: phi }),
+            learning: Some(Learning {
+                f_hat,
+                error: phi,
+                learned,
+            }),
         }
     }
 
@@ -144,6 +170,13 @@ impl Law for Ch2 {
 
     fn resume(&mut self) {
         self.zeta_rate.reset(); // ζ̇ restarts from the model plus what it last missed
+    }
+
+    fn adaptation(&self) -> Adaptation {
+        Adaptation {
+            weight_norm: Some(self.net.weight_norm()),
+            ..Adaptation::default()
+        }
     }
 
     fn visit_state(&mut self, f: &mut dyn FnMut(&mut f64)) {

@@ -67,7 +67,7 @@ impl Law for Ch3 {
         let torque =
             -Vector2::from(bs.k).component_mul(&s) - f_hat - d_hat - cross_term(&tr, bs.cross_term); // (3.14)
         let limited = limit(torque, self.ctx.torque_limit_nm);
-        self.dynamic.learn(&net, limited.saturated, dt_s);
+        let learned = self.dynamic.learn(&net, limited.saturated, dt_s);
         self.kinematic.advance(&tr.e_m, limited.saturated);
 
         ControlOutput {
@@ -76,7 +76,11 @@ impl Law for Ch3 {
             e_m: tr.e_m,
             s_rad_s: Some(s),
             saturated: limited.saturated,
-            learning: Some(Learning { f_hat, error: s }),
+            learning: Some(Learning {
+                f_hat,
+                error: s,
+                learned,
+            }),
         }
     }
 
@@ -97,6 +101,7 @@ impl Law for Ch3 {
     fn adaptation(&self) -> Adaptation {
         Adaptation {
             at_bound: self.dynamic.net.dilations_at_floor(),
+            weight_norm: Some(self.dynamic.net.weight_norm()),
             ..Adaptation::default()
         }
     }

@@ -85,7 +85,7 @@ impl Law for Ch4 {
             - cross_term(&tr, bs.cross_term); // (4.12)
         let limited = limit(torque, self.ctx.torque_limit_nm);
 
-        self.dynamic.learn(&net, limited.saturated, dt_s);
+        let learned = self.dynamic.learn(&net, limited.saturated, dt_s);
         if !limited.saturated {
             let e_zone = sampled_layer(0.0, self.gamma_hat_m_s, dt_s, 1.0, KINEMATIC_GAIN_RATIO);
             self.gamma_hat_m_s = adapt(
@@ -106,7 +106,11 @@ impl Law for Ch4 {
             e_m: tr.e_m,
             s_rad_s: Some(s),
             saturated: limited.saturated,
-            learning: Some(Learning { f_hat, error: s }),
+            learning: Some(Learning {
+                f_hat,
+                error: s,
+                learned,
+            }),
         }
     }
 
@@ -133,6 +137,7 @@ impl Law for Ch4 {
             gamma_hat_m_s: Some(self.gamma_hat_m_s),
             upsilon_hat_nm: Some(self.upsilon_hat_nm),
             at_bound: false,
+            weight_norm: Some(self.dynamic.net.weight_norm()),
         }
     }
 }

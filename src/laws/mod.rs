@@ -14,6 +14,7 @@ mod baseline;
 mod ch2;
 mod ch3;
 mod ch4;
+mod command_filter;
 mod config;
 mod context;
 mod shaping;
@@ -29,6 +30,7 @@ pub use baseline::Baseline;
 pub use ch2::Ch2;
 pub use ch3::Ch3;
 pub use ch4::Ch4;
+pub use command_filter::{CommandFilter, Filtered};
 pub use config::{
     BacksteppingGains, BaselineGains, Ch2Gains, Ch3Gains, Ch4Gains, CommonGains, LawsConfig,
 };
@@ -37,7 +39,7 @@ pub use shaping::{
     Differentiator, KINEMATIC_GAIN_RATIO, Limited, NET_DOMAIN, SAMPLED_GAIN_RATIO,
     implicit_sig_pow, in_net_domain, limit, sampled_layer, saturate, sig_pow, sign, unit_vector,
 };
-pub use tracking::Tracking;
+pub use tracking::{Tracking, tracking_error};
 
 use crate::config::BadValue;
 use crate::state::StateVisit;
@@ -50,6 +52,19 @@ use crate::nets::NetError;
 pub struct ControlInput {
     pub measurement: Measurement,
     pub target: TargetState,
+    /// The rate of the pose of M as a state estimator gives it (slip included); None when
+    /// the law is fed the sensors directly. ch. 2 takes ζ̇ from it instead of differentiating
+    /// the pose (a backward difference turns pose noise into ζ̇ noise of noise/dt).
+    pub pose_rate: Option<PoseRate>,
+}
+
+/// The motion of M in the world frame, slip included, as an estimator measures it.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct PoseRate {
+    /// ṗ_M [m/s].
+    pub velocity_m_s: Vector2<f64>,
+    /// θ̇ [rad/s].
+    pub yaw_rate_rad_s: f64,
 }
 
 impl ControlInput {
@@ -80,6 +95,7 @@ impl ControlInput {
         ControlInput {
             measurement: Measurement::from_array(t_s, &m),
             target: TargetState::from_array(&d),
+            pose_rate: None,
         }
     }
 
@@ -100,6 +116,12 @@ impl ControlInput {
                 TargetComponent::ALL
                     .iter()
                     .find_map(|c| not_finite(c.name(), self.target.get(*c)))
+            })
+            .or_else(|| {
+                let r = self.pose_rate?;
+                not_finite("pose_rate.vx_m_s", r.velocity_m_s[0])
+                    .or_else(|| not_finite("pose_rate.vy_m_s", r.velocity_m_s[1]))
+                    .or_else(|| not_finite("pose_rate.yaw_rate_rad_s", r.yaw_rate_rad_s))
             });
         first.map_or(Ok(()), Err)
     }
@@ -163,6 +185,9 @@ pub struct Learning {
     /// The error that drives the network's tuning: s for ch3/ch4, e_c for the baseline, φ
     /// for ch2.
     pub error: Vector2<f64>,
+    /// Whether the tuning law ran this step (not while saturated, outside the compact set
+    /// [`NET_DOMAIN`], or on a rate that was not measured).
+    pub learned: bool,
 }
 
 /// A law's adaptive robust gains and whether an adapted quantity sits on a projection bound.
@@ -174,6 +199,8 @@ pub struct Adaptation {
     pub upsilon_hat_nm: Option<f64>,
     /// An adapted quantity is held at a bound now (the GWN's dilation floor).
     pub at_bound: bool,
+    /// The norm of the network's tuned weights (output layer, Frobenius) [-].
+    pub weight_norm: Option<f64>,
 }
 
 /// A control law run at a fixed period with zero-order hold.

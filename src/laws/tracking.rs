@@ -4,7 +4,17 @@
 use nalgebra::{Matrix2, Vector2};
 
 use super::{CommonGains, ControlInput};
-use crate::model::{RobotParams, h_inverse, h_matrix, rotate_to_body, zeta};
+use crate::model::{Pose, RobotParams, h_inverse, h_matrix, rotate_to_body, zeta};
+
+/// e = ζ − [C, 0]ᵀ (2.9) of a robot at `pose` with the target at `target_pos_m` [m]: what the
+/// laws compute from what they measure, and the simulator from the true pose.
+pub fn tracking_error(
+    common: &CommonGains,
+    pose: &Pose,
+    target_pos_m: &Vector2<f64>,
+) -> Vector2<f64> {
+    zeta(pose, target_pos_m) - Vector2::new(common.desired_distance_m, 0.0)
+}
 
 /// The geometry of the tracking task at one control instant.
 #[derive(Debug, Clone, Copy, PartialEq)]

@@ -119,6 +119,22 @@ pub fn zeta_rate(
         + chi(p, zeta, slip_velocity_m_s)
 }
 
+/// ζ̇ from the motion of M [m/s]: the derivative of (2.6),
+/// ζ̇ = θ̇ (dR(θ)ᵀ/dθ)(p_D − p_M) + R(θ)ᵀ(ṗ_D − ṗ_M),
+/// with `velocity_m_s` = ṗ_M and `yaw_rate_rad_s` = θ̇ as an estimator measures them (slip
+/// included): equal to (2.7)'s h v + R(θ)ᵀṗ_D + χ, without knowing χ.
+pub fn zeta_rate_of_motion(
+    pose: &Pose,
+    target_pos_m: &Vector2<f64>,
+    target_vel_m_s: &Vector2<f64>,
+    velocity_m_s: &Vector2<f64>,
+    yaw_rate_rad_s: f64,
+) -> Vector2<f64> {
+    let d = Vector2::new(target_pos_m[0] - pose.x_m, target_pos_m[1] - pose.y_m);
+    yaw_rotation_rate(pose.theta_rad, &d) * yaw_rate_rad_s
+        + rotate_to_body(pose.theta_rad, &(target_vel_m_s - velocity_m_s))
+}
+
 /// ḣ = (r/(2b)) [ζ̇2 −ζ̇2; −ζ̇1 ζ̇1] (2.8) [m/(rad·s)].
 pub fn h_rate(p: &RobotParams, zeta_rate: &Vector2<f64>) -> Matrix2<f64> {
     let k = p.wheel_radius_m / (2.0 * p.half_track_m);

@@ -14,7 +14,7 @@ mod target;
 pub use dynamics::{Dynamics, velocity_terms};
 pub use kinematics::{
     BodyTwist, body_twist, chi, h_inverse, h_matrix, h_rate, pose_rate, psi1, psi2, rotate_to_body,
-    yaw_rotation_rate, zeta, zeta_rate,
+    yaw_rotation_rate, zeta, zeta_rate, zeta_rate_of_motion,
 };
 pub use measurement::{Measurement, Reading, TargetComponent};
 pub use params::RobotParams;

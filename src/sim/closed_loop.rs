@@ -2,22 +2,30 @@
 //! fixed-step RK4 in between. Every step is checked: a run that goes non-finite, loses the
 //! target or asks an insane torque stops there with its reason ([`RunStatus`]).
 
-use nalgebra::Vector2;
+use nalgebra::{Vector2, Vector3};
 
 use super::status::{Divergence, RunStatus};
 use super::truth::network_truth;
 use crate::config::Scenario;
-use crate::laws::{Adaptation, ControlInput, ControlOutput, Law, LawError, LawKind, LawsConfig};
-use crate::model::{Plant, Pose};
+use crate::control::{Controller, ControllerStep};
+use crate::estimation::{Estimate, EstimateStd, TrueState};
+use crate::laws::{
+    Adaptation, ControlInput, ControlOutput, LawError, LawKind, LawsConfig, tracking_error,
+};
+use crate::model::{Measurement, Plant, Pose};
+use crate::sensors::Sensors;
 
-/// One control instant of a run.
+/// One control instant of a run. In the simulator the pose, e, s and wheel speeds are the
+/// plant's true ones (what the robot did), whatever the law measured; a gateway's record has
+/// only what the law measured.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Sample {
     pub t_s: f64,
     pub pose: Pose,
     pub target_m: Vector2<f64>,
     pub e_m: Vector2<f64>,
-    /// s = v − v_c [rad/s]; NaN for a law without one.
+    /// s = v − v_c [rad/s] with v_c the law's command; NaN for a law without one (and while
+    /// the estimator waits for its first pose).
     pub s_rad_s: Vector2<f64>,
     /// The law's command [N·m].
     pub torque_nm: Vector2<f64>,
@@ -28,6 +36,8 @@ pub struct Sample {
     pub wheel_speed_rad_s: Vector2<f64>,
     /// The command was at the actuators' limit.
     pub saturated: bool,
+    /// The law's network learned at this step.
+    pub learned: bool,
     /// f̂: the law's network output (N·m; m/s² for ch2); NaN without a network.
     pub f_hat: Vector2<f64>,
     /// The error the network's tuning law used (s, e_c or φ); NaN without a network.
@@ -39,6 +49,24 @@ pub struct Sample {
     /// driven by f_true + f_disturbance. NaN where f_true is.
     pub f_disturbance: Vector2<f64>,
     pub adaptation: Adaptation,
+    /// What the estimator said, beside the truth, when one runs.
+    pub estimate: Option<EstimateSample>,
+}
+
+/// The estimator's state at an instant beside the plant's truth.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct EstimateSample {
+    pub pose: Pose,
+    pub wheel_speed_rad_s: Vector2<f64>,
+    /// γ̇_R, γ̇_L, η̇ [m/s].
+    pub slip_m_s: Vector3<f64>,
+    pub gyro_bias_rad_s: f64,
+    pub std: EstimateStd,
+    /// The plant's slip velocities and the gyro's bias at the instant.
+    pub true_slip_m_s: Vector3<f64>,
+    pub true_gyro_bias_rad_s: f64,
+    /// Normalized estimation error squared of the pose filter (7 degrees of freedom).
+    pub nees: f64,
 }
 
 const NAN2: Vector2<f64> = Vector2::new(f64::NAN, f64::NAN);
@@ -63,14 +91,37 @@ impl Sample {
             demand_nm: out.demand_nm,
             wheel_speed_rad_s: m.wheel_speed_rad_s,
             saturated: out.saturated,
+            learned: out.learning.is_some_and(|l| l.learned),
             f_hat: out.learning.map_or(NAN2, |l| l.f_hat),
             learning_error: out.learning.map_or(NAN2, |l| l.error),
             f_true: NAN2,
             f_disturbance: NAN2,
             adaptation,
+            estimate: None,
         }
     }
+
+    /// This instant scored against the plant's `truth`: the pose, e, s and wheel speeds become
+    /// the true ones (with exact sensing they are already, to the bit).
+    fn scored(mut self, truth: &Measurement, scenario: &Scenario) -> Sample {
+        let measured_speed = self.wheel_speed_rad_s;
+        self.pose = truth.pose;
+        self.e_m = tracking_error(&scenario.laws.common, &truth.pose, &self.target_m);
+        self.s_rad_s += truth.wheel_speed_rad_s - measured_speed; // v − v_c, v_c the law's
+        self.wheel_speed_rad_s = truth.wheel_speed_rad_s;
+        self
+    }
 }
+
+/// What the drives get while the estimator waits for its first pose: zero torque, no error.
+const WAITING: ControlOutput = ControlOutput {
+    torque_nm: Vector2::new(0.0, 0.0),
+    demand_nm: Vector2::new(0.0, 0.0),
+    e_m: NAN2,
+    s_rad_s: None,
+    saturated: false,
+    learning: None,
+};
 
 /// A finished run of one law on one scenario.
 #[derive(Debug, Clone)]
@@ -104,30 +155,75 @@ pub fn simulate_with(
     })
 }
 
-/// The inputs `law` sees over the first `steps` control periods of `scenario`: what the
-/// benchmarks replay to time a bare law or an FMU on the real closed-loop trajectory.
+/// The inputs `law` sees over the first `steps` control periods of `scenario` (those it is
+/// stepped at: not while the estimator waits for its first pose): what the benchmarks replay
+/// to time a bare law or an FMU on the real closed-loop trajectory.
 pub fn record_inputs(
     scenario: &Scenario,
     law: LawKind,
     steps: usize,
 ) -> Result<Vec<ControlInput>, LawError> {
     let mut inputs = Vec::with_capacity(steps);
-    let mut plant = scenario.plant();
-    let mut controller = scenario.build_law(law)?;
+    let mut rig = Rig::new(scenario, law, &scenario.laws)?;
     for _ in 0..steps {
-        let input = measure(scenario, &plant);
-        inputs.push(input);
-        let out = controller.step(&input);
-        advance(scenario, &mut plant, &out.torque_nm);
+        let (_, step) = rig.measure_and_step(scenario);
+        let Ok(step) = step else { break };
+        if step.output.is_some() {
+            inputs.push(step.input);
+        }
+        advance(scenario, &mut rig.plant, &step.torque_nm());
     }
     Ok(inputs)
 }
 
-fn measure(scenario: &Scenario, plant: &Plant) -> ControlInput {
-    let measurement = plant.measure();
-    ControlInput {
-        measurement,
-        target: scenario.target.at(measurement.t_s),
+/// The plant, its sensors and the controller of one run.
+struct Rig {
+    plant: Plant,
+    sensors: Sensors,
+    controller: Controller,
+}
+
+impl Rig {
+    fn new(scenario: &Scenario, law: LawKind, gains: &LawsConfig) -> Result<Rig, LawError> {
+        Ok(Rig {
+            plant: scenario.plant(),
+            sensors: scenario.sensors(),
+            controller: scenario.controller(law, gains)?,
+        })
+    }
+
+    /// The plant's true readings now, and the controller's step on what its sensors deliver.
+    fn measure_and_step(
+        &mut self,
+        scenario: &Scenario,
+    ) -> (Measurement, Result<ControllerStep, crate::laws::StepError>) {
+        let truth = self.plant.measure();
+        let frame = self.sensors.sample(&truth);
+        let target = scenario.target.at(truth.t_s);
+        (truth, self.controller.step(&frame, &target))
+    }
+
+    /// The estimate beside the truth at `truth`'s instant.
+    fn estimate_sample(&self, truth: &Measurement, estimate: &Estimate) -> EstimateSample {
+        let slip = self.plant.slip_at(truth.t_s).velocity_m_s;
+        let bias = self.sensors.gyro_bias_rad_s();
+        let nees = self.controller.estimator().map_or(f64::NAN, |e| {
+            e.nees(&TrueState {
+                pose: truth.pose,
+                slip_m_s: slip,
+                gyro_bias_rad_s: bias,
+            })
+        });
+        EstimateSample {
+            pose: estimate.pose,
+            wheel_speed_rad_s: estimate.wheel_speed_rad_s,
+            slip_m_s: estimate.slip_m_s,
+            gyro_bias_rad_s: estimate.gyro_bias_rad_s,
+            std: estimate.std,
+            true_slip_m_s: slip,
+            true_gyro_bias_rad_s: bias,
+            nees,
+        }
     }
 }
 
@@ -148,30 +244,30 @@ fn closed_loop(
     steps: usize,
     mut each: impl FnMut(Sample),
 ) -> Result<RunStatus, LawError> {
-    let mut controller = crate::laws::AnyLaw::new(law, gains, &scenario.law_context())?;
-    let mut plant = scenario.plant();
+    let mut rig = Rig::new(scenario, law, gains)?;
     for _ in 0..steps {
-        let input = measure(scenario, &plant);
-        let out = match controller.step_checked(&input) {
-            Ok(out) => out,
-            Err(e) => {
-                return Ok(RunStatus::Diverged(Divergence::step(
-                    input.measurement.t_s,
-                    e,
-                )));
-            }
+        let (truth, step) = rig.measure_and_step(scenario);
+        let step = match step {
+            Ok(step) => step,
+            Err(e) => return Ok(RunStatus::Diverged(Divergence::step(truth.t_s, e))),
         };
-        let sample = Sample::of(
-            &input,
+        let out = step.output.unwrap_or(WAITING);
+        let mut sample = Sample::of(
+            &step.input,
             &out,
-            plant.applied_torque(&out.torque_nm),
-            controller.adaptation(),
-        );
+            rig.plant.applied_torque(&out.torque_nm),
+            rig.controller.adaptation(),
+        )
+        .scored(&truth, scenario);
+        sample.estimate = step
+            .estimate
+            .filter(|e| e.ready)
+            .map(|e| rig.estimate_sample(&truth, &e));
         each(sample);
         if let Some(d) = Divergence::judge(scenario, &sample) {
             return Ok(RunStatus::Diverged(d));
         }
-        advance(scenario, &mut plant, &out.torque_nm);
+        advance(scenario, &mut rig.plant, &out.torque_nm);
     }
     Ok(RunStatus::Completed)
 }

@@ -34,6 +34,11 @@ pub struct Figures {
     pub ss_max_abs_s2_rad_s: Option<f64>,
     /// Total variation Σ(|Δτ_R| + |Δτ_L|) of the command over the steady-state window [N·m].
     pub ss_tv_tau_nm: f64,
+    /// Peak |τ| of the command over the steady-state window, both wheels [N·m].
+    pub ss_max_abs_tau_nm: f64,
+    /// Fraction of the steady-state steps in which the law's network learned [-]: it learns
+    /// only on its compact set, unsaturated, on measured rates, and noise can take it out.
+    pub ss_learning_fraction: Option<f64>,
     /// rms(f̂ − f_true) / rms(f_true) over the steady-state window: how well the network has
     /// learned the function it stands for (`sim::truth`); 1 is a network that learned nothing.
     pub ss_net_nrmse: Option<f64>,
@@ -48,6 +53,33 @@ pub struct Figures {
     pub at_bound_fraction: f64,
     /// Fraction of the run the command was at the actuators' limit [-].
     pub saturated_fraction: f64,
+    /// Relative growth over the last third of the run, (x(T) − x(2T/3))/x(2T/3), of the
+    /// adaptive gains Γ̂, ϒ̂ (ch. 4) and of the network's weight norm: an adaptation that has
+    /// settled grows by ~0; one that integrates noise keeps growing.
+    pub gamma_hat_growth: Option<f64>,
+    pub upsilon_hat_growth: Option<f64>,
+    pub weight_norm_growth: Option<f64>,
+    /// How well the estimator did, when one ran.
+    #[serde(flatten)]
+    pub estimator: Option<EstimatorFigures>,
+}
+
+/// The estimator against the truth over the steady-state window.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct EstimatorFigures {
+    /// RMS of the position error ‖p̂_M − p_M‖ [m].
+    pub est_position_rms_m: f64,
+    /// RMS of the heading error [rad].
+    pub est_heading_rms_rad: f64,
+    /// RMS of the wheel-speed error, both wheels [rad/s].
+    pub est_wheel_speed_rms_rad_s: f64,
+    /// rms(slip estimate − slip)/rms(slip) over γ̇_R, γ̇_L, η̇ together [-].
+    pub est_slip_nrmse: f64,
+    /// RMS of the gyro-bias error [rad/s].
+    pub est_gyro_bias_rms_rad_s: f64,
+    /// Mean normalized estimation error squared of the pose filter (7 degrees of freedom:
+    /// 7 for a filter whose covariance is honest).
+    pub est_mean_nees: f64,
 }
 
 impl Figures {
@@ -98,13 +130,66 @@ impl Figures {
             ss_max_abs_s1_rad_s: has_s.then(|| max(steady().map(|s| s.s_rad_s[0].abs()))),
             ss_max_abs_s2_rad_s: has_s.then(|| max(steady().map(|s| s.s_rad_s[1].abs()))),
             ss_tv_tau_nm: tv,
+            ss_max_abs_tau_nm: max(steady().map(|s| s.torque_nm.abs().max())),
+            ss_learning_fraction: law_has_net(samples)
+                .then(|| steady().filter(|s| s.learned).count() as f64 / count),
             ss_net_nrmse: net_nrmse(steady(), |s| s.f_true),
             ss_net_nrmse_with_disturbance: net_nrmse(steady(), |s| s.f_true + s.f_disturbance),
             max_gamma_hat_m_s: gain(&|s| s.adaptation.gamma_hat_m_s),
             max_upsilon_hat_nm: gain(&|s| s.adaptation.upsilon_hat_nm),
             at_bound_fraction: fraction(&|s| s.adaptation.at_bound),
             saturated_fraction: fraction(&|s| s.saturated),
+            gamma_hat_growth: last_third_growth(samples, |s| s.adaptation.gamma_hat_m_s),
+            upsilon_hat_growth: last_third_growth(samples, |s| s.adaptation.upsilon_hat_nm),
+            weight_norm_growth: last_third_growth(samples, |s| s.adaptation.weight_norm),
+            estimator: EstimatorFigures::of(steady()),
         }
+    }
+}
+
+/// Whether the run's law has a network (its samples carry f̂).
+fn law_has_net(samples: &[Sample]) -> bool {
+    samples
+        .iter()
+        .any(|s| s.f_hat.iter().all(|v| v.is_finite()))
+}
+
+/// (x(T) − x(2T/3))/x(2T/3) of the quantity `of` over the run; None where it does not apply.
+/// A quantity that starts the last third at 0 is measured against its end value instead
+/// (a growth from 0 is 100 %, none is 0), so the figure stays finite.
+fn last_third_growth(samples: &[Sample], of: impl Fn(&Sample) -> Option<f64>) -> Option<f64> {
+    let end = samples.last()?;
+    let t_mark = end.t_s * 2.0 / 3.0;
+    let mark = samples.iter().find(|s| s.t_s >= t_mark - 1e-9)?;
+    let (x0, x1) = (of(mark)?, of(end)?);
+    let scale = if x0 != 0.0 { x0.abs() } else { x1.abs() };
+    Some(if scale > 0.0 { (x1 - x0) / scale } else { 0.0 })
+}
+
+impl EstimatorFigures {
+    fn of<'a>(steady: impl Iterator<Item = &'a Sample>) -> Option<EstimatorFigures> {
+        let (mut n, mut pos2, mut head2, mut speed2, mut slip_err2, mut slip2, mut bias2) =
+            (0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0);
+        let mut nees = 0.0;
+        for s in steady {
+            let Some(e) = &s.estimate else { continue };
+            n += 1.0;
+            pos2 += (e.pose.x_m - s.pose.x_m).powi(2) + (e.pose.y_m - s.pose.y_m).powi(2);
+            head2 += crate::sensors::wrap_angle(e.pose.theta_rad - s.pose.theta_rad).powi(2);
+            speed2 += (e.wheel_speed_rad_s - s.wheel_speed_rad_s).norm_squared() / 2.0;
+            slip_err2 += (e.slip_m_s - e.true_slip_m_s).norm_squared();
+            slip2 += e.true_slip_m_s.norm_squared();
+            bias2 += (e.gyro_bias_rad_s - e.true_gyro_bias_rad_s).powi(2);
+            nees += e.nees;
+        }
+        (n > 0.0).then(|| EstimatorFigures {
+            est_position_rms_m: (pos2 / n).sqrt(),
+            est_heading_rms_rad: (head2 / n).sqrt(),
+            est_wheel_speed_rms_rad_s: (speed2 / n).sqrt(),
+            est_slip_nrmse: (slip_err2 / slip2).sqrt(),
+            est_gyro_bias_rms_rad_s: (bias2 / n).sqrt(),
+            est_mean_nees: nees / n,
+        })
     }
 }
 

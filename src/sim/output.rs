@@ -12,11 +12,13 @@ use super::{LawReport, Run};
 /// term in the same error equation f_tau_d (N·m, m/s² for ch2; empty where there is none), the adaptive gains Γ̂ [m/s] and ϒ̂ [N·m] (ch4) and whether
 /// the command was saturated and whether an adapted quantity sat on a bound (0/1).
 pub fn write_csv(run: &Run, out: &mut impl Write) -> io::Result<()> {
+    let estimated = run.samples.iter().any(|s| s.estimate.is_some());
     writeln!(
         out,
         "t_s,x_m,y_m,theta_rad,x_d_m,y_d_m,e1_m,e2_m,s1_rad_s,s2_rad_s,tau_r_nm,tau_l_nm,\
          tau_r_applied_nm,tau_l_applied_nm,phi_dot_r_rad_s,phi_dot_l_rad_s,\
-         f_hat_1,f_hat_2,f_true_1,f_true_2,f_tau_d_1,f_tau_d_2,gamma_hat_m_s,upsilon_hat_nm,saturated,at_bound"
+         f_hat_1,f_hat_2,f_true_1,f_true_2,f_tau_d_1,f_tau_d_2,gamma_hat_m_s,upsilon_hat_nm,saturated,at_bound{}",
+        if estimated { ESTIMATE_COLUMNS } else { "" }
     )?;
     let cell = |v: f64| {
         if v.is_nan() {
@@ -27,7 +29,7 @@ pub fn write_csv(run: &Run, out: &mut impl Write) -> io::Result<()> {
     };
     let opt = |v: Option<f64>| v.map_or(String::new(), |v| v.to_string());
     for s in &run.samples {
-        writeln!(
+        write!(
             out,
             "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
             s.t_s,
@@ -57,6 +59,53 @@ pub fn write_csv(run: &Run, out: &mut impl Write) -> io::Result<()> {
             u8::from(s.saturated),
             u8::from(s.adaptation.at_bound),
         )?;
+        if estimated {
+            write_estimate(s.estimate.as_ref(), out)?;
+        }
+        writeln!(out)?;
+    }
+    Ok(())
+}
+
+/// The estimator's columns (empty before it started), after the law's.
+const ESTIMATE_COLUMNS: &str = ",est_x_m,est_y_m,est_theta_rad,est_phi_dot_r_rad_s,est_phi_dot_l_rad_s,\
+     est_slip_r_m_s,est_slip_l_m_s,est_slip_lateral_m_s,slip_r_m_s,slip_l_m_s,slip_lateral_m_s,\
+     est_gyro_bias_rad_s,gyro_bias_rad_s,std_x_m,std_y_m,std_theta_rad,std_slip_r_m_s,\
+     std_slip_l_m_s,std_slip_lateral_m_s,std_gyro_bias_rad_s,nees";
+
+fn write_estimate(e: Option<&super::EstimateSample>, out: &mut impl Write) -> io::Result<()> {
+    let Some(e) = e else {
+        return write!(out, "{}", ",".repeat(ESTIMATE_COLUMNS.matches(',').count()));
+    };
+    let values = [
+        e.pose.x_m,
+        e.pose.y_m,
+        e.pose.theta_rad,
+        e.wheel_speed_rad_s[0],
+        e.wheel_speed_rad_s[1],
+        e.slip_m_s[0],
+        e.slip_m_s[1],
+        e.slip_m_s[2],
+        e.true_slip_m_s[0],
+        e.true_slip_m_s[1],
+        e.true_slip_m_s[2],
+        e.gyro_bias_rad_s,
+        e.true_gyro_bias_rad_s,
+        e.std.pose[0],
+        e.std.pose[1],
+        e.std.pose[2],
+        e.std.slip_m_s[0],
+        e.std.slip_m_s[1],
+        e.std.slip_m_s[2],
+        e.std.gyro_bias_rad_s,
+        e.nees,
+    ];
+    for v in values {
+        if v.is_nan() {
+            write!(out, ",")?;
+        } else {
+            write!(out, ",{v}")?;
+        }
     }
     Ok(())
 }

@@ -102,6 +102,13 @@ impl GatewayConfig {
         let dir = path.parent().unwrap_or(Path::new("."));
         config.scenario = dir.join(&config.scenario);
         let scenario = Scenario::load(&config.scenario)?;
+        if scenario.sensors.is_some() {
+            return Err(ConfigError::Invalid {
+                path: path.to_path_buf(),
+                field: "scenario",
+                reason: "declares `[sensors]`: the gateway does not run the estimator yet".into(),
+            });
+        }
         let plan =
             Plan::load(config.dbc.as_ref().map(|p| dir.join(p)).as_deref()).map_err(|source| {
                 ConfigError::Dbc {

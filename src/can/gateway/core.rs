@@ -378,6 +378,7 @@ impl GatewayCore {
         let input = ControlInput {
             measurement,
             target: self.target.at(t_s),
+            pose_rate: None,
         };
         let (o, finite) = match self.law.step_checked(&input) {
             Ok(o) => (o, true),

@@ -92,6 +92,7 @@ pub fn controller_inputs(config: &ControllerConfig) -> Vec<f64> {
     let input = ControlInput {
         target: sc.target.at(measurement.t_s),
         measurement,
+        pose_rate: None,
     };
     input.to_array().to_vec()
 }

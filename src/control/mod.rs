@@ -1,0 +1,161 @@
+//! The controller as every face runs it: the sensors' readings in, the wheel torques out,
+//! with the state estimator (or, where a scenario says so, nothing) between the sensors and
+//! the law. The simulator, the FMU and the CAN gateway only translate their inputs into a
+//! [`SensorFrame`] and hand it here.
+
+use nalgebra::Vector2;
+
+use crate::estimation::{Estimate, Estimator, EstimatorConfig};
+use crate::laws::{Adaptation, AnyLaw, ControlInput, ControlOutput, Law, PoseRate, StepError};
+use crate::model::{RobotParams, TargetState};
+use crate::sensors::{HeldReadings, SensorFrame, SensorsConfig};
+
+/// What stands between the sensors and the law.
+#[derive(Debug, Clone, PartialEq)]
+enum Sensing {
+    /// The latest reading of each sensor, held (exact sensors: the plant's state).
+    Direct(HeldReadings),
+    /// The state estimator.
+    Estimated(Box<Estimator>),
+}
+
+/// One control instant of a [`Controller`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ControllerStep {
+    /// What the law was given (the estimate as a measurement, or the held readings).
+    pub input: ControlInput,
+    /// The law's output; None while the estimator waits for its first pose (the drives are
+    /// then commanded zero torque).
+    pub output: Option<ControlOutput>,
+    /// The estimate, when an estimator runs.
+    pub estimate: Option<Estimate>,
+}
+
+impl ControllerStep {
+    /// The torque to command now [N·m].
+    pub fn torque_nm(&self) -> Vector2<f64> {
+        self.output.map_or(Vector2::zeros(), |o| o.torque_nm)
+    }
+}
+
+/// A law with what feeds it.
+#[derive(Debug, Clone)]
+pub struct Controller {
+    law: AnyLaw,
+    sensing: Sensing,
+    /// The torque commanded at the last instant, held over the period since [N·m].
+    last_torque_nm: Vector2<f64>,
+}
+
+impl Controller {
+    /// `law` fed by the sensors directly: what every face did before sensor models (with exact
+    /// sensors the law reads the plant's state).
+    pub fn direct(law: AnyLaw) -> Controller {
+        Controller {
+            law,
+            sensing: Sensing::Direct(HeldReadings::default()),
+            last_torque_nm: Vector2::zeros(),
+        }
+    }
+
+    /// `law` fed by the estimator `config` over `sensors`, for the robot the law believes in
+    /// and its control period (`config` disabled: fed by the sensors directly).
+    pub fn estimated(
+        law: AnyLaw,
+        config: &EstimatorConfig,
+        sensors: &SensorsConfig,
+        nominal: &RobotParams,
+        control_period_s: f64,
+    ) -> Controller {
+        if !config.enabled {
+            return Controller::direct(law);
+        }
+        let estimator = Estimator::new(config, sensors, nominal, control_period_s);
+        Controller {
+            law,
+            sensing: Sensing::Estimated(Box::new(estimator)),
+            last_torque_nm: Vector2::zeros(),
+        }
+    }
+
+    /// One control instant: what the sensors deliver now, and the target's motion now. A
+    /// non-finite input or torque is refused as [`Law::step_checked`] refuses it (the torque
+    /// then held is zero).
+    pub fn step(
+        &mut self,
+        frame: &SensorFrame,
+        target: &TargetState,
+    ) -> Result<ControllerStep, StepError> {
+        let (measurement, estimate) = match &mut self.sensing {
+            Sensing::Direct(held) => (held.update(frame), None),
+            Sensing::Estimated(estimator) => {
+                let e = estimator.step(&self.last_torque_nm, frame);
+                (e.measurement(), Some(e))
+            }
+        };
+        let input = ControlInput {
+            measurement,
+            target: *target,
+            pose_rate: estimate.map(|e| PoseRate {
+                velocity_m_s: e.velocity_m_s,
+                yaw_rate_rad_s: e.yaw_rate_rad_s,
+            }),
+        };
+        self.last_torque_nm = Vector2::zeros();
+        if estimate.is_some_and(|e| !e.ready) {
+            return Ok(ControllerStep {
+                input,
+                output: None,
+                estimate,
+            });
+        }
+        let out = self.law.step_checked(&input)?;
+        self.last_torque_nm = out.torque_nm;
+        Ok(ControllerStep {
+            input,
+            output: Some(out),
+            estimate,
+        })
+    }
+
+    /// The estimator, when one runs.
+    pub fn estimator(&self) -> Option<&Estimator> {
+        match &self.sensing {
+            Sensing::Estimated(e) => Some(e),
+            Sensing::Direct(_) => None,
+        }
+    }
+
+    pub fn law(&self) -> &AnyLaw {
+        &self.law
+    }
+
+    pub fn adaptation(&self) -> Adaptation {
+        self.law.adaptation()
+    }
+
+    /// The law does not follow its last step by one period ([`Law::resume`]); the estimator
+    /// keeps filtering through gaps, so it carries on.
+    pub fn resume(&mut self) {
+        self.law.resume();
+    }
+
+    /// Back to the initial state, law and estimator.
+    pub fn reset(&mut self) {
+        self.law.reset();
+        match &mut self.sensing {
+            Sensing::Direct(held) => *held = HeldReadings::default(),
+            Sensing::Estimated(e) => e.reset(),
+        }
+        self.last_torque_nm = Vector2::zeros();
+    }
+
+    /// Visits the law's state, then the estimator's, then the held torque.
+    pub fn visit_state(&mut self, f: &mut dyn FnMut(&mut f64)) {
+        self.law.visit_state(f);
+        if let Sensing::Estimated(e) = &mut self.sensing {
+            e.visit_state(f);
+        }
+        self.last_torque_nm.iter_mut().for_each(f);
+    }
+}
