@@ -38,6 +38,7 @@ fn a_step_of_every_law_makes_no_heap_allocation() {
                 measurement,
                 target: sc.target.at(measurement.t_s),
                 pose_rate: None,
+                noise: None,
             };
             let before = allocations();
             let out = controller.step(&input);
@@ -91,6 +92,7 @@ fn reset_brings_a_law_back_to_its_first_step() {
                 measurement: m,
                 target: sc.target.at(m.t_s),
                 pose_rate: None,
+                noise: None,
             }
         };
         let first = controller.step(&first_input);
@@ -100,6 +102,7 @@ fn reset_brings_a_law_back_to_its_first_step() {
                 measurement: m,
                 target: sc.target.at(m.t_s),
                 pose_rate: None,
+                noise: None,
             });
             plant.step(sc.control_period_s, &out.torque_nm);
         }
@@ -143,6 +146,7 @@ fn torques_stay_finite_where_h_is_singular() {
                         acc_m_s2: Vector2::zeros(),
                     },
                     pose_rate: None,
+                    noise: None,
                 };
                 let out = controller.step(&input);
                 assert!(
@@ -199,6 +203,7 @@ fn saved_state_restores_into_a_fresh_law_and_plant() {
                 measurement: m,
                 target: sc.target.at(m.t_s),
                 pose_rate: None,
+                noise: None,
             });
             p.step(sc.control_period_s, &out.torque_nm);
             out.torque_nm.map(f64::to_bits)
@@ -293,6 +298,7 @@ fn a_law_resumed_after_a_gap_gives_no_one_period_spike() {
                     measurement: m,
                     target: sc.target.at(m.t_s),
                     pose_rate: None,
+                    noise: None,
                 });
                 if k >= hold_from + gap {
                     after.push(out.torque_nm.amax());

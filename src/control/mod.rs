@@ -6,7 +6,9 @@
 use nalgebra::Vector2;
 
 use crate::estimation::{Estimate, Estimator, EstimatorConfig};
-use crate::laws::{Adaptation, AnyLaw, ControlInput, ControlOutput, Law, PoseRate, StepError};
+use crate::laws::{
+    Adaptation, AnyLaw, ControlInput, ControlOutput, InputNoise, Law, PoseRate, StepError,
+};
 use crate::model::{RobotParams, TargetState};
 use crate::sensors::{HeldReadings, SensorFrame, SensorsConfig};
 
@@ -35,6 +37,20 @@ impl ControllerStep {
     /// The torque to command now [N·m].
     pub fn torque_nm(&self) -> Vector2<f64> {
         self.output.map_or(Vector2::zeros(), |o| o.torque_nm)
+    }
+}
+
+/// The noise of what the law reads, from the estimate's standard deviations: e = R(θ)ᵀ(p_D −
+/// p_M) − ζ_d moves with the position error and with the heading error times ‖p_D − p_M‖.
+fn input_noise(e: &Estimate, target: &TargetState) -> InputNoise {
+    let lever_m = (target.pos_m - Vector2::new(e.pose.x_m, e.pose.y_m)).norm();
+    let sd = &e.std;
+    InputNoise {
+        tracking_error_m: (sd.pose[0].powi(2)
+            + sd.pose[1].powi(2)
+            + (lever_m * sd.pose[2]).powi(2))
+        .sqrt(),
+        wheel_speed_rad_s: sd.wheel_speed_rad_s.max(),
     }
 }
 
@@ -100,6 +116,7 @@ impl Controller {
                 velocity_m_s: e.velocity_m_s,
                 yaw_rate_rad_s: e.yaw_rate_rad_s,
             }),
+            noise: estimate.map(|e| input_noise(&e, target)),
         };
         self.last_torque_nm = Vector2::zeros();
         if estimate.is_some_and(|e| !e.ready) {

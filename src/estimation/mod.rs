@@ -61,9 +61,9 @@ impl Default for EstimatorConfig {
     fn default() -> Self {
         EstimatorConfig {
             enabled: true,
-            slip_walk_m_s2_sqrt_hz: 0.05,
+            slip_walk_m_s2_sqrt_hz: 1e-4,
             slip_prior_m_s: 0.5,
-            wheel_acceleration_walk_rad_s3_sqrt_hz: 1.0,
+            wheel_acceleration_walk_rad_s3_sqrt_hz: 0.3,
             history_s: 0.1,
             slip_to_laws: false,
         }

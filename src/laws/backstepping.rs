@@ -4,8 +4,8 @@
 use nalgebra::Vector2;
 
 use super::{
-    BacksteppingGains, CommonGains, Differentiator, KINEMATIC_GAIN_RATIO, LawContext, Tracking,
-    in_net_domain, sampled_layer, unit_vector,
+    BacksteppingGains, CommandFilter, CommonGains, InputNoise, KINEMATIC_GAIN_RATIO, LawContext,
+    Tracking, in_net_domain, sampled_layer, unit_vector,
 };
 use crate::nets::{Gwn, Rbf};
 
@@ -37,21 +37,43 @@ impl KinematicLaw {
         }
     }
 
-    /// v_c [rad/s] for the robust gain Γ [m/s] (fixed in (3.10), adaptive in (4.7)).
-    pub fn command(&self, tr: &Tracking, gamma_m_s: f64) -> Vector2<f64> {
-        let layer = sampled_layer(
+    /// v_c [rad/s] for the robust gain Γ [m/s] (fixed in (3.10), adaptive in (4.7)), and how
+    /// much of the measurement's `noise` reaches it.
+    ///
+    /// The layer is at least its sampled floor Γ·dt/ratio and, with a noisy measurement, at
+    /// least the noise floor of [`noise_layer`]: inside the layer the robust term is the gain
+    /// Γ/δ_e on e, and that gain must not turn the pose estimate's noise into more command
+    /// noise than the wheel-speed estimate already carries.
+    pub fn command(
+        &self,
+        tr: &Tracking,
+        gamma_m_s: f64,
+        noise: Option<&InputNoise>,
+    ) -> KinematicCommand {
+        let h_inv_norm = tr.h_inv.norm();
+        let mut layer = sampled_layer(
             self.layer_m,
             gamma_m_s,
             self.dt_s,
             1.0,
             KINEMATIC_GAIN_RATIO,
         );
+        if let Some(n) = noise {
+            layer = layer.max(noise_layer(gamma_m_s, h_inv_norm, n));
+        }
         let robust = unit_vector(&tr.e_m, layer) * gamma_m_s; // (3.10), (4.7)
         let desired = -self.lambda_per_s.component_mul(&tr.e_m)
             - self.lambda_i_per_s2.component_mul(&self.integral_e_m_s)
             - tr.target_vel_body_m_s
             - robust;
-        tr.h_inv * desired
+        // Small-signal gain of desired on e: Λ plus the layer's Γ/δ_e.
+        let gain = self.lambda_per_s.max() + if layer > 0.0 { gamma_m_s / layer } else { 0.0 };
+        KinematicCommand {
+            vc_rad_s: tr.h_inv * desired,
+            noise_rad_s: noise.map_or(0.0, |n| {
+                gain * h_inv_norm * n.tracking_error_m / std::f64::consts::SQRT_2
+            }),
+        }
     }
 
     /// Integrates e over one period (explicit Euler, after the command was formed), unless the
@@ -68,6 +90,27 @@ impl KinematicLaw {
 
     pub fn visit_state(&mut self, f: &mut dyn FnMut(&mut f64)) {
         self.integral_e_m_s.iter_mut().for_each(f);
+    }
+}
+
+/// The kinematic command and the noise it carries.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct KinematicCommand {
+    pub vc_rad_s: Vector2<f64>,
+    /// Standard deviation of the measurement noise in v_c, as a vector [rad/s] (0 for exact
+    /// inputs).
+    pub noise_rad_s: f64,
+}
+
+/// The kinematic layer's noise floor: the robust term's gain Γ/δ_e inside its layer turns a
+/// tracking-error noise σ_e (a vector's) into command noise ‖h⁻¹‖_F·(Γ/δ_e)·σ_e/√2, which must
+/// not exceed the noise √2·σ_v the wheel-speed estimate already puts into s = v − v_c: so
+/// δ_e ≥ Γ·‖h⁻¹‖_F·σ_e/(2σ_v). With exact wheel speeds (σ_v = 0) there is no floor.
+pub fn noise_layer(gamma_m_s: f64, h_inv_norm: f64, noise: &InputNoise) -> f64 {
+    if noise.wheel_speed_rad_s > 0.0 {
+        gamma_m_s * h_inv_norm * noise.tracking_error_m / (2.0 * noise.wheel_speed_rad_s)
+    } else {
+        0.0
     }
 }
 
@@ -164,11 +207,13 @@ impl DynamicNet for Rbf<DYNAMIC_NET_INPUTS> {
 }
 
 /// The dynamic level's network with what it sees: s = v − v_c (3.13) and f̂(v, v̇_c), with v̇_c
-/// the backward difference of the law's own command.
+/// the rate of the law's own command out of a command filter ([`CommandFilter`]: Farrell et
+/// al. 2009), not a backward difference, which would hand the network the command's noise
+/// divided by dt.
 #[derive(Debug, Clone)]
 pub(super) struct DynamicLevel<N> {
     input: DynamicNetInput,
-    vc_rate: Differentiator,
+    vc_filter: CommandFilter,
     pub(super) net: N,
 }
 
@@ -176,6 +221,9 @@ pub(super) struct DynamicLevel<N> {
 #[derive(Debug, Clone, Copy)]
 pub(super) struct NetStep {
     pub(super) s_rad_s: Vector2<f64>,
+    /// Standard deviation of the measurement noise in s, as a vector [rad/s]: the wheel-speed
+    /// estimate's and the command's (0 for exact inputs).
+    pub(super) s_noise_rad_s: f64,
     pub(super) f_hat_nm: Vector2<f64>,
     x: [f64; DYNAMIC_NET_INPUTS],
     /// v̇_c is a measured rate (not the first sample's).
@@ -186,23 +234,27 @@ impl<N: DynamicNet> DynamicLevel<N> {
     pub(super) fn new(ctx: &LawContext, common: &CommonGains, net: N) -> Self {
         DynamicLevel {
             input: DynamicNetInput::new(ctx, common),
-            vc_rate: Differentiator::default(),
+            vc_filter: CommandFilter::for_period(ctx.dt_s),
             net,
         }
     }
 
-    /// s and f̂ for the wheel speeds `v_rad_s` and the command `vc_rad_s` of this period.
+    /// s and f̂ for the wheel speeds `v_rad_s` (of noise `noise`) and the command `vc` of
+    /// this period.
     pub(super) fn observe(
         &mut self,
         v_rad_s: &Vector2<f64>,
-        vc_rad_s: Vector2<f64>,
-        dt_s: f64,
+        vc: &KinematicCommand,
+        noise: Option<&InputNoise>,
     ) -> NetStep {
-        let measured = self.vc_rate.primed();
-        let vc_rate = self.vc_rate.rate(vc_rad_s, dt_s, Vector2::zeros());
+        let measured = self.vc_filter.primed();
+        let vc_rate = self.vc_filter.step(&vc.vc_rad_s).rate;
         let x = self.input.of(v_rad_s, &vc_rate);
+        let speed_noise = noise.map_or(0.0, |n| n.wheel_speed_rad_s);
         NetStep {
-            s_rad_s: v_rad_s - vc_rad_s, // (3.13)
+            s_rad_s: v_rad_s - vc.vc_rad_s, // (3.13)
+            s_noise_rad_s: (2.0 * speed_noise * speed_noise + vc.noise_rad_s * vc.noise_rad_s)
+                .sqrt(),
             f_hat_nm: self.net.forward(&x),
             x,
             measured,
@@ -222,19 +274,19 @@ impl<N: DynamicNet> DynamicLevel<N> {
     }
 
     pub(super) fn reset(&mut self) {
-        self.vc_rate.reset();
+        self.vc_filter.reset();
         self.net.reset();
     }
 
     /// After a gap: v̇_c restarts (its first rate is not measured, so the network does not
     /// learn on it); the network keeps what it learned.
     pub(super) fn resume(&mut self) {
-        self.vc_rate.reset();
+        self.vc_filter.reset();
     }
 
-    /// Visits the differentiator's state, then the network's.
+    /// Visits the command filter's state, then the network's.
     pub(super) fn visit_state(&mut self, f: &mut dyn FnMut(&mut f64)) {
-        self.vc_rate.visit_state(f);
+        self.vc_filter.visit_state(f);
         self.net.visit_state(f);
     }
 }

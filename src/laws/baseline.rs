@@ -8,7 +8,7 @@
 use nalgebra::Vector2;
 
 use super::{
-    Adaptation, ControlInput, ControlOutput, Differentiator, Law, LawContext, LawError, LawsConfig,
+    Adaptation, CommandFilter, ControlInput, ControlOutput, Law, LawContext, LawError, LawsConfig,
     Learning, Tracking, in_net_domain, limit,
 };
 use crate::nets::Mlp;
@@ -21,7 +21,7 @@ pub struct Baseline {
     speed_scale_rad_s: f64,
     acceleration_scale_rad_s2: f64,
     net: Mlp,
-    vc_rate: Differentiator,
+    vc_rate: CommandFilter,
 }
 
 impl Baseline {
@@ -36,7 +36,7 @@ impl Baseline {
             speed_scale_rad_s: ctx.motion.wheel_speed_rad_s(&ctx.nominal),
             acceleration_scale_rad_s2: ctx.motion.wheel_acceleration_rad_s2(&ctx.nominal),
             net,
-            vc_rate: Differentiator::default(),
+            vc_rate: CommandFilter::for_period(ctx.dt_s),
         })
     }
 }
@@ -53,7 +53,7 @@ impl Law for Baseline {
         let vc = tr.h_inv * (-lambda.component_mul(&tr.e_m) - tr.target_vel_body_m_s);
         // The first rate (after a start or a gap) is not a measured one: no learning on it.
         let measured = self.vc_rate.primed();
-        let vc_dot = self.vc_rate.rate(vc, dt_s, Vector2::zeros());
+        let vc_dot = self.vc_rate.step(&vc).rate; // v̇_c from the command filter
         let e_c = vc - v; // velocity error of [8]
 
         let (vs, acs) = (self.speed_scale_rad_s, self.acceleration_scale_rad_s2);

@@ -6,7 +6,7 @@ use nalgebra::Vector2;
 use super::backstepping::{DYNAMIC_NET_INPUTS, DynamicLevel, NET_SPAN, cross_term};
 use super::{
     Adaptation, ControlInput, ControlOutput, KinematicLaw, Law, LawContext, LawError, LawsConfig,
-    Learning, SAMPLED_GAIN_RATIO, Tracking, limit, sampled_layer, unit_vector,
+    Learning, NOISE_ZONE, SAMPLED_GAIN_RATIO, Tracking, limit, sampled_layer, unit_vector,
 };
 use crate::nets::Gwn;
 
@@ -60,10 +60,17 @@ impl Law for Ch3 {
         let tr = Tracking::new(&self.ctx.nominal, c, input);
         let v = input.measurement.wheel_speed_rad_s;
 
-        let vc = self.kinematic.command(&tr, g.gamma_m_s); // (3.9), (3.10)
-        let net = self.dynamic.observe(&v, vc, dt_s);
+        let noise = input.noise.as_ref();
+        let vc = self.kinematic.command(&tr, g.gamma_m_s, noise); // (3.9), (3.10)
+        let net = self.dynamic.observe(&v, &vc, noise);
         let (s, f_hat) = (net.s_rad_s, net.f_hat_nm);
-        let d_hat = unit_vector(&s, self.layer_rad_s) * g.upsilon_nm; // (3.25)
+        // Plain ch3 keeps the pure unit vector; ch3-bl's layer also covers the noise in s.
+        let layer = if self.layer_rad_s > 0.0 {
+            self.layer_rad_s.max(NOISE_ZONE * net.s_noise_rad_s)
+        } else {
+            0.0
+        };
+        let d_hat = unit_vector(&s, layer) * g.upsilon_nm; // (3.25)
         let torque =
             -Vector2::from(bs.k).component_mul(&s) - f_hat - d_hat - cross_term(&tr, bs.cross_term); // (3.14)
         let limited = limit(torque, self.ctx.torque_limit_nm);

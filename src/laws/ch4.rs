@@ -6,8 +6,8 @@ use nalgebra::Vector2;
 use super::backstepping::{DYNAMIC_NET_INPUTS, DynamicLevel, NET_SPAN, cross_term};
 use super::{
     Adaptation, ControlInput, ControlOutput, KINEMATIC_GAIN_RATIO, KinematicLaw, Law, LawContext,
-    LawError, LawsConfig, Learning, SAMPLED_GAIN_RATIO, Tracking, implicit_sig_pow, limit,
-    sampled_layer, unit_vector,
+    LawError, LawsConfig, Learning, NOISE_ZONE, SAMPLED_GAIN_RATIO, Tracking,
+    implicit_sig_pow_layered, limit, sampled_layer, unit_vector,
 };
 use crate::nets::Rbf;
 
@@ -70,15 +70,20 @@ impl Law for Ch4 {
         let tr = Tracking::new(&self.ctx.nominal, c, input);
         let v = input.measurement.wheel_speed_rad_s;
 
-        let vc = self.kinematic.command(&tr, self.gamma_hat_m_s); // (4.6), (4.7)
-        let net = self.dynamic.observe(&v, vc, dt_s);
+        let noise = input.noise.as_ref();
+        let vc = self.kinematic.command(&tr, self.gamma_hat_m_s, noise); // (4.6), (4.7)
+        let net = self.dynamic.observe(&v, &vc, noise);
         let (s, f_hat) = (net.s_rad_s, net.f_hat_nm);
         let robust_nm = self.upsilon_hat_nm + g.net.e_mod * g.weight_bound;
-        // The residual the sampled loop leaves at gain ϒ̂: the layer's floor and ϒ̂'s dead zone.
-        let s_zone = sampled_layer(0.0, robust_nm, dt_s, self.inertia_kg_m2, SAMPLED_GAIN_RATIO);
+        // The residual the sampled loop leaves at gain ϒ̂, or the noise in s where that is
+        // larger: the layer's floor and ϒ̂'s dead zone (below it, ‖s‖ is not the gain's doing).
+        let s_zone = sampled_layer(0.0, robust_nm, dt_s, self.inertia_kg_m2, SAMPLED_GAIN_RATIO)
+            .max(NOISE_ZONE * net.s_noise_rad_s);
         let s_layer = g.layer_rad_s.max(s_zone);
         let d_hat = unit_vector(&s, s_layer) * robust_nm; // (4.16)
-        let sig = implicit_sig_pow(&s, g.rho, &self.implicit_c);
+        // With a noisy s, sig^ρ is linear inside NOISE_ZONE standard deviations of the noise.
+        let sig_layer = NOISE_ZONE * net.s_noise_rad_s;
+        let sig = implicit_sig_pow_layered(&s, g.rho, &self.implicit_c, sig_layer);
         let torque = -Vector2::from(bs.k).component_mul(&sig)
             - f_hat
             - d_hat
@@ -87,7 +92,9 @@ impl Law for Ch4 {
 
         let learned = self.dynamic.learn(&net, limited.saturated, dt_s);
         if !limited.saturated {
-            let e_zone = sampled_layer(0.0, self.gamma_hat_m_s, dt_s, 1.0, KINEMATIC_GAIN_RATIO);
+            let e_noise = noise.map_or(0.0, |n| n.tracking_error_m);
+            let e_zone = sampled_layer(0.0, self.gamma_hat_m_s, dt_s, 1.0, KINEMATIC_GAIN_RATIO)
+                .max(NOISE_ZONE * e_noise);
             self.gamma_hat_m_s = adapt(
                 self.gamma_hat_m_s,
                 g.gamma_rate,

@@ -18,6 +18,9 @@ pub struct CommandFilter {
     gamma: Vector2<f64>,
     /// [value, rate] of each channel; None before the first input.
     state: Option<[Vector2<f64>; 2]>,
+    /// Inputs taken since the start (saturating), and how many the rate needs to settle.
+    inputs: u32,
+    settle_inputs: u32,
 }
 
 /// The filtered command and its rate.
@@ -27,7 +30,24 @@ pub struct Filtered {
     pub rate: Vector2<f64>,
 }
 
+/// The laws' command filters run at ω_f = `COMMAND_FILTER_RATIO`/dt. The rule, measured:
+/// - with exact sensing ω_f·dt = 2 moves no figure of the shipped scenarios by more than 2 %
+///   against the backward difference it replaces, while 1 lags v̇_c enough in the start
+///   transient (hundreds of rad/s²) that ch. 4's ϒ̂ adapts to 2.4 instead of 1.5 and its peak
+///   torques grow by a third, and 0.2 (a 10 ms lag) multiplies them by 2.4;
+/// - at ω_f·dt = 2 the rate's noise is a backward difference's (σ√(ω_f³dt/4) = σ√2/dt), yet
+///   under realistic sensing no lower ω_f improves any steady figure (0.5 and 0.2 leave
+///   max‖e‖ and TV(τ) of ch3-bl within 1 %, and raise ch. 4's transient ϒ̂): what keeps noise
+///   out of v̇_c is the kinematic layer's noise floor ([`noise_layer`](super::noise_layer)),
+///   which bounds the noise in v_c itself.
+pub const COMMAND_FILTER_RATIO: f64 = 2.0;
+
 impl CommandFilter {
+    /// The filter of the laws' rule for control period `dt_s`.
+    pub fn for_period(dt_s: f64) -> CommandFilter {
+        CommandFilter::new(COMMAND_FILTER_RATIO / dt_s, dt_s)
+    }
+
     /// A filter of natural frequency `bandwidth_rad_s` run every `dt_s`.
     pub fn new(bandwidth_rad_s: f64, dt_s: f64) -> CommandFilter {
         let (w, h) = (bandwidth_rad_s, dt_s);
@@ -39,6 +59,10 @@ impl CommandFilter {
             phi,
             gamma,
             state: None,
+            inputs: 0,
+            // The filter starts at rest (rate 0) on its first input: its rate has settled to
+            // e^(−5) of its error after 5/ω.
+            settle_inputs: 1 + (5.0 / (w * h)).ceil() as u32,
         }
     }
 
@@ -58,26 +82,30 @@ impl CommandFilter {
             }
         };
         self.state = Some([value, rate]);
+        self.inputs = self.inputs.saturating_add(1);
         Filtered { value, rate }
     }
 
-    /// Whether it has had an input, so the next rate is a filtered one.
+    /// Whether the next rate is a measured one: the filter has followed the command long
+    /// enough for its start at rest to have died out.
     pub fn primed(&self) -> bool {
-        self.state.is_some()
+        self.inputs >= self.settle_inputs
     }
 
     pub fn reset(&mut self) {
         self.state = None;
+        self.inputs = 0;
     }
 
-    /// Visits the state as [has-state flag (0 or 1), value₁, value₂, rate₁, rate₂].
+    /// Visits the state as [inputs taken, value₁, value₂, rate₁, rate₂] (0 inputs: no state).
     pub fn visit_state(&mut self, f: &mut dyn FnMut(&mut f64)) {
-        let mut flag = f64::from(u8::from(self.state.is_some()));
+        let mut inputs = f64::from(self.inputs);
         let [mut value, mut rate] = self.state.unwrap_or([Vector2::zeros(); 2]);
-        f(&mut flag);
+        f(&mut inputs);
         value.iter_mut().for_each(&mut *f);
         rate.iter_mut().for_each(&mut *f);
-        self.state = (flag != 0.0).then_some([value, rate]);
+        self.inputs = inputs as u32;
+        self.state = (self.inputs > 0).then_some([value, rate]);
     }
 }
 

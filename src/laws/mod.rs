@@ -25,19 +25,20 @@ use std::str::FromStr;
 
 use nalgebra::Vector2;
 
-pub use backstepping::KinematicLaw;
+pub use backstepping::{KinematicCommand, KinematicLaw, noise_layer};
 pub use baseline::Baseline;
 pub use ch2::Ch2;
 pub use ch3::Ch3;
 pub use ch4::Ch4;
-pub use command_filter::{CommandFilter, Filtered};
+pub use command_filter::{COMMAND_FILTER_RATIO, CommandFilter, Filtered};
 pub use config::{
     BacksteppingGains, BaselineGains, Ch2Gains, Ch3Gains, Ch4Gains, CommonGains, LawsConfig,
 };
 pub use context::{LawContext, MotionScale};
 pub use shaping::{
-    Differentiator, KINEMATIC_GAIN_RATIO, Limited, NET_DOMAIN, SAMPLED_GAIN_RATIO,
-    implicit_sig_pow, in_net_domain, limit, sampled_layer, saturate, sig_pow, sign, unit_vector,
+    Differentiator, KINEMATIC_GAIN_RATIO, Limited, NET_DOMAIN, NOISE_ZONE, SAMPLED_GAIN_RATIO,
+    implicit_sig_pow, implicit_sig_pow_layered, in_net_domain, limit, sampled_layer, saturate,
+    sig_pow, sign, unit_vector,
 };
 pub use tracking::{Tracking, tracking_error};
 
@@ -56,6 +57,18 @@ pub struct ControlInput {
     /// the law is fed the sensors directly. ch. 2 takes ζ̇ from it instead of differentiating
     /// the pose (a backward difference turns pose noise into ζ̇ noise of noise/dt).
     pub pose_rate: Option<PoseRate>,
+    /// How noisy the measurement is, as the state estimator reports it; None for exact
+    /// inputs. The laws size their boundary layers and dead zones by it.
+    pub noise: Option<InputNoise>,
+}
+
+/// Standard deviations of what a law reads, from the estimator's covariance.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct InputNoise {
+    /// Of the tracking error e, as a vector: √(σ_x² + σ_y² + ‖ζ‖²σ_θ²) [m].
+    pub tracking_error_m: f64,
+    /// Of each wheel's speed (the larger of the two) [rad/s].
+    pub wheel_speed_rad_s: f64,
 }
 
 /// The motion of M in the world frame, slip included, as an estimator measures it.
@@ -96,6 +109,7 @@ impl ControlInput {
             measurement: Measurement::from_array(t_s, &m),
             target: TargetState::from_array(&d),
             pose_rate: None,
+            noise: None,
         }
     }
 

@@ -91,6 +91,13 @@ pub fn in_net_domain(x: &[f64]) -> bool {
 pub const SAMPLED_GAIN_RATIO: f64 = 1.0;
 pub const KINEMATIC_GAIN_RATIO: f64 = 0.5;
 
+/// Dead zones and layers sized to a measurement's noise cover this many standard deviations:
+/// a noise vector of standard deviation σ exceeds 3σ with probability e^(−9) ≈ 1e-4 (χ² with 2
+/// degrees of freedom), so an adaptive gain whose dead zone is 3σ wide integrates noise in one
+/// step of 10⁴ instead of every step (Ioannou & Sun, *Robust Adaptive Control*, 1996, §8.5.4:
+/// a dead zone must cover the noise level, not only the sampling residual).
+pub const NOISE_ZONE: f64 = 3.0;
+
 /// max(δ, G·dt/(J·ratio)) for gain `gain`, period `dt_s` and plant gain 1/`inertia`.
 pub fn sampled_layer(layer: f64, gain: f64, dt_s: f64, inertia: f64, ratio: f64) -> f64 {
     layer.max(gain * dt_s / (inertia * ratio))
@@ -113,6 +120,34 @@ pub fn implicit_sig_pow(s: &Vector2<f64>, rho: f64, c: &Vector2<f64>) -> Vector2
         implicit_sig_pow1(s[0], rho, c[0]),
         implicit_sig_pow1(s[1], rho, c[1]),
     )
+}
+
+/// [`implicit_sig_pow`] with a linear layer of half-width `layer` ≥ 0 around 0: inside it
+/// sig^ρ is replaced by s·δ^(ρ−1) (continuous at |s| = δ), whose slope is finite. Without the
+/// layer the implicit term's gain near 0 is J/dt, dead-beat: it hands every bit of
+/// measurement noise in s to the torque. With a noisy measurement the layer covers the noise
+/// ([`NOISE_ZONE`] standard deviations), so the finite-time convergence of (4.12) holds down to
+/// the layer, and inside it the convergence is exponential (rate K δ^(ρ−1)/J): the price of
+/// not differentiating noise. δ = 0 is [`implicit_sig_pow`] exactly.
+pub fn implicit_sig_pow_layered(
+    s: &Vector2<f64>,
+    rho: f64,
+    c: &Vector2<f64>,
+    layer: f64,
+) -> Vector2<f64> {
+    if layer <= 0.0 {
+        return implicit_sig_pow(s, rho, c);
+    }
+    let slope = layer.powf(rho - 1.0); // of the linear part, on s⁺
+    let one = |s: f64, c: f64| {
+        // s⁺ inside the layer: s⁺ + c·slope·s⁺ = s.
+        if s.abs() <= layer * (1.0 + c * slope) {
+            slope * s / (1.0 + c * slope)
+        } else {
+            implicit_sig_pow1(s, rho, c)
+        }
+    };
+    Vector2::new(one(s[0], c[0]), one(s[1], c[1]))
 }
 
 /// One component: u = |s⁺|^ρ solves g(u) = u^(1/ρ) + c·u − |s| = 0. g is convex and

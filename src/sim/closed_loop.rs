@@ -13,7 +13,7 @@ use crate::laws::{
     Adaptation, ControlInput, ControlOutput, LawError, LawKind, LawsConfig, tracking_error,
 };
 use crate::model::{Measurement, Plant, Pose};
-use crate::sensors::Sensors;
+use crate::sensors::{SensorFrame, Sensors};
 
 /// One control instant of a run. In the simulator the pose, e, s and wheel speeds are the
 /// plant's true ones (what the robot did), whatever the law measured; a gateway's record has
@@ -51,6 +51,9 @@ pub struct Sample {
     pub adaptation: Adaptation,
     /// What the estimator said, beside the truth, when one runs.
     pub estimate: Option<EstimateSample>,
+    /// What the sensors delivered at this instant, when an estimator runs (what an
+    /// independent implementation of the estimator is fed from the CSV).
+    pub frame: Option<SensorFrame>,
 }
 
 /// The estimator's state at an instant beside the plant's truth.
@@ -98,6 +101,7 @@ impl Sample {
             f_disturbance: NAN2,
             adaptation,
             estimate: None,
+            frame: None,
         }
     }
 
@@ -166,7 +170,7 @@ pub fn record_inputs(
     let mut inputs = Vec::with_capacity(steps);
     let mut rig = Rig::new(scenario, law, &scenario.laws)?;
     for _ in 0..steps {
-        let (_, step) = rig.measure_and_step(scenario);
+        let (_, _, step) = rig.measure_and_step(scenario);
         let Ok(step) = step else { break };
         if step.output.is_some() {
             inputs.push(step.input);
@@ -196,11 +200,16 @@ impl Rig {
     fn measure_and_step(
         &mut self,
         scenario: &Scenario,
-    ) -> (Measurement, Result<ControllerStep, crate::laws::StepError>) {
+    ) -> (
+        Measurement,
+        SensorFrame,
+        Result<ControllerStep, crate::laws::StepError>,
+    ) {
         let truth = self.plant.measure();
         let frame = self.sensors.sample(&truth);
         let target = scenario.target.at(truth.t_s);
-        (truth, self.controller.step(&frame, &target))
+        let step = self.controller.step(&frame, &target);
+        (truth, frame, step)
     }
 
     /// The estimate beside the truth at `truth`'s instant.
@@ -246,7 +255,7 @@ fn closed_loop(
 ) -> Result<RunStatus, LawError> {
     let mut rig = Rig::new(scenario, law, gains)?;
     for _ in 0..steps {
-        let (truth, step) = rig.measure_and_step(scenario);
+        let (truth, frame, step) = rig.measure_and_step(scenario);
         let step = match step {
             Ok(step) => step,
             Err(e) => return Ok(RunStatus::Diverged(Divergence::step(truth.t_s, e))),
@@ -263,6 +272,7 @@ fn closed_loop(
             .estimate
             .filter(|e| e.ready)
             .map(|e| rig.estimate_sample(&truth, &e));
+        sample.frame = step.estimate.map(|_| frame);
         each(sample);
         if let Some(d) = Divergence::judge(scenario, &sample) {
             return Ok(RunStatus::Diverged(d));

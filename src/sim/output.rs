@@ -1,6 +1,7 @@
 //! What a run leaves behind: a CSV time series, the dissertation's figure types as SVG, and a
 //! plain-text table of the figures of merit.
 
+use crate::sensors::SensorFrame;
 use std::fmt::Write as _;
 use std::io::{self, Write};
 
@@ -18,7 +19,11 @@ pub fn write_csv(run: &Run, out: &mut impl Write) -> io::Result<()> {
         "t_s,x_m,y_m,theta_rad,x_d_m,y_d_m,e1_m,e2_m,s1_rad_s,s2_rad_s,tau_r_nm,tau_l_nm,\
          tau_r_applied_nm,tau_l_applied_nm,phi_dot_r_rad_s,phi_dot_l_rad_s,\
          f_hat_1,f_hat_2,f_true_1,f_true_2,f_tau_d_1,f_tau_d_2,gamma_hat_m_s,upsilon_hat_nm,saturated,at_bound{}",
-        if estimated { ESTIMATE_COLUMNS } else { "" }
+        if estimated {
+            [ESTIMATE_COLUMNS, FRAME_COLUMNS].concat()
+        } else {
+            String::new()
+        }
     )?;
     let cell = |v: f64| {
         if v.is_nan() {
@@ -61,6 +66,7 @@ pub fn write_csv(run: &Run, out: &mut impl Write) -> io::Result<()> {
         )?;
         if estimated {
             write_estimate(s.estimate.as_ref(), out)?;
+            write_frame(s.frame.as_ref(), out)?;
         }
         writeln!(out)?;
     }
@@ -71,7 +77,39 @@ pub fn write_csv(run: &Run, out: &mut impl Write) -> io::Result<()> {
 const ESTIMATE_COLUMNS: &str = ",est_x_m,est_y_m,est_theta_rad,est_phi_dot_r_rad_s,est_phi_dot_l_rad_s,\
      est_slip_r_m_s,est_slip_l_m_s,est_slip_lateral_m_s,slip_r_m_s,slip_l_m_s,slip_lateral_m_s,\
      est_gyro_bias_rad_s,gyro_bias_rad_s,std_x_m,std_y_m,std_theta_rad,std_slip_r_m_s,\
-     std_slip_l_m_s,std_slip_lateral_m_s,std_gyro_bias_rad_s,nees";
+     std_slip_l_m_s,std_slip_lateral_m_s,std_gyro_bias_rad_s,std_phi_dot_r_rad_s,std_phi_dot_l_rad_s,nees";
+
+/// The sensor frame's columns (empty where a reading did not arrive at the instant): the
+/// estimator's input, with the command of the previous row (held over the period since).
+const FRAME_COLUMNS: &str = ",enc_t_s,enc_angle_r_rad,enc_angle_l_rad,enc_speed_r_rad_s,\
+     enc_speed_l_rad_s,gyro_t_s,gyro_rad_s,pose_measured_at_s,pose_x_m,pose_y_m,pose_theta_rad";
+
+fn write_frame(frame: Option<&SensorFrame>, out: &mut impl Write) -> io::Result<()> {
+    let blank = |n: usize| ",".repeat(n);
+    let Some(f) = frame else {
+        return write!(out, "{}", blank(FRAME_COLUMNS.matches(',').count()));
+    };
+    match f.encoders {
+        Some(e) => write!(
+            out,
+            ",{},{},{},{},{}",
+            e.t_s, e.angle_rad[0], e.angle_rad[1], e.speed_rad_s[0], e.speed_rad_s[1]
+        )?,
+        None => write!(out, "{}", blank(5))?,
+    }
+    match f.gyro {
+        Some(g) => write!(out, ",{},{}", g.t_s, g.yaw_rate_rad_s)?,
+        None => write!(out, "{}", blank(2))?,
+    }
+    match f.pose {
+        Some(p) => write!(
+            out,
+            ",{},{},{},{}",
+            p.measured_at_s, p.pose.x_m, p.pose.y_m, p.pose.theta_rad
+        ),
+        None => write!(out, "{}", blank(4)),
+    }
+}
 
 fn write_estimate(e: Option<&super::EstimateSample>, out: &mut impl Write) -> io::Result<()> {
     let Some(e) = e else {
@@ -98,6 +136,8 @@ fn write_estimate(e: Option<&super::EstimateSample>, out: &mut impl Write) -> io
         e.std.slip_m_s[1],
         e.std.slip_m_s[2],
         e.std.gyro_bias_rad_s,
+        e.std.wheel_speed_rad_s[0],
+        e.std.wheel_speed_rad_s[1],
         e.nees,
     ];
     for v in values {

@@ -379,6 +379,7 @@ impl GatewayCore {
             measurement,
             target: self.target.at(t_s),
             pose_rate: None,
+            noise: None,
         };
         let (o, finite) = match self.law.step_checked(&input) {
             Ok(o) => (o, true),

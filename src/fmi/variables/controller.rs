@@ -93,6 +93,7 @@ pub fn controller_inputs(config: &ControllerConfig) -> Vec<f64> {
         target: sc.target.at(measurement.t_s),
         measurement,
         pose_rate: None,
+        noise: None,
     };
     input.to_array().to_vec()
 }
