@@ -7,7 +7,7 @@ use std::time::Instant;
 
 use wmr::config::Scenario;
 use wmr::laws::{Law, LawKind};
-use wmr::sim::{record_inputs, simulate};
+use wmr::sim::{record_frames, record_inputs, simulate};
 
 fn main() {
     let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/circle.toml");
@@ -58,6 +58,61 @@ fn main() {
             p99,
             wall * 1e3,
             scenario.duration_s / wall
+        );
+    }
+    realistic_sensing(repeats);
+}
+
+/// The controller on realistic sensing: the estimator (wheel filter, EKF, late poses
+/// re-filtered) and the law per step, beside the bare law on the inputs the estimator gave it.
+fn realistic_sensing(repeats: usize) {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/realistic-sensing.toml");
+    let mut scenario = Scenario::load(&path).expect("realistic-sensing scenario");
+    scenario.duration_s = 60.0;
+    scenario.metrics.steady_to_s = 60.0;
+    println!(
+        "\nrealistic-sensing (60 s): {:<9} {:>22} {:>22} {:>14}",
+        "law", "estimator + law ns/step", "bare law ns/step", "p99 ns/step"
+    );
+    for law in LawKind::ALL {
+        let frames = record_frames(&scenario, law, scenario.steps()).unwrap();
+        let inputs = record_inputs(&scenario, law, scenario.steps()).unwrap();
+        let mut with_estimator = Vec::new();
+        let mut bare = Vec::new();
+        for _ in 0..repeats {
+            let mut controller = scenario.controller(law, &scenario.laws).unwrap();
+            for chunk in frames.chunks(1000) {
+                let start = Instant::now();
+                for (frame, target) in chunk {
+                    let _ = black_box(controller.step(black_box(frame), black_box(target)));
+                }
+                with_estimator.push(start.elapsed().as_nanos() as f64 / chunk.len() as f64);
+            }
+            let mut l = scenario.build_law(law).unwrap();
+            for chunk in inputs.chunks(1000) {
+                let start = Instant::now();
+                for input in chunk {
+                    black_box(l.step(black_box(input)));
+                }
+                bare.push(start.elapsed().as_nanos() as f64 / chunk.len() as f64);
+            }
+        }
+        let median = |v: &mut Vec<f64>| {
+            v.sort_by(f64::total_cmp);
+            v[v.len() / 2]
+        };
+        let p99 = {
+            let mut v = with_estimator.clone();
+            v.sort_by(f64::total_cmp);
+            v[(v.len() * 99) / 100]
+        };
+        println!(
+            "{:<26}{:<9} {:>22.0} {:>22.0} {:>14.0}",
+            "",
+            law.name(),
+            median(&mut with_estimator),
+            median(&mut bare),
+            p99
         );
     }
 }

@@ -419,6 +419,62 @@ fn the_shipped_campaign_summarizes_in_its_documented_shape() {
 }
 
 /// The error a campaign text gets, with `base` pointing at the circle.
+/// The sensing campaign's ranges: the sensors' noise, the pose's rate and latency and every
+/// sample's own noise seed are drawn and recorded; a sensor faster than a drawn control rate
+/// is sampled at that rate, so every sample is a valid scenario.
+#[test]
+fn a_sensing_campaign_draws_the_sensors_and_runs_every_sample() {
+    let dir = scratch("sensing");
+    std::fs::write(
+        dir.join("short.toml"),
+        format!(
+            "base = \"{ROOT}/scenarios/realistic-sensing.toml\"\nname = \"short\"\n\
+             duration_s = 6.0\n[metrics]\nsteady_from_s = 3.0\nsteady_to_s = 6.0\n\
+             initial_to_s = 2.0\n"
+        ),
+    )
+    .unwrap();
+    let config = dir.join("test.toml");
+    std::fs::write(
+        &config,
+        "name = \"test\"\ndescription = \"sensors\"\nbase = \"short.toml\"\nsamples = 4\n\
+         seed = 3\n[control]\nperiod_s = { min = 0.002, max = 0.005 }\n[sensors]\n\
+         noise_scale = { min = 0.0, max = 3.0 }\npose_rate_hz = { min = 20.0, max = 200.0 }\n\
+         pose_latency_s = { min = 0.0, max = 0.03 }\n",
+    )
+    .unwrap();
+    let out = dir.join("out");
+    run_campaign(&config, &out, &[]);
+    let records: Vec<Value> = lines_of(&out, "test")
+        .lines()
+        .map(|l| serde_json::from_str(l).unwrap())
+        .collect();
+    assert_eq!(records.len(), 20);
+    let mut seeds = Vec::new();
+    for r in &records {
+        let o = &r["overrides"];
+        let k = o["sensor_noise_scale"].as_f64().unwrap();
+        let rate = o["pose_rate_hz"].as_f64().unwrap();
+        let latency = o["pose_latency_s"].as_f64().unwrap();
+        assert!(
+            (0.0..=3.0).contains(&k) && (20.0..=200.0).contains(&rate),
+            "{o}"
+        );
+        assert!((0.0..=0.03).contains(&latency), "{o}");
+        seeds.push(o["sensor_seed"].as_u64().unwrap());
+        assert!(
+            r["status"] == "completed" || r["status"] == "diverged",
+            "{r}"
+        );
+        if r["status"] == "completed" {
+            assert!(r["figures"]["est_position_rms_m"].is_f64(), "{r}");
+        }
+    }
+    seeds.dedup();
+    assert_eq!(seeds.len(), 4, "each sample draws its own noise seed");
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
 fn error_of(text: &str) -> String {
     let origin = Path::new(ROOT).join("campaigns/x.toml");
     let head = "name = \"x\"\ndescription = \"x\"\nbase = \"../scenarios/circle.toml\"\n\
@@ -467,6 +523,10 @@ fn bad_campaign_files_are_refused_with_the_field_named() {
         (
             "[actuator]\ntorque_limit_nm = []\n",
             "`actuator.torque_limit_nm` must name at least one choice",
+        ),
+        (
+            "[sensors]\npose_rate_hz = { min = 20.0, max = 200.0 }\n",
+            "`sensors` needs a base scenario that declares `[sensors]`",
         ),
         (
             "[start]\nheading_offset_rad = { min = -1.0, max = nan }\n",

@@ -39,6 +39,7 @@ fn a_step_of_every_law_makes_no_heap_allocation() {
                 target: sc.target.at(measurement.t_s),
                 pose_rate: None,
                 noise: None,
+                slip_m_s: None,
             };
             let before = allocations();
             let out = controller.step(&input);
@@ -93,6 +94,7 @@ fn reset_brings_a_law_back_to_its_first_step() {
                 target: sc.target.at(m.t_s),
                 pose_rate: None,
                 noise: None,
+                slip_m_s: None,
             }
         };
         let first = controller.step(&first_input);
@@ -103,6 +105,7 @@ fn reset_brings_a_law_back_to_its_first_step() {
                 target: sc.target.at(m.t_s),
                 pose_rate: None,
                 noise: None,
+                slip_m_s: None,
             });
             plant.step(sc.control_period_s, &out.torque_nm);
         }
@@ -147,6 +150,7 @@ fn torques_stay_finite_where_h_is_singular() {
                     },
                     pose_rate: None,
                     noise: None,
+                    slip_m_s: None,
                 };
                 let out = controller.step(&input);
                 assert!(
@@ -204,6 +208,7 @@ fn saved_state_restores_into_a_fresh_law_and_plant() {
                 target: sc.target.at(m.t_s),
                 pose_rate: None,
                 noise: None,
+                slip_m_s: None,
             });
             p.step(sc.control_period_s, &out.torque_nm);
             out.torque_nm.map(f64::to_bits)
@@ -299,6 +304,7 @@ fn a_law_resumed_after_a_gap_gives_no_one_period_spike() {
                     target: sc.target.at(m.t_s),
                     pose_rate: None,
                     noise: None,
+                    slip_m_s: None,
                 });
                 if k >= hold_from + gap {
                     after.push(out.torque_nm.amax());

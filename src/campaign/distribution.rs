@@ -37,6 +37,28 @@ pub struct Distribution {
     pub actuator: ActuatorChoices,
     #[serde(default)]
     pub target: TargetRanges,
+    #[serde(default)]
+    pub sensors: SensorRanges,
+}
+
+/// The sensors of a base that declares `[sensors]`: a factor on their noise, the pose's rate
+/// and latency. Every sample also draws its own noise seed, so the samples see independent
+/// noise.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SensorRanges {
+    /// Factor on the pose's σ (x, y, θ) and the gyro's noise density, bias and bias walk.
+    pub noise_scale: Option<Range>,
+    /// The localization's rate [Hz].
+    pub pose_rate_hz: Option<Range>,
+    /// The localization's latency [s].
+    pub pose_latency_s: Option<Range>,
+}
+
+impl SensorRanges {
+    fn any(&self) -> bool {
+        self.noise_scale.is_some() || self.pose_rate_hz.is_some() || self.pose_latency_s.is_some()
+    }
 }
 
 /// A number drawn uniformly from [min, max] (min = max fixes it).
@@ -208,7 +230,7 @@ impl Distribution {
                 reason: "must be ≥ 1".into(),
             });
         }
-        let ranges: [(&str, Option<Range>, Rule); 12] = [
+        let ranges: [(&str, Option<Range>, Rule); 15] = [
             ("slip.scale", self.slip.scale, Rule::NonNegative),
             (
                 "disturbance.scale",
@@ -233,6 +255,21 @@ impl Distribution {
             ("target.rate_rad_s", self.target.rate_rad_s, Rule::Finite),
             ("target.drift_m_s", self.target.drift_m_s, Rule::Finite),
             ("target.drift_slope", self.target.drift_slope, Rule::Finite),
+            (
+                "sensors.noise_scale",
+                self.sensors.noise_scale,
+                Rule::NonNegative,
+            ),
+            (
+                "sensors.pose_rate_hz",
+                self.sensors.pose_rate_hz,
+                Rule::Positive,
+            ),
+            (
+                "sensors.pose_latency_s",
+                self.sensors.pose_latency_s,
+                Rule::NonNegative,
+            ),
         ];
         for (field, range, rule) in ranges {
             if let Some(r) = range {
@@ -249,6 +286,22 @@ impl Distribution {
                     period.max, base.duration_s
                 ),
             });
+        }
+        if self.sensors.any() && base.sensors.is_none() {
+            return Err(CampaignError::Invalid {
+                field: "sensors".into(),
+                reason: "needs a base scenario that declares `[sensors]`".into(),
+            });
+        }
+        if self.sensors.pose_rate_hz.is_some() || self.sensors.pose_latency_s.is_some() {
+            if base.sensors.is_some_and(|s| s.pose.is_none()) {
+                return Err(CampaignError::Invalid {
+                    field: "sensors".into(),
+                    reason: "draws the pose's rate or latency, but the base declares no \
+                             `[sensors.pose]`"
+                        .into(),
+                });
+            }
         }
         if let Some(h) = self.control.plant_step_max_s {
             Rule::Positive.check("control.plant_step_max_s", h)?;

@@ -9,6 +9,7 @@ use super::distribution::{Distribution, Range, TorqueLimit};
 use crate::config::{Actuator, Scenario, Uncertainty};
 use crate::model::Trajectory;
 use crate::nets::SplitMix64;
+use crate::sensors::{SensorsConfig, SpeedEstimate};
 
 /// What one sample changes in the base scenario: the drawn values (absent: the base's).
 #[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
@@ -47,6 +48,16 @@ pub struct Overrides {
     pub target_drift_m_s: Option<f64>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub target_drift_slope: Option<f64>,
+    /// The sensors' noise seed (drawn for every sample of a base with `[sensors]`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub sensor_seed: Option<u64>,
+    /// Factor on the sensors' noise.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub sensor_noise_scale: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub pose_rate_hz: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub pose_latency_s: Option<f64>,
 }
 
 /// One 64-bit SplitMix64 output: a bijective mix of `x`.
@@ -95,6 +106,13 @@ pub fn draw(dist: &Distribution, base: &Scenario, seed: u64, index: u64) -> Over
         target_rate_rad_s: value("target.rate_rad_s", dist.target.rate_rad_s),
         target_drift_m_s: value("target.drift_m_s", dist.target.drift_m_s),
         target_drift_slope: value("target.drift_slope", dist.target.drift_slope),
+        // 53 bits: the seed goes through JSON as a number and must come back the same.
+        sensor_seed: base
+            .sensors
+            .map(|_| (unit(seed, index, "sensors.seed") * (1u64 << 53) as f64) as u64),
+        sensor_noise_scale: value("sensors.noise_scale", dist.sensors.noise_scale),
+        pose_rate_hz: value("sensors.pose_rate_hz", dist.sensors.pose_rate_hz),
+        pose_latency_s: value("sensors.pose_latency_s", dist.sensors.pose_latency_s),
     }
 }
 
@@ -134,6 +152,9 @@ impl Overrides {
             }
             None => {}
         }
+        if let Some(sensors) = &mut s.sensors {
+            self.apply_sensors(sensors, s.control_period_s);
+        }
         // The trajectory ranges are those of the family (2.1); another shape keeps its own.
         if let Trajectory::DriftCircle(t) = &mut s.target {
             t.radius_m = self.target_radius_m.unwrap_or(t.radius_m);
@@ -142,6 +163,42 @@ impl Overrides {
             t.drift_slope = self.target_drift_slope.unwrap_or(t.drift_slope);
         }
         s
+    }
+}
+
+impl Overrides {
+    /// The drawn sensor values in place. Sensors sample on the control instants, so with a
+    /// drawn control period a sensor faster than the control rate is sampled at that rate
+    /// (and a drive's tracking loop keeps its discrete stability rule, bandwidth ≤ rate/2).
+    fn apply_sensors(&self, sensors: &mut SensorsConfig, control_period_s: f64) {
+        let control_rate_hz = 1.0 / control_period_s;
+        if let Some(seed) = self.sensor_seed {
+            sensors.seed = seed;
+        }
+        if let Some(k) = self.sensor_noise_scale {
+            if let Some(p) = &mut sensors.pose {
+                p.noise_xy_m *= k;
+                p.noise_theta_rad *= k;
+            }
+            if let Some(g) = &mut sensors.gyro {
+                g.noise_density_rad_s_sqrt_hz *= k;
+                g.bias_rad_s *= k;
+                g.bias_walk_rad_s2_sqrt_hz *= k;
+            }
+        }
+        if let Some(p) = &mut sensors.pose {
+            p.rate_hz = self.pose_rate_hz.unwrap_or(p.rate_hz).min(control_rate_hz);
+            p.latency_s = self.pose_latency_s.unwrap_or(p.latency_s);
+        }
+        if let Some(g) = &mut sensors.gyro {
+            g.rate_hz = g.rate_hz.min(control_rate_hz);
+        }
+        if let Some(e) = &mut sensors.encoders {
+            e.rate_hz = e.rate_hz.min(control_rate_hz);
+            if let SpeedEstimate::Pll { bandwidth_rad_s } = &mut e.speed {
+                *bandwidth_rad_s = bandwidth_rad_s.min(0.5 * e.rate_hz);
+            }
+        }
     }
 }
 

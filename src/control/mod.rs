@@ -61,6 +61,8 @@ pub struct Controller {
     sensing: Sensing,
     /// The torque commanded at the last instant, held over the period since [N·m].
     last_torque_nm: Vector2<f64>,
+    /// Hand the laws the slip estimate (`estimator.slip_to_laws`).
+    slip_to_laws: bool,
 }
 
 impl Controller {
@@ -71,6 +73,7 @@ impl Controller {
             law,
             sensing: Sensing::Direct(HeldReadings::default()),
             last_torque_nm: Vector2::zeros(),
+            slip_to_laws: false,
         }
     }
 
@@ -91,6 +94,7 @@ impl Controller {
             law,
             sensing: Sensing::Estimated(Box::new(estimator)),
             last_torque_nm: Vector2::zeros(),
+            slip_to_laws: config.slip_to_laws,
         }
     }
 
@@ -117,6 +121,7 @@ impl Controller {
                 yaw_rate_rad_s: e.yaw_rate_rad_s,
             }),
             noise: estimate.map(|e| input_noise(&e, target)),
+            slip_m_s: estimate.filter(|_| self.slip_to_laws).map(|e| e.slip_m_s),
         };
         self.last_torque_nm = Vector2::zeros();
         if estimate.is_some_and(|e| !e.ready) {

@@ -212,6 +212,53 @@ pub struct Estimator {
     counters: PoseCounters,
     /// Normalized innovation squared of the last pose applied (NaN before any).
     last_pose_nis: f64,
+    /// The time stamp of the last pose applied [s].
+    last_pose_stamp_s: f64,
+    slip_adaptation: SlipAdaptation,
+}
+
+/// How fast slip may change, matched to what the poses show (innovation-based adaptive
+/// estimation: Mehra, "Approaches to adaptive filtering", IEEE TAC 17(5), 1972; Mohamed &
+/// Schwarz, J. Geodesy 73, 1999, in its simplest, one-factor form). The configured slip walk
+/// is the rate for a floor whose slip changes slowly; when slip changes faster (the rise at
+/// the start, a wet patch) the filter lags and its pose innovations grow beyond what its
+/// covariance predicts: their normalized square (NIS, mean 3 for a consistent filter),
+/// averaged over about a second of poses, scales the walk's variance by (NIS̄/3)², never
+/// below 1. A filter that keeps up sees NIS̄ ≈ 3 and keeps the configured walk.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct SlipAdaptation {
+    /// Exponential average of the pose NIS.
+    mean_nis: f64,
+}
+
+impl SlipAdaptation {
+    /// Degrees of freedom of a pose innovation: the NIS's mean for a consistent filter.
+    const DOF: f64 = 3.0;
+    /// Time constant of the average [s].
+    const AVERAGE_S: f64 = 0.3;
+    /// The largest factor on the walk's variance.
+    const MAX_SCALE: f64 = 1e6;
+
+    fn new() -> SlipAdaptation {
+        SlipAdaptation {
+            mean_nis: Self::DOF,
+        }
+    }
+
+    /// Takes the NIS of a pose `dt_s` after the previous one; returns the walk's factor.
+    fn update(&mut self, nis: f64, dt_s: f64) -> f64 {
+        if nis.is_finite() {
+            let a = 1.0 - (-dt_s.max(0.0) / Self::AVERAGE_S).exp();
+            self.mean_nis += a * (nis - self.mean_nis);
+        }
+        self.scale()
+    }
+
+    fn scale(&self) -> f64 {
+        (self.mean_nis / Self::DOF)
+            .powi(3)
+            .clamp(1.0, Self::MAX_SCALE)
+    }
 }
 
 impl Estimator {
@@ -254,6 +301,7 @@ impl Estimator {
                 wheel_radius_m: nominal.wheel_radius_m,
                 half_track_m: nominal.half_track_m,
                 slip_walk_var: config.slip_walk_m_s2_sqrt_hz.powi(2),
+                slip_walk_scale: 1.0,
                 bias_walk_var,
             },
             mass_matrix_inv: nominal
@@ -270,6 +318,8 @@ impl Estimator {
             last_wheels: None,
             counters: PoseCounters::default(),
             last_pose_nis: f64::NAN,
+            last_pose_stamp_s: 0.0,
+            slip_adaptation: SlipAdaptation::new(),
         }
     }
 
@@ -410,9 +460,13 @@ impl Estimator {
             self.started_at_s = Some(entry.t_s);
         } else {
             entry.pose = Some((*z, self.pose_var));
-            self.last_pose_nis = pose::update_pose(&mut entry.x, &mut entry.p, z, &self.pose_var);
+            let nis = pose::update_pose(&mut entry.x, &mut entry.p, z, &self.pose_var);
             pose::symmetrize(&mut entry.p);
+            let since_s = stamp_s - self.last_pose_stamp_s;
+            self.model.slip_walk_scale = self.slip_adaptation.update(nis, since_s);
+            self.last_pose_nis = nis;
         }
+        self.last_pose_stamp_s = stamp_s;
         for a in (0..age).rev() {
             let prev = *self.history.back(a + 1);
             let mut e = *self.history.back(a);
@@ -497,6 +551,9 @@ impl Estimator {
         self.last_wheels = None;
         self.counters = PoseCounters::default();
         self.last_pose_nis = f64::NAN;
+        self.last_pose_stamp_s = 0.0;
+        self.slip_adaptation = SlipAdaptation::new();
+        self.model.slip_walk_scale = 1.0;
     }
 
     /// Visits every number of the estimator's evolving state in a fixed order.
@@ -534,5 +591,8 @@ impl Estimator {
             f(&mut v);
             *c = v as u64;
         }
+        f(&mut self.last_pose_stamp_s);
+        f(&mut self.slip_adaptation.mean_nis);
+        self.model.slip_walk_scale = self.slip_adaptation.scale();
     }
 }

@@ -42,8 +42,10 @@ pub(crate) struct PoseModel {
     pub(crate) wheel_radius_m: f64,
     /// b [m].
     pub(crate) half_track_m: f64,
-    /// Variance rate of each slip velocity's walk [(m/s)²/s].
+    /// Variance rate of each slip velocity's walk [(m/s)²/s], as configured.
     pub(crate) slip_walk_var: f64,
+    /// The factor on it that the innovations call for now (≥ 1, see `SlipAdaptation`).
+    pub(crate) slip_walk_scale: f64,
     /// Variance rate of the bias walk [(rad/s)²/s].
     pub(crate) bias_walk_var: f64,
 }
@@ -122,7 +124,7 @@ impl PoseModel {
         let mut block = p.fixed_view_mut::<3, 3>(0, 0);
         block += q_pose;
         for i in [ix::SLIP_R, ix::SLIP_L, ix::SLIP_LATERAL] {
-            p[(i, i)] += self.slip_walk_var * dt_s;
+            p[(i, i)] += self.slip_walk_var * self.slip_walk_scale * dt_s;
         }
         p[(ix::BIAS, ix::BIAS)] += self.bias_walk_var * dt_s;
     }
@@ -213,6 +215,7 @@ mod tests {
             wheel_radius_m: 0.1,
             half_track_m: 0.2,
             slip_walk_var: 0.0,
+            slip_walk_scale: 1.0,
             bias_walk_var: 0.0,
         }
     }

@@ -65,6 +65,7 @@ impl KinematicLaw {
         let desired = -self.lambda_per_s.component_mul(&tr.e_m)
             - self.lambda_i_per_s2.component_mul(&self.integral_e_m_s)
             - tr.target_vel_body_m_s
+            - tr.slip_chi_m_s
             - robust;
         // Small-signal gain of desired on e: Λ plus the layer's Γ/δ_e.
         let gain = self.lambda_per_s.max() + if layer > 0.0 { gamma_m_s / layer } else { 0.0 };

@@ -50,7 +50,8 @@ impl Law for Baseline {
         let lambda = Vector2::from(c.lambda_per_s);
         let v = input.measurement.wheel_speed_rad_s;
 
-        let vc = tr.h_inv * (-lambda.component_mul(&tr.e_m) - tr.target_vel_body_m_s);
+        let vc =
+            tr.h_inv * (-lambda.component_mul(&tr.e_m) - tr.target_vel_body_m_s - tr.slip_chi_m_s);
         // The first rate (after a start or a gap) is not a measured one: no learning on it.
         let measured = self.vc_rate.primed();
         let vc_dot = self.vc_rate.step(&vc).rate; // v̇_c from the command filter

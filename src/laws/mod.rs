@@ -23,7 +23,7 @@ mod tracking;
 use std::fmt;
 use std::str::FromStr;
 
-use nalgebra::Vector2;
+use nalgebra::{Vector2, Vector3};
 
 pub use backstepping::{KinematicCommand, KinematicLaw, noise_layer};
 pub use baseline::Baseline;
@@ -60,6 +60,11 @@ pub struct ControlInput {
     /// How noisy the measurement is, as the state estimator reports it; None for exact
     /// inputs. The laws size their boundary layers and dead zones by it.
     pub noise: Option<InputNoise>,
+    /// The estimator's slip velocities [γ̇_R, γ̇_L, η̇] [m/s], only where the scenario tells
+    /// the laws (`estimator.slip_to_laws`); the dissertation's laws know nothing of slip, and
+    /// with None they do not. The kinematic commands of the backstepping laws and the
+    /// baseline then cancel the estimated χ̂ (2.7) ahead of their feedback.
+    pub slip_m_s: Option<Vector3<f64>>,
 }
 
 /// Standard deviations of what a law reads, from the estimator's covariance.
@@ -110,6 +115,7 @@ impl ControlInput {
             target: TargetState::from_array(&d),
             pose_rate: None,
             noise: None,
+            slip_m_s: None,
         }
     }
 
@@ -136,6 +142,13 @@ impl ControlInput {
                 not_finite("pose_rate.vx_m_s", r.velocity_m_s[0])
                     .or_else(|| not_finite("pose_rate.vy_m_s", r.velocity_m_s[1]))
                     .or_else(|| not_finite("pose_rate.yaw_rate_rad_s", r.yaw_rate_rad_s))
+            })
+            .or_else(|| {
+                let slip = self.slip_m_s?;
+                ["slip_r_m_s", "slip_l_m_s", "slip_lateral_m_s"]
+                    .into_iter()
+                    .zip(slip.iter())
+                    .find_map(|(name, v)| not_finite(name, *v))
             });
         first.map_or(Ok(()), Err)
     }

@@ -4,7 +4,7 @@
 use nalgebra::{Matrix2, Vector2};
 
 use super::{CommonGains, ControlInput};
-use crate::model::{Pose, RobotParams, h_inverse, h_matrix, rotate_to_body, zeta};
+use crate::model::{Pose, RobotParams, chi, h_inverse, h_matrix, rotate_to_body, zeta};
 
 /// e = ζ − [C, 0]ᵀ (2.9) of a robot at `pose` with the target at `target_pos_m` [m]: what the
 /// laws compute from what they measure, and the simulator from the true pose.
@@ -29,6 +29,9 @@ pub struct Tracking {
     pub h: Matrix2<f64>,
     /// h⁻¹(ζ), guarded near ζ1 = 0 [rad/m] (2.7).
     pub h_inv: Matrix2<f64>,
+    /// χ̂ (2.7) of the slip estimate the law was handed ([`ControlInput::slip_m_s`]), zero
+    /// when it was not (the dissertation's laws, which assume nothing of slip) [m/s].
+    pub slip_chi_m_s: Vector2<f64>,
 }
 
 impl Tracking {
@@ -43,6 +46,9 @@ impl Tracking {
             target_vel_body_m_s: rotate_to_body(pose.theta_rad, &input.target.vel_m_s),
             h: h_matrix(nominal, &zeta_m),
             h_inv: h_inverse(nominal, &zeta_m, zeta1_min_m),
+            slip_chi_m_s: input
+                .slip_m_s
+                .map_or(Vector2::zeros(), |slip| chi(nominal, &zeta_m, &slip)),
         }
     }
 }

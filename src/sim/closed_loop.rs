@@ -180,6 +180,25 @@ pub fn record_inputs(
     Ok(inputs)
 }
 
+/// What the sensors deliver and the target's motion at each of the first `steps` control
+/// instants of `scenario` run by `law`: what the benchmarks replay to time the controller
+/// (estimator and law) on the real closed-loop trajectory.
+pub fn record_frames(
+    scenario: &Scenario,
+    law: LawKind,
+    steps: usize,
+) -> Result<Vec<(SensorFrame, crate::model::TargetState)>, LawError> {
+    let mut frames = Vec::with_capacity(steps);
+    let mut rig = Rig::new(scenario, law, &scenario.laws)?;
+    for _ in 0..steps {
+        let (truth, frame, step) = rig.measure_and_step(scenario);
+        let Ok(step) = step else { break };
+        frames.push((frame, scenario.target.at(truth.t_s)));
+        advance(scenario, &mut rig.plant, &step.torque_nm());
+    }
+    Ok(frames)
+}
+
 /// The plant, its sensors and the controller of one run.
 struct Rig {
     plant: Plant,

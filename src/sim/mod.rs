@@ -10,7 +10,9 @@ mod report;
 mod status;
 mod truth;
 
-pub use closed_loop::{EstimateSample, Run, Sample, record_inputs, simulate, simulate_with};
+pub use closed_loop::{
+    EstimateSample, Run, Sample, record_frames, record_inputs, simulate, simulate_with,
+};
 pub use metrics::Figures;
 pub use output::{compare_figure, figures_table, learning_table, run_figure, write_csv};
 pub use report::{Ablation, LawReport, Status, run_with_ablation};

@@ -263,11 +263,121 @@ pub fn run_figure(scenario: &str, run: &Run) -> String {
         "τ [N·m]",
         pair(["τ_R", "τ_L"], &c.tau, from),
     ));
+    let est = EstimateColumns::of(run);
+    if let Some(est) = &est {
+        est.panels(&c.t, &mut panels);
+    }
     render_svg(&Figure {
         title: &title,
         panels,
         columns: 2,
     })
+}
+
+/// The estimator against the truth, for the runs where one ran (NaN before its first pose).
+struct EstimateColumns {
+    /// x̂ − x, ŷ − y [m]; θ̂ − θ [rad].
+    position_error: [Vec<f64>; 2],
+    heading_error: Vec<f64>,
+    /// φ̂̇ − φ̇ of both wheels [rad/s].
+    speed_error: [Vec<f64>; 2],
+    /// Estimated and true γ̇_R, γ̇_L, η̇ [m/s].
+    slip: [Vec<f64>; 6],
+    /// Two seconds from 2/3 of the run, where the wheel speeds' noise shows.
+    zoom: std::ops::Range<usize>,
+}
+
+impl EstimateColumns {
+    fn of(run: &Run) -> Option<EstimateColumns> {
+        if run.samples.iter().all(|s| s.estimate.is_none()) {
+            return None;
+        }
+        let col = |f: &dyn Fn(&super::Sample, &super::EstimateSample) -> f64| {
+            run.samples
+                .iter()
+                .map(|s| s.estimate.as_ref().map_or(f64::NAN, |e| f(s, e)))
+                .collect::<Vec<_>>()
+        };
+        let t_end = run.samples.last().map_or(0.0, |s| s.t_s);
+        let a = run.samples.partition_point(|s| s.t_s < t_end * 2.0 / 3.0);
+        let b = run
+            .samples
+            .partition_point(|s| s.t_s < t_end * 2.0 / 3.0 + 2.0);
+        Some(EstimateColumns {
+            position_error: [
+                col(&|s, e| e.pose.x_m - s.pose.x_m),
+                col(&|s, e| e.pose.y_m - s.pose.y_m),
+            ],
+            heading_error: col(&|s, e| {
+                crate::sensors::wrap_angle(e.pose.theta_rad - s.pose.theta_rad)
+            }),
+            speed_error: [
+                col(&|s, e| e.wheel_speed_rad_s[0] - s.wheel_speed_rad_s[0]),
+                col(&|s, e| e.wheel_speed_rad_s[1] - s.wheel_speed_rad_s[1]),
+            ],
+            slip: [
+                col(&|_, e| e.slip_m_s[0]),
+                col(&|_, e| e.true_slip_m_s[0]),
+                col(&|_, e| e.slip_m_s[1]),
+                col(&|_, e| e.true_slip_m_s[1]),
+                col(&|_, e| e.slip_m_s[2]),
+                col(&|_, e| e.true_slip_m_s[2]),
+            ],
+            zoom: a..b,
+        })
+    }
+
+    /// Position, heading and wheel-speed errors (the last over two seconds) and the slip
+    /// velocities, each estimate beside its truth.
+    fn panels<'a>(&'a self, t: &'a [f64], panels: &mut Vec<Panel<'a>>) {
+        let series = |label, y: &'a [f64], range: std::ops::Range<usize>| Series {
+            label,
+            x: &t[range.clone()],
+            y: &y[range],
+        };
+        let all = 0..t.len();
+        let z = self.zoom.clone();
+        let panel = |title, y_label, series| Panel {
+            title,
+            x_label: "t [s]",
+            y_label,
+            series,
+            ..Panel::default()
+        };
+        panels.push(panel(
+            "estimator: position error (estimate − truth)",
+            "error [m]",
+            vec![
+                series("x̂ − x", &self.position_error[0], all.clone()),
+                series("ŷ − y", &self.position_error[1], all.clone()),
+            ],
+        ));
+        panels.push(panel(
+            "estimator: heading error (estimate − truth)",
+            "error [rad]",
+            vec![series("θ̂ − θ", &self.heading_error, all.clone())],
+        ));
+        panels.push(panel(
+            "estimator: wheel-speed error (estimate − truth), two seconds",
+            "error [rad/s]",
+            vec![
+                series("right", &self.speed_error[0], z.clone()),
+                series("left", &self.speed_error[1], z),
+            ],
+        ));
+        panels.push(panel(
+            "estimator: slip velocities, estimate against truth",
+            "slip [m/s]",
+            vec![
+                series("γ̇_R estimate", &self.slip[0], all.clone()),
+                series("γ̇_R", &self.slip[1], all.clone()),
+                series("γ̇_L estimate", &self.slip[2], all.clone()),
+                series("γ̇_L", &self.slip[3], all.clone()),
+                series("η̇ estimate", &self.slip[4], all.clone()),
+                series("η̇", &self.slip[5], all),
+            ],
+        ));
+    }
 }
 
 /// Several laws on one scenario, on shared axes: path, |e1|, |e2| and ‖s‖ (log), the wheel

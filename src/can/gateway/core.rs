@@ -380,6 +380,7 @@ impl GatewayCore {
             target: self.target.at(t_s),
             pose_rate: None,
             noise: None,
+            slip_m_s: None,
         };
         let (o, finite) = match self.law.step_checked(&input) {
             Ok(o) => (o, true),

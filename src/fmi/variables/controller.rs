@@ -94,6 +94,7 @@ pub fn controller_inputs(config: &ControllerConfig) -> Vec<f64> {
         measurement,
         pose_rate: None,
         noise: None,
+        slip_m_s: None,
     };
     input.to_array().to_vec()
 }
