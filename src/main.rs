@@ -15,8 +15,8 @@ use wmr::can::robot::{RobotOptions, run_robot};
 use wmr::config::Scenario;
 use wmr::laws::LawKind;
 use wmr::sim::{
-    DIVERGED_EXIT_CODE, LawReport, Run, Status, compare_figure, figures_table, learning_table,
-    run_figure, run_with_ablation, simulate, write_csv,
+    DIVERGED_EXIT_CODE, LawReport, Run, Status, compare_figure, estimator_table, figures_table,
+    learning_table, run_figure, run_with_ablation, settling_table, simulate, write_csv,
 };
 
 #[derive(Parser)]
@@ -187,9 +187,14 @@ impl Outcome {
 
 /// The learning table after a blank line, when some law completed.
 fn print_learning(reports: &[LawReport]) {
-    let table = learning_table(reports);
-    if !table.is_empty() {
-        print!("\n{table}");
+    for table in [
+        learning_table(reports),
+        settling_table(reports),
+        estimator_table(reports),
+    ] {
+        if !table.is_empty() {
+            print!("\n{table}");
+        }
     }
 }
 

@@ -180,3 +180,55 @@ fn the_builtin_circle_is_the_shipped_file() {
     let shipped = Scenario::load(&dir().join("circle.toml")).unwrap();
     assert_eq!(Scenario::builtin_circle(), shipped);
 }
+
+/// A drive speed estimate of another `method` over a base's replaces its table whole (the two
+/// methods have different keys), as a target of another `shape` does; bad sensor values are
+/// refused with the field named.
+#[test]
+fn sensor_tables_override_and_are_checked() {
+    let base = dir().join("realistic-sensing.toml");
+    let text = format!(
+        "base = \"{}\"\n[sensors.encoders]\nspeed = {{ method = \"window\", window_s = 0.004 }}\n",
+        base.display()
+    );
+    let sc = Scenario::from_toml_str(&text, &dir().join("window.toml")).unwrap();
+    let e = sc.sensors.unwrap().encoders.unwrap();
+    assert_eq!(
+        e.speed,
+        wmr::sensors::SpeedEstimate::Window { window_s: 0.004 }
+    );
+    assert_eq!(
+        e.counts_per_rev, 4096,
+        "the rest of the base's table is kept"
+    );
+    for (over, expect) in [
+        ("[sensors.gyro]\nrate_hz = 2000.0\n", "sensors.gyro.rate_hz"),
+        (
+            "[sensors.pose]\nnoise_xy_m = -1.0\n",
+            "sensors.pose.noise_xy_m",
+        ),
+        (
+            "[sensors.pose]\ndropout_probability = 1.0\n",
+            "sensors.pose.dropout_probability",
+        ),
+        (
+            "[sensors.encoders]\nspeed = { method = \"pll\", bandwidth_rad_s = 900.0 }\n",
+            "sensors.encoders.speed.bandwidth_rad_s",
+        ),
+        ("[estimator]\nhistory_s = 0.005\n", "estimator.history_s"),
+    ] {
+        let text = format!("base = \"{}\"\n{over}", base.display());
+        let err = Scenario::from_toml_str(&text, &dir().join("bad.toml"))
+            .unwrap_err()
+            .to_string();
+        assert!(err.contains(expect), "`{over}`: {err}");
+    }
+    let exact = format!(
+        "base = \"{}\"\n[estimator]\nenabled = true\n",
+        dir().join("circle.toml").display()
+    );
+    let err = Scenario::from_toml_str(&exact, &dir().join("bad.toml"))
+        .unwrap_err()
+        .to_string();
+    assert!(err.contains("needs `[sensors]`"), "{err}");
+}

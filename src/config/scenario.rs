@@ -410,18 +410,25 @@ fn parse_table(text: &str, path: &Path, depth: usize) -> Result<toml::Table, Sce
     Ok(merged)
 }
 
+/// The keys that name which kind of table a table is (a target's `shape`, a drive speed
+/// estimate's `method`): tables of two kinds have different keys.
+const KIND_KEYS: [&str; 2] = ["shape", "method"];
+
+/// Whether `over` is a table of the same kind as `base` (it names no other kind).
+fn same_kind(base: &toml::Table, over: &toml::Table) -> bool {
+    KIND_KEYS
+        .iter()
+        .all(|k| over.get(*k).is_none_or(|kind| base.get(*k) == Some(kind)))
+}
+
 /// Overrides `base` with `over`, table by table; any other value replaces the base's. A table
-/// that names another `shape` than its base's (a figure-eight target over a circle's) replaces
-/// the base's table whole: the two shapes have different keys.
+/// that names another kind than its base's (a figure-eight target over a circle's `shape`, a
+/// window speed estimate over a PLL's `method`) replaces the base's table whole: the two kinds
+/// have different keys.
 fn merge(base: &mut toml::Table, over: toml::Table) {
     for (key, value) in over {
         match (base.get_mut(&key), value) {
-            (Some(toml::Value::Table(b)), toml::Value::Table(o))
-                if o.get("shape")
-                    .is_none_or(|shape| b.get("shape") == Some(shape)) =>
-            {
-                merge(b, o)
-            }
+            (Some(toml::Value::Table(b)), toml::Value::Table(o)) if same_kind(b, &o) => merge(b, o),
             (_, value) => {
                 base.insert(key, value);
             }

@@ -14,6 +14,9 @@ pub use closed_loop::{
     EstimateSample, Run, Sample, record_frames, record_inputs, simulate, simulate_with,
 };
 pub use metrics::Figures;
-pub use output::{compare_figure, figures_table, learning_table, run_figure, write_csv};
+pub use output::{
+    compare_figure, estimator_table, figures_table, learning_table, run_figure, settling_table,
+    write_csv,
+};
 pub use report::{Ablation, LawReport, Status, run_with_ablation};
 pub use status::{DIVERGED_EXIT_CODE, Divergence, DivergenceReason, RunStatus};

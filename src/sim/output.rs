@@ -581,6 +581,81 @@ pub fn figures_table(rows: &[LawReport]) -> String {
     out
 }
 
+/// Whether the learning and adaptation settled: the steady peak torque, the fraction of the
+/// steady steps in which the network learned (it learns only on its compact set, unsaturated;
+/// noise can take it out), and the growth over the last third of the run of Γ̂, ϒ̂ and the
+/// network's weight norm (≈ 0 once settled; an adaptation integrating noise keeps growing).
+/// Empty when no law completed.
+pub fn settling_table(rows: &[LawReport]) -> String {
+    let mut out = String::new();
+    if rows.iter().all(|r| r.figures.is_none()) {
+        return out;
+    }
+    let pct = |v: Option<f64>| v.map_or("—".to_string(), |x| format!("{:.1} %", 100.0 * x));
+    let growth = |v: Option<f64>| v.map_or("—".to_string(), |x| format!("{:+.2} %", 100.0 * x));
+    let _ = writeln!(
+        out,
+        "{:<9} {:>12} {:>10} {:>14} {:>14} {:>14}",
+        "law", "max|τ| N·m", "learns", "Γ̂ last third", "ϒ̂ last third", "‖W‖ last third"
+    );
+    for r in rows {
+        let Some(f) = &r.figures else { continue };
+        let _ = writeln!(
+            out,
+            "{:<9} {:>12.3} {:>10} {:>14} {:>14} {:>14}",
+            r.law.name(),
+            f.ss_max_abs_tau_nm,
+            pct(f.ss_learning_fraction),
+            growth(f.gamma_hat_growth),
+            growth(f.upsilon_hat_growth),
+            growth(f.weight_norm_growth),
+        );
+    }
+    out
+}
+
+/// The estimator against the plant's truth over the steady window, for the laws it ran under
+/// (each law's run is its own trajectory); empty without an estimator.
+pub fn estimator_table(rows: &[LawReport]) -> String {
+    let mut out = String::new();
+    let with: Vec<_> = rows
+        .iter()
+        .filter_map(|r| Some((r.law, r.figures.as_ref()?.estimator?)))
+        .collect();
+    if with.is_empty() {
+        return out;
+    }
+    let _ = writeln!(
+        out,
+        "{:<9} {:>13} {:>13} {:>15} {:>11} {:>14} {:>10}",
+        "estimator",
+        "position m",
+        "heading rad",
+        "wheel rad/s",
+        "slip nrmse",
+        "gyro bias",
+        "mean NEES"
+    );
+    for (law, e) in with {
+        let _ = writeln!(
+            out,
+            "{:<9} {:>13.2e} {:>13.2e} {:>15.2e} {:>11.2e} {:>14.2e} {:>10.2}",
+            law.name(),
+            e.est_position_rms_m,
+            e.est_heading_rms_rad,
+            e.est_wheel_speed_rms_rad_s,
+            e.est_slip_nrmse,
+            e.est_gyro_bias_rms_rad_s,
+            e.est_mean_nees,
+        );
+    }
+    let _ = writeln!(
+        out,
+        "(rms errors against the truth; NEES of the 7-state pose filter, 7 if its covariance is honest)"
+    );
+    out
+}
+
 /// What the networks learned and what the adaptive gains did: the network's nrmse against the
 /// function it stands for (and against it with the disturbance's term), the ablation ratios (learning off ÷ on) and the largest ϒ̂.
 /// Empty when no law completed (a diverged law has no figures to show).

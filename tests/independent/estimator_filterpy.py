@@ -65,12 +65,12 @@ STAMP_SLACK_S = 1e-9
 
 # ---------------------------------------------------------------- the scenario, base chain
 def merge(base, over):
-    """A scenario overrides its base table by table (a table naming another `shape` replaces
-    the base's whole); any other value replaces the base's."""
+    """A scenario overrides its base table by table (a table naming another `shape` or
+    `method` replaces the base's whole); any other value replaces the base's."""
     for key, value in over.items():
         b = base.get(key)
         if (isinstance(b, dict) and isinstance(value, dict)
-                and ("shape" not in value or b.get("shape") == value["shape"])):
+                and all(k not in value or b.get(k) == value[k] for k in ("shape", "method"))):
             merge(b, value)
         else:
             base[key] = value
@@ -137,6 +137,7 @@ class PoseModel:
     def __init__(self, r, b, slip_walk_var, bias_walk_var):
         self.r, self.b = r, b
         self.slip_walk_var, self.bias_walk_var = slip_walk_var, bias_walk_var
+        self.slip_walk_scale = 1.0  # what the pose innovations call for (SlipAdaptation)
 
     def yaw_rate(self, x, v):
         return (self.r * (v[0] - v[1]) + x[3] - x[4]) / (2.0 * self.b)
@@ -167,7 +168,7 @@ class PoseModel:
         Q = np.zeros((7, 7))
         Q[:3, :3] = np.outer(g_r, g_r) * u_var[0] + np.outer(g_l, g_l) * u_var[1]
         for i in (3, 4, 5):
-            Q[i, i] = self.slip_walk_var * dt
+            Q[i, i] = self.slip_walk_var * self.slip_walk_scale * dt
         Q[6, 6] = self.bias_walk_var * dt
 
         def predict_x(u=0):
@@ -238,6 +239,11 @@ class Estimator:
         self.ekf = ExtendedKalmanFilter(dim_x=7, dim_z=3)
         self.started_at = None
         self.last = None  # (t, angles, speed variances) of the wheels at the last instant
+        # The slip walk's innovation-based scaling: an exponential average of the pose NIS
+        # (time constant 0.3 s, from the previous pose's stamp) sets the factor (NIS̄/3)³,
+        # within [1, 1e6], on the walk's variance.
+        self.mean_nis = 3.0
+        self.last_stamp = 0.0
 
     def refilter(self, entry, prev):
         """entry's posterior from prev's: predict over the period, then its readings."""
@@ -307,6 +313,12 @@ class Estimator:
             self.ekf.x, self.ekf.P = e["x"].copy(), e["P"].copy()
             update_pose(self.ekf, z, self.pose_var)
             e["x"], e["P"] = self.ekf.x.copy(), self.ekf.P.copy()
+            y, S = self.ekf.y, self.ekf.S
+            nis = float((y.T @ np.linalg.solve(S, y))[0, 0])
+            a = 1.0 - math.exp(-max(stamp - self.last_stamp, 0.0) / 0.3)
+            self.mean_nis += a * (nis - self.mean_nis)
+            self.model.slip_walk_scale = min(max((self.mean_nis / 3.0) ** 3, 1.0), 1e6)
+        self.last_stamp = stamp
         for k in range(idx + 1, len(hist)):
             self.refilter(hist[k], hist[k - 1])
 
