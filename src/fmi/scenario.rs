@@ -25,6 +25,10 @@ pub const SHIPPED: &[(&str, &str)] = &[
         include_str!("../../scenarios/figure-eight.toml"),
     ),
     (
+        "figure-eight-sensing.toml",
+        include_str!("../../scenarios/figure-eight-sensing.toml"),
+    ),
+    (
         "wet-patch.toml",
         include_str!("../../scenarios/wet-patch.toml"),
     ),
