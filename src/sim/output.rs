@@ -207,13 +207,7 @@ pub fn run_figure(scenario: &str, run: &Run) -> String {
         ]
     }
     let pair = |label, ys, from| two(&c.t, label, ys, from);
-    let panel = |title, y_label, series| Panel {
-        title,
-        x_label: "t [s]",
-        y_label,
-        series,
-        ..Panel::default()
-    };
+    let panel = time_panel;
     let mut panels = vec![
         Panel {
             title: "path of M against the target D",
@@ -272,6 +266,17 @@ pub fn run_figure(scenario: &str, run: &Run) -> String {
         panels,
         columns: 2,
     })
+}
+
+/// A panel of `series` against time.
+fn time_panel<'a>(title: &'a str, y_label: &'a str, series: Vec<Series<'a>>) -> Panel<'a> {
+    Panel {
+        title,
+        x_label: "t [s]",
+        y_label,
+        series,
+        ..Panel::default()
+    }
 }
 
 /// The estimator against the truth, for the runs where one ran (NaN before its first pose).
@@ -337,13 +342,7 @@ impl EstimateColumns {
         };
         let all = 0..t.len();
         let z = self.zoom.clone();
-        let panel = |title, y_label, series| Panel {
-            title,
-            x_label: "t [s]",
-            y_label,
-            series,
-            ..Panel::default()
-        };
+        let panel = time_panel;
         panels.push(panel(
             "estimator: position error (estimate − truth)",
             "error [m]",
