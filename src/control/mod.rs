@@ -11,7 +11,7 @@ use crate::model::{RobotParams, TargetState};
 use crate::sensors::{HeldReadings, SensorFrame, SensorsConfig};
 
 /// What stands between the sensors and the law.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, PartialEq)]
 enum Sensing {
     /// The latest reading of each sensor, held (exact sensors: the plant's state).
     Direct(HeldReadings),
@@ -39,12 +39,61 @@ impl ControllerStep {
 }
 
 /// A law with what feeds it.
-#[derive(Debug, Clone)]
+#[derive(Debug)]
 pub struct Controller {
     law: AnyLaw,
     sensing: Sensing,
     /// The torque commanded at the last instant, held over the period since [N·m].
     last_torque_nm: Vector2<f64>,
+}
+
+impl Clone for Sensing {
+    fn clone(&self) -> Sensing {
+        match self {
+            Sensing::Direct(held) => Sensing::Direct(*held),
+            Sensing::Estimated(e) => Sensing::Estimated(e.clone()),
+        }
+    }
+
+    /// Into the same variant: the estimator's own storage is reused (no allocation).
+    fn clone_from(&mut self, source: &Sensing) {
+        match (self, source) {
+            (Sensing::Estimated(d), Sensing::Estimated(s)) => d.clone_from(s),
+            (d, s) => *d = s.clone(),
+        }
+    }
+}
+
+impl Clone for Controller {
+    fn clone(&self) -> Controller {
+        Controller {
+            law: self.law.clone(),
+            sensing: self.sensing.clone(),
+            last_torque_nm: self.last_torque_nm,
+        }
+    }
+
+    /// Copies `source` into this controller's own storage: between copies of one controller
+    /// (the same law and sensing) nothing is allocated, so a face can keep a pending copy
+    /// beside the committed one and step it at every control instant (the FMU's feedthrough).
+    fn clone_from(&mut self, source: &Controller) {
+        copy_law(&mut self.law, &source.law);
+        self.sensing.clone_from(&source.sensing);
+        self.last_torque_nm = source.last_torque_nm;
+    }
+}
+
+/// `dst = src.clone()` variant by variant: copies only the variant's bytes, not the whole
+/// (largest-variant-sized) enum. (The laws' derived `clone_from` is `*self = src.clone()`:
+/// a temporary of the variant's size, unless the optimizer elides it.)
+fn copy_law(dst: &mut AnyLaw, src: &AnyLaw) {
+    match (dst, src) {
+        (AnyLaw::Ch4(d), AnyLaw::Ch4(s)) => d.clone_from(s),
+        (AnyLaw::Ch3(d), AnyLaw::Ch3(s)) => d.clone_from(s),
+        (AnyLaw::Ch2(d), AnyLaw::Ch2(s)) => d.clone_from(s),
+        (AnyLaw::Baseline(d), AnyLaw::Baseline(s)) => d.clone_from(s),
+        (d, s) => d.clone_from(s),
+    }
 }
 
 impl Controller {

@@ -46,11 +46,28 @@ impl Entry {
 }
 
 /// A ring of the last `capacity` entries (never grown after construction).
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, PartialEq)]
 pub(crate) struct History {
     entries: Vec<Entry>,
     /// Entries pushed since the start (the newest is `count − 1`).
     count: usize,
+}
+
+impl Clone for History {
+    fn clone(&self) -> History {
+        History {
+            entries: self.entries.clone(),
+            count: self.count,
+        }
+    }
+
+    /// Copies into the ring this one already has: no allocation when both have the same
+    /// capacity (two copies of one estimator), which a face that keeps a pending copy of
+    /// the estimator relies on.
+    fn clone_from(&mut self, source: &History) {
+        self.entries.clone_from(&source.entries);
+        self.count = source.count;
+    }
 }
 
 impl History {

@@ -193,7 +193,7 @@ pub struct PoseCounters {
 }
 
 /// The estimator; see the module's documentation.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, PartialEq)]
 pub struct Estimator {
     model: PoseModel,
     /// M̂⁻¹: the nominal dynamics the wheel filter predicts with [1/(kg·m²)].
@@ -212,6 +212,58 @@ pub struct Estimator {
     counters: PoseCounters,
     /// Normalized innovation squared of the last pose applied (NaN before any).
     last_pose_nis: f64,
+}
+
+impl Clone for Estimator {
+    fn clone(&self) -> Estimator {
+        Estimator {
+            model: self.model,
+            mass_matrix_inv: self.mass_matrix_inv,
+            wheels: self.wheels,
+            gyro_var: self.gyro_var,
+            pose_var: self.pose_var,
+            slip_prior_var: self.slip_prior_var,
+            bias_prior_var: self.bias_prior_var,
+            history: self.history.clone(),
+            started_at_s: self.started_at_s,
+            last_wheels: self.last_wheels,
+            counters: self.counters,
+            last_pose_nis: self.last_pose_nis,
+        }
+    }
+
+    /// Copies `source` into this estimator's own storage: no allocation when both have the
+    /// same history capacity (copies of one estimator), so a face can keep a pending copy
+    /// next to the committed one at every control instant (the FMU's feedthrough).
+    fn clone_from(&mut self, source: &Estimator) {
+        // Every field named: a new one does not compile until it is copied here.
+        let Estimator {
+            model,
+            mass_matrix_inv,
+            wheels,
+            gyro_var,
+            pose_var,
+            slip_prior_var,
+            bias_prior_var,
+            history,
+            started_at_s,
+            last_wheels,
+            counters,
+            last_pose_nis,
+        } = source;
+        self.model = *model;
+        self.mass_matrix_inv = *mass_matrix_inv;
+        self.wheels = *wheels;
+        self.gyro_var = *gyro_var;
+        self.pose_var = *pose_var;
+        self.slip_prior_var = *slip_prior_var;
+        self.bias_prior_var = *bias_prior_var;
+        self.history.clone_from(history);
+        self.started_at_s = *started_at_s;
+        self.last_wheels = *last_wheels;
+        self.counters = *counters;
+        self.last_pose_nis = *last_pose_nis;
+    }
 }
 
 impl Estimator {
