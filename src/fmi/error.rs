@@ -30,6 +30,14 @@ pub enum FmuError {
         min: String,
         max: String,
     },
+    #[error(
+        "`{name}` = {stamp_s:?} s is after the controller's time {now_s:?} s: a reading cannot be stamped in the future"
+    )]
+    FutureStamp {
+        name: &'static str,
+        stamp_s: f64,
+        now_s: f64,
+    },
     #[error("the model has no output number {0}")]
     NoSuchOutput(usize),
     #[error("the plant's state would not be finite at t = {t_s:?} s")]
@@ -74,6 +82,8 @@ pub enum StateFormatError {
     LawCode(f64),
     #[error("controller state: {0}")]
     Controller(&'static str),
+    #[error("robot state: {0}")]
+    Robot(&'static str),
     #[error("bad inputs")]
     Inputs,
     #[error("scenario: {0}")]

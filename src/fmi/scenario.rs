@@ -74,12 +74,6 @@ pub fn load(name: &str, resources: Option<&Path>) -> Result<Scenario, FmuError> 
 /// validation as a file's, so a bad value is named.
 pub fn validate(scenario: &Scenario) -> Result<(), FmuError> {
     scenario.validate(Path::new("<parameters>"))?;
-    if scenario.sensors.is_some() {
-        return Err(FmuError::ScenarioName {
-            name: scenario.name.clone(),
-            reason: "declares `[sensors]`: the FMUs do not model sensors yet".into(),
-        });
-    }
     Ok(())
 }
 
@@ -118,7 +112,13 @@ mod tests {
 
     #[test]
     fn encoding_round_trips_bit_for_bit() {
-        for name in ["circle", "wet-patch", "payload", "saturated"] {
+        for name in [
+            "circle",
+            "wet-patch",
+            "payload",
+            "saturated",
+            "realistic-sensing",
+        ] {
             let path = Path::new(env!("CARGO_MANIFEST_DIR"))
                 .join("scenarios")
                 .join(format!("{name}.toml"));

@@ -12,8 +12,11 @@ use crate::fmi::error::StateFormatError;
 
 pub const MAGIC: &[u8; 8] = b"WMRFMUST";
 /// 2: the stop time after the start time. 3: the robot's state ends with its dynamics regime
-/// (model exchange), modes 4 and 5 (Event, Continuous-Time).
-pub const VERSION: u32 = 3;
+/// (model exchange), modes 4 and 5 (Event, Continuous-Time). 4: sensing — the controller's
+/// `inputs` parameter, its held outputs with the estimate's, its frame assembler and its
+/// core controller (law, estimator, held torque); the robot's sensor models and their latest
+/// readings.
+pub const VERSION: u32 = 4;
 
 #[derive(Default)]
 pub struct Writer {

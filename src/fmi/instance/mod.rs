@@ -16,7 +16,7 @@ use std::path::PathBuf;
 use crate::config::Scenario;
 use crate::fmi::error::{FmuError, StateFormatError};
 use crate::fmi::identity::{FmiVersion, Interface};
-use crate::fmi::variables::Type;
+use crate::fmi::variables::{ScenarioConfig, Type};
 pub use calls::Call;
 
 pub use controller::Controller;
@@ -299,6 +299,14 @@ impl Instance {
     /// co-simulation instance goes to Step Mode, a model-exchange one to Event Mode.
     pub fn exit_initialization(&mut self) -> Result<(), Fail> {
         self.require(Call::ExitInitializationMode)?;
+        let sensors = with_slot!(&self.model, s => s.config.scenario().sensors.is_some());
+        if sensors && self.interface == Interface::ModelExchange {
+            return Err(Fail::error(
+                "the scenario declares `[sensors]`: their models are sampled at the control \
+                 instants, which only co-simulation steps; model exchange has no such \
+                 instants (use the co-simulation interface, or a scenario without `[sensors]`)",
+            ));
+        }
         with_slot!(&mut self.model, s => {
             s.check_ranges()?;
             s.core().map(|_| ())

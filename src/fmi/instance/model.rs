@@ -60,6 +60,17 @@ pub trait Model: Sized {
     fn derivative(&mut self, index: usize, _inputs: &[f64]) -> Result<f64, FmuError> {
         Err(FmuError::NoSuchOutput(index))
     }
+    /// Checks an input value beyond its declared range, at the model's time `now_s` (the
+    /// start time before the model runs): what only the model knows is out of range.
+    fn check_input(
+        _config: &Self::Config,
+        _now_s: f64,
+        _index: usize,
+        _name: &'static str,
+        _v: f64,
+    ) -> Result<(), FmuError> {
+        Ok(())
+    }
     /// The inputs changed: outputs that depend on them must be recomputed.
     fn inputs_changed(&mut self);
     /// Advances by `n` internal steps with the inputs held; on error nothing has changed.

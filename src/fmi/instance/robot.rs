@@ -2,15 +2,22 @@
 //! co-simulation, or handed to the importer's integrator in model exchange: its continuous
 //! states, their derivatives from the plant's own right-hand side
 //! ([`Plant::state_derivative`]), and time events where the scenario's profiles switch.
+//!
+//! Beside the plant's exact readings it outputs the raw readings of the scenario's sensor
+//! models (`[sensors]`): the core's [`Sensors`], sampled exactly once per control instant at
+//! the native loop's instants (the start, then after every `plant_substeps` RK4 steps), since
+//! sampling draws from the noise streams. Without `[sensors]` the raw outputs read the plant
+//! exactly, now.
 
 use nalgebra::Vector2;
 
 use super::model::{Model, ModelKind};
 use crate::config::Scenario;
 use crate::fmi::error::{FmuError, StateFormatError};
-use crate::fmi::variables::robot::{ROBOT_STATES, input as i, state};
-use crate::fmi::variables::{ROBOT, RobotConfig, ScenarioConfig, States, Var, robot_inputs};
+use crate::fmi::variables::robot::{ROBOT_STATES, input as i, output as o, state};
+use crate::fmi::variables::{ROBOT, RobotConfig, ScenarioConfig, States, Var, raw, robot_inputs};
 use crate::model::{Measurement, Plant, PlantState, Pose, Reading};
+use crate::sensors::{LatestSamples, Sensors};
 
 /// Two times closer than this are one event instant [s]: an importer that reaches a time
 /// event by adding steps lands within rounding of it (60 000 additions of 1 ms: ~1e-11 s).
@@ -27,6 +34,95 @@ pub struct Robot {
     /// The times [s] where the right-hand side is not smooth, ascending: the payload's
     /// switch and the slip patch's four ramp ends.
     events_s: Vec<f64>,
+    /// The sensor models of `[sensors]`, if the scenario declares them.
+    sampled: Option<Sampled>,
+    /// The start time: a kind not read yet is stamped before it.
+    start_s: f64,
+}
+
+/// The sensors as the native loop samples them: once per control instant.
+struct Sampled {
+    sensors: Sensors,
+    /// The latest reading of each kind: what the raw outputs show.
+    latest: LatestSamples,
+    /// RK4 steps per control period, and those taken since the last control instant.
+    substeps: u32,
+    phase: u32,
+    /// The sensors' state before a step, to put back if the step fails (capacity kept).
+    backup: Vec<f64>,
+}
+
+impl Sampled {
+    /// One RK4 step of the plant has been taken: at a control instant, sample.
+    fn after_plant_step(&mut self, plant: &Plant) {
+        self.phase += 1;
+        if self.phase == self.substeps {
+            self.phase = 0;
+            self.latest.update(&self.sensors.sample(&plant.measure()));
+        }
+    }
+
+    fn save(&mut self) {
+        let Sampled {
+            sensors, backup, ..
+        } = self;
+        backup.clear();
+        sensors.visit_state(&mut |v| backup.push(*v));
+    }
+
+    fn restore(&mut self) {
+        let Sampled {
+            sensors, backup, ..
+        } = self;
+        let mut saved = backup.iter();
+        sensors.visit_state(&mut |v| {
+            if let Some(x) = saved.next() {
+                *v = *x;
+            }
+        });
+    }
+
+    /// `[phase, latest…, sensors…]`.
+    fn words(&self) -> Vec<f64> {
+        let mut w = vec![f64::from(self.phase)];
+        w.extend(raw::latest_words(&self.latest));
+        let mut sensors = self.sensors.clone();
+        sensors.visit_state(&mut |v| w.push(*v));
+        w
+    }
+
+    fn set_words(&mut self, w: &[f64]) -> Result<(), StateFormatError> {
+        let (&phase, rest) = w
+            .split_first()
+            .ok_or(StateFormatError::Robot("no sensor state"))?;
+        if phase.fract() != 0.0 || !(0.0..f64::from(self.substeps)).contains(&phase) {
+            return Err(StateFormatError::Robot("bad sampling phase"));
+        }
+        if rest.len() < raw::LATEST_WORDS {
+            return Err(StateFormatError::Robot("truncated sensor readings"));
+        }
+        let (latest, sensors) = rest.split_at(raw::LATEST_WORDS);
+        let latest = raw::latest_from_words(latest.try_into().expect("split at its length"))
+            .ok_or(StateFormatError::Robot("bad reading flag"))?;
+        let mut count = 0;
+        self.sensors.clone().visit_state(&mut |_| count += 1);
+        if sensors.len() != count {
+            return Err(crate::state::StateError::Length {
+                expected: count,
+                got: sensors.len(),
+            }
+            .into());
+        }
+        if let Some((index, &value)) = w.iter().enumerate().find(|(_, v)| !v.is_finite()) {
+            return Err(crate::state::StateError::NotFinite { index, value }.into());
+        }
+        let mut values = sensors.iter();
+        self.sensors
+            .visit_state(&mut |v| *v = *values.next().expect("length checked"));
+        self.phase = phase as u32;
+        self.latest = latest;
+        Ok(())
+    }
 }
 
 /// Where the scenario's profiles switch: the payload's time (the dynamics jump) and the slip
@@ -146,12 +242,30 @@ impl Model for Robot {
         if start_time_s != 0.0 {
             plant.set_state(start_time_s, sc.initial);
         }
+        let measured = plant.measure();
+        // The first sample, at the start: the native loop's first instant.
+        let sampled = sc.sensors.is_some().then(|| {
+            let mut sensors = sc.sensors();
+            let mut latest = LatestSamples::default();
+            latest.update(&sensors.sample(&measured));
+            let mut count = 0;
+            sensors.clone().visit_state(&mut |_| count += 1);
+            Sampled {
+                sensors,
+                latest,
+                substeps: sc.plant_substeps,
+                phase: 0,
+                backup: Vec::with_capacity(count),
+            }
+        });
         Ok(Robot {
-            measured: plant.measure(),
+            measured,
             plant,
             h_s: sc.plant_step_s(),
             regime_t_s: start_time_s,
             events_s: switch_times(sc),
+            sampled,
+            start_s: start_time_s,
         })
     }
 
@@ -172,10 +286,17 @@ impl Model for Robot {
     }
 
     fn output(&mut self, index: usize, _inputs: &[f64]) -> Result<f64, FmuError> {
-        Reading::ALL
-            .get(index)
-            .map(|r| self.measured.get(*r))
-            .ok_or(FmuError::NoSuchOutput(index))
+        if let Some(r) = Reading::ALL.get(index) {
+            return Ok(self.measured.get(*r));
+        }
+        let k = index
+            .checked_sub(o::RAW)
+            .filter(|k| *k < raw::COUNT)
+            .ok_or(FmuError::NoSuchOutput(index))?;
+        Ok(match &self.sampled {
+            Some(s) => raw::to_values(&s.latest, self.start_s)[k],
+            None => raw::exact_values(&self.measured)[k],
+        })
     }
 
     fn derivative(&mut self, index: usize, inputs: &[f64]) -> Result<f64, FmuError> {
@@ -188,12 +309,28 @@ impl Model for Robot {
     fn inputs_changed(&mut self) {}
 
     /// Steps a copy of the plant and keeps it only if its state stays finite, so a failed
-    /// step changes nothing.
+    /// step changes nothing (the sensors, sampled on the way, are put back then).
     fn advance(&mut self, n: u64, inputs: &[f64]) -> Result<(), FmuError> {
         let tau = Self::torque(inputs);
         let mut plant = self.plant.clone();
-        for _ in 0..n {
-            plant.step(self.h_s, &tau);
+        match &mut self.sampled {
+            Some(s) => {
+                s.save();
+                let (latest, phase) = (s.latest, s.phase);
+                for _ in 0..n {
+                    plant.step(self.h_s, &tau);
+                    s.after_plant_step(&plant);
+                }
+                if plant.state().validate().is_err() {
+                    s.restore();
+                    (s.latest, s.phase) = (latest, phase);
+                }
+            }
+            None => {
+                for _ in 0..n {
+                    plant.step(self.h_s, &tau);
+                }
+            }
         }
         plant
             .state()
@@ -223,26 +360,45 @@ impl Model for Robot {
         Ok(RobotConfig::from_scenario(path, scenario))
     }
 
-    /// The plant's time and state, then the regime's start.
+    /// The plant's time and state, the regime's start, then (with `[sensors]`) the sampling
+    /// phase, the latest readings and the sensors' state.
     fn state_words(&self) -> Vec<f64> {
         let mut words = crate::state::state_words(&self.plant);
         words.push(self.regime_t_s);
+        if let Some(s) = &self.sampled {
+            words.extend(s.words());
+        }
         words
     }
 
     fn set_state_words(&mut self, words: &[f64]) -> Result<(), StateFormatError> {
-        let (regime, plant) = words.split_last().ok_or(StateFormatError::Words(
-            crate::state::StateError::Length {
-                expected: 1,
-                got: 0,
-            },
-        ))?;
+        let plant_len = crate::state::state_words(&self.plant).len();
+        if words.len() <= plant_len {
+            return Err(crate::state::StateError::Length {
+                expected: plant_len + 1,
+                got: words.len(),
+            }
+            .into());
+        }
+        let (plant, rest) = words.split_at(plant_len);
+        let (regime, sensors) = rest.split_first().expect("length checked");
         if !regime.is_finite() {
             return Err(crate::state::StateError::NotFinite {
-                index: words.len() - 1,
+                index: plant_len,
                 value: *regime,
             }
             .into());
+        }
+        match &mut self.sampled {
+            Some(s) => s.set_words(sensors)?,
+            None if sensors.is_empty() => {}
+            None => {
+                return Err(crate::state::StateError::Length {
+                    expected: plant_len + 1,
+                    got: words.len(),
+                }
+                .into());
+            }
         }
         crate::state::set_state_words(&mut self.plant, plant)?;
         self.regime_t_s = *regime;

@@ -213,6 +213,13 @@ impl<M: Model> Slot<M> {
         }
         match &var.access {
             Access::Input(i) => {
+                let now_s = self.core.as_ref().map_or(self.start_time, M::time);
+                M::check_input(&self.config, now_s, *i, var.name, v).map_err(|e| {
+                    Fail::error(format!(
+                        "{e}: rejected, the previous value {:?} is kept",
+                        self.inputs[*i]
+                    ))
+                })?;
                 self.inputs[*i] = v;
                 self.inputs_set[*i] = true;
                 if let Some(core) = &mut self.core {

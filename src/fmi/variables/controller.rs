@@ -22,7 +22,14 @@ pub struct ControllerConfig {
     /// Take the target's position, velocity and acceleration from the inputs; else from the
     /// scenario's trajectory at the controller's time.
     pub target_from_inputs: bool,
+    /// What the law is fed from: [`INPUTS_STATE`] or [`INPUTS_RAW`].
+    pub inputs: i32,
 }
+
+/// `inputs` = state: the state inputs (the Measurement layout) feed the law directly.
+pub const INPUTS_STATE: i32 = 0;
+/// `inputs` = raw_sensors: the raw sensor inputs feed the scenario's estimator.
+pub const INPUTS_RAW: i32 = 1;
 
 impl ScenarioConfig for ControllerConfig {
     fn from_scenario(scenario_path: String, scenario: Scenario) -> Self {
@@ -32,6 +39,7 @@ impl ScenarioConfig for ControllerConfig {
             scenario,
             law: -1,
             target_from_inputs: false,
+            inputs: INPUTS_STATE,
         }
     }
 
@@ -50,6 +58,11 @@ impl ControllerConfig {
             .ok()
             .and_then(|i| LawKind::ALL.get(i).copied())
             .unwrap_or(self.scenario.default_law)
+    }
+
+    /// The raw sensor inputs feed the law, through the scenario's estimator.
+    pub fn raw_inputs(&self) -> bool {
+        self.inputs == INPUTS_RAW
     }
 }
 
@@ -73,6 +86,9 @@ pub mod input {
     pub const TARGET_VY: usize = ControlInput::target_index(TargetComponent::Vy);
     pub const TARGET_AX: usize = ControlInput::target_index(TargetComponent::Ax);
     pub const TARGET_AY: usize = ControlInput::target_index(TargetComponent::Ay);
+    /// Where the raw sensor readings start ([`raw`](super::super::raw) layout).
+    pub const RAW: usize = ControlInput::COUNT;
+    pub const COUNT: usize = RAW + super::super::raw::COUNT;
 }
 
 /// Outputs, in the order of [`Access::Output`] indices.
@@ -83,9 +99,22 @@ pub mod output {
     pub const E2: usize = 3;
     pub const S1: usize = 4;
     pub const S2: usize = 5;
+    pub const READY: usize = 6;
+    pub const EST_X: usize = 7;
+    pub const EST_Y: usize = 8;
+    pub const EST_THETA: usize = 9;
+    pub const EST_WHEEL_SPEED_R: usize = 10;
+    pub const EST_WHEEL_SPEED_L: usize = 11;
+    pub const EST_SLIP_R: usize = 12;
+    pub const EST_SLIP_L: usize = 13;
+    pub const EST_SLIP_LATERAL: usize = 14;
+    pub const EST_GYRO_BIAS: usize = 15;
+    pub const COUNT: usize = 16;
 }
 
-/// The inputs' start values: what the sensors read at t = 0 and the target at t = 0.
+/// The inputs' start values: the plant's exact readings at t = 0 and the target at t = 0;
+/// the raw readings: the exact ones, stamped as not read yet (a robot FMU shows its own
+/// first samples; the start values need no sensor model, so they exist for any parameters).
 pub fn controller_inputs(config: &ControllerConfig) -> Vec<f64> {
     let sc = &config.scenario;
     let measurement = sc.plant().measure();
@@ -94,7 +123,13 @@ pub fn controller_inputs(config: &ControllerConfig) -> Vec<f64> {
         measurement,
         pose_rate: None,
     };
-    input.to_array().to_vec()
+    let mut raw = super::raw::exact_values(&measurement);
+    for k in super::raw::STAMPS {
+        raw[k] = measurement.t_s - super::raw::NO_READING_BEFORE_S;
+    }
+    let mut values = input.to_array().to_vec();
+    values.extend(raw);
+    values
 }
 
 /// The controller's outputs change only at communication points.
@@ -144,7 +179,61 @@ pub static CONTROLLER_TERMINALS: &[super::Terminal] = &[
         description: "tracking errors e and velocity errors s",
         members: &["e1", "e2", "s1", "s2"],
     },
+    super::Terminal {
+        name: "sensors",
+        description: "raw sensor readings with their time stamps (used when inputs = raw_sensors)",
+        members: &super::raw::NAMES,
+    },
 ];
+
+/// The `inputs` parameter's enumeration type.
+pub static INPUTS: EnumType = EnumType {
+    name: "Inputs",
+    description: "what feeds the law",
+    items: &[
+        (
+            "state",
+            INPUTS_STATE,
+            "the state inputs (wheel_angle_R … theta: the plant's state or an external estimate), fed to the law directly",
+        ),
+        (
+            "raw_sensors",
+            INPUTS_RAW,
+            "the raw sensor inputs (encoder_*, gyro_*, pose_* with their time stamps), through the scenario's estimator ([sensors], [estimator])",
+        ),
+    ],
+};
+
+/// A raw sensor input (used when `inputs` = raw_sensors).
+const fn raw_input(
+    name_index: usize,
+    vr: u32,
+    unit: &'static str,
+    display_unit: Option<&'static str>,
+    description: &'static str,
+) -> Var<ControllerConfig> {
+    Var::input(
+        super::raw::NAMES[name_index],
+        vr,
+        i::RAW + name_index,
+        unit,
+        display_unit,
+        description,
+    )
+}
+
+/// An output without a unit.
+const fn plain_output(
+    name: &'static str,
+    vr: u32,
+    index: usize,
+    description: &'static str,
+) -> Var<ControllerConfig> {
+    Var {
+        unit: None,
+        ..output(name, vr, index, "1", description)
+    }
+}
 
 /// The largest `law` code: an index into [`LawKind::ALL`] (-1 is the scenario's default).
 pub const LAW_CODE_MAX: i32 = LawKind::ALL.len() as i32 - 1;
@@ -192,6 +281,7 @@ fn limit_set(v: f64) -> Option<f64> {
     if v == 0.0 { None } else { Some(v) }
 }
 
+use super::raw as r;
 use input as i;
 use output as o;
 
@@ -308,6 +398,83 @@ pub static CONTROLLER: &[Var<ControllerConfig>] = &[
         None,
         "target D: ÿ (used when target_from_inputs)",
     ),
+    raw_input(
+        r::ENCODER_ANGLE_R,
+        15,
+        "rad",
+        Some("deg"),
+        "raw: right encoder count as an angle, count·2π/N, as the drive reports it",
+    ),
+    raw_input(
+        r::ENCODER_ANGLE_L,
+        16,
+        "rad",
+        Some("deg"),
+        "raw: left encoder count as an angle, count·2π/N, as the drive reports it",
+    ),
+    raw_input(
+        r::ENCODER_SPEED_R,
+        17,
+        "rad/s",
+        Some("rpm"),
+        "raw: the right drive's speed estimate",
+    ),
+    raw_input(
+        r::ENCODER_SPEED_L,
+        18,
+        "rad/s",
+        Some("rpm"),
+        "raw: the left drive's speed estimate",
+    ),
+    raw_input(
+        r::ENCODER_T,
+        19,
+        "s",
+        None,
+        "raw: when the encoders were sampled (new when later than the last; before the start time: none yet; not after the controller's time)",
+    ),
+    raw_input(
+        r::GYRO_YAW_RATE,
+        20,
+        "rad/s",
+        Some("deg/s"),
+        "raw: the gyro's yaw rate (bias and noise included)",
+    ),
+    raw_input(
+        r::GYRO_T,
+        21,
+        "s",
+        None,
+        "raw: when the gyro was sampled (new when later than the last; before the start time: none yet; not after the controller's time)",
+    ),
+    raw_input(
+        r::POSE_X,
+        22,
+        "m",
+        None,
+        "raw: localization x of M as last arrived",
+    ),
+    raw_input(
+        r::POSE_Y,
+        23,
+        "m",
+        None,
+        "raw: localization y of M as last arrived",
+    ),
+    raw_input(
+        r::POSE_THETA,
+        24,
+        "rad",
+        Some("deg"),
+        "raw: localization θ as last arrived (wrapped or not)",
+    ),
+    raw_input(
+        r::POSE_T,
+        25,
+        "s",
+        None,
+        "raw: when the last pose was measured, its time stamp (it may arrive late; new when later than the last; before the start time: none yet; not after the controller's time)",
+    ),
     output(
         "tau_R",
         101,
@@ -337,6 +504,78 @@ pub static CONTROLLER: &[Var<ControllerConfig>] = &[
         o::S2,
         "rad/s",
         "velocity error s2 = v2 − v_c2 (0 for ch2, which has none)",
+    ),
+    plain_output(
+        "ready",
+        107,
+        o::READY,
+        "1: the law ran at this instant; 0: the estimator waits for its first pose (τ, e, s are 0)",
+    ),
+    output(
+        "estimated_x",
+        108,
+        o::EST_X,
+        "m",
+        "x of M as the law was given it: the estimate (raw_sensors with an estimator), else the input",
+    ),
+    output(
+        "estimated_y",
+        109,
+        o::EST_Y,
+        "m",
+        "y of M as the law was given it: the estimate (raw_sensors with an estimator), else the input",
+    ),
+    Var {
+        display_unit: Some("deg"),
+        ..output(
+            "estimated_theta",
+            110,
+            o::EST_THETA,
+            "rad",
+            "θ as the law was given it (the estimate's is continuous, unwrapped)",
+        )
+    },
+    output(
+        "estimated_wheel_speed_R",
+        111,
+        o::EST_WHEEL_SPEED_R,
+        "rad/s",
+        "φ̇_R as the law was given it: the wheel filter's (raw_sensors with an estimator), else the input",
+    ),
+    output(
+        "estimated_wheel_speed_L",
+        112,
+        o::EST_WHEEL_SPEED_L,
+        "rad/s",
+        "φ̇_L as the law was given it: the wheel filter's (raw_sensors with an estimator), else the input",
+    ),
+    output(
+        "estimated_slip_R",
+        113,
+        o::EST_SLIP_R,
+        "m/s",
+        "the estimator's right longitudinal slip velocity γ̇_R (0 without an estimator)",
+    ),
+    output(
+        "estimated_slip_L",
+        114,
+        o::EST_SLIP_L,
+        "m/s",
+        "the estimator's left longitudinal slip velocity γ̇_L (0 without an estimator)",
+    ),
+    output(
+        "estimated_slip_lateral",
+        115,
+        o::EST_SLIP_LATERAL,
+        "m/s",
+        "the estimator's lateral slip velocity η̇ (0 without an estimator)",
+    ),
+    output(
+        "estimated_gyro_bias",
+        116,
+        o::EST_GYRO_BIAS,
+        "rad/s",
+        "the estimator's gyro bias (0 without an estimator)",
     ),
     Var {
         name: "scenario",
@@ -628,4 +867,20 @@ pub static CONTROLLER: &[Var<ControllerConfig>] = &[
         "the law's belief: wheel inertia I_w",
         |c| c.nominal.wheel_inertia_kg_m2
     ),
+    Var {
+        name: "inputs",
+        vr: 231,
+        causality: Causality::Parameter,
+        variability: Variability::Fixed,
+        unit: None,
+        display_unit: None,
+        description: "what feeds the law: state (the state inputs, directly) or raw_sensors (the raw sensor inputs through the scenario's estimator)",
+        range: Some((INPUTS_STATE as f64, INPUTS_RAW as f64)),
+        depends: Depends::ALL,
+        access: Access::Integer {
+            get: |c| c.inputs,
+            set: |c, v| c.inputs = v,
+            enumeration: Some(&INPUTS),
+        },
+    },
 ];

@@ -3,6 +3,7 @@
 //! generated from or dispatched through these tables, so code and XML cannot disagree.
 
 pub mod controller;
+pub mod raw;
 pub mod robot;
 
 pub use controller::{CONTROLLER, ControllerConfig, controller_inputs};

@@ -36,11 +36,16 @@ pub mod input {
     pub const COUNT: usize = 2;
 }
 
-/// Outputs: what the sensors read, in the core's measurement layout ([`Reading`] order).
+/// Outputs: the plant's exact readings in the core's measurement layout ([`Reading`] order),
+/// then the raw sensor readings ([`raw`](super::super::raw) layout).
 ///
 /// [`Reading`]: crate::model::Reading
 pub mod output {
     use crate::model::Reading;
+
+    /// Where the raw readings start.
+    pub const RAW: usize = Reading::COUNT;
+    pub const COUNT: usize = RAW + super::super::raw::COUNT;
 
     pub const WHEEL_ANGLE_R: usize = Reading::WheelAngleR.index();
     pub const WHEEL_ANGLE_L: usize = Reading::WheelAngleL.index();
@@ -91,6 +96,7 @@ const fn input(
     Var::input(name, vr, index, "N.m", None, description)
 }
 
+use super::raw as r;
 use input as i;
 use output as o;
 
@@ -113,7 +119,31 @@ pub static ROBOT_TERMINALS: &[super::Terminal] = &[
         description: "localization and gyro",
         members: &["x", "y", "theta", "yaw_rate"],
     },
+    super::Terminal {
+        name: "sensors",
+        description: "raw sensor readings with their time stamps (the [sensors] models)",
+        members: &super::raw::NAMES,
+    },
 ];
+
+/// A raw sensor output: the latest reading of the `[sensors]` models, sampled at each
+/// control instant (without `[sensors]`: the plant read exactly, now).
+const fn raw_output(
+    name_index: usize,
+    vr: u32,
+    unit: &'static str,
+    display_unit: Option<&'static str>,
+    description: &'static str,
+) -> Var<RobotConfig> {
+    Var::output(
+        super::raw::NAMES[name_index],
+        vr,
+        o::RAW + name_index,
+        unit,
+        display_unit,
+        description,
+    )
+}
 
 /// What the gyro's reading at the start depends on: the wheel speeds (scenario), the geometry
 /// and, at a start time after 0, the slip.
@@ -191,6 +221,105 @@ pub static ROBOT: &[Var<RobotConfig>] = &[
     )
     .depends(true, YAW_RATE_PARAMETERS)
     .knowns(&["wheel_speed_R", "wheel_speed_L"]),
+    raw_output(
+        r::ENCODER_ANGLE_R,
+        109,
+        "rad",
+        Some("deg"),
+        "encoder: the right count as an angle, count·2π/N (sensors.encoders; exact φ_R without)",
+    )
+    .depends(false, &["scenario"])
+    .knowns(&["wheel_angle_R"]),
+    raw_output(
+        r::ENCODER_ANGLE_L,
+        110,
+        "rad",
+        Some("deg"),
+        "encoder: the left count as an angle, count·2π/N (sensors.encoders; exact φ_L without)",
+    )
+    .depends(false, &["scenario"])
+    .knowns(&["wheel_angle_L"]),
+    raw_output(
+        r::ENCODER_SPEED_R,
+        111,
+        "rad/s",
+        Some("rpm"),
+        "the right drive's speed estimate from its count (M method or PLL; exact φ̇_R without)",
+    )
+    .depends(false, &["scenario"])
+    .knowns(&["wheel_speed_R"]),
+    raw_output(
+        r::ENCODER_SPEED_L,
+        112,
+        "rad/s",
+        Some("rpm"),
+        "the left drive's speed estimate from its count (M method or PLL; exact φ̇_L without)",
+    )
+    .depends(false, &["scenario"])
+    .knowns(&["wheel_speed_L"]),
+    raw_output(
+        r::ENCODER_T,
+        113,
+        "s",
+        None,
+        "when the encoder reading was sampled (start − 1 s before the first)",
+    )
+    .depends(true, &["scenario"])
+    .knowns(&[]),
+    raw_output(
+        r::GYRO_YAW_RATE,
+        114,
+        "rad/s",
+        Some("deg/s"),
+        "gyro: yaw rate with bias, bias walk and white noise (sensors.gyro; exact θ̇ without)",
+    )
+    .depends(true, YAW_RATE_PARAMETERS)
+    .knowns(&["wheel_speed_R", "wheel_speed_L"]),
+    raw_output(
+        r::GYRO_T,
+        115,
+        "s",
+        None,
+        "when the gyro reading was sampled (start − 1 s before the first)",
+    )
+    .depends(true, &["scenario"])
+    .knowns(&[]),
+    raw_output(
+        r::POSE_X,
+        116,
+        "m",
+        None,
+        "localization: x of M as last arrived, noisy (sensors.pose; exact x without)",
+    )
+    .depends(false, &["scenario", "x0"])
+    .knowns(&["x"]),
+    raw_output(
+        r::POSE_Y,
+        117,
+        "m",
+        None,
+        "localization: y of M as last arrived, noisy (sensors.pose; exact y without)",
+    )
+    .depends(false, &["scenario", "y0"])
+    .knowns(&["y"]),
+    raw_output(
+        r::POSE_THETA,
+        118,
+        "rad",
+        Some("deg"),
+        "localization: θ as last arrived, noisy, wrapped to (−π, π] (sensors.pose; exact θ without)",
+    )
+    .depends(false, &["scenario", "theta0"])
+    .knowns(&["theta"]),
+    raw_output(
+        r::POSE_T,
+        119,
+        "s",
+        None,
+        "when the pose that last arrived was measured, its time stamp (it arrives sensors.pose.latency_s later; start − 1 s before the first)",
+    )
+    .depends(true, &["scenario"])
+    .knowns(&[]),
     Var {
         name: "scenario",
         vr: 201,
