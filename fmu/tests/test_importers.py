@@ -150,7 +150,9 @@ def test_the_ssp_is_well_formed():
     ssd = etree.fromstring(z.read("SystemStructure.ssd"))
     links = {(c.get("startElement"), c.get("startConnector"), c.get("endElement"), c.get("endConnector"))
              for c in ssd.iterfind(".//ssd:Connection", ns)}
-    assert links == {("robot", n, "controller", n) for n in CTRL_IN} | \
+    # Every robot output to the controller input of the same name: the state and the raw
+    # sensor readings (which the controller reads when its `inputs` is raw_sensors).
+    assert links == {("robot", n, "controller", n) for n in CTRL_IN + wmrfmu.RAW} | \
         {("controller", n, "robot", n) for n in ["tau_R", "tau_L"]}
     robot = etree.fromstring(z.read("resources/robot.ssv"))
     values = {p.get("name"): p[0].get("value") for p in robot.iterfind(".//ssv:Parameter", ns)}

@@ -26,6 +26,14 @@ H = 0.001  # the circle's control period = the DefaultExperiment's stepSize
 CTRL_IN = ["wheel_angle_R", "wheel_angle_L", "wheel_speed_R", "wheel_speed_L", "yaw_rate", "x", "y", "theta"]
 ROBOT_OUT = CTRL_IN
 CTRL_OUT = ["tau_R", "tau_L", "e1", "e2", "s1", "s2"]
+# The raw sensor readings with their stamps: the robot's outputs and the controller's inputs
+# (used when its `inputs` parameter is raw_sensors = 1), and what the controller's estimator says.
+RAW = ["encoder_angle_R", "encoder_angle_L", "encoder_speed_R", "encoder_speed_L", "encoder_t",
+       "gyro_yaw_rate", "gyro_t", "pose_x", "pose_y", "pose_theta", "pose_t"]
+ESTIMATE_OUT = ["ready", "estimated_x", "estimated_y", "estimated_theta", "estimated_wheel_speed_R",
+                "estimated_wheel_speed_L", "estimated_slip_R", "estimated_slip_L",
+                "estimated_slip_lateral", "estimated_gyro_bias"]
+RAW_SENSORS = 1  # the `inputs` enumeration's raw_sensors
 
 
 def fmu_path(model, version):
@@ -181,13 +189,18 @@ class Slave:
 class Pair:
     """WmrController and WmrRobot connected as the native loop connects law and plant:
     robot outputs at t → controller inputs → controller outputs τ(t) → robot inputs →
-    both step from t to t + h."""
+    both step from t to t + h.
 
-    def __init__(self, version, name="pair", ctrl_params=None, robot_params=None, fmu_dir=None):
+    With `raw`, the robot's raw sensor outputs feed the controller's raw inputs, and a row is
+    (t, ROBOT_OUT…, RAW…, CTRL_OUT…, ESTIMATE_OUT…); else (t, ROBOT_OUT…, CTRL_OUT…)."""
+
+    def __init__(self, version, name="pair", ctrl_params=None, robot_params=None, fmu_dir=None,
+                 raw=False):
         self.ctrl = Slave("WmrController", version, name=f"{name}-ctrl", fmu_dir=fmu_dir)
         self.robot = Slave("WmrRobot", version, name=f"{name}-robot", fmu_dir=fmu_dir)
         self.ctrl.initialize(params=ctrl_params)
         self.robot.initialize(params=robot_params)
+        self.raw = raw
         self.t = 0.0
         self.rows = []
 
@@ -195,10 +208,15 @@ class Pair:
         """Steps at H until t reaches t_end (times by repeated addition, as the plant's)."""
         c, r = self.ctrl, self.robot
         n = round((t_end - self.t) / H)
+        y_names = ROBOT_OUT + RAW if self.raw else ROBOT_OUT
+        u_names = CTRL_OUT + ESTIMATE_OUT if self.raw else CTRL_OUT
         for _ in range(n):
-            y = r.get_reals(ROBOT_OUT)
-            c.set_reals(CTRL_IN, y)
-            u = c.get_reals(CTRL_OUT)
+            y = r.get_reals(y_names)
+            if self.raw:
+                c.set_reals(RAW, y[len(ROBOT_OUT):])
+            else:
+                c.set_reals(CTRL_IN, y)
+            u = c.get_reals(u_names)
             r.set_reals(["tau_R", "tau_L"], u[:2])
             if record:
                 self.rows.append((self.t, *y, *u))
@@ -344,6 +362,17 @@ def exchange_loop(version, rtol, t_end=60.0, scenario=None, name="me"):
     ctrl.free()
     robot.free()
     return rows, robot
+
+
+def short_sensing(folder, duration_s, name="short-sensing"):
+    """scenarios/realistic-sensing.toml shortened to `duration_s` (metric windows within it),
+    as a file in `folder`; returns its absolute path."""
+    path = pathlib.Path(folder) / f"{name}.toml"
+    path.write_text(
+        f'base = "{ROOT / "scenarios" / "realistic-sensing.toml"}"\nname = "{name}"\n'
+        f"duration_s = {duration_s!r}\n\n[metrics]\nsteady_from_s = {duration_s / 4!r}\n"
+        f"steady_to_s = {duration_s!r}\ninitial_to_s = 1.0\n")
+    return str(path)
 
 
 def reference_csv(out_dir, scenario=None, name="circle"):
