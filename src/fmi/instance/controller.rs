@@ -268,7 +268,7 @@ impl Model for Controller {
     /// A law step costs about as much as an RK4 step of the robot; a hundred clock
     /// additions count as one more; the estimator with its pending copy (≈ 60 kB of state
     /// history for realistic-sensing), twenty more: `cargo bench --bench fmu` measured a raw
-    /// sensor period through the C ABI at 3.2–4.6 µs against 0.8–1.5 µs for the bare core
+    /// sensor period through the C ABI at 3.2–5.6 µs against 0.8–1.8 µs for the bare core
     /// controller (both on a loaded 2-core VM), where an RK4 step is 0.2–0.5 µs.
     fn work(&self, n: u64) -> u64 {
         let estimator = if self.controllers[0].estimator().is_some() {
