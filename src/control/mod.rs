@@ -88,6 +88,7 @@ impl Clone for Controller {
             law: self.law.clone(),
             sensing: self.sensing.clone(),
             last_torque_nm: self.last_torque_nm,
+            slip_to_laws: self.slip_to_laws,
         }
     }
 
@@ -95,9 +96,17 @@ impl Clone for Controller {
     /// (the same law and sensing) nothing is allocated, so a face can keep a pending copy
     /// beside the committed one and step it at every control instant (the FMU's feedthrough).
     fn clone_from(&mut self, source: &Controller) {
-        copy_law(&mut self.law, &source.law);
-        self.sensing.clone_from(&source.sensing);
-        self.last_torque_nm = source.last_torque_nm;
+        // Every field named: a new one does not compile until it is copied here.
+        let Controller {
+            law,
+            sensing,
+            last_torque_nm,
+            slip_to_laws,
+        } = source;
+        copy_law(&mut self.law, law);
+        self.sensing.clone_from(sensing);
+        self.last_torque_nm = *last_torque_nm;
+        self.slip_to_laws = *slip_to_laws;
     }
 }
 

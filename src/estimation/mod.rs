@@ -276,6 +276,8 @@ impl Clone for Estimator {
             last_wheels: self.last_wheels,
             counters: self.counters,
             last_pose_nis: self.last_pose_nis,
+            last_pose_stamp_s: self.last_pose_stamp_s,
+            slip_adaptation: self.slip_adaptation,
         }
     }
 
@@ -297,6 +299,8 @@ impl Clone for Estimator {
             last_wheels,
             counters,
             last_pose_nis,
+            last_pose_stamp_s,
+            slip_adaptation,
         } = source;
         self.model = *model;
         self.mass_matrix_inv = *mass_matrix_inv;
@@ -310,6 +314,8 @@ impl Clone for Estimator {
         self.last_wheels = *last_wheels;
         self.counters = *counters;
         self.last_pose_nis = *last_pose_nis;
+        self.last_pose_stamp_s = *last_pose_stamp_s;
+        self.slip_adaptation = *slip_adaptation;
     }
 }
 
