@@ -578,11 +578,12 @@ fn poses_arrive_late_by_the_latency_with_the_declared_dropouts_and_noise() {
 }
 
 /// At a rate that does not divide the control rate the count is read at the jittered control
-/// instant (3 or 4 ms apart at 300 Hz) while the drive divides by its nominal period (1/300 s):
-/// one-sample speeds are off by up to a control period's share of the period (here −10 % and
-/// +20 %), the mean over time is the speed.
+/// instant (3 or 4 ms apart at 300 Hz); the M method divides by the time that really passed
+/// between its two readings, so every one-sample speed is the speed, within the count's
+/// quantization over that time (dividing by the nominal 1/300 s instead was off by −10 % and
+/// +20 %).
 #[test]
-fn m_method_at_a_jittered_rate_is_right_on_average_only() {
+fn m_method_at_a_jittered_rate_divides_by_the_time_that_passed() {
     let (rate_hz, omega) = (300.0, 6.0);
     let c = EncoderConfig {
         counts_per_rev: 1 << 20,
@@ -596,17 +597,12 @@ fn m_method_at_a_jittered_rate_is_right_on_average_only() {
         .skip(1)
         .map(|p| p.1)
         .collect();
-    let (lo, hi) = v
-        .iter()
-        .fold((f64::MAX, f64::MIN), |(lo, hi), s| (lo.min(*s), hi.max(*s)));
-    let q_speed = TAU / f64::from(1u32 << 20) * rate_hz;
+    // One count over the shortest interval (3 ms).
+    let q_speed = TAU / f64::from(1u32 << 20) / 3e-3;
+    let worst = v.iter().map(|s| (s - omega).abs()).fold(0.0, f64::max);
     println!(
-        "M method, one sample at {rate_hz} Hz on a 1 kHz grid: speeds in [{lo:.3}, {hi:.3}] \
-         rad/s for ω = {omega}; mean {:.5}",
-        mean(&v)
+        "M method, one sample at {rate_hz} Hz on a 1 kHz grid: worst |speed − ω| {worst:.2e} \
+         rad/s (one count over 3 ms: {q_speed:.2e})"
     );
-    // 3 ms or 4 ms of motion over a nominal 10/3 ms.
-    assert!((lo - 0.9 * omega).abs() < 2.0 * q_speed, "{lo}");
-    assert!((hi - 1.2 * omega).abs() < 2.0 * q_speed, "{hi}");
-    assert!((mean(&v) - omega).abs() < 0.01 * omega);
+    assert!(worst <= 1.01 * q_speed, "{worst}");
 }

@@ -73,12 +73,15 @@ pub(crate) struct Encoders {
 /// One wheel: its last counts (the M method's window, oldest first, as a ring) or its PLL.
 #[derive(Debug, Clone, PartialEq)]
 struct Wheel {
-    /// Ring of the last `window + 1` counts; `head` is the oldest.
+    /// Ring of the last `window + 1` counts and the instants they were read at [s]; `head`
+    /// is the oldest.
     counts: Vec<f64>,
+    times_s: Vec<f64>,
     head: usize,
-    /// PLL position [counts] and speed [counts/s].
+    /// PLL position [counts] and speed [counts/s], and the instant of its last update [s].
     pll_pos: f64,
     pll_vel: f64,
+    pll_t_s: f64,
 }
 
 impl Encoders {
@@ -88,13 +91,19 @@ impl Encoders {
             SpeedEstimate::Window { window_s } => config.window_samples(window_s) + 1,
             SpeedEstimate::Pll { .. } => 1,
         };
+        // At rest before the start, read every period (what the first window spans).
+        let period_s = 1.0 / config.rate_hz;
         let wheel = |phi: f64| {
             let count = (phi / config.count_rad()).floor();
             Wheel {
                 counts: vec![count; ring],
+                times_s: (0..ring)
+                    .map(|k| (k as f64 - ring as f64) * period_s)
+                    .collect(),
                 head: 0,
                 pll_pos: count,
                 pll_vel: 0.0,
+                pll_t_s: -period_s,
             }
         };
         Encoders {
@@ -110,7 +119,6 @@ impl Encoders {
             return None;
         }
         let q = self.config.count_rad();
-        let dt_s = self.schedule.period_s();
         let mut out = EncoderSample {
             t_s,
             angle_rad: Vector2::zeros(),
@@ -119,8 +127,8 @@ impl Encoders {
         for (i, wheel) in self.wheels.iter_mut().enumerate() {
             let count = (angle_rad[i] / q).floor();
             let counts_s = match self.config.speed {
-                SpeedEstimate::Window { .. } => wheel.window_rate(count, dt_s),
-                SpeedEstimate::Pll { bandwidth_rad_s } => wheel.pll(count, bandwidth_rad_s, dt_s),
+                SpeedEstimate::Window { .. } => wheel.window_rate(count, t_s),
+                SpeedEstimate::Pll { bandwidth_rad_s } => wheel.pll(count, bandwidth_rad_s, t_s),
             };
             out.angle_rad[i] = count * q;
             out.speed_rad_s[i] = counts_s * q;
@@ -132,28 +140,35 @@ impl Encoders {
         self.schedule.visit_state(f);
         for w in &mut self.wheels {
             w.counts.iter_mut().for_each(&mut *f);
+            w.times_s.iter_mut().for_each(&mut *f);
             let mut head = w.head as f64;
             f(&mut head);
             w.head = (head as usize).min(w.counts.len() - 1);
             f(&mut w.pll_pos);
             f(&mut w.pll_vel);
+            f(&mut w.pll_t_s);
         }
     }
 }
 
 impl Wheel {
-    /// M method: (count − count `window` samples ago) / (window·dt) [counts/s].
-    fn window_rate(&mut self, count: f64, dt_s: f64) -> f64 {
-        let window = self.counts.len() - 1;
-        // The ring holds the last window + 1 counts: the newest overwrites the oldest, and the
-        // slot after it is then the count `window` samples ago.
+    /// M method: (count − count `window` samples ago) over the time between the two readings
+    /// [counts/s]. Sampled on the control instants, a rate that does not divide the control
+    /// rate reads the count with up to one period of jitter: dividing by the time that really
+    /// passed keeps each estimate right (a drive on its own clock divides by its own period).
+    fn window_rate(&mut self, count: f64, t_s: f64) -> f64 {
+        // The ring holds the last window + 1 readings: the newest overwrites the oldest, and
+        // the slot after it is then the reading `window` samples ago.
         self.counts[self.head] = count;
+        self.times_s[self.head] = t_s;
         self.head = (self.head + 1) % self.counts.len();
-        (count - self.counts[self.head]) / (window as f64 * dt_s)
+        (count - self.counts[self.head]) / (t_s - self.times_s[self.head])
     }
 
-    /// One update of the tracking loop [counts/s].
-    fn pll(&mut self, count: f64, bandwidth_rad_s: f64, dt_s: f64) -> f64 {
+    /// One update of the tracking loop over the time since its last one [counts/s].
+    fn pll(&mut self, count: f64, bandwidth_rad_s: f64, t_s: f64) -> f64 {
+        let dt_s = t_s - self.pll_t_s;
+        self.pll_t_s = t_s;
         let kp = 2.0 * bandwidth_rad_s;
         let ki = 0.25 * kp * kp;
         self.pll_pos += dt_s * self.pll_vel;
@@ -217,7 +232,7 @@ mod tests {
                 .unwrap()
                 .speed_rad_s;
         }
-        // Quantization leaves a ripple of about q·bandwidth; the mean is the speed.
+        // Quantization leaves a ripple (well under q·bandwidth); the mean is the speed.
         assert!((last[0] - speed).abs() < 0.5, "{last}");
         assert_eq!(last[1], 0.0);
     }
