@@ -284,7 +284,9 @@ unsafe fn fmi3_run(law: i32, inputs: &[ControlInput]) -> f64 {
             None,
         );
         assert!(!c.is_null());
-        f3::fmi3SetInt32(c, &law_vr, 1, &law, 1);
+        // Enumerations are Int64 in FMI 3.0 (SetInt32 on one is refused: every law was ch4).
+        let law64 = i64::from(law);
+        assert_eq!(f3::fmi3SetInt64(c, &law_vr, 1, &law64, 1), 0);
         f3::fmi3EnterInitializationMode(c, false, 0.0, 0.0, false, 0.0);
         assert_eq!(f3::fmi3ExitInitializationMode(c), 0);
         let h = 0.001;
