@@ -135,9 +135,12 @@ impl Controller {
     }
 
     /// The law does not follow its last step by one period ([`Law::resume`]); the estimator
-    /// keeps filtering through gaps, so it carries on.
+    /// keeps filtering through gaps, so it carries on, told that the drives held no torque
+    /// over the gap (a face resumes after a hold, in which it commanded zero torque or a
+    /// safe stop).
     pub fn resume(&mut self) {
         self.law.resume();
+        self.last_torque_nm = Vector2::zeros();
     }
 
     /// Back to the initial state, law and estimator.

@@ -45,6 +45,13 @@ impl EncoderConfig {
         TAU / f64::from(self.counts_per_rev)
     }
 
+    /// The count nearest to `angle_rad`, as an angle (count·2π/N, as [`EncoderSample`] has it):
+    /// what a drive's report of its count reads back as once converted to a wheel angle, its
+    /// units' rounding undone (a zero count as +0, whatever the sign of the report).
+    pub fn count_angle_rad(&self, angle_rad: f64) -> f64 {
+        (angle_rad / self.count_rad()).round() * self.count_rad() + 0.0
+    }
+
     /// The M method's window in samples (≥ 1).
     pub(crate) fn window_samples(&self, window_s: f64) -> usize {
         ((window_s * self.rate_hz).round() as usize).max(1)
@@ -183,6 +190,27 @@ mod tests {
         let mut e = Encoders::new(c, [0.0, 0.0]);
         let s = e.sample(0.0, &Vector2::new(2.5 * q, -0.5 * q)).unwrap();
         assert_eq!(s.angle_rad, Vector2::new(2.0 * q, -q));
+    }
+
+    #[test]
+    fn a_count_read_back_from_a_rounded_angle_is_the_count_bit_for_bit() {
+        let c = config(SpeedEstimate::Window { window_s: 0.001 });
+        let q = c.count_rad();
+        let mut e = Encoders::new(c, [0.0, 0.0]);
+        for k in 0..2000 {
+            let phi = 0.0137 * k as f64 - 3.0;
+            let s = e.sample(k as f64 * 1e-3, &Vector2::new(phi, -phi)).unwrap();
+            // A report in other units (a 16-bit single turn, motor increments) and back.
+            let reported = (s.angle_rad[0] / q * 16.0).round() / 16.0 * q * (1.0 + 1e-13);
+            assert_eq!(
+                c.count_angle_rad(reported).to_bits(),
+                s.angle_rad[0].to_bits()
+            );
+            assert_eq!(
+                c.count_angle_rad(s.angle_rad[1]).to_bits(),
+                s.angle_rad[1].to_bits()
+            );
+        }
     }
 
     #[test]
