@@ -50,6 +50,12 @@ CASES = {
         {"Pose_X": 13.0, "Pose_Y": -13.0, "Pose_Theta": 6.28308},
         {"Pose_X": -0.00015, "Pose_Y": 0.00025, "Pose_Theta": 0.0},
     ],
+    "WMR_PoseAge": [
+        {"PoseAge_Age": 10000},
+        {"PoseAge_Age": 0},
+        {"PoseAge_Age": 1000000},
+        {"PoseAge_Age": 123457},
+    ],
     "WMR_Imu": [
         {"Imu_YawRate": 0.2},
         {"Imu_YawRate": -19.99995},

@@ -243,20 +243,24 @@ fn fuzz_frames(profile: ProfileKind, seed: u64) {
         "{}: the law ran: {fuzz_torques}",
         profile.name()
     );
-    // Ready again and the law running for at least half of the 4000 clean cycles (the wmr
+    // Ready again and the law running for at least 40 % of the 4000 clean cycles (the wmr
     // drives at once; ODrive and CiA 402 drives after their start-up and the fault reset's
     // pause). How soon depends on the law: it kept the state it adapted to the garbage it
     // accepted as feedback (ODrive frames carry no CRC), and ch4's adaptive gains never
     // decrease. Measured with the laws of issue 7: ODrive 2200, CiA 402 2955 (3160 and 3494
-    // with the earlier laws, whose gains were capped). Resetting the law when the drives come
-    // back from a safe stop would shorten it; not done yet.
+    // with the earlier laws, whose gains were capped); with the IMU at 1 kHz and its 2.5 ms
+    // timeout (issue 6's bus), ODrive 1849, CiA 402 3254: the garbage-taught law spins the
+    // robot past the IMU's ±20 rad/s now and then, the gateway rejects the IMU as out of range
+    // and holds the drives within 2.5 ms (within 25 ms before), until the robot slows down.
+    // Resetting the law when the drives come back from a safe stop would shorten it; not done
+    // yet.
     assert!(
-        ready_after >= 2_000,
+        ready_after >= 1_600,
         "{}: ready in {ready_after} clean cycles",
         profile.name()
     );
     assert!(
-        law_torques - fuzz_torques > 1_900,
+        law_torques - fuzz_torques > 1_500,
         "{}: running again after the garbage: {}",
         profile.name(),
         law_torques - fuzz_torques
@@ -463,7 +467,7 @@ fn mutated_edss_give_a_clear_error_a_running_gateway_or_a_named_problem() {
             }
         };
         let mut bus = common::bus::Bus::new(&l, 100);
-        bus.robot = RobotCore::new(&l.scenario, l.plan.clone(), drives, Vec::new()).unwrap();
+        bus.robot = RobotCore::new(&l.scenario, l.plan.clone(), drives, Vec::new(), 1).unwrap();
         let mut law_torques = 0;
         for _ in 0..1500 {
             let frames = bus.cycle();

@@ -128,15 +128,17 @@ fn crc_is_autosar_crc8_h2f_with_the_data_id() {
 fn worst_case_bus_load_at_1_khz_stays_within_half_the_bus() {
     let load = BusLoad::of(&Plan::wmr());
     assert!(load.worst_percent <= 50.0, "{load}");
-    assert!((load.worst_percent - 49.22).abs() < 0.01, "{load}");
+    // Torque, both encoders and the IMU at 1 kHz; the pose and its age at the localization's
+    // 100 Hz; the status at 20 Hz.
+    assert!((load.worst_percent - 46.57).abs() < 0.01, "{load}");
 }
 
 #[test]
 fn worst_case_bus_load_with_each_drive_profile_stays_below_70_percent() {
     for (profile, expected) in [
-        (ProfileKind::Wmr, 49.22),
-        (ProfileKind::Odrive, 60.99),
-        (ProfileKind::Cia402, 64.25),
+        (ProfileKind::Wmr, 46.57),
+        (ProfileKind::Odrive, 58.34),
+        (ProfileKind::Cia402, 61.60),
     ] {
         let l = loaded(profile);
         let load = wmr::can::profile::bus_load(profile, &l.plan, &l.config.wheels).unwrap();
@@ -310,9 +312,9 @@ fn stale_feedback_gives_zero_torque_within_three_periods_and_the_status_says_why
     // The robot falls silent.
     bus.robot_heard = false;
     let mut zero_at = None;
-    let mut status_state = None;
+    let mut statuses = Vec::new();
     let status = &plan.messages[plan.message("WMR_GatewayStatus").unwrap()];
-    for _ in 0..10 {
+    for _ in 0..40 {
         let t = bus.t_us;
         for f in bus.cycle() {
             if let Some((run, tq)) = torque_of(plan, &f) {
@@ -322,7 +324,7 @@ fn stale_feedback_gives_zero_torque_within_three_periods_and_the_status_says_why
             let mut v = [0.0; MAX_SIGNALS];
             if f.id == status.id && status.decode_checked(f.bytes(), &mut v).is_ok() {
                 let g = |n: &str| v[status.signal(n).unwrap()] as u8;
-                status_state = Some((g("Status_State"), g("Status_StaleMask")));
+                statuses.push((g("Status_State"), g("Status_StaleMask")));
             }
         }
     }
@@ -332,10 +334,11 @@ fn stale_feedback_gives_zero_torque_within_three_periods_and_the_status_says_why
         "{} µs",
         zero_at - last_run_us
     );
-    // State Stale (2), stale mask = all inputs that timed out (drives and pose at least).
-    let (state, stale) = status_state.expect("status frame on the state change");
-    assert_eq!(state, GatewayState::Stale as u8);
-    assert_eq!(stale & 0b0111, 0b0111);
+    // State Stale (2) on the change, naming the inputs that timed out first (both drives and
+    // the IMU: 2.5 ms); a status again when the pose (25 ms, at 100 Hz) times out too.
+    let not_running = statuses.iter().find(|s| s.0 != GatewayState::Run as u8);
+    assert_eq!(not_running, Some(&(GatewayState::Stale as u8, 0b1011)));
+    assert_eq!(statuses.last(), Some(&(GatewayState::Stale as u8, 0b1111)));
 }
 
 #[test]

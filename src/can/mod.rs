@@ -6,7 +6,9 @@
 //! - [`gateway`]: input supervision and the frames ↔ measurement mapping (pure logic), the
 //!   gateway's state machine (pure: frames and times in, frames out), its SocketCAN loop;
 //! - [`robot`]: the plant playing both motor drivers, the IMU and localization;
-//! - [`log`]: candump log lines (write and parse) and the replay of a log through a law.
+//! - [`log`]: candump log lines (write and parse) and the replay of a log through a law;
+//! - [`sensing`]: what a scenario's sensor models ask of the bus, checked before either side
+//!   runs them.
 
 pub mod frame;
 pub mod gateway;
@@ -15,6 +17,7 @@ pub mod profile;
 pub mod protocol;
 pub mod robot;
 pub mod rt;
+pub mod sensing;
 pub mod socket;
 
 pub use frame::{CanId, Frame};

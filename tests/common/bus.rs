@@ -3,7 +3,7 @@
 //! simulated clock. What the robot node and the gateway do on vcan, without the kernel.
 
 use std::collections::VecDeque;
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 use wmr::can::Frame;
 use wmr::can::gateway::{GatewayConfig, GatewayCore, Loaded, TxFrames};
@@ -21,6 +21,41 @@ pub fn config_path(profile: ProfileKind) -> &'static Path {
 
 pub fn loaded(profile: ProfileKind) -> Loaded {
     GatewayConfig::load(config_path(profile)).unwrap()
+}
+
+pub fn repo(path: &str) -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join(path)
+}
+
+/// A scratch folder of this test process.
+pub fn scratch(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("wmr-can-{}-{name}", std::process::id()));
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+/// scenarios/realistic-sensing.toml shortened to `duration_s` (the steady window over its last
+/// third), with `extra` TOML appended, in a scratch folder `name`.
+pub fn realistic(name: &str, duration_s: f64, extra: &str) -> PathBuf {
+    let path = scratch(name).join("scenario.toml");
+    let text = format!(
+        "base = {:?}\nname = \"{name}\"\nduration_s = {duration_s}\n\n[metrics]\nsteady_from_s = \
+         {}\nsteady_to_s = {duration_s}\ninitial_to_s = 2.0\n{extra}",
+        repo("scenarios/realistic-sensing.toml"),
+        duration_s * 2.0 / 3.0,
+    );
+    std::fs::write(&path, text).unwrap();
+    path
+}
+
+/// The shipped gateway config of `profile` on `scenario`.
+pub fn loaded_on(profile: ProfileKind, scenario: &Path) -> Loaded {
+    let path = repo(config_path(profile).to_str().unwrap());
+    let text = std::fs::read_to_string(&path).unwrap();
+    let line = "scenario = \"../scenarios/circle.toml\"";
+    assert!(text.contains(line));
+    let text = text.replace(line, &format!("scenario = {scenario:?}"));
+    GatewayConfig::from_toml(&text, &path).unwrap()
 }
 
 pub fn robot_for(l: &Loaded) -> RobotCore {
@@ -41,7 +76,7 @@ pub fn robot_with_faults(l: &Loaded, faults: &[&str]) -> RobotCore {
         l.config.sync,
     )
     .unwrap();
-    RobotCore::new(&l.scenario, l.plan.clone(), drives, faults).unwrap()
+    RobotCore::new(&l.scenario, l.plan.clone(), drives, faults, 1).unwrap()
 }
 
 /// What the gateway was given, in order (to replay it, e.g. in a benchmark).

@@ -81,6 +81,14 @@ pub struct PoseSignals {
     pub theta: usize,
 }
 
+/// The age of a pose, sent by the localization after each pose frame with its alive counter.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct PoseAgeSignals {
+    pub msg: usize,
+    /// From the pose's measurement to its frame's transmission [µs].
+    pub age: usize,
+}
+
 /// The IMU's message.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct ImuSignals {
@@ -137,6 +145,7 @@ pub struct WmrSignals {
     /// Right, left.
     pub enc: [EncoderSignals; 2],
     pub pose: PoseSignals,
+    pub pose_age: PoseAgeSignals,
     pub imu: ImuSignals,
     pub torque: TorqueSignals,
     pub status: StatusSignals,
@@ -153,6 +162,8 @@ impl WmrSignals {
         };
         let (msg, [x, y, theta]) = lookup(plan, "WMR_Pose", ["Pose_X", "Pose_Y", "Pose_Theta"])?;
         let pose = PoseSignals { msg, x, y, theta };
+        let (msg, [age]) = lookup(plan, "WMR_PoseAge", ["PoseAge_Age"])?;
+        let pose_age = PoseAgeSignals { msg, age };
         let (msg, [yaw_rate]) = lookup(plan, "WMR_Imu", ["Imu_YawRate"])?;
         let imu = ImuSignals { msg, yaw_rate };
         let (msg, [mode, right, left]) = lookup(
@@ -223,6 +234,7 @@ impl WmrSignals {
         Ok(WmrSignals {
             enc: [enc("WMR_EncR", "EncR")?, enc("WMR_EncL", "EncL")?],
             pose,
+            pose_age,
             imu,
             torque,
             status,

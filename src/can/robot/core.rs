@@ -2,6 +2,13 @@
 //! profile's drive side), its IMU and its localization. Frames and times in, frames out; no
 //! socket and no clock, so the gateway core and this one close the loop in process, and the
 //! SocketCAN loop (`node.rs`) only moves frames.
+//!
+//! What the frames carry is what the scenario's sensor models read ([`Sensors`], the same type
+//! and seed as the simulator's, sampled on the plant's instants): the drives report their
+//! encoders' latest count and speed estimate every cycle, the IMU frame goes out with each
+//! gyro reading, the pose frame when a pose arrives (after its latency), followed by its age
+//! (`WMR_PoseAge`, with the pose frame's alive counter). Without `[sensors]` every reading is
+//! the plant's own, at every cycle, with age 0.
 
 use nalgebra::Vector2;
 
@@ -14,9 +21,11 @@ use crate::can::profile::cia402::{COB_SYNC, DRIVE_EDS};
 use crate::can::profile::odrive::sim::OdriveSim;
 use crate::can::profile::wmr::{FeedbackFaults, WmrDriveSim};
 use crate::can::profile::{ProfileError, ProfileKind, SyncProducer, Wheel, Wheels};
-use crate::can::protocol::{CodecError, Plan};
+use crate::can::protocol::{CodecError, MAX_SIGNALS, Plan};
+use crate::can::sensing::check_timing;
 use crate::config::Scenario;
-use crate::model::{Plant, PlantState};
+use crate::model::{Measurement, Plant, PlantState};
+use crate::sensors::{LatestSamples, SensorFrame, Sensors};
 
 /// The drive side of a profile, as the robot node plays it.
 #[derive(Debug, Clone)]
@@ -118,7 +127,7 @@ impl DriveSim {
     fn feedback(
         &mut self,
         plan: &Plan,
-        m: &crate::model::Measurement,
+        m: &Measurement,
         faults: FeedbackFaults,
         out: &mut TxFrames,
     ) -> Result<(), CodecError> {
@@ -201,13 +210,19 @@ pub struct RobotCore {
     plan: Plan,
     sig: WmrSignals,
     plant: Plant,
+    sensors: Sensors,
+    /// Every sensor's latest reading (the drives report their last one every cycle).
+    latest: LatestSamples,
+    /// What the sensors delivered at the last `sense`.
+    last_frame: Option<SensorFrame>,
+    /// Bus time per model time (a pose's age goes out in bus time).
+    scale: u32,
     drives: DriveSim,
     faults: Vec<FaultPlan>,
-    /// Pose, IMU alive counters.
+    /// Pose (and its age), IMU alive counters.
     counters: [u8; 2],
     substeps: u32,
     h_s: f64,
-    imu_every: u64,
     /// The cycle the next `sense` reports.
     k: u64,
     applied: [f64; 2],
@@ -219,24 +234,30 @@ pub struct RobotCore {
 }
 
 impl RobotCore {
+    /// The robot of `scenario` with its sensors, on a bus slowed `scale` times.
     pub fn new(
         scenario: &Scenario,
         plan: Plan,
         drives: DriveSim,
         faults: Vec<FaultPlan>,
+        scale: u32,
     ) -> Result<RobotCore, ProfileError> {
         let sig = WmrSignals::new(&plan)?;
-        let period = plan.control_period_us().max(1);
-        let imu_cycle = u64::from(plan.messages[sig.imu.msg].cycle_us).max(period);
+        if let Some(s) = &scenario.sensors {
+            check_timing(s, scenario.control_period_s, &plan, scale)?;
+        }
         Ok(RobotCore {
             sig,
             plant: scenario.plant(),
+            sensors: scenario.sensors(),
+            latest: LatestSamples::default(),
+            last_frame: None,
+            scale: scale.max(1),
             drives,
             faults,
             counters: [0; 2],
             substeps: scenario.plant_substeps,
             h_s: scenario.plant_step_s(),
-            imu_every: imu_cycle / period,
             k: 0,
             applied: [0.0; 2],
             watchdog_cycles: 0,
@@ -263,10 +284,35 @@ impl RobotCore {
         self.drives.answered()
     }
 
-    /// What the sensors read now, as frames: pose, IMU (at its cycle), then the drives'
-    /// feedback (the right drive's frame closes the cycle). Injected faults apply.
+    /// What the sensors read now, as frames: a pose that arrives now and its age, a gyro
+    /// reading, then the drives' feedback with the encoders' latest reading (the right drive's
+    /// frame closes the cycle). Injected faults apply. The sensors sample at every call, on
+    /// the plant's instants (which stand still until the drives first arm), so their readings
+    /// are the simulator's whatever reaches the bus.
     pub fn sense(&mut self, out: &mut TxFrames) -> Result<(), CodecError> {
-        let m = self.plant.measure();
+        let truth = self.plant.measure();
+        let frame = self.sensors.sample(&truth);
+        self.latest.update(&frame);
+        self.last_frame = Some(frame);
+        // The encoders sample at t = 0 (every schedule is due then), so `latest` has them.
+        let enc = self
+            .latest
+            .encoders
+            .unwrap_or(crate::sensors::EncoderSample {
+                t_s: truth.t_s,
+                angle_rad: truth.wheel_angle_rad,
+                speed_rad_s: truth.wheel_speed_rad_s,
+            });
+        // Until the robot's time runs (its drives arming) the IMU repeats its reading of
+        // t = 0, as the drives repeat their encoders': the bus runs, the robot's clock not yet.
+        let gyro = frame.gyro.or(self.latest.gyro.filter(|_| !self.started));
+        let m = Measurement {
+            t_s: truth.t_s,
+            wheel_angle_rad: enc.angle_rad,
+            wheel_speed_rad_s: enc.speed_rad_s,
+            yaw_rate_rad_s: gyro.map_or(truth.yaw_rate_rad_s, |g| g.yaw_rate_rad_s),
+            pose: frame.pose.map_or(truth.pose, |p| p.pose),
+        };
         let fault_now = self.on(FaultKind::DriveFault);
         if fault_now != self.drive_fault {
             self.drive_fault = fault_now;
@@ -276,21 +322,29 @@ impl RobotCore {
         let stale = self.on(FaultKind::StaleCounter);
         if !silent {
             let vals = self.sig.sensor_values(&self.plan, &m);
-            let imu_due = self.k.is_multiple_of(self.imu_every.max(1));
-            for (i, (msg, v)) in [(self.sig.pose.msg, vals.pose), (self.sig.imu.msg, vals.imu)]
-                .into_iter()
-                .enumerate()
-            {
-                if i == 1 && !imu_due {
-                    continue;
+            let counter = |c: u8| if stale { c.wrapping_sub(1) & 0x0F } else { c };
+            if let Some(p) = frame.pose {
+                let c = counter(self.counters[0]);
+                let mut age = [0.0; MAX_SIGNALS];
+                age[self.sig.pose_age.age] =
+                    ((truth.t_s - p.measured_at_s) * 1e6 * f64::from(self.scale)).round();
+                for (msg, v) in [(self.sig.pose.msg, vals.pose), (self.sig.pose_age.msg, age)] {
+                    let m = &self.plan.messages[msg];
+                    let mut v = v;
+                    m.saturate(&mut v);
+                    out.push(m.encode(&v, c)?);
                 }
-                let m = &self.plan.messages[msg];
-                let c = self.counters[i];
-                let mut v = v;
-                m.saturate(&mut v);
-                out.push(m.encode(&v, if stale { c.wrapping_sub(1) & 0x0F } else { c })?);
                 if !stale {
-                    self.counters[i] = (c + 1) & 0x0F;
+                    self.counters[0] = (self.counters[0] + 1) & 0x0F;
+                }
+            }
+            if gyro.is_some() {
+                let m = &self.plan.messages[self.sig.imu.msg];
+                let mut v = vals.imu;
+                m.saturate(&mut v);
+                out.push(m.encode(&v, counter(self.counters[1]))?);
+                if !stale {
+                    self.counters[1] = (self.counters[1] + 1) & 0x0F;
                 }
             }
             let faults = FeedbackFaults {
@@ -304,6 +358,16 @@ impl RobotCore {
         }
         self.k += 1;
         Ok(())
+    }
+
+    /// What the sensors delivered at the last [`RobotCore::sense`] (before the bus's codecs).
+    pub fn last_readings(&self) -> Option<&SensorFrame> {
+        self.last_frame.as_ref()
+    }
+
+    /// The plant's true readings now (what the next `sense` samples).
+    pub fn truth(&self) -> Measurement {
+        self.plant.measure()
     }
 
     /// Integrates the plant over one control period with the torques the drives apply at

@@ -124,7 +124,7 @@ pub fn run_robot(
         .map(|f| FaultPlan::parse(f, control_period_us))
         .collect::<Result<Vec<_>, _>>()?;
     let drives = DriveSim::new(opts.profile, plan, &opts.wheels, opts.time_scale, opts.sync)?;
-    let mut core = RobotCore::new(scenario, plan.clone(), drives, faults)?;
+    let mut core = RobotCore::new(scenario, plan.clone(), drives, faults, opts.time_scale)?;
     let bus = Bus::open(&opts.iface).map_err(|source| RobotError::Open {
         iface: opts.iface.clone(),
         source,
