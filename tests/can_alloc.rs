@@ -1,7 +1,8 @@
 //! The gateway's hot path allocates nothing: frame decode, supervision, the drive profile,
 //! mapping, the law's step, the drive frames' encoding and candump logging, counted by the
-//! counting allocator of tests/common, for every law and every drive profile. The robot node's
-//! core, on the other side of the in-process bus, is counted too.
+//! counting allocator of tests/common, for every law and every drive profile, with the state
+//! estimator too. The robot node's core, on the other side of the in-process bus, is counted
+//! too.
 
 use wmr::can::gateway::TxFrames;
 use wmr::can::log::{Direction, LogWriter};
@@ -10,10 +11,15 @@ use wmr::laws::LawKind;
 
 mod common;
 use common::allocations;
-use common::bus::{loaded, robot_for};
+use common::bus::{loaded, loaded_on, realistic, robot_for};
 
 fn count(profile: ProfileKind, law: LawKind) {
-    let mut l = loaded(profile);
+    count_with(loaded(profile), law);
+}
+
+/// With `l` (its profile, its scenario's sensing).
+fn count_with(mut l: wmr::can::gateway::Loaded, law: LawKind) {
+    let profile = l.config.profile;
     l.config.law = Some(law);
     let mut core = l.core(3000, 1).unwrap();
     let mut robot = robot_for(&l);
@@ -86,4 +92,18 @@ fn decode_supervise_step_encode_and_log_make_no_allocation() {
     }
     count(ProfileKind::Odrive, LawKind::Ch4);
     count(ProfileKind::Cia402, LawKind::Ch4);
+}
+
+/// The same with the state estimator on the gateway (realistic sensing: the estimator's step,
+/// the pose's pairing and stamp, the frame the estimator is handed) and the sensor models on
+/// the robot node, every profile.
+#[test]
+fn with_the_estimator_nothing_allocates_either() {
+    let scenario = realistic("alloc", 3.0, "");
+    for profile in [ProfileKind::Wmr, ProfileKind::Odrive, ProfileKind::Cia402] {
+        let l = loaded_on(profile, &scenario);
+        assert!(l.estimating());
+        count_with(l, LawKind::Ch4);
+    }
+    count_with(loaded_on(ProfileKind::Wmr, &scenario), LawKind::Ch2);
 }

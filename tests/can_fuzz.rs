@@ -12,6 +12,7 @@ use wmr::can::profile::{Drives, ProfileKind, Wheels};
 use wmr::can::protocol::{MAX_SIGNALS, Plan, WMR_DBC};
 use wmr::can::{CanId, Frame};
 use wmr::config::Scenario;
+use wmr::control::Controller;
 use wmr::laws::{AnyLaw, LawKind};
 
 mod common;
@@ -354,7 +355,14 @@ fn mutated_dbcs_give_a_clear_error_or_a_working_gateway() {
             refused += 1;
             continue;
         };
-        let Ok(mut core) = GatewayCore::new(plan.clone(), drives, law, sc.target, 10) else {
+        let Ok(mut core) = GatewayCore::new(
+            plan.clone(),
+            drives,
+            Controller::direct(law),
+            None,
+            sc.target,
+            10,
+        ) else {
             refused += 1;
             continue;
         };
@@ -394,7 +402,15 @@ fn a_dbc_whose_ranges_exceed_their_bits_is_refused_at_load() {
     let sc = scenario();
     let law = sc.build_law(LawKind::Ch4).unwrap();
     let drives = Drives::new(ProfileKind::Wmr, &plan, &Wheels::default(), 1).unwrap();
-    let mut core = GatewayCore::new(plan.clone(), drives, law, sc.target, 10).unwrap();
+    let mut core = GatewayCore::new(
+        plan.clone(),
+        drives,
+        Controller::direct(law),
+        None,
+        sc.target,
+        10,
+    )
+    .unwrap();
     let mut out = TxFrames::default();
     let enc = &plan.messages[plan.message("WMR_EncR").unwrap()];
     let v = [0.0; MAX_SIGNALS];

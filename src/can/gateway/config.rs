@@ -10,7 +10,9 @@ use serde::Deserialize;
 use super::core::GatewayCore;
 use crate::can::profile::{Drives, ProfileError, ProfileKind, SyncProducer, Wheels};
 use crate::can::protocol::{Plan, PlanError};
+use crate::can::sensing::{SensingError, check_counts, check_timing};
 use crate::config::{Scenario, ScenarioError};
+use crate::control::Controller;
 use crate::laws::{AnyLaw, LawContext, LawError, LawKind};
 
 /// The gateway's config file.
@@ -68,6 +70,13 @@ pub enum ConfigError {
         #[source]
         source: LawError,
     },
+    #[error("`{path}`: scenario `{scenario}`: {source}")]
+    Sensing {
+        path: PathBuf,
+        scenario: PathBuf,
+        #[source]
+        source: SensingError,
+    },
     #[error("`{path}`: `{field}` {reason}")]
     Invalid {
         path: PathBuf,
@@ -102,13 +111,6 @@ impl GatewayConfig {
         let dir = path.parent().unwrap_or(Path::new("."));
         config.scenario = dir.join(&config.scenario);
         let scenario = Scenario::load(&config.scenario)?;
-        if scenario.sensors.is_some() {
-            return Err(ConfigError::Invalid {
-                path: path.to_path_buf(),
-                field: "scenario",
-                reason: "declares `[sensors]`: the gateway does not run the estimator yet".into(),
-            });
-        }
         let plan =
             Plan::load(config.dbc.as_ref().map(|p| dir.join(p)).as_deref()).map_err(|source| {
                 ConfigError::Dbc {
@@ -116,12 +118,14 @@ impl GatewayConfig {
                     source,
                 }
             })?;
-        Ok(Loaded {
+        let loaded = Loaded {
             path: path.to_path_buf(),
             config,
             scenario,
             plan,
-        })
+        };
+        loaded.check_sensing(1)?;
+        Ok(loaded)
     }
 
     pub fn load(path: &Path) -> Result<Loaded, ConfigError> {
@@ -147,22 +151,49 @@ impl Loaded {
         }
     }
 
+    /// The scenario's sensor models against the bus (the DBC's timing, a pose's age at bus
+    /// time ×`time_scale`, the drives' position resolution).
+    fn check_sensing(&self, time_scale: u32) -> Result<(), ConfigError> {
+        let Some(s) = &self.scenario.sensors else {
+            return Ok(());
+        };
+        let err = |source| ConfigError::Sensing {
+            path: self.path.clone(),
+            scenario: self.config.scenario.clone(),
+            source,
+        };
+        check_timing(s, self.scenario.control_period_s, &self.plan, time_scale).map_err(err)?;
+        if let Some(e) = &s.encoders {
+            check_counts(e, self.config.profile, &self.plan, &self.config.wheels).map_err(err)?;
+        }
+        Ok(())
+    }
+
+    /// The state estimator runs on the gateway: the scenario declares `[sensors]` and does
+    /// not disable it.
+    pub fn estimating(&self) -> bool {
+        self.scenario.sensors.is_some() && self.scenario.estimator_config().enabled
+    }
+
     /// The gateway's side of the configured drives.
     pub fn drives(&self, time_scale: u32) -> Result<Drives, ConfigError> {
-        Drives::with_sync(
+        Drives::configured(
             self.config.profile,
             &self.plan,
             &self.config.wheels,
             time_scale,
             self.config.sync,
+            self.estimating(),
         )
         .map_err(|e| self.profile_error(e))
     }
 
-    /// The state machine this config describes, with room for `capacity` step records.
-    pub fn core(&self, capacity: usize, time_scale: u32) -> Result<GatewayCore, ConfigError> {
+    /// The controller this config runs: its law on the DBC's control period, fed by the
+    /// estimator when the scenario declares `[sensors]` (as [`Scenario::controller`]).
+    pub fn controller(&self) -> Result<Controller, ConfigError> {
+        let dt_s = self.plan.control_period_s();
         let ctx = LawContext {
-            dt_s: self.plan.control_period_s(),
+            dt_s,
             ..self.scenario.law_context()
         };
         let law = AnyLaw::new(self.law_kind(), &self.scenario.laws, &ctx).map_err(|source| {
@@ -171,10 +202,26 @@ impl Loaded {
                 source,
             }
         })?;
+        Ok(match &self.scenario.sensors {
+            Some(sensors) => Controller::estimated(
+                law,
+                &self.scenario.estimator_config(),
+                sensors,
+                &self.scenario.nominal_robot(),
+                dt_s,
+            ),
+            None => Controller::direct(law),
+        })
+    }
+
+    /// The state machine this config describes, with room for `capacity` step records.
+    pub fn core(&self, capacity: usize, time_scale: u32) -> Result<GatewayCore, ConfigError> {
+        self.check_sensing(time_scale)?;
         GatewayCore::with_time_scale(
             self.plan.clone(),
             self.drives(time_scale)?,
-            law,
+            self.controller()?,
+            self.scenario.sensors.and_then(|s| s.encoders),
             self.scenario.target,
             capacity,
             time_scale,

@@ -8,15 +8,25 @@
 //! on an own clock instead would add up to one period of random phase between sensing and
 //! acting). A watchdog tick on absolute deadlines every control period checks the inputs' ages,
 //! so a silent bus still gives zero torque within a period of the timeout.
+//!
+//! The step is the core's [`Controller`], the simulator's: without `[sensors]` in the scenario
+//! the law reads the inputs' latest values (as it always has); with them the state estimator
+//! sits between, fed a [`SensorFrame`] per cycle of what arrived ([`sensing`](super::sensing)).
+//! The estimator waits for its first pose (zero torque meanwhile, the pose not yet required);
+//! after that a stale pose stops the drives as any stale input does.
 
 use super::mapping::{AngleUnwrap, ReadingSource, WmrSignals};
+use super::sensing::{PoseFrameCounts, PoseInput};
 use super::supervision::{Input, Protected, RejectCounts};
 use crate::can::profile::{Command, DriveRx, Drives, Health, ProfileError};
 use crate::can::protocol::{MAX_SIGNALS, Plan};
 use crate::can::{CanId, Frame};
 use crate::config::MetricWindows;
-use crate::laws::{AnyLaw, ControlInput, ControlOutput, Law, LawKind, StepError};
+use crate::control::Controller;
+use crate::estimation::PoseCounters;
+use crate::laws::{ControlInput, ControlOutput, LawKind, StepError};
 use crate::model::{Measurement, Reading, Trajectory};
+use crate::sensors::{EncoderConfig, EncoderSample, GyroSample, PoseSample, SensorFrame};
 use crate::sim::{Figures, Sample};
 
 /// The status frame's state.
@@ -95,14 +105,22 @@ pub struct Masks {
 pub struct GatewayCore {
     pub plan: Plan,
     pub sig: WmrSignals,
-    pose: Protected,
+    /// The pose and, with the estimator, its age.
+    pose: PoseInput,
     imu: Protected,
+    /// An IMU frame came since the last cycle.
+    imu_new: bool,
     pub drives: Drives,
     /// Rejected input frames, by cause.
     pub counts: RejectCounts,
     /// Accepted input frames (every received frame is accepted, rejected, foreign or held).
     pub accepted: u64,
-    law: AnyLaw,
+    controller: Controller,
+    /// With the estimator: the encoders it models (the drives' positions are read back as
+    /// their counts).
+    encoders: Option<EncoderConfig>,
+    /// What the controller was given at the last step.
+    last_frame: Option<SensorFrame>,
     target: Trajectory,
     period_us: u64,
     dt_s: f64,
@@ -135,30 +153,36 @@ pub struct GatewayCore {
     pub foreign_frames: u64,
     /// Frames received while a bus fault held the gateway (ignored, counted).
     pub held_frames: u64,
+    /// Steps the estimator waited for its first pose at (zero torque).
+    pub waiting_steps: u64,
     /// The control steps, as the native simulator records them (for its figures of merit).
     records: Vec<Sample>,
 }
 
 impl GatewayCore {
     /// `capacity`: how many step records to keep (preallocated; later steps are not recorded).
+    /// `encoders`: with an estimating `controller`, the encoders the scenario declares.
     pub fn new(
         plan: Plan,
         drives: Drives,
-        law: AnyLaw,
+        controller: Controller,
+        encoders: Option<EncoderConfig>,
         target: Trajectory,
         capacity: usize,
     ) -> Result<GatewayCore, ProfileError> {
-        Self::with_time_scale(plan, drives, law, target, capacity, 1)
+        Self::with_time_scale(plan, drives, controller, encoders, target, capacity, 1)
     }
 
     /// With the bus slowed down `scale` times in wall-clock time (control period, timeouts,
     /// status cycle), the law still stepping by the DBC's control period: for emulators too
     /// slow for 1 kHz. Scale 1 is the real thing. `drives` must have been made with the same
     /// scale.
+    #[allow(clippy::too_many_arguments)]
     pub fn with_time_scale(
         plan: Plan,
         drives: Drives,
-        law: AnyLaw,
+        controller: Controller,
+        encoders: Option<EncoderConfig>,
         target: Trajectory,
         capacity: usize,
         scale: u32,
@@ -166,8 +190,9 @@ impl GatewayCore {
         let scale32 = scale.max(1);
         let scale = u64::from(scale32);
         let sig = WmrSignals::new(&plan)?;
-        let pose = Protected::new(&plan, "WMR_Pose", scale32)?;
+        let pose = PoseInput::new(&plan, &sig, scale32)?;
         let imu = Protected::new(&plan, "WMR_Imu", scale32)?;
+        let encoders = encoders.filter(|_| controller.estimator().is_some());
         let period_us = plan.control_period_us() * scale;
         let dt_s = plan.control_period_s();
         let status_period_us = u64::from(plan.messages[sig.status.msg].cycle_us.max(1000)) * scale;
@@ -176,10 +201,13 @@ impl GatewayCore {
             sig,
             pose,
             imu,
+            imu_new: false,
             drives,
             counts: RejectCounts::default(),
             accepted: 0,
-            law,
+            controller,
+            encoders,
+            last_frame: None,
             target,
             period_us,
             dt_s,
@@ -201,6 +229,7 @@ impl GatewayCore {
             encode_errors: 0,
             foreign_frames: 0,
             held_frames: 0,
+            waiting_steps: 0,
             records: Vec::with_capacity(capacity),
         })
     }
@@ -219,11 +248,63 @@ impl GatewayCore {
         Figures::of(law, &self.records, windows)
     }
 
-    /// The ids the gateway receives (what the kernel filters pass).
+    /// The ids the gateway receives (what the kernel filters pass): a law fed directly has
+    /// no use for a pose's age.
     pub fn rx_ids(&self) -> Vec<CanId> {
-        let mut ids = vec![self.pose.id(), self.imu.id()];
+        let mut ids = vec![self.pose.pose.id(), self.imu.id()];
+        if self.estimating() {
+            ids.push(self.pose.age.id());
+        }
         self.drives.rx_ids(&mut ids);
         ids
+    }
+
+    /// The state estimator runs between the inputs and the law.
+    pub fn estimating(&self) -> bool {
+        self.controller.estimator().is_some()
+    }
+
+    /// The controller (law and estimator) as it is now.
+    pub fn controller(&self) -> &Controller {
+        &self.controller
+    }
+
+    /// What the controller was given at its last step.
+    pub fn last_frame(&self) -> Option<&SensorFrame> {
+        self.last_frame.as_ref()
+    }
+
+    /// What became of the poses: the frames' pairing, and the estimator's verdict (applied,
+    /// too old, from the future); None without the estimator.
+    pub fn pose_counts(&self) -> Option<(PoseFrameCounts, PoseCounters)> {
+        self.controller
+            .estimator()
+            .map(|e| (self.pose.counts, e.pose_counters()))
+    }
+
+    /// No valid pose within its timeout (with the estimator: no pose with its age).
+    fn pose_stale(&self, now_us: u64) -> bool {
+        if self.estimating() {
+            self.pose.stale(now_us)
+        } else {
+            self.pose.pose.stale(now_us)
+        }
+    }
+
+    /// The pose's last frame was rejected (with the estimator: or its age's).
+    fn pose_invalid(&self) -> bool {
+        if self.estimating() {
+            self.pose.invalid()
+        } else {
+            self.pose.pose.invalid()
+        }
+    }
+
+    /// The estimator waits for its first pose: the pose is not required yet.
+    fn waiting_for_pose(&self) -> bool {
+        self.controller
+            .estimator()
+            .is_some_and(|e| e.pose_counters().applied == 0)
     }
 
     /// The inputs' health at `now_us`, as the status frame carries it.
@@ -232,18 +313,28 @@ impl GatewayCore {
         let bit = |on: bool, i: Input| if on { i.bit() } else { 0 };
         Masks {
             stale: h.stale
-                | bit(self.pose.stale(now_us), Input::Pose)
+                | bit(self.pose_stale(now_us), Input::Pose)
                 | bit(self.imu.stale(now_us), Input::Imu),
             invalid: h.invalid
-                | bit(self.pose.invalid(), Input::Pose)
+                | bit(self.pose_invalid(), Input::Pose)
                 | bit(self.imu.invalid(), Input::Imu),
             drive_fault: h.fault,
         }
     }
 
-    /// Whether the inputs and the drives allow a law step.
+    /// The inputs whose staleness stops the drives: all, except the pose while the estimator
+    /// waits for its first (the status still reports it stale).
+    fn required_stale(&self, m: Masks) -> u8 {
+        if self.waiting_for_pose() {
+            m.stale & !Input::Pose.bit()
+        } else {
+            m.stale
+        }
+    }
+
+    /// Whether the inputs and the drives allow a controller step.
     fn can_run(&self, m: Masks, h: &Health) -> bool {
-        m.stale == 0 && m.drive_fault == 0 && self.fault == Fault::None && h.ready
+        self.required_stale(m) == 0 && m.drive_fault == 0 && self.fault == Fault::None && h.ready
     }
 
     fn status_frame(&mut self, now_us: u64, m: Masks, out: &mut TxFrames) {
@@ -288,9 +379,9 @@ impl GatewayCore {
             GatewayState::BusFault
         } else if m.drive_fault != 0 {
             GatewayState::DriveFault
-        } else if m.stale & m.invalid != 0 {
+        } else if self.required_stale(m) & m.invalid != 0 {
             GatewayState::Invalid
-        } else if m.stale != 0 && self.started {
+        } else if self.required_stale(m) != 0 && self.started {
             GatewayState::Stale
         } else {
             GatewayState::Init
@@ -310,7 +401,7 @@ impl GatewayCore {
     /// starting, an input invalid, a drive in fault: its profile recovers it, e.g. a CiA 402
     /// fault reset or ODrive's Clear_Errors, after a pause).
     fn hold(&mut self, now_us: u64, m: Masks, out: &mut TxFrames) {
-        let cmd = if m.stale != 0 {
+        let cmd = if self.required_stale(m) != 0 {
             Command::Stop
         } else {
             Command::Zero
@@ -325,17 +416,32 @@ impl GatewayCore {
             return;
         }
         self.end_fault_hold(t_us);
-        let sensor = if frame.id == self.pose.id() {
-            Some(&mut self.pose)
+        let estimating = self.estimating();
+        let accepted = if frame.id == self.pose.pose.id() && estimating {
+            Some(
+                self.pose
+                    .on_frame(&self.plan, t_us, frame, false, &mut self.counts),
+            )
+        } else if frame.id == self.pose.age.id() && estimating {
+            Some(
+                self.pose
+                    .on_frame(&self.plan, t_us, frame, true, &mut self.counts),
+            )
+        } else if frame.id == self.pose.pose.id() {
+            let p = &mut self.pose.pose;
+            Some(p.check(&self.plan, t_us, frame, &mut self.counts).is_ok())
         } else if frame.id == self.imu.id() {
-            Some(&mut self.imu)
+            let ok = self
+                .imu
+                .check(&self.plan, t_us, frame, &mut self.counts)
+                .is_ok();
+            self.imu_new |= ok;
+            Some(ok)
         } else {
             None
         };
-        if let Some(p) = sensor {
-            if p.check(&self.plan, t_us, frame, &mut self.counts).is_ok() {
-                self.accepted += 1;
-            }
+        if let Some(ok) = accepted {
+            self.accepted += u64::from(ok);
             return;
         }
         match self
@@ -371,18 +477,41 @@ impl GatewayCore {
         }
         self.started = true;
         if std::mem::take(&mut self.gap) {
-            self.law.resume();
+            self.controller.resume();
         }
         let t_s = self.step as f64 * self.dt_s;
-        let measurement = self.measurement(t_s);
-        let input = ControlInput {
-            measurement,
-            target: self.target.at(t_s),
-            pose_rate: None,
+        let target = self.target.at(t_s);
+        let (frame, direct) = if self.estimating() {
+            (self.estimator_frame(t_s, t_us), None)
+        } else {
+            let m = self.measurement(t_s);
+            (held_frame(&m), Some(m))
         };
-        let (o, finite) = match self.law.step_checked(&input) {
-            Ok(o) => (o, true),
-            Err(StepError::Torque { torque_nm, .. }) => (ControlOutput::failed(torque_nm), false),
+        self.last_frame = Some(frame);
+        let (input, o, finite) = match self.controller.step(&frame, &target) {
+            Ok(step) => match step.output {
+                Some(o) => (step.input, o, true),
+                None => {
+                    // The estimator waits for its first pose: zero torque.
+                    self.waiting_steps += 1;
+                    self.set_state(t_us, GatewayState::Init, m, out);
+                    self.drive(Command::Zero, t_us, out);
+                    return;
+                }
+            },
+            Err(StepError::Torque { torque_nm, .. }) => {
+                // What the law was given: the measurement it read directly, or (the estimate
+                // not being returned with a failed step) the instant and the target only.
+                let input = ControlInput {
+                    measurement: direct.unwrap_or(Measurement {
+                        t_s,
+                        ..Measurement::default()
+                    }),
+                    target,
+                    pose_rate: None,
+                };
+                (input, ControlOutput::failed(torque_nm), false)
+            }
             Err(StepError::Input(_)) => {
                 self.refused_inputs = self.refused_inputs.saturating_add(1);
                 self.gap = true; // refused before the law stepped
@@ -400,9 +529,35 @@ impl GatewayCore {
         self.steps_run += 1;
         if self.records.len() < self.records.capacity() {
             // The drives' limits are not known here; the command is what was sent.
-            let adaptation = self.law.adaptation();
+            let adaptation = self.controller.adaptation();
             self.records
                 .push(Sample::of(&input, &o, o.torque_nm, adaptation));
+        }
+    }
+
+    /// What arrived since the last cycle, for the estimator: the drives' encoder reading, the
+    /// gyro's when an IMU frame came, a pose when one came with its age.
+    fn estimator_frame(&mut self, t_s: f64, t_us: u64) -> SensorFrame {
+        let wheels = self.drives.wheels();
+        let count = |a: f64| self.encoders.map_or(a, |e| e.count_angle_rad(a));
+        let encoders = Some(EncoderSample {
+            t_s,
+            angle_rad: nalgebra::Vector2::new(
+                count(wheels[0].angle_rad),
+                count(wheels[1].angle_rad),
+            ),
+            speed_rad_s: nalgebra::Vector2::new(wheels[0].speed_rad_s, wheels[1].speed_rad_s),
+        });
+        let gyro = std::mem::take(&mut self.imu_new).then(|| GyroSample {
+            t_s,
+            yaw_rate_rad_s: self.imu.value(self.sig.imu.yaw_rate),
+        });
+        let pose = self.pose.take(self.step, self.dt_s, t_us, self.period_us);
+        SensorFrame {
+            t_s,
+            encoders,
+            gyro,
+            pose,
         }
     }
 
@@ -428,7 +583,7 @@ impl GatewayCore {
                     let slot = if s.input == Input::Imu {
                         &self.imu
                     } else {
-                        &self.pose
+                        &self.pose.pose
                     };
                     let v = slot.value(s.signal);
                     if s.single_turn { u.update(v) } else { v }
@@ -468,6 +623,7 @@ impl GatewayCore {
             self.fault = Fault::None;
             self.pose.resync();
             self.imu.resync();
+            self.imu_new = false;
             self.drives.resync();
         }
     }
@@ -491,5 +647,26 @@ impl GatewayCore {
         self.state = GatewayState::Stopped;
         let m = self.masks(now_us);
         self.status_frame(now_us, m, out);
+    }
+}
+
+/// The latest value of every input as a frame of readings all new at `m`'s instant: what a
+/// law fed directly reads (held by [`Controller::direct`], it gives the law `m` itself).
+fn held_frame(m: &Measurement) -> SensorFrame {
+    SensorFrame {
+        t_s: m.t_s,
+        encoders: Some(EncoderSample {
+            t_s: m.t_s,
+            angle_rad: m.wheel_angle_rad,
+            speed_rad_s: m.wheel_speed_rad_s,
+        }),
+        gyro: Some(GyroSample {
+            t_s: m.t_s,
+            yaw_rate_rad_s: m.yaw_rate_rad_s,
+        }),
+        pose: Some(PoseSample {
+            measured_at_s: m.t_s,
+            pose: m.pose,
+        }),
     }
 }

@@ -10,7 +10,7 @@ use serde::Serialize;
 
 use super::config::{ConfigError, Loaded};
 use super::core::{Fault, GatewayCore, TxFrames};
-use super::report::{FiguresReport, GatewayReport, Histogram};
+use super::report::{FiguresReport, GatewayReport, Histogram, PosesReport};
 use crate::can::CanId;
 use crate::can::log::{Direction, LogWriter};
 use crate::can::rt;
@@ -281,6 +281,9 @@ fn report(loaded: &Loaded, core: &GatewayCore, lp: &Loop) -> GatewayReport {
             last_t_s: core.records().last().map_or(0.0, |r| r.t_s),
             figures: core.figures(law, &loaded.scenario.metrics),
         },
+        poses: core
+            .pose_counts()
+            .map(|(frames, est)| PosesReport::of(frames, est, core.waiting_steps)),
     }
 }
 

@@ -7,11 +7,13 @@ mod core;
 mod io;
 pub mod mapping;
 mod report;
+pub mod sensing;
 pub mod supervision;
 
 pub use config::{ConfigError, GatewayConfig, Loaded};
 pub use core::{Fault, GatewayCore, GatewayState, Masks, TxFrames};
 pub use io::{GatewayError, GatewayOptions, IoCounts, run_gateway};
 pub use mapping::{AngleUnwrap, WmrSignals, wrap_two_pi};
-pub use report::{FiguresReport, GatewayReport, Histogram, Quantiles};
+pub use report::{FiguresReport, GatewayReport, Histogram, PosesReport, Quantiles};
+pub use sensing::PoseFrameCounts;
 pub use supervision::{Input, Protected, Reject, RejectCounts};

@@ -3,7 +3,9 @@
 
 use serde::Serialize;
 
+use super::sensing::PoseFrameCounts;
 use super::supervision::RejectCounts;
+use crate::estimation::PoseCounters;
 use crate::sim::Figures;
 
 /// A fixed histogram in µs (0..=99 999 µs; larger values go to the last bin); `add` does not
@@ -74,6 +76,33 @@ pub struct FiguresReport {
     pub figures: Figures,
 }
 
+/// What became of the poses, with the estimator: their frames' pairing (pose and age) and the
+/// estimator's verdict on each pose it was given.
+#[derive(Debug, Clone, Copy, Serialize)]
+pub struct PosesReport {
+    pub frames: PoseFrameCounts,
+    /// Applied at their measurement instant.
+    pub applied: u64,
+    /// Stamped before the estimator's history reaches (or before it started): dropped.
+    pub too_old: u64,
+    /// Stamped after the instant they were taken at: dropped.
+    pub from_the_future: u64,
+    /// Control steps at which the estimator waited for its first pose (zero torque).
+    pub waiting_steps: u64,
+}
+
+impl PosesReport {
+    pub fn of(frames: PoseFrameCounts, estimator: PoseCounters, waiting_steps: u64) -> Self {
+        PosesReport {
+            frames,
+            applied: estimator.applied,
+            too_old: estimator.too_old,
+            from_the_future: estimator.from_the_future,
+            waiting_steps,
+        }
+    }
+}
+
 /// A gateway run's report.
 #[derive(Debug, Clone, Serialize)]
 pub struct GatewayReport {
@@ -96,4 +125,7 @@ pub struct GatewayReport {
     pub latency_rx_to_tx: Quantiles,
     pub tick_lateness: Quantiles,
     pub figures: FiguresReport,
+    /// With the estimator only.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub poses: Option<PosesReport>,
 }

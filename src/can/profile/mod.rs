@@ -219,6 +219,20 @@ impl Drives {
         scale: u32,
         sync: SyncProducer,
     ) -> Result<Drives, ProfileError> {
+        Self::configured(kind, plan, wheels, scale, sync, false)
+    }
+
+    /// As [`Drives::with_sync`]; with `counts_every_cycle`, drives that cannot report both
+    /// position and speed every cycle report the position (CiA 402: position actual in TPDO1,
+    /// velocity in TPDO2), for the estimator, which reads the encoder count every cycle.
+    pub fn configured(
+        kind: ProfileKind,
+        plan: &Plan,
+        wheels: &Wheels,
+        scale: u32,
+        sync: SyncProducer,
+        counts_every_cycle: bool,
+    ) -> Result<Drives, ProfileError> {
         for w in Wheel::BOTH {
             wheels
                 .get(w)
@@ -237,6 +251,11 @@ impl Drives {
                     period_us: plan.control_period_us() * u64::from(scale.max(1)),
                     scale,
                     sync_producer: sync == SyncProducer::Gateway,
+                    feedback: if counts_every_cycle {
+                        cia402::master::PdoFeedback::Position
+                    } else {
+                        cia402::master::PdoFeedback::Velocity
+                    },
                 };
                 Ok(Drives::Cia402(cia402::master::Cia402Drives::new(
                     wheels, timing,

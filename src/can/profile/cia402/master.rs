@@ -6,7 +6,9 @@
 //! and its display; heartbeat producer time; RPDO1 = controlword + target torque, applied on
 //! arrival (transmission type 255) with the RPDO event timer as the drive's deadline; TPDO1 =
 //! statusword + velocity actual on every SYNC, TPDO2 = position actual on every tenth: the laws
-//! use wheel speeds, not angles, and the bus has no room for both at 1 kHz); NMT start.
+//! use wheel speeds, not angles, and the bus has no room for both at 1 kHz; with the state
+//! estimator, which reads the encoder count every cycle and the drive's speed only to start,
+//! the other way round: [`PdoFeedback`]); NMT start.
 //! Then the power state machine through RPDO1's controlword: shutdown, switch on, enable
 //! operation; a fault is reset (a rising edge of bit 7) after a pause.
 //!
@@ -33,8 +35,33 @@ use crate::can::{CanId, Frame};
 pub const RPDO1: [Mapped; 2] = [Mapped::new(0x6040, 0, 16), Mapped::new(0x6071, 0, 16)];
 pub const TPDO1: [Mapped; 2] = [Mapped::new(0x6041, 0, 16), Mapped::new(0x606C, 0, 32)];
 pub const TPDO2: [Mapped; 1] = [Mapped::new(0x6064, 0, 32)];
-/// TPDO2 (position) goes out on every this many SYNCs.
+/// With [`PdoFeedback::Position`]: TPDO1 = statusword + position actual, TPDO2 = velocity.
+pub const TPDO1_POSITION: [Mapped; 2] = [Mapped::new(0x6041, 0, 16), Mapped::new(0x6064, 0, 32)];
+pub const TPDO2_VELOCITY: [Mapped; 1] = [Mapped::new(0x606C, 0, 32)];
+/// TPDO2 goes out on every this many SYNCs.
 pub const TPDO2_EVERY: u8 = 10;
+
+/// Which feedback goes out with the statusword on every SYNC (TPDO1, 6 bytes); the other goes
+/// in TPDO2 on every tenth (both on every SYNC would put the bus at 81 %).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum PdoFeedback {
+    /// Velocity actual every SYNC: the laws read wheel speeds (exact sensing).
+    #[default]
+    Velocity,
+    /// Position actual every SYNC: the estimator reads the encoder count every cycle, the
+    /// drive's speed only to start its wheel filter.
+    Position,
+}
+
+impl PdoFeedback {
+    /// TPDO1's and TPDO2's objects.
+    pub fn mappings(self) -> (&'static [Mapped], &'static [Mapped]) {
+        match self {
+            PdoFeedback::Velocity => (&TPDO1, &TPDO2),
+            PdoFeedback::Position => (&TPDO1_POSITION, &TPDO2_VELOCITY),
+        }
+    }
+}
 
 /// One step of the start-up script.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -54,7 +81,13 @@ fn at(index: u16, sub: u8) -> Address {
 }
 
 /// The SDO script that configures a drive at `cobs` for this master.
-fn script(cobs: &Cobs, rated_mnm: u32, heartbeat_ms: u16, rpdo_deadline_ms: u16) -> Vec<Step> {
+fn script(
+    cobs: &Cobs,
+    rated_mnm: u32,
+    heartbeat_ms: u16,
+    rpdo_deadline_ms: u16,
+    feedback: PdoFeedback,
+) -> Vec<Step> {
     const INVALID: u32 = 0x8000_0000;
     let mut s = vec![
         Step::Check {
@@ -96,9 +129,10 @@ fn script(cobs: &Cobs, rated_mnm: u32, heartbeat_ms: u16, rpdo_deadline_ms: u16)
     pdo(&mut s, 0x1400, 0x1600, cobs.rpdo1, &RPDO1, 255);
     s.push(Step::Write(at(0x1400, 5), u32::from(rpdo_deadline_ms), 2));
     s.push(Step::Write(at(0x1400, 1), u32::from(cobs.rpdo1), 4));
-    pdo(&mut s, 0x1800, 0x1A00, cobs.tpdo1, &TPDO1, 1);
+    let (tpdo1, tpdo2) = feedback.mappings();
+    pdo(&mut s, 0x1800, 0x1A00, cobs.tpdo1, tpdo1, 1);
     s.push(Step::Write(at(0x1800, 1), u32::from(cobs.tpdo1), 4));
-    pdo(&mut s, 0x1801, 0x1A01, cobs.tpdo2, &TPDO2, TPDO2_EVERY);
+    pdo(&mut s, 0x1801, 0x1A01, cobs.tpdo2, tpdo2, TPDO2_EVERY);
     s.push(Step::Write(at(0x1801, 1), u32::from(cobs.tpdo2), 4));
     s
 }
@@ -189,6 +223,8 @@ pub struct Timing {
     pub period_us: u64,
     pub scale: u32,
     pub sync_producer: bool,
+    /// What TPDO1 carries with the statusword.
+    pub feedback: PdoFeedback,
 }
 
 const SDO_TRIES: u8 = 3;
@@ -233,6 +269,7 @@ impl Cia402Drives {
                     (rated * 1000.0).round() as u32,
                     heartbeat_ms,
                     rpdo_deadline_ms,
+                    timing.feedback,
                 ),
                 cobs,
                 phase: Phase::Boot,
@@ -259,8 +296,8 @@ impl Cia402Drives {
             sdo_timeout_us: 100_000 * scale,
             retry_us: 500_000 * scale,
             rpdo1: Mapping::of(&RPDO1),
-            tpdo1: Mapping::of(&TPDO1),
-            tpdo2: Mapping::of(&TPDO2),
+            tpdo1: Mapping::of(timing.feedback.mappings().0),
+            tpdo2: Mapping::of(timing.feedback.mappings().1),
         })
     }
 
