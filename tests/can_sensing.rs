@@ -72,7 +72,9 @@ fn max_s(f: &Figures) -> f64 {
 fn in_process_closed_loop_with_the_estimator_reaches_the_native_figures_with_every_profile() {
     let scenario = realistic("closed-loop", 60.0, "");
     let sc = Scenario::load(&scenario).unwrap();
-    let native = simulate(&sc, LawKind::Ch4).unwrap().figures(&sc.metrics);
+    let run = simulate(&sc, LawKind::Ch4).unwrap();
+    let native = run.figures(&sc.metrics);
+    let native_law = as_measured(&run, &sc);
     eprintln!(
         "native: max‖e‖ {:.3e} m, rms‖e‖ {:.3e} m, peak τ {:.2} N·m, max|s| {:.3e} rad/s, \
          TV(τ) {:.1} N·m",
@@ -97,6 +99,15 @@ fn in_process_closed_loop_with_the_estimator_reaches_the_native_figures_with_eve
             assert!(cycles < sc.steps() + 5000, "{name}: never armed");
         }
         let can = scored.figures(&sc);
+        let law = bus.gateway.figures(LawKind::Ch4, &sc.metrics);
+        eprintln!(
+            "{name}: as the law measured it: max‖e‖ {:.3e} m (native {:.3e}), max|s| {:.3e} \
+             rad/s (native {:.3e})",
+            law.ss_max_norm_e_m,
+            native_law.ss_max_norm_e_m,
+            max_s(&law),
+            max_s(&native_law)
+        );
         let (frames, est) = bus.gateway.pose_counts().unwrap();
         eprintln!(
             "{name}: max‖e‖ {:.3e} m, rms‖e‖ {:.3e} m, peak τ {:.2} N·m, max|s| {:.3e} rad/s, \
@@ -142,6 +153,26 @@ fn in_process_closed_loop_with_the_estimator_reaches_the_native_figures_with_eve
             );
         }
     }
+}
+
+/// A run's figures as its law measured them (e, s from the estimate, as a gateway records
+/// them), not scored against the plant's truth.
+fn as_measured(run: &wmr::sim::Run, sc: &Scenario) -> Figures {
+    let samples: Vec<Sample> = run
+        .samples
+        .iter()
+        .map(|s| {
+            let mut m = *s;
+            if let Some(est) = s.estimate {
+                m.pose = est.pose;
+                m.e_m = tracking_error(&sc.laws.common, &est.pose, &s.target_m);
+                m.s_rad_s += est.wheel_speed_rad_s - s.wheel_speed_rad_s;
+                m.wheel_speed_rad_s = est.wheel_speed_rad_s;
+            }
+            m
+        })
+        .collect();
+    Figures::of(run.law, &samples, &sc.metrics)
 }
 
 /// Bits of a sensor frame, for comparisons that tell 0.0 from −0.0.

@@ -14,8 +14,8 @@ use wmr::can::log::{Entry, LogLine, read_log as read_candump};
 use wmr::can::protocol::{MAX_SIGNALS, Plan};
 use wmr::can::{CanId, Frame};
 use wmr::config::Scenario;
-use wmr::laws::LawKind;
-use wmr::sim::{Figures, simulate};
+use wmr::laws::{LawKind, tracking_error};
+use wmr::sim::{Figures, Run, Sample, simulate};
 
 const WMR: &str = env!("CARGO_BIN_EXE_wmr");
 
@@ -776,6 +776,163 @@ fn closed_loop(name: &str, config: &str, extra: &str, s: u32) -> Vec<LogLine> {
         .unwrap();
     eprintln!("{}", String::from_utf8_lossy(&out.stdout));
     read_log(&dir.join("gateway.log"))
+}
+
+/// A run's figures as its law measured them (e, s from the estimate, as a gateway records
+/// them), not scored against the plant's truth.
+fn as_measured(run: &Run, sc: &Scenario) -> Figures {
+    let samples: Vec<Sample> = run
+        .samples
+        .iter()
+        .map(|s| {
+            let mut m = *s;
+            if let Some(est) = s.estimate {
+                m.pose = est.pose;
+                m.e_m = tracking_error(&sc.laws.common, &est.pose, &s.target_m);
+                m.s_rad_s += est.wheel_speed_rad_s - s.wheel_speed_rad_s;
+                m.wheel_speed_rad_s = est.wheel_speed_rad_s;
+            }
+            m
+        })
+        .collect();
+    Figures::of(run.law, &samples, &sc.metrics)
+}
+
+/// max‖e‖ and rms‖e‖ over the steady window of what the robot did: its true poses in the
+/// robot node's trace (t, x, y, θ, …) against the target.
+fn true_error(trace: &Path, sc: &Scenario) -> (f64, f64) {
+    let w = &sc.metrics;
+    let (mut max, mut sum, mut n) = (0.0f64, 0.0, 0usize);
+    for line in std::fs::read_to_string(trace).unwrap().lines().skip(1) {
+        let v: Vec<f64> = line.split(',').map(|x| x.parse().unwrap()).collect();
+        let t_s = v[0];
+        if t_s < w.steady_from_s - 1e-9 || t_s > w.steady_to_s + 1e-9 {
+            continue;
+        }
+        let pose = wmr::model::Pose {
+            x_m: v[1],
+            y_m: v[2],
+            theta_rad: v[3],
+        };
+        let e = tracking_error(&sc.laws.common, &pose, &sc.target.at(t_s).pos_m).norm();
+        max = max.max(e);
+        sum += e * e;
+        n += 1;
+    }
+    assert!(n > 1000, "{n} steady samples in the trace");
+    (max, (sum / n as f64).sqrt())
+}
+
+/// The gateway with the state estimator on vcan0: 20 s of realistic sensing (the circle with
+/// 4096-count encoders, a biased noisy gyro, a 100 Hz pose 10 ms late; the gateway and the
+/// robot node as processes, `wmr` drives, lockstep, bus time 10×). Against the native run of
+/// the same scenario: what the robot did (its true trajectory, traced by the robot node) for
+/// max‖e‖ within 2× and rms‖e‖ within 5 %; the law's own max|s| and TV(τ) within 2× of the
+/// native law's (both as the estimate made them); the initial peak τ within 5 %. Every pose
+/// reached the estimator with its age and was applied; replay reproduces every torque.
+#[test]
+fn realistic_sensing_closed_loop_on_vcan_runs_the_estimator_as_the_native_run_does() {
+    require_vcan();
+    let s = 2 * scale();
+    let dir = tmp("realistic");
+    let scenario = dir.join("realistic-20s.toml");
+    std::fs::write(
+        &scenario,
+        format!(
+            "base = {:?}\nname = \"realistic-20s\"\nduration_s = 20.0\n\n[metrics]\n\
+             steady_from_s = 10.0\nsteady_to_s = 20.0\ninitial_to_s = 2.0\n",
+            repo("scenarios/realistic-sensing.toml")
+        ),
+    )
+    .unwrap();
+    let config = config_on(&dir, "can-dbc/gateway.toml", &scenario, "");
+    let mut gw = Guard(start_gateway_with(&dir, s, &config));
+    let trace = dir.join("trace.csv");
+    let t0 = Instant::now();
+    let st = robot_on(
+        &scenario,
+        s,
+        &[
+            "--lockstep",
+            "--config",
+            &config,
+            "--trace",
+            trace.to_str().unwrap(),
+        ],
+        &dir,
+    )
+    .wait()
+    .unwrap();
+    let wall = t0.elapsed();
+    assert!(st.success(), "robot node failed");
+    stop(&mut gw.0);
+    keep(&dir, "realistic");
+    let r = report(&dir);
+    let sc = Scenario::load(&scenario).unwrap();
+    let run = simulate(&sc, LawKind::Ch4).unwrap();
+    let native = run.figures(&sc.metrics);
+    let native_law = as_measured(&run, &sc);
+    let f = &r["figures"]["figures"];
+    let get = |k: &str| f[k].as_f64().unwrap();
+    let (max_e, rms_e) = true_error(&trace, &sc);
+    let max_s = get("ss_max_abs_s1_rad_s").max(get("ss_max_abs_s2_rad_s"));
+    let peak = get("peak_tau_r_nm").max(get("peak_tau_l_nm"));
+    let nat_s = native_law.ss_max_abs_s_rad_s().unwrap();
+    eprintln!(
+        "realistic sensing on vcan (lockstep, time scale {s}, {:.1} s wall): true max‖e‖ {:.3e} \
+         m (native {:.3e}), rms‖e‖ {:.3e} m (native {:.3e}), peak τ {:.2} N·m (native {:.2}), \
+         the law's max|s| {:.3e} rad/s (native {:.3e}; native against the truth {:.3e}), \
+         TV(τ) {:.1} N·m (native {:.1}), the law's max‖e‖ {:.3e} (native {:.3e}), steps {}, \
+         rejected {}, poses {}",
+        wall.as_secs_f64(),
+        max_e,
+        native.ss_max_norm_e_m,
+        rms_e,
+        native.ss_rms_e_m,
+        peak,
+        native.peak_tau_nm(),
+        max_s,
+        nat_s,
+        native.ss_max_abs_s_rad_s().unwrap(),
+        get("ss_tv_tau_nm"),
+        native.ss_tv_tau_nm,
+        get("ss_max_norm_e_m"),
+        native_law.ss_max_norm_e_m,
+        r["steps"],
+        r["rejected"],
+        r["poses"],
+    );
+    let steps = sc.steps() as u64;
+    assert!(r["steps"].as_u64().unwrap() >= steps * 98 / 100, "{r}");
+    let rel = |a: f64, b: f64| (a - b).abs() / b.abs();
+    let within2 = |a: f64, b: f64| a < 2.0 * b && b < 2.0 * a;
+    assert!(
+        within2(max_e, native.ss_max_norm_e_m),
+        "true max‖e‖ {max_e}"
+    );
+    assert!(rel(rms_e, native.ss_rms_e_m) < 0.05, "true rms‖e‖ {rms_e}");
+    assert!(rel(peak, native.peak_tau_nm()) < 0.05, "{f}");
+    assert!(within2(max_s, nat_s), "max|s| {max_s} vs {nat_s}");
+    assert!(within2(get("ss_tv_tau_nm"), native.ss_tv_tau_nm), "{f}");
+    // Every pose came with its age and was applied at its measurement instant.
+    let p = &r["poses"];
+    let n = |k: &str| p[k].as_u64().unwrap();
+    let poses = steps / 10;
+    assert!(n("applied") + 2 >= poses, "{p}");
+    assert_eq!(p["frames"]["unpaired"].as_u64(), Some(0), "{p}");
+    assert_eq!(n("from_the_future"), 0, "{p}");
+    // Replay: the estimator's state rebuilt from the log, every law torque identical.
+    let out = Command::new(WMR)
+        .arg("replay")
+        .arg(dir.join("gateway.log"))
+        .arg("--config")
+        .arg(&config)
+        .args(["--time-scale", &s.to_string()])
+        .output()
+        .unwrap();
+    let text = String::from_utf8_lossy(&out.stdout);
+    eprintln!("{text}");
+    assert!(out.status.success(), "replay: {text}");
 }
 
 /// An ODrive CANSimple frame's (node, cmd_id, payload).
