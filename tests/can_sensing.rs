@@ -615,8 +615,7 @@ fn sensors_the_bus_cannot_carry_are_refused_with_the_field_named() {
         "encoder_counts_per_rev = 256",
     );
     let e = GatewayConfig::from_toml(&coarse, &scenario.with_file_name("x.toml"))
-        .err()
-        .expect("refused")
+        .expect_err("refused")
         .to_string();
     assert!(
         e.contains("counts_per_rev") && e.contains("right drive"),

@@ -75,7 +75,7 @@ pub enum ConfigError {
         path: PathBuf,
         scenario: PathBuf,
         #[source]
-        source: SensingError,
+        source: Box<SensingError>,
     },
     #[error("`{path}`: `{field}` {reason}")]
     Invalid {
@@ -160,7 +160,7 @@ impl Loaded {
         let err = |source| ConfigError::Sensing {
             path: self.path.clone(),
             scenario: self.config.scenario.clone(),
-            source,
+            source: Box::new(source),
         };
         check_timing(s, self.scenario.control_period_s, &self.plan, time_scale).map_err(err)?;
         if let Some(e) = &s.encoders {
