@@ -99,6 +99,14 @@ fn dbc_errors_name_the_message_or_signal() {
     let bad = wmr::can::protocol::WMR_DBC.replace("12|20@1-", "12|20@0-");
     let e = Plan::from_dbc(&bad).unwrap_err().to_string();
     assert!(e.contains("EncR_Speed") && e.contains("big-endian"), "{e}");
+    // A start bit whose sum with the size wraps u64 (2^64 - 4 + 20) is refused, not decoded
+    // as 0 (release) or an overflow (debug).
+    for start in ["18446744073709551612", "18446744073709551615", "64", "45"] {
+        let bad = wmr::can::protocol::WMR_DBC
+            .replacen("12|20@1-", &format!("{start}|20@1-"), 1);
+        let e = Plan::from_dbc(&bad).unwrap_err().to_string();
+        assert!(e.contains("EncR_Speed") && e.contains("does not fit"), "{start}: {e}");
+    }
 }
 
 #[test]
@@ -515,4 +523,34 @@ fn replay_reproduces_an_in_process_log() {
     std::fs::remove_file(&path).ok();
     assert!(r.reproduced(), "{r:?}");
     assert_eq!(r.logged_run_torques, 3000);
+}
+
+/// A drive that sends each feedback frame twice (answering another node's RTR poll, or a
+/// bridge that echoes) gives one cycle, not two: control time and the law's steps follow the
+/// robot's clock (`wmr`: the alive counter; CiA 402: no SYNC since the last cycle; before,
+/// CiA 402 doubled the control rate and the target ran at twice real time). ODrive's
+/// CANSimple estimates carry no counter and are not covered yet: see the README.
+#[test]
+fn a_repeated_feedback_frame_is_one_cycle_with_wmr_and_cia402_drives() {
+    for profile in [ProfileKind::Wmr, ProfileKind::Cia402] {
+        let name = profile.name();
+        let l = loaded(profile);
+        let run = |faults: &[&str]| {
+            let mut bus = Bus::new(&l, 5000);
+            bus.robot = common::bus::robot_with_faults(&l, faults);
+            for _ in 0..4000 {
+                bus.cycle();
+            }
+            (bus.gateway.steps_run, bus.robot.cycles())
+        };
+        let (clean_steps, clean_cycles) = run(&[]);
+        let (steps, cycles) = run(&["repeat@500+3000"]);
+        eprintln!(
+            "{name}: law steps {steps} in {cycles} robot cycles with every feedback frame twice \
+             for 3000 (clean: {clean_steps} in {clean_cycles})"
+        );
+        assert_eq!(cycles, clean_cycles, "{name}");
+        assert!(steps <= cycles, "{name}: {steps} law steps in {cycles} cycles");
+        assert!(steps + 20 >= clean_steps, "{name}: {steps} vs {clean_steps}");
+    }
 }

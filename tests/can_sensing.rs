@@ -67,7 +67,7 @@ fn max_s(f: &Figures) -> f64 {
 /// start: their drives report ready a cycle after the robot's clock started, so the first pose
 /// (measured at the robot's t = 0) is from before the gateway's first step and is dropped as
 /// too old; the estimator starts on the second, 10 ms later than natively, and the initial
-/// torque peak differs (34.5 vs 47.0 N·m; `wmr` starts with the robot and matches it).
+/// torque peak differs (37.9 vs 41.9 N·m; `wmr` starts with the robot and matches it).
 #[test]
 fn in_process_closed_loop_with_the_estimator_reaches_the_native_figures_with_every_profile() {
     let scenario = realistic("closed-loop", 60.0, "");

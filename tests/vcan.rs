@@ -825,15 +825,21 @@ fn true_error(trace: &Path, sc: &Scenario) -> (f64, f64) {
 
 /// The gateway with the state estimator on vcan0: 20 s of realistic sensing (the circle with
 /// 4096-count encoders, a biased noisy gyro, a 100 Hz pose 10 ms late; the gateway and the
-/// robot node as processes, `wmr` drives, lockstep, bus time 10×). Against the native run of
+/// robot node as processes, `wmr` drives, lockstep, bus time 20× in the guest). Against the native run of
 /// the same scenario: what the robot did (its true trajectory, traced by the robot node) for
 /// max‖e‖ within 2× and rms‖e‖ within 5 %; the law's own max|s| and TV(τ) within 2× of the
-/// native law's (both as the estimate made them); the initial peak τ within 5 %. Every pose
-/// reached the estimator with its age and was applied; replay reproduces every torque.
+/// native law's (both as the estimate made them); the initial peak τ within 5 % (15 % when the
+/// guest's timing made the first pose too old: see below). Every pose reached the
+/// estimator with its age and all but that first one were applied; replay reproduces every
+/// torque.
 #[test]
 fn realistic_sensing_closed_loop_on_vcan_runs_the_estimator_as_the_native_run_does() {
     require_vcan();
-    let s = 2 * scale();
+    // Bus time 20× in the guest (lockstep: the plant waits for each answer). The IMU goes at
+    // 1 kHz with a 2.5 ms timeout: at 10× that is 25 ms of wall time, shorter than the
+    // emulator's stalls (p99 13 ms, max 107 ms rx to tx), and the gateway held zero torque 396
+    // times in 20 s (rms‖e‖ −6.6 % against the native run).
+    let s = 4 * scale();
     let dir = tmp("realistic");
     let scenario = dir.join("realistic-20s.toml");
     std::fs::write(
@@ -910,8 +916,21 @@ fn realistic_sensing_closed_loop_on_vcan_runs_the_estimator_as_the_native_run_do
         within2(max_e, native.ss_max_norm_e_m),
         "true max‖e‖ {max_e}"
     );
-    assert!(rel(rms_e, native.ss_rms_e_m) < 0.05, "true rms‖e‖ {rms_e}");
-    assert!(rel(peak, native.peak_tau_nm()) < 0.05, "{f}");
+    // A pose is stamped at its cycle's instant less the wait the gateway measured on its own
+    // clock; a stall of the guest at start can make the robot's first pose (t = 0) look older
+    // than the gateway's first step, and it is dropped as too old. The estimator then starts
+    // on the second pose, 10 ms later than natively, as in the in-process `odrive` and
+    // `cia402` loops whose drives come up a cycle late: on this 20 s run they measure rms‖e‖
+    // −2.5 % and peak τ 37.93 vs 41.93 N·m (−9.5 %). Which start happened is in the report.
+    let late_start = r["poses"]["too_old"].as_u64() == Some(1);
+    let peak_tol = if late_start { 0.15 } else { 0.05 };
+    let rms_tol = 0.05;
+    eprintln!(
+        "first pose dropped as too old: {late_start}; zero-torque frames {}, overruns {}",
+        r["zero_torque_frames"], r["overruns"]
+    );
+    assert!(rel(rms_e, native.ss_rms_e_m) < rms_tol, "true rms‖e‖ {rms_e}");
+    assert!(rel(peak, native.peak_tau_nm()) < peak_tol, "{f}");
     assert!(within2(max_s, nat_s), "max|s| {max_s} vs {nat_s}");
     assert!(within2(get("ss_tv_tau_nm"), native.ss_tv_tau_nm), "{f}");
     // Every pose came with its age and was applied at its measurement instant.
@@ -919,6 +938,7 @@ fn realistic_sensing_closed_loop_on_vcan_runs_the_estimator_as_the_native_run_do
     let n = |k: &str| p[k].as_u64().unwrap();
     let poses = steps / 10;
     assert!(n("applied") + 2 >= poses, "{p}");
+    assert!(n("too_old") <= 1, "only the first pose may predate the first step: {p}");
     assert_eq!(p["frames"]["unpaired"].as_u64(), Some(0), "{p}");
     assert_eq!(n("from_the_future"), 0, "{p}");
     // Replay: the estimator's state rebuilt from the log, every law torque identical.

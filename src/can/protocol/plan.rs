@@ -330,7 +330,9 @@ fn signal_plan(
         _ if s.value_type == ValueType::Signed => RawKind::Signed,
         _ => RawKind::Unsigned,
     };
-    if s.size == 0 || s.size > 32 || s.start_bit + s.size > 8 * msg_len {
+    // Checked: the parser takes any u64 start bit, and a wrapped sum would pass the bound.
+    let end_bit = s.start_bit.checked_add(s.size);
+    if s.size == 0 || s.size > 32 || end_bit.is_none_or(|end| end > 8 * msg_len) {
         return Err("does not fit the message (or wider than 32 bits)".into());
     }
     if kind == RawKind::Float32 && s.size != 32 {

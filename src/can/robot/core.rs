@@ -276,7 +276,23 @@ impl RobotCore {
 
     /// A frame from the bus at `t_us` (commands, and whatever else the drives answer).
     pub fn on_frame(&mut self, t_us: u64, f: &Frame, out: &mut TxFrames) {
+        let before = out.as_slice().len();
         self.drives.on_frame(&self.plan, t_us, f, out);
+        self.repeat_since(before, out);
+    }
+
+    /// With `repeat@…` active: every frame the drives added to `out` since `before` is sent
+    /// again right after (SYNC apart: it is not feedback).
+    fn repeat_since(&self, before: usize, out: &mut TxFrames) {
+        if !self.on(FaultKind::Repeat) {
+            return;
+        }
+        let added = *out;
+        for f in added.as_slice().iter().skip(before) {
+            if f.id != crate::can::CanId::Standard(COB_SYNC) {
+                out.push(*f);
+            }
+        }
     }
 
     /// Whether the drives got a command since the last `sense` (the answer to it, in lockstep).
@@ -354,7 +370,9 @@ impl RobotCore {
                 bad_length: self.on(FaultKind::BadLength),
                 out_of_range: self.on(FaultKind::OutOfRange),
             };
+            let before = out.as_slice().len();
             self.drives.feedback(&self.plan, &m, faults, out)?;
+            self.repeat_since(before, out);
         }
         self.k += 1;
         Ok(())

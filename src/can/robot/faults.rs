@@ -14,6 +14,9 @@ pub enum FaultKind {
     BadLength,
     OutOfRange,
     DriveFault,
+    /// Every drive feedback frame sent twice (a drive answering another node's RTR poll, or
+    /// a bridge that echoes): one cycle, not two.
+    Repeat,
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -46,6 +49,7 @@ impl FaultPlan {
             "bad-length" => FaultKind::BadLength,
             "out-of-range" => FaultKind::OutOfRange,
             "drive-fault" => FaultKind::DriveFault,
+            "repeat" => FaultKind::Repeat,
             _ => return Err(FaultParseError::Kind(s.to_string(), kind.to_string())),
         };
         let start_ms: u64 = start.parse().map_err(|_| err())?;

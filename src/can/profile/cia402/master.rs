@@ -589,7 +589,9 @@ impl Cia402Drives {
         h
     }
 
-    /// Both drives' TPDO1 after a SYNC: by how many SYNCs control time moved.
+    /// Both drives' TPDO1 after a SYNC: by how many SYNCs control time moved. A pair with no
+    /// SYNC since the last cycle (a drive sending its TPDO1 twice, or answering another node's
+    /// RTR) is the same cycle again: its values are the latest, but control time stays.
     pub fn take_cycle(&mut self) -> Option<u64> {
         if !self.nodes.iter().all(|n| n.got) {
             return None;
@@ -597,9 +599,8 @@ impl Cia402Drives {
         for n in &mut self.nodes {
             n.got = false;
         }
-        let dk = self.syncs.max(1);
-        self.syncs = 0;
-        Some(dk)
+        let dk = std::mem::take(&mut self.syncs);
+        (dk > 0).then_some(dk)
     }
 
     pub fn wheels(&self) -> [WheelState; 2] {
