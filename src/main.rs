@@ -409,6 +409,21 @@ fn replay(log: &Path, config: &Path, time_scale: u32) -> Result<(), String> {
     if let Some((i, a, b)) = r.first_mismatch {
         println!("first mismatch at command {i}: logged {a:?}, replayed {b:?}");
     }
+    match r.ticks_logged {
+        0 => println!("ticks: none in the log (made at whole control periods)"),
+        n => println!("ticks: {n} from the log"),
+    }
+    let j = r.time_jumps;
+    if j.any() {
+        println!(
+            "time jumps in the log: {} forward (> {} periods), {} backward, largest {:.6} s; \
+             not ticked through",
+            j.forward,
+            wmr::can::log::JUMP_PERIODS,
+            j.backward,
+            j.largest_us as f64 / 1e6
+        );
+    }
     if r.reproduced() {
         println!("reproduced: yes");
         Ok(())

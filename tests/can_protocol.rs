@@ -554,3 +554,103 @@ fn a_repeated_feedback_frame_is_one_cycle_with_wmr_and_cia402_drives() {
         assert!(steps + 20 >= clean_steps, "{name}: {steps} vs {clean_steps}");
     }
 }
+
+/// Runs `profile`'s closed loop for `cycles` periods with the gateway's tick `phase_us` into
+/// each period, logging what the gateway got and sent (ticks included) to `path`.
+fn logged_run(profile: ProfileKind, phase_us: u64, cycles: usize, path: &std::path::Path) {
+    let l = loaded(profile);
+    let mut bus = Bus::new(&l, cycles + 10);
+    bus.tick_phase_us = phase_us;
+    bus.log = Some(wmr::can::log::LogWriter::create(path, "vcan0").unwrap());
+    for _ in 0..cycles {
+        bus.cycle();
+    }
+    bus.log.take().unwrap().flush().unwrap();
+}
+
+/// Replay reproduces every law torque of every profile whatever the phase of the gateway's
+/// tick in the period: the log has the ticks (before, a CiA 402 log replayed 0 of 5995
+/// torques unless its tick came at +999 µs, as the replay's whole-period ticks do, and ODrive's
+/// arming depends on the tick too). Without the tick lines the CiA 402 log is not reproduced.
+#[test]
+fn replay_reproduces_every_profile_at_every_tick_phase() {
+    let dir = common::bus::scratch("replay-phases");
+    for profile in [ProfileKind::Wmr, ProfileKind::Odrive, ProfileKind::Cia402] {
+        let name = profile.name();
+        let config = common::bus::repo(common::bus::config_path(profile).to_str().unwrap());
+        for phase_us in [60, 500, 900, 999] {
+            let path = dir.join(format!("{name}-{phase_us}.log"));
+            logged_run(profile, phase_us, 3000, &path);
+            let r = wmr::can::log::replay(&path, &config, 1).unwrap();
+            eprintln!(
+                "{name} tick at +{phase_us} µs: {} of {} law torques identical, {} ticks",
+                r.matching, r.logged_run_torques, r.ticks_logged
+            );
+            assert!(r.reproduced(), "{name} +{phase_us}: {r:?}");
+            assert!(r.logged_run_torques > 2900, "{name}: {r:?}");
+            assert_eq!(r.ticks_logged, 3000, "{name}");
+            assert!(!r.time_jumps.any(), "{name}: {r:?}");
+            if profile == ProfileKind::Cia402 && phase_us == 500 {
+                let text = std::fs::read_to_string(&path).unwrap();
+                let kept: String = text
+                    .lines()
+                    .filter(|l| !l.contains(wmr::can::log::TICK_DEVICE))
+                    .map(|l| format!("{l}\n"))
+                    .collect();
+                std::fs::write(&path, kept).unwrap();
+                let r = wmr::can::log::replay(&path, &config, 1).unwrap();
+                eprintln!(
+                    "cia402 +500 µs without its tick lines: {} of {} identical",
+                    r.matching, r.logged_run_torques
+                );
+                assert!(!r.reproduced() && r.ticks_logged == 0, "{r:?}");
+            }
+            std::fs::remove_file(&path).ok();
+        }
+    }
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+/// A jump in a log's time stamps (a day, 1e8 s, a step back) is reported and never ticked
+/// through: without tick lines, replay makes at most `JUMP_PERIODS` ticks across one (before,
+/// a day's gap cost 17.7 s of ticks and 1e8 s did not finish).
+#[test]
+fn time_jumps_in_a_log_are_reported_not_ticked_through() {
+    let dir = common::bus::scratch("replay-jumps");
+    let path = dir.join("wmr.log");
+    logged_run(ProfileKind::Wmr, 500, 2000, &path);
+    let config = common::bus::repo(common::bus::config_path(ProfileKind::Wmr).to_str().unwrap());
+    let text = std::fs::read_to_string(&path).unwrap();
+    // Drop the ticks (a plain candump), then shift the second half of the log.
+    let lines: Vec<&str> = text
+        .lines()
+        .filter(|l| !l.contains(wmr::can::log::TICK_DEVICE))
+        .collect();
+    let shifted = |shift_s: i64| -> String {
+        lines
+            .iter()
+            .enumerate()
+            .map(|(i, l)| {
+                let (t, rest) = l[1..].split_once(')').unwrap();
+                let (s, us) = t.split_once('.').unwrap();
+                let s: i64 = s.parse().unwrap();
+                let s = if i >= lines.len() / 2 { s + shift_s } else { s };
+                format!("({s}.{us}){rest}\n")
+            })
+            .collect()
+    };
+    for (shift_s, forward, backward) in [(86_400, 1, 0), (100_000_000, 1, 0), (-1, 0, 1)] {
+        std::fs::write(&path, shifted(shift_s)).unwrap();
+        let r = wmr::can::log::replay(&path, &config, 1).unwrap();
+        eprintln!("a jump of {shift_s} s: {:?}", r.time_jumps);
+        assert_eq!(r.ticks_logged, 0);
+        assert_eq!(r.time_jumps.forward, forward, "{shift_s}: {r:?}");
+        assert!(r.time_jumps.backward >= backward, "{shift_s}: {r:?}");
+        if forward == 1 {
+            let us = (shift_s as u64) * 1_000_000;
+            assert!(r.time_jumps.largest_us.abs_diff(us) < 10_000, "{r:?}");
+        }
+        assert!(r.logged_run_torques > 1900, "{r:?}");
+    }
+    std::fs::remove_dir_all(&dir).ok();
+}

@@ -763,9 +763,8 @@ fn closed_loop(name: &str, config: &str, extra: &str, s: u32) -> Vec<LogLine> {
     keep(&dir, name);
     let r = report(&dir);
     gateway_vs_native(name, &scenario, s, wall, &r);
-    // Replay, printed: these profiles' start-up and safe stops are driven by the watchdog
-    // tick too (arming, idling on stale feedback), whose times the candump log does not carry,
-    // so a run with a stall the tick saw replays only up to it (asserted for wmr).
+    // Replay: these profiles' start-up and safe stops are driven by the watchdog tick too
+    // (arming, idling on stale feedback); the log has the ticks, so every torque reproduces.
     let out = Command::new(WMR)
         .arg("replay")
         .arg(dir.join("gateway.log"))
@@ -774,7 +773,10 @@ fn closed_loop(name: &str, config: &str, extra: &str, s: u32) -> Vec<LogLine> {
         .args(["--time-scale", &s.to_string()])
         .output()
         .unwrap();
-    eprintln!("{}", String::from_utf8_lossy(&out.stdout));
+    let text = String::from_utf8_lossy(&out.stdout);
+    eprintln!("{text}");
+    assert!(out.status.success(), "{name}: replay: {text}");
+    assert!(text.contains("ticks: ") && !text.contains("ticks: none"), "{name}: {text}");
     read_log(&dir.join("gateway.log"))
 }
 

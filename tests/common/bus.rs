@@ -7,6 +7,7 @@ use std::path::{Path, PathBuf};
 
 use wmr::can::Frame;
 use wmr::can::gateway::{GatewayConfig, GatewayCore, Loaded, TxFrames};
+use wmr::can::log::Direction;
 use wmr::can::profile::ProfileKind;
 use wmr::can::robot::{DriveSim, RobotCore};
 
@@ -99,6 +100,10 @@ pub struct Bus {
     pub sent: Vec<(u64, Frame)>,
     /// Deliver the robot's frames to the gateway (false: the robot is silent on the bus).
     pub robot_heard: bool,
+    /// When the gateway's tick comes in each period [µs after its start; default: half].
+    pub tick_phase_us: u64,
+    /// A candump log of what the gateway got and sent, ticks included, as its loop logs.
+    pub log: Option<wmr::can::log::LogWriter>,
 }
 
 impl Bus {
@@ -113,6 +118,14 @@ impl Bus {
             t_us: 1_000_000,
             sent: Vec::new(),
             robot_heard: true,
+            tick_phase_us: 500,
+            log: None,
+        }
+    }
+
+    fn log_frame(&mut self, t_us: u64, f: &Frame, dir: Direction) {
+        if let Some(l) = &mut self.log {
+            l.frame(t_us, f, dir).unwrap();
         }
     }
 
@@ -122,6 +135,7 @@ impl Bus {
         let mut to_robot: VecDeque<Frame> = from_gateway.as_slice().iter().copied().collect();
         for f in from_gateway.as_slice() {
             self.sent.push((t_us, *f));
+            self.log_frame(t_us, f, Direction::Tx);
         }
         if !self.robot_heard {
             to_gw.clear();
@@ -143,9 +157,11 @@ impl Bus {
                 if self.record {
                     self.inputs.push(GatewayInput::Frame(t_us + 50, f));
                 }
+                self.log_frame(t_us + 50, &f, Direction::Rx);
                 self.gateway.on_frame(t_us + 50, &f, &mut out);
                 for g in out.as_slice() {
                     self.sent.push((t_us + 50, *g));
+                    self.log_frame(t_us + 50, g, Direction::Tx);
                 }
                 to_robot.extend(out.as_slice().iter().copied());
             }
@@ -162,9 +178,12 @@ impl Bus {
         self.robot.sense(&mut rb).unwrap();
         self.exchange(self.t_us, &rb, &none);
         let mut gw = TxFrames::default();
-        let tick = self.t_us + self.period_us / 2;
+        let tick = self.t_us + self.tick_phase_us;
         if self.record {
             self.inputs.push(GatewayInput::Tick(tick));
+        }
+        if let Some(l) = &mut self.log {
+            l.tick(tick).unwrap();
         }
         self.gateway.on_tick(tick, &mut gw);
         self.exchange(tick, &none, &gw);

@@ -178,6 +178,9 @@ impl Loop {
             core.overruns += 1;
             next = now - (now - next) % period;
         }
+        if let Some(l) = &mut self.log {
+            let _ = l.tick(now);
+        }
         core.on_tick(now, &mut self.out);
         self.flush(core);
         if self.bus.is_none() && now >= *last_reopen + 10 * period {

@@ -1,7 +1,10 @@
 //! candump `-L -x` logs: `(sec.usec) iface ID#DATA R|T`. Written without allocation (a fixed
 //! line buffer into a BufWriter); read back through socketcan's `dump` reader, which gives a
 //! typed error for a line it cannot parse. An id's width carries its kind (3 hex digits
-//! standard, 8 extended); error frames carry CAN_ERR_FLAG in an 8-digit id.
+//! standard, 8 extended); error frames carry CAN_ERR_FLAG in an 8-digit id. The gateway's
+//! watchdog ticks are lines too: an empty frame on id 000 of the pseudo-interface
+//! [`TICK_DEVICE`], which candump readers (socketcan's, python-can's) parse as a frame on a
+//! channel of its own and a reader filtering on the bus's interface skips.
 
 use std::fs::File;
 use std::io::{self, BufReader, BufWriter, Write};
@@ -19,6 +22,9 @@ pub enum Direction {
 }
 
 const HEX: &[u8; 16] = b"0123456789ABCDEF";
+
+/// The pseudo-interface of a tick line (`(t) wmr-tick 000# T`).
+pub const TICK_DEVICE: &str = "wmr-tick";
 
 /// One line being assembled in a fixed buffer (the longest line is well under its size).
 struct Line {
@@ -73,6 +79,18 @@ impl LogWriter {
     }
 
     fn write(&mut self, t_us: u64, id: (u32, u32), data: &[u8], dir: Direction) -> io::Result<()> {
+        let (iface, n) = (self.iface, self.iface_len);
+        self.write_on(&iface[..n], t_us, id, data, dir)
+    }
+
+    fn write_on(
+        &mut self,
+        device: &[u8],
+        t_us: u64,
+        id: (u32, u32),
+        data: &[u8],
+        dir: Direction,
+    ) -> io::Result<()> {
         let mut l = Line {
             buf: [0; 128],
             n: 0,
@@ -83,7 +101,7 @@ impl LogWriter {
         l.decimal(t_us % 1_000_000, 6);
         l.put(b')');
         l.put(b' ');
-        for &b in self.iface.iter().take(self.iface_len) {
+        for &b in device {
             l.put(b);
         }
         l.put(b' ');
@@ -115,6 +133,11 @@ impl LogWriter {
         self.write(t_us, (id_bits, 8), data, Direction::Rx)
     }
 
+    /// The gateway's watchdog tick at `t_us` (what replay feeds back as the tick it was).
+    pub fn tick(&mut self, t_us: u64) -> io::Result<()> {
+        self.write_on(TICK_DEVICE.as_bytes(), t_us, (0, 3), &[], Direction::Tx)
+    }
+
     pub fn flush(&mut self) -> io::Result<()> {
         self.out.flush()
     }
@@ -128,6 +151,8 @@ pub enum Entry {
     Remote(CanId),
     /// An error frame: CAN_ERR_FLAG | class bits, and its data.
     Error(u32, [u8; 8]),
+    /// The gateway's watchdog tick (a line on [`TICK_DEVICE`]).
+    Tick,
 }
 
 /// One parsed log line.
@@ -151,8 +176,9 @@ impl LogLine {
         self.dir == Some(Direction::Tx)
     }
 
+    /// Received: a frame from the bus (a tick is the gateway's own).
     pub fn is_rx(&self) -> bool {
-        self.dir != Some(Direction::Tx)
+        self.dir != Some(Direction::Tx) && self.entry != Entry::Tick
     }
 }
 
@@ -179,6 +205,9 @@ fn can_id(id: Id) -> CanId {
 }
 
 fn entry_of(r: &CanDumpRecord) -> Option<Entry> {
+    if r.device == TICK_DEVICE {
+        return Some(Entry::Tick);
+    }
     match &r.frame {
         CanAnyFrame::Normal(d) => Some(Entry::Data(Frame::new(can_id(d.id()), d.data()))),
         CanAnyFrame::Error(e) => {
@@ -244,13 +273,15 @@ mod tests {
         w.frame(1_702_467_600_000_124, &ext_frame, Direction::Tx)
             .unwrap();
         w.error(5, 0x2000_0040, &[0; 8]).unwrap();
+        w.tick(1_702_467_600_000_500).unwrap();
         w.flush().unwrap();
         let text = std::fs::read_to_string(&path).unwrap();
         assert_eq!(
             text,
             "(1702467600.000123) vcan0 110#AB01FF R\n\
              (1702467600.000124) vcan0 00000110#0102 T\n\
-             (0.000005) vcan0 20000040#0000000000000000 R\n"
+             (0.000005) vcan0 20000040#0000000000000000 R\n\
+             (1702467600.000500) wmr-tick 000# T\n"
         );
         let lines = read_log(&path).unwrap();
         assert_eq!(lines[0].t_us, 1_702_467_600_000_123);
@@ -258,6 +289,9 @@ mod tests {
         assert_eq!(lines[0].dir, Some(Direction::Rx));
         assert_eq!(lines[1].entry, Entry::Data(ext_frame));
         assert_eq!(lines[2].entry, Entry::Error(0x2000_0040, [0; 8]));
+        assert_eq!(lines[3].entry, Entry::Tick);
+        assert_eq!(lines[3].t_us, 1_702_467_600_000_500);
+        assert!(!lines[3].is_rx() && lines[3].frame().is_none());
         std::fs::write(&path, "(1.000000) vcan0 110#ABC R\n").unwrap();
         let e = read_log(&path).unwrap_err().to_string();
         assert!(e.contains("line 1"), "{e}");

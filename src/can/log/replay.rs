@@ -1,8 +1,12 @@
 //! `wmr replay`: feeds a gateway's candump log through the same state machine and law, and
 //! checks that it reproduces the logged torque commands. Received frames go in at their logged
-//! timestamps, bus-off and controller error frames as the faults the loop made of them, and
-//! watchdog ticks at every control period in between, as the loop did. Compared: the law's
-//! torques of every step, as the drive profile's command frames carry them, in order.
+//! timestamps, bus-off and controller error frames as the faults the loop made of them, and the
+//! watchdog ticks where the log has them (the gateway logs each one). A log without tick lines
+//! (an older gateway's, or a plain candump) gets ticks at whole control periods in between,
+//! which reproduces a run only where no tick-driven step (a CiA 402 start-up's SDOs, ODrive's
+//! arming) depended on the tick's phase. Time jumps (a gap of more than [`JUMP_PERIODS`]
+//! periods, a step back) are reported, and never ticked through. Compared: the law's torques
+//! of every step, as the drive profile's command frames carry them, in order.
 
 use std::path::Path;
 
@@ -23,6 +27,43 @@ pub struct ReplayReport {
     pub max_abs_diff_nm: f64,
     /// The first command that differs: its index, logged and replayed (τ_R, τ_L) [N·m].
     pub first_mismatch: Option<(u64, [f64; 2], [f64; 2])>,
+    /// Tick lines in the log (0: ticks were made at whole periods).
+    pub ticks_logged: u64,
+    pub time_jumps: TimeJumps,
+}
+
+/// A gap between two lines longer than this many control periods is a time jump.
+pub const JUMP_PERIODS: u64 = 1000;
+
+/// Where the log's time stamps jump.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize)]
+pub struct TimeJumps {
+    /// Gaps of more than [`JUMP_PERIODS`] control periods between consecutive lines.
+    pub forward: u64,
+    /// Lines stamped before the line before them.
+    pub backward: u64,
+    /// The largest such gap or step back [µs].
+    pub largest_us: u64,
+}
+
+impl TimeJumps {
+    fn see(&mut self, prev_us: Option<u64>, t_us: u64, period_us: u64) {
+        let Some(p) = prev_us else { return };
+        let gap = if t_us < p {
+            self.backward += 1;
+            p - t_us
+        } else if t_us - p > JUMP_PERIODS.saturating_mul(period_us) {
+            self.forward += 1;
+            t_us - p
+        } else {
+            return;
+        };
+        self.largest_us = self.largest_us.max(gap);
+    }
+
+    pub fn any(&self) -> bool {
+        self.forward + self.backward > 0
+    }
 }
 
 impl ReplayReport {
@@ -42,27 +83,47 @@ pub enum ReplayError {
     Log(#[from] LogError),
 }
 
-/// Feeds the received lines through `core` as the loop did; returns the law torques of each
-/// step it ran, and how many frames went in.
-fn feed(core: &mut GatewayCore, lines: &[LogLine]) -> (Vec<[f64; 2]>, u64) {
-    let period = core.period_us();
+/// What feeding a log gave.
+struct Fed {
+    torques: Vec<[f64; 2]>,
+    rx: u64,
+    ticks_logged: u64,
+    jumps: TimeJumps,
+}
+
+/// Feeds the log's received lines and ticks through `core` as the loop did; returns the law
+/// torques of each step it ran.
+fn feed(core: &mut GatewayCore, lines: &[LogLine]) -> Fed {
+    let period = core.period_us().max(1);
+    let ticks_logged = lines.iter().filter(|l| l.entry == Entry::Tick).count() as u64;
+    let mut fed = Fed {
+        torques: Vec::new(),
+        rx: 0,
+        ticks_logged,
+        jumps: TimeJumps::default(),
+    };
     let mut out = TxFrames::default();
-    let mut replayed = Vec::new();
-    let mut rx = 0;
     let mut next_tick: Option<u64> = None;
-    for l in lines.iter().filter(|l| l.is_rx()) {
-        let mut t = *next_tick.get_or_insert(l.t_us - l.t_us % period + period);
-        while t <= l.t_us {
+    let mut prev_us = None;
+    for l in lines {
+        fed.jumps.see(prev_us, l.t_us, period);
+        prev_us = Some(l.t_us);
+        if l.entry == Entry::Tick {
             out.clear();
-            core.on_tick(t, &mut out);
-            t += period;
+            core.on_tick(l.t_us, &mut out);
+            continue;
         }
-        next_tick = Some(t);
+        if !l.is_rx() {
+            continue;
+        }
+        if ticks_logged == 0 {
+            whole_period_ticks(core, &mut next_tick, l.t_us, &mut out);
+        }
         out.clear();
         let before = core.steps_run;
         match l.entry {
             Entry::Data(f) => {
-                rx += 1;
+                fed.rx += 1;
                 core.on_frame(l.t_us, &f, &mut out);
             }
             Entry::Error(bits, data) => match BusError::from_logged(bits, &data) {
@@ -70,15 +131,41 @@ fn feed(core: &mut GatewayCore, lines: &[LogLine]) -> (Vec<[f64; 2]>, u64) {
                 Some(BusError::Controller) => core.on_fault(l.t_us, Fault::Controller, &mut out),
                 _ => {}
             },
-            Entry::Remote(_) => {}
+            Entry::Remote(_) | Entry::Tick => {}
         }
         if core.steps_run != before
             && let Some(t) = core.drives.run_torques(&core.plan, out.as_slice())
         {
-            replayed.push(t);
+            fed.torques.push(t);
         }
     }
-    (replayed, rx)
+    fed
+}
+
+/// For a log without ticks: the ticks at whole periods up to `t_us`; across a forward time
+/// jump only the last [`JUMP_PERIODS`] of them (every input is stale by then), after a step
+/// back none until time has caught up.
+fn whole_period_ticks(
+    core: &mut GatewayCore,
+    next_tick: &mut Option<u64>,
+    t_us: u64,
+    out: &mut TxFrames,
+) {
+    let period = core.period_us().max(1);
+    let mut t = *next_tick.get_or_insert((t_us - t_us % period).saturating_add(period));
+    let behind = t_us.saturating_sub(t) / period;
+    if behind > JUMP_PERIODS {
+        t += (behind - JUMP_PERIODS) * period;
+    }
+    while t <= t_us {
+        out.clear();
+        core.on_tick(t, out);
+        match t.checked_add(period) {
+            Some(n) => t = n,
+            None => break,
+        }
+    }
+    *next_tick = Some(t.max(t_us.saturating_add(1)));
 }
 
 /// The law torques the gateway logged: the frames it sent after each frame it received
@@ -94,8 +181,8 @@ fn logged(core: &GatewayCore, lines: &[LogLine]) -> Vec<[f64; 2]> {
     };
     for l in lines {
         match (l.is_tx(), l.frame()) {
-            (true, Some(f)) => group.push(*f),
-            (false, _) => flush(&mut group),
+            (true, Some(f)) if l.entry != Entry::Tick => group.push(*f),
+            _ if l.entry == Entry::Tick || l.is_rx() => flush(&mut group),
             _ => {}
         }
     }
@@ -108,16 +195,18 @@ pub fn replay(log: &Path, config: &Path, time_scale: u32) -> Result<ReplayReport
     let loaded = GatewayConfig::load(config)?;
     let mut core = loaded.core(0, time_scale)?;
     let logged = logged(&core, &lines);
-    let (replayed, rx_frames) = feed(&mut core, &lines);
+    let fed = feed(&mut core, &lines);
     let mut report = ReplayReport {
-        rx_frames,
+        rx_frames: fed.rx,
         logged_run_torques: logged.len() as u64,
-        replayed_run_torques: replayed.len() as u64,
+        replayed_run_torques: fed.torques.len() as u64,
         matching: 0,
         max_abs_diff_nm: 0.0,
         first_mismatch: None,
+        ticks_logged: fed.ticks_logged,
+        time_jumps: fed.jumps,
     };
-    for (i, (a, b)) in logged.iter().zip(&replayed).enumerate() {
+    for (i, (a, b)) in logged.iter().zip(&fed.torques).enumerate() {
         let d = (a[0] - b[0]).abs().max((a[1] - b[1]).abs());
         report.max_abs_diff_nm = report.max_abs_diff_nm.max(d);
         if a == b {
