@@ -102,10 +102,12 @@ fn dbc_errors_name_the_message_or_signal() {
     // A start bit whose sum with the size wraps u64 (2^64 - 4 + 20) is refused, not decoded
     // as 0 (release) or an overflow (debug).
     for start in ["18446744073709551612", "18446744073709551615", "64", "45"] {
-        let bad = wmr::can::protocol::WMR_DBC
-            .replacen("12|20@1-", &format!("{start}|20@1-"), 1);
+        let bad = wmr::can::protocol::WMR_DBC.replacen("12|20@1-", &format!("{start}|20@1-"), 1);
         let e = Plan::from_dbc(&bad).unwrap_err().to_string();
-        assert!(e.contains("EncR_Speed") && e.contains("does not fit"), "{start}: {e}");
+        assert!(
+            e.contains("EncR_Speed") && e.contains("does not fit"),
+            "{start}: {e}"
+        );
     }
 }
 
@@ -550,8 +552,14 @@ fn a_repeated_feedback_frame_is_one_cycle_with_wmr_and_cia402_drives() {
              for 3000 (clean: {clean_steps} in {clean_cycles})"
         );
         assert_eq!(cycles, clean_cycles, "{name}");
-        assert!(steps <= cycles, "{name}: {steps} law steps in {cycles} cycles");
-        assert!(steps + 20 >= clean_steps, "{name}: {steps} vs {clean_steps}");
+        assert!(
+            steps <= cycles,
+            "{name}: {steps} law steps in {cycles} cycles"
+        );
+        assert!(
+            steps + 20 >= clean_steps,
+            "{name}: {steps} vs {clean_steps}"
+        );
     }
 }
 

@@ -776,7 +776,10 @@ fn closed_loop(name: &str, config: &str, extra: &str, s: u32) -> Vec<LogLine> {
     let text = String::from_utf8_lossy(&out.stdout);
     eprintln!("{text}");
     assert!(out.status.success(), "{name}: replay: {text}");
-    assert!(text.contains("ticks: ") && !text.contains("ticks: none"), "{name}: {text}");
+    assert!(
+        text.contains("ticks: ") && !text.contains("ticks: none"),
+        "{name}: {text}"
+    );
     read_log(&dir.join("gateway.log"))
 }
 
@@ -931,7 +934,10 @@ fn realistic_sensing_closed_loop_on_vcan_runs_the_estimator_as_the_native_run_do
         "first pose dropped as too old: {late_start}; zero-torque frames {}, overruns {}",
         r["zero_torque_frames"], r["overruns"]
     );
-    assert!(rel(rms_e, native.ss_rms_e_m) < rms_tol, "true rms‖e‖ {rms_e}");
+    assert!(
+        rel(rms_e, native.ss_rms_e_m) < rms_tol,
+        "true rms‖e‖ {rms_e}"
+    );
     assert!(rel(peak, native.peak_tau_nm()) < peak_tol, "{f}");
     assert!(within2(max_s, nat_s), "max|s| {max_s} vs {nat_s}");
     assert!(within2(get("ss_tv_tau_nm"), native.ss_tv_tau_nm), "{f}");
@@ -940,7 +946,10 @@ fn realistic_sensing_closed_loop_on_vcan_runs_the_estimator_as_the_native_run_do
     let n = |k: &str| p[k].as_u64().unwrap();
     let poses = steps / 10;
     assert!(n("applied") + 2 >= poses, "{p}");
-    assert!(n("too_old") <= 1, "only the first pose may predate the first step: {p}");
+    assert!(
+        n("too_old") <= 1,
+        "only the first pose may predate the first step: {p}"
+    );
     assert_eq!(p["frames"]["unpaired"].as_u64(), Some(0), "{p}");
     assert_eq!(n("from_the_future"), 0, "{p}");
     // Replay: the estimator's state rebuilt from the log, every law torque identical.
