@@ -590,8 +590,9 @@ impl Cia402Drives {
     }
 
     /// Both drives' TPDO1 after a SYNC: by how many SYNCs control time moved. A pair with no
-    /// SYNC since the last cycle (a drive sending its TPDO1 twice, or answering another node's
-    /// RTR) is the same cycle again: its values are the latest, but control time stays.
+    /// SYNC since the last cycle still counts as one (drives whose TPDO1 also goes out on an
+    /// event, as python-canopen's does, would otherwise never cycle): a repeated TPDO1 is
+    /// still a cycle of its own here (issue 16).
     pub fn take_cycle(&mut self) -> Option<u64> {
         if !self.nodes.iter().all(|n| n.got) {
             return None;
@@ -599,8 +600,9 @@ impl Cia402Drives {
         for n in &mut self.nodes {
             n.got = false;
         }
-        let dk = std::mem::take(&mut self.syncs);
-        (dk > 0).then_some(dk)
+        let dk = self.syncs.max(1);
+        self.syncs = 0;
+        Some(dk)
     }
 
     pub fn wheels(&self) -> [WheelState; 2] {
