@@ -20,7 +20,7 @@ pub use distribution::{
     SlipRanges, StartRanges, TargetRanges, TorqueLimit,
 };
 pub use record::{Record, Status};
-pub use runner::{Known, Options, Progress, run};
+pub use runner::{Known, Options, Progress, batch_lines, run};
 pub use sample::{Overrides, draw};
 pub use summary::{ClaimSummary, ConditionSummary, LawSummary, Quantiles, Report, Summary};
 

@@ -133,6 +133,31 @@ impl Known {
         Ok(())
     }
 
+    /// [`Known::read`] of lines held elsewhere than in files (a Parquet column): `origin`
+    /// names them in an error.
+    pub fn from_text(
+        campaign: &Campaign,
+        options: &Options,
+        origin: &Path,
+        text: &str,
+    ) -> Result<Known, CampaignError> {
+        let mut known = Known::default();
+        let identity = Identity {
+            campaign: campaign.name(),
+            config_hash: campaign.config_hash(),
+            seed: options.seed,
+        };
+        known.add_file(campaign, options, &identity, origin, text)?;
+        Ok(known)
+    }
+
+    /// The samples below `samples` of which some law's line is not known, ascending.
+    pub fn incomplete_samples(&self, samples: u64) -> Vec<u64> {
+        (0..samples)
+            .filter(|&s| (0..LawKind::ALL.len()).any(|l| !self.lines.contains_key(&(s, l))))
+            .collect()
+    }
+
     /// Lines known.
     pub fn len(&self) -> usize {
         self.lines.len()
@@ -189,6 +214,20 @@ pub fn run(
         }
         result
     })
+}
+
+/// The lines of samples `samples` under `seed`, every law of each, in the canonical order,
+/// computed on the calling thread: one batch of a campaign that an outside scheduler (Dask)
+/// splits into batches. The lines are [`run`]'s for the same samples, bit for bit.
+pub fn batch_lines(
+    campaign: &Campaign,
+    seed: u64,
+    samples: std::ops::Range<u64>,
+) -> Result<Vec<String>, CampaignError> {
+    samples
+        .flat_map(|s| LawKind::ALL.iter().map(move |&law| (s, law)))
+        .map(|(sample, law)| run_one(campaign, seed, sample, law))
+        .collect()
 }
 
 /// The writing half of [`run`]: each slot's line in turn, waiting for the workers' as needed.

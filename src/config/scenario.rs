@@ -25,7 +25,12 @@ pub enum ScenarioError {
         source: std::io::Error,
     },
     #[error("`{path}`: {message}")]
-    Parse { path: PathBuf, message: String },
+    Parse {
+        path: PathBuf,
+        message: String,
+        /// The field a type error is at (`laws.ch4.rho`); none for a syntax error.
+        field: Option<String>,
+    },
     #[error("`{path}`: {source}")]
     Model {
         path: PathBuf,
@@ -62,6 +67,33 @@ pub enum ScenarioError {
         field: &'static str,
         reason: String,
     },
+}
+
+impl ScenarioError {
+    /// The field at fault, as the message names it (`laws.ch4.rho`, `duration_s`); none for
+    /// an unreadable file or a syntax error.
+    pub fn field(&self) -> Option<String> {
+        match self {
+            ScenarioError::Read { .. } => None,
+            ScenarioError::Parse { field, .. } => field.clone(),
+            ScenarioError::Invalid { field, .. } => Some((*field).to_owned()),
+            ScenarioError::Value { source, .. } => Some(source.field.clone()),
+            ScenarioError::Model { source, .. } => match source {
+                ModelError::Value(b) => Some(b.field.clone()),
+                ModelError::Invalid { field, .. } => Some((*field).to_owned()),
+            },
+            ScenarioError::Law { source, .. } => quoted(&source.to_string()),
+            ScenarioError::Sensor { source, .. } => quoted(&source.to_string()),
+            ScenarioError::Estimator { source, .. } => quoted(&source.to_string()),
+        }
+    }
+}
+
+/// The first `quoted` name of a message: the field the rules' messages name first.
+fn quoted(message: &str) -> Option<String> {
+    let start = message.find('`')? + 1;
+    let len = message[start..].find('`')?;
+    Some(message[start..start + len].to_owned())
 }
 
 /// How far the laws' nominal model is off: they assume m̂ = mass_factor·m, Î = inertia_factor·I_G.
@@ -169,12 +201,26 @@ impl Scenario {
         Self::from_table(table, origin)
     }
 
+    /// A scenario file's table with its `base` chain resolved (no `base` key left): what a
+    /// face that edits scenarios as data (the Python package) starts from.
+    pub fn resolved_table(path: &Path) -> Result<toml::Table, ScenarioError> {
+        load_table(path, 0)
+    }
+
+    /// Validates a scenario given as a table; a `base` key in it resolves against `origin`'s
+    /// folder, as in a file at `origin`.
+    pub fn from_table_at(table: toml::Table, origin: &Path) -> Result<Scenario, ScenarioError> {
+        let table = resolve_base(table, origin, 0)?;
+        Self::from_table(table, origin)
+    }
+
     fn from_table(table: toml::Table, path: &Path) -> Result<Scenario, ScenarioError> {
         // serde_path_to_error names the field of a type error (`laws.ch4.rho: invalid type …`).
         let scenario: Scenario = serde_path_to_error::deserialize(toml::Value::Table(table))
             .map_err(|e| ScenarioError::Parse {
                 path: path.to_path_buf(),
                 message: format!("`{}`: {}", e.path(), e.inner().message()),
+                field: Some(e.path().to_string()),
             })?;
         scenario.validate(path)?;
         Ok(scenario)
@@ -381,12 +427,22 @@ fn load_table(path: &Path, depth: usize) -> Result<toml::Table, ScenarioError> {
 }
 
 fn parse_table(text: &str, path: &Path, depth: usize) -> Result<toml::Table, ScenarioError> {
-    let mut table: toml::Table =
+    let table: toml::Table =
         text.parse()
             .map_err(|e: toml::de::Error| ScenarioError::Parse {
                 path: path.to_path_buf(),
                 message: e.to_string(),
+                field: None,
             })?;
+    resolve_base(table, path, depth)
+}
+
+/// Replaces a table's `base` key by the base file's table, merged under it.
+fn resolve_base(
+    mut table: toml::Table,
+    path: &Path,
+    depth: usize,
+) -> Result<toml::Table, ScenarioError> {
     let Some(base) = table.remove("base") else {
         return Ok(table);
     };

@@ -127,6 +127,14 @@ impl Controller {
         }
     }
 
+    /// The law's next step does not follow its last one by a period (a face that held the
+    /// drives, a gap): [`control::Controller::resume`] on the committed controller.
+    pub fn resume(&mut self) {
+        self.controllers[self.active].resume();
+        self.pending_out = None;
+        self.held = None;
+    }
+
     /// The outputs for the current inputs, computed once per instant on the pending copy.
     pub fn pending(&mut self, inputs: &[f64]) -> Result<Outputs, FmuError> {
         if let Some(out) = self.pending_out {
