@@ -45,6 +45,7 @@ __all__ = [
     "Plant",
     "ScenarioError",
     "SimulationResult",
+    "campaign",
     "compare",
     "load_scenario",
     "simulate",
@@ -195,3 +196,6 @@ def compare(
     names = list(LAWS) if laws is None else [str(law) for law in laws]
     doc = _wmr._run(source, names)
     return {"scenario": doc["scenario"], "laws": doc["laws"]}
+
+
+from . import campaign  # noqa: E402  (wmr.campaign.run, after the names it uses)
