@@ -63,11 +63,9 @@ def test_mypy_rejects_a_wrong_call(tmp_path: Path) -> None:
 
 
 def test_mypy_checks_the_package_itself(tmp_path: Path) -> None:
-    import wmr
-
     done = subprocess.run(
         [sys.executable, "-m", "mypy", "--no-incremental", "--cache-dir", str(tmp_path / ".mypy"),
-         str(Path(wmr.__file__).parent)],
+         "-p", "wmr"],
         capture_output=True, text=True, cwd=tmp_path,
     )
     assert done.returncode == 0, done.stdout + done.stderr

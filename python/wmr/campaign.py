@@ -60,8 +60,8 @@ def _batch_file(out: str, start: int, stop: int) -> str:
 
 def _write_batch(out: str, start: int, stop: int, lines: Sequence[str]) -> None:
     """One batch's lines as a Parquet file, written whole then renamed (never torn)."""
-    import pyarrow as pa
-    import pyarrow.parquet as pq
+    import pyarrow as pa  # type: ignore[import-untyped]
+    import pyarrow.parquet as pq  # type: ignore[import-untyped]
 
     records = [json.loads(line) for line in lines]
     table = pa.table(
@@ -84,7 +84,7 @@ def _write_batch(out: str, start: int, stop: int, lines: Sequence[str]) -> None:
 
 def _read_lines(out: str) -> List[str]:
     """The lines of every batch file under ``out`` (an interrupted run's left-overs)."""
-    import pyarrow.parquet as pq
+    import pyarrow.parquet as pq  # type: ignore[import-untyped]
 
     lines: List[str] = []
     for name in sorted(os.listdir(out)):
