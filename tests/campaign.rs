@@ -578,3 +578,48 @@ fn bad_campaign_files_are_refused_with_the_field_named() {
         "{stderr}"
     );
 }
+
+/// `batch_lines` (what the Python package's Dask tasks run) gives the runner's lines for its
+/// samples, whatever the split; `Known::from_text` reads them back as `--resume` does.
+#[test]
+fn batches_give_the_runners_lines_and_resume_from_text() {
+    use wmr::campaign::{Known, Options, batch_lines, run};
+    let dir = scratch("batches");
+    let config = short_campaign(&dir);
+    let campaign = Campaign::load(&config).unwrap();
+    let options = Options {
+        samples: 3,
+        seed: 11,
+        threads: 2,
+    };
+    let mut sink = Vec::new();
+    let all = run(
+        &campaign,
+        &options,
+        &Known::default(),
+        &mut sink,
+        &mut |_| {},
+    )
+    .unwrap();
+    let mut split = batch_lines(&campaign, 11, 0..2).unwrap();
+    split.extend(batch_lines(&campaign, 11, 2..3).unwrap());
+    assert_eq!(split, all);
+    assert_eq!(
+        batch_lines(&campaign, 11, 1..2).unwrap(),
+        all[5..10].to_vec()
+    );
+    // Sample 1 lacks a law's line: it is the one incomplete sample.
+    let mut kept: Vec<String> = all.clone();
+    kept.remove(7);
+    let known =
+        Known::from_text(&campaign, &options, Path::new("<kept>"), &kept.join("\n")).unwrap();
+    assert_eq!(known.len(), 14);
+    assert_eq!(known.incomplete_samples(3), vec![1]);
+    let other = Options {
+        seed: 12,
+        ..options
+    };
+    let err =
+        Known::from_text(&campaign, &other, Path::new("<kept>"), &kept.join("\n")).unwrap_err();
+    assert!(err.to_string().contains("seed 11, not 12"), "{err}");
+}

@@ -232,3 +232,31 @@ fn sensor_tables_override_and_are_checked() {
         .to_string();
     assert!(err.contains("needs `[sensors]`"), "{err}");
 }
+
+/// A scenario as data: a file's table with its `base` resolved runs as the file does, a
+/// table with a `base` resolves it against its origin, and the error names the field.
+#[test]
+fn a_resolved_table_is_the_scenario_and_errors_name_their_field() {
+    let wet = dir().join("wet-patch.toml");
+    let table = Scenario::resolved_table(&wet).unwrap();
+    assert!(!table.contains_key("base"));
+    assert_eq!(
+        Scenario::from_table_at(table.clone(), &wet).unwrap(),
+        Scenario::load(&wet).unwrap()
+    );
+    let mut over: toml::Table = toml::from_str("base = \"circle.toml\"\nduration_s = 5.0").unwrap();
+    let sc = Scenario::from_table_at(over.clone(), &dir().join("x.toml")).unwrap();
+    assert_eq!(sc.duration_s, 5.0);
+    over.insert("duration_s".into(), toml::Value::String("long".into()));
+    let err = Scenario::from_table_at(over, &dir().join("x.toml")).unwrap_err();
+    assert_eq!(err.field().as_deref(), Some("duration_s"));
+    let mut bad = table;
+    bad["laws"]["ch4"]
+        .as_table_mut()
+        .unwrap()
+        .insert("rho".into(), toml::Value::Float(1.5));
+    let err = Scenario::from_table_at(bad, &wet).unwrap_err();
+    assert_eq!(err.field().as_deref(), Some("laws.ch4.rho"), "{err}");
+    let err = Scenario::load(&dir().join("missing.toml")).unwrap_err();
+    assert_eq!(err.field(), None);
+}

@@ -197,9 +197,7 @@ fn scenario_of(py: Python<'_>, source: Option<&Bound<'_, PyAny>>) -> PyResult<Sc
     };
     if let Ok(d) = source.cast::<PyDict>() {
         let table = py_to_table(d, "")?;
-        let origin = std::env::current_dir()
-            .unwrap_or_default()
-            .join("<dict>");
+        let origin = std::env::current_dir().unwrap_or_default().join("<dict>");
         return py
             .detach(|| Scenario::from_table_at(table, &origin))
             .map_err(|e| scenario_error(py, &e, Path::new("<dict>")));
@@ -208,7 +206,11 @@ fn scenario_of(py: Python<'_>, source: Option<&Bound<'_, PyAny>>) -> PyResult<Sc
         PyTypeError::new_err(format!(
             "`scenario`: a path (str or os.PathLike), a dict from wmr.load_scenario or None, \
              not a {}",
-            source.get_type().name().map(|n| n.to_string()).unwrap_or_default()
+            source
+                .get_type()
+                .name()
+                .map(|n| n.to_string())
+                .unwrap_or_default()
         ))
     })?;
     py.detach(|| Scenario::load(&path))
@@ -293,10 +295,7 @@ fn _run<'py>(
     let sc = scenario_of(py, scenario)?;
     let laws: Vec<LawKind> = match laws {
         None => vec![sc.default_law],
-        Some(names) => names
-            .iter()
-            .map(|n| law_of(n))
-            .collect::<PyResult<_>>()?,
+        Some(names) => names.iter().map(|n| law_of(n)).collect::<PyResult<_>>()?,
     };
     if laws.is_empty() {
         return Err(PyValueError::new_err("`laws`: name at least one law"));
@@ -306,7 +305,8 @@ fn _run<'py>(
         .map_err(PyRuntimeError::new_err)?;
     let reports: std::collections::BTreeMap<&str, &LawReport> =
         runs.iter().map(|(l, r, _)| (l.name(), r)).collect();
-    let value = wmr::sim::json::to_value(&reports).map_err(|e| PyRuntimeError::new_err(e.to_string()))?;
+    let value =
+        wmr::sim::json::to_value(&reports).map_err(|e| PyRuntimeError::new_err(e.to_string()))?;
     let out = PyDict::new(py);
     out.set_item("scenario", &sc.name)?;
     out.set_item("default_law", sc.default_law.name())?;
@@ -346,9 +346,9 @@ fn read_floats<const N: usize>(
     };
     if let Ok(d) = obj.cast::<PyDict>() {
         for ((slot, name), key) in out.iter_mut().zip(names).zip(keys) {
-            let v = d.get_item(key.bind(py))?.ok_or_else(|| {
-                PyValueError::new_err(format!("`{what}`: missing `{name}`"))
-            })?;
+            let v = d
+                .get_item(key.bind(py))?
+                .ok_or_else(|| PyValueError::new_err(format!("`{what}`: missing `{name}`")))?;
             *slot = number(&v, name)?;
         }
     } else if let Ok(t) = obj.cast::<PyTuple>() {
@@ -394,7 +394,10 @@ fn wrong_length(what: &str, names: &[&str], got: usize) -> PyErr {
 }
 
 fn interned(py: Python<'_>, names: &[&str]) -> Vec<Py<PyString>> {
-    names.iter().map(|n| PyString::intern(py, n).unbind()).collect()
+    names
+        .iter()
+        .map(|n| PyString::intern(py, n).unbind())
+        .collect()
 }
 
 fn type_name(v: &Bound<'_, PyAny>) -> String {
@@ -449,7 +452,11 @@ impl Controller {
 impl Controller {
     #[new]
     #[pyo3(signature = (scenario=None, law=None))]
-    fn new(py: Python<'_>, scenario: Option<&Bound<'_, PyAny>>, law: Option<&str>) -> PyResult<Self> {
+    fn new(
+        py: Python<'_>,
+        scenario: Option<&Bound<'_, PyAny>>,
+        law: Option<&str>,
+    ) -> PyResult<Self> {
         let sc = scenario_of(py, scenario)?;
         let law = law.map(law_of).transpose()?.unwrap_or(sc.default_law);
         let mut slot: Slot<fmu::Controller> = Slot::new(Some(&sc));
@@ -504,7 +511,9 @@ impl Controller {
         let m = read_floats("measurement", measurement, &READINGS, &self.reading_keys)?;
         let now = self.core()?.time();
         if !t_s.is_finite() {
-            return Err(PyValueError::new_err(format!("`t_s` = {t_s:?} is not finite")));
+            return Err(PyValueError::new_err(format!(
+                "`t_s` = {t_s:?} is not finite"
+            )));
         }
         let d = match target.filter(|t| !t.is_none()) {
             Some(t) => read_floats("target", t, &TARGET, &self.target_keys)?,
@@ -661,7 +670,9 @@ fn _native_step_ns(
             let t = robot.time();
             let mut m = [0.0; Reading::COUNT];
             for (i, v) in m.iter_mut().enumerate() {
-                *v = robot.output(ro::WHEEL_ANGLE_R + i, &p.slot.inputs).map_err(|e| e.to_string())?;
+                *v = robot
+                    .output(ro::WHEEL_ANGLE_R + i, &p.slot.inputs)
+                    .map_err(|e| e.to_string())?;
             }
             let started = std::time::Instant::now();
             let ctl = c.slot.core.as_mut().expect("built");
@@ -670,8 +681,12 @@ fn _native_step_ns(
             c.slot.inputs[..Reading::COUNT].copy_from_slice(&m);
             c.slot.inputs[ci::TARGET_X..=ci::TARGET_AY].copy_from_slice(&d);
             ctl.inputs_changed();
-            let tau_r = ctl.output(co::TAU_R, &c.slot.inputs).map_err(|e| e.to_string())?;
-            let tau_l = ctl.output(co::TAU_L, &c.slot.inputs).map_err(|e| e.to_string())?;
+            let tau_r = ctl
+                .output(co::TAU_R, &c.slot.inputs)
+                .map_err(|e| e.to_string())?;
+            let tau_l = ctl
+                .output(co::TAU_L, &c.slot.inputs)
+                .map_err(|e| e.to_string())?;
             c.slot.do_step(t, c.dt_s).map_err(|e| e.message)?;
             times.push(started.elapsed().as_nanos() as u64);
             p.slot.inputs[ri::TAU_R] = tau_r;
@@ -710,7 +725,13 @@ fn _campaign_info<'py>(py: Python<'py>, config: PathBuf) -> PyResult<Bound<'py, 
 
 /// The JSON lines of samples `start..stop` (every law), as `wmr campaign` writes them.
 #[pyfunction]
-fn _campaign_batch(py: Python<'_>, config: PathBuf, seed: u64, start: u64, stop: u64) -> PyResult<Vec<String>> {
+fn _campaign_batch(
+    py: Python<'_>,
+    config: PathBuf,
+    seed: u64,
+    start: u64,
+    stop: u64,
+) -> PyResult<Vec<String>> {
     let c = load_campaign(py, &config)?;
     py.detach(|| campaign::batch_lines(&c, seed, start..stop))
         .map_err(campaign_error)

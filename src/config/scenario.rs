@@ -427,13 +427,13 @@ fn load_table(path: &Path, depth: usize) -> Result<toml::Table, ScenarioError> {
 }
 
 fn parse_table(text: &str, path: &Path, depth: usize) -> Result<toml::Table, ScenarioError> {
-    let table: toml::Table =
-        text.parse()
-            .map_err(|e: toml::de::Error| ScenarioError::Parse {
-                path: path.to_path_buf(),
-                message: e.to_string(),
-                field: None,
-            })?;
+    let table: toml::Table = text
+        .parse()
+        .map_err(|e: toml::de::Error| ScenarioError::Parse {
+            path: path.to_path_buf(),
+            message: e.to_string(),
+            field: None,
+        })?;
     resolve_base(table, path, depth)
 }
 
