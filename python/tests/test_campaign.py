@@ -20,8 +20,20 @@ SEED = 7
 
 
 @pytest.fixture(scope="module")
-def config(repo: Path) -> Path:
-    return repo / "campaigns" / "robustness.toml"
+def config(repo: Path, tmp_path_factory) -> Path:
+    """campaigns/robustness.toml, its ranges unchanged, around the circle shortened to 8 s
+    (the runs are what the shipped campaign runs, 7.5× shorter: the tests stay quick)."""
+    folder = tmp_path_factory.mktemp("campaign-config")
+    circle = repo / "scenarios" / "circle.toml"
+    (folder / "short.toml").write_text(
+        f'base = "{circle}"\nname = "short"\nduration_s = 8.0\n'
+        "[metrics]\nsteady_from_s = 4.0\nsteady_to_s = 8.0\ninitial_to_s = 2.0\n"
+    )
+    text = (repo / "campaigns" / "robustness.toml").read_text()
+    assert 'base = "../scenarios/circle.toml"' in text
+    path = folder / "robustness.toml"
+    path.write_text(text.replace('base = "../scenarios/circle.toml"', 'base = "short.toml"'))
+    return path
 
 
 @pytest.fixture(scope="module")
@@ -102,6 +114,7 @@ def test_a_killed_worker_loses_no_record(client, config, cli_lines) -> None:
     while time.time() < deadline and not any(client.processing().values()):
         time.sleep(0.05)
     time.sleep(0.5)
+    assert thread.is_alive(), "the campaign ended before the worker could be killed"
     os.kill(victim, signal.SIGKILL)
     thread.join(timeout=300)
     assert not thread.is_alive()
@@ -154,3 +167,6 @@ def test_campaign_errors_are_exceptions(tmp_path: Path) -> None:
     with pytest.raises(ValueError, match="batch_size"):
         wmr.campaign.run(Path(__file__).resolve().parents[2] / "campaigns" / "robustness.toml",
                          samples=2, batch_size=0)
+    with pytest.raises(ValueError, match="samples"):
+        wmr.campaign.run(Path(__file__).resolve().parents[2] / "campaigns" / "robustness.toml",
+                         samples=0)
