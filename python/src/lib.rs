@@ -5,7 +5,6 @@
 //! The friendly API (`wmr.simulate`, `wmr.campaign.run`, …) is the Python package around this
 //! module (`python/wmr/`); the names here that start with `_` are its plumbing.
 
-use std::io::Write as _;
 use std::path::{Path, PathBuf};
 
 use pyo3::create_exception;
@@ -267,7 +266,6 @@ fn columns(run: &Run) -> Result<Vec<(String, Vec<u8>)>, String> {
             return Err(format!("CSV row {row} has {n} cells, not {}", names.len()));
         }
     }
-    let _ = std::io::sink().flush();
     Ok(names.into_iter().map(str::to_owned).zip(cols).collect())
 }
 
