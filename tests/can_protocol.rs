@@ -647,7 +647,7 @@ fn time_jumps_in_a_log_are_reported_not_ticked_through() {
             })
             .collect()
     };
-    for (shift_s, forward, backward) in [(86_400, 1, 0), (100_000_000, 1, 0), (-1, 0, 1)] {
+    for (shift_s, forward, backward) in [(86_400, 1, 0), (100_000_000, 1, 0), (-2, 0, 1)] {
         std::fs::write(&path, shifted(shift_s)).unwrap();
         let r = wmr::can::log::replay(&path, &config, 1).unwrap();
         eprintln!("a jump of {shift_s} s: {:?}", r.time_jumps);

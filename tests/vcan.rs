@@ -1173,7 +1173,9 @@ fn cia402_closed_loop_on_vcan_reaches_the_native_figures_and_stops_with_a_quick_
         "cia402-closed-loop",
         "can-dbc/gateway-cia402.toml",
         "sync = \"external\"",
-        8 * scale(),
+        // Lockstep: the scale only stretches timeouts. Every cycle now carries the IMU (1 kHz,
+        // 2.5 ms timeout) and the pose's age too; at 40× the guest's stalls held the drives.
+        32 * scale(),
     );
     // SIGTERM: each drive's last RPDO1 is a quick stop (controlword 0x0002) with torque 0.
     for node in [1u16, 2] {
@@ -1252,12 +1254,13 @@ fn cia402_gateway_against_a_python_canopen_drive_emulator() {
     require_vcan();
     let python = std::env::var("WMR_CAN_PYTHON")
         .expect("WMR_CAN_PYTHON (the venv's python with canopen) is set by scripts/test-vcan");
-    // Bus time ×20: python in the emulated guest is slow.
-    let s = 20u32;
+    // Bus time ×40: python in the emulated guest is slow (at ×20 the IMU it now sends every
+    // cycle, 2.5 ms timeout, went stale and the gateway held the drives).
+    let s = 40u32;
     let dir = tmp("cia402-emulator");
     let emulator = Command::new(&python)
         .arg(repo("can-dbc/cia402/drive_emulator.py"))
-        .args(["vcan0", "1", "2", "600", &s.to_string(), "6", "4"])
+        .args(["vcan0", "1", "2", "600", &s.to_string(), "12", "4"])
         .arg(dir.join("emulator.json"))
         .stdout(std::fs::File::create(dir.join("emulator.out")).unwrap())
         .spawn()
@@ -1271,7 +1274,7 @@ fn cia402_gateway_against_a_python_canopen_drive_emulator() {
     let mut gw = Guard(start_gateway_with(&dir, s, "can-dbc/gateway-cia402.toml"));
     // Start-up, 6 s of operation, 4 s of silence, then running again: wall time enough for
     // all of it, whatever the guest's speed (checked below by what happened, not when).
-    std::thread::sleep(Duration::from_secs(40));
+    std::thread::sleep(Duration::from_secs(80));
     stop(&mut gw.0);
     std::thread::sleep(Duration::from_secs(2));
     // SAFETY: our own child.

@@ -40,7 +40,7 @@ pub const JUMP_PERIODS: u64 = 1000;
 pub struct TimeJumps {
     /// Gaps of more than [`JUMP_PERIODS`] control periods between consecutive lines.
     pub forward: u64,
-    /// Lines stamped before the line before them.
+    /// Lines stamped more than [`JUMP_PERIODS`] control periods before the line before them.
     pub backward: u64,
     /// The largest such gap or step back [µs].
     pub largest_us: u64,
@@ -49,10 +49,13 @@ pub struct TimeJumps {
 impl TimeJumps {
     fn see(&mut self, prev_us: Option<u64>, t_us: u64, period_us: u64) {
         let Some(p) = prev_us else { return };
-        let gap = if t_us < p {
+        // Lines are in the order the gateway handled them: a received frame's kernel stamp can
+        // be a little earlier than the line before it (a stall), which is no jump.
+        let limit = JUMP_PERIODS.saturating_mul(period_us);
+        let gap = if t_us < p && p - t_us > limit {
             self.backward += 1;
             p - t_us
-        } else if t_us - p > JUMP_PERIODS.saturating_mul(period_us) {
+        } else if t_us > p && t_us - p > limit {
             self.forward += 1;
             t_us - p
         } else {
@@ -181,7 +184,14 @@ fn logged(core: &GatewayCore, lines: &[LogLine]) -> Vec<[f64; 2]> {
     };
     for l in lines {
         match (l.is_tx(), l.frame()) {
-            (true, Some(f)) if l.entry != Entry::Tick => group.push(*f),
+            (true, Some(f)) if l.entry != Entry::Tick => {
+                // A second frame on an id already in the group is another command (the safe
+                // stop right after the last step's torques, with no frame received between).
+                if group.iter().any(|g| g.id == f.id) {
+                    flush(&mut group);
+                }
+                group.push(*f);
+            }
             _ if l.entry == Entry::Tick || l.is_rx() => flush(&mut group),
             _ => {}
         }
