@@ -56,7 +56,8 @@ fn short_sensing(name: &str, duration_s: f64) -> (PathBuf, Scenario) {
 /// [`short_sensing`] with top-level keys `extra` (TOML lines) overridden.
 fn short_sensing_with(name: &str, duration_s: f64, extra: &str) -> (PathBuf, Scenario) {
     let root = Path::new(env!("CARGO_MANIFEST_DIR"));
-    let dir = std::env::temp_dir().join(format!("wmr-fmu-sensing-{}-{name}", std::process::id()));
+    // Under the target's scratch folder (not /tmp): each run rewrites the same files.
+    let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join(format!("fmu-sensing-{name}"));
     std::fs::create_dir_all(&dir).unwrap();
     let path = dir.join("short.toml");
     let text = format!(

@@ -1,10 +1,12 @@
 """Helpers of the FMU tests: where the FMUs are, a logging slave, and the co-simulation
 master that connects WmrController and WmrRobot the way `wmr simulate` connects law and plant."""
 
+import atexit
 import csv
 import math
 import os
 import pathlib
+import shutil
 import subprocess
 import sys
 from ctypes import byref
@@ -49,7 +51,10 @@ def unpacked(model, version, fmu_dir=None):
     path = fmu_path(model, version) if fmu_dir is None else pathlib.Path(fmu_dir) / f"{model}-fmi{version}.fmu"
     key = str(path)
     if key not in _extracted:
-        _extracted[key] = (read_model_description(str(path)), extract(str(path)))
+        unzipped = extract(str(path))
+        # fmpy's extract() leaves a folder in /tmp per call: removed when the tests end.
+        atexit.register(shutil.rmtree, unzipped, True)
+        _extracted[key] = (read_model_description(str(path)), unzipped)
     return _extracted[key]
 
 
