@@ -1,7 +1,7 @@
 """Campaign scale on this machine: samples per second on 1 and 2 Dask workers (processes),
 and Dask's per-task overhead at the default batch size (figures, not a test).
 
-    python python/bench/scale.py [campaign.toml] [samples]
+    python python/bench/scale.py [campaign.toml] [samples] [batch_size]
 """
 
 import os
@@ -17,7 +17,7 @@ import wmr.campaign
 def main() -> None:
     config = Path(sys.argv[1] if len(sys.argv) > 1 else "campaigns/robustness.toml").resolve()
     samples = int(sys.argv[2]) if len(sys.argv) > 2 else 40
-    batch = wmr.campaign.DEFAULT_BATCH_SIZE
+    batch = int(sys.argv[3]) if len(sys.argv) > 3 else wmr.campaign.DEFAULT_BATCH_SIZE
 
     # One batch natively, in this process: the task's own work.
     started = time.perf_counter()

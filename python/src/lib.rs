@@ -15,7 +15,8 @@ use pyo3::types::{PyBool, PyBytes, PyDict, PyFloat, PyInt, PyList, PyString, PyT
 use wmr::campaign::{self, Campaign, Known, Options, Report};
 use wmr::config::{Scenario, ScenarioError as CoreScenarioError};
 use wmr::fmi::instance::{self as fmu, Mode, Model, Slot};
-use wmr::fmi::variables::controller::{INPUTS_STATE, input as ci, output as co};
+use wmr::fmi::variables::controller::{INPUTS_RAW, INPUTS_STATE, input as ci, output as co};
+use wmr::fmi::variables::raw;
 use wmr::fmi::variables::robot::{input as ri, output as ro};
 use wmr::laws::LawKind;
 use wmr::model::{Reading, TargetComponent};
@@ -421,12 +422,33 @@ const TARGET: [&str; TargetComponent::COUNT] =
 
 const TORQUES: [&str; 2] = ["tau_r_nm", "tau_l_nm"];
 
+/// The raw sensor readings with their stamps, as the FMUs name them (`encoder_angle_R`, …,
+/// `pose_t`): what `Plant.sensors()` gives and a raw-sensors `Controller.step` takes.
+const SENSORS: [&str; raw::COUNT] = raw::NAMES;
+
+/// The estimate a raw-sensors controller hands its law (`Controller.estimate()`), named as
+/// the CSV's `est_*` columns without the prefix, by the FMU's output it is read from.
+const ESTIMATE: [(&str, usize); 9] = [
+    ("x_m", co::EST_X),
+    ("y_m", co::EST_Y),
+    ("theta_rad", co::EST_THETA),
+    ("phi_dot_r_rad_s", co::EST_WHEEL_SPEED_R),
+    ("phi_dot_l_rad_s", co::EST_WHEEL_SPEED_L),
+    ("slip_r_m_s", co::EST_SLIP_R),
+    ("slip_l_m_s", co::EST_SLIP_L),
+    ("slip_lateral_m_s", co::EST_SLIP_LATERAL),
+    ("gyro_bias_rad_s", co::EST_GYRO_BIAS),
+];
+
 fn fail(e: fmu::Fail) -> PyErr {
     ControlError::new_err(e.message)
 }
 
-/// The law of a scenario as the FMU's `WmrController` runs it, fed the plant's state (or an
-/// estimate of it) directly: `step(t_s, measurement, target)` gives the wheel torques.
+/// The law of a scenario as the FMU's `WmrController` runs it: `step(t_s, measurement,
+/// target)` gives the wheel torques. With `inputs="state"` (the default) the measurement is
+/// the plant's state, fed to the law directly; with `inputs="raw_sensors"` it is the raw
+/// sensor readings (`wmr.SENSOR_FIELDS`, as `Plant.sensors()` gives them), which go through the
+/// scenario's estimator first, as on a robot.
 ///
 /// `state()` is the FMU's serialized state (`WMRFMUST`, versioned): a state taken here
 /// restores in the FMU and back.
@@ -437,6 +459,7 @@ struct Controller {
     target: wmr::model::Trajectory,
     law: LawKind,
     reading_keys: Vec<Py<PyString>>,
+    sensor_keys: Vec<Py<PyString>>,
     target_keys: Vec<Py<PyString>>,
 }
 
@@ -444,17 +467,41 @@ impl Controller {
     fn core(&mut self) -> PyResult<&mut fmu::Controller> {
         self.slot.core().map_err(fail)
     }
+
+    /// Copies the measurement into the inputs: the state readings, or the raw ones.
+    fn read_measurement(&mut self, measurement: &Bound<'_, PyAny>) -> PyResult<()> {
+        if self.slot.config.raw_inputs() {
+            let m = read_floats("measurement", measurement, &SENSORS, &self.sensor_keys)?;
+            self.slot.inputs[ci::RAW..ci::COUNT].copy_from_slice(&m);
+        } else {
+            let m = read_floats("measurement", measurement, &READINGS, &self.reading_keys)?;
+            self.slot.inputs[..Reading::COUNT].copy_from_slice(&m);
+        }
+        Ok(())
+    }
+}
+
+fn inputs_code(inputs: &str) -> PyResult<i32> {
+    match inputs {
+        "state" => Ok(INPUTS_STATE),
+        "raw_sensors" => Ok(INPUTS_RAW),
+        other => Err(PyValueError::new_err(format!(
+            "`inputs` = {other:?}: \"state\" or \"raw_sensors\""
+        ))),
+    }
 }
 
 #[pymethods]
 impl Controller {
     #[new]
-    #[pyo3(signature = (scenario=None, law=None))]
+    #[pyo3(signature = (scenario=None, law=None, inputs="state"))]
     fn new(
         py: Python<'_>,
         scenario: Option<&Bound<'_, PyAny>>,
         law: Option<&str>,
+        inputs: &str,
     ) -> PyResult<Self> {
+        let inputs = inputs_code(inputs)?;
         let sc = scenario_of(py, scenario)?;
         let law = law.map(law_of).transpose()?.unwrap_or(sc.default_law);
         let mut slot: Slot<fmu::Controller> = Slot::new(Some(&sc));
@@ -463,7 +510,7 @@ impl Controller {
             .position(|&l| l == law)
             .expect("every law is in ALL") as i32;
         slot.config.target_from_inputs = true;
-        slot.config.inputs = INPUTS_STATE;
+        slot.config.inputs = inputs;
         slot.inputs = fmu::Controller::start_inputs(&slot.config);
         let mut c = Controller {
             slot,
@@ -471,6 +518,7 @@ impl Controller {
             target: sc.target,
             law,
             reading_keys: interned(py, &READINGS),
+            sensor_keys: interned(py, &SENSORS),
             target_keys: interned(py, &TARGET),
         };
         c.core()?;
@@ -489,6 +537,12 @@ impl Controller {
         self.dt_s
     }
 
+    /// What the measurement given to `step` is: "state" or "raw_sensors".
+    #[getter]
+    fn inputs(&self) -> &'static str {
+        if self.slot.config.raw_inputs() { "raw_sensors" } else { "state" }
+    }
+
     /// The controller's time [s]: the `t_s` the next `step` must be given.
     #[getter]
     fn t_s(&mut self) -> PyResult<f64> {
@@ -496,7 +550,8 @@ impl Controller {
     }
 
     /// One control period: the torques `(tau_r_nm, tau_l_nm)` for the measurement at `t_s`
-    /// (a dict with `wmr.MEASUREMENT_FIELDS`, or a sequence in that order) and the target's
+    /// (a dict with `wmr.MEASUREMENT_FIELDS`, or with `wmr.SENSOR_FIELDS` when the inputs are
+    /// raw sensors, or a sequence in that order) and the target's
     /// motion (a dict with `wmr.TARGET_FIELDS`, a sequence in that order, or None for the
     /// scenario's trajectory at `t_s`).
     #[pyo3(signature = (t_s, measurement, target=None))]
@@ -506,7 +561,7 @@ impl Controller {
         measurement: &Bound<'_, PyAny>,
         target: Option<&Bound<'_, PyAny>>,
     ) -> PyResult<(f64, f64)> {
-        let m = read_floats("measurement", measurement, &READINGS, &self.reading_keys)?;
+        self.read_measurement(measurement)?;
         let now = self.core()?.time();
         if !t_s.is_finite() {
             return Err(PyValueError::new_err(format!(
@@ -517,9 +572,7 @@ impl Controller {
             Some(t) => read_floats("target", t, &TARGET, &self.target_keys)?,
             None => self.target.at(now).to_array(),
         };
-        let inputs = &mut self.slot.inputs;
-        inputs[..Reading::COUNT].copy_from_slice(&m);
-        inputs[ci::TARGET_X..=ci::TARGET_AY].copy_from_slice(&d);
+        self.slot.inputs[ci::TARGET_X..=ci::TARGET_AY].copy_from_slice(&d);
         let core = self.slot.core.as_mut().expect("built");
         core.inputs_changed();
         let inputs = &self.slot.inputs;
@@ -528,6 +581,28 @@ impl Controller {
         let tau_l = core.output(co::TAU_L, inputs).map_err(control)?;
         self.slot.do_step(t_s, self.dt_s).map_err(fail)?;
         Ok((tau_r, tau_l))
+    }
+
+    /// What the law was given at the last step (`wmr.ESTIMATE_FIELDS`): the estimator's
+    /// pose, wheel speeds, slip and gyro bias (raw sensors), else the state inputs themselves
+    /// (slip and bias zero). All NaN while the estimator waits for its first pose (the law
+    /// has not run: the torques are zero), as in the CSV's `est_*` columns.
+    fn estimate<'py>(&mut self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        let inputs = std::mem::take(&mut self.slot.inputs);
+        let read = self.core().and_then(|core| {
+            let mut out = |index| {
+                core.output(index, &inputs)
+                    .map_err(|e| ControlError::new_err(e.to_string()))
+            };
+            let ready = out(co::READY)? != 0.0;
+            let d = PyDict::new(py);
+            for (name, index) in ESTIMATE {
+                d.set_item(name, if ready { out(index)? } else { f64::NAN })?;
+            }
+            Ok(d)
+        });
+        self.slot.inputs = inputs;
+        read
     }
 
     /// The next step does not follow the last by one period (after a hold or a gap).
@@ -613,6 +688,26 @@ impl Plant {
         self.measured(py)
     }
 
+    /// The latest raw sensor readings now (the scenario's `[sensors]` models; exact readings
+    /// taken now without them): a dict with `wmr.SENSOR_FIELDS`, each kind with the time it
+    /// was taken (`encoder_t`, `gyro_t`; `pose_t` when the pose was measured, before its
+    /// latency). A kind not read yet is stamped before the start time.
+    fn sensors<'py>(&mut self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        let inputs = std::mem::take(&mut self.slot.inputs);
+        let read = self.slot.core().map_err(fail).and_then(|core| {
+            let d = PyDict::new(py);
+            for (i, name) in SENSORS.iter().enumerate() {
+                let v = core
+                    .output(ro::RAW + i, &inputs)
+                    .map_err(|e| ControlError::new_err(e.to_string()))?;
+                d.set_item(*name, v)?;
+            }
+            Ok(d)
+        });
+        self.slot.inputs = inputs;
+        read
+    }
+
     /// Holds `torques` (`(tau_r_nm, tau_l_nm)`, or a dict with those keys) over one control
     /// period; returns the readings at its end (as `measurement()`).
     fn step<'py>(
@@ -659,7 +754,7 @@ fn _native_step_ns(
     law: Option<&str>,
     steps: usize,
 ) -> PyResult<Vec<u64>> {
-    let mut c = Controller::new(py, scenario, law)?;
+    let mut c = Controller::new(py, scenario, law, "state")?;
     let mut p = Plant::new(py, scenario)?;
     py.detach(move || {
         let mut times = Vec::with_capacity(steps);
@@ -786,6 +881,11 @@ fn _wmr(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("CampaignError", py.get_type::<CampaignError>())?;
     m.add("MEASUREMENT_FIELDS", PyTuple::new(py, READINGS)?)?;
     m.add("TARGET_FIELDS", PyTuple::new(py, TARGET)?)?;
+    m.add("SENSOR_FIELDS", PyTuple::new(py, SENSORS)?)?;
+    m.add(
+        "ESTIMATE_FIELDS",
+        PyTuple::new(py, ESTIMATE.iter().map(|(name, _)| *name))?,
+    )?;
     m.add(
         "LAWS",
         PyTuple::new(py, LawKind::ALL.iter().map(|l| l.name()))?,

@@ -1,6 +1,7 @@
 """A closed loop of Controller.step and Plant.step driven from Python is `wmr simulate`'s
 run, bit for bit; the controller's state saves and restores."""
 
+import math
 import struct
 from pathlib import Path
 
@@ -100,3 +101,46 @@ def test_a_target_given_as_inputs_is_the_one_the_law_tracks() -> None:
     m = wmr.Plant(None).measurement()
     still = {name: 0.0 for name in wmr.TARGET_FIELDS}
     assert a.step(m["t_s"], m, still) != b.step(m["t_s"], m, None)
+
+
+def test_raw_sensors_through_the_estimator_equal_wmr_simulate(repo: Path, cli, tmp_path: Path) -> None:
+    """The robot's raw readings (quantized encoders, biased gyro, late noisy pose) handed to a
+    raw-sensors controller: its estimator and law reproduce `wmr simulate` bit for bit."""
+    path = repo / "scenarios" / "realistic-sensing.toml"
+    table = wmr.load_scenario(path)
+    assert "sensors" in table
+    table["duration_s"] = 5.0
+    law = "ch4"
+    result = wmr.simulate(table, law)
+    controller = wmr.Controller(table, law, inputs="raw_sensors")
+    assert controller.inputs == "raw_sensors"
+    plant = wmr.Plant(table)
+    steps = round(table["duration_s"] / table["control_period_s"])
+    m = plant.measurement()
+    tau_r, x_est, slip_est = [], [], []
+    for _ in range(steps):
+        sensors = plant.sensors()
+        assert set(sensors) == set(wmr.SENSOR_FIELDS)
+        tau = controller.step(m["t_s"], sensors)
+        estimate = controller.estimate()
+        tau_r.append(tau[0])
+        x_est.append(estimate["x_m"])
+        slip_est.append(estimate["slip_r_m_s"])
+        m = plant.step(tau)
+    series = result.series
+    assert len(tau_r) == len(series["tau_r_nm"])
+    for got, column in [(tau_r, "tau_r_nm"), (x_est, "est_x_m"), (slip_est, "est_slip_r_m_s")]:
+        assert struct.pack(f"<{len(got)}d", *got) == series[column].astype("<f8").tobytes(), column
+    # No estimate before the first pose (the first 10 ms): NaN, and the law has not run.
+    assert math.isnan(x_est[0]) and tau_r[0] == 0.0
+    # The estimate is not the truth (the sensors are not exact), and the raw pose is noisy.
+    assert x_est != list(series["x_m"])
+
+
+def test_a_raw_sensors_controller_refuses_state_readings() -> None:
+    c = wmr.Controller(None, "ch4", inputs="raw_sensors")
+    m = wmr.Plant(None).measurement()
+    with pytest.raises(ValueError, match="missing `encoder_angle_R`"):
+        c.step(m["t_s"], m)
+    with pytest.raises(ValueError, match="`inputs`"):
+        wmr.Controller(None, "ch4", inputs="raw")

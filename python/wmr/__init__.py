@@ -26,7 +26,9 @@ import numpy as np
 from . import _wmr
 from ._wmr import (
     LAWS,
+    ESTIMATE_FIELDS,
     MEASUREMENT_FIELDS,
+    SENSOR_FIELDS,
     TARGET_FIELDS,
     CampaignError,
     ControlError,
@@ -37,7 +39,9 @@ from ._wmr import (
 
 __all__ = [
     "LAWS",
+    "ESTIMATE_FIELDS",
     "MEASUREMENT_FIELDS",
+    "SENSOR_FIELDS",
     "TARGET_FIELDS",
     "CampaignError",
     "ControlError",
