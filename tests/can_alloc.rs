@@ -23,7 +23,7 @@ fn count_with(mut l: wmr::can::gateway::Loaded, law: LawKind) {
     l.config.law = Some(law);
     let mut core = l.core(3000, 1).unwrap();
     let mut robot = robot_for(&l);
-    let path = std::env::temp_dir().join(format!(
+    let path = std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join(format!(
         "wmr-alloc-{}-{}-{law}",
         std::process::id(),
         profile.name()
