@@ -18,3 +18,4 @@ pub mod nets;
 pub mod sensors;
 pub mod sim;
 pub mod state;
+pub mod telemetry;

@@ -43,6 +43,13 @@ enum Command {
         /// Output folder.
         #[arg(long, default_value = "out")]
         out: PathBuf,
+        /// Also write the run as MCAP telemetry (`<name>-<law>.mcap`) with a Foxglove layout
+        /// beside it (`<name>-<law>.layout.json`).
+        #[arg(long)]
+        telemetry: bool,
+        /// The telemetry's rate [Hz]: every control instant at or above the control rate.
+        #[arg(long, default_value_t = 100.0)]
+        telemetry_rate_hz: f64,
     },
     /// Run several laws on one scenario, print one table, draw them on shared axes.
     Compare {
@@ -200,8 +207,17 @@ fn print_learning(reports: &[LawReport]) {
 
 fn run(cli: Cli) -> Result<Outcome, String> {
     match cli.command {
-        Command::Simulate { scenario, law, out } => {
+        Command::Simulate {
+            scenario,
+            law,
+            out,
+            telemetry,
+            telemetry_rate_hz,
+        } => {
             let sc = load(scenario.as_deref())?;
+            let every = telemetry
+                .then(|| telemetry_every(telemetry_rate_hz, sc.control_period_s))
+                .transpose()?;
             let law = law.unwrap_or(sc.default_law);
             let run = simulate(&sc, law).map_err(|e| e.to_string())?;
             let report = LawReport::of(&run, &sc);
@@ -222,6 +238,9 @@ fn run(cli: Cli) -> Result<Outcome, String> {
             print!("{}", figures_table(&reports));
             print_learning(&reports);
             println!("\nwrote {} and {}", csv.display(), svg.display());
+            if let Some(every) = every {
+                write_run_telemetry(&out, &stem, &run, every)?;
+            }
             Ok(Outcome::of(&reports))
         }
         Command::Compare {
@@ -446,6 +465,40 @@ fn write_run_csv(out: &Path, stem: &str, run: &Run) -> Result<PathBuf, String> {
     write_csv(run, &mut BufWriter::new(file))
         .map_err(|e| format!("cannot write `{}`: {e}", path.display()))?;
     Ok(path)
+}
+
+/// Which control instants the telemetry keeps at `rate_hz`: every one at or above the control
+/// rate, else every n-th, n the nearest whole number.
+fn telemetry_every(rate_hz: f64, control_period_s: f64) -> Result<usize, String> {
+    if !(rate_hz.is_finite() && rate_hz > 0.0) {
+        return Err(format!("`--telemetry-rate-hz` = {rate_hz}: a positive rate"));
+    }
+    Ok((1.0 / (rate_hz * control_period_s)).round().max(1.0) as usize)
+}
+
+/// The run as MCAP telemetry and the Foxglove layout that shows it; prints what it wrote.
+fn write_run_telemetry(out: &Path, stem: &str, run: &Run, every: usize) -> Result<(), String> {
+    let path = out.join(format!("{stem}.mcap"));
+    let file =
+        fs::File::create(&path).map_err(|e| format!("cannot write `{}`: {e}", path.display()))?;
+    let summary = wmr::sim::write_telemetry(run, BufWriter::new(file), every)
+        .map_err(|e| format!("cannot write `{}`: {e}", path.display()))?;
+    let layout = out.join(format!("{stem}.layout.json"));
+    let json = serde_json::to_string_pretty(&wmr::sim::telemetry_layout(run).to_json())
+        .map_err(|e| format!("cannot write `{}`: {e}", layout.display()))?;
+    write_text(&layout, &json)?;
+    let topics: Vec<String> = summary
+        .topics
+        .iter()
+        .map(|(topic, n)| format!("{topic} {n}"))
+        .collect();
+    println!(
+        "wrote {} (messages: {}) and {} (Foxglove: Import layout)",
+        path.display(),
+        topics.join(", "),
+        layout.display()
+    );
+    Ok(())
 }
 
 fn write_text(path: &Path, text: &str) -> Result<PathBuf, String> {

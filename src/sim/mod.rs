@@ -2,12 +2,14 @@
 
 pub mod claims;
 mod closed_loop;
+mod columns;
 pub mod json;
 mod metrics;
 mod output;
 pub mod plot;
 mod report;
 mod status;
+mod telemetry;
 mod truth;
 
 pub use closed_loop::{
@@ -19,4 +21,5 @@ pub use output::{
     write_csv,
 };
 pub use report::{Ablation, LawReport, Status, run_with_ablation};
+pub use telemetry::{TelemetrySummary, telemetry_layout, write_telemetry};
 pub use status::{DIVERGED_EXIT_CODE, Divergence, DivergenceReason, RunStatus};

@@ -1,151 +1,37 @@
 //! What a run leaves behind: a CSV time series, the dissertation's figure types as SVG, and a
 //! plain-text table of the figures of merit.
 
-use crate::sensors::SensorFrame;
 use std::fmt::Write as _;
 use std::io::{self, Write};
 
+use super::columns::{self, Cell};
 use super::plot::{Figure, Panel, Series, render_svg};
 use super::{LawReport, Run};
 
-/// Writes the run as CSV, one row per control instant, units in the header. Beside the
-/// trajectory: the network's output f̂, the function it stands for f_true and the disturbance's
-/// term in the same error equation f_tau_d (N·m, m/s² for ch2; empty where there is none), the adaptive gains Γ̂ [m/s] and ϒ̂ [N·m] (ch4) and whether
-/// the command was saturated and whether an adapted quantity sat on a bound (0/1).
+/// Writes the run as CSV, one row per control instant, units in the header (the columns of
+/// `sim::columns`). Beside the trajectory: the network's output f̂, the function it stands for
+/// f_true and the disturbance's term in the same error equation f_tau_d (N·m, m/s² for ch2;
+/// empty where there is none), the adaptive gains Γ̂ [m/s] and ϒ̂ [N·m] (ch4) and whether the
+/// command was saturated and whether an adapted quantity sat on a bound (0/1); with an
+/// estimator, its estimate beside the truth and the sensor readings it was fed.
 pub fn write_csv(run: &Run, out: &mut impl Write) -> io::Result<()> {
-    let estimated = run.samples.iter().any(|s| s.estimate.is_some());
-    writeln!(
-        out,
-        "t_s,x_m,y_m,theta_rad,x_d_m,y_d_m,e1_m,e2_m,s1_rad_s,s2_rad_s,tau_r_nm,tau_l_nm,\
-         tau_r_applied_nm,tau_l_applied_nm,phi_dot_r_rad_s,phi_dot_l_rad_s,\
-         f_hat_1,f_hat_2,f_true_1,f_true_2,f_tau_d_1,f_tau_d_2,gamma_hat_m_s,upsilon_hat_nm,saturated,at_bound{}",
-        if estimated {
-            [ESTIMATE_COLUMNS, FRAME_COLUMNS].concat()
-        } else {
-            String::new()
-        }
-    )?;
-    let cell = |v: f64| {
-        if v.is_nan() {
-            String::new()
-        } else {
-            v.to_string()
-        }
-    };
-    let opt = |v: Option<f64>| v.map_or(String::new(), |v| v.to_string());
+    let columns = columns::of(&run.samples);
+    let mut sep = "";
+    for c in columns.clone() {
+        write!(out, "{sep}{}", c.name)?;
+        sep = ",";
+    }
+    writeln!(out)?;
     for s in &run.samples {
-        write!(
-            out,
-            "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
-            s.t_s,
-            s.pose.x_m,
-            s.pose.y_m,
-            s.pose.theta_rad,
-            s.target_m[0],
-            s.target_m[1],
-            s.e_m[0],
-            s.e_m[1],
-            s.s_rad_s[0],
-            s.s_rad_s[1],
-            s.torque_nm[0],
-            s.torque_nm[1],
-            s.applied_torque_nm[0],
-            s.applied_torque_nm[1],
-            s.wheel_speed_rad_s[0],
-            s.wheel_speed_rad_s[1],
-            cell(s.f_hat[0]),
-            cell(s.f_hat[1]),
-            cell(s.f_true[0]),
-            cell(s.f_true[1]),
-            cell(s.f_disturbance[0]),
-            cell(s.f_disturbance[1]),
-            opt(s.adaptation.gamma_hat_m_s),
-            opt(s.adaptation.upsilon_hat_nm),
-            u8::from(s.saturated),
-            u8::from(s.adaptation.at_bound),
-        )?;
-        if estimated {
-            write_estimate(s.estimate.as_ref(), out)?;
-            write_frame(s.frame.as_ref(), out)?;
+        let mut sep = "";
+        for c in columns.clone() {
+            match (c.read)(s) {
+                Cell::Value(v) => write!(out, "{sep}{v}")?,
+                Cell::Blank => write!(out, "{sep}")?,
+            }
+            sep = ",";
         }
         writeln!(out)?;
-    }
-    Ok(())
-}
-
-/// The estimator's columns (empty before it started), after the law's.
-const ESTIMATE_COLUMNS: &str = ",est_x_m,est_y_m,est_theta_rad,est_phi_dot_r_rad_s,est_phi_dot_l_rad_s,\
-     est_slip_r_m_s,est_slip_l_m_s,est_slip_lateral_m_s,slip_r_m_s,slip_l_m_s,slip_lateral_m_s,\
-     est_gyro_bias_rad_s,gyro_bias_rad_s,std_x_m,std_y_m,std_theta_rad,std_slip_r_m_s,\
-     std_slip_l_m_s,std_slip_lateral_m_s,std_gyro_bias_rad_s,std_phi_dot_r_rad_s,std_phi_dot_l_rad_s,nees";
-
-/// The sensor frame's columns (empty where a reading did not arrive at the instant): the
-/// estimator's input, with the command of the previous row (held over the period since).
-const FRAME_COLUMNS: &str = ",enc_t_s,enc_angle_r_rad,enc_angle_l_rad,enc_speed_r_rad_s,\
-     enc_speed_l_rad_s,gyro_t_s,gyro_rad_s,pose_measured_at_s,pose_x_m,pose_y_m,pose_theta_rad";
-
-fn write_frame(frame: Option<&SensorFrame>, out: &mut impl Write) -> io::Result<()> {
-    let blank = |n: usize| ",".repeat(n);
-    let Some(f) = frame else {
-        return write!(out, "{}", blank(FRAME_COLUMNS.matches(',').count()));
-    };
-    match f.encoders {
-        Some(e) => write!(
-            out,
-            ",{},{},{},{},{}",
-            e.t_s, e.angle_rad[0], e.angle_rad[1], e.speed_rad_s[0], e.speed_rad_s[1]
-        )?,
-        None => write!(out, "{}", blank(5))?,
-    }
-    match f.gyro {
-        Some(g) => write!(out, ",{},{}", g.t_s, g.yaw_rate_rad_s)?,
-        None => write!(out, "{}", blank(2))?,
-    }
-    match f.pose {
-        Some(p) => write!(
-            out,
-            ",{},{},{},{}",
-            p.measured_at_s, p.pose.x_m, p.pose.y_m, p.pose.theta_rad
-        ),
-        None => write!(out, "{}", blank(4)),
-    }
-}
-
-fn write_estimate(e: Option<&super::EstimateSample>, out: &mut impl Write) -> io::Result<()> {
-    let Some(e) = e else {
-        return write!(out, "{}", ",".repeat(ESTIMATE_COLUMNS.matches(',').count()));
-    };
-    let values = [
-        e.pose.x_m,
-        e.pose.y_m,
-        e.pose.theta_rad,
-        e.wheel_speed_rad_s[0],
-        e.wheel_speed_rad_s[1],
-        e.slip_m_s[0],
-        e.slip_m_s[1],
-        e.slip_m_s[2],
-        e.true_slip_m_s[0],
-        e.true_slip_m_s[1],
-        e.true_slip_m_s[2],
-        e.gyro_bias_rad_s,
-        e.true_gyro_bias_rad_s,
-        e.std.pose[0],
-        e.std.pose[1],
-        e.std.pose[2],
-        e.std.slip_m_s[0],
-        e.std.slip_m_s[1],
-        e.std.slip_m_s[2],
-        e.std.gyro_bias_rad_s,
-        e.std.wheel_speed_rad_s[0],
-        e.std.wheel_speed_rad_s[1],
-        e.nees,
-    ];
-    for v in values {
-        if v.is_nan() {
-            write!(out, ",")?;
-        } else {
-            write!(out, ",{v}")?;
-        }
     }
     Ok(())
 }

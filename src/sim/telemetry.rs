@@ -1,0 +1,144 @@
+//! A run as telemetry: every column of the time series (`sim::columns`) on the channel of its
+//! topic, one message per control instant, and the poses (true, target, estimate) and the
+//! robot's frame as Foxglove's 3-D panel draws them; with the layout that shows them.
+
+use std::io::{Seek, Write};
+
+use super::Run;
+use super::columns::{self, Column, Topic};
+use crate::telemetry::{
+    Channel, FRAME_TRANSFORM, Fields, Layout, POSE_IN_FRAME, Plot, Pose2d, TelemetryError,
+    TelemetryWriter, frame_transform, numbers_schema, pose_in_frame,
+};
+
+/// The world frame the poses are in, and the robot's frame (M, turned by θ).
+const WORLD: &str = "world";
+const ROBOT: &str = "robot";
+
+const ROBOT_POSE: &str = "/robot/pose";
+const TARGET_POSE: &str = "/target/pose";
+const ESTIMATE_POSE: &str = "/estimator/pose";
+const TF: &str = "/tf";
+
+/// What a telemetry file holds: messages per topic.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct TelemetrySummary {
+    pub topics: Vec<(&'static str, u64)>,
+}
+
+/// The topics of `run`'s series that have columns, with them.
+fn topics(run: &Run) -> Vec<(Topic, Vec<&'static Column>)> {
+    let all: Vec<&'static Column> = columns::of(&run.samples).collect();
+    Topic::ALL
+        .iter()
+        .map(|&t| (t, all.iter().copied().filter(|c| c.topic == t).collect::<Vec<_>>()))
+        .filter(|(_, cs)| !cs.is_empty())
+        .collect()
+}
+
+fn ns(t_s: f64) -> u64 {
+    // Rounded to the nanosecond; a time before 0 (none in a run) as 0.
+    (t_s * 1e9).round().max(0.0) as u64
+}
+
+/// Writes `run` as MCAP to `out`: the instants whose index is a multiple of `every` (1: all;
+/// a 60 s run at 1 kHz is about 200 MB of JSON at every instant).
+pub fn write_telemetry<W: Write + Seek>(
+    run: &Run,
+    out: W,
+    every: usize,
+) -> Result<TelemetrySummary, TelemetryError> {
+    let mut w = TelemetryWriter::new(out)?;
+    let estimated = run.samples.iter().any(|s| s.estimate.is_some());
+    let mut series: Vec<(Channel, Vec<&'static Column>)> = Vec::new();
+    let mut names = Vec::new();
+    for (topic, cols) in topics(run) {
+        let fields = std::iter::once("t_s").chain(cols.iter().map(|c| c.name).filter(|&n| n != "t_s"));
+        let schema = numbers_schema(&schema_name(topic), fields);
+        series.push((w.channel(topic.name(), &schema_name(topic), &schema)?, cols));
+        names.push(topic.name());
+    }
+    let pose = |w: &mut TelemetryWriter<W>, topic| w.channel(topic, POSE_IN_FRAME.0, POSE_IN_FRAME.1);
+    let robot = pose(&mut w, ROBOT_POSE)?;
+    let target = pose(&mut w, TARGET_POSE)?;
+    let estimate = if estimated { Some(pose(&mut w, ESTIMATE_POSE)?) } else { None };
+    let tf = w.channel(TF, FRAME_TRANSFORM.0, FRAME_TRANSFORM.1)?;
+    names.extend([ROBOT_POSE, TARGET_POSE]);
+    names.extend(estimate.map(|_| ESTIMATE_POSE));
+    names.push(TF);
+
+    let mut heading_d = 0.0;
+    let every = every.max(1);
+    for (i, s) in run.samples.iter().enumerate().filter(|(i, _)| i % every == 0) {
+        let t = ns(s.t_s);
+        for (channel, cols) in &series {
+            w.write(*channel, t, |out| {
+                let mut f = Fields::begin(out);
+                f.number("t_s", Some(s.t_s));
+                for c in cols.iter().filter(|c| c.name != "t_s") {
+                    f.number(c.name, (c.read)(s).value());
+                }
+                f.end();
+            })?;
+        }
+        let m = Pose2d { x_m: s.pose.x_m, y_m: s.pose.y_m, heading_rad: s.pose.theta_rad };
+        w.write(robot, t, |out| pose_in_frame(out, t, WORLD, m))?;
+        w.write(tf, t, |out| frame_transform(out, t, WORLD, ROBOT, m))?;
+        // The target's heading: the direction it moves in (toward the next instant).
+        if let Some(next) = run.samples.get(i + 1) {
+            let d = next.target_m - s.target_m;
+            if d.norm() > 0.0 {
+                heading_d = d[1].atan2(d[0]);
+            }
+        }
+        let d = Pose2d { x_m: s.target_m[0], y_m: s.target_m[1], heading_rad: heading_d };
+        w.write(target, t, |out| pose_in_frame(out, t, WORLD, d))?;
+        if let (Some(channel), Some(e)) = (estimate, &s.estimate) {
+            let p = Pose2d { x_m: e.pose.x_m, y_m: e.pose.y_m, heading_rad: e.pose.theta_rad };
+            w.write(channel, t, |out| pose_in_frame(out, t, WORLD, p))?;
+        }
+    }
+    let counts = w.finish()?;
+    Ok(TelemetrySummary {
+        topics: names.into_iter().zip(counts.into_values()).collect(),
+    })
+}
+
+fn schema_name(topic: Topic) -> String {
+    format!("wmr{}", topic.name().replace('/', "."))
+}
+
+/// The Foxglove layout for `run`'s telemetry: the poses in the 3-D panel, following the robot;
+/// plots of the errors, the torques, the wheel speeds and (with an estimator) its pose error.
+pub fn telemetry_layout(run: &Run) -> Layout {
+    let estimated = run.samples.iter().any(|s| s.estimate.is_some());
+    let path = |topic: Topic, field: &str| format!("{}.{field}", topic.name());
+    let mut plots = vec![
+        Plot {
+            title: "tracking error e [m]".into(),
+            paths: vec![path(Topic::Tracking, "e1_m"), path(Topic::Tracking, "e2_m")],
+        },
+        Plot {
+            title: "torque [N·m]".into(),
+            paths: vec![path(Topic::Torque, "tau_r_nm"), path(Topic::Torque, "tau_l_nm")],
+        },
+        Plot {
+            title: "wheel speed [rad/s]".into(),
+            paths: vec![path(Topic::Wheels, "phi_dot_r_rad_s"), path(Topic::Wheels, "phi_dot_l_rad_s")],
+        },
+    ];
+    if estimated {
+        plots.push(Plot {
+            title: "slip: estimate and truth [m/s]".into(),
+            paths: ["est_slip_r_m_s", "slip_r_m_s", "est_slip_lateral_m_s", "slip_lateral_m_s"]
+                .iter()
+                .map(|f| path(Topic::Estimator, f))
+                .collect(),
+        });
+    }
+    let mut scene_topics = vec![TF.to_string(), ROBOT_POSE.to_string(), TARGET_POSE.to_string()];
+    if estimated {
+        scene_topics.push(ESTIMATE_POSE.to_string());
+    }
+    Layout { scene_topics, follow_frame: ROBOT.into(), plots }
+}
