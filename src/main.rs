@@ -302,6 +302,21 @@ fn run(cli: Cli) -> Result<Outcome, String> {
             for path in written {
                 println!("wrote {}", path.display());
             }
+            let elf = fs::read(&library)
+                .map_err(|e| format!("cannot read `{}`: {e}", library.display()))?;
+            match wmr::fmi::package::required_glibc(&elf) {
+                Some((major, minor)) => println!(
+                    "their binary ({}) loads on glibc {major}.{minor} and newer{}",
+                    library.display(),
+                    if (major, minor) > (2, 17) {
+                        "; for glibc 2.17 (RHEL/CentOS 7), package the zigbuild library \
+                         scripts/test-fmu builds (see README, FMU)"
+                    } else {
+                        ""
+                    }
+                ),
+                None => println!("their binary ({}) names no glibc version", library.display()),
+            }
             Ok(Outcome::Done)
         }
         Command::BusLoad {

@@ -58,7 +58,21 @@ def test_a_state_of_the_other_model_or_a_corrupt_one_is_refused(version):
     assert "state of model code 2" in ctrl.log.text()
     with pytest.raises(Exception):
         robot.restore(data[: len(data) // 2])
+    assert "damaged" in robot.log.text()
+    with pytest.raises(Exception):
+        robot.restore(data[:6])
     assert "truncated" in robot.log.text()
+    # A flipped bit anywhere (one per 97 bytes here, every bit in tests/fmu_state.rs) is
+    # refused and leaves the live instance as it was.
+    ctrl_data = ctrl.save()
+    before = ctrl.get_reals(["tau_R", "tau_L"])
+    for byte in range(0, len(ctrl_data), 97):
+        bad = bytearray(ctrl_data)
+        bad[byte] ^= 1 << (byte % 8)
+        with pytest.raises(Exception):
+            ctrl.restore(bytes(bad))
+    assert ctrl.get_reals(["tau_R", "tau_L"]) == before
+    ctrl.restore(ctrl_data)
     # Both still work.
     ctrl.get_reals(["tau_R"])
     robot.step(0.0, wmrfmu.H)

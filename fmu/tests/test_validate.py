@@ -1,5 +1,7 @@
 """fmpy's validation finds no problem in any of the four FMUs."""
 
+from pathlib import Path
+
 import pytest
 from fmpy.validation import validate_fmu
 
@@ -64,6 +66,29 @@ def test_the_binary_loads_on_glibc_2_17(model, version, tmp_path):
     highest = max(versions)
     print(f"{model} FMI {version}: highest GLIBC symbol version {'.'.join(map(str, highest))}")
     assert highest <= (2, 17), f"needs GLIBC_{'.'.join(map(str, highest))}"
+
+
+def test_wmr_fmu_says_which_glibc_its_binary_needs(tmp_path):
+    """`wmr fmu` names the glibc its library needs, as objdump reads it: 2.17 or older for the
+    zigbuild binary the FMUs ship, newer for the host's own build (the README's quick command)."""
+    import os
+    import re
+    import subprocess
+    import zipfile
+
+    shipped = tmp_path / "shipped.so"
+    shipped.write_bytes(zipfile.ZipFile(wmrfmu.fmu_path("WmrRobot", 2)).read("binaries/linux64/WmrRobot.so"))
+    host = Path(os.environ["WMR_BIN"]).parent / "libwmr.so"
+    assert host.is_file(), f"{host}: build the library first"
+    said = {}
+    for name, lib in [("shipped", shipped), ("host", host)]:
+        out = subprocess.run([os.environ["WMR_BIN"], "fmu", "--library", str(lib),
+                              "--out", str(tmp_path / name)], capture_output=True, text=True, check=True).stdout
+        major, minor = re.search(r"loads on glibc (\d+)\.(\d+) and newer", out).groups()
+        said[name] = (int(major), int(minor))
+        assert said[name] == max(v[:2] for v in _glibc_versions(lib)), (name, out)
+        assert ("for glibc 2.17" in out) == (said[name] > (2, 17)), out
+    assert said["shipped"] <= (2, 17) < said["host"]
 
 
 @pytest.mark.parametrize("version", [2, 3])

@@ -157,7 +157,7 @@ impl ControlInput {
 /// An input a law must not be given.
 #[derive(Debug, Clone, Copy, PartialEq, thiserror::Error)]
 pub enum InputError {
-    #[error("input `{field}` is not finite ({value})")]
+    #[error("input `{field}` is not finite ({value:?})")]
     NotFinite { field: &'static str, value: f64 },
 }
 
@@ -168,7 +168,7 @@ pub enum StepError {
     Input(InputError),
     /// The law stepped, but its torque is not finite (small by value: a law whose state is
     /// poisoned fails every period, and the real-time loop that reports it must not allocate).
-    #[error("the law's torque is not finite ({}, {}) at t = {t_s} s", torque_nm[0], torque_nm[1])]
+    #[error("the law's torque is not finite ({:?}, {:?}) at t = {t_s:?} s", torque_nm[0], torque_nm[1])]
     Torque { t_s: f64, torque_nm: Vector2<f64> },
 }
 
@@ -335,7 +335,7 @@ pub enum LawError {
     },
     #[error("unknown law `{0}` (expected one of baseline, ch2, ch3, ch3-bl, ch4)")]
     UnknownLaw(String),
-    #[error("control period must be finite and > 0 s, got {0}")]
+    #[error("control period must be finite and > 0 s, got {0:?}")]
     Period(f64),
     #[error("nominal robot: {0}")]
     Nominal(crate::model::ModelError),

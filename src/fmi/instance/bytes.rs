@@ -5,7 +5,8 @@
 //! ```text
 //! "WMRFMUST" | u32 version | u32 model | u32 mode | f64 start time | f64 stop time (inf: none)
 //! | str scenario TOML | str scenario path | f64s config | f64s inputs | u32 input-set bits
-//! | u32 has-core | f64s core state          (str = u64 length + UTF-8, f64s = u64 count + f64)
+//! | u32 has-core | f64s core state | u32 CRC-32 of all the bytes before it
+//!                                          (str = u64 length + UTF-8, f64s = u64 count + f64)
 //! ```
 
 use crate::fmi::error::StateFormatError;
@@ -15,8 +16,9 @@ pub const MAGIC: &[u8; 8] = b"WMRFMUST";
 /// (model exchange), modes 4 and 5 (Event, Continuous-Time). 4: sensing — the controller's
 /// `inputs` parameter, its held outputs with the estimate's, its frame assembler and its
 /// core controller (law, estimator, held torque); the robot's sensor models and their latest
-/// readings.
-pub const VERSION: u32 = 4;
+/// readings. 5: a CRC-32 (IEEE, as zip's) at the end: a damaged state is refused before
+/// anything of it is read.
+pub const VERSION: u32 = 5;
 
 #[derive(Default)]
 pub struct Writer {
@@ -41,6 +43,25 @@ impl Writer {
         self.u64(v.len() as u64);
         v.iter().for_each(|x| self.f64(*x));
     }
+
+    /// The bytes, with their checksum appended.
+    pub fn finish(mut self) -> Vec<u8> {
+        let crc = crc32fast::hash(&self.bytes);
+        self.u32(crc);
+        self.bytes
+    }
+}
+
+/// The bytes of a state before its checksum, if the checksum holds.
+pub fn checked(data: &[u8]) -> Result<&[u8], StateFormatError> {
+    let split = data.len().checked_sub(4).ok_or(StateFormatError::Truncated)?;
+    let (body, crc) = data.split_at(split);
+    let stored = u32::from_le_bytes([crc[0], crc[1], crc[2], crc[3]]);
+    let computed = crc32fast::hash(body);
+    if stored != computed {
+        return Err(StateFormatError::Checksum { stored, computed });
+    }
+    Ok(body)
 }
 
 pub struct Reader<'a> {

@@ -197,6 +197,8 @@ impl Model for Controller {
         controller_inputs(config)
     }
 
+    const INPUT_COUNT: usize = i::COUNT;
+
     /// With raw inputs, a reading stamped after the controller's time is refused: it cannot
     /// have been taken yet (the robot's stamps are its own clock's, the same sums).
     fn check_input(

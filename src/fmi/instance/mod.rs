@@ -383,7 +383,7 @@ impl Instance {
     }
 
     pub fn set_integer(&mut self, vr: u32, v: i32) -> Result<(), Fail> {
-        self.set_int(vr, v, Type::Integer)
+        self.set_int(vr, i64::from(v), Type::Integer)
     }
 
     /// FMI 3.0 Int64: the enumerations.
@@ -392,8 +392,7 @@ impl Instance {
     }
 
     pub fn set_enumeration(&mut self, vr: u32, v: i64) -> Result<(), Fail> {
-        // Beyond i32 is beyond every declared range: saturate and let the range refuse it.
-        let v = v.clamp(i64::from(i32::MIN), i64::from(i32::MAX)) as i32;
+        // The value as given: the range check (and its message) sees it whole.
         self.set_int(vr, v, Type::Enumeration)
     }
 
@@ -403,7 +402,7 @@ impl Instance {
         with_slot!(&mut self.model, s => s.get_integer(vr, ty, fmi2))
     }
 
-    fn set_int(&mut self, vr: u32, v: i32, ty: Type) -> Result<(), Fail> {
+    fn set_int(&mut self, vr: u32, v: i64, ty: Type) -> Result<(), Fail> {
         self.require(Call::SetValues)?;
         let (mode, fmi2) = (self.mode, self.version == FmiVersion::Fmi2);
         with_slot!(&mut self.model, s => s.set_integer(vr, v, mode, ty, fmi2))

@@ -36,6 +36,8 @@ pub trait Model: Sized {
     }
     /// The inputs' start values for a configuration.
     fn start_inputs(config: &Self::Config) -> Vec<f64>;
+    /// How many inputs the model has (whatever its configuration).
+    const INPUT_COUNT: usize;
 
     /// Builds the running model at `start_time_s`, validating the configuration.
     fn build(config: &Self::Config, start_time_s: f64) -> Result<Self, FmuError> {

@@ -236,6 +236,8 @@ impl Model for Robot {
         robot_inputs(config)
     }
 
+    const INPUT_COUNT: usize = crate::fmi::variables::robot::input::COUNT;
+
     fn build_valid_scenario(config: &RobotConfig, start_time_s: f64) -> Result<Self, FmuError> {
         let sc = &config.scenario;
         let mut plant = sc.plant();

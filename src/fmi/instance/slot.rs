@@ -55,15 +55,34 @@ impl<M: Model> Slot<M> {
     }
 }
 
-fn out_of_range<C>(var: &Var<C>, v: f64) -> FmuError {
+/// A value an out-of-range message shows: an integer as it was given, a real as the shortest
+/// round trip.
+enum Shown {
+    Int(i64),
+    Real(f64),
+}
+
+impl From<i64> for Shown {
+    fn from(v: i64) -> Self {
+        Shown::Int(v)
+    }
+}
+
+impl From<f64> for Shown {
+    fn from(v: f64) -> Self {
+        Shown::Real(v)
+    }
+}
+
+fn out_of_range<C>(var: &Var<C>, v: impl Into<Shown>) -> FmuError {
     let (min, max) = var.range.unwrap_or((f64::NEG_INFINITY, f64::INFINITY));
-    let show = |x: f64| {
-        if matches!(var.ty(), Type::Integer | Type::Enumeration) {
-            format!("{}", x as i64)
-        } else {
-            format!("{x:?}")
-        }
+    let integer = matches!(var.ty(), Type::Integer | Type::Enumeration);
+    let show = |x: Shown| match x {
+        Shown::Int(i) => i.to_string(),
+        Shown::Real(x) if integer && x.is_finite() => format!("{}", x as i64),
+        Shown::Real(x) => format!("{x:?}"),
     };
+    let (v, min, max) = (v.into(), Shown::Real(min), Shown::Real(max));
     FmuError::OutOfRange {
         name: var.name,
         value: show(v),
@@ -246,20 +265,22 @@ impl<M: Model> Slot<M> {
     pub fn set_integer(
         &mut self,
         vr: u32,
-        v: i32,
+        v: i64,
         mode: Mode,
         ty: Type,
         fmi2: bool,
     ) -> Result<(), Fail> {
         let var = Self::int_var(vr, ty, fmi2)?;
         Self::check_settable(var, mode)?;
-        if !var.admits(f64::from(v)) {
+        // Every integer variable's range lies within i32 (FMI 3.0's Int64 enumerations too).
+        let in_range = i32::try_from(v).ok().filter(|&v| var.admits(f64::from(v)));
+        let Some(v) = in_range else {
             return Err(Fail::error(format!(
                 "{}: rejected, the previous value {} is kept",
-                out_of_range(var, f64::from(v)),
+                out_of_range(var, v),
                 self.get_integer(vr, ty, fmi2)?
             )));
-        }
+        };
         match &var.access {
             Access::Integer { set, .. } => {
                 set(&mut self.config, v);
@@ -344,8 +365,9 @@ impl<M: Model> Slot<M> {
         let n = (h / step).round();
         if n < 1.0 || (h - n * step).abs() > STEP_TOLERANCE * h {
             return Err(Fail::error(format!(
-                "communication step size {h:?} s is not a whole number of internal steps of {step:?} s: \
-                 rejected, the FMU's state is unchanged"
+                "communication step size {h:?} s is not a whole number of internal steps of {step:?} s \
+                 (set by `control_period` and `plant_substeps`; fixedInternalStepSize is the default \
+                 configuration's): rejected, the FMU's state is unchanged"
             )));
         }
         // n ≤ 2^64 here only if h/step is; `as` saturates, and the bound below refuses it.
@@ -361,6 +383,15 @@ impl<M: Model> Slot<M> {
         if !t.is_finite() || (t - now).abs() > 1e-3 * step {
             return Err(Fail::error(format!(
                 "communication point {t:?} s is not the FMU's time {now:?} s"
+            )));
+        }
+        // Far from 0 a double cannot hold t + h: the step would not advance time (at 1e22 s
+        // a millisecond is below the resolution) and the next doStep would repeat it.
+        let advanced = (now + h) - now;
+        if (advanced - h).abs() > 1e-3 * step {
+            return Err(Fail::error(format!(
+                "at {now:?} s a step of {h:?} s advances time by {advanced:?} s (the time is \
+                 beyond what a double resolves at this step): rejected, the FMU's state is unchanged"
             )));
         }
         if let Some(stop) = stop_time
@@ -411,7 +442,7 @@ impl<M: Model> Slot<M> {
                 w.f64s(&[]);
             }
         }
-        Ok(w.bytes)
+        Ok(w.finish())
     }
 
     /// Rebuilds an instance from [`Slot::serialize`]'s bytes; returns it and its mode.
@@ -430,6 +461,11 @@ impl<M: Model> Slot<M> {
             }
             .into());
         }
+        // Nothing of a damaged state is parsed (a flipped bit in the scenario's text could
+        // make it one no file gives).
+        let mut r = Reader::new(bytes::checked(data)?);
+        r.magic()?;
+        r.u32()?;
         let kind = r.u32()?;
         if kind != M::KIND as u32 {
             return Err(StateFormatError::WrongModel {
@@ -446,7 +482,7 @@ impl<M: Model> Slot<M> {
         let path = r.str()?;
         let config = M::config_from(sc, path, &r.f64s()?)?;
         let inputs = r.f64s()?;
-        let expected = M::start_inputs(&config).len();
+        let expected = M::INPUT_COUNT;
         if inputs.len() != expected || inputs.iter().any(|v| !v.is_finite()) {
             return Err(StateFormatError::Inputs.into());
         }

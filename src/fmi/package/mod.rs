@@ -1,5 +1,6 @@
 //! Packaging: the four `.fmu` files (two models × FMI 2.0 / 3.0) from the one library.
 
+mod glibc;
 mod icon;
 mod png;
 mod ssp;
@@ -7,7 +8,8 @@ mod zip;
 
 pub use ssp::SSP_NAME;
 
-pub use zip::{crc32, zip};
+pub use glibc::required_glibc;
+pub use zip::zip;
 
 use std::path::{Path, PathBuf};
 

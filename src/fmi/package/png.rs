@@ -1,7 +1,6 @@
 //! A minimal PNG writer (8-bit RGBA, zlib with stored blocks): all an FMU icon needs, with no
 //! dependency. The file is a fixed function of the pixels, so packaging stays reproducible.
 
-use super::crc32;
 
 /// The PNG file of a `width`×`height` RGBA image (`rgba` row by row, 4 bytes a pixel).
 pub fn png(width: u32, height: u32, rgba: &[u8]) -> Vec<u8> {
@@ -32,7 +31,7 @@ fn chunk(out: &mut Vec<u8>, kind: &[u8; 4], data: &[u8]) {
     let start = out.len();
     out.extend_from_slice(kind);
     out.extend_from_slice(data);
-    let crc = crc32(&out[start..]);
+    let crc = crc32fast::hash(&out[start..]);
     out.extend_from_slice(&crc.to_be_bytes());
 }
 

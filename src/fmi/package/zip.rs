@@ -1,21 +1,5 @@
 //! A minimal ZIP writer (stored entries, CRC-32): all an `.fmu` needs, without a dependency.
 
-/// CRC-32 (IEEE 802.3, reflected, polynomial 0xEDB88320).
-pub fn crc32(data: &[u8]) -> u32 {
-    let mut crc = !0u32;
-    for &b in data {
-        crc ^= u32::from(b);
-        for _ in 0..8 {
-            crc = if crc & 1 != 0 {
-                (crc >> 1) ^ 0xEDB8_8320
-            } else {
-                crc >> 1
-            };
-        }
-    }
-    !crc
-}
-
 /// The bytes of a ZIP archive holding `files` (path, contents), uncompressed.
 pub fn zip(files: &[(String, Vec<u8>)]) -> Vec<u8> {
     let mut out = Vec::new();
@@ -24,7 +8,7 @@ pub fn zip(files: &[(String, Vec<u8>)]) -> Vec<u8> {
     let (dos_time, dos_date) = (0u16, (1u16 << 5) | 1);
     for (name, data) in files {
         let offset = out.len() as u32;
-        let crc = crc32(data);
+        let crc = crc32fast::hash(data);
         let size = data.len() as u32;
         let header = |sig: u32, central_entry: bool| {
             let mut h = Vec::new();
@@ -73,6 +57,7 @@ pub fn zip(files: &[(String, Vec<u8>)]) -> Vec<u8> {
 mod tests {
     #[test]
     fn crc_of_the_check_string() {
-        assert_eq!(super::crc32(b"123456789"), 0xCBF4_3926);
+        // ZIP's CRC-32 (IEEE 802.3, reflected): the standard check value.
+        assert_eq!(crc32fast::hash(b"123456789"), 0xCBF4_3926);
     }
 }

@@ -632,7 +632,7 @@ pub static CONTROLLER: &[Var<ControllerConfig>] = &[
         Some("s"),
         Some("ms"),
         [1e-6, 1.0],
-        "control period: the law runs once per period (zero-order hold)",
+        "control period: the law runs once per period (zero-order hold). It is the internal step: every doStep must be a whole number of periods (fixedInternalStepSize states the default's; a master that sets this steps by the value it set)",
         |c| c.scenario.control_period_s
     ),
     real_param!(

@@ -342,7 +342,7 @@ pub static ROBOT: &[Var<RobotConfig>] = &[
         Some("s"),
         Some("ms"),
         [1e-6, 1.0],
-        "control period; with plant_substeps it sets the RK4 step",
+        "control period; with plant_substeps it sets the RK4 step, the internal step: every doStep must be a whole number of it (fixedInternalStepSize states the default's; a master that sets these steps by what they give)",
         |c| c.scenario.control_period_s
     ),
     real_param!(
