@@ -30,7 +30,9 @@ fn every_single_bit_flip_is_refused_as_damage() {
         for bit in 0..8 {
             let mut bad = good.clone();
             bad[byte] ^= 1 << bit;
-            let e = Slot::<fmu::Controller>::deserialize(&bad).err().expect("refused");
+            let e = Slot::<fmu::Controller>::deserialize(&bad)
+                .err()
+                .expect("refused");
             // The header's first fields are checked before the checksum (a clearer message).
             let m = e.message;
             assert!(
@@ -58,7 +60,10 @@ fn a_scenario_no_file_gives_restores_before_initialization_and_is_refused_with_a
     };
     // Without a running core it restores as it was (exitInitialization refuses it then).
     let (mut slot, _) = Slot::<fmu::Controller>::deserialize(&edit(saved(false))).unwrap();
-    let e = slot.core().err().expect("an invalid scenario does not build");
+    let e = slot
+        .core()
+        .err()
+        .expect("an invalid scenario does not build");
     assert!(e.message.contains("mass"), "{}", e.message);
     // With one it is refused, naming the field.
     let e = Slot::<fmu::Controller>::deserialize(&edit(saved(true)))
@@ -76,7 +81,12 @@ fn a_step_that_cannot_advance_time_is_refused() {
         let t = slot.core().unwrap().time();
         assert_eq!(t, start);
         let r = slot.do_step(t, 1e-3);
-        assert_eq!(r.is_err(), refused, "start {start}: {:?}", r.err().map(|e| e.message));
+        assert_eq!(
+            r.is_err(),
+            refused,
+            "start {start}: {:?}",
+            r.err().map(|e| e.message)
+        );
         if refused {
             // Nothing changed: the same call is refused again, the time has not moved.
             assert_eq!(slot.core().unwrap().time(), start);
@@ -97,7 +107,13 @@ fn messages_show_numbers_as_given_or_shortest() {
         .find(|v| v.name == "law")
         .expect("a `law` parameter");
     let e = slot
-        .set_integer(law.vr, 1 << 40, Mode::Instantiated, Type::Enumeration, false)
+        .set_integer(
+            law.vr,
+            1 << 40,
+            Mode::Instantiated,
+            Type::Enumeration,
+            false,
+        )
         .err()
         .expect("beyond its range");
     assert!(e.message.contains("`law` = 1099511627776"), "{}", e.message);
@@ -106,5 +122,8 @@ fn messages_show_numbers_as_given_or_shortest() {
         torque_nm: nalgebra::Vector2::new(f64::NAN, 1e300),
     }
     .to_string();
-    assert_eq!(e, "the law's torque is not finite (NaN, 1e300) at t = 1e22 s");
+    assert_eq!(
+        e,
+        "the law's torque is not finite (NaN, 1e300) at t = 1e22 s"
+    );
 }

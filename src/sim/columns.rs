@@ -17,7 +17,11 @@ impl Cell {
     /// A number that is blank where it is NaN (a quantity that does not exist for this law or
     /// instant).
     fn or_blank(v: f64) -> Cell {
-        if v.is_nan() { Cell::Blank } else { Cell::Value(v) }
+        if v.is_nan() {
+            Cell::Blank
+        } else {
+            Cell::Value(v)
+        }
     }
 
     fn opt(v: Option<f64>) -> Cell {
@@ -110,18 +114,34 @@ pub(crate) const BASE: &[Column] = &[
     col("s2_rad_s", T::Tracking, |s| C::Value(s.s_rad_s[1])),
     col("tau_r_nm", T::Torque, |s| C::Value(s.torque_nm[0])),
     col("tau_l_nm", T::Torque, |s| C::Value(s.torque_nm[1])),
-    col("tau_r_applied_nm", T::Torque, |s| C::Value(s.applied_torque_nm[0])),
-    col("tau_l_applied_nm", T::Torque, |s| C::Value(s.applied_torque_nm[1])),
-    col("phi_dot_r_rad_s", T::Wheels, |s| C::Value(s.wheel_speed_rad_s[0])),
-    col("phi_dot_l_rad_s", T::Wheels, |s| C::Value(s.wheel_speed_rad_s[1])),
+    col("tau_r_applied_nm", T::Torque, |s| {
+        C::Value(s.applied_torque_nm[0])
+    }),
+    col("tau_l_applied_nm", T::Torque, |s| {
+        C::Value(s.applied_torque_nm[1])
+    }),
+    col("phi_dot_r_rad_s", T::Wheels, |s| {
+        C::Value(s.wheel_speed_rad_s[0])
+    }),
+    col("phi_dot_l_rad_s", T::Wheels, |s| {
+        C::Value(s.wheel_speed_rad_s[1])
+    }),
     col("f_hat_1", T::Learning, |s| C::or_blank(s.f_hat[0])),
     col("f_hat_2", T::Learning, |s| C::or_blank(s.f_hat[1])),
     col("f_true_1", T::Learning, |s| C::or_blank(s.f_true[0])),
     col("f_true_2", T::Learning, |s| C::or_blank(s.f_true[1])),
-    col("f_tau_d_1", T::Learning, |s| C::or_blank(s.f_disturbance[0])),
-    col("f_tau_d_2", T::Learning, |s| C::or_blank(s.f_disturbance[1])),
-    col("gamma_hat_m_s", T::Learning, |s| C::opt(s.adaptation.gamma_hat_m_s)),
-    col("upsilon_hat_nm", T::Learning, |s| C::opt(s.adaptation.upsilon_hat_nm)),
+    col("f_tau_d_1", T::Learning, |s| {
+        C::or_blank(s.f_disturbance[0])
+    }),
+    col("f_tau_d_2", T::Learning, |s| {
+        C::or_blank(s.f_disturbance[1])
+    }),
+    col("gamma_hat_m_s", T::Learning, |s| {
+        C::opt(s.adaptation.gamma_hat_m_s)
+    }),
+    col("upsilon_hat_nm", T::Learning, |s| {
+        C::opt(s.adaptation.upsilon_hat_nm)
+    }),
     col("saturated", T::Torque, |s| C::flag(s.saturated)),
     col("at_bound", T::Learning, |s| C::flag(s.adaptation.at_bound)),
 ];

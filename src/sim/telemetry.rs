@@ -31,7 +31,15 @@ fn topics(run: &Run) -> Vec<(Topic, Vec<&'static Column>)> {
     let all: Vec<&'static Column> = columns::of(&run.samples).collect();
     Topic::ALL
         .iter()
-        .map(|&t| (t, all.iter().copied().filter(|c| c.topic == t).collect::<Vec<_>>()))
+        .map(|&t| {
+            (
+                t,
+                all.iter()
+                    .copied()
+                    .filter(|c| c.topic == t)
+                    .collect::<Vec<_>>(),
+            )
+        })
         .filter(|(_, cs)| !cs.is_empty())
         .collect()
 }
@@ -53,15 +61,21 @@ pub fn write_telemetry<W: Write + Seek>(
     let mut series: Vec<(Channel, Vec<&'static Column>)> = Vec::new();
     let mut names = Vec::new();
     for (topic, cols) in topics(run) {
-        let fields = std::iter::once("t_s").chain(cols.iter().map(|c| c.name).filter(|&n| n != "t_s"));
+        let fields =
+            std::iter::once("t_s").chain(cols.iter().map(|c| c.name).filter(|&n| n != "t_s"));
         let schema = numbers_schema(&schema_name(topic), fields);
         series.push((w.channel(topic.name(), &schema_name(topic), &schema)?, cols));
         names.push(topic.name());
     }
-    let pose = |w: &mut TelemetryWriter<W>, topic| w.channel(topic, POSE_IN_FRAME.0, POSE_IN_FRAME.1);
+    let pose =
+        |w: &mut TelemetryWriter<W>, topic| w.channel(topic, POSE_IN_FRAME.0, POSE_IN_FRAME.1);
     let robot = pose(&mut w, ROBOT_POSE)?;
     let target = pose(&mut w, TARGET_POSE)?;
-    let estimate = if estimated { Some(pose(&mut w, ESTIMATE_POSE)?) } else { None };
+    let estimate = if estimated {
+        Some(pose(&mut w, ESTIMATE_POSE)?)
+    } else {
+        None
+    };
     let tf = w.channel(TF, FRAME_TRANSFORM.0, FRAME_TRANSFORM.1)?;
     names.extend([ROBOT_POSE, TARGET_POSE]);
     names.extend(estimate.map(|_| ESTIMATE_POSE));
@@ -69,7 +83,12 @@ pub fn write_telemetry<W: Write + Seek>(
 
     let mut heading_d = 0.0;
     let every = every.max(1);
-    for (i, s) in run.samples.iter().enumerate().filter(|(i, _)| i % every == 0) {
+    for (i, s) in run
+        .samples
+        .iter()
+        .enumerate()
+        .filter(|(i, _)| i % every == 0)
+    {
         let t = ns(s.t_s);
         for (channel, cols) in &series {
             w.write(*channel, t, |out| {
@@ -81,7 +100,11 @@ pub fn write_telemetry<W: Write + Seek>(
                 f.end();
             })?;
         }
-        let m = Pose2d { x_m: s.pose.x_m, y_m: s.pose.y_m, heading_rad: s.pose.theta_rad };
+        let m = Pose2d {
+            x_m: s.pose.x_m,
+            y_m: s.pose.y_m,
+            heading_rad: s.pose.theta_rad,
+        };
         w.write(robot, t, |out| pose_in_frame(out, t, WORLD, m))?;
         w.write(tf, t, |out| frame_transform(out, t, WORLD, ROBOT, m))?;
         // The target's heading: the direction it moves in (toward the next instant).
@@ -91,10 +114,18 @@ pub fn write_telemetry<W: Write + Seek>(
                 heading_d = d[1].atan2(d[0]);
             }
         }
-        let d = Pose2d { x_m: s.target_m[0], y_m: s.target_m[1], heading_rad: heading_d };
+        let d = Pose2d {
+            x_m: s.target_m[0],
+            y_m: s.target_m[1],
+            heading_rad: heading_d,
+        };
         w.write(target, t, |out| pose_in_frame(out, t, WORLD, d))?;
         if let (Some(channel), Some(e)) = (estimate, &s.estimate) {
-            let p = Pose2d { x_m: e.pose.x_m, y_m: e.pose.y_m, heading_rad: e.pose.theta_rad };
+            let p = Pose2d {
+                x_m: e.pose.x_m,
+                y_m: e.pose.y_m,
+                heading_rad: e.pose.theta_rad,
+            };
             w.write(channel, t, |out| pose_in_frame(out, t, WORLD, p))?;
         }
     }
@@ -120,25 +151,44 @@ pub fn telemetry_layout(run: &Run) -> Layout {
         },
         Plot {
             title: "torque [N·m]".into(),
-            paths: vec![path(Topic::Torque, "tau_r_nm"), path(Topic::Torque, "tau_l_nm")],
+            paths: vec![
+                path(Topic::Torque, "tau_r_nm"),
+                path(Topic::Torque, "tau_l_nm"),
+            ],
         },
         Plot {
             title: "wheel speed [rad/s]".into(),
-            paths: vec![path(Topic::Wheels, "phi_dot_r_rad_s"), path(Topic::Wheels, "phi_dot_l_rad_s")],
+            paths: vec![
+                path(Topic::Wheels, "phi_dot_r_rad_s"),
+                path(Topic::Wheels, "phi_dot_l_rad_s"),
+            ],
         },
     ];
     if estimated {
         plots.push(Plot {
             title: "slip: estimate and truth [m/s]".into(),
-            paths: ["est_slip_r_m_s", "slip_r_m_s", "est_slip_lateral_m_s", "slip_lateral_m_s"]
-                .iter()
-                .map(|f| path(Topic::Estimator, f))
-                .collect(),
+            paths: [
+                "est_slip_r_m_s",
+                "slip_r_m_s",
+                "est_slip_lateral_m_s",
+                "slip_lateral_m_s",
+            ]
+            .iter()
+            .map(|f| path(Topic::Estimator, f))
+            .collect(),
         });
     }
-    let mut scene_topics = vec![TF.to_string(), ROBOT_POSE.to_string(), TARGET_POSE.to_string()];
+    let mut scene_topics = vec![
+        TF.to_string(),
+        ROBOT_POSE.to_string(),
+        TARGET_POSE.to_string(),
+    ];
     if estimated {
         scene_topics.push(ESTIMATE_POSE.to_string());
     }
-    Layout { scene_topics, follow_frame: ROBOT.into(), plots }
+    Layout {
+        scene_topics,
+        follow_frame: ROBOT.into(),
+        plots,
+    }
 }

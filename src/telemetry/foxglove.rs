@@ -101,7 +101,11 @@ mod tests {
     #[test]
     fn messages_are_json_with_the_fields_foxglove_reads() {
         let mut s = String::new();
-        let pose = Pose2d { x_m: 1.5, y_m: -2.0, heading_rad: std::f64::consts::PI };
+        let pose = Pose2d {
+            x_m: 1.5,
+            y_m: -2.0,
+            heading_rad: std::f64::consts::PI,
+        };
         pose_in_frame(&mut s, 3_000_000_001, "world", pose);
         let v: serde_json::Value = serde_json::from_str(&s).unwrap();
         assert_eq!(v["timestamp"]["sec"], 3);
@@ -109,7 +113,16 @@ mod tests {
         assert_eq!(v["pose"]["position"]["x"], 1.5);
         assert!((v["pose"]["orientation"]["z"].as_f64().unwrap() - 1.0).abs() < 1e-15);
         s.clear();
-        frame_transform(&mut s, 0, "world", "robot", Pose2d { heading_rad: f64::NAN, ..pose });
+        frame_transform(
+            &mut s,
+            0,
+            "world",
+            "robot",
+            Pose2d {
+                heading_rad: f64::NAN,
+                ..pose
+            },
+        );
         let v: serde_json::Value = serde_json::from_str(&s).unwrap();
         assert_eq!(v["child_frame_id"], "robot");
         assert_eq!(v["rotation"]["w"], 1.0);

@@ -72,7 +72,8 @@ impl<W: Write + Seek> TelemetryWriter<W> {
             publish_time: t_ns,
         };
         *count += 1;
-        self.mcap.write_to_known_channel(&header, self.json.as_bytes())?;
+        self.mcap
+            .write_to_known_channel(&header, self.json.as_bytes())?;
         Ok(())
     }
 
