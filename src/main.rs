@@ -62,6 +62,18 @@ enum Command {
         #[arg(long)]
         json: bool,
     },
+    /// Print the scenario's target as CSV (t_s, x_m, y_m, vx_m_s, vy_m_s, ax_m_s2, ay_m_s2), every
+    /// `step_s` over the run, or at the knots of a file target's spline.
+    Target {
+        /// Scenario file (TOML); the built-in circle when absent.
+        #[arg(long)]
+        scenario: Option<PathBuf>,
+        #[arg(long, default_value_t = 0.1)]
+        step_s: f64,
+        /// At the knots of a file target (its samples, or its waypoints at their times).
+        #[arg(long)]
+        knots: bool,
+    },
     /// Monte Carlo over a distribution of scenarios (TOML): every law on every sample, JSON
     /// lines, a summary of the claims and the laws, an SVG.
     Campaign(wmr::campaign::cli::Args),
@@ -268,6 +280,15 @@ fn run(cli: Cli) -> Result<Outcome, String> {
             }
             Ok(Outcome::of(&reports))
         }
+        Command::Target {
+            scenario,
+            step_s,
+            knots,
+        } => {
+            let sc = load(scenario.as_deref())?;
+            print!("{}", target_csv(&sc, step_s, knots)?);
+            Ok(Outcome::Done)
+        }
         Command::Campaign(args) => wmr::campaign::cli::campaign(&args).map(|()| Outcome::Done),
         Command::Fmu {
             out,
@@ -361,6 +382,33 @@ fn run(cli: Cli) -> Result<Outcome, String> {
             bus_time,
         } => replay(&log, &config, bus_time.time_scale).map(|()| Outcome::Done),
     }
+}
+
+/// `wmr target`: the target's motion as CSV, each number in its shortest exact form.
+fn target_csv(sc: &Scenario, step_s: f64, knots: bool) -> Result<String, String> {
+    use std::fmt::Write as _;
+    let times: Vec<f64> = if knots {
+        match &sc.target {
+            wmr::model::Trajectory::File(f) => f.knot_times_s().to_vec(),
+            _ => return Err("`--knots`: the scenario's target is not a file".into()),
+        }
+    } else {
+        if !(step_s.is_finite() && step_s > 0.0) {
+            return Err(format!("`--step-s` must be finite and > 0, got {step_s}"));
+        }
+        let n = (sc.duration_s / step_s).floor() as u64;
+        (0..=n).map(|i| i as f64 * step_s).collect()
+    };
+    let mut out = String::from("t_s,x_m,y_m,vx_m_s,vy_m_s,ax_m_s2,ay_m_s2\n");
+    for t in times {
+        let d = sc.target.at(t);
+        let _ = writeln!(
+            out,
+            "{t},{},{},{},{},{},{}",
+            d.pos_m.x, d.pos_m.y, d.vel_m_s.x, d.vel_m_s.y, d.acc_m_s2.x, d.acc_m_s2.y
+        );
+    }
+    Ok(out)
 }
 
 /// `wmr bus-load`: the worst-case load the DBC's cycle times (and a profile's drives) put on

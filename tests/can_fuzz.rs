@@ -360,7 +360,7 @@ fn mutated_dbcs_give_a_clear_error_or_a_working_gateway() {
             drives,
             Controller::direct(law),
             None,
-            sc.target,
+            sc.target.clone(),
             10,
         ) else {
             refused += 1;
@@ -407,7 +407,7 @@ fn a_dbc_whose_ranges_exceed_their_bits_is_refused_at_load() {
         drives,
         Controller::direct(law),
         None,
-        sc.target,
+        sc.target.clone(),
         10,
     )
     .unwrap();

@@ -468,7 +468,7 @@ impl Controller {
         let mut c = Controller {
             slot,
             dt_s: sc.control_period_s,
-            target: sc.target,
+            target: sc.target.clone(),
             law,
             reading_keys: interned(py, &READINGS),
             target_keys: interned(py, &TARGET),
@@ -550,7 +550,7 @@ impl Controller {
         let sc = slot.config.scenario.clone();
         self.law = slot.config.law_kind();
         self.dt_s = sc.control_period_s;
-        self.target = sc.target;
+        self.target = sc.target.clone();
         self.slot = slot;
         self.core()?;
         Ok(())

@@ -10,6 +10,7 @@ use serde::{Deserialize, Serialize, Serializer};
 use super::CampaignError;
 use crate::config::rule::Fields;
 use crate::config::{Rule, Scenario};
+use crate::model::Trajectory;
 
 /// A campaign as declared: what to vary around which scenario.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -137,7 +138,9 @@ pub struct ActuatorChoices {
     pub torque_limit_nm: Option<Vec<TorqueLimit>>,
 }
 
-/// The target trajectory (2.1): its parameters, replacing the base's.
+/// The target trajectory (2.1): its parameters, replacing the base's. Only for a base whose
+/// target is of that family: over a figure-eight or a file target they would not apply, and
+/// the campaign is refused.
 #[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct TargetRanges {
@@ -145,6 +148,15 @@ pub struct TargetRanges {
     pub rate_rad_s: Option<Range>,
     pub drift_m_s: Option<Range>,
     pub drift_slope: Option<Range>,
+}
+
+impl TargetRanges {
+    fn any(&self) -> bool {
+        self.radius_m.is_some()
+            || self.rate_rad_s.is_some()
+            || self.drift_m_s.is_some()
+            || self.drift_slope.is_some()
+    }
 }
 
 /// A torque limit: `"none"` or a limit per wheel [N·m].
@@ -285,6 +297,14 @@ impl Distribution {
                     "{} s exceeds the base scenario's duration_s {} s",
                     period.max, base.duration_s
                 ),
+            });
+        }
+        if self.target.any() && !matches!(base.target, Trajectory::DriftCircle(_)) {
+            return Err(CampaignError::Invalid {
+                field: "target".into(),
+                reason: "draws the parameters of the family (2.1) (drift-circle), but the base \
+                         scenario's target is another shape (a figure-eight or a file)"
+                    .into(),
             });
         }
         if self.sensors.any() && base.sensors.is_none() {

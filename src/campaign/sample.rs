@@ -155,7 +155,8 @@ impl Overrides {
         if let Some(sensors) = &mut s.sensors {
             self.apply_sensors(sensors, s.control_period_s);
         }
-        // The trajectory ranges are those of the family (2.1); another shape keeps its own.
+        // The trajectory ranges are those of the family (2.1); a distribution drawing them over
+        // another shape is refused (Distribution::validate).
         if let Trajectory::DriftCircle(t) = &mut s.target {
             t.radius_m = self.target_radius_m.unwrap_or(t.radius_m);
             t.rate_rad_s = self.target_rate_rad_s.unwrap_or(t.rate_rad_s);

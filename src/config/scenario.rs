@@ -11,7 +11,8 @@ use crate::control::Controller;
 use crate::estimation::{EstimatorConfig, EstimatorError};
 use crate::laws::{AnyLaw, LawContext, LawError, LawKind, LawsConfig, MotionScale};
 use crate::model::{
-    Disturbance, ModelError, Payload, Plant, PlantState, RobotParams, SlipProfile, Trajectory,
+    Disturbance, FileSpec, FileTarget, ModelError, Payload, Plant, PlantState, RobotParams,
+    SlipProfile, TargetFileError, Trajectory,
 };
 use crate::sensors::{SensorError, Sensors, SensorsConfig};
 
@@ -61,6 +62,12 @@ pub enum ScenarioError {
         #[source]
         source: EstimatorError,
     },
+    #[error("`{path}`: {source}")]
+    Target {
+        path: PathBuf,
+        #[source]
+        source: TargetFileError,
+    },
     #[error("`{path}`: `{field}` {reason}")]
     Invalid {
         path: PathBuf,
@@ -82,6 +89,7 @@ impl ScenarioError {
                 ModelError::Value(b) => Some(b.field.clone()),
                 ModelError::Invalid { field, .. } => Some((*field).to_owned()),
             },
+            ScenarioError::Target { source, .. } => Some(source.field().to_owned()),
             ScenarioError::Law { source, .. } => quoted(&source.to_string()),
             ScenarioError::Sensor { source, .. } => quoted(&source.to_string()),
             ScenarioError::Estimator { source, .. } => quoted(&source.to_string()),
@@ -215,6 +223,7 @@ impl Scenario {
     }
 
     fn from_table(table: toml::Table, path: &Path) -> Result<Scenario, ScenarioError> {
+        check_target_file(&table, path)?;
         // serde_path_to_error names the field of a type error (`laws.ch4.rho: invalid type …`).
         let scenario: Scenario = serde_path_to_error::deserialize(toml::Value::Table(table))
             .map_err(|e| ScenarioError::Parse {
@@ -437,12 +446,54 @@ fn parse_table(text: &str, path: &Path, depth: usize) -> Result<toml::Table, Sce
     resolve_base(table, path, depth)
 }
 
+/// A file target's `path` made absolute against the folder of the scenario file `path` that
+/// names it (a base's target file is relative to the base), so that the resolved table (the
+/// Python package's dict, an FMU's state) finds it from anywhere.
+fn resolve_target_path(table: &mut toml::Table, path: &Path) {
+    // Only a file target has a `path` (the analytic shapes refuse unknown keys).
+    let Some(toml::Value::Table(target)) = table.get_mut("target") else {
+        return;
+    };
+    let Some(toml::Value::String(file)) = target.get_mut("path") else {
+        return;
+    };
+    let joined = path.parent().unwrap_or(Path::new(".")).join(&*file);
+    let absolute = std::path::absolute(&joined).unwrap_or(joined);
+    *file = absolute.to_string_lossy().into_owned();
+}
+
+/// Reads a file target's declaration and file before the whole scenario is deserialized, so
+/// that what is wrong with the file comes back typed, with its line ([`TargetFileError`]).
+fn check_target_file(table: &toml::Table, path: &Path) -> Result<(), ScenarioError> {
+    let Some(toml::Value::Table(target)) = table.get("target") else {
+        return Ok(());
+    };
+    if target.get("shape").and_then(toml::Value::as_str) != Some("file") {
+        return Ok(());
+    }
+    let mut spec = target.clone();
+    spec.remove("shape");
+    let spec: FileSpec = serde_path_to_error::deserialize(toml::Value::Table(spec)).map_err(
+        |e| ScenarioError::Parse {
+            path: path.to_path_buf(),
+            message: format!("`target.{}`: {}", e.path(), e.inner().message()),
+            field: Some(format!("target.{}", e.path())),
+        },
+    )?;
+    FileTarget::load(spec).map_err(|source| ScenarioError::Target {
+        path: path.to_path_buf(),
+        source,
+    })?;
+    Ok(())
+}
+
 /// Replaces a table's `base` key by the base file's table, merged under it.
 fn resolve_base(
     mut table: toml::Table,
     path: &Path,
     depth: usize,
 ) -> Result<toml::Table, ScenarioError> {
+    resolve_target_path(&mut table, path);
     let Some(base) = table.remove("base") else {
         return Ok(table);
     };

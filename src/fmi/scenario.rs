@@ -6,6 +6,7 @@ use std::sync::OnceLock;
 
 use super::error::FmuError;
 use crate::config::Scenario;
+use crate::model::Trajectory;
 
 /// The core's built-in circle ([`Scenario::builtin_circle`]), parsed once per process.
 pub fn builtin() -> &'static Scenario {
@@ -41,7 +42,44 @@ pub const SHIPPED: &[(&str, &str)] = &[
         "saturated.toml",
         include_str!("../../scenarios/saturated.toml"),
     ),
+    (
+        "waypoints.toml",
+        include_str!("../../scenarios/waypoints.toml"),
+    ),
 ];
+
+/// The target files the shipped scenarios name, at the same place relative to them.
+pub const SHIPPED_PATHS: &[(&str, &str)] = &[(
+    "paths/aisle-loop.csv",
+    include_str!("../../scenarios/paths/aisle-loop.csv"),
+)];
+
+/// Where a baked scenario's target file goes in the FMU's resources (its `path` rewritten to
+/// it, relative to `default.toml`).
+const BAKED_TARGET_DIR: &str = "baked-target";
+
+/// A scenario ready to bake into an FMU: its text for `resources/default.toml` and, for a file
+/// target, the file under its name in resources (the text names it there), read again from
+/// where the scenario found it.
+pub fn bake(scenario: &Scenario) -> Result<(String, Option<(String, Vec<u8>)>), FmuError> {
+    let Trajectory::File(file) = &scenario.target else {
+        return Ok((encode(scenario)?, None));
+    };
+    let source = &file.spec().path;
+    let name = source
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_else(|| "target.csv".into());
+    let packed = format!("{BAKED_TARGET_DIR}/{name}");
+    let bytes = std::fs::read(source).map_err(|e| FmuError::Io {
+        what: "read the target file",
+        path: source.clone(),
+        source: e,
+    })?;
+    let mut moved = scenario.clone();
+    moved.target = Trajectory::File(file.relocated(packed.clone().into()));
+    Ok((encode(&moved)?, Some((packed, bytes))))
+}
 
 /// The baked scenario in an FMU's resources folder, if there is one.
 pub fn baked(resources: Option<&Path>) -> Result<Option<Scenario>, FmuError> {
@@ -111,6 +149,18 @@ mod tests {
         assert_eq!(
             files, shipped,
             "add new scenario files to fmi::scenario::SHIPPED"
+        );
+        let paths = dir.join("paths");
+        let mut files: Vec<String> = std::fs::read_dir(&paths)
+            .unwrap()
+            .map(|e| format!("paths/{}", e.unwrap().file_name().into_string().unwrap()))
+            .filter(|n| n.ends_with(".csv"))
+            .collect();
+        files.sort();
+        let shipped: Vec<String> = SHIPPED_PATHS.iter().map(|(n, _)| n.to_string()).collect();
+        assert_eq!(
+            files, shipped,
+            "add new target files to fmi::scenario::SHIPPED_PATHS"
         );
     }
 

@@ -20,7 +20,10 @@ pub use measurement::{Measurement, Reading, TargetComponent};
 pub use params::RobotParams;
 pub use plant::{Plant, PlantState};
 pub use profiles::{Disturbance, Payload, SlipPatch, SlipProfile};
-pub use target::{DriftCircle, FigureEight, TargetState, Trajectory};
+pub use target::{
+    DriftCircle, FigureEight, FileSpec, FileTarget, PathLimits, TargetFileError, TargetState,
+    Trajectory,
+};
 
 use nalgebra::Vector3;
 

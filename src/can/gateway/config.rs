@@ -222,7 +222,7 @@ impl Loaded {
             self.drives(time_scale)?,
             self.controller()?,
             self.scenario.sensors.and_then(|s| s.encoders),
-            self.scenario.target,
+            self.scenario.target.clone(),
             capacity,
             time_scale,
         )

@@ -255,7 +255,7 @@ impl Model for Controller {
             dt_s,
             substeps: sc.plant_substeps,
             h_s: sc.plant_step_s(),
-            target: sc.target,
+            target: sc.target.clone(),
             target_from_inputs: config.target_from_inputs,
             raw_inputs: config.raw_inputs(),
         })

@@ -38,13 +38,16 @@ pub fn fmu_name(model: &str, version: FmiVersion) -> String {
     format!("{model}-{v}.fmu")
 }
 
+/// A baked scenario's text and its target file (name in resources, contents), if it has one.
+type Baked = (String, Option<(String, Vec<u8>)>);
+
 /// One `.fmu`: modelDescription.xml, the binary, documentation (with the license), the icon
 /// (FMI 2.0 `model.png`; FMI 3.0 `terminalsAndIcons/icon.png` with terminalsAndIcons.xml).
 fn one<M: Model>(
     version: FmiVersion,
     library: &[u8],
     generated: &Generated,
-    baked_text: Option<&str>,
+    baked: Option<&Baked>,
 ) -> Vec<u8> {
     let name = M::KIND.name();
     let mut files = vec![
@@ -65,14 +68,17 @@ fn one<M: Model>(
             LICENSE_TEXT.as_bytes().to_vec(),
         ),
     ];
-    for (name, text) in scenario::SHIPPED {
+    for (name, text) in scenario::SHIPPED.iter().chain(scenario::SHIPPED_PATHS) {
         files.push((format!("resources/{name}"), text.as_bytes().to_vec()));
     }
-    if let Some(text) = baked_text {
+    if let Some((text, target)) = baked {
         files.push((
             format!("resources/{}", scenario::BAKED),
             text.as_bytes().to_vec(),
         ));
+        if let Some((name, bytes)) = target {
+            files.push((format!("resources/{name}"), bytes.clone()));
+        }
     }
     match version {
         FmiVersion::Fmi2 => files.push(("model.png".into(), icon::icon_png())),
@@ -102,8 +108,8 @@ pub fn write_fmus(
     };
     let mut generated = Generated::from_env().map_err(FmuError::NoLibrary)?;
     generated.baked = bake.map(Scenario::load).transpose()?;
-    let baked_text = generated.baked.as_ref().map(scenario::encode).transpose()?;
-    let baked_text = baked_text.as_deref();
+    let baked = generated.baked.as_ref().map(scenario::bake).transpose()?;
+    let baked = baked.as_ref();
     let lib = std::fs::read(library).map_err(io("read the FMU binary", library))?;
     std::fs::create_dir_all(out).map_err(io("create", out))?;
     let mut written = Vec::new();
@@ -112,11 +118,11 @@ pub fn write_fmus(
         for (name, bytes) in [
             (
                 Controller::KIND.name(),
-                one::<Controller>(version, &lib, &generated, baked_text),
+                one::<Controller>(version, &lib, &generated, baked),
             ),
             (
                 Robot::KIND.name(),
-                one::<Robot>(version, &lib, &generated, baked_text),
+                one::<Robot>(version, &lib, &generated, baked),
             ),
         ] {
             let path = out.join(fmu_name(name, version));

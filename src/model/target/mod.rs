@@ -1,6 +1,14 @@
 //! Target trajectories with analytic derivatives: the dissertation's family (2.1) and a
 //! figure-eight whose speed and curvature vary, so that the dynamics the networks stand for are
-//! excited (beyond the dissertation).
+//! excited (beyond the dissertation); and a target read from a file, a planner's output
+//! (beyond the dissertation: [`file`]).
+
+mod csv;
+mod file;
+mod spline;
+mod timing;
+
+pub use file::{FileSpec, FileTarget, PathLimits, TargetFileError};
 
 use nalgebra::Vector2;
 use serde::{Deserialize, Serialize};
@@ -16,13 +24,15 @@ pub struct TargetState {
     pub acc_m_s2: Vector2<f64>,
 }
 
-/// The target's motion, by shape (`shape = "drift-circle"` or `"figure-eight"` in a scenario's
-/// `[target]` table).
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+/// The target's motion, by shape (`shape = "drift-circle"`, `"figure-eight"` or `"file"` in
+/// a scenario's `[target]` table). Not `Copy`: a file target shares its spline by reference
+/// count, so a clone stays cheap.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(tag = "shape", rename_all = "kebab-case")]
 pub enum Trajectory {
     DriftCircle(DriftCircle),
     FigureEight(FigureEight),
+    File(FileTarget),
 }
 
 /// (2.1): x_D = T_D t − R cos(υt) + x0,  y_D = β T_D t + R sin(υt) + y0.
@@ -90,6 +100,8 @@ impl Trajectory {
                 finite("target.x0_m", f.x0_m)?;
                 finite("target.y0_m", f.y0_m)
             }
+            // Checked when its file was read (FileTarget::load): there is no unchecked one.
+            Trajectory::File(_) => Ok(()),
         }
     }
 
@@ -98,6 +110,7 @@ impl Trajectory {
         match self {
             Trajectory::DriftCircle(c) => c.at(t_s),
             Trajectory::FigureEight(f) => f.at(t_s),
+            Trajectory::File(f) => f.at(t_s),
         }
     }
 }
