@@ -483,3 +483,64 @@ fn a_control_step_with_raw_sensors_allocates_nothing() {
         sc.steps() - 100
     );
 }
+
+/// An instance as an importer makes one from an unzipped FMU: `resources` its resources folder,
+/// `name` the `scenario` parameter (a name in it).
+fn instance_in(kind: ModelKind, resources: &Path, name: &str) -> Instance {
+    let mut inst = Instance::new(
+        kind,
+        (FmiVersion::Fmi2, Interface::CoSimulation),
+        Some(resources.to_path_buf()),
+        None,
+        Logger::new(Callback::None, "test", false),
+    );
+    inst.setup_experiment(0.0, None).unwrap();
+    inst.enter_initialization(None).unwrap();
+    let table_vr = match kind {
+        ModelKind::Controller => vr(CONTROLLER, "scenario"),
+        ModelKind::Robot => vr(ROBOT, "scenario"),
+    };
+    inst.set_string(table_vr, name).unwrap();
+    inst.exit_initialization().unwrap();
+    inst
+}
+
+#[test]
+fn the_fmus_follow_a_target_file_from_their_resources() {
+    use wmr::fmi::scenario::{SHIPPED, SHIPPED_PATHS, bake, baked};
+    // The resources folder as `wmr fmu` packs it: every shipped scenario and target file.
+    let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join("fmu-resources-waypoints");
+    let _ = std::fs::remove_dir_all(&dir);
+    for (name, text) in SHIPPED.iter().chain(SHIPPED_PATHS) {
+        let path = dir.join(name);
+        std::fs::create_dir_all(path.parent().unwrap()).unwrap();
+        std::fs::write(path, text).unwrap();
+    }
+    let sc =
+        Scenario::load(&Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/waypoints.toml"))
+            .unwrap();
+    let native = simulate(&sc, LawKind::Ch4).unwrap();
+    let mut pair = Pair {
+        ctrl: instance_in(ModelKind::Controller, &dir, "waypoints.toml"),
+        robot: instance_in(ModelKind::Robot, &dir, "waypoints.toml"),
+        t: 0.0,
+        raw_inputs: false,
+        split: 1,
+    };
+    let mut rows = Vec::new();
+    pair.run(2000, |r| rows.push(r));
+    assert_rows_are_native(&rows, &native.samples[..2000]);
+    // Baked (`wmr fmu --scenario scenarios/waypoints.toml`): the file packed beside
+    // default.toml, which names it there; loaded back it is the same target.
+    let bake_dir = dir.join("baked");
+    let (text, file) = bake(&sc).unwrap();
+    let (name, bytes) = file.unwrap();
+    std::fs::create_dir_all(bake_dir.join(&name).parent().unwrap()).unwrap();
+    std::fs::write(bake_dir.join(&name), bytes).unwrap();
+    std::fs::write(bake_dir.join("default.toml"), text).unwrap();
+    let back = baked(Some(&bake_dir)).unwrap().unwrap();
+    for t in [0.0, 7.3, 33.3, 59.9] {
+        assert_eq!(back.target.at(t), sc.target.at(t), "t = {t}");
+    }
+    std::fs::remove_dir_all(&dir).unwrap();
+}

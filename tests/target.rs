@@ -94,7 +94,10 @@ fn the_spline_is_exact_at_the_knots_and_c2_across_them() {
     for (t, line) in w.knot_times_s().iter().zip(way.lines().skip(1)) {
         let (x, y) = line.split_once(',').unwrap();
         let d = w.at(*t);
-        assert_eq!((d.pos_m.x, d.pos_m.y), (x.parse().unwrap(), y.parse().unwrap()));
+        assert_eq!(
+            (d.pos_m.x, d.pos_m.y),
+            (x.parse().unwrap(), y.parse().unwrap())
+        );
     }
     // Across every interior knot, position, velocity and acceleration have no jump: their
     // change over ±ε is what the next derivative makes of 2ε (a jump would be O(1)).
@@ -107,7 +110,10 @@ fn the_spline_is_exact_at_the_knots_and_c2_across_them() {
             let (l, r) = (target.at(t - eps), target.at(t + eps));
             assert!((r.pos_m - l.pos_m).norm() < 1e-6, "position at {t}");
             assert!((r.vel_m_s - l.vel_m_s).norm() < 1e-6, "velocity at {t}");
-            assert!((r.acc_m_s2 - l.acc_m_s2).norm() < 1e-5, "acceleration at {t}");
+            assert!(
+                (r.acc_m_s2 - l.acc_m_s2).norm() < 1e-5,
+                "acceleration at {t}"
+            );
         }
     }
     // Natural ends: no acceleration at the first and last sample; after the last the target
@@ -146,20 +152,86 @@ fn every_validation_error_names_its_line() {
     let way = "cruise_m_s = 0.5\naccel_m_s2 = 0.3";
     let path = Some("target.path".to_string());
     let cases: [(&str, &str, &str, usize, &str); 12] = [
-        ("time", "t_s,x_m,y_m\n0,0,0\n1,1,0\n\n1,2,0\n", "", 5, "time must increase"),
-        ("time back", "t_s,x_m,y_m\n0,0,0\n2,1,0\n1.5,2,0\n", "", 4, "after 2"),
-        ("nan", "t_s,x_m,y_m\n0,0,0\n1,NaN,0\n2,1,0\n", "", 3, "must be finite"),
-        ("inf", "t_s,x_m,y_m\n0,0,0\n1,0,0\n2,0,inf\n", "", 4, "`y_m` must be finite"),
-        ("text", "t_s,x_m,y_m\n0,0,0\n1,abc,0\n", "", 3, "`abc` is not a number"),
-        ("width", "t_s,x_m,y_m\n0,0,0\n1,0\n", "", 3, "2 fields, the header has 3"),
+        (
+            "time",
+            "t_s,x_m,y_m\n0,0,0\n1,1,0\n\n1,2,0\n",
+            "",
+            5,
+            "time must increase",
+        ),
+        (
+            "time back",
+            "t_s,x_m,y_m\n0,0,0\n2,1,0\n1.5,2,0\n",
+            "",
+            4,
+            "after 2",
+        ),
+        (
+            "nan",
+            "t_s,x_m,y_m\n0,0,0\n1,NaN,0\n2,1,0\n",
+            "",
+            3,
+            "must be finite",
+        ),
+        (
+            "inf",
+            "t_s,x_m,y_m\n0,0,0\n1,0,0\n2,0,inf\n",
+            "",
+            4,
+            "`y_m` must be finite",
+        ),
+        (
+            "text",
+            "t_s,x_m,y_m\n0,0,0\n1,abc,0\n",
+            "",
+            3,
+            "`abc` is not a number",
+        ),
+        (
+            "width",
+            "t_s,x_m,y_m\n0,0,0\n1,0\n",
+            "",
+            3,
+            "2 fields, the header has 3",
+        ),
         ("header", "\ntime,x,y\n0,0,0\n", "", 2, "header `time,x,y`"),
-        ("few", "t_s,x_m,y_m\n0,0,0\n", "", 2, "1 points, a samples file needs at least 2"),
-        ("few waypoints", "x_m,y_m\n0,0\n1,0\n", way, 3, "needs at least 3"),
-        ("repeat", "x_m,y_m\n0,0\n1,0\n1,0\n2,0\n", way, 4, "repeats the previous"),
+        (
+            "few",
+            "t_s,x_m,y_m\n0,0,0\n",
+            "",
+            2,
+            "1 points, a samples file needs at least 2",
+        ),
+        (
+            "few waypoints",
+            "x_m,y_m\n0,0\n1,0\n",
+            way,
+            3,
+            "needs at least 3",
+        ),
+        (
+            "repeat",
+            "x_m,y_m\n0,0\n1,0\n1,0\n2,0\n",
+            way,
+            4,
+            "repeats the previous",
+        ),
         // 0.2 m/s² past the 1 m/s² limit halfway: 1 m in 1 s, then back in 1 s.
-        ("acceleration", "t_s,x_m,y_m\n0,0,0\n1,0.6,0\n2,0,0\n", "", 3, "acceleration"),
+        (
+            "acceleration",
+            "t_s,x_m,y_m\n0,0,0\n1,0.6,0\n2,0,0\n",
+            "",
+            3,
+            "acceleration",
+        ),
         // A 90° corner without rounding, at 0.5 m/s.
-        ("curvature", "x_m,y_m\n0,0\n1,0\n2,0\n2,1\n2,2\n", way, 4, "curvature"),
+        (
+            "curvature",
+            "x_m,y_m\n0,0\n1,0\n2,0\n2,1\n2,2\n",
+            way,
+            4,
+            "curvature",
+        ),
     ];
     for (what, csv, extra, line, text) in cases {
         let (l, field, msg) = error(&dir, csv, extra);
@@ -176,9 +248,21 @@ fn every_validation_error_names_its_line() {
     for (csv, extra, field) in [
         ("x_m,y_m\n0,0\n1,0\n2,0\n", "", "target.cruise_m_s"),
         ("t_s,x_m,y_m\n0,0,0\n1,1,0\n", way, "target.cruise_m_s"),
-        ("x_m,y_m\n0,0\n1,0\n2,0\n", "cruise_m_s = 0.5", "target.accel_m_s2"),
-        ("x_m,y_m\n0,0\n1,0\n2,0\n", "cruise_m_s = 2.0\naccel_m_s2 = 0.3", "target.cruise_m_s"),
-        ("x_m,y_m\n0,0\n1,0\n2,0\n", "cruise_m_s = 0.5\naccel_m_s2 = 1.0", "target.accel_m_s2"),
+        (
+            "x_m,y_m\n0,0\n1,0\n2,0\n",
+            "cruise_m_s = 0.5",
+            "target.accel_m_s2",
+        ),
+        (
+            "x_m,y_m\n0,0\n1,0\n2,0\n",
+            "cruise_m_s = 2.0\naccel_m_s2 = 0.3",
+            "target.cruise_m_s",
+        ),
+        (
+            "x_m,y_m\n0,0\n1,0\n2,0\n",
+            "cruise_m_s = 0.5\naccel_m_s2 = 1.0",
+            "target.accel_m_s2",
+        ),
     ] {
         let (_, f, msg) = error(&dir, csv, extra);
         assert_eq!(f.as_deref(), Some(field), "{msg}");
@@ -193,14 +277,28 @@ fn every_validation_error_names_its_line() {
     let origin = dir.0.join("s.toml");
     let e = Scenario::from_toml_str(&text(&format!("path = \"none.csv\"\n{LIMITS}")), &origin)
         .unwrap_err();
-    assert!(matches!(&e, ScenarioError::Target { source: TargetFileError::Read { .. }, .. }));
+    assert!(matches!(
+        &e,
+        ScenarioError::Target {
+            source: TargetFileError::Read { .. },
+            ..
+        }
+    ));
     assert!(e.to_string().contains("none.csv"), "{e}");
-    let e = Scenario::from_toml_str(&text(&format!("path = \"a.csv\"\nspeed = 1\n{LIMITS}")), &origin)
-        .unwrap_err();
+    let e = Scenario::from_toml_str(
+        &text(&format!("path = \"a.csv\"\nspeed = 1\n{LIMITS}")),
+        &origin,
+    )
+    .unwrap_err();
     assert_eq!(e.field().as_deref(), Some("target.speed"), "{e}");
     let bad = LIMITS.replace("max_speed_m_s = 1.0", "max_speed_m_s = -1.0");
-    let e = Scenario::from_toml_str(&text(&format!("path = \"a.csv\"\n{bad}")), &origin).unwrap_err();
-    assert_eq!(e.field().as_deref(), Some("target.limits.max_speed_m_s"), "{e}");
+    let e =
+        Scenario::from_toml_str(&text(&format!("path = \"a.csv\"\n{bad}")), &origin).unwrap_err();
+    assert_eq!(
+        e.field().as_deref(),
+        Some("target.limits.max_speed_m_s"),
+        "{e}"
+    );
 }
 
 #[test]
@@ -223,7 +321,11 @@ fn a_ros_path_export_reads_as_waypoints() {
         assert_eq!(a.target.at(t), b.target.at(t), "t = {t}");
     }
     // A row per message with every pose on it (rostopic echo -p) is not this form.
-    let (l, _, msg) = error(&dir, "field.poses0.pose.position.x,field.poses0.pose.position.y,field.poses1.pose.position.x,field.poses1.pose.position.y\n0,0,1,0\n", way);
+    let (l, _, msg) = error(
+        &dir,
+        "field.poses0.pose.position.x,field.poses0.pose.position.y,field.poses1.pose.position.x,field.poses1.pose.position.y\n0,0,1,0\n",
+        way,
+    );
     assert_eq!(l, Some(1), "{msg}");
 }
 
@@ -248,8 +350,12 @@ fn a_densely_sampled_circle_tracks_as_the_analytic_one() {
         assert!((a.acc_m_s2 - b.acc_m_s2).norm() < 1e-3, "t = {t}");
     }
     for law in [LawKind::Ch2, LawKind::Ch4] {
-        let fa = LawReport::of(&simulate(&circle, law).unwrap(), &circle).figures.unwrap();
-        let fb = LawReport::of(&simulate(&sampled, law).unwrap(), &sampled).figures.unwrap();
+        let fa = LawReport::of(&simulate(&circle, law).unwrap(), &circle)
+            .figures
+            .unwrap();
+        let fb = LawReport::of(&simulate(&sampled, law).unwrap(), &sampled)
+            .figures
+            .unwrap();
         let close = |a: f64, b: f64, what: &str| {
             assert!((a - b).abs() <= 0.02 * a.abs(), "{law} {what}: {a} vs {b}");
         };
@@ -275,11 +381,18 @@ fn every_law_runs_the_waypoint_loop_as_the_readme_says() {
     let table = figures_table(&reports);
     let readme = std::fs::read_to_string(root().join("README.md")).unwrap();
     for row in table.lines() {
-        assert!(readme.contains(row), "README lacks the row\n{row}\nof\n{table}");
+        assert!(
+            readme.contains(row),
+            "README lacks the row\n{row}\nof\n{table}"
+        );
     }
     // Every law but the baseline (which cannot compensate slip) holds the target within 5 cm.
     for r in &reports[1..] {
-        assert!(r.figures.as_ref().unwrap().ss_max_norm_e_m < 0.05, "{}", r.law);
+        assert!(
+            r.figures.as_ref().unwrap().ss_max_norm_e_m < 0.05,
+            "{}",
+            r.law
+        );
     }
 }
 
@@ -295,4 +408,27 @@ fn evaluating_a_file_target_does_not_allocate() {
     }
     assert_eq!(allocations() - before, 0, "100 000 evaluations allocated");
     assert!(sum.is_finite());
+}
+
+#[test]
+fn the_resolved_table_finds_the_file_from_anywhere_and_campaigns_refuse_its_ranges() {
+    // What the Python package does: the table of a file (path made absolute), validated as if
+    // it came from another folder.
+    let path = root().join("scenarios/waypoints.toml");
+    let sc = Scenario::load(&path).unwrap();
+    let table = Scenario::resolved_table(&path).unwrap();
+    let file = table["target"]["path"].as_str().unwrap();
+    assert!(Path::new(file).is_absolute() && file.ends_with("scenarios/paths/aisle-loop.csv"));
+    let elsewhere = Scenario::from_table_at(table, Path::new("/nonexistent/dict.toml")).unwrap();
+    assert_eq!(elsewhere, sc);
+    // A campaign drawing the (2.1) target parameters over a file target is refused.
+    let text = "name = \"c\"\ndescription = \"d\"\nbase = \"../scenarios/waypoints.toml\"\n\
+                samples = 2\nseed = 1\n[target]\nradius_m = { min = 2.0, max = 4.0 }\n";
+    let e = wmr::campaign::Distribution::from_toml_str(text, &root().join("campaigns/x.toml"))
+        .unwrap_err();
+    assert!(
+        matches!(&e, wmr::campaign::CampaignError::Invalid { field, .. } if field == "target"),
+        "{e}"
+    );
+    assert!(e.to_string().contains("another shape"), "{e}");
 }

@@ -473,13 +473,14 @@ fn check_target_file(table: &toml::Table, path: &Path) -> Result<(), ScenarioErr
     }
     let mut spec = target.clone();
     spec.remove("shape");
-    let spec: FileSpec = serde_path_to_error::deserialize(toml::Value::Table(spec)).map_err(
-        |e| ScenarioError::Parse {
-            path: path.to_path_buf(),
-            message: format!("`target.{}`: {}", e.path(), e.inner().message()),
-            field: Some(format!("target.{}", e.path())),
-        },
-    )?;
+    let spec: FileSpec =
+        serde_path_to_error::deserialize(toml::Value::Table(spec)).map_err(|e| {
+            ScenarioError::Parse {
+                path: path.to_path_buf(),
+                message: format!("`target.{}`: {}", e.path(), e.inner().message()),
+                field: Some(format!("target.{}", e.path())),
+            }
+        })?;
     FileTarget::load(spec).map_err(|source| ScenarioError::Target {
         path: path.to_path_buf(),
         source,

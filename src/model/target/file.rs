@@ -253,7 +253,11 @@ impl FileTarget {
                 });
             }
             (Form::Waypoints | Form::RosPath, Some(p)) => {
-                let form = if table.form == Form::RosPath { "ROS path" } else { "waypoints" };
+                let form = if table.form == Form::RosPath {
+                    "ROS path"
+                } else {
+                    "waypoints"
+                };
                 if table.rows.len() < 3 {
                     return Err(too_few(3, form));
                 }
@@ -354,7 +358,12 @@ impl PathSpline {
                     0.0
                 };
                 let checks = [
-                    ("speed", "target.limits.max_speed_m_s", speed, limits.max_speed_m_s),
+                    (
+                        "speed",
+                        "target.limits.max_speed_m_s",
+                        speed,
+                        limits.max_speed_m_s,
+                    ),
                     (
                         "acceleration",
                         "target.limits.max_acceleration_m_s2",
@@ -402,7 +411,10 @@ fn check_spec(spec: &FileSpec) -> Result<Option<Profile>, TargetFileError> {
         }
     };
     value("target.limits.max_speed_m_s", l.max_speed_m_s)?;
-    value("target.limits.max_acceleration_m_s2", l.max_acceleration_m_s2)?;
+    value(
+        "target.limits.max_acceleration_m_s2",
+        l.max_acceleration_m_s2,
+    )?;
     value("target.limits.max_curvature_per_m", l.max_curvature_per_m)?;
     let (cruise, accel) = match (spec.cruise_m_s, spec.accel_m_s2) {
         (None, None) => return Ok(None),
@@ -425,7 +437,10 @@ fn check_spec(spec: &FileSpec) -> Result<Option<Profile>, TargetFileError> {
     if cruise > l.max_speed_m_s {
         return Err(TargetFileError::Spec {
             field: "target.cruise_m_s",
-            reason: format!("{cruise} exceeds `target.limits.max_speed_m_s` = {}", l.max_speed_m_s),
+            reason: format!(
+                "{cruise} exceeds `target.limits.max_speed_m_s` = {}",
+                l.max_speed_m_s
+            ),
         });
     }
     if accel >= l.max_acceleration_m_s2 {

@@ -113,6 +113,9 @@ pub fn locate(t: &[f64], t_s: f64) -> Option<(usize, f64)> {
         return None;
     }
     // The first knot after t_s, minus one: t_i ≤ t_s < t_{i+1}.
-    let i = t.partition_point(|&k| k <= t_s).saturating_sub(1).min(n - 1);
+    let i = t
+        .partition_point(|&k| k <= t_s)
+        .saturating_sub(1)
+        .min(n - 1);
     Some((i, t_s - t[i]))
 }

@@ -50,5 +50,9 @@ fn menger_curvature(a: [f64; 2], b: [f64; 2], c: [f64; 2]) -> f64 {
     let cross = (b[0] - a[0]) * (c[1] - a[1]) - (b[1] - a[1]) * (c[0] - a[0]);
     let d = |p: [f64; 2], q: [f64; 2]| (q[0] - p[0]).hypot(q[1] - p[1]);
     let denom = d(a, b) * d(b, c) * d(c, a);
-    if denom > 0.0 { 2.0 * cross.abs() / denom } else { 0.0 }
+    if denom > 0.0 {
+        2.0 * cross.abs() / denom
+    } else {
+        0.0
+    }
 }
