@@ -464,6 +464,8 @@ fn resolve_target_path(table: &mut toml::Table, path: &Path) {
 
 /// Reads a file target's declaration and file before the whole scenario is deserialized, so
 /// that what is wrong with the file comes back typed, with its line ([`TargetFileError`]).
+/// (Deserializing the scenario reads the file once more, through `FileTarget`'s `TryFrom`: a
+/// target file is a few kB, and a scenario is loaded once per run.)
 fn check_target_file(table: &toml::Table, path: &Path) -> Result<(), ScenarioError> {
     let Some(toml::Value::Table(target)) = table.get("target") else {
         return Ok(());
