@@ -34,9 +34,11 @@ use crate::model::Measurement;
 
 /// The emulated drive's velocity loop in a quick stop: per mille of the rated torque per
 /// 10⁶ increments/s of speed error. Tuned for the project's reference robot (16384
-/// increments per motor turn, gear 15: about 2 N·m at the wheel per rad/s, a time constant
-/// near 30 ms with the robot's inertia per wheel, well inside the 1 ms loop's stability).
-pub const QS_VELOCITY_GAIN: f64 = 3400.0;
+/// increments per motor turn, gear 15: about 20 N·m at the wheel per rad/s, a time constant
+/// of a few ms with the robot's inertia per wheel, inside the 1 ms loop's stability, and a
+/// proportional loop's standstill error under the scenario's 0.5 N·m disturbance of about
+/// 0.025 rad/s).
+pub const QS_VELOCITY_GAIN: f64 = 34000.0;
 /// Standstill: the motor below this speed [increments/s] (0.1 % of a turn per second per
 /// increment count… about 0.026 rad/s at the wheel with the reference gearing).
 pub const STANDSTILL_INC_S: f64 = 1000.0;
