@@ -348,9 +348,7 @@ struct Hand {
 impl Hand {
     fn new() -> Hand {
         let scenario = realistic("hand", 3.0, "");
-        let mut l = loaded_on(ProfileKind::Wmr, &scenario);
-        // Frames by hand, no commander among them.
-        l.config.require_commander = false;
+        let l = loaded_on(ProfileKind::Wmr, &scenario);
         Hand {
             core: l.core(10, 1).unwrap(),
             frames: Frames {

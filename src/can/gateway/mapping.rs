@@ -105,14 +105,6 @@ pub struct TorqueSignals {
     pub left: usize,
 }
 
-/// The commander's heartbeat and e-stop.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub struct CommanderSignals {
-    pub msg: usize,
-    /// 1 = emergency stop.
-    pub estop: usize,
-}
-
 /// The gateway's status and heartbeat.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct StatusSignals {
@@ -156,7 +148,6 @@ pub struct WmrSignals {
     pub pose_age: PoseAgeSignals,
     pub imu: ImuSignals,
     pub torque: TorqueSignals,
-    pub commander: CommanderSignals,
     pub status: StatusSignals,
     /// Per reading of the core's measurement layout, in [`Reading`] order.
     pub readings: [ReadingSource; Reading::COUNT],
@@ -186,8 +177,6 @@ impl WmrSignals {
             right,
             left,
         };
-        let (msg, [estop]) = lookup(plan, "WMR_Commander", ["Cmd_EStop"])?;
-        let commander = CommanderSignals { msg, estop };
         let (
             msg,
             [
@@ -248,7 +237,6 @@ impl WmrSignals {
             pose_age,
             imu,
             torque,
-            commander,
             status,
             readings,
         })
