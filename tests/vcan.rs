@@ -509,9 +509,10 @@ fn faults_on_vcan_give_the_specified_behaviour() {
             .any(|l| !l.is_tx() && is_enc_r(l) && l.t_us > up_wall && l.t_us <= first_run_after_up),
         "a torque after the link fault was not computed from fresh feedback"
     );
+    // A frame, not the gateway's tick marks (logged as its own, `wmr-tick`, for replay).
     assert!(
         !log.iter()
-            .any(|l| l.t_us > down_wall && l.t_us < up_start && l.is_tx()),
+            .any(|l| l.t_us > down_wall && l.t_us < up_start && l.is_tx() && l.frame().is_some()),
         "nothing goes out while the link is down"
     );
 
