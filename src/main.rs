@@ -336,7 +336,10 @@ fn run(cli: Cli) -> Result<Outcome, String> {
                         ""
                     }
                 ),
-                None => println!("their binary ({}) names no glibc version", library.display()),
+                None => println!(
+                    "their binary ({}) names no glibc version",
+                    library.display()
+                ),
             }
             Ok(Outcome::Done)
         }
@@ -534,7 +537,9 @@ fn write_run_csv(out: &Path, stem: &str, run: &Run) -> Result<PathBuf, String> {
 /// rate, else every n-th, n the nearest whole number.
 fn telemetry_every(rate_hz: f64, control_period_s: f64) -> Result<usize, String> {
     if !(rate_hz.is_finite() && rate_hz > 0.0) {
-        return Err(format!("`--telemetry-rate-hz` = {rate_hz}: a positive rate"));
+        return Err(format!(
+            "`--telemetry-rate-hz` = {rate_hz}: a positive rate"
+        ));
     }
     Ok((1.0 / (rate_hz * control_period_s)).round().max(1.0) as usize)
 }

@@ -494,7 +494,8 @@ fn replay_reproduces_an_in_process_log() {
     use wmr::can::log::{Direction, LogWriter};
     let l = loaded(ProfileKind::Wmr);
     let mut bus = Bus::new(&l, 4000);
-    let path = std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join(format!("wmr-replay-{}.log", std::process::id()));
+    let path = std::path::Path::new(env!("CARGO_TARGET_TMPDIR"))
+        .join(format!("wmr-replay-{}.log", std::process::id()));
     let mut log = LogWriter::create(&path, "vcan0").unwrap();
     let mut robot_out = wmr::can::gateway::TxFrames::default();
     // The loop's order: a received frame, then what the gateway sent for it; ticks between.

@@ -26,7 +26,8 @@ fn compare() -> &'static Value {
     static DOC: OnceLock<Value> = OnceLock::new();
     DOC.get_or_init(|| {
         let root = env!("CARGO_MANIFEST_DIR");
-        let out = std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join(format!("wmr-claims-{}", std::process::id()));
+        let out = std::path::Path::new(env!("CARGO_TARGET_TMPDIR"))
+            .join(format!("wmr-claims-{}", std::process::id()));
         let output = Command::new(env!("CARGO_BIN_EXE_wmr"))
             .args([
                 "compare",

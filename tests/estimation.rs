@@ -281,7 +281,8 @@ fn with_walks_that_cover_the_plant_the_filter_is_not_optimistic_after_the_rise()
 
 /// `wmr simulate` of a 2 s realistic-sensing variant with sensor seed `seed`: the CSV's bytes.
 fn csv_of_seed(seed: u64, tag: &str) -> Vec<u8> {
-    let dir = std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join(format!("wmr-est-det-{tag}-{}", std::process::id()));
+    let dir = std::path::Path::new(env!("CARGO_TARGET_TMPDIR"))
+        .join(format!("wmr-est-det-{tag}-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&dir);
     std::fs::create_dir_all(&dir).unwrap();
     let scenario: PathBuf = dir.join("det.toml");

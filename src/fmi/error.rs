@@ -68,7 +68,9 @@ pub enum StateFormatError {
     WrongModel { found: u32, expected: &'static str },
     #[error("bad mode code {0}")]
     BadMode(u32),
-    #[error("serialized FMU state is damaged (CRC-32 {stored:#010x}, its bytes give {computed:#010x})")]
+    #[error(
+        "serialized FMU state is damaged (CRC-32 {stored:#010x}, its bytes give {computed:#010x})"
+    )]
     Checksum { stored: u32, computed: u32 },
     #[error("bad UTF-8 in FMU state")]
     Utf8,

@@ -21,5 +21,5 @@ pub use output::{
     write_csv,
 };
 pub use report::{Ablation, LawReport, Status, run_with_ablation};
-pub use telemetry::{TelemetrySummary, telemetry_layout, write_telemetry};
 pub use status::{DIVERGED_EXIT_CODE, Divergence, DivergenceReason, RunStatus};
+pub use telemetry::{TelemetrySummary, telemetry_layout, write_telemetry};

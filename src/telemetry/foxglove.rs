@@ -60,14 +60,12 @@ fn about_z(heading_rad: f64) -> [f64; 4] {
     [0.0, 0.0, s, c]
 }
 
-/// A `foxglove.PoseInFrame` message of `pose` in `frame`.
-pub fn pose_in_frame(out: &mut String, t_ns: u64, frame: &str, pose: Pose2d) {
+/// `"<position>":{"x":…,"y":…,"z":0},"<rotation>":{"x":…,"y":…,"z":…,"w":…}` of `pose`.
+fn placed(out: &mut String, position: &str, rotation: &str, pose: Pose2d) {
     let q = about_z(pose.heading_rad);
-    out.push('{');
-    timestamp(out, t_ns);
     let _ = write!(
         out,
-        r#","frame_id":"{frame}","pose":{{"position":{{"x":{},"y":{},"z":0}},"orientation":{{"x":{},"y":{},"z":{},"w":{}}}}}}}"#,
+        r#""{position}":{{"x":{},"y":{},"z":0}},"{rotation}":{{"x":{},"y":{},"z":{},"w":{}}}"#,
         finite(pose.x_m),
         finite(pose.y_m),
         q[0],
@@ -77,21 +75,25 @@ pub fn pose_in_frame(out: &mut String, t_ns: u64, frame: &str, pose: Pose2d) {
     );
 }
 
+/// A `foxglove.PoseInFrame` message of `pose` in `frame`.
+pub fn pose_in_frame(out: &mut String, t_ns: u64, frame: &str, pose: Pose2d) {
+    out.push('{');
+    timestamp(out, t_ns);
+    let _ = write!(out, r#","frame_id":"{frame}","pose":{{"#);
+    placed(out, "position", "orientation", pose);
+    out.push_str("}}");
+}
+
 /// A `foxglove.FrameTransform` message: `child` at `pose` in `parent`.
 pub fn frame_transform(out: &mut String, t_ns: u64, parent: &str, child: &str, pose: Pose2d) {
-    let q = about_z(pose.heading_rad);
     out.push('{');
     timestamp(out, t_ns);
     let _ = write!(
         out,
-        r#","parent_frame_id":"{parent}","child_frame_id":"{child}","translation":{{"x":{},"y":{},"z":0}},"rotation":{{"x":{},"y":{},"z":{},"w":{}}}}}"#,
-        finite(pose.x_m),
-        finite(pose.y_m),
-        q[0],
-        q[1],
-        q[2],
-        q[3]
+        r#","parent_frame_id":"{parent}","child_frame_id":"{child}","#
     );
+    placed(out, "translation", "rotation", pose);
+    out.push('}');
 }
 
 #[cfg(test)]

@@ -30,7 +30,8 @@ pub fn repo(path: &str) -> PathBuf {
 
 /// A scratch folder of this test process.
 pub fn scratch(name: &str) -> PathBuf {
-    let d = std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join(format!("wmr-can-{}-{name}", std::process::id()));
+    let d = std::path::Path::new(env!("CARGO_TARGET_TMPDIR"))
+        .join(format!("wmr-can-{}-{name}", std::process::id()));
     std::fs::create_dir_all(&d).unwrap();
     d
 }

@@ -54,7 +54,10 @@ impl Writer {
 
 /// The bytes of a state before its checksum, if the checksum holds.
 pub fn checked(data: &[u8]) -> Result<&[u8], StateFormatError> {
-    let split = data.len().checked_sub(4).ok_or(StateFormatError::Truncated)?;
+    let split = data
+        .len()
+        .checked_sub(4)
+        .ok_or(StateFormatError::Truncated)?;
     let (body, crc) = data.split_at(split);
     let stored = u32::from_le_bytes([crc[0], crc[1], crc[2], crc[3]]);
     let computed = crc32fast::hash(body);

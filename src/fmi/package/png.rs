@@ -1,7 +1,6 @@
 //! A minimal PNG writer (8-bit RGBA, zlib with stored blocks): all an FMU icon needs, with no
 //! dependency. The file is a fixed function of the pixels, so packaging stays reproducible.
 
-
 /// The PNG file of a `width`×`height` RGBA image (`rgba` row by row, 4 bytes a pixel).
 pub fn png(width: u32, height: u32, rgba: &[u8]) -> Vec<u8> {
     assert_eq!(
