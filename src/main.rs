@@ -80,6 +80,10 @@ enum Command {
         /// At the knots of a file target (its samples, or its waypoints at their times).
         #[arg(long)]
         knots: bool,
+        /// Also the wheels of exact tracking on the nominal robot (wheel_r_rad_s,
+        /// wheel_l_rad_s, wheel_r_rad_s2, wheel_l_rad_s2), every `step_s`.
+        #[arg(long, conflicts_with = "knots")]
+        wheels: bool,
     },
     /// Monte Carlo over a distribution of scenarios (TOML): every law on every sample, JSON
     /// lines, a summary of the claims and the laws, an SVG.
@@ -217,6 +221,38 @@ fn print_learning(reports: &[LawReport]) {
     }
 }
 
+/// What the target asks of the wheels against `[wheel_limits]`, and the re-timing it took.
+fn print_wheels(sc: &Scenario) {
+    let Some(limits) = sc.wheel_limits else {
+        return;
+    };
+    let asked = |d: &wmr::model::WheelDemand| {
+        format!(
+            "{:.3} rad/s (t = {:.2} s), {:.3} rad/s² (t = {:.2} s)",
+            d.max_speed_rad_s, d.speed_at_s, d.max_accel_rad_s2, d.accel_at_s
+        )
+    };
+    let limits = format!(
+        "limits {} rad/s, {} rad/s²",
+        limits.max_speed_rad_s, limits.max_accel_rad_s2
+    );
+    match &sc.retimed {
+        Some(r) => println!(
+            "wheels: the target file asks {} of a wheel, beyond the {limits}: re-timed ×{:.4} \
+             (time scale {} → {:.6}), now {}",
+            asked(&r.declared_demand),
+            r.scale / r.declared_scale,
+            r.declared_scale,
+            r.scale,
+            asked(&sc.wheel_demand())
+        ),
+        None => println!(
+            "wheels: the target asks {} of a wheel, within the {limits}",
+            asked(&sc.wheel_demand())
+        ),
+    }
+}
+
 fn run(cli: Cli) -> Result<Outcome, String> {
     match cli.command {
         Command::Simulate {
@@ -245,7 +281,9 @@ fn run(cli: Cli) -> Result<Outcome, String> {
                 "scenario {} ({}), law {law}, {} s at {} s control period",
                 sc.name, sc.description, sc.duration_s, sc.control_period_s
             );
-            println!("reference robot (chosen values, not the dissertation's)\n");
+            println!("reference robot (chosen values, not the dissertation's)");
+            print_wheels(&sc);
+            println!();
             let reports = [report];
             print!("{}", figures_table(&reports));
             print_learning(&reports);
@@ -286,9 +324,11 @@ fn run(cli: Cli) -> Result<Outcome, String> {
                 println!("{doc}");
             } else {
                 println!(
-                    "scenario {} ({}): reference robot (chosen values, not the dissertation's)\n",
+                    "scenario {} ({}): reference robot (chosen values, not the dissertation's)",
                     sc.name, sc.description
                 );
+                print_wheels(&sc);
+                println!();
                 print!("{}", figures_table(&reports));
                 print_learning(&reports);
                 println!(
@@ -303,9 +343,10 @@ fn run(cli: Cli) -> Result<Outcome, String> {
             scenario,
             step_s,
             knots,
+            wheels,
         } => {
             let sc = load(scenario.as_deref())?;
-            print!("{}", target_csv(&sc, step_s, knots)?);
+            print!("{}", target_csv(&sc, step_s, knots, wheels)?);
             Ok(Outcome::Done)
         }
         Command::Campaign(args) => wmr::campaign::cli::campaign(&args).map(|()| Outcome::Done),
@@ -422,7 +463,7 @@ fn run(cli: Cli) -> Result<Outcome, String> {
 }
 
 /// `wmr target`: the target's motion as CSV, each number in its shortest exact form.
-fn target_csv(sc: &Scenario, step_s: f64, knots: bool) -> Result<String, String> {
+fn target_csv(sc: &Scenario, step_s: f64, knots: bool, wheels: bool) -> Result<String, String> {
     use std::fmt::Write as _;
     let times: Vec<f64> = if knots {
         match &sc.target {
@@ -436,14 +477,30 @@ fn target_csv(sc: &Scenario, step_s: f64, knots: bool) -> Result<String, String>
         let n = (sc.duration_s / step_s).floor() as u64;
         (0..=n).map(|i| i as f64 * step_s).collect()
     };
-    let mut out = String::from("t_s,x_m,y_m,vx_m_s,vy_m_s,ax_m_s2,ay_m_s2\n");
+    let mut out = String::from("t_s,x_m,y_m,vx_m_s,vy_m_s,ax_m_s2,ay_m_s2");
+    out.push_str(if wheels {
+        ",wheel_r_rad_s,wheel_l_rad_s,wheel_r_rad_s2,wheel_l_rad_s2\n"
+    } else {
+        "\n"
+    });
+    let geometry = sc.tracking_geometry();
+    let mut motion =
+        wheels.then(|| wmr::model::wheel_motion(&sc.target, &geometry, sc.duration_s, step_s));
     for t in times {
         let d = sc.target.at(t);
-        let _ = writeln!(
+        let _ = write!(
             out,
             "{t},{},{},{},{},{},{}",
             d.pos_m.x, d.pos_m.y, d.vel_m_s.x, d.vel_m_s.y, d.acc_m_s2.x, d.acc_m_s2.y
         );
+        if let Some(w) = motion.as_mut().and_then(Iterator::next) {
+            let _ = write!(
+                out,
+                ",{},{},{},{}",
+                w.speed_rad_s.x, w.speed_rad_s.y, w.accel_rad_s2.x, w.accel_rad_s2.y
+            );
+        }
+        out.push('\n');
     }
     Ok(out)
 }

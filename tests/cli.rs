@@ -271,3 +271,34 @@ fn an_independent_recomputation_of_f_true_agrees_with_the_csv_and_the_json() {
     }
     let _ = std::fs::remove_dir_all(&out);
 }
+
+#[test]
+fn simulate_reports_the_retimed_target_as_the_readme_shows_it() {
+    let dir = scratch("wheel-limits");
+    let out = wmr(&[
+        "simulate",
+        "--scenario",
+        "scenarios/waypoints-slow-drives.toml",
+        "--law",
+        "ch4",
+        "--out",
+        dir.to_str().unwrap(),
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let stdout = String::from_utf8(out.stdout).unwrap();
+    let line = stdout
+        .lines()
+        .find(|l| l.starts_with("wheels: "))
+        .expect("a wheels line");
+    assert!(line.contains("re-timed ×1.3084"), "{line}");
+    let readme = std::fs::read_to_string("README.md").unwrap();
+    assert!(readme.contains(line), "README.md lacks the line `{line}`");
+    // ch4's steady max‖e‖ on the re-timed loop, as the README says.
+    let ch4 = stdout.lines().find(|l| l.starts_with("ch4 ")).unwrap();
+    assert_eq!(ch4.split_whitespace().nth(3), Some("1.141e-3"), "{ch4}");
+    let _ = std::fs::remove_dir_all(&dir);
+}

@@ -432,3 +432,97 @@ fn the_resolved_table_finds_the_file_from_anywhere_and_campaigns_refuse_its_rang
     );
     assert!(e.to_string().contains("another shape"), "{e}");
 }
+
+/// The waypoint loop with its wheels limited by `limits` (a `[wheel_limits]` table's keys).
+fn waypoints_with(dir: &Dir, limits: &str) -> Result<Scenario, ScenarioError> {
+    let text = format!(
+        "base = {:?}\n[wheel_limits]\n{limits}\n",
+        root().join("scenarios/waypoints.toml")
+    );
+    Scenario::from_toml_str(&text, &dir.0.join("limited.toml"))
+}
+
+#[test]
+fn a_file_target_beyond_the_wheel_limits_is_retimed_along_the_same_path() {
+    let dir = Dir::new("wheel-limits");
+    let free = Scenario::load(&root().join("scenarios/waypoints.toml")).unwrap();
+    let asked = free.wheel_demand();
+    // The loop at 0.6 m/s with 1 m turns: the outer wheel turns faster than 0.6/r = 6 rad/s.
+    assert!(asked.max_speed_rad_s > 6.0, "{asked:?}");
+
+    let speed_limit = 0.9 * asked.max_speed_rad_s;
+    let limited = waypoints_with(
+        &dir,
+        &format!("max_speed_rad_s = {speed_limit}\nmax_accel_rad_s2 = 1000.0"),
+    )
+    .unwrap();
+    let r = limited.retimed.expect("re-timed");
+    assert_eq!(r.declared_scale, 1.0);
+    assert!((r.scale - 1.0 / 0.9).abs() < 1e-12, "{r:?}");
+    assert_eq!(r.declared_demand, asked);
+    // Now at the limit, not beyond it (to the demand's sampling).
+    let now = limited.wheel_demand();
+    assert!(now.max_speed_rad_s <= speed_limit * (1.0 + 1e-6), "{now:?}");
+    assert!(now.max_speed_rad_s >= speed_limit * (1.0 - 1e-3), "{now:?}");
+    // The path kept: the re-timed target passes where the free one did, k times later, at
+    // 1/k of its speed.
+    for i in 0..=600 {
+        let t = 0.1 * f64::from(i);
+        let (a, b) = (free.target.at(t), limited.target.at(r.scale * t));
+        assert!((a.pos_m - b.pos_m).norm() < 1e-9, "t = {t}: {a:?} vs {b:?}");
+        assert!((a.vel_m_s / r.scale - b.vel_m_s).norm() < 1e-9, "t = {t}");
+    }
+    // Written back (as an FMU state is) and read again: the same timing, not stretched twice.
+    let text = toml::to_string(&limited).unwrap();
+    let again = Scenario::from_toml_str(&text, &dir.0.join("again.toml")).unwrap();
+    assert_eq!(file_target(&again).time_scale(), r.scale);
+    assert_eq!(again.retimed, None);
+    assert_eq!(again.target, limited.target, "the same spline bit for bit");
+
+    // The acceleration limit binds as the square root.
+    let accel_limit = 0.25 * asked.max_accel_rad_s2;
+    let limited = waypoints_with(
+        &dir,
+        &format!("max_speed_rad_s = 1000.0\nmax_accel_rad_s2 = {accel_limit}"),
+    )
+    .unwrap();
+    assert!((limited.retimed.unwrap().scale - 2.0).abs() < 1e-12);
+
+    // Within the limits: untouched.
+    let within = waypoints_with(
+        &dir,
+        &format!(
+            "max_speed_rad_s = {}\nmax_accel_rad_s2 = 1000.0",
+            1.01 * asked.max_speed_rad_s
+        ),
+    )
+    .unwrap();
+    assert_eq!(within.retimed, None);
+    assert_eq!(file_target(&within).time_scale(), 1.0);
+}
+
+#[test]
+fn an_analytic_target_beyond_the_wheel_limits_is_refused_with_the_factor_that_fits() {
+    let dir = Dir::new("wheel-limits-circle");
+    let text = format!(
+        "base = {:?}\n[wheel_limits]\nmax_speed_rad_s = 3.0\nmax_accel_rad_s2 = 100.0\n",
+        root().join("scenarios/circle.toml")
+    );
+    let e = Scenario::from_toml_str(&text, &dir.0.join("c.toml")).unwrap_err();
+    assert_eq!(e.field().as_deref(), Some("wheel_limits"));
+    let message = e.to_string();
+    // The circle's outer wheel turns at (0.2·√8 + 0.2·0.2)/0.1 = 6.06 rad/s once settled.
+    let asked = Scenario::builtin_circle().wheel_demand();
+    assert!(asked.max_speed_rad_s >= 6.06, "{asked:?}");
+    let factor = format!("×{:.4}", asked.max_speed_rad_s / 3.0);
+    assert!(
+        message.contains("drift-circle") && message.contains(&factor),
+        "{message}"
+    );
+    let bad = format!(
+        "base = {:?}\n[wheel_limits]\nmax_speed_rad_s = -1.0\nmax_accel_rad_s2 = 100.0\n",
+        root().join("scenarios/circle.toml")
+    );
+    let e = Scenario::from_toml_str(&bad, &dir.0.join("c.toml")).unwrap_err();
+    assert_eq!(e.field().as_deref(), Some("wheel_limits.max_speed_rad_s"));
+}

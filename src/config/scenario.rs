@@ -6,13 +6,14 @@ use std::path::{Path, PathBuf};
 
 use serde::{Deserialize, Serialize};
 
+use super::retime::Retiming;
 use super::rule::{BadValue, Fields, Rule};
 use crate::control::Controller;
 use crate::estimation::{EstimatorConfig, EstimatorError};
 use crate::laws::{AnyLaw, LawContext, LawError, LawKind, LawsConfig, MotionScale};
 use crate::model::{
     Disturbance, FileSpec, FileTarget, ModelError, Payload, Plant, PlantState, RobotParams,
-    SlipProfile, TargetFileError, Trajectory,
+    SlipProfile, TargetFileError, Trajectory, WheelLimits,
 };
 use crate::sensors::{SensorError, Sensors, SensorsConfig};
 
@@ -172,6 +173,13 @@ pub struct Scenario {
     pub payload: Option<Payload>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub actuator: Option<Actuator>,
+    /// What the wheels can do; a file target asking more is re-timed at load, an analytic
+    /// one refused ([`Scenario::retimed`] says what was done).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub wheel_limits: Option<WheelLimits>,
+    /// Set by the loader when it slowed a file target's timing for `wheel_limits`.
+    #[serde(skip)]
+    pub retimed: Option<Retiming>,
     pub metrics: MetricWindows,
     /// When a run counts as diverged; the defaults when absent.
     #[serde(default)]
@@ -232,7 +240,7 @@ impl Scenario {
                 field: Some(e.path().to_string()),
             })?;
         scenario.validate(path)?;
-        Ok(scenario)
+        scenario.fit_target_to_wheels(path)
     }
 
     /// Checks what a scenario file is checked for (after parsing); errors name `path`.
@@ -316,6 +324,15 @@ impl Scenario {
         if let Some(a) = &self.actuator {
             Rule::Positive
                 .check("actuator.torque_limit_nm", a.torque_limit_nm)
+                .map_err(value)?;
+        }
+        if let Some(w) = &self.wheel_limits {
+            let f = Fields {
+                prefix: "wheel_limits",
+            };
+            f.check("max_speed_rad_s", w.max_speed_rad_s, Rule::Positive)
+                .map_err(value)?;
+            f.check("max_accel_rad_s2", w.max_accel_rad_s2, Rule::Positive)
                 .map_err(value)?;
         }
         if let Some(sensors) = &self.sensors {

@@ -46,6 +46,10 @@ pub const SHIPPED: &[(&str, &str)] = &[
         "waypoints.toml",
         include_str!("../../scenarios/waypoints.toml"),
     ),
+    (
+        "waypoints-slow-drives.toml",
+        include_str!("../../scenarios/waypoints-slow-drives.toml"),
+    ),
 ];
 
 /// The target files the shipped scenarios name, at the same place relative to them.

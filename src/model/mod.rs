@@ -22,7 +22,8 @@ pub use plant::{Plant, PlantState};
 pub use profiles::{Disturbance, Payload, SlipPatch, SlipProfile};
 pub use target::{
     DriftCircle, FigureEight, FileSpec, FileTarget, PathLimits, TargetFileError, TargetState,
-    Trajectory,
+    TrackingGeometry, Trajectory, WheelDemand, WheelLimits, WheelMotion, wheel_demand,
+    wheel_motion,
 };
 
 use nalgebra::Vector3;

@@ -86,3 +86,59 @@ def test_the_spline_is_scipys(tmp_path, case):
         assert np.array_equal(knots["y_m"], written[:, 2])
     # The other end condition is told apart.
     assert compare(knots, grid, other)[0] > 1e-4
+
+
+def test_the_wheel_demand_is_scipys_integration_of_the_heading(tmp_path):
+    """`wmr target --wheels`: exact tracking's wheel speeds and accelerations, re-computed from
+    scipy's spline with the heading θ̇ = u₂/C integrated by scipy's adaptive Runge–Kutta
+    (solve_ivp, tight tolerances) instead of the CLI's fixed midpoint step, from the same start
+    (along the target's first motion on the grid). Geometry as the circle's: r = 0.1 m,
+    b = 0.2 m, C = 1 m."""
+    from scipy.integrate import solve_ivp
+
+    r, b, c = 0.1, 0.2, 1.0
+    scenario = ROOT / "scenarios" / "waypoints.toml"
+    knots = wmr_target(scenario, "--knots")
+    step = 0.002
+    out = subprocess.run([os.environ["WMR_BIN"], "target", "--scenario", str(scenario),
+                          "--wheels", "--step-s", str(step)],
+                         check=True, capture_output=True, text=True).stdout
+    rows = list(csv.DictReader(io.StringIO(out)))
+    grid = {k: np.array([float(row[k]) for row in rows]) for k in rows[0]}
+    sx = CubicSpline(knots["t_s"], knots["x_m"], bc_type="clamped")
+    sy = CubicSpline(knots["t_s"], knots["y_m"], bc_type="clamped")
+    t_end = knots["t_s"][-1]
+
+    def vel(t, order=1):
+        if t < knots["t_s"][0] or t > t_end:
+            return np.zeros(2)
+        return np.array([sx(t, order), sy(t, order)])
+
+    def body(theta, w):
+        s, co = math.sin(theta), math.cos(theta)
+        return np.array([co * w[0] + s * w[1], -s * w[0] + co * w[1]])
+
+    t = grid["t_s"]
+    inside = t < t_end - 1.0  # the held end: nothing moves
+    first = next(i for i, ti in enumerate(t) if np.linalg.norm(vel(ti)) > 1e-9)
+    theta0 = math.atan2(*vel(t[first])[::-1])
+    sol = solve_ivp(lambda tt, th: [body(th[0], vel(tt))[1] / c], (t[first], t_end),
+                    [theta0], rtol=1e-11, atol=1e-12, dense_output=True, max_step=0.05)
+    worst_speed = worst_accel = 0.0
+    for i in range(first, len(t)):
+        if not inside[i]:
+            continue
+        theta = float(sol.sol(t[i])[0])
+        u, a = body(theta, vel(t[i])), body(theta, vel(t[i], 2))
+        v, w = u[0], u[1] / c
+        v_dot, w_dot = a[0] + c * w * w, (a[1] - w * v) / c
+        want_speed = np.array([v + b * w, v - b * w]) / r
+        want_accel = np.array([v_dot + b * w_dot, v_dot - b * w_dot]) / r
+        got_speed = np.array([grid["wheel_r_rad_s"][i], grid["wheel_l_rad_s"][i]])
+        got_accel = np.array([grid["wheel_r_rad_s2"][i], grid["wheel_l_rad_s2"][i]])
+        worst_speed = max(worst_speed, float(np.max(np.abs(got_speed - want_speed))))
+        worst_accel = max(worst_accel, float(np.max(np.abs(got_accel - want_accel))))
+    # The midpoint step's heading error at 2 ms is O(1e-7) rad; the wheels are within 1e-5.
+    assert worst_speed < 1e-5 and worst_accel < 1e-5, (worst_speed, worst_accel)
+    # And the demand is not trivially zero: the outer wheel turns faster than cruise 0.6/r.
+    assert np.max(np.abs(grid["wheel_r_rad_s"])) > 6.0

@@ -147,6 +147,11 @@ pub struct FileSpec {
     /// Tangential acceleration and braking of a waypoint file [m/s²].
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub accel_m_s2: Option<f64>,
+    /// The file's timing stretched by this factor (> 0; 1 when absent): its path kept, its
+    /// speeds divided by it. The scenario loader raises it where the target asks more than
+    /// the wheels' `[wheel_limits]` give, and says so.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub time_scale: Option<f64>,
     pub limits: PathLimits,
 }
 
@@ -169,8 +174,12 @@ const CHECKS_PER_SEGMENT: u32 = 16;
 #[derive(Debug, Clone, PartialEq)]
 pub struct PathSpline {
     t_s: Vec<f64>,
+    /// The knots' times as the file gives them (before `time_scale`): a re-timing starts
+    /// from these, so that it equals loading the file at the new scale bit for bit.
+    file_t_s: Vec<f64>,
     x: Axis,
     y: Axis,
+    ends: Ends,
 }
 
 /// A file target: its declaration and its spline, shared (a clone allocates nothing).
@@ -271,11 +280,7 @@ impl FileTarget {
         };
         let xs: Vec<f64> = table.rows.iter().map(|r| r.x_m).collect();
         let ys: Vec<f64> = table.rows.iter().map(|r| r.y_m).collect();
-        let spline = PathSpline {
-            x: Axis::new(&times, &xs, ends),
-            y: Axis::new(&times, &ys, ends),
-            t_s: times,
-        };
+        let spline = PathSpline::new(times, spec.time_scale.unwrap_or(1.0), &xs, &ys, ends);
         let lines: Vec<usize> = table.rows.iter().map(|r| r.line).collect();
         spline.check_limits(file, &lines, &spec.limits)?;
         Ok(FileTarget {
@@ -302,6 +307,31 @@ impl FileTarget {
         }
     }
 
+    /// The same path with its timing stretched to `time_scale` (of the file's own timing):
+    /// knot times scaled, the spline rebuilt through the same points with the same ends, so
+    /// the path is the same curve and every speed is divided by the change. Equal to loading
+    /// the file with `time_scale` declared.
+    pub fn retimed(&self, time_scale: f64) -> FileTarget {
+        let old = &self.shared.spline;
+        let n = old.t_s.len();
+        let xs: Vec<f64> = (0..n).map(|k| old.x.knot(k)).collect();
+        let ys: Vec<f64> = (0..n).map(|k| old.y.knot(k)).collect();
+        FileTarget {
+            shared: Arc::new(Loaded {
+                spec: FileSpec {
+                    time_scale: Some(time_scale),
+                    ..self.shared.spec.clone()
+                },
+                spline: PathSpline::new(old.file_t_s.clone(), time_scale, &xs, &ys, old.ends),
+            }),
+        }
+    }
+
+    /// The factor the file's timing is stretched by (1 when not).
+    pub fn time_scale(&self) -> f64 {
+        self.shared.spec.time_scale.unwrap_or(1.0)
+    }
+
     /// The knots' times [s]: the first and last bound the spline.
     pub fn knot_times_s(&self) -> &[f64] {
         &self.shared.spline.t_s
@@ -314,6 +344,22 @@ impl FileTarget {
 }
 
 impl PathSpline {
+    /// The spline through (`file_t_s` × `time_scale`, `xs`, `ys`).
+    fn new(file_t_s: Vec<f64>, time_scale: f64, xs: &[f64], ys: &[f64], ends: Ends) -> PathSpline {
+        let t_s: Vec<f64> = if time_scale == 1.0 {
+            file_t_s.clone()
+        } else {
+            file_t_s.iter().map(|t| t * time_scale).collect()
+        };
+        PathSpline {
+            x: Axis::new(&t_s, xs, ends),
+            y: Axis::new(&t_s, ys, ends),
+            t_s,
+            file_t_s,
+            ends,
+        }
+    }
+
     fn at(&self, t_s: f64) -> TargetState {
         let last = self.t_s.len() - 1;
         let Some((i, b)) = locate(&self.t_s, t_s) else {
@@ -416,6 +462,9 @@ fn check_spec(spec: &FileSpec) -> Result<Option<Profile>, TargetFileError> {
         l.max_acceleration_m_s2,
     )?;
     value("target.limits.max_curvature_per_m", l.max_curvature_per_m)?;
+    if let Some(k) = spec.time_scale {
+        value("target.time_scale", k)?;
+    }
     let (cruise, accel) = match (spec.cruise_m_s, spec.accel_m_s2) {
         (None, None) => return Ok(None),
         (Some(c), Some(a)) => (c, a),

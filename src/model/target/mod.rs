@@ -7,8 +7,12 @@ mod csv;
 mod file;
 mod spline;
 mod timing;
+mod wheels;
 
 pub use file::{FileSpec, FileTarget, PathLimits, TargetFileError};
+pub use wheels::{
+    TrackingGeometry, WheelDemand, WheelLimits, WheelMotion, wheel_demand, wheel_motion,
+};
 
 use nalgebra::Vector2;
 use serde::{Deserialize, Serialize};
