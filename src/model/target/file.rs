@@ -424,7 +424,9 @@ impl PathSpline {
                     ),
                 ];
                 for (quantity, field, value, limit) in checks {
-                    if value > limit {
+                    // Not `value > limit`: a spline through points near f64::MAX overflows
+                    // to NaN, which compares false (found by tests/target_fuzz.rs).
+                    if !(value <= limit) {
                         let line = if 2.0 * b < h { lines[i] } else { lines[i + 1] };
                         return Err(TargetFileError::Limit {
                             file: file.into(),
