@@ -8,8 +8,8 @@ use serde::de::{self, Deserializer, Visitor};
 use serde::{Deserialize, Serialize, Serializer};
 
 use super::CampaignError;
-use crate::config::rule::Fields;
-use crate::config::{Rule, Scenario};
+use crate::config::Scenario;
+use crate::rule::{Fields, Rule};
 use crate::model::Trajectory;
 
 /// A campaign as declared: what to vary around which scenario.

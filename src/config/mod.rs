@@ -1,12 +1,13 @@
 //! Configuration, as the core defines it once for every face: the scenario format (serde,
-//! TOML with `base` inheritance) and the rules its numbers are checked against.
+//! TOML with `base` inheritance). The rules its numbers are checked against sit below every
+//! layer that checks a number ([`crate::rule`]), so that the model, the networks and the laws
+//! need nothing from here.
 
 mod retime;
-pub mod rule;
 mod scenario;
 
 pub use retime::Retiming;
-pub use rule::{BadValue, Rule};
+pub use crate::rule::{BadValue, Rule};
 pub use scenario::{
     Actuator, DivergenceLimits, MetricWindows, Scenario, ScenarioError, Uncertainty,
 };

@@ -7,7 +7,7 @@ use std::path::{Path, PathBuf};
 use serde::{Deserialize, Serialize};
 
 use super::retime::Retiming;
-use super::rule::{BadValue, Fields, Rule};
+use crate::rule::{BadValue, Fields, Rule};
 use crate::control::Controller;
 use crate::estimation::{EstimatorConfig, EstimatorError};
 use crate::laws::{AnyLaw, LawContext, LawError, LawKind, LawsConfig, MotionScale};

@@ -33,7 +33,7 @@ use history::{Entry, History};
 use pose::{Covariance, PoseModel, State, ix};
 use wheel::{WheelEstimate, WheelFilter};
 
-use crate::config::{BadValue, Rule, rule::Fields};
+use crate::rule::{BadValue, Fields, Rule};
 use crate::model::{Measurement, Pose, RobotParams};
 use crate::sensors::{SensorFrame, SensorsConfig};
 

@@ -6,7 +6,7 @@
 use serde::{Deserialize, Serialize};
 
 use super::LawError;
-use crate::config::rule::{Fields, Rule};
+use crate::rule::{Fields, Rule};
 use crate::nets::{GwnConfig, MlpConfig, RbfConfig};
 
 /// Shared by every law.

@@ -4,7 +4,7 @@
 //! ([`crate::config::Scenario::law_context`]).
 
 use super::LawError;
-use crate::config::Rule;
+use crate::rule::Rule;
 use crate::model::{RobotParams, Trajectory};
 
 /// The loop a law runs in.

@@ -42,7 +42,7 @@ pub use shaping::{
 };
 pub use tracking::{Tracking, tracking_error};
 
-use crate::config::BadValue;
+use crate::rule::BadValue;
 use crate::state::StateVisit;
 
 use crate::model::{Measurement, Reading, TargetComponent, TargetState};

@@ -28,7 +28,7 @@ pub use target::{
 
 use nalgebra::Vector3;
 
-use crate::config::{BadValue, Rule};
+use crate::rule::{BadValue, Rule};
 
 /// Planar pose of the axle midpoint M: position [m] and heading θ [rad].
 #[derive(Debug, Clone, Copy, PartialEq, Default, serde::Serialize, serde::Deserialize)]

@@ -8,7 +8,7 @@
 use nalgebra::Vector2;
 
 use super::{NetError, check_spans, grid_centre, grid_node_count};
-use crate::config::Rule;
+use crate::rule::Rule;
 
 /// Capacity for the number of wavelet nodes p.
 pub const GWN_MAX_NODES: usize = 64;

@@ -9,7 +9,7 @@ use nalgebra::Vector2;
 
 use super::rng::SplitMix64;
 use super::{NetError, check_size};
-use crate::config::Rule;
+use crate::rule::Rule;
 
 /// Capacity for the number of inputs N1 (the bias input is extra).
 pub const MLP_MAX_INPUTS: usize = 16;

@@ -20,7 +20,7 @@ pub use mlp::{MLP_MAX_HIDDEN, MLP_MAX_INPUTS, Mlp, MlpConfig};
 pub use rbf::{RBF_MAX_NODES, Rbf, RbfConfig};
 pub use rng::SplitMix64;
 
-use crate::config::{BadValue, Rule};
+use crate::rule::{BadValue, Rule};
 
 /// Invalid network configuration; the error names the offending parameter.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]

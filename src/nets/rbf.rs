@@ -7,7 +7,7 @@
 use nalgebra::Vector2;
 
 use super::{NetError, check_spans, grid_centre, grid_node_count};
-use crate::config::Rule;
+use crate::rule::Rule;
 
 /// Capacity for the number of Gaussian nodes (the optional bias node is extra).
 pub const RBF_MAX_NODES: usize = 81;

@@ -24,7 +24,7 @@ use encoder::{Encoders, MAX_WINDOW_SAMPLES};
 use gyro::Gyro;
 use localization::Localization;
 
-use crate::config::{BadValue, Rule, rule::Fields};
+use crate::rule::{BadValue, Fields, Rule};
 use crate::model::Measurement;
 
 /// The `[sensors]` table: which sensors have models, and the seed of their noise.

@@ -18,7 +18,7 @@ use super::TargetState;
 use super::csv::{self, Form, Row};
 use super::spline::{Axis, Ends, locate};
 use super::timing::waypoint_times;
-use crate::config::Rule;
+use crate::rule::Rule;
 
 /// Why a target file cannot be used: the file and the 1-based line at fault, or the scenario
 /// field.
