@@ -9,8 +9,8 @@ use serde::{Deserialize, Serialize, Serializer};
 
 use super::CampaignError;
 use crate::config::Scenario;
-use crate::rule::{Fields, Rule};
 use crate::model::Trajectory;
+use crate::rule::{Fields, Rule};
 
 /// A campaign as declared: what to vary around which scenario.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]

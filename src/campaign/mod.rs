@@ -19,8 +19,8 @@ pub use distribution::{
     ActuatorChoices, ControlRanges, Distribution, DisturbanceRanges, ModelRanges, Range,
     SlipRanges, StartRanges, TargetRanges, TorqueLimit,
 };
-pub use record::{Record, Status};
-pub use runner::{Known, Options, Progress, batch_lines, run};
+pub use record::{LineError, Record, Status};
+pub use runner::{Known, Options, Progress, ResumeReason, batch_lines, run};
 pub use sample::{Overrides, draw};
 pub use summary::{ClaimSummary, ConditionSummary, LawSummary, Quantiles, Report, Summary};
 
@@ -62,12 +62,17 @@ pub enum CampaignError {
     Resume {
         path: PathBuf,
         line: usize,
-        reason: String,
+        #[source]
+        reason: ResumeReason,
     },
     #[error("cannot write the campaign's lines: {0}")]
     Write(#[source] std::io::Error),
-    #[error("line {line} of the results: {reason}")]
-    Record { line: usize, reason: String },
+    #[error("line {line} of the results: {source}")]
+    Record {
+        line: usize,
+        #[source]
+        source: record::LineError,
+    },
     #[error("sample {sample}: {source}")]
     Figure {
         sample: u64,

@@ -8,7 +8,7 @@ use serde_json::Value;
 use super::sample::{Overrides, draw};
 use super::{Campaign, CampaignError};
 use crate::laws::LawKind;
-use crate::sim::claims::LawFigures;
+use crate::sim::claims::{LawFigures, NotAnObject};
 use crate::sim::json;
 use crate::sim::{Run, simulate};
 
@@ -133,32 +133,51 @@ pub(super) struct Identity<'a> {
     pub seed: u64,
 }
 
+/// Why a line of results cannot be read back.
+#[derive(Debug, thiserror::Error)]
+pub enum LineError {
+    #[error(transparent)]
+    Json(#[from] serde_json::Error),
+    #[error(
+        "written by campaign `{campaign}` with configuration {config_hash}, not \
+         `{expected_campaign}` with {expected_hash} (the ranges or the base scenario changed)"
+    )]
+    OtherCampaign {
+        campaign: String,
+        config_hash: String,
+        expected_campaign: String,
+        expected_hash: String,
+    },
+    #[error("written with seed {seed}, not {expected}")]
+    OtherSeed { seed: u64, expected: u64 },
+    #[error("a diverged run needs `reason` and `diverged_at_s`, a completed one neither")]
+    Status,
+    #[error(transparent)]
+    Figures(#[from] NotAnObject),
+}
+
 impl Record {
-    /// Reads one line, checking that `identity` wrote it; the error is the reason.
-    pub(super) fn parse(text: &str, identity: &Identity) -> Result<Record, String> {
-        let line: Line = serde_json::from_str(text).map_err(|e| e.to_string())?;
+    /// Reads one line, checking that `identity` wrote it.
+    pub(super) fn parse(text: &str, identity: &Identity) -> Result<Record, LineError> {
+        let line: Line = serde_json::from_str(text)?;
         if line.campaign != identity.campaign || line.config_hash != identity.config_hash {
-            return Err(format!(
-                "written by campaign `{}` with configuration {}, not `{}` with {} \
-                 (the ranges or the base scenario changed)",
-                line.campaign, line.config_hash, identity.campaign, identity.config_hash
-            ));
+            return Err(LineError::OtherCampaign {
+                campaign: line.campaign,
+                config_hash: line.config_hash,
+                expected_campaign: identity.campaign.to_owned(),
+                expected_hash: identity.config_hash.to_owned(),
+            });
         }
         if line.seed != identity.seed {
-            return Err(format!(
-                "written with seed {}, not {}",
-                line.seed, identity.seed
-            ));
+            return Err(LineError::OtherSeed {
+                seed: line.seed,
+                expected: identity.seed,
+            });
         }
         let status = match (line.status, line.reason, line.diverged_at_s) {
             (StatusKind::Completed, None, None) => Status::Completed,
             (StatusKind::Diverged, Some(reason), Some(at_s)) => Status::Diverged { reason, at_s },
-            _ => {
-                return Err(
-                    "a diverged run needs `reason` and `diverged_at_s`, a completed one neither"
-                        .into(),
-                );
-            }
+            _ => return Err(LineError::Status),
         };
         Ok(Record {
             sample: line.sample,
@@ -169,8 +188,7 @@ impl Record {
             figures: match &line.figures {
                 Value::Null => LawFigures::from_json(&Value::Object(Default::default())),
                 figures => LawFigures::from_json(figures),
-            }
-            .map_err(|e| e.to_string())?,
+            }?,
         })
     }
 }
@@ -243,6 +261,7 @@ mod tests {
         assert!(
             Record::parse(&text, &other)
                 .unwrap_err()
+                .to_string()
                 .contains("seed 3, not 4")
         );
     }

@@ -9,7 +9,7 @@ use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 use std::sync::mpsc;
 
-use super::record::{Identity, Record, run_one};
+use super::record::{Identity, LineError, Record, run_one};
 use super::sample::draw;
 use super::{Campaign, CampaignError};
 use crate::laws::LawKind;
@@ -28,6 +28,17 @@ pub struct Options {
 pub struct Progress {
     pub done: usize,
     pub total: usize,
+}
+
+/// Why a line kept from an earlier run cannot be merged with this one.
+#[derive(Debug, thiserror::Error)]
+pub enum ResumeReason {
+    #[error(transparent)]
+    Line(LineError),
+    #[error("sample {sample}'s overrides are not what this campaign draws for it")]
+    Overrides { sample: u64 },
+    #[error("sample {sample}, law {law} is already known with other results")]
+    Conflict { sample: u64, law: LawKind },
 }
 
 /// Lines of earlier runs of the same campaign and seed, by (sample, law).
@@ -84,7 +95,7 @@ impl Known {
         let complete = text.is_empty() || text.ends_with('\n');
         let lines: Vec<&str> = text.lines().collect();
         for (i, line) in lines.iter().enumerate() {
-            let error = |reason: String| CampaignError::Resume {
+            let error = |reason: ResumeReason| CampaignError::Resume {
                 path: path.to_path_buf(),
                 line: i + 1,
                 reason,
@@ -98,7 +109,7 @@ impl Known {
                     self.torn += 1;
                     continue;
                 }
-                Err(reason) => return Err(error(reason)),
+                Err(e) => return Err(error(ResumeReason::Line(e))),
             };
             if record.sample >= options.samples {
                 self.beyond += 1;
@@ -111,18 +122,17 @@ impl Known {
                 record.sample,
             );
             if record.overrides != drawn {
-                return Err(error(format!(
-                    "sample {}'s overrides are not what this campaign draws for it",
-                    record.sample
-                )));
+                return Err(error(ResumeReason::Overrides {
+                    sample: record.sample,
+                }));
             }
             let key = (record.sample, slot(record.law));
             match self.lines.get(&key) {
                 Some(earlier) if earlier != line => {
-                    return Err(error(format!(
-                        "sample {}, law {} is already known with other results",
-                        record.sample, record.law
-                    )));
+                    return Err(error(ResumeReason::Conflict {
+                        sample: record.sample,
+                        law: record.law,
+                    }));
                 }
                 Some(_) => {}
                 None => {

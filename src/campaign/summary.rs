@@ -162,9 +162,9 @@ impl Report {
         let mut samples: BTreeMap<u64, Sample> = BTreeMap::new();
         for (i, text) in lines.iter().enumerate() {
             let record =
-                Record::parse(text, &identity).map_err(|reason| CampaignError::Record {
+                Record::parse(text, &identity).map_err(|source| CampaignError::Record {
                     line: i + 1,
-                    reason,
+                    source,
                 })?;
             let slot = LawKind::ALL
                 .iter()

@@ -6,8 +6,8 @@
 mod retime;
 mod scenario;
 
-pub use retime::Retiming;
 pub use crate::rule::{BadValue, Rule};
+pub use retime::Retiming;
 pub use scenario::{
     Actuator, DivergenceLimits, MetricWindows, Scenario, ScenarioError, Uncertainty,
 };

@@ -7,7 +7,6 @@ use std::path::{Path, PathBuf};
 use serde::{Deserialize, Serialize};
 
 use super::retime::Retiming;
-use crate::rule::{BadValue, Fields, Rule};
 use crate::control::Controller;
 use crate::estimation::{EstimatorConfig, EstimatorError};
 use crate::laws::{AnyLaw, LawContext, LawError, LawKind, LawsConfig, MotionScale};
@@ -15,6 +14,7 @@ use crate::model::{
     Disturbance, FileSpec, FileTarget, ModelError, Payload, Plant, PlantState, RobotParams,
     SlipProfile, TargetFileError, Trajectory, WheelLimits,
 };
+use crate::rule::{BadValue, Fields, Rule};
 use crate::sensors::{SensorError, Sensors, SensorsConfig};
 
 /// A scenario that cannot be run, with the field or file at fault.

@@ -33,8 +33,8 @@ use history::{Entry, History};
 use pose::{Covariance, PoseModel, State, ix};
 use wheel::{WheelEstimate, WheelFilter};
 
-use crate::rule::{BadValue, Fields, Rule};
 use crate::model::{Measurement, Pose, RobotParams};
+use crate::rule::{BadValue, Fields, Rule};
 use crate::sensors::{SensorFrame, SensorsConfig};
 
 /// The `[estimator]` table: how the estimator models what no sensor declares.

@@ -6,8 +6,8 @@
 use serde::{Deserialize, Serialize};
 
 use super::LawError;
-use crate::rule::{Fields, Rule};
 use crate::nets::{GwnConfig, MlpConfig, RbfConfig};
+use crate::rule::{Fields, Rule};
 
 /// Shared by every law.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]

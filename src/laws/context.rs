@@ -4,8 +4,8 @@
 //! ([`crate::config::Scenario::law_context`]).
 
 use super::LawError;
-use crate::rule::Rule;
 use crate::model::{RobotParams, Trajectory};
+use crate::rule::Rule;
 
 /// The loop a law runs in.
 #[derive(Debug, Clone, Copy, PartialEq)]

@@ -24,8 +24,8 @@ use encoder::{Encoders, MAX_WINDOW_SAMPLES};
 use gyro::Gyro;
 use localization::Localization;
 
-use crate::rule::{BadValue, Fields, Rule};
 use crate::model::Measurement;
+use crate::rule::{BadValue, Fields, Rule};
 
 /// The `[sensors]` table: which sensors have models, and the seed of their noise.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
