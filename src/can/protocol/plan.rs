@@ -12,22 +12,56 @@ use crate::can::CanId;
 /// A DBC this gateway cannot use, naming what is wrong.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum PlanError {
+    /// The I/O error as text: a plan error is `Clone` and `PartialEq` (the profiles' and the
+    /// sensing config's errors wrap it, and tests compare them), which `std::io::Error` is not.
     #[error("cannot read `{path}`: {reason}")]
     Read { path: String, reason: String },
     #[error("DBC does not parse: {0}")]
-    Parse(String),
+    Parse(#[source] can_dbc::DbcError),
+    #[error("`Baudrate` {0} is out of range")]
+    Bitrate(u64),
+    #[error("`WmrControlRateHz` {0} is out of range")]
+    ControlRate(u64),
     #[error("message `{message}`: {reason}")]
     Message { message: String, reason: String },
-    #[error("signal `{message}.{signal}`: {reason}")]
+    #[error("signal `{message}.{signal}`: {problem}")]
     Signal {
         message: String,
         signal: String,
-        reason: String,
+        #[source]
+        problem: SignalProblem,
     },
     #[error("DBC has no message `{0}`")]
     NoMessage(String),
     #[error("message `{message}` has no signal `{signal}`")]
     NoSignal { message: String, signal: String },
+}
+
+/// Why a DBC signal does not fit this codec or its message.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum SignalProblem {
+    #[error("big-endian signals are not supported by this codec")]
+    BigEndian,
+    #[error("IEEE double signals are not supported by this codec")]
+    Double,
+    #[error("does not fit the message (or wider than 32 bits)")]
+    DoesNotFit,
+    #[error("an IEEE float32 signal must be 32 bits wide")]
+    FloatWidth,
+    #[error("factor must be finite and non-zero, offset finite")]
+    Scaling,
+    #[error("range must be finite")]
+    RangeNotFinite,
+    #[error("range [{min}, {max}] does not fit its {size} bits ({lo} to {hi})")]
+    RangeDoesNotFit {
+        min: f64,
+        max: f64,
+        size: u32,
+        lo: f64,
+        hi: f64,
+    },
+    #[error("overlaps `{0}`")]
+    Overlaps(String),
 }
 
 /// How a signal's bits hold its raw value.
@@ -155,7 +189,7 @@ fn num(v: &NumericValue) -> f64 {
 impl Plan {
     /// Parses DBC text and checks that every message fits this gateway's codec.
     pub fn from_dbc(text: &str) -> Result<Plan, PlanError> {
-        let dbc = Dbc::try_from(text).map_err(|e| PlanError::Parse(format!("{e:?}")))?;
+        let dbc = Dbc::try_from(text).map_err(PlanError::Parse)?;
         let bitrate = dbc
             .attribute_values_database
             .iter()
@@ -166,7 +200,7 @@ impl Plan {
         let bitrate = u32::try_from(bitrate)
             .ok()
             .filter(|&b| b > 0)
-            .ok_or_else(|| PlanError::Parse(format!("Baudrate {bitrate} out of range")))?;
+            .ok_or(PlanError::Bitrate(bitrate))?;
         let control_rate_hz = dbc
             .attribute_values_node
             .iter()
@@ -177,9 +211,7 @@ impl Plan {
         let control_rate_hz = u32::try_from(control_rate_hz)
             .ok()
             .filter(|&r| (1..=1_000_000).contains(&r))
-            .ok_or_else(|| {
-                PlanError::Parse(format!("WmrControlRateHz {control_rate_hz} out of range"))
-            })?;
+            .ok_or(PlanError::ControlRate(control_rate_hz))?;
         let mut messages = Vec::new();
         for m in &dbc.messages {
             let msg_err = |reason: String| PlanError::Message {
@@ -199,14 +231,14 @@ impl Plan {
             }
             let mut signals = Vec::new();
             for s in &m.signals {
-                let sig_err = |reason: &str| PlanError::Signal {
+                let sig_err = |problem| PlanError::Signal {
                     message: m.name.clone(),
                     signal: s.name.clone(),
-                    reason: reason.to_string(),
+                    problem,
                 };
-                let plan = signal_plan(&dbc, m.id, s, m.size).map_err(|r| sig_err(&r))?;
+                let plan = signal_plan(&dbc, m.id, s, m.size).map_err(sig_err)?;
                 if let Some(other) = signals.iter().find(|o: &&SignalPlan| o.overlaps(&plan)) {
-                    return Err(sig_err(&format!("overlaps `{}`", other.name)));
+                    return Err(sig_err(SignalProblem::Overlaps(other.name.clone())));
                 }
                 signals.push(plan);
             }
@@ -318,14 +350,14 @@ fn signal_plan(
     msg: MessageId,
     s: &can_dbc::Signal,
     msg_len: u64,
-) -> Result<SignalPlan, String> {
+) -> Result<SignalPlan, SignalProblem> {
     if s.byte_order != ByteOrder::LittleEndian {
-        return Err("big-endian signals are not supported by this codec".into());
+        return Err(SignalProblem::BigEndian);
     }
     let kind = match dbc.extended_value_type_for_signal(msg, &s.name) {
         Some(SignalExtendedValueType::IEEEfloat32Bit) => RawKind::Float32,
         Some(SignalExtendedValueType::IEEEdouble64bit) => {
-            return Err("IEEE double signals are not supported by this codec".into());
+            return Err(SignalProblem::Double);
         }
         _ if s.value_type == ValueType::Signed => RawKind::Signed,
         _ => RawKind::Unsigned,
@@ -333,13 +365,13 @@ fn signal_plan(
     // Checked: the parser takes any u64 start bit, and a wrapped sum would pass the bound.
     let end_bit = s.start_bit.checked_add(s.size);
     if s.size == 0 || s.size > 32 || end_bit.is_none_or(|end| end > 8 * msg_len) {
-        return Err("does not fit the message (or wider than 32 bits)".into());
+        return Err(SignalProblem::DoesNotFit);
     }
     if kind == RawKind::Float32 && s.size != 32 {
-        return Err("an IEEE float32 signal must be 32 bits wide".into());
+        return Err(SignalProblem::FloatWidth);
     }
     if !(s.factor.is_finite() && s.factor != 0.0 && s.offset.is_finite()) {
-        return Err("factor must be finite and non-zero, offset finite".into());
+        return Err(SignalProblem::Scaling);
     }
     let size = s.size as i32;
     let (raw_min, raw_max) = match kind {
@@ -360,7 +392,7 @@ fn signal_plan(
         raw_max,
     };
     if !(plan.min.is_finite() && plan.max.is_finite()) {
-        return Err("range must be finite".into());
+        return Err(SignalProblem::RangeNotFinite);
     }
     // Every value the DBC calls valid must be encodable: a range wider than the raw width
     // would make the gateway fail to send a value it accepted.
@@ -371,10 +403,13 @@ fn signal_plan(
         };
         if !(fits(plan.min) && fits(plan.max)) {
             let (lo, hi) = plan.carried();
-            return Err(format!(
-                "range [{}, {}] does not fit its {} bits ({lo} to {hi})",
-                plan.min, plan.max, plan.size
-            ));
+            return Err(SignalProblem::RangeDoesNotFit {
+                min: plan.min,
+                max: plan.max,
+                size: plan.size,
+                lo,
+                hi,
+            });
         }
     }
     Ok(plan)
@@ -387,5 +422,41 @@ impl SignalPlan {
 
     fn overlaps(&self, other: &SignalPlan) -> bool {
         self.bits() & other.bits() != 0
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_dbc_that_does_not_parse_names_the_line_and_keeps_the_parser_s_error() {
+        let text = crate::can::protocol::WMR_DBC.replacen(
+            "BO_ 256 WMR_TorqueCmd: 6 Gateway",
+            "BO_ 256 WMR_TorqueCmd 6 Gateway",
+            1,
+        );
+        let e = Plan::from_dbc(&text).unwrap_err();
+        let line = 1 + crate::can::protocol::WMR_DBC
+            .lines()
+            .position(|l| l.starts_with("BO_ 256"))
+            .unwrap();
+        assert!(e.to_string().contains(&format!("--> {line}:1")), "{e}");
+        assert!(std::error::Error::source(&e).is_some());
+    }
+
+    #[test]
+    fn a_signal_that_does_not_fit_is_named_with_its_problem() {
+        let text = crate::can::protocol::WMR_DBC.replacen(
+            "SG_ Torque_R : 16|16@1-",
+            "SG_ Torque_R : 16|16@0-",
+            1,
+        );
+        let e = Plan::from_dbc(&text).unwrap_err();
+        assert!(
+            matches!(&e, PlanError::Signal { signal, problem: SignalProblem::BigEndian, .. }
+                if signal == "Torque_R"),
+            "{e}"
+        );
     }
 }
