@@ -63,7 +63,10 @@ fn main() {
             }
             start.elapsed().as_nanos() as f64 / inputs.len() as f64
         });
+        // SAFETY: the FMU functions are this crate's own exports, linked in; the runs pass them
+        // the pointers and lengths of live buffers only.
         let v2 = median(repeats, || unsafe { fmi2_run(code as i32, &inputs) });
+        // SAFETY: as above.
         let v3 = median(repeats, || unsafe { fmi3_run(code as i32, &inputs) });
         println!(
             "{:<9} {:>12.0} {:>14.0} {:>14.0} {:>14.0} {:>14.0}",
@@ -133,6 +136,7 @@ fn sensing_rows(repeats: usize, steps: usize) {
             }
             start.elapsed().as_nanos() as f64 / recorded.len() as f64
         });
+        // SAFETY: as in the state-input bench: own exports, live buffers only.
         let v2 = median(repeats, || unsafe {
             fmi2_raw_run(code as i32, &path, &recorded)
         });
@@ -161,6 +165,8 @@ unsafe fn fmi2_raw_run(law: i32, scenario: &std::path::Path, recorded: &[Recorde
         stepFinished: None,
         componentEnvironment: std::ptr::null_mut(),
     };
+    // SAFETY: the instance is created, used and freed here; every pointer passed is to a live
+    // CString, array or callback struct of this frame, and `c` is checked before use.
     unsafe {
         let c = f2::fmi2Instantiate(
             name.as_ptr(),
@@ -230,6 +236,8 @@ unsafe fn fmi2_run(law: i32, inputs: &[ControlInput]) -> f64 {
         stepFinished: None,
         componentEnvironment: std::ptr::null_mut(),
     };
+    // SAFETY: the instance is created, used and freed here; every pointer passed is to a live
+    // CString, array or callback struct of this frame, and `c` is checked before use.
     unsafe {
         let c = f2::fmi2Instantiate(
             name.as_ptr(),
@@ -268,6 +276,8 @@ unsafe fn fmi3_run(law: i32, inputs: &[ControlInput]) -> f64 {
     let (meas_vrs, out_vrs, law_vr) = (MEAS.map(vr), OUT.map(vr), vr("law"));
     let name = CString::new("bench").unwrap();
     let token = CString::new(token(ModelKind::Controller, FmiVersion::Fmi3)).unwrap();
+    // SAFETY: the instance is created, used and freed here; every pointer passed is to a live
+    // CString, array or callback struct of this frame, and `c` is checked before use.
     unsafe {
         let c = f3::fmi3InstantiateCoSimulation(
             name.as_ptr(),
