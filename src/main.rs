@@ -15,8 +15,9 @@ use wmr::can::robot::{RobotOptions, run_robot};
 use wmr::config::Scenario;
 use wmr::laws::LawKind;
 use wmr::sim::{
-    DIVERGED_EXIT_CODE, LawReport, Run, Status, compare_figure, estimator_table, figures_table,
-    learning_table, run_figure, run_with_ablation, settling_table, simulate, write_csv,
+    DIVERGED_EXIT_CODE, LawReport, Run, Status, claim_rows, claims_markdown, claims_text,
+    compare_figure, estimator_table, figures_table, learning_table, run_figure, run_with_ablation,
+    settling_table, simulate, write_csv,
 };
 
 #[derive(Parser)]
@@ -68,6 +69,20 @@ enum Command {
         /// Print one JSON object on stdout instead of the table.
         #[arg(long)]
         json: bool,
+        /// Set a field of the scenario file by its dotted name to a TOML value
+        /// (`actuator.torque_limit_nm=10`); repeatable; needs --scenario.
+        #[arg(long = "set", value_name = "KEY=VALUE")]
+        set: Vec<String>,
+    },
+    /// The dissertation's six claims on one scenario: each condition's ratio, its bound, and
+    /// whether it holds (every law run once, as `compare` runs it).
+    Claims {
+        /// Scenario file (TOML); the built-in circle when absent.
+        #[arg(long)]
+        scenario: Option<PathBuf>,
+        /// Print the table in markdown (as the README shows it) instead of text.
+        #[arg(long)]
+        markdown: bool,
     },
     /// Print the scenario's target as CSV (t_s, x_m, y_m, vx_m_s, vy_m_s, ax_m_s2, ay_m_s2), every
     /// `step_s` over the run, or at the knots of a file target's spline.
@@ -260,8 +275,9 @@ fn run(cli: Cli) -> Result<Outcome, String> {
             laws,
             out,
             json,
+            set,
         } => {
-            let sc = load(scenario.as_deref())?;
+            let sc = load_with(scenario.as_deref(), &set)?;
             let (runs, reports): (Vec<Run>, Vec<LawReport>) = laws
                 .iter()
                 .map(|&law| run_with_ablation(&sc, law).map_err(|e| e.to_string()))
@@ -299,6 +315,22 @@ fn run(cli: Cli) -> Result<Outcome, String> {
             }
             Ok(Outcome::of(&reports))
         }
+        Command::Claims { scenario, markdown } => {
+            let sc = load(scenario.as_deref())?;
+            let reports = LawKind::ALL
+                .iter()
+                .map(|&law| Ok(LawReport::of(&simulate(&sc, law)?, &sc)))
+                .collect::<Result<Vec<_>, wmr::laws::LawError>>()
+                .map_err(|e| e.to_string())?;
+            let rows = claim_rows(&reports).map_err(|e| e.to_string())?;
+            if markdown {
+                print!("{}", claims_markdown(&rows));
+            } else {
+                println!("scenario {} ({})\n", sc.name, sc.description);
+                print!("{}", claims_text(&rows));
+            }
+            Ok(Outcome::of(&reports))
+        }
         Command::Target {
             scenario,
             step_s,
@@ -331,7 +363,7 @@ fn run(cli: Cli) -> Result<Outcome, String> {
                     library.display(),
                     if (major, minor) > (2, 17) {
                         "; for glibc 2.17 (RHEL/CentOS 7), package the zigbuild library \
-                         scripts/test-fmu builds (see README, FMU)"
+                         scripts/test-fmu builds (see docs/fmu.md)"
                     } else {
                         ""
                     }
@@ -522,6 +554,37 @@ fn load(scenario: Option<&Path>) -> Result<Scenario, String> {
         Some(path) => Scenario::load(path).map_err(|e| e.to_string()),
         None => Ok(Scenario::builtin_circle()),
     }
+}
+
+/// The scenario with `--set KEY=VALUE` applied to its file's table (its `base` resolved).
+fn load_with(scenario: Option<&Path>, set: &[String]) -> Result<Scenario, String> {
+    if set.is_empty() {
+        return load(scenario);
+    }
+    let path = scenario.ok_or("--set needs --scenario")?;
+    let mut table = Scenario::resolved_table(path).map_err(|e| e.to_string())?;
+    for assignment in set {
+        let bad = |why: String| format!("--set `{assignment}`: {why}");
+        let (key, text) = assignment
+            .split_once('=')
+            .ok_or_else(|| bad("expected KEY=VALUE".into()))?;
+        let value = toml::from_str::<toml::Table>(&format!("value = {text}"))
+            .map_err(|e| bad(format!("not a TOML value: {e}")))?
+            .remove("value")
+            .ok_or_else(|| bad("no value".into()))?;
+        let mut names: Vec<&str> = key.trim().split('.').collect();
+        let last = names.pop().unwrap_or_default();
+        let mut at = &mut table;
+        for name in names {
+            at = at
+                .entry(name)
+                .or_insert_with(|| toml::Value::Table(toml::Table::new()))
+                .as_table_mut()
+                .ok_or_else(|| bad(format!("`{name}` is not a table")))?;
+        }
+        at.insert(last.to_owned(), value);
+    }
+    Scenario::from_table_at(table, path).map_err(|e| e.to_string())
 }
 
 fn write_run_csv(out: &Path, stem: &str, run: &Run) -> Result<PathBuf, String> {

@@ -108,6 +108,15 @@ impl Quantity {
         }
     }
 
+    /// Its unit, as the tables print it.
+    pub fn unit(self) -> &'static str {
+        match self {
+            Quantity::SteadyMaxNormE => "m",
+            Quantity::PeakInitialTorque | Quantity::SteadyTvTau => "N·m",
+            Quantity::SteadyMaxAbsS => "rad/s",
+        }
+    }
+
     /// A short machine name (summary JSON, file names).
     pub fn key(self) -> &'static str {
         match self {

@@ -1,6 +1,7 @@
 //! The simulator: the native closed loop, figures of merit, CSV and plots.
 
 pub mod claims;
+mod claims_table;
 mod closed_loop;
 mod columns;
 pub mod json;
@@ -12,6 +13,7 @@ mod status;
 mod telemetry;
 mod truth;
 
+pub use claims_table::{ClaimsError, ConditionRow, claim_rows, claims_markdown, claims_text};
 pub use closed_loop::{
     EstimateSample, Run, Sample, record_frames, record_inputs, simulate, simulate_with,
 };
