@@ -36,7 +36,7 @@ fn networks_learn_the_function_they_stand_for_on_the_figure_eight() {
     // rms(f̂ − f)/rms(f) over the steady window; 1 is a network that learned nothing. The
     // issue's target, ≤ 0.3 against f_true (τ_d excluded), is met by ch4 alone; against
     // f_true + τ_d's term, what the networks' error signals drive them toward, ch2, ch3-bl and
-    // ch4 meet it (README, "What the networks learn"). Bounds keep what is measured.
+    // ch4 meet it (docs/figures.md, "What the networks learn"). Bounds keep what is measured.
     let (ch4, ch4_d) = nrmse(&report(&sc, LawKind::Ch4));
     assert!(ch4 <= 0.3 && ch4_d <= 0.1, "ch4 nrmse {ch4} / {ch4_d}");
     let (ch3, ch3_d) = nrmse(&report(&sc, LawKind::Ch3Bl));

@@ -116,7 +116,7 @@ fn torque_variation_is_set_by_the_wheel_speed_estimate_and_trades_against_tracki
     let (_, wide) = run(&sc, LawKind::Ch3Bl);
     assert!(
         wide.ss_tv_tau_nm > 3.0 * exact.ss_tv_tau_nm,
-        "TV {} vs {} exact: the negative is gone, update the README",
+        "TV {} vs {} exact: the negative is gone, update docs/sensing.md",
         wide.ss_tv_tau_nm,
         exact.ss_tv_tau_nm
     );

@@ -1,6 +1,6 @@
 //! Targets from files: the spline through the knots (exact there, C² across them), every
 //! validation error naming its file and line, a densely sampled circle tracking as the analytic
-//! one, every law on the shipped waypoint loop (its README table), and no allocation in `at`.
+//! one, every law on the shipped waypoint loop (its table in docs/targets.md), and no allocation in `at`.
 //! The agreement with scipy's `CubicSpline` is tests/independent/test_target_scipy.py.
 
 use std::path::{Path, PathBuf};
@@ -8,7 +8,7 @@ use std::path::{Path, PathBuf};
 use wmr::config::{Scenario, ScenarioError};
 use wmr::laws::LawKind;
 use wmr::model::{TargetFileError, Trajectory};
-use wmr::sim::{LawReport, Status, figures_table, simulate};
+use wmr::sim::{LawReport, simulate};
 
 mod common;
 use common::allocations;
@@ -366,33 +366,38 @@ fn a_densely_sampled_circle_tracks_as_the_analytic_one() {
     }
 }
 
+/// Every law on the shipped waypoint loop, as docs/targets.md shows it. Its table is the
+/// output of `wmr compare --scenario scenarios/waypoints.toml`, regenerated and compared by
+/// `scripts/docs --check` (so it is not run twice): here, what the table must say.
 #[test]
-fn every_law_runs_the_waypoint_loop_as_the_readme_says() {
-    let sc = Scenario::load(&root().join("scenarios/waypoints.toml")).unwrap();
-    let reports: Vec<LawReport> = LawKind::ALL
+fn every_law_tracks_the_waypoint_loop_as_the_docs_say() {
+    let page = std::fs::read_to_string(root().join("docs/targets.md")).unwrap();
+    let marker = "<!-- generated: compare --scenario scenarios/waypoints.toml -->\n";
+    let (_, after) = page
+        .split_once(marker)
+        .expect("docs/targets.md has the waypoints block");
+    let (block, _) = after
+        .split_once("<!-- end generated -->")
+        .expect("the block ends");
+    let lines: Vec<&str> = block.lines().collect();
+    let header = lines
         .iter()
-        .map(|&law| {
-            let r = LawReport::of(&simulate(&sc, law).unwrap(), &sc);
-            assert_eq!(r.status, Status::Completed, "{law}");
-            r
-        })
-        .collect();
-    // The README's table is `wmr compare --scenario scenarios/waypoints.toml`'s first one.
-    let table = figures_table(&reports);
-    let readme = std::fs::read_to_string(root().join("README.md")).unwrap();
-    for row in table.lines() {
-        assert!(
-            readme.contains(row),
-            "README lacks the row\n{row}\nof\n{table}"
-        );
-    }
-    // Every law but the baseline (which cannot compensate slip) holds the target within 5 cm.
-    for r in &reports[1..] {
-        assert!(
-            r.figures.as_ref().unwrap().ss_max_norm_e_m < 0.05,
-            "{}",
-            r.law
-        );
+        .position(|l| l.starts_with("law "))
+        .expect("the figures table");
+    let rows = &lines[header + 1..];
+    for (i, law) in LawKind::ALL.iter().enumerate() {
+        let row = rows.get(i).copied().unwrap_or_default();
+        let cells: Vec<&str> = row.split_whitespace().collect();
+        assert_eq!(cells.first(), Some(&law.name()), "row {i}: {row}");
+        // A diverged law's row says so instead of its figures.
+        let max_norm_e_m: f64 = cells
+            .get(3)
+            .and_then(|c| c.parse().ok())
+            .unwrap_or_else(|| panic!("{law} did not complete: {row}"));
+        // Every law but the baseline (which cannot compensate slip) holds the path within 5 cm.
+        if *law != LawKind::Baseline {
+            assert!(max_norm_e_m < 0.05, "{row}");
+        }
     }
 }
 

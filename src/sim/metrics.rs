@@ -44,7 +44,7 @@ pub struct Figures {
     pub ss_net_nrmse: Option<f64>,
     /// The same against f_true + f_disturbance, everything the network's error signal drives
     /// it toward: a network with no robust term to leave τ_d to learns τ_d as well, and then
-    /// reads badly against f_true alone (README, "What the networks learn").
+    /// reads badly against f_true alone (docs/figures.md, "What the networks learn").
     pub ss_net_nrmse_with_disturbance: Option<f64>,
     /// The largest adaptive robust gains reached, Γ̂ [m/s] and ϒ̂ [N·m] (ch. 4).
     pub max_gamma_hat_m_s: Option<f64>,

@@ -15,7 +15,7 @@
 //! for the baseline, −hM⁻¹τ_d for ch2). The error a network is tuned by is driven by
 //! f_true + f_disturbance, so a network that learns fast and has no robust term to leave τ_d
 //! to (ch2) learns that sum; its nrmse against f_true alone cannot fall below the disturbance's
-//! share (README, "What the networks learn").
+//! share (docs/figures.md, "What the networks learn").
 
 use nalgebra::Vector2;
 
