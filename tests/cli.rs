@@ -273,7 +273,7 @@ fn an_independent_recomputation_of_f_true_agrees_with_the_csv_and_the_json() {
 }
 
 #[test]
-fn simulate_reports_the_retimed_target_as_the_readme_shows_it() {
+fn simulate_reports_the_retimed_target() {
     let dir = scratch("wheel-limits");
     let out = wmr(&[
         "simulate",
@@ -294,11 +294,9 @@ fn simulate_reports_the_retimed_target_as_the_readme_shows_it() {
         .lines()
         .find(|l| l.starts_with("wheels: "))
         .expect("a wheels line");
+    // The factor is the acceleration's: √(3.424 / 2); docs/targets.md shows the whole output
+    // (scripts/docs --check keeps it current).
     assert!(line.contains("re-timed ×1.3084"), "{line}");
-    let readme = std::fs::read_to_string("README.md").unwrap();
-    assert!(readme.contains(line), "README.md lacks the line `{line}`");
-    // ch4's steady max‖e‖ on the re-timed loop, as the README says.
-    let ch4 = stdout.lines().find(|l| l.starts_with("ch4 ")).unwrap();
-    assert_eq!(ch4.split_whitespace().nth(3), Some("1.141e-3"), "{ch4}");
+    assert!(line.contains("now 4.684 rad/s"), "{line}");
     let _ = std::fs::remove_dir_all(&dir);
 }
