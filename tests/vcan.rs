@@ -1,6 +1,7 @@
-//! Tests on a real vcan0: the gateway and the robot node as processes on the bus. They FAIL
-//! (never skip) without vcan0; `scripts/test-vcan` provides one (a guest kernel under qemu when
-//! the host kernel has no CAN) and runs them one at a time (`--test-threads=1`).
+//! Tests on a real vcan0: the gateway and the robot node as processes on the bus. A plain
+//! `cargo test` lists them as ignored (not passed); `scripts/test-vcan` provides a vcan0 (a
+//! guest kernel under qemu when the host kernel has no CAN) and runs them, `--ignored`, one at
+//! a time (`--test-threads=1`). Run without vcan0 they FAIL, never skip.
 //!
 //! `WMR_VCAN_TIME_SCALE` (default 1 on a host, 5 in the emulated guest) stretches the bus's wall-clock timing for emulators too
 //! slow for 1 kHz; the law's period stays 1 ms. `WMR_CAN_PYTHON` is the venv's python with
@@ -18,6 +19,26 @@ use wmr::laws::{LawKind, tracking_error};
 use wmr::sim::{Figures, Run, Sample, simulate};
 
 const WMR: &str = env!("CARGO_BIN_EXE_wmr");
+
+/// Prints a test's wall time when it ends (pass or fail): the guest's share of the suite's
+/// time, per test.
+struct Took(&'static str, Instant);
+
+impl Took {
+    fn start(name: &'static str) -> Self {
+        Self(name, Instant::now())
+    }
+}
+
+impl Drop for Took {
+    fn drop(&mut self) {
+        eprintln!(
+            "== vcan: {} took {:.1} s",
+            self.0,
+            self.1.elapsed().as_secs_f64()
+        );
+    }
+}
 
 fn require_vcan() {
     assert!(
@@ -246,7 +267,10 @@ fn gateway_vs_native(name: &str, scenario: &Path, s: u32, wall: Duration, r: &se
 }
 
 #[test]
+#[ignore = "needs a real vcan0: scripts/test-vcan runs it (--ignored)"]
 fn closed_loop_on_vcan_reaches_the_native_figures_replays_and_cantools_agrees() {
+    let _took =
+        Took::start("closed_loop_on_vcan_reaches_the_native_figures_replays_and_cantools_agrees");
     require_vcan();
     let python = std::env::var("WMR_CAN_PYTHON")
         .expect("WMR_CAN_PYTHON (the venv's python with cantools) is set by scripts/test-vcan");
@@ -369,7 +393,9 @@ fn sh(cmd: &str) {
 }
 
 #[test]
+#[ignore = "needs a real vcan0: scripts/test-vcan runs it (--ignored)"]
 fn faults_on_vcan_give_the_specified_behaviour() {
+    let _took = Took::start("faults_on_vcan_give_the_specified_behaviour");
     require_vcan();
     let s = scale();
     let period_us = 1000 * u64::from(s);
@@ -599,7 +625,9 @@ fn quantiles(mut v: Vec<u64>) -> (u64, u64, u64, u64) {
 }
 
 #[test]
+#[ignore = "needs a real vcan0: scripts/test-vcan runs it (--ignored)"]
 fn benchmark_latency_and_jitter_gateway_vs_python_can_loop() {
+    let _took = Took::start("benchmark_latency_and_jitter_gateway_vs_python_can_loop");
     require_vcan();
     // The real rate (1 kHz); in the emulated guest also a bus stretched 4×, where neither
     // loop is starved by the emulator.
@@ -839,7 +867,11 @@ fn true_error(trace: &Path, sc: &Scenario) -> (f64, f64) {
 /// estimator with its age and all but that first one were applied; replay reproduces every
 /// torque.
 #[test]
+#[ignore = "needs a real vcan0: scripts/test-vcan runs it (--ignored)"]
 fn realistic_sensing_closed_loop_on_vcan_runs_the_estimator_as_the_native_run_does() {
+    let _took = Took::start(
+        "realistic_sensing_closed_loop_on_vcan_runs_the_estimator_as_the_native_run_does",
+    );
     require_vcan();
     // Bus time 20× in the guest (lockstep: the plant waits for each answer). The IMU goes at
     // 1 kHz with a 2.5 ms timeout: at 10× that is 25 ms of wall time, shorter than the
@@ -977,7 +1009,11 @@ fn odrive(l: &LogLine) -> Option<(u16, u16, Vec<u8>)> {
 }
 
 #[test]
+#[ignore = "needs a real vcan0: scripts/test-vcan runs it (--ignored)"]
 fn odrive_closed_loop_on_vcan_reaches_the_native_figures_and_stops_with_torque_zero_then_idle() {
+    let _took = Took::start(
+        "odrive_closed_loop_on_vcan_reaches_the_native_figures_and_stops_with_torque_zero_then_idle",
+    );
     let log = closed_loop(
         "odrive-closed-loop",
         "can-dbc/gateway-odrive.toml",
@@ -1008,7 +1044,10 @@ fn odrive_closed_loop_on_vcan_reaches_the_native_figures_and_stops_with_torque_z
 }
 
 #[test]
+#[ignore = "needs a real vcan0: scripts/test-vcan runs it (--ignored)"]
 fn odrive_gateway_against_a_python_emulator_written_from_the_protocol_facts() {
+    let _took =
+        Took::start("odrive_gateway_against_a_python_emulator_written_from_the_protocol_facts");
     require_vcan();
     let python = std::env::var("WMR_CAN_PYTHON")
         .expect("WMR_CAN_PYTHON (the venv's python with cantools) is set by scripts/test-vcan");
@@ -1167,7 +1206,11 @@ fn odrive_gateway_against_a_python_emulator_written_from_the_protocol_facts() {
 }
 
 #[test]
+#[ignore = "needs a real vcan0: scripts/test-vcan runs it (--ignored)"]
 fn cia402_closed_loop_on_vcan_reaches_the_native_figures_and_stops_with_a_quick_stop() {
+    let _took = Took::start(
+        "cia402_closed_loop_on_vcan_reaches_the_native_figures_and_stops_with_a_quick_stop",
+    );
     // The robot node produces SYNC (another node than the gateway): in lockstep it sets the
     // cycle.
     let log = closed_loop(
@@ -1194,7 +1237,9 @@ fn cia402_closed_loop_on_vcan_reaches_the_native_figures_and_stops_with_a_quick_
 }
 
 #[test]
+#[ignore = "needs a real vcan0: scripts/test-vcan runs it (--ignored)"]
 fn cia402_robot_drives_under_python_canopen_as_master() {
+    let _took = Took::start("cia402_robot_drives_under_python_canopen_as_master");
     require_vcan();
     let python = std::env::var("WMR_CAN_PYTHON")
         .expect("WMR_CAN_PYTHON (the venv's python with canopen) is set by scripts/test-vcan");
@@ -1251,7 +1296,9 @@ fn cia402_robot_drives_under_python_canopen_as_master() {
 type EmulatorEvent = (f64, u64, String, serde_json::Value);
 
 #[test]
+#[ignore = "needs a real vcan0: scripts/test-vcan runs it (--ignored)"]
 fn cia402_gateway_against_a_python_canopen_drive_emulator() {
+    let _took = Took::start("cia402_gateway_against_a_python_canopen_drive_emulator");
     require_vcan();
     let python = std::env::var("WMR_CAN_PYTHON")
         .expect("WMR_CAN_PYTHON (the venv's python with canopen) is set by scripts/test-vcan");
