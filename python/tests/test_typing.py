@@ -5,6 +5,8 @@ import subprocess
 import sys
 from pathlib import Path
 
+import pytest
+
 GOOD = '''
 import numpy as np
 import pandas as pd
@@ -41,23 +43,29 @@ wmr.simulate(law=3)
 '''
 
 
-def mypy(tmp_path: Path, name: str, text: str) -> subprocess.CompletedProcess:
+@pytest.fixture(scope="module")
+def mypy_cache(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    """One incremental cache for the module's --strict runs: the second reuses what the first
+    learned of pandas and wmr (20 s each from scratch)."""
+    return tmp_path_factory.mktemp("mypy-cache")
+
+
+def mypy(tmp_path: Path, cache: Path, name: str, text: str) -> subprocess.CompletedProcess:
     path = tmp_path / name
     path.write_text(text)
     return subprocess.run(
-        [sys.executable, "-m", "mypy", "--strict", "--no-incremental",
-         "--cache-dir", str(tmp_path / ".mypy"), str(path)],
+        [sys.executable, "-m", "mypy", "--strict", "--cache-dir", str(cache), str(path)],
         capture_output=True, text=True, cwd=tmp_path,
     )
 
 
-def test_mypy_accepts_typed_use(tmp_path: Path) -> None:
-    done = mypy(tmp_path, "good.py", GOOD)
+def test_mypy_accepts_typed_use(tmp_path: Path, mypy_cache: Path) -> None:
+    done = mypy(tmp_path, mypy_cache, "good.py", GOOD)
     assert done.returncode == 0, done.stdout + done.stderr
 
 
-def test_mypy_rejects_a_wrong_call(tmp_path: Path) -> None:
-    done = mypy(tmp_path, "bad.py", BAD)
+def test_mypy_rejects_a_wrong_call(tmp_path: Path, mypy_cache: Path) -> None:
+    done = mypy(tmp_path, mypy_cache, "bad.py", BAD)
     assert done.returncode == 1, done.stdout + done.stderr
     assert "bad.py:4" in done.stdout and "bad.py:5" in done.stdout, done.stdout
 
