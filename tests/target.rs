@@ -531,3 +531,13 @@ fn an_analytic_target_beyond_the_wheel_limits_is_refused_with_the_factor_that_fi
     let e = Scenario::from_toml_str(&bad, &dir.0.join("c.toml")).unwrap_err();
     assert_eq!(e.field().as_deref(), Some("wheel_limits.max_speed_rad_s"));
 }
+
+/// `Trajectory::shape` is the `shape` a scenario writes, for every shipped target.
+#[test]
+fn a_targets_shape_is_the_one_its_scenario_names() {
+    for name in ["circle", "figure-eight", "waypoints"] {
+        let sc = Scenario::load(&root().join(format!("scenarios/{name}.toml"))).unwrap();
+        let written = serde_json::to_value(&sc.target).unwrap();
+        assert_eq!(written["shape"].as_str(), Some(sc.target.shape()), "{name}");
+    }
+}

@@ -58,10 +58,7 @@ impl Scenario {
         let file = match &self.target {
             Trajectory::File(file) => file,
             analytic => {
-                let shape = match analytic {
-                    Trajectory::DriftCircle(_) => "drift-circle",
-                    _ => "figure-eight",
-                };
+                let shape = analytic.shape();
                 return Err(ScenarioError::Invalid {
                     path: path.to_path_buf(),
                     field: "wheel_limits",

@@ -77,6 +77,15 @@ pub struct FigureEight {
 }
 
 impl Trajectory {
+    /// Its `shape` as a scenario names it.
+    pub fn shape(&self) -> &'static str {
+        match self {
+            Trajectory::DriftCircle(_) => "drift-circle",
+            Trajectory::FigureEight(_) => "figure-eight",
+            Trajectory::File(_) => "file",
+        }
+    }
+
     /// The circle of examples 2.1, 3.1 and 4.1.
     pub const CIRCLE: Trajectory = Trajectory::DriftCircle(DriftCircle {
         drift_m_s: 0.0,
