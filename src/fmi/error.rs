@@ -53,6 +53,8 @@ pub enum FmuError {
     },
     #[error("{0}")]
     NoLibrary(String),
+    #[error("SOURCE_DATE_EPOCH = `{0}` is not a whole number of seconds")]
+    SourceDateEpoch(String),
 }
 
 /// A serialized FMU state that does not fit this FMU.

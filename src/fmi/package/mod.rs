@@ -108,7 +108,7 @@ pub fn write_fmus(
         let path = path.to_path_buf();
         move |source| FmuError::Io { what, path, source }
     };
-    let mut generated = Generated::from_env().map_err(FmuError::NoLibrary)?;
+    let mut generated = Generated::from_env()?;
     generated.baked = bake.map(Scenario::load).transpose()?;
     let baked = generated.baked.as_ref().map(scenario::bake).transpose()?;
     let baked = baked.as_ref();

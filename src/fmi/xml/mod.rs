@@ -11,6 +11,7 @@ pub use terminals::terminals_and_icons;
 
 use std::fmt::Write as _;
 
+use super::error::FmuError;
 use super::identity::{FmiVersion, token};
 use super::instance::log::CATEGORIES;
 use super::instance::{Model, ModelKind};
@@ -50,7 +51,7 @@ pub const LICENSE: &str = env!("CARGO_PKG_LICENSE");
 
 impl Generated {
     /// `SOURCE_DATE_EPOCH` if set (an error if it is not a number of seconds), else now.
-    pub fn from_env() -> Result<Generated, String> {
+    pub fn from_env() -> Result<Generated, FmuError> {
         match std::env::var("SOURCE_DATE_EPOCH") {
             Ok(v) => v
                 .trim()
@@ -59,7 +60,7 @@ impl Generated {
                     epoch_s,
                     baked: None,
                 })
-                .map_err(|_| format!("SOURCE_DATE_EPOCH = `{v}` is not a whole number of seconds")),
+                .map_err(|_| FmuError::SourceDateEpoch(v.clone())),
             Err(_) => Ok(Generated {
                 epoch_s: std::time::SystemTime::now()
                     .duration_since(std::time::UNIX_EPOCH)
