@@ -45,14 +45,19 @@ impl ProfileKind {
     }
 }
 
+/// A profile name that is none of the three.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[error("unknown profile `{0}` (wmr, odrive, cia402)")]
+pub struct UnknownProfile(pub String);
+
 impl std::str::FromStr for ProfileKind {
-    type Err = String;
-    fn from_str(s: &str) -> Result<Self, String> {
+    type Err = UnknownProfile;
+    fn from_str(s: &str) -> Result<Self, UnknownProfile> {
         match s {
             "wmr" => Ok(ProfileKind::Wmr),
             "odrive" => Ok(ProfileKind::Odrive),
             "cia402" => Ok(ProfileKind::Cia402),
-            _ => Err(format!("unknown profile `{s}` (wmr, odrive, cia402)")),
+            _ => Err(UnknownProfile(s.to_string())),
         }
     }
 }

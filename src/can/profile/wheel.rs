@@ -40,12 +40,17 @@ impl Wheel {
 #[serde(try_from = "i8")]
 pub struct Direction(i8);
 
+/// A mounting direction other than 1 or -1.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, thiserror::Error)]
+#[error("direction must be 1 or -1, not {0}")]
+pub struct BadDirection(pub i8);
+
 impl TryFrom<i8> for Direction {
-    type Error = String;
-    fn try_from(v: i8) -> Result<Self, String> {
+    type Error = BadDirection;
+    fn try_from(v: i8) -> Result<Self, BadDirection> {
         match v {
             1 | -1 => Ok(Direction(v)),
-            _ => Err(format!("direction must be 1 or -1, not {v}")),
+            _ => Err(BadDirection(v)),
         }
     }
 }
