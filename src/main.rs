@@ -6,6 +6,8 @@ use std::io::BufWriter;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
+mod cli;
+
 use clap::{Parser, Subcommand};
 
 use wmr::can::gateway::{GatewayConfig, GatewayOptions, run_gateway};
@@ -102,7 +104,7 @@ enum Command {
     },
     /// Monte Carlo over a distribution of scenarios (TOML): every law on every sample, JSON
     /// lines, a summary of the claims and the laws, an SVG.
-    Campaign(wmr::campaign::cli::Args),
+    Campaign(cli::campaign::Args),
     /// Package the FMUs: WmrController and WmrRobot, FMI 2.0 and 3.0, from the one library.
     Fmu {
         /// Output folder.
@@ -381,7 +383,7 @@ fn run(cli: Cli) -> Result<Outcome, String> {
             print!("{}", target_csv(&sc, step_s, knots, wheels)?);
             Ok(Outcome::Done)
         }
-        Command::Campaign(args) => wmr::campaign::cli::campaign(&args).map(|()| Outcome::Done),
+        Command::Campaign(args) => cli::campaign::campaign(&args).map(|()| Outcome::Done),
         Command::Fmu {
             out,
             library,

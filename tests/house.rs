@@ -22,6 +22,8 @@ const LAYERS: &[&[&str]] = &[
     &["sim", "fmi", "can"],
     // The campaign, which runs the simulator.
     &["campaign"],
+    // The binary's commands (src/main.rs and src/cli/): above everything.
+    &["cli"],
 ];
 
 /// Imports across one layer, each with the reason it is allowed.

@@ -5,7 +5,6 @@
 //! count and a run can be resumed or merged with another. A summary counts how often each of
 //! the six claims ([`crate::sim::claims`]) holds, and how the laws' figures are distributed.
 
-pub mod cli;
 mod distribution;
 mod figure;
 mod record;

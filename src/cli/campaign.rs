@@ -1,4 +1,4 @@
-//! `wmr campaign`: the command around [`super::run`], with a progress bar on stderr, the
+//! `wmr campaign`: the command around [`wmr::campaign::run`], with a progress bar on stderr, the
 //! lines written to `<out>/<name>.jsonl`, the summary to `<name>-summary.json` and
 //! `<name>.svg`, and the summary table on stdout.
 
@@ -9,34 +9,34 @@ use std::time::Instant;
 
 use indicatif::{ProgressBar, ProgressStyle};
 
-use super::{Campaign, Known, Options, Report, run};
+use wmr::campaign::{Campaign, Known, Options, Report, run};
 
 /// Monte Carlo over a distribution of scenarios: every law on every sample.
 #[derive(Debug, clap::Args)]
-pub struct Args {
+pub(crate) struct Args {
     /// Campaign file (TOML): a base scenario and the ranges its parameters are drawn from.
     #[arg(long)]
-    pub config: PathBuf,
+    pub(crate) config: PathBuf,
     /// Number of samples (default: the file's `samples`).
     #[arg(long)]
-    pub samples: Option<u64>,
+    pub(crate) samples: Option<u64>,
     /// Seed (default: the file's `seed`).
     #[arg(long)]
-    pub seed: Option<u64>,
+    pub(crate) seed: Option<u64>,
     /// Worker threads (default: all cores).
     #[arg(long)]
-    pub threads: Option<usize>,
+    pub(crate) threads: Option<usize>,
     /// Output folder.
     #[arg(long, default_value = "out")]
-    pub out: PathBuf,
+    pub(crate) out: PathBuf,
     /// Lines of an earlier run of this campaign and seed to keep (an interrupted run's
     /// `<name>.jsonl.part`, or a finished one's lines when asking for more samples); repeat to
     /// merge several runs.
     #[arg(long)]
-    pub resume: Vec<PathBuf>,
+    pub(crate) resume: Vec<PathBuf>,
 }
 
-pub fn campaign(args: &Args) -> Result<(), String> {
+pub(crate) fn campaign(args: &Args) -> Result<(), String> {
     let campaign =
         Campaign::load(&args.config).map_err(|e| format!("`{}`: {e}", args.config.display()))?;
     let threads = match args.threads {
