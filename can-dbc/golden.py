@@ -32,6 +32,10 @@ CASES = {
         {"Torque_Mode": 0, "Torque_R": 0.0, "Torque_L": 0.0},
         {"Torque_Mode": 1, "Torque_R": 28.917877537203296, "Torque_L": 35.08255611452893},
     ],
+    "WMR_Commander": [
+        {"Cmd_EStop": 0},
+        {"Cmd_EStop": 1},
+    ],
     "WMR_EncR": [
         {"EncR_Speed": 0.0, "EncR_Angle": 0.0},
         {"EncR_Speed": 17.70512345, "EncR_Angle": 3.14159265},
@@ -69,6 +73,8 @@ CASES = {
          "Status_Overruns": 1234},
         {"Status_State": 6, "Status_StaleMask": 0, "Status_InvalidMask": 0,
          "Status_Rejected": 17, "Status_Fault": 0, "Status_DriveFault": 2, "Status_Overruns": 0},
+        {"Status_State": 8, "Status_StaleMask": 0, "Status_InvalidMask": 0,
+         "Status_Rejected": 0, "Status_Fault": 0, "Status_DriveFault": 0, "Status_Overruns": 0},
     ],
 }
 

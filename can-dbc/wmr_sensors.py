@@ -13,6 +13,7 @@ WMR = cantools.database.load_file(str(HERE / "wmr.dbc"))
 POSE = WMR.get_message_by_name("WMR_Pose")
 POSE_AGE = WMR.get_message_by_name("WMR_PoseAge")
 IMU = WMR.get_message_by_name("WMR_Imu")
+COMMANDER = WMR.get_message_by_name("WMR_Commander")
 WHEEL_R_M, TRACK_M = 0.1, 0.5
 
 
@@ -20,7 +21,7 @@ class Sensors:
     def __init__(self, bus):
         self.bus = bus
         self.x = self.y = self.theta = 0.0
-        self.counters = {"Pose": 0, "Imu": 0}
+        self.counters = {"Pose": 0, "Imu": 0, "Cmd": 0}
         self.k = 0
 
     def _send(self, msg, values, key, counter=None):
@@ -48,4 +49,7 @@ class Sensors:
         # The pose's age goes with the pose's alive counter (the gateway pairs them by it).
         self._send(POSE_AGE, {"PoseAge_Age": 0}, "PoseAge", counter)
         self._send(IMU, {"Imu_YawRate": max(-20, min(20, w))}, "Imu")
+        # The gateway stops the drives without a commander: this node is the bus's commander.
+        if self.k % max(1, round(COMMANDER.cycle_time * 1e-3 / dt)) == 0:
+            self._send(COMMANDER, {"Cmd_EStop": 0}, "Cmd")
         self.k += 1

@@ -106,6 +106,12 @@ impl Tally {
                 "{}: law torque on stale feedback at {t}",
                 p.name()
             );
+            assert_eq!(
+                core.commander_stop(t),
+                None,
+                "{}: law torque while the commander stops the drives at {t}",
+                p.name()
+            );
             self.law_torques += 1;
         }
         if stale != 0 && !out.as_slice().is_empty() {
@@ -116,10 +122,15 @@ impl Tally {
 }
 
 /// The gateway and the robot node in process, ≥ 10 000 random and mutated frames among the
-/// real ones, bus faults now and then, bursts of silence.
-fn fuzz_frames(profile: ProfileKind, seed: u64) {
-    let l = loaded(profile);
+/// real ones (the commander's heartbeat among them), bus faults now and then, bursts of
+/// silence. Returns in how many of the 4000 clean cycles after the garbage the drives were
+/// ready. `keep_learned`: the law keeps what it learned across stops (the config switch).
+fn fuzz_frames(profile: ProfileKind, seed: u64, keep_learned: bool) -> u64 {
+    let mut l = loaded(profile);
+    l.config.keep_learned_state = keep_learned;
     let plan = l.plan.clone();
+    let commander = plan.messages[plan.message("WMR_Commander").unwrap()].id;
+    let mut commander_injected = 0u64;
     let mut core = l.core(100, 1).unwrap();
     let mut robot = robot_for(&l);
     let ids: Vec<CanId> = core.rx_ids();
@@ -191,6 +202,7 @@ fn fuzz_frames(profile: ProfileKind, seed: u64) {
             };
             if !clean && rng.chance(0.3) {
                 let g = mutate(&mut rng, &f);
+                commander_injected += u64::from(g.id == commander);
                 feed(&mut core, &g, &mut gw);
                 check(&core, &gw, tf);
                 deliver(&gw, &mut queue, tf);
@@ -198,6 +210,7 @@ fn fuzz_frames(profile: ProfileKind, seed: u64) {
             }
             if !clean && rng.chance(0.3) {
                 let g = random_frame(&mut rng, &ids);
+                commander_injected += u64::from(g.id == commander);
                 feed(&mut core, &g, &mut gw);
                 check(&core, &gw, tf);
                 deliver(&gw, &mut queue, tf);
@@ -223,17 +236,21 @@ fn fuzz_frames(profile: ProfileKind, seed: u64) {
     let accounted =
         core.accepted + u64::from(core.counts.total()) + core.foreign_frames + core.held_frames;
     eprintln!(
-        "{}: fed {fed} frames ({injected} random or mutated): accepted {}, rejected {:?}, \
-         foreign {}, held {}; law torques {fuzz_torques} under garbage, {} after it (drives \
-         ready in {ready_after} clean cycles), holds while stale {stale_holds}",
+        "{}{}: fed {fed} frames ({injected} random or mutated, {commander_injected} of them on \
+         the commander's id): accepted {}, rejected {:?}, foreign {}, held {}; law torques \
+         {fuzz_torques} under garbage, {} after it (drives ready in {ready_after} of 4000 clean \
+         cycles), holds while stale {stale_holds}, law restarts {}",
         profile.name(),
+        if keep_learned { " (keep_learned_state)" } else { "" },
         core.accepted,
         core.counts,
         core.foreign_frames,
         core.held_frames,
-        law_torques - fuzz_torques
+        law_torques - fuzz_torques,
+        core.law_restarts
     );
     assert!(injected >= 10_000, "{injected}");
+    assert!(commander_injected >= 500, "{commander_injected}");
     assert_eq!(
         accounted, fed,
         "every frame is accepted, rejected, foreign or held"
@@ -244,19 +261,19 @@ fn fuzz_frames(profile: ProfileKind, seed: u64) {
         "{}: the law ran: {fuzz_torques}",
         profile.name()
     );
-    // Ready again and the law running for at least 40 % of the 4000 clean cycles (the wmr
-    // drives at once; ODrive and CiA 402 drives after their start-up and the fault reset's
-    // pause). How soon depends on the law: it kept the state it adapted to the garbage it
-    // accepted as feedback (ODrive frames carry no CRC), and ch4's adaptive gains never
-    // decrease. Measured with the laws of issue 7: ODrive 2200, CiA 402 2955 (3160 and 3494
-    // with the earlier laws, whose gains were capped); with the IMU at 1 kHz and its 2.5 ms
-    // timeout (issue 6's bus), ODrive 1849, CiA 402 3254: the garbage-taught law spins the
-    // robot past the IMU's ±20 rad/s now and then, the gateway rejects the IMU as out of range
-    // and holds the drives within 2.5 ms (within 25 ms before), until the robot slows down.
-    // Resetting the law when the drives come back from a safe stop would shorten it; not done
-    // yet.
+    // Ready again and the law running: by default (the law restarting from its initial state
+    // after each stop) for at least half of the 4000 clean cycles, the wmr drives at once,
+    // ODrive and CiA 402 drives after their start-up and the fault reset's pause; with
+    // `keep_learned_state` for at least 30 %. Kept, the law's state is what it adapted to the
+    // garbage it accepted as feedback (ODrive and CANopen frames carry no CRC), and ch4's
+    // adaptive gains never decrease: the garbage-taught law spins the robot past the IMU's
+    // ±20 rad/s now and then, the gateway rejects the IMU as out of range and holds the drives
+    // until the robot slows down. Measured: restarted, ODrive 2826, CiA 402 3215; kept, ODrive
+    // 1567, CiA 402 2930 (before the commander and the restart: ODrive 2123, CiA 402 3254).
+    // The figures: `cargo test --release --test can_fuzz -- random --nocapture`.
+    let bound = if keep_learned { 1_200 } else { 2_000 };
     assert!(
-        ready_after >= 1_600,
+        ready_after >= bound,
         "{}: ready in {ready_after} clean cycles",
         profile.name()
     );
@@ -268,21 +285,30 @@ fn fuzz_frames(profile: ProfileKind, seed: u64) {
     );
     assert!(stale_holds > 0, "stale feedback was seen and held");
     assert_eq!(core.encode_errors, 0);
+    if !keep_learned && profile != ProfileKind::Wmr {
+        assert!(core.law_restarts > 0, "the law restarted after the stops");
+    }
+    ready_after
 }
 
 #[test]
 fn random_and_mutated_frames_never_crash_the_gateway_and_are_all_counted() {
-    fuzz_frames(ProfileKind::Wmr, 0x5EED_CAFE_F00D_0001);
+    fuzz_frames(ProfileKind::Wmr, 0x5EED_CAFE_F00D_0001, false);
 }
 
+/// Also with the law keeping what it learned (the config switch), for the comparison.
 #[test]
 fn random_and_mutated_frames_never_crash_an_odrive_gateway() {
-    fuzz_frames(ProfileKind::Odrive, 0x5EED_CAFE_F00D_0002);
+    let restarted = fuzz_frames(ProfileKind::Odrive, 0x5EED_CAFE_F00D_0002, false);
+    let kept = fuzz_frames(ProfileKind::Odrive, 0x5EED_CAFE_F00D_0002, true);
+    eprintln!("odrive: ready in {restarted} of 4000 clean cycles (law restarted), {kept} (kept)");
 }
 
 #[test]
 fn random_and_mutated_frames_never_crash_a_cia402_gateway() {
-    fuzz_frames(ProfileKind::Cia402, 0x5EED_CAFE_F00D_0003);
+    let restarted = fuzz_frames(ProfileKind::Cia402, 0x5EED_CAFE_F00D_0003, false);
+    let kept = fuzz_frames(ProfileKind::Cia402, 0x5EED_CAFE_F00D_0003, true);
+    eprintln!("cia402: ready in {restarted} of 4000 clean cycles (law restarted), {kept} (kept)");
 }
 
 /// One random edit of a DBC line: a number changed, a sign or byte order flipped, a line

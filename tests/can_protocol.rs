@@ -139,16 +139,16 @@ fn worst_case_bus_load_at_1_khz_stays_within_half_the_bus() {
     let load = BusLoad::of(&Plan::wmr());
     assert!(load.worst_percent <= 50.0, "{load}");
     // Torque, both encoders and the IMU at 1 kHz; the pose and its age at the localization's
-    // 100 Hz; the status at 20 Hz.
-    assert!((load.worst_percent - 46.57).abs() < 0.01, "{load}");
+    // 100 Hz; the status at 20 Hz; the commander's heartbeat at 50 Hz.
+    assert!((load.worst_percent - 46.95).abs() < 0.01, "{load}");
 }
 
 #[test]
 fn worst_case_bus_load_with_each_drive_profile_stays_below_70_percent() {
     for (profile, expected) in [
-        (ProfileKind::Wmr, 46.57),
-        (ProfileKind::Odrive, 58.34),
-        (ProfileKind::Cia402, 61.60),
+        (ProfileKind::Wmr, 46.95),
+        (ProfileKind::Odrive, 59.25),
+        (ProfileKind::Cia402, 61.97),
     ] {
         let l = loaded(profile);
         let load = wmr::can::profile::bus_load(profile, &l.plan, &l.config.wheels).unwrap();
@@ -371,9 +371,10 @@ fn after_a_bus_fault_no_torque_until_the_hold_passed_and_fresh_feedback_arrived(
         let sent = torques(&bus.cycle());
         assert!(sent.is_empty(), "cycle {k}: {sent:?}");
     }
-    // After it: counters resynced; law torques only from frames received after the fault.
+    // After it: counters resynced; law torques only from frames received after the fault,
+    // the commander's heartbeat included (it comes every 20 ms).
     let mut resumed = None;
-    for k in 150..160 {
+    for k in 150..180 {
         if torques(&bus.cycle()).iter().any(|(run, _)| *run) {
             resumed.get_or_insert(k);
         }
@@ -400,6 +401,8 @@ fn after_a_stale_hold_the_law_resumes_without_a_torque_spike() {
 fn resumes_after_a_stale_hold(profile: ProfileKind) {
     let mut l = loaded(profile);
     l.config.law = Some(LawKind::Ch2);
+    // The law resumes (keeps what it learned) rather than restarting from its initial state.
+    l.config.keep_learned_state = true;
     let plan = l.plan.clone();
     let mut bus = Bus::new(&l, 10);
     // The law's torques a cycle's frames carry, as the profile's replay reads them.
@@ -413,8 +416,10 @@ fn resumes_after_a_stale_hold(profile: ProfileKind) {
     }
     let name = profile.name();
     assert_eq!(bus.gateway.state, GatewayState::Run, "{name}");
+    // 40 periods: within the commander's heartbeat timeout (60 ms), which the silence would
+    // otherwise turn into an e-stop.
     bus.robot_heard = false;
-    for _ in 0..200 {
+    for _ in 0..40 {
         bus.cycle();
     }
     assert_eq!(bus.gateway.state, GatewayState::Stale, "{name}");
@@ -424,7 +429,9 @@ fn resumes_after_a_stale_hold(profile: ProfileKind) {
         after.len() >= 40,
         "{name}: the gateway runs again: {after:?}"
     );
-    let next = after[1..4].iter().copied().fold(0.0, f64::max);
+    // The next five: CiA 402's torque goes in steps of 1 ‰ of the rated torque, and three
+    // periods can repeat one step.
+    let next = after[1..6].iter().copied().fold(0.0, f64::max);
     eprintln!("{name}: after the hold {:?}", &after[..6]);
     // The error the hold left is real and the law answers it; the first period is no larger
     // than the next ones (a spanned rate made it 320 N·m with `wmr`).

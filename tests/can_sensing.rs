@@ -348,7 +348,9 @@ struct Hand {
 impl Hand {
     fn new() -> Hand {
         let scenario = realistic("hand", 3.0, "");
-        let l = loaded_on(ProfileKind::Wmr, &scenario);
+        let mut l = loaded_on(ProfileKind::Wmr, &scenario);
+        // Frames by hand, no commander among them.
+        l.config.require_commander = false;
         Hand {
             core: l.core(10, 1).unwrap(),
             frames: Frames {

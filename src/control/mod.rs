@@ -223,6 +223,16 @@ impl Controller {
         self.last_torque_nm = Vector2::zeros();
     }
 
+    /// After a stop (a safe stop, an e-stop, a fault recovery): the law starts again from its
+    /// initial state, forgetting what it learned (adapted gains, integrators) from feedback
+    /// that may have been garbage, or from a robot standing still while the target ran on; the
+    /// estimator carries on as over any gap ([`Controller::resume`]): it tracks the robot, not
+    /// the law, and resetting it would wait for a new pose.
+    pub fn restart_law(&mut self) {
+        self.law.reset();
+        self.resume();
+    }
+
     /// Back to the initial state, law and estimator.
     pub fn reset(&mut self) {
         self.law.reset();

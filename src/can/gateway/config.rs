@@ -36,6 +36,20 @@ pub struct GatewayConfig {
     /// CANopen: who produces SYNC (`gateway`, the default, or `external`).
     #[serde(default)]
     pub sync: SyncProducer,
+    /// The drives run only while a commander's heartbeat (`WMR_Commander`) is fresh (the
+    /// default, the safe one); `false`: a bus without a commander runs (an e-stop frame that
+    /// does come still stops the drives).
+    #[serde(default = "yes")]
+    pub require_commander: bool,
+    /// After a stop (safe stop, e-stop, a drive or bus fault) the law restarts from its
+    /// initial state (the default); `true`: it keeps what it learned (adapted gains,
+    /// integrators).
+    #[serde(default)]
+    pub keep_learned_state: bool,
+}
+
+fn yes() -> bool {
+    true
 }
 
 /// A config that cannot run a gateway.
@@ -217,7 +231,7 @@ impl Loaded {
     /// The state machine this config describes, with room for `capacity` step records.
     pub fn core(&self, capacity: usize, time_scale: u32) -> Result<GatewayCore, ConfigError> {
         self.check_sensing(time_scale)?;
-        GatewayCore::with_time_scale(
+        let mut core = GatewayCore::with_time_scale(
             self.plan.clone(),
             self.drives(time_scale)?,
             self.controller()?,
@@ -226,6 +240,9 @@ impl Loaded {
             capacity,
             time_scale,
         )
-        .map_err(|e| self.profile_error(e))
+        .map_err(|e| self.profile_error(e))?;
+        core.set_require_commander(self.config.require_commander);
+        core.set_keep_learned_state(self.config.keep_learned_state);
+        Ok(core)
     }
 }

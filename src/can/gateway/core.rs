@@ -41,6 +41,11 @@ pub enum GatewayState {
     Stopped = 5,
     /// A drive reports a fault (or its heartbeat is lost).
     DriveFault = 6,
+    /// The commander's e-stop is set: the drives' quick stop.
+    EStop = 7,
+    /// The commander's heartbeat is lost (no valid `WMR_Commander` within its timeout): the
+    /// drives' quick stop, as for an e-stop.
+    NoCommander = 8,
 }
 
 /// A fault the I/O layer reports.
@@ -110,6 +115,21 @@ pub struct GatewayCore {
     imu: Protected,
     /// An IMU frame came since the last cycle.
     imu_new: bool,
+    /// The commander's heartbeat and e-stop.
+    commander: Protected,
+    /// Without a commander's heartbeat the drives stop (the default); false: a gateway with no
+    /// commander on its bus runs without one (an e-stop frame that comes still stops it).
+    require_commander: bool,
+    /// After a stop the law keeps what it learned instead of restarting from its initial
+    /// state.
+    keep_learned_state: bool,
+    /// The drives were stopped (safe stop, e-stop, a drive or bus fault) since the law last
+    /// ran: it restarts at its next step.
+    restart_due: bool,
+    /// Times the law restarted from its initial state after a stop.
+    pub law_restarts: u32,
+    /// Times the drives were stopped by the commander (an e-stop, or its heartbeat lost).
+    pub estops: u32,
     pub drives: Drives,
     /// Rejected input frames, by cause.
     pub counts: RejectCounts,
@@ -192,6 +212,7 @@ impl GatewayCore {
         let sig = WmrSignals::new(&plan)?;
         let pose = PoseInput::new(&plan, &sig, scale32)?;
         let imu = Protected::new(&plan, "WMR_Imu", scale32)?;
+        let commander = Protected::new(&plan, "WMR_Commander", scale32)?;
         let encoders = encoders.filter(|_| controller.estimator().is_some());
         let period_us = plan.control_period_us() * scale;
         let dt_s = plan.control_period_s();
@@ -202,6 +223,12 @@ impl GatewayCore {
             pose,
             imu,
             imu_new: false,
+            commander,
+            require_commander: true,
+            keep_learned_state: false,
+            restart_due: false,
+            law_restarts: 0,
+            estops: 0,
             drives,
             counts: RejectCounts::default(),
             accepted: 0,
@@ -234,6 +261,25 @@ impl GatewayCore {
         })
     }
 
+    /// Whether the drives stop without a commander's heartbeat (default: they do).
+    pub fn set_require_commander(&mut self, on: bool) {
+        self.require_commander = on;
+    }
+
+    /// Whether the law keeps what it learned across a stop (default: it restarts).
+    pub fn set_keep_learned_state(&mut self, on: bool) {
+        self.keep_learned_state = on;
+    }
+
+    /// Why the commander stops the drives at `now_us`, if it does: its e-stop set (in its last
+    /// valid frame, still fresh), or its heartbeat lost.
+    pub fn commander_stop(&self, now_us: u64) -> Option<GatewayState> {
+        if self.commander.stale(now_us) {
+            return self.require_commander.then_some(GatewayState::NoCommander);
+        }
+        (self.commander.value(self.sig.commander.estop) != 0.0).then_some(GatewayState::EStop)
+    }
+
     /// The control period in wall-clock time (scaled).
     pub fn period_us(&self) -> u64 {
         self.period_us
@@ -251,7 +297,7 @@ impl GatewayCore {
     /// The ids the gateway receives (what the kernel filters pass): a law fed directly has
     /// no use for a pose's age.
     pub fn rx_ids(&self) -> Vec<CanId> {
-        let mut ids = vec![self.pose.pose.id(), self.imu.id()];
+        let mut ids = vec![self.pose.pose.id(), self.imu.id(), self.commander.id()];
         if self.estimating() {
             ids.push(self.pose.age.id());
         }
@@ -333,8 +379,12 @@ impl GatewayCore {
     }
 
     /// Whether the inputs and the drives allow a controller step.
-    fn can_run(&self, m: Masks, h: &Health) -> bool {
-        self.required_stale(m) == 0 && m.drive_fault == 0 && self.fault == Fault::None && h.ready
+    fn can_run(&self, now_us: u64, m: Masks, h: &Health) -> bool {
+        self.required_stale(m) == 0
+            && m.drive_fault == 0
+            && self.fault == Fault::None
+            && h.ready
+            && self.commander_stop(now_us).is_none()
     }
 
     fn status_frame(&mut self, now_us: u64, m: Masks, out: &mut TxFrames) {
@@ -374,9 +424,11 @@ impl GatewayCore {
     }
 
     /// The state the inputs call for when they cannot run the law.
-    fn unhealthy_state(&self, m: Masks) -> GatewayState {
+    fn unhealthy_state(&self, now_us: u64, m: Masks) -> GatewayState {
         if self.fault != Fault::None {
             GatewayState::BusFault
+        } else if let Some(s) = self.commander_stop(now_us) {
+            s
         } else if m.drive_fault != 0 {
             GatewayState::DriveFault
         } else if self.required_stale(m) & m.invalid != 0 {
@@ -400,13 +452,35 @@ impl GatewayCore {
     /// No law torque now: a safe stop when feedback is stale, zero torque otherwise (drives
     /// starting, an input invalid, a drive in fault: its profile recovers it, e.g. a CiA 402
     /// fault reset or ODrive's Clear_Errors, after a pause).
+    ///
+    /// The commander's e-stop (or its heartbeat lost) comes first: each profile's quick stop.
+    /// Any stop, and a drive in fault, makes the law restart from its initial state when it
+    /// runs again (unless `keep_learned_state`).
     fn hold(&mut self, now_us: u64, m: Masks, out: &mut TxFrames) {
-        let cmd = if self.required_stale(m) != 0 {
+        let cmd = if self.commander_stop(now_us).is_some() {
+            Command::QuickStop
+        } else if self.required_stale(m) != 0 {
             Command::Stop
         } else {
             Command::Zero
         };
+        if self.started && (cmd != Command::Zero || m.drive_fault != 0) {
+            self.restart_due = true;
+        }
         self.drive(cmd, now_us, out);
+    }
+
+    /// A commander frame at `t_us` that stops the drives acts at once, not at the next tick.
+    fn on_commander(&mut self, t_us: u64, out: &mut TxFrames) {
+        if let Some(st) = self.commander_stop(t_us) {
+            if self.state != st {
+                self.estops = self.estops.saturating_add(1);
+            }
+            let m = self.masks(t_us);
+            self.set_state(t_us, st, m, out);
+            self.hold(t_us, m, out);
+            self.gap |= self.started;
+        }
     }
 
     /// A received frame at `t_us` (µs, the receive timestamp).
@@ -430,6 +504,15 @@ impl GatewayCore {
         } else if frame.id == self.pose.pose.id() {
             let p = &mut self.pose.pose;
             Some(p.check(&self.plan, t_us, frame, &mut self.counts).is_ok())
+        } else if frame.id == self.commander.id() {
+            let ok = self
+                .commander
+                .check(&self.plan, t_us, frame, &mut self.counts)
+                .is_ok();
+            if ok {
+                self.on_commander(t_us, out);
+            }
+            Some(ok)
         } else if frame.id == self.imu.id() {
             let ok = self
                 .imu
@@ -468,15 +551,19 @@ impl GatewayCore {
         }
         let m = self.masks(t_us);
         let h = self.drives.health(t_us);
-        if !self.can_run(m, &h) {
-            let st = self.unhealthy_state(m);
+        if !self.can_run(t_us, m, &h) {
+            let st = self.unhealthy_state(t_us, m);
             self.set_state(t_us, st, m, out);
             self.hold(t_us, m, out);
             self.gap |= self.started;
             return;
         }
         self.started = true;
-        if std::mem::take(&mut self.gap) {
+        let gap = std::mem::take(&mut self.gap);
+        if std::mem::take(&mut self.restart_due) && !self.keep_learned_state {
+            self.controller.restart_law();
+            self.law_restarts = self.law_restarts.saturating_add(1);
+        } else if gap {
             self.controller.resume();
         }
         let t_s = self.step as f64 * self.dt_s;
@@ -606,8 +693,11 @@ impl GatewayCore {
         }
         let m = self.masks(now_us);
         let h = self.drives.health(now_us);
-        if !self.can_run(m, &h) {
-            let st = self.unhealthy_state(m);
+        if !self.can_run(now_us, m, &h) {
+            let st = self.unhealthy_state(now_us, m);
+            if matches!(st, GatewayState::EStop | GatewayState::NoCommander) && self.state != st {
+                self.estops = self.estops.saturating_add(1);
+            }
             self.set_state(now_us, st, m, out);
             if self.fault == Fault::None || self.fault == Fault::Controller {
                 self.hold(now_us, m, out);
@@ -625,6 +715,7 @@ impl GatewayCore {
             self.fault = Fault::None;
             self.pose.resync();
             self.imu.resync();
+            self.commander.resync();
             self.imu_new = false;
             self.drives.resync();
         }
@@ -638,6 +729,7 @@ impl GatewayCore {
         }
         let hold_us = fault.hold_periods() * self.period_us;
         self.fault_until_us = self.fault_until_us.max(now_us.saturating_add(hold_us));
+        self.restart_due |= self.started;
         self.drives.resync();
         let m = self.masks(now_us);
         self.set_state(now_us, GatewayState::BusFault, m, out);

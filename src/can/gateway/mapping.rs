@@ -105,6 +105,14 @@ pub struct TorqueSignals {
     pub left: usize,
 }
 
+/// The commander's heartbeat and e-stop.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct CommanderSignals {
+    pub msg: usize,
+    /// 1 = emergency stop.
+    pub estop: usize,
+}
+
 /// The gateway's status and heartbeat.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct StatusSignals {
@@ -148,6 +156,7 @@ pub struct WmrSignals {
     pub pose_age: PoseAgeSignals,
     pub imu: ImuSignals,
     pub torque: TorqueSignals,
+    pub commander: CommanderSignals,
     pub status: StatusSignals,
     /// Per reading of the core's measurement layout, in [`Reading`] order.
     pub readings: [ReadingSource; Reading::COUNT],
@@ -177,6 +186,8 @@ impl WmrSignals {
             right,
             left,
         };
+        let (msg, [estop]) = lookup(plan, "WMR_Commander", ["Cmd_EStop"])?;
+        let commander = CommanderSignals { msg, estop };
         let (
             msg,
             [
@@ -237,6 +248,7 @@ impl WmrSignals {
             pose_age,
             imu,
             torque,
+            commander,
             status,
             readings,
         })

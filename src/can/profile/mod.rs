@@ -75,7 +75,7 @@ pub fn bus_load(
         ProfileKind::Odrive => {
             let (_, _, axes) = odrive::axes(wheels)?;
             for (w, a) in Wheel::BOTH.iter().zip(&axes) {
-                for m in [&a.estimates, &a.set_torque, &a.heartbeat] {
+                for m in [&a.estimates, &a.set_torque, &a.heartbeat, &a.bus, &a.torques] {
                     let hz = if m.cycle_us > 0 {
                         1e6 / f64::from(m.cycle_us)
                     } else {
@@ -164,6 +164,11 @@ pub enum Command {
     /// Safe stop (stale feedback, stopping): each profile's own way to bring its drives to a
     /// standstill without torque.
     Stop,
+    /// Emergency stop (the commander's e-stop, or its heartbeat lost): each profile's quick
+    /// stop (`wmr`: the zero-torque mode; CiA 402: the controlword's quick stop, the drive
+    /// reacting by its quick stop option code 0x605A; ODrive: `Estop`). Released by the next
+    /// `Run` or `Zero`, through the profile's normal enable path.
+    QuickStop,
 }
 
 /// What a received frame meant to the drives.

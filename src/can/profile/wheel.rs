@@ -62,6 +62,17 @@ impl Direction {
     }
 }
 
+/// The quick stop option code (0x605A) the master writes when the config gives none: ramp
+/// down, then stay in quick stop active (released by enable operation).
+pub const DEFAULT_QUICK_STOP_OPTION_CODE: i16 = 6;
+
+/// ODrive's limits, as `Set_Limits` carries them.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct OdriveLimits {
+    pub velocity_limit_rev_s: f64,
+    pub current_limit_a: f64,
+}
+
 /// One wheel's drive in the gateway config.
 #[derive(Debug, Clone, Copy, PartialEq, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -76,8 +87,20 @@ pub struct WheelConfig {
     pub direction: Direction,
     /// CiA 402: the motor's rated torque (0x6076) [N·m]; target torque is in per mille of it.
     pub rated_torque_nm: Option<f64>,
-    /// ODrive: the motor's torque constant [N·m/A] (the drive turns torque into current).
+    /// ODrive: the motor's torque constant [N·m/A]: the drive turns torque into current, and
+    /// the gateway turns `torque_limit_nm` into the current limit it sends in `Set_Limits`.
     pub torque_constant_nm_per_a: Option<f64>,
+    /// ODrive: the motor torque limit [N·m] (sent as the current limit, over the torque
+    /// constant, in `Set_Limits` at start-up, with `velocity_limit_rev_s`).
+    pub torque_limit_nm: Option<f64>,
+    /// ODrive: the motor velocity limit [rev/s] (`Set_Limits`; in torque control the drive
+    /// cuts the torque beyond it).
+    pub velocity_limit_rev_s: Option<f64>,
+    /// CiA 402: the quick stop option code (0x605A) the master writes at start-up and reads
+    /// back: what the drive does on a quick stop (CiA 402: 1/2 slow-down/quick-stop ramp then
+    /// switch on disabled, 5/6 the same and stay in quick stop active, 0 disable the drive
+    /// function, 3/4/7/8 current/voltage limit). Default 6.
+    pub quick_stop_option_code: Option<i16>,
     /// CiA 402: position units per motor turn (0x6064 in increments, 0x606C in increments/s).
     pub encoder_counts_per_rev: Option<u32>,
 }
@@ -94,6 +117,9 @@ impl Default for WheelConfig {
             direction: Direction::default(),
             rated_torque_nm: None,
             torque_constant_nm_per_a: None,
+            torque_limit_nm: None,
+            velocity_limit_rev_s: None,
+            quick_stop_option_code: None,
             encoder_counts_per_rev: None,
         }
     }
@@ -152,6 +178,32 @@ impl WheelConfig {
         self.direction.sign() * motor_nm * self.gear_ratio
     }
 
+    /// ODrive's `Set_Limits` from the config: both limits or neither (a torque limit needs the
+    /// torque constant); `Err` names the field.
+    pub fn odrive_limits(&self) -> Result<Option<OdriveLimits>, (&'static str, String)> {
+        match (self.velocity_limit_rev_s, self.torque_limit_nm) {
+            (None, None) => Ok(None),
+            (Some(_), None) => Err((
+                "torque_limit_nm",
+                "Set_Limits carries both limits: give it with velocity_limit_rev_s".into(),
+            )),
+            (None, Some(_)) => Err((
+                "velocity_limit_rev_s",
+                "Set_Limits carries both limits: give it with torque_limit_nm".into(),
+            )),
+            (Some(v), Some(t)) => {
+                let kt = self.torque_constant_nm_per_a.ok_or((
+                    "torque_constant_nm_per_a",
+                    "needed to turn torque_limit_nm into a current limit".to_string(),
+                ))?;
+                Ok(Some(OdriveLimits {
+                    velocity_limit_rev_s: v,
+                    current_limit_a: t / kt,
+                }))
+            }
+        }
+    }
+
     /// Checks the values every profile needs; `Err` names the field.
     pub fn validate(&self) -> Result<(), (&'static str, String)> {
         if !(self.gear_ratio.is_finite() && self.gear_ratio > 0.0) {
@@ -166,6 +218,21 @@ impl WheelConfig {
         }
         if !positive(self.torque_constant_nm_per_a) {
             return Err(("torque_constant_nm_per_a", "must be positive".into()));
+        }
+        if !positive(self.torque_limit_nm) {
+            return Err(("torque_limit_nm", "must be positive".into()));
+        }
+        if !positive(self.velocity_limit_rev_s) {
+            return Err(("velocity_limit_rev_s", "must be positive".into()));
+        }
+        if self
+            .quick_stop_option_code
+            .is_some_and(|c| !(0..=8).contains(&c))
+        {
+            return Err((
+                "quick_stop_option_code",
+                "must be one of CiA 402's 0..=8".into(),
+            ));
         }
         if self.encoder_counts_per_rev == Some(0) {
             return Err(("encoder_counts_per_rev", "must be positive".into()));

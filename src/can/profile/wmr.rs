@@ -131,7 +131,7 @@ impl WmrDrives {
         let (lo, hi) = self.limits;
         let torque = match cmd {
             Command::Run([r, l]) => Some([r.clamp(lo, hi), l.clamp(lo, hi)]),
-            Command::Zero | Command::Stop => None,
+            Command::Zero | Command::Stop | Command::QuickStop => None,
         };
         let v = self.sig.torque_values(torque);
         let counter = self.torque_counter;

@@ -9,6 +9,9 @@
 //! gyro reading, the pose frame when a pose arrives (after its latency), followed by its age
 //! (`WMR_PoseAge`, with the pose frame's alive counter). Without `[sensors]` every reading is
 //! the plant's own, at every cycle, with age 0.
+//!
+//! The node is also the bus's commander (`WMR_Commander`): its heartbeat at the DBC's cycle,
+//! and at once on a change of its e-stop (`estop@…` sets it; `no-commander@…` silences it).
 
 use nalgebra::Vector2;
 
@@ -221,6 +224,10 @@ pub struct RobotCore {
     faults: Vec<FaultPlan>,
     /// Pose (and its age), IMU alive counters.
     counters: [u8; 2],
+    /// The commander's alive counter, its cycle in control periods, its last e-stop.
+    commander_counter: u8,
+    commander_every: u64,
+    commander_estop: Option<bool>,
     substeps: u32,
     h_s: f64,
     /// The cycle the next `sense` reports.
@@ -243,6 +250,9 @@ impl RobotCore {
         scale: u32,
     ) -> Result<RobotCore, ProfileError> {
         let sig = WmrSignals::new(&plan)?;
+        let commander_every = (u64::from(plan.messages[sig.commander.msg].cycle_us)
+            / plan.control_period_us().max(1))
+        .max(1);
         if let Some(s) = &scenario.sensors {
             check_timing(s, scenario.control_period_s, &plan, scale)?;
         }
@@ -256,6 +266,9 @@ impl RobotCore {
             drives,
             faults,
             counters: [0; 2],
+            commander_counter: 0,
+            commander_every,
+            commander_estop: None,
             substeps: scenario.plant_substeps,
             h_s: scenario.plant_step_s(),
             k: 0,
@@ -329,6 +342,7 @@ impl RobotCore {
             yaw_rate_rad_s: gyro.map_or(truth.yaw_rate_rad_s, |g| g.yaw_rate_rad_s),
             pose: frame.pose.map_or(truth.pose, |p| p.pose),
         };
+        self.commander(out)?;
         let fault_now = self.on(FaultKind::DriveFault);
         if fault_now != self.drive_fault {
             self.drive_fault = fault_now;
@@ -375,6 +389,23 @@ impl RobotCore {
             self.repeat_since(before, out);
         }
         self.k += 1;
+        Ok(())
+    }
+
+    /// The commander's frame, at its cycle or when its e-stop changes (not while
+    /// `no-commander@…` silences it).
+    fn commander(&mut self, out: &mut TxFrames) -> Result<(), CodecError> {
+        let estop = self.on(FaultKind::EStop);
+        let due = self.k.is_multiple_of(self.commander_every) || self.commander_estop != Some(estop);
+        if !due || self.on(FaultKind::NoCommander) {
+            return Ok(());
+        }
+        let m = &self.plan.messages[self.sig.commander.msg];
+        let mut v = [0.0; MAX_SIGNALS];
+        v[self.sig.commander.estop] = f64::from(u8::from(estop));
+        out.push(m.encode(&v, self.commander_counter)?);
+        self.commander_counter = (self.commander_counter + 1) & 0x0F;
+        self.commander_estop = Some(estop);
         Ok(())
     }
 

@@ -3,7 +3,8 @@
 //! t = 5 s, `bad-crc@…`, `stale-counter@…` (the counter does not advance), `silence@…`
 //! (no sensor frame at all for COUNT cycles), `bad-length@…`, `out-of-range@…`, `drive-fault@…`
 //! (the right drive faults: a CiA 402 EMCY and FAULT state, an ODrive axis error; the cause
-//! stays for COUNT cycles, a reset takes only after it).
+//! stays for COUNT cycles, a reset takes only after it), `estop@…` (the commander's e-stop set
+//! for COUNT cycles), `no-commander@…` (the commander's heartbeat silent for COUNT cycles).
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum FaultKind {
@@ -17,6 +18,10 @@ pub enum FaultKind {
     /// Every drive feedback frame sent twice (a drive answering another node's RTR poll, or
     /// a bridge that echoes): one cycle, not two.
     Repeat,
+    /// The commander's e-stop set.
+    EStop,
+    /// The commander's heartbeat silent.
+    NoCommander,
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -50,6 +55,8 @@ impl FaultPlan {
             "out-of-range" => FaultKind::OutOfRange,
             "drive-fault" => FaultKind::DriveFault,
             "repeat" => FaultKind::Repeat,
+            "estop" => FaultKind::EStop,
+            "no-commander" => FaultKind::NoCommander,
             _ => return Err(FaultParseError::Kind(s.to_string(), kind.to_string())),
         };
         let start_ms: u64 = start.parse().map_err(|_| err())?;

@@ -2,9 +2,21 @@
 //! the EDS's (`$NODEID` resolved), served over expedited SDO with CiA 301's abort codes; NMT
 //! (boot-up, pre-operational, operational, stopped, resets), heartbeat producer (0x1017),
 //! PDOs by their mapping and transmission type (RPDO applied on arrival, TPDOs on SYNC), the
-//! 402 power state machine on the controlword, quick stop option code 6 (stay in quick stop
-//! active), EMCY on a fault, and the RPDO event timer (0x1400:05) as its deadline: operation
-//! enabled without a command for that long is a fault (EMCY 0x8250).
+//! 402 power state machine on the controlword, EMCY on a fault, and the RPDO event timer
+//! (0x1400:05) as its deadline: operation enabled without a command for that long is a fault
+//! (EMCY 0x8250).
+//!
+//! Quick stop: the option codes it supports (0x605A; a write of another value is aborted with
+//! 0x06090030, value range) are 2 (quick stop ramp, then switch on disabled) and 6 (quick stop
+//! ramp, then stay in quick stop active, left by enable operation; with 2 enable operation
+//! does not leave quick stop active, CiA 402's transition 16 being for 5..=8 only). The ramp:
+//! a velocity reference from the motor's speed at the quick stop down to zero at the quick
+//! stop deceleration (0x6085, increments/s²), followed by the drive's velocity loop
+//! ([`QS_VELOCITY_GAIN`]) within the max torque (0x6072); standstill is the reference at zero
+//! and the speed below [`STANDSTILL_INC_S`]. (CiA 402 leaves a torque-mode drive's quick stop
+//! to the manufacturer: this one brakes the motor, as a drive that switches its torque loop
+//! under a velocity loop does; one that only ramps its torque to zero would let the robot
+//! coast.)
 
 use super::eds::{self, DataType, EdsError, Entry};
 use super::pdo::{Mapped, Mapping, signed};
@@ -19,6 +31,19 @@ use crate::can::gateway::TxFrames;
 use crate::can::profile::WheelConfig;
 use crate::can::{CanId, Frame};
 use crate::model::Measurement;
+
+/// The emulated drive's velocity loop in a quick stop: per mille of the rated torque per
+/// 10⁶ increments/s of speed error. Tuned for the project's reference robot (16384
+/// increments per motor turn, gear 15: about 20 N·m at the wheel per rad/s, a time constant
+/// of a few ms with the robot's inertia per wheel, inside the 1 ms loop's stability, and a
+/// proportional loop's standstill error under the scenario's 0.5 N·m disturbance of about
+/// 0.025 rad/s).
+pub const QS_VELOCITY_GAIN: f64 = 34000.0;
+/// Standstill: the motor below this speed [increments/s] (0.1 % of a turn per second per
+/// increment count… about 0.026 rad/s at the wheel with the reference gearing).
+pub const STANDSTILL_INC_S: f64 = 1000.0;
+/// The quick stop option codes this drive supports.
+pub const QUICK_STOP_OPTIONS: [i16; 2] = [2, 6];
 
 /// One drive.
 #[derive(Debug, Clone)]
@@ -40,6 +65,8 @@ pub struct Drive {
     emcy: Option<u16>,
     /// A fault's cause is present (injected); a reset does not clear the fault while it is.
     fault_cause: bool,
+    /// In a quick stop: the ramp's velocity reference [increments/s].
+    qs_ref_inc_s: Option<f64>,
     pub sdo_requests: u64,
     pub rpdos: u64,
 }
@@ -78,6 +105,7 @@ impl Drive {
             syncs: 0,
             emcy: None,
             fault_cause: false,
+            qs_ref_inc_s: None,
             sdo_requests: 0,
             rpdos: 0,
         })
@@ -116,13 +144,33 @@ impl Drive {
     }
 
     fn set_state(&mut self, s: State) {
+        if s == State::QuickStopActive && self.state != s {
+            self.qs_ref_inc_s = Some(self.velocity_inc_s());
+        } else if s != State::QuickStopActive {
+            self.qs_ref_inc_s = None;
+        }
         self.state = s;
         self.set(0x6041, 0, u32::from(self.statusword()));
     }
 
+    /// The quick stop option code (0x605A) in force.
+    pub fn quick_stop_option(&self) -> i16 {
+        self.get(0x605A, 0) as u16 as i16
+    }
+
+    fn velocity_inc_s(&self) -> f64 {
+        f64::from(self.get(0x606C, 0) as i32)
+    }
+
     fn on_controlword(&mut self, cw: u16) {
-        let next = self.state.on_controlword(cw, self.last_cw);
+        let mut next = self.state.on_controlword(cw, self.last_cw);
         self.last_cw = cw;
+        if self.state == State::QuickStopActive
+            && next == State::OperationEnabled
+            && !(5..=8).contains(&self.quick_stop_option())
+        {
+            next = State::QuickStopActive; // transition 16 is for option codes 5..=8 only
+        }
         if self.state == State::Fault && next != State::Fault {
             if self.fault_cause {
                 return; // the cause is still there: the reset does not take
@@ -244,6 +292,10 @@ impl Drive {
                 return Err(abort::DEVICE_STATE);
             }
         }
+        if (at.index, at.sub) == (0x605A, 0) && !QUICK_STOP_OPTIONS.contains(&(value as u16 as i16))
+        {
+            return Err(abort::VALUE_RANGE);
+        }
         self.set(at.index, at.sub, value);
         match (at.index, at.sub) {
             (0x6040, 0) => self.on_controlword(value as u16),
@@ -305,14 +357,32 @@ impl Drive {
         {
             self.raise(EMCY_RPDO_TIMEOUT);
         }
-        if !self.enabled() {
-            return 0.0;
-        }
-        let target = signed(self.get(0x6071, 0), 16) as f64;
         let max = f64::from(self.get(0x6072, 0) as u16);
-        let permille = target.clamp(-max, max);
+        let permille = if self.state == State::QuickStopActive {
+            self.quick_stop_permille(max)
+        } else if self.enabled() {
+            (signed(self.get(0x6071, 0), 16) as f64).clamp(-max, max)
+        } else {
+            return 0.0;
+        };
         let rated_nm = f64::from(self.get(0x6076, 0)) / 1000.0;
         self.wheel.wheel_torque_nm(permille / 1000.0 * rated_nm)
+    }
+
+    /// One control period of the quick stop ramp: the torque [‰ of rated] the velocity loop
+    /// applies toward the ramp's reference; at standstill, option code 2 ends in switch on
+    /// disabled (no torque), 6 stays in quick stop active holding zero speed.
+    fn quick_stop_permille(&mut self, max_permille: f64) -> f64 {
+        let v = self.velocity_inc_s();
+        let dec = f64::from(self.get(0x6085, 0)) * self.period_us as f64 * 1e-6;
+        let r = self.qs_ref_inc_s.unwrap_or(v);
+        let r = if r.abs() <= dec { 0.0 } else { r - dec * r.signum() };
+        self.qs_ref_inc_s = Some(r);
+        if r == 0.0 && v.abs() < STANDSTILL_INC_S && !(5..=8).contains(&self.quick_stop_option()) {
+            self.set_state(State::SwitchOnDisabled);
+            return 0.0;
+        }
+        (QS_VELOCITY_GAIN * (r - v) * 1e-6).clamp(-max_permille, max_permille)
     }
 
     fn on_nmt(&mut self, cmd: u8) {

@@ -2,7 +2,8 @@
 //! cyclic synchronous torque mode.
 //!
 //! Start-up, per drive: NMT pre-operational; an SDO script (checks of the device type, the
-//! supported modes and the rated torque against the config; mode of operation 0x6060 = 10
+//! supported modes and the rated torque against the config; the quick stop option code
+//! 0x605A written from the config (default 6) and read back; mode of operation 0x6060 = 10
 //! and its display; heartbeat producer time; RPDO1 = controlword + target torque, applied on
 //! arrival (transmission type 255) with the RPDO event timer as the drive's deadline; TPDO1 =
 //! statusword + velocity actual on every SYNC, TPDO2 = position actual on every tenth: the laws
@@ -16,8 +17,9 @@
 //! A drive cycle is complete when both drives' TPDO1 arrived; the law's torques go out in
 //! RPDO1 (per mille of the rated torque 0x6076). Supervision: the drives' heartbeat
 //! (consumer timeout), their TPDOs' age, their statusword's fault bit and their EMCY
-//! messages. Stale feedback or stopping: quick stop; recovery re-enables from quick stop
-//! active.
+//! messages. Stale feedback, an e-stop or stopping: quick stop (the drive reacts as 0x605A
+//! says); recovery re-enables from quick stop active (option codes 5..=8) or from switch on
+//! disabled (the others) through the normal enable walk.
 
 use super::pdo::{Mapped, Mapping, signed};
 use super::sdo::{Address, Request, Response};
@@ -84,6 +86,7 @@ fn at(index: u16, sub: u8) -> Address {
 fn script(
     cobs: &Cobs,
     rated_mnm: u32,
+    quick_stop_option: i16,
     heartbeat_ms: u16,
     rpdo_deadline_ms: u16,
     feedback: PdoFeedback,
@@ -107,6 +110,16 @@ fn script(
             mask: u32::MAX,
             expect: rated_mnm,
             what: "the motor rated torque (0x6076) differs from rated_torque_nm in the config",
+        },
+        // How the drive reacts to the quick stop the master commands on an e-stop or stale
+        // feedback: written, then read back (a drive that keeps another value, e.g. one
+        // that offers only some codes and ignores the rest, is refused).
+        Step::Write(at(0x605A, 0), u32::from(quick_stop_option as u16), 2),
+        Step::Check {
+            at: at(0x605A, 0),
+            mask: 0xFFFF,
+            expect: u32::from(quick_stop_option as u16),
+            what: "the drive reports another quick stop option code (0x605A) than the config's",
         },
         Step::Write(at(0x6060, 0), CST_MODE as u32, 1),
         Step::Check {
@@ -267,6 +280,8 @@ impl Cia402Drives {
                 script: script(
                     &cobs,
                     (rated * 1000.0).round() as u32,
+                    c.quick_stop_option_code
+                        .unwrap_or(crate::can::profile::wheel::DEFAULT_QUICK_STOP_OPTION_CODE),
                     heartbeat_ms,
                     rpdo_deadline_ms,
                     timing.feedback,
@@ -626,7 +641,7 @@ impl Cia402Drives {
             if !matches!(n.phase, Phase::Operational | Phase::Starting) {
                 continue;
             }
-            let enable = !matches!(cmd, Command::Stop);
+            let enable = !matches!(cmd, Command::Stop | Command::QuickStop);
             // A fault is reset after a pause, as one rising edge of bit 7.
             let reset_due = enable
                 && n.fault_since

@@ -10,11 +10,27 @@
 //! mode with passthrough input, then closed loop, repeated until its heartbeat says closed loop
 //! without error. Fault: a heartbeat with an error or out of closed loop (the drive's watchdog,
 //! an estop) is a drive fault: torque 0, idle, and after a pause Clear_Errors and arming again.
-//! Stale feedback or stopping: torque 0, then idle. ODrive frames carry no CRC or counter: they
+//! Stale feedback or stopping: torque 0, then idle.
+//!
+//! E-stop (the commander's e-stop, or its heartbeat lost): `Estop` (cmd 0x002), not
+//! Set_Axis_State IDLE. An integrator expects an emergency stop to latch: ODrive's Estop
+//! disarms the axis with ESTOP_REQUESTED, which stays until Clear_Errors, so no other node's
+//! Set_Axis_State (nor a stray one) re-arms the motor while the e-stop holds; IDLE is an
+//! ordinary state any master may leave. Both disarm the motor (it coasts: ODrive has no
+//! braking reaction to either). The Estop is resent on each heartbeat that does not show
+//! ESTOP_REQUESTED yet. Release: the normal start-up path (Clear_Errors, since the axis
+//! reports the latched error, then torque mode and closed loop).
+//!
+//! Limits: with `velocity_limit_rev_s` and `torque_limit_nm` in the wheel's config,
+//! `Set_Limits` (cmd 0x00F: velocity limit [rev/s], current limit [A] = torque limit over
+//! `torque_constant_nm_per_a`) goes out before each arming. `Get_Bus_Voltage_Current` (0x017)
+//! and `Get_Torques` (0x01C), when a drive sends them, are decoded and kept for the report.
+//! ODrive frames carry no CRC or counter: they
 //! are guarded by their length, their DBC ranges (NaN included) and their timeouts.
 
 pub mod sim;
 
+use super::wheel::OdriveLimits;
 use super::{Command, DriveRx, Health, Wheel, WheelConfig, WheelState, Wheels};
 use crate::can::gateway::TxFrames;
 use crate::can::gateway::supervision::{Freshness, Reject, RejectCounts};
@@ -44,6 +60,9 @@ pub struct AxisMessages {
     pub set_torque: MessagePlan,
     pub clear_errors: MessagePlan,
     pub estop: MessagePlan,
+    pub set_limits: MessagePlan,
+    pub bus: MessagePlan,
+    pub torques: MessagePlan,
 }
 
 /// Signal indices, the same for every axis.
@@ -57,6 +76,12 @@ pub struct OdriveSignals {
     pub control_mode: usize,
     pub input_mode: usize,
     pub input_torque: usize,
+    pub velocity_limit: usize,
+    pub current_limit: usize,
+    pub bus_voltage: usize,
+    pub bus_current: usize,
+    pub torque_target: usize,
+    pub torque_estimate: usize,
 }
 
 fn shifted(plan: &Plan, name: &str, node: u8) -> Result<MessagePlan, PlanError> {
@@ -77,6 +102,9 @@ impl AxisMessages {
             set_torque: shifted(plan, "Set_Input_Torque", node)?,
             clear_errors: shifted(plan, "Clear_Errors", node)?,
             estop: shifted(plan, "Estop", node)?,
+            set_limits: shifted(plan, "Set_Limits", node)?,
+            bus: shifted(plan, "Get_Bus_Voltage_Current", node)?,
+            torques: shifted(plan, "Get_Torques", node)?,
         })
     }
 }
@@ -93,6 +121,12 @@ impl OdriveSignals {
             control_mode: sig("Set_Controller_Mode", "Control_Mode")?,
             input_mode: sig("Set_Controller_Mode", "Input_Mode")?,
             input_torque: sig("Set_Input_Torque", "Input_Torque")?,
+            velocity_limit: sig("Set_Limits", "Velocity_Limit")?,
+            current_limit: sig("Set_Limits", "Current_Limit")?,
+            bus_voltage: sig("Get_Bus_Voltage_Current", "Bus_Voltage")?,
+            bus_current: sig("Get_Bus_Voltage_Current", "Bus_Current")?,
+            torque_target: sig("Get_Torques", "Torque_Target")?,
+            torque_estimate: sig("Get_Torques", "Torque_Estimate")?,
         })
     }
 }
@@ -137,6 +171,21 @@ enum Phase {
     Fault { since_us: u64 },
     /// Stopped on purpose (stale feedback, stopping): idle until asked for torque again.
     Stopped,
+    /// E-stopped (Estop sent): until asked for torque again, then armed from the start.
+    EStopped,
+}
+
+/// What an axis reports beyond its feedback (when it sends it), for the report.
+#[derive(Debug, Clone, Copy, PartialEq, Default, serde::Serialize)]
+pub struct AxisTelemetry {
+    /// Get_Bus_Voltage_Current frames decoded, and the last values [V], [A].
+    pub bus_frames: u64,
+    pub bus_voltage_v: f64,
+    pub bus_current_a: f64,
+    /// Get_Torques frames decoded, and the last values at the motor [N·m].
+    pub torque_frames: u64,
+    pub torque_target_nm: f64,
+    pub torque_estimate_nm: f64,
 }
 
 #[derive(Debug, Clone, Copy)]
@@ -159,6 +208,12 @@ pub struct OdriveDrives {
     wheels: Wheels,
     axis: [Axis; 2],
     retry_us: u64,
+    /// Set_Limits per axis, from the config.
+    limits: [Option<OdriveLimits>; 2],
+    /// Right, left.
+    pub telemetry: [AxisTelemetry; 2],
+    /// Estop frames sent.
+    pub estops_sent: u64,
 }
 
 impl OdriveDrives {
@@ -176,8 +231,21 @@ impl OdriveDrives {
             vel_rev_s: 0.0,
             new: false,
         };
+        let limits = |w: Wheel| {
+            wheels
+                .get(w)
+                .odrive_limits()
+                .map_err(|(field, reason)| super::ProfileError::Wheel {
+                    wheel: w.name(),
+                    field,
+                    reason,
+                })
+        };
         Ok(OdriveDrives {
             sig,
+            limits: [limits(Wheel::Right)?, limits(Wheel::Left)?],
+            telemetry: [AxisTelemetry::default(); 2],
+            estops_sent: 0,
             axis: [axis(&msgs[0]), axis(&msgs[1])],
             msgs,
             wheels: *wheels,
@@ -188,8 +256,7 @@ impl OdriveDrives {
 
     pub fn rx_ids(&self, out: &mut Vec<CanId>) {
         for m in &self.msgs {
-            out.push(m.heartbeat.id);
-            out.push(m.estimates.id);
+            out.extend([m.heartbeat.id, m.estimates.id, m.bus.id, m.torques.id]);
         }
     }
 
@@ -212,9 +279,16 @@ impl OdriveDrives {
                 a.heartbeat.valid(t_us);
                 a.error = v[self.sig.axis_error] as u32;
                 a.state = v[self.sig.axis_state] as u32;
+                if a.phase == Phase::EStopped && a.error & ERROR_ESTOP_REQUESTED == 0 {
+                    // Not e-stopped yet (the Estop lost, or not yet acted on): again.
+                    let _ = self.estop(w, out);
+                }
                 // Act on what it says now (armed, or a fault), not at the next tick.
                 let _ = self.step(w, t_us, out);
                 return DriveRx::Consumed;
+            }
+            if f.id == m.bus.id || f.id == m.torques.id {
+                return self.on_telemetry(w, f, counts);
             }
             if f.id == m.estimates.id {
                 let verdict = match m.estimates.decode(f.bytes(), &mut v) {
@@ -241,17 +315,58 @@ impl OdriveDrives {
         DriveRx::NotMine
     }
 
+    /// Get_Bus_Voltage_Current or Get_Torques of axis `w`: decoded, range-checked, kept.
+    fn on_telemetry(&mut self, w: Wheel, f: &Frame, counts: &mut RejectCounts) -> DriveRx {
+        let (m, s) = (&self.msgs[w.index()], self.sig);
+        let plan = if f.id == m.bus.id { &m.bus } else { &m.torques };
+        let mut v: Values = [0.0; MAX_SIGNALS];
+        match plan.decode(f.bytes(), &mut v) {
+            Err(_) => {
+                counts.add(Reject::Length);
+                return DriveRx::Rejected(w);
+            }
+            Ok(()) if plan.out_of_range(&v).is_some() => {
+                counts.add(Reject::Range);
+                return DriveRx::Rejected(w);
+            }
+            Ok(()) => {}
+        }
+        let t = &mut self.telemetry[w.index()];
+        if f.id == m.bus.id {
+            t.bus_frames += 1;
+            t.bus_voltage_v = v[s.bus_voltage];
+            t.bus_current_a = v[s.bus_current];
+        } else {
+            t.torque_frames += 1;
+            t.torque_target_nm = v[s.torque_target];
+            t.torque_estimate_nm = v[s.torque_estimate];
+        }
+        DriveRx::Consumed
+    }
+
+    fn estop(&mut self, w: Wheel, out: &mut TxFrames) -> Result<(), CodecError> {
+        self.estops_sent += 1;
+        Self::push(&self.msgs[w.index()].estop, &[0.0; MAX_SIGNALS], out)
+    }
+
     fn push(m: &MessagePlan, v: &Values, out: &mut TxFrames) -> Result<(), CodecError> {
         out.push(m.encode_saturated(v, 0)?);
         Ok(())
     }
 
-    /// Torque mode with passthrough input, then closed loop (after Clear_Errors if needed).
+    /// The limits (when configured), torque mode with passthrough input, then closed loop
+    /// (after Clear_Errors if needed).
     fn arm(&self, w: Wheel, out: &mut TxFrames) -> Result<(), CodecError> {
         let (m, a, s) = (&self.msgs[w.index()], &self.axis[w.index()], self.sig);
         let mut v: Values = [0.0; MAX_SIGNALS];
         if a.error != 0 {
             Self::push(&m.clear_errors, &v, out)?;
+        }
+        if let Some(l) = self.limits[w.index()] {
+            let mut lv: Values = [0.0; MAX_SIGNALS];
+            lv[s.velocity_limit] = l.velocity_limit_rev_s;
+            lv[s.current_limit] = l.current_limit_a;
+            Self::push(&m.set_limits, &lv, out)?;
         }
         v[s.control_mode] = f64::from(CONTROL_MODE_TORQUE);
         v[s.input_mode] = f64::from(INPUT_MODE_PASSTHROUGH);
@@ -356,17 +471,28 @@ impl OdriveDrives {
     }
 
     /// Run: each wheel's torque as motor torque (saturated into the DBC range); zero: torque 0
-    /// (which still feeds the watchdog); stop: torque 0, then idle, once.
+    /// (which still feeds the watchdog); stop: torque 0, then idle, once; quick stop: torque
+    /// 0, then Estop, once.
     pub fn command(&mut self, cmd: Command, out: &mut TxFrames) -> Result<(), CodecError> {
         for w in Wheel::BOTH {
             let c: &WheelConfig = self.wheels.get(w);
             let motor = match cmd {
                 Command::Run(t) => c.motor_torque_nm(t[w.index()]),
-                Command::Zero | Command::Stop => 0.0,
+                Command::Zero | Command::Stop | Command::QuickStop => 0.0,
             };
             self.torque(w, motor, out)?;
             let phase = self.axis[w.index()].phase;
             match (cmd, phase) {
+                (Command::QuickStop, Phase::EStopped) => {}
+                (Command::QuickStop, _) => {
+                    self.estop(w, out)?;
+                    self.axis[w.index()].phase = Phase::EStopped;
+                }
+                (Command::Zero | Command::Run(_) | Command::Stop, Phase::EStopped) => {
+                    // Released: the normal start-up (Clear_Errors first, the axis reporting
+                    // ESTOP_REQUESTED); a safe stop then applies from there.
+                    self.axis[w.index()].phase = Phase::Waiting;
+                }
                 (Command::Stop, Phase::Arming { .. } | Phase::Running) => {
                     self.idle(w, out)?;
                     self.axis[w.index()].phase = Phase::Stopped;

@@ -5,7 +5,14 @@
 //! its watchdog timeout (the Set_Input_Torque message's `WmrTimeoutUs`). It sends its heartbeat
 //! cyclically and, unlike some firmware, also at once on a state change (start-up is then a
 //! matter of cycles); its encoder estimates each cycle, the position quantized to the encoder's
-//! counts when the wheel config gives them.
+//! counts when the wheel config gives them. `Estop` disarms the axis with ESTOP_REQUESTED,
+//! latched until Clear_Errors. `Set_Limits` is applied: the motor torque is clamped to the
+//! current limit times the torque constant (the wheel config's, the motor's), and in torque
+//! control the torque is cut (to zero) while the motor is beyond the velocity limit and the
+//! torque would drive it further, as ODrive's torque-mode velocity limiting does, without its
+//! ramp. Every 100 ms (the DBC's cycle) it sends Get_Bus_Voltage_Current (a 24 V bus, the
+//! current a lossless drive draws for the motor's mechanical power) and Get_Torques (the
+//! setpoint and the torque applied).
 
 use super::{
     AXIS_STATE_CLOSED_LOOP, AXIS_STATE_IDLE, AxisMessages, CONTROL_MODE_TORQUE,
@@ -29,6 +36,31 @@ struct Axis {
     torque_since_sense: bool,
     state_changed: bool,
     fault_cause: bool,
+    /// Set_Limits: [rev/s], [A].
+    velocity_limit_rev_s: f64,
+    current_limit_a: f64,
+    /// The motor's speed at the last feedback [rev/s].
+    vel_rev_s: f64,
+    /// The motor torque applied [N·m].
+    applied_nm: f64,
+}
+
+/// The bus voltage the emulated axes report [V].
+const BUS_VOLTAGE_V: f64 = 24.0;
+
+/// The motor torque an axis applies for its setpoint under its limits [N·m]: clamped to the
+/// current limit times the torque constant (no clamp without one), and zero while beyond the
+/// velocity limit with the torque driving further.
+fn limited(a: &Axis, torque_constant_nm_per_a: Option<f64>) -> f64 {
+    let mut t = a.input_torque_nm;
+    if let Some(kt) = torque_constant_nm_per_a {
+        let max = a.current_limit_a * kt;
+        t = t.clamp(-max, max);
+    }
+    if a.vel_rev_s.abs() > a.velocity_limit_rev_s && t * a.vel_rev_s > 0.0 {
+        t = 0.0;
+    }
+    t
 }
 
 /// Two emulated ODrive axes.
@@ -40,6 +72,7 @@ pub struct OdriveSim {
     axis: [Axis; 2],
     watchdog_us: u64,
     heartbeat_every: u64,
+    telemetry_every: u64,
     k: u64,
     pub accepted: u64,
     pub rejected: u64,
@@ -63,7 +96,12 @@ impl OdriveSim {
             torque_since_sense: false,
             state_changed: true,
             fault_cause: false,
+            velocity_limit_rev_s: f64::INFINITY,
+            current_limit_a: f64::INFINITY,
+            vel_rev_s: 0.0,
+            applied_nm: 0.0,
         };
+        let telemetry_every = (u64::from(msgs[0].bus.cycle_us) / period_us.max(1)).max(1);
         Ok(OdriveSim {
             sig,
             msgs,
@@ -71,6 +109,7 @@ impl OdriveSim {
             axis: [axis; 2],
             watchdog_us,
             heartbeat_every,
+            telemetry_every,
             k: 0,
             accepted: 0,
             rejected: 0,
@@ -96,7 +135,8 @@ impl OdriveSim {
                 || is(&m.set_mode)
                 || is(&m.set_torque)
                 || is(&m.clear_errors)
-                || is(&m.estop))
+                || is(&m.estop)
+                || is(&m.set_limits))
             {
                 continue;
             }
@@ -126,7 +166,15 @@ impl OdriveSim {
                 a.state_changed = true;
             } else if is(&m.estop) && ok(&m.estop, &mut v) {
                 a.error |= ERROR_ESTOP_REQUESTED;
+                a.state_changed = true;
                 Self::set_state(a, AXIS_STATE_IDLE);
+            } else if is(&m.set_limits) && ok(&m.set_limits, &mut v) {
+                // A negative or NaN limit is not taken (the firmware's setters ignore them).
+                let (vl, cl) = (v[s.velocity_limit], v[s.current_limit]);
+                if vl >= 0.0 && cl >= 0.0 {
+                    a.velocity_limit_rev_s = vl;
+                    a.current_limit_a = cl;
+                }
             } else {
                 self.rejected += 1;
                 return;
@@ -150,11 +198,14 @@ impl OdriveSim {
                 Self::set_state(a, AXIS_STATE_IDLE);
                 self.watchdog_trips[w.index()] += 1;
             }
+            a.applied_nm = 0.0;
             if a.state == AXIS_STATE_CLOSED_LOOP
                 && a.control_mode == CONTROL_MODE_TORQUE
                 && a.input_mode == INPUT_MODE_PASSTHROUGH
             {
-                t[w.index()] = self.wheels.get(w).wheel_torque_nm(a.input_torque_nm);
+                let c = self.wheels.get(w);
+                a.applied_nm = limited(a, c.torque_constant_nm_per_a);
+                t[w.index()] = c.wheel_torque_nm(a.applied_nm);
             }
         }
         let tripped = self
@@ -174,6 +225,18 @@ impl OdriveSim {
             Self::set_state(a, AXIS_STATE_IDLE);
         }
         a.fault_cause = on;
+    }
+
+    /// The limits axis `w` applies: velocity [rev/s], current [A] (infinite until Set_Limits).
+    pub fn limits(&self, w: Wheel) -> (f64, f64) {
+        let a = &self.axis[w.index()];
+        (a.velocity_limit_rev_s, a.current_limit_a)
+    }
+
+    /// Axis `w`'s state and error bits, as its heartbeat reports them.
+    pub fn axis_state(&self, w: Wheel) -> (u32, u32) {
+        let a = &self.axis[w.index()];
+        (a.state, a.error)
     }
 
     /// Both axes in closed loop: the robot's time runs.
@@ -196,6 +259,7 @@ impl OdriveSim {
     ) -> Result<(), CodecError> {
         let s = self.sig;
         let cyclic = self.k.is_multiple_of(self.heartbeat_every);
+        let telemetry = self.k.is_multiple_of(self.telemetry_every);
         self.k += 1;
         for w in [Wheel::Left, Wheel::Right] {
             let (msgs, a) = (&self.msgs[w.index()], &mut self.axis[w.index()]);
@@ -210,7 +274,18 @@ impl OdriveSim {
             if drop {
                 continue;
             }
+            if telemetry {
+                let mut v: Values = [0.0; MAX_SIGNALS];
+                v[s.bus_voltage] = BUS_VOLTAGE_V;
+                v[s.bus_current] = a.applied_nm * a.vel_rev_s * std::f64::consts::TAU / BUS_VOLTAGE_V;
+                out.push(msgs.bus.encode_saturated(&v, 0)?);
+                let mut v: Values = [0.0; MAX_SIGNALS];
+                v[s.torque_target] = a.input_torque_nm;
+                v[s.torque_estimate] = a.applied_nm;
+                out.push(msgs.torques.encode_saturated(&v, 0)?);
+            }
             let c = self.wheels.get(w);
+            a.vel_rev_s = c.motor_rev(m.wheel_speed_rad_s[w.index()]);
             let mut pos = c.motor_rev(m.wheel_angle_rad[w.index()]);
             if let Some(cpr) = c.encoder_counts_per_rev {
                 pos = (pos * f64::from(cpr)).round() / f64::from(cpr);
