@@ -75,7 +75,13 @@ pub fn bus_load(
         ProfileKind::Odrive => {
             let (_, _, axes) = odrive::axes(wheels)?;
             for (w, a) in Wheel::BOTH.iter().zip(&axes) {
-                for m in [&a.estimates, &a.set_torque, &a.heartbeat, &a.bus, &a.torques] {
+                for m in [
+                    &a.estimates,
+                    &a.set_torque,
+                    &a.heartbeat,
+                    &a.bus,
+                    &a.torques,
+                ] {
                     let hz = if m.cycle_us > 0 {
                         1e6 / f64::from(m.cycle_us)
                     } else {

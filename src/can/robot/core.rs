@@ -396,7 +396,8 @@ impl RobotCore {
     /// `no-commander@…` silences it).
     fn commander(&mut self, out: &mut TxFrames) -> Result<(), CodecError> {
         let estop = self.on(FaultKind::EStop);
-        let due = self.k.is_multiple_of(self.commander_every) || self.commander_estop != Some(estop);
+        let due =
+            self.k.is_multiple_of(self.commander_every) || self.commander_estop != Some(estop);
         if !due || self.on(FaultKind::NoCommander) {
             return Ok(());
         }

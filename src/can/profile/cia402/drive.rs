@@ -376,7 +376,11 @@ impl Drive {
         let v = self.velocity_inc_s();
         let dec = f64::from(self.get(0x6085, 0)) * self.period_us as f64 * 1e-6;
         let r = self.qs_ref_inc_s.unwrap_or(v);
-        let r = if r.abs() <= dec { 0.0 } else { r - dec * r.signum() };
+        let r = if r.abs() <= dec {
+            0.0
+        } else {
+            r - dec * r.signum()
+        };
         self.qs_ref_inc_s = Some(r);
         if r == 0.0 && v.abs() < STANDSTILL_INC_S && !(5..=8).contains(&self.quick_stop_option()) {
             self.set_state(State::SwitchOnDisabled);

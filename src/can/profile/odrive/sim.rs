@@ -277,7 +277,8 @@ impl OdriveSim {
             if telemetry {
                 let mut v: Values = [0.0; MAX_SIGNALS];
                 v[s.bus_voltage] = BUS_VOLTAGE_V;
-                v[s.bus_current] = a.applied_nm * a.vel_rev_s * std::f64::consts::TAU / BUS_VOLTAGE_V;
+                v[s.bus_current] =
+                    a.applied_nm * a.vel_rev_s * std::f64::consts::TAU / BUS_VOLTAGE_V;
                 out.push(msgs.bus.encode_saturated(&v, 0)?);
                 let mut v: Values = [0.0; MAX_SIGNALS];
                 v[s.torque_target] = a.input_torque_nm;
