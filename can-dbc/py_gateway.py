@@ -3,8 +3,9 @@
 the gateway's per-frame work — decode every feedback frame with wmr.dbc, check its E2E CRC and
 alive counter and its DBC range, and on each fresh encoder pair encode and send a torque
 command with counter and CRC. The law itself is replaced by a one-line damping term (the Rust
-law's step takes ~0.2 µs; this favours Python). It answers on ID 0x101 (same layout as
-WMR_TorqueCmd) so both loops can run on one bus side by side.
+law's step takes ~0.2 µs; this favours Python). It answers on ID 0x102 (same layout as
+WMR_TorqueCmd; an id wmr.dbc leaves free: 0x101 is the commander's) so both loops can run on
+one bus side by side.
 
 usage: py_gateway.py IFACE SECONDS"""
 import sys
@@ -20,7 +21,7 @@ INPUTS = {m.frame_id: (m, m.dbc.attributes["WmrE2EDataID"].value)
           for m in map(db.get_message_by_name, ("WMR_EncR", "WMR_EncL", "WMR_Pose", "WMR_Imu"))}
 CMD = db.get_message_by_name("WMR_TorqueCmd")
 CMD_ID = CMD.dbc.attributes["WmrE2EDataID"].value
-ANSWER_ID = 0x101
+ANSWER_ID = 0x102
 
 
 def main():

@@ -388,9 +388,10 @@ fn after_a_bus_fault_no_torque_until_the_hold_passed_and_fresh_feedback_arrived(
     );
 }
 
-/// After a safe stop the law resumes: the rates it measures by backward difference restart
-/// instead of spanning the hold with one period's dt. ch2 differentiates ζ, so without that
-/// the robot's and the target's motion over the hold would come back as a one-period spike.
+/// After a short safe stop the law resumes (keeping what it learned): the rates it measures by
+/// backward difference restart instead of spanning the hold with one period's dt. ch2
+/// differentiates ζ, so without that the robot's and the target's motion over the hold would
+/// come back as a one-period spike.
 #[test]
 fn after_a_stale_hold_the_law_resumes_without_a_torque_spike() {
     for profile in [ProfileKind::Wmr, ProfileKind::Odrive, ProfileKind::Cia402] {
@@ -401,8 +402,9 @@ fn after_a_stale_hold_the_law_resumes_without_a_torque_spike() {
 fn resumes_after_a_stale_hold(profile: ProfileKind) {
     let mut l = loaded(profile);
     l.config.law = Some(LawKind::Ch2);
-    // The law resumes (keeps what it learned) rather than restarting from its initial state.
-    l.config.keep_learned_state = true;
+    // A stale hold only: the silence would otherwise also lose the commander's heartbeat (its
+    // last frame up to 20 ms before it, 60 ms timeout), an e-stop that restarts the law.
+    l.config.require_commander = false;
     let plan = l.plan.clone();
     let mut bus = Bus::new(&l, 10);
     // The law's torques a cycle's frames carry, as the profile's replay reads them.
@@ -416,8 +418,7 @@ fn resumes_after_a_stale_hold(profile: ProfileKind) {
     }
     let name = profile.name();
     assert_eq!(bus.gateway.state, GatewayState::Run, "{name}");
-    // 40 periods: within the commander's heartbeat timeout (60 ms), which the silence would
-    // otherwise turn into an e-stop.
+    // 40 periods.
     bus.robot_heard = false;
     for _ in 0..40 {
         bus.cycle();
@@ -432,7 +433,15 @@ fn resumes_after_a_stale_hold(profile: ProfileKind) {
     // The next five: CiA 402's torque goes in steps of 1 ‰ of the rated torque, and three
     // periods can repeat one step.
     let next = after[1..6].iter().copied().fold(0.0, f64::max);
-    eprintln!("{name}: after the hold {:?}", &after[..6]);
+    let c = bus.gateway.stop_counts();
+    eprintln!("{name}: after the hold {:?}; {c:?}", &after[..6]);
+    // A hold this short (the drives re-armed included) keeps what the law learned: it resumes
+    // rather than restarting from its initial state (src/can/gateway/stops.rs).
+    assert_eq!(
+        (c.stops, c.long_stops, c.law_restarts),
+        (1, 0, 0),
+        "{name}: {c:?}"
+    );
     // The error the hold left is real and the law answers it; the first period is no larger
     // than the next ones (a spanned rate made it 320 N·m with `wmr`).
     assert!(
@@ -480,10 +489,13 @@ fn drive_fault_is_reported_held_and_recovered(profile: ProfileKind) {
             .any(|s| s.3),
         "{name}: a law torque during the fault"
     );
+    // The law restarts from its initial state after the drive's reset.
+    let c = bus.gateway.stop_counts();
     eprintln!(
-        "{name}: drive fault reported at cycle {}, law torques again at {}",
+        "{name}: drive fault reported at cycle {}, law torques again at {}; {c:?}",
         first_fault.0, recovered.0
     );
+    assert!(c.drive_faults >= 1 && c.law_restarts >= 1, "{name}: {c:?}");
 }
 
 #[test]

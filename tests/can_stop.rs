@@ -4,7 +4,7 @@
 //! `cargo test --release --test can_stop -- --nocapture`.
 
 use wmr::can::Frame;
-use wmr::can::gateway::{GatewayState, Loaded};
+use wmr::can::gateway::{Fault, GatewayState, Loaded, StopCounts, TxFrames};
 use wmr::can::profile::ProfileKind;
 
 mod common;
@@ -34,6 +34,8 @@ struct Stop {
     /// Periods from the release until the law ran again.
     running_after_release: Option<u64>,
     law_restarts: u32,
+    /// The gateway's stop counters at the end.
+    counts: StopCounts,
 }
 
 fn max_speed(bus: &Bus) -> f64 {
@@ -52,7 +54,11 @@ fn run(l: &Loaded, fault: &str) -> Stop {
     for _ in 0..ESTOP_AT {
         bus.cycle();
     }
-    assert_eq!(bus.gateway.state, GatewayState::Run, "running before the e-stop");
+    assert_eq!(
+        bus.gateway.state,
+        GatewayState::Run,
+        "running before the e-stop"
+    );
     s.speed_at_estop = max_speed(&bus);
     let mut last = bus.robot.plant_state().pose;
     let want = if fault == "estop" {
@@ -82,14 +88,15 @@ fn run(l: &Loaded, fault: &str) -> Stop {
         last = p;
     }
     s.speed_at_end = max_speed(&bus);
-    let restarts = bus.gateway.law_restarts;
+    let restarts = bus.gateway.stop_counts().law_restarts;
     for k in 0..3000 {
         let frames = bus.cycle();
         if law(&bus, &frames) && bus.gateway.state == GatewayState::Run {
             s.running_after_release.get_or_insert(k);
         }
     }
-    s.law_restarts = bus.gateway.law_restarts - restarts;
+    s.law_restarts = bus.gateway.stop_counts().law_restarts - restarts;
+    s.counts = bus.gateway.stop_counts();
     s
 }
 
@@ -97,7 +104,8 @@ fn print(name: &str, s: &Stop) {
     let ms = |k: Option<u64>| k.map_or("never".to_string(), |k| format!("{k} ms"));
     eprintln!(
         "{name:<26} state after {}, torque off after {}, standstill after {}, distance {:.3} m, \
-         wheel speed {:.2} -> {:.2} rad/s; running again {} after the release (law restarts {})",
+         wheel speed {:.2} -> {:.2} rad/s; running again {} after the release (law restarts {}); \
+         {:?}",
         ms(s.state_after),
         ms(s.torque_off_after),
         ms(s.standstill_after),
@@ -106,6 +114,7 @@ fn print(name: &str, s: &Stop) {
         s.speed_at_end,
         ms(s.running_after_release),
         s.law_restarts,
+        s.counts,
     );
 }
 
@@ -113,10 +122,7 @@ fn print(name: &str, s: &Stop) {
 /// e-stop frame on (heartbeat lost: within its timeout, 60 ms, and a period), the drives
 /// released and the law running (from its initial state) again after the release.
 fn check_common(name: &str, s: &Stop, within: u64) {
-    assert!(
-        s.state_after.is_some_and(|k| k <= within),
-        "{name}: {s:?}"
-    );
+    assert!(s.state_after.is_some_and(|k| k <= within), "{name}: {s:?}");
     assert!(
         s.law_torques_during <= within,
         "{name}: law torques during the e-stop: {s:?}"
@@ -184,7 +190,9 @@ fn a_quick_stop_option_code_the_drive_refuses_is_a_named_startup_problem() {
     }
     let problems = bus.gateway.drives.problems();
     assert!(
-        problems.iter().any(|p| p.contains("0x605A") && p.starts_with("right")),
+        problems
+            .iter()
+            .any(|p| p.contains("0x605A") && p.starts_with("right")),
         "{problems:?}"
     );
     assert_ne!(bus.gateway.state, GatewayState::Run);
@@ -228,4 +236,105 @@ fn odrive_set_limits_carries_the_configured_limits() {
     l.config.wheels.left.velocity_limit_rev_s = Some(40.0);
     let e = l.core(10, 1).err().expect("refused").to_string();
     assert!(e.contains("wheels.left.torque_limit_nm"), "{e}");
+}
+
+/// The restart rule (src/can/gateway/stops.rs) through the gateway, on the `wmr` profile: a
+/// short stale hold (10 periods) and a controller's error pause keep what the law learned, a
+/// long hold (150 periods) restarts it, and an e-stop of 5 periods restarts it however short; the counters the gateway's report
+/// carries say so. Without `require_commander`, a silent bus is a stale hold only (not also the
+/// commander's timeout, an e-stop).
+#[test]
+fn a_short_hold_keeps_the_law_a_long_one_and_an_estop_restart_it() {
+    let mut l = loaded(ProfileKind::Wmr);
+    l.config.require_commander = false;
+    let mut bus = Bus::new(&l, 10);
+    bus.robot = robot_with_faults(&l, &["estop@6000+5"]);
+    let weights = |bus: &Bus| {
+        bus.gateway
+            .controller()
+            .adaptation()
+            .weight_norm
+            .expect("ch4 has a network")
+    };
+    // Silent for `n` periods, then until the law has stepped again: the network's weight norm
+    // at that first step.
+    let hold = |bus: &mut Bus, n: u64| -> f64 {
+        bus.robot_heard = false;
+        for _ in 0..n {
+            bus.cycle();
+        }
+        assert_eq!(bus.gateway.state, GatewayState::Stale);
+        bus.robot_heard = true;
+        let steps = bus.gateway.steps_run;
+        while bus.gateway.steps_run == steps {
+            bus.cycle();
+        }
+        weights(bus)
+    };
+    for _ in 0..3000 {
+        bus.cycle();
+    }
+    let learned = weights(&bus);
+    let short = hold(&mut bus, 10);
+    let c = bus.gateway.stop_counts();
+    eprintln!("weight norm: learned {learned:.4e}, after a 10 ms hold {short:.4e}; {c:?}");
+    assert_eq!((c.stops, c.law_restarts), (1, 0), "{c:?}");
+    assert!(
+        (short - learned).abs() < 0.05 * learned,
+        "kept: {short} vs {learned}"
+    );
+    // A controller's error warning (a 3-period bus fault hold): a short stop too, and not the
+    // commander's heartbeat lost (its age counts across the fault).
+    for _ in 0..500 {
+        bus.cycle();
+    }
+    let mut out = TxFrames::default();
+    bus.gateway.on_fault(bus.t_us, Fault::Controller, &mut out);
+    let steps = bus.gateway.steps_run;
+    while bus.gateway.steps_run == steps {
+        bus.cycle();
+    }
+    let c = bus.gateway.stop_counts();
+    eprintln!("after a controller fault: {c:?}");
+    assert_eq!(
+        (c.stops, c.law_restarts, c.commander_timeouts),
+        (2, 0, 0),
+        "{c:?}"
+    );
+    for _ in 0..500 {
+        bus.cycle();
+    }
+    let learned = weights(&bus);
+    let long = hold(&mut bus, 150);
+    let c = bus.gateway.stop_counts();
+    eprintln!("weight norm: learned {learned:.4e}, after a 150 ms hold {long:.4e}; {c:?}");
+    assert_eq!((c.stops, c.long_stops, c.law_restarts), (3, 1, 1), "{c:?}");
+    assert!(long < 0.05 * learned, "restarted: {long} vs {learned}");
+    // The stop begins at the feedback's timeout (2.5 ms) into the silence.
+    assert!(c.longest_stop_ms >= 145, "{c:?}");
+    // The e-stop: the robot's cycle 6000 (its count began when its drives armed).
+    let mut estopped = false;
+    for _ in 0..3000 {
+        bus.cycle();
+        estopped |= bus.gateway.state == GatewayState::EStop;
+        if estopped && bus.gateway.state == GatewayState::Run {
+            break;
+        }
+    }
+    let c = bus.gateway.stop_counts();
+    eprintln!("after a 5 ms e-stop: {c:?}");
+    assert!(estopped, "{c:?}");
+    assert_eq!(bus.gateway.state, GatewayState::Run, "{c:?}");
+    assert_eq!(
+        (
+            c.stops,
+            c.long_stops,
+            c.law_restarts,
+            c.estops,
+            c.commander_timeouts
+        ),
+        (4, 1, 2, 1, 0),
+        "{c:?}"
+    );
+    assert!(weights(&bus) < 0.05 * learned, "restarted after the e-stop");
 }

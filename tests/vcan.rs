@@ -221,7 +221,8 @@ fn gateway_vs_native(name: &str, scenario: &Path, s: u32, wall: Duration, r: &se
     eprintln!(
         "{name} (lockstep, time scale {s}, {:.1} s wall for {steps} periods):\n  \
          max‖e‖ {:.3e} m (native {:.3e}), rms‖e‖ {:.3e} m (native {:.3e}), \
-         peak τ {:.2} N·m (native {:.2}), max|s| {:.3e} (native {:.3e}), steps {}, rejected {}",
+         peak τ {:.2} N·m (native {:.2}), max|s| {:.3e} (native {:.3e}), steps {}, rejected {}\n  \
+         stops {}, zero-torque frames {}, overruns {}",
         wall.as_secs_f64(),
         get("ss_max_norm_e_m"),
         native.ss_max_norm_e_m,
@@ -232,7 +233,10 @@ fn gateway_vs_native(name: &str, scenario: &Path, s: u32, wall: Duration, r: &se
         get("ss_max_abs_s1_rad_s").max(get("ss_max_abs_s2_rad_s")),
         native.ss_max_abs_s_rad_s().unwrap_or(f64::NAN),
         r["steps"],
-        r["rejected"]
+        r["rejected"],
+        r["stopping"],
+        r["zero_torque_frames"],
+        r["overruns"],
     );
     // A few cycles go to the start-up and the stop.
     assert!(r["steps"].as_u64().unwrap() >= steps * 98 / 100, "{r}");
@@ -432,6 +436,15 @@ fn faults_on_vcan_give_the_specified_behaviour() {
     assert!(n("repeated") >= 4, "stale counters rejected: {rej}");
     assert!(n("length") >= 2, "wrong lengths rejected: {rej}");
     assert!(n("range") >= 2, "out-of-range values rejected: {rej}");
+    // The restart rule (src/can/gateway/stops.rs): the short stops (a few periods of dropped,
+    // rejected or silent feedback) keep what the law learned; the link down (0.3 s) and the
+    // bus-off hold (100 periods) restart it.
+    let st = &r["stopping"];
+    let c = |k: &str| st[k].as_u64().unwrap();
+    assert!(
+        c("law_restarts") >= 2 && c("law_restarts") < c("stops"),
+        "stops: {st}"
+    );
 
     let log = read_log(&dir.join("gateway.log"));
     let d = Decoded { plan: Plan::wmr() };
@@ -616,7 +629,7 @@ fn bench(s: u32) {
     let period = 1000 * u64::from(s);
     let dir = tmp(&format!("bench-{s}"));
     // One observer for both loops: kernel receive timestamps of the encoder frames and of
-    // each loop's answer (gateway 0x100, python 0x101).
+    // each loop's answer (gateway 0x100, python 0x102; 0x101 is the commander's heartbeat).
     let bus = wmr::can::socket::Bus::open("vcan0").unwrap();
     let stop_flag = std::sync::Arc::new(std::sync::atomic::AtomicBool::new(false));
     let flag = stop_flag.clone();
@@ -661,7 +674,7 @@ fn bench(s: u32) {
         let id = CanId::Standard(raw);
         let answers: Vec<u64> = seen
             .iter()
-            .filter(|x| x.1 == id && (raw == 0x101 || x.2))
+            .filter(|x| x.1 == id && (raw == 0x102 || x.2))
             .map(|x| x.0)
             .collect();
         let mut l = Vec::new();
@@ -682,7 +695,7 @@ fn bench(s: u32) {
         (l, jit, answers.len())
     };
     let (rl, rj, rn) = lat(0x100);
-    let (pl, pj, pn) = lat(0x101);
+    let (pl, pj, pn) = lat(0x102);
     let (r, p) = (quantiles(rl.clone()), quantiles(pl.clone()));
     let (rjq, pjq) = (quantiles(rj), quantiles(pj));
     let line = |name: &str,
@@ -932,8 +945,8 @@ fn realistic_sensing_closed_loop_on_vcan_runs_the_estimator_as_the_native_run_do
     let peak_tol = if late_start { 0.15 } else { 0.05 };
     let rms_tol = 0.05;
     eprintln!(
-        "first pose dropped as too old: {late_start}; zero-torque frames {}, overruns {}",
-        r["zero_torque_frames"], r["overruns"]
+        "first pose dropped as too old: {late_start}; zero-torque frames {}, overruns {}, stops {}",
+        r["zero_torque_frames"], r["overruns"], r["stopping"]
     );
     assert!(
         rel(rms_e, native.ss_rms_e_m) < rms_tol,

@@ -8,6 +8,7 @@ use std::path::{Path, PathBuf};
 use serde::Deserialize;
 
 use super::core::GatewayCore;
+use super::stops::DEFAULT_RESTART_AFTER_STOP_MS;
 use crate::can::profile::{Drives, ProfileError, ProfileKind, SyncProducer, Wheels};
 use crate::can::protocol::{Plan, PlanError};
 use crate::can::sensing::{SensingError, check_counts, check_timing};
@@ -41,15 +42,24 @@ pub struct GatewayConfig {
     /// does come still stops the drives).
     #[serde(default = "yes")]
     pub require_commander: bool,
-    /// After a stop (safe stop, e-stop, a drive or bus fault) the law restarts from its
-    /// initial state (the default); `true`: it keeps what it learned (adapted gains,
-    /// integrators).
+    /// After an e-stop, the commander's heartbeat lost, a drive fault, or any other stop of
+    /// the drives (safe stop, zero torque, a bus fault) that lasted `restart_after_stop_ms`,
+    /// the law restarts from its initial state (the default); `true`: it keeps what it learned
+    /// (adapted gains, integrators) across every stop.
     #[serde(default)]
     pub keep_learned_state: bool,
+    /// From how long a stop [ms of bus time] the law restarts after it (default 100; 0: after
+    /// every stop). A shorter one (stale feedback for a few periods) keeps what the law learned.
+    #[serde(default = "default_restart_after_stop_ms")]
+    pub restart_after_stop_ms: u32,
 }
 
 fn yes() -> bool {
     true
+}
+
+fn default_restart_after_stop_ms() -> u32 {
+    DEFAULT_RESTART_AFTER_STOP_MS
 }
 
 /// A config that cannot run a gateway.
@@ -243,6 +253,7 @@ impl Loaded {
         .map_err(|e| self.profile_error(e))?;
         core.set_require_commander(self.config.require_commander);
         core.set_keep_learned_state(self.config.keep_learned_state);
+        core.set_restart_after_stop_ms(self.config.restart_after_stop_ms);
         Ok(core)
     }
 }

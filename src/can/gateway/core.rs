@@ -17,6 +17,7 @@
 
 use super::mapping::{AngleUnwrap, ReadingSource, WmrSignals};
 use super::sensing::{PoseFrameCounts, PoseInput};
+use super::stops::{AfterStop, DEFAULT_RESTART_AFTER_STOP_MS, StopCounts, StopRule};
 use super::supervision::{Input, Protected, RejectCounts};
 use crate::can::profile::{Command, DriveRx, Drives, Health, ProfileError};
 use crate::can::protocol::{MAX_SIGNALS, Plan};
@@ -123,13 +124,9 @@ pub struct GatewayCore {
     /// After a stop the law keeps what it learned instead of restarting from its initial
     /// state.
     keep_learned_state: bool,
-    /// The drives were stopped (safe stop, e-stop, a drive or bus fault) since the law last
-    /// ran: it restarts at its next step.
-    restart_due: bool,
-    /// Times the law restarted from its initial state after a stop.
-    pub law_restarts: u32,
-    /// Times the drives were stopped by the commander (an e-stop, or its heartbeat lost).
-    pub estops: u32,
+    /// The stops since the law first ran, and whether the law restarts after the one under
+    /// way ([`super::stops`]).
+    stops: StopRule,
     pub drives: Drives,
     /// Rejected input frames, by cause.
     pub counts: RejectCounts,
@@ -214,7 +211,8 @@ impl GatewayCore {
         let imu = Protected::new(&plan, "WMR_Imu", scale32)?;
         let commander = Protected::new(&plan, "WMR_Commander", scale32)?;
         let encoders = encoders.filter(|_| controller.estimator().is_some());
-        let period_us = plan.control_period_us() * scale;
+        let plan_period_us = plan.control_period_us();
+        let period_us = plan_period_us * scale;
         let dt_s = plan.control_period_s();
         let status_period_us = u64::from(plan.messages[sig.status.msg].cycle_us.max(1000)) * scale;
         Ok(GatewayCore {
@@ -226,9 +224,7 @@ impl GatewayCore {
             commander,
             require_commander: true,
             keep_learned_state: false,
-            restart_due: false,
-            law_restarts: 0,
-            estops: 0,
+            stops: StopRule::new(DEFAULT_RESTART_AFTER_STOP_MS, plan_period_us, scale32),
             drives,
             counts: RejectCounts::default(),
             accepted: 0,
@@ -269,6 +265,17 @@ impl GatewayCore {
     /// Whether the law keeps what it learned across a stop (default: it restarts).
     pub fn set_keep_learned_state(&mut self, on: bool) {
         self.keep_learned_state = on;
+    }
+
+    /// From how long a stop [ms of bus time] the law restarts after it (default
+    /// [`DEFAULT_RESTART_AFTER_STOP_MS`]; an e-stop or a drive fault restarts it at any length).
+    pub fn set_restart_after_stop_ms(&mut self, ms: u32) {
+        self.stops.set_restart_after_ms(ms);
+    }
+
+    /// The run's stops, e-stops and law restarts so far.
+    pub fn stop_counts(&self) -> StopCounts {
+        self.stops.counts
     }
 
     /// Why the commander stops the drives at `now_us`, if it does: its e-stop set (in its last
@@ -417,6 +424,9 @@ impl GatewayCore {
     /// always says why.
     fn set_state(&mut self, now_us: u64, state: GatewayState, m: Masks, out: &mut TxFrames) {
         let reason_changed = state != GatewayState::Run && m != self.reported;
+        if state != self.state {
+            self.stops.counts.entered(state);
+        }
         if state != self.state || reason_changed {
             self.state = state;
             self.status_frame(now_us, m, out);
@@ -454,8 +464,9 @@ impl GatewayCore {
     /// fault reset or ODrive's Clear_Errors, after a pause).
     ///
     /// The commander's e-stop (or its heartbeat lost) comes first: each profile's quick stop.
-    /// Any stop, and a drive in fault, makes the law restart from its initial state when it
-    /// runs again (unless `keep_learned_state`).
+    /// Once the law has run, a hold is (part of) a stop: after the commander's stop or a drive
+    /// fault the law restarts from its initial state when it runs again, after any other stop
+    /// if it lasted `restart_after_stop_ms` (unless `keep_learned_state`: [`super::stops`]).
     fn hold(&mut self, now_us: u64, m: Masks, out: &mut TxFrames) {
         let cmd = if self.commander_stop(now_us).is_some() {
             Command::QuickStop
@@ -464,8 +475,11 @@ impl GatewayCore {
         } else {
             Command::Zero
         };
-        if self.started && (cmd != Command::Zero || m.drive_fault != 0) {
-            self.restart_due = true;
+        if self.started {
+            self.stops.hold(now_us, self.step);
+            if cmd == Command::QuickStop || m.drive_fault != 0 {
+                self.stops.restart_due();
+            }
         }
         self.drive(cmd, now_us, out);
     }
@@ -473,9 +487,6 @@ impl GatewayCore {
     /// A commander frame at `t_us` that stops the drives acts at once, not at the next tick.
     fn on_commander(&mut self, t_us: u64, out: &mut TxFrames) {
         if let Some(st) = self.commander_stop(t_us) {
-            if self.state != st {
-                self.estops = self.estops.saturating_add(1);
-            }
             let m = self.masks(t_us);
             self.set_state(t_us, st, m, out);
             self.hold(t_us, m, out);
@@ -560,11 +571,14 @@ impl GatewayCore {
         }
         self.started = true;
         let gap = std::mem::take(&mut self.gap);
-        if std::mem::take(&mut self.restart_due) && !self.keep_learned_state {
-            self.controller.restart_law();
-            self.law_restarts = self.law_restarts.saturating_add(1);
-        } else if gap {
-            self.controller.resume();
+        match self
+            .stops
+            .law_runs(t_us, self.step, self.keep_learned_state)
+        {
+            AfterStop::Restart => self.controller.restart_law(),
+            AfterStop::Resume => self.controller.resume(),
+            AfterStop::NoStop if gap => self.controller.resume(),
+            AfterStop::NoStop => {}
         }
         let t_s = self.step as f64 * self.dt_s;
         let target = self.target.at(t_s);
@@ -695,9 +709,6 @@ impl GatewayCore {
         let h = self.drives.health(now_us);
         if !self.can_run(now_us, m, &h) {
             let st = self.unhealthy_state(now_us, m);
-            if matches!(st, GatewayState::EStop | GatewayState::NoCommander) && self.state != st {
-                self.estops = self.estops.saturating_add(1);
-            }
             self.set_state(now_us, st, m, out);
             if self.fault == Fault::None || self.fault == Fault::Controller {
                 self.hold(now_us, m, out);
@@ -715,7 +726,10 @@ impl GatewayCore {
             self.fault = Fault::None;
             self.pose.resync();
             self.imu.resync();
-            self.commander.resync();
+            // The commander's heartbeat is lost when its timeout says so, not by a bus fault
+            // shorter than it (a controller's error-warning pause would otherwise be an e-stop
+            // and restart the law).
+            self.commander.resync_counter();
             self.imu_new = false;
             self.drives.resync();
         }
@@ -729,7 +743,9 @@ impl GatewayCore {
         }
         let hold_us = fault.hold_periods() * self.period_us;
         self.fault_until_us = self.fault_until_us.max(now_us.saturating_add(hold_us));
-        self.restart_due |= self.started;
+        if self.started {
+            self.stops.hold(now_us, self.step);
+        }
         self.drives.resync();
         let m = self.masks(now_us);
         self.set_state(now_us, GatewayState::BusFault, m, out);

@@ -272,6 +272,7 @@ fn report(loaded: &Loaded, core: &GatewayCore, lp: &Loop) -> GatewayReport {
         rejected: core.counts,
         overruns: core.overruns,
         refused_inputs: core.refused_inputs,
+        stopping: core.stop_counts(),
         encode_errors: core.encode_errors,
         tx_errors: lp.counts.tx_errors,
         rx_errors: lp.counts.rx_errors,

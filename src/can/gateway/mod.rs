@@ -8,6 +8,7 @@ mod io;
 pub mod mapping;
 mod report;
 pub mod sensing;
+mod stops;
 pub mod supervision;
 
 pub use config::{ConfigError, GatewayConfig, Loaded};
@@ -16,4 +17,5 @@ pub use io::{GatewayError, GatewayOptions, IoCounts, run_gateway};
 pub use mapping::{AngleUnwrap, WmrSignals, wrap_two_pi};
 pub use report::{FiguresReport, GatewayReport, Histogram, PosesReport, Quantiles};
 pub use sensing::PoseFrameCounts;
+pub use stops::{DEFAULT_RESTART_AFTER_STOP_MS, StopCounts};
 pub use supervision::{Input, Protected, Reject, RejectCounts};

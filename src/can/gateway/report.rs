@@ -4,6 +4,7 @@
 use serde::Serialize;
 
 use super::sensing::PoseFrameCounts;
+use super::stops::StopCounts;
 use super::supervision::RejectCounts;
 use crate::estimation::PoseCounters;
 use crate::sim::Figures;
@@ -116,6 +117,9 @@ pub struct GatewayReport {
     pub rejected: RejectCounts,
     pub overruns: u32,
     pub refused_inputs: u32,
+    /// Stops of the drives after the law first ran, e-stops, commander timeouts, drive
+    /// faults, and how often the law restarted from its initial state.
+    pub stopping: StopCounts,
     /// Frames the gateway could not encode (a NaN reaching a codec); none is sent.
     pub encode_errors: u32,
     pub tx_errors: u64,

@@ -226,4 +226,10 @@ impl Protected {
         self.counter.resync();
         self.fresh.forget();
     }
+
+    /// After a bus fault, for an input whose age counts across it: forget the counter only
+    /// (the next frame's is not judged against one from before the fault).
+    pub fn resync_counter(&mut self) {
+        self.counter.resync();
+    }
 }
