@@ -15,8 +15,9 @@ use wmr::can::robot::{RobotOptions, run_robot};
 use wmr::config::Scenario;
 use wmr::laws::LawKind;
 use wmr::sim::{
-    DIVERGED_EXIT_CODE, LawReport, Run, Status, compare_figure, estimator_table, figures_table,
-    learning_table, run_figure, run_with_ablation, settling_table, simulate, write_csv,
+    DIVERGED_EXIT_CODE, LawReport, Run, Status, claim_rows, claims_markdown, claims_text,
+    compare_figure, estimator_table, figures_table, learning_table, run_figure, run_with_ablation,
+    settling_table, simulate, write_csv,
 };
 
 #[derive(Parser)]
@@ -68,6 +69,20 @@ enum Command {
         /// Print one JSON object on stdout instead of the table.
         #[arg(long)]
         json: bool,
+        /// Set a field of the scenario file by its dotted name to a TOML value
+        /// (`actuator.torque_limit_nm=10`); repeatable; needs --scenario.
+        #[arg(long = "set", value_name = "KEY=VALUE")]
+        set: Vec<String>,
+    },
+    /// The dissertation's six claims on one scenario: each condition's ratio, its bound, and
+    /// whether it holds (every law run once, as `compare` runs it).
+    Claims {
+        /// Scenario file (TOML); the built-in circle when absent.
+        #[arg(long)]
+        scenario: Option<PathBuf>,
+        /// Print the table in markdown (as the README shows it) instead of text.
+        #[arg(long)]
+        markdown: bool,
     },
     /// Print the scenario's target as CSV (t_s, x_m, y_m, vx_m_s, vy_m_s, ax_m_s2, ay_m_s2), every
     /// `step_s` over the run, or at the knots of a file target's spline.
@@ -80,6 +95,10 @@ enum Command {
         /// At the knots of a file target (its samples, or its waypoints at their times).
         #[arg(long)]
         knots: bool,
+        /// Also the wheels of exact tracking on the nominal robot (wheel_r_rad_s,
+        /// wheel_l_rad_s, wheel_r_rad_s2, wheel_l_rad_s2), every `step_s`.
+        #[arg(long, conflicts_with = "knots")]
+        wheels: bool,
     },
     /// Monte Carlo over a distribution of scenarios (TOML): every law on every sample, JSON
     /// lines, a summary of the claims and the laws, an SVG.
@@ -217,6 +236,38 @@ fn print_learning(reports: &[LawReport]) {
     }
 }
 
+/// What the target asks of the wheels against `[wheel_limits]`, and the re-timing it took.
+fn print_wheels(sc: &Scenario) {
+    let Some(limits) = sc.wheel_limits else {
+        return;
+    };
+    let asked = |d: &wmr::model::WheelDemand| {
+        format!(
+            "{:.3} rad/s (t = {:.2} s), {:.3} rad/s² (t = {:.2} s)",
+            d.max_speed_rad_s, d.speed_at_s, d.max_accel_rad_s2, d.accel_at_s
+        )
+    };
+    let limits = format!(
+        "limits {} rad/s, {} rad/s²",
+        limits.max_speed_rad_s, limits.max_accel_rad_s2
+    );
+    match &sc.retimed {
+        Some(r) => println!(
+            "wheels: the target file asks {} of a wheel, beyond the {limits}: re-timed ×{:.4} \
+             (time scale {} → {:.6}), now {}",
+            asked(&r.declared_demand),
+            r.scale / r.declared_scale,
+            r.declared_scale,
+            r.scale,
+            asked(&sc.wheel_demand())
+        ),
+        None => println!(
+            "wheels: the target asks {} of a wheel, within the {limits}",
+            asked(&sc.wheel_demand())
+        ),
+    }
+}
+
 fn run(cli: Cli) -> Result<Outcome, String> {
     match cli.command {
         Command::Simulate {
@@ -245,7 +296,9 @@ fn run(cli: Cli) -> Result<Outcome, String> {
                 "scenario {} ({}), law {law}, {} s at {} s control period",
                 sc.name, sc.description, sc.duration_s, sc.control_period_s
             );
-            println!("reference robot (chosen values, not the dissertation's)\n");
+            println!("reference robot (chosen values, not the dissertation's)");
+            print_wheels(&sc);
+            println!();
             let reports = [report];
             print!("{}", figures_table(&reports));
             print_learning(&reports);
@@ -260,8 +313,9 @@ fn run(cli: Cli) -> Result<Outcome, String> {
             laws,
             out,
             json,
+            set,
         } => {
-            let sc = load(scenario.as_deref())?;
+            let sc = load_with(scenario.as_deref(), &set)?;
             let (runs, reports): (Vec<Run>, Vec<LawReport>) = laws
                 .iter()
                 .map(|&law| run_with_ablation(&sc, law).map_err(|e| e.to_string()))
@@ -286,9 +340,11 @@ fn run(cli: Cli) -> Result<Outcome, String> {
                 println!("{doc}");
             } else {
                 println!(
-                    "scenario {} ({}): reference robot (chosen values, not the dissertation's)\n",
+                    "scenario {} ({}): reference robot (chosen values, not the dissertation's)",
                     sc.name, sc.description
                 );
+                print_wheels(&sc);
+                println!();
                 print!("{}", figures_table(&reports));
                 print_learning(&reports);
                 println!(
@@ -299,13 +355,30 @@ fn run(cli: Cli) -> Result<Outcome, String> {
             }
             Ok(Outcome::of(&reports))
         }
+        Command::Claims { scenario, markdown } => {
+            let sc = load(scenario.as_deref())?;
+            let reports = LawKind::ALL
+                .iter()
+                .map(|&law| Ok(LawReport::of(&simulate(&sc, law)?, &sc)))
+                .collect::<Result<Vec<_>, wmr::laws::LawError>>()
+                .map_err(|e| e.to_string())?;
+            let rows = claim_rows(&reports).map_err(|e| e.to_string())?;
+            if markdown {
+                print!("{}", claims_markdown(&rows));
+            } else {
+                println!("scenario {} ({})\n", sc.name, sc.description);
+                print!("{}", claims_text(&rows));
+            }
+            Ok(Outcome::of(&reports))
+        }
         Command::Target {
             scenario,
             step_s,
             knots,
+            wheels,
         } => {
             let sc = load(scenario.as_deref())?;
-            print!("{}", target_csv(&sc, step_s, knots)?);
+            print!("{}", target_csv(&sc, step_s, knots, wheels)?);
             Ok(Outcome::Done)
         }
         Command::Campaign(args) => wmr::campaign::cli::campaign(&args).map(|()| Outcome::Done),
@@ -331,7 +404,7 @@ fn run(cli: Cli) -> Result<Outcome, String> {
                     library.display(),
                     if (major, minor) > (2, 17) {
                         "; for glibc 2.17 (RHEL/CentOS 7), package the zigbuild library \
-                         scripts/test-fmu builds (see README, FMU)"
+                         scripts/test-fmu builds (see docs/fmu.md)"
                     } else {
                         ""
                     }
@@ -422,7 +495,7 @@ fn run(cli: Cli) -> Result<Outcome, String> {
 }
 
 /// `wmr target`: the target's motion as CSV, each number in its shortest exact form.
-fn target_csv(sc: &Scenario, step_s: f64, knots: bool) -> Result<String, String> {
+fn target_csv(sc: &Scenario, step_s: f64, knots: bool, wheels: bool) -> Result<String, String> {
     use std::fmt::Write as _;
     let times: Vec<f64> = if knots {
         match &sc.target {
@@ -436,14 +509,30 @@ fn target_csv(sc: &Scenario, step_s: f64, knots: bool) -> Result<String, String>
         let n = (sc.duration_s / step_s).floor() as u64;
         (0..=n).map(|i| i as f64 * step_s).collect()
     };
-    let mut out = String::from("t_s,x_m,y_m,vx_m_s,vy_m_s,ax_m_s2,ay_m_s2\n");
+    let mut out = String::from("t_s,x_m,y_m,vx_m_s,vy_m_s,ax_m_s2,ay_m_s2");
+    out.push_str(if wheels {
+        ",wheel_r_rad_s,wheel_l_rad_s,wheel_r_rad_s2,wheel_l_rad_s2\n"
+    } else {
+        "\n"
+    });
+    let geometry = sc.tracking_geometry();
+    let mut motion =
+        wheels.then(|| wmr::model::wheel_motion(&sc.target, &geometry, sc.duration_s, step_s));
     for t in times {
         let d = sc.target.at(t);
-        let _ = writeln!(
+        let _ = write!(
             out,
             "{t},{},{},{},{},{},{}",
             d.pos_m.x, d.pos_m.y, d.vel_m_s.x, d.vel_m_s.y, d.acc_m_s2.x, d.acc_m_s2.y
         );
+        if let Some(w) = motion.as_mut().and_then(Iterator::next) {
+            let _ = write!(
+                out,
+                ",{},{},{},{}",
+                w.speed_rad_s.x, w.speed_rad_s.y, w.accel_rad_s2.x, w.accel_rad_s2.y
+            );
+        }
+        out.push('\n');
     }
     Ok(out)
 }
@@ -522,6 +611,37 @@ fn load(scenario: Option<&Path>) -> Result<Scenario, String> {
         Some(path) => Scenario::load(path).map_err(|e| e.to_string()),
         None => Ok(Scenario::builtin_circle()),
     }
+}
+
+/// The scenario with `--set KEY=VALUE` applied to its file's table (its `base` resolved).
+fn load_with(scenario: Option<&Path>, set: &[String]) -> Result<Scenario, String> {
+    if set.is_empty() {
+        return load(scenario);
+    }
+    let path = scenario.ok_or("--set needs --scenario")?;
+    let mut table = Scenario::resolved_table(path).map_err(|e| e.to_string())?;
+    for assignment in set {
+        let bad = |why: String| format!("--set `{assignment}`: {why}");
+        let (key, text) = assignment
+            .split_once('=')
+            .ok_or_else(|| bad("expected KEY=VALUE".into()))?;
+        let value = toml::from_str::<toml::Table>(&format!("value = {text}"))
+            .map_err(|e| bad(format!("not a TOML value: {e}")))?
+            .remove("value")
+            .ok_or_else(|| bad("no value".into()))?;
+        let mut names: Vec<&str> = key.trim().split('.').collect();
+        let last = names.pop().unwrap_or_default();
+        let mut at = &mut table;
+        for name in names {
+            at = at
+                .entry(name)
+                .or_insert_with(|| toml::Value::Table(toml::Table::new()))
+                .as_table_mut()
+                .ok_or_else(|| bad(format!("`{name}` is not a table")))?;
+        }
+        at.insert(last.to_owned(), value);
+    }
+    Scenario::from_table_at(table, path).map_err(|e| e.to_string())
 }
 
 fn write_run_csv(out: &Path, stem: &str, run: &Run) -> Result<PathBuf, String> {

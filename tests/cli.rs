@@ -271,3 +271,32 @@ fn an_independent_recomputation_of_f_true_agrees_with_the_csv_and_the_json() {
     }
     let _ = std::fs::remove_dir_all(&out);
 }
+
+#[test]
+fn simulate_reports_the_retimed_target() {
+    let dir = scratch("wheel-limits");
+    let out = wmr(&[
+        "simulate",
+        "--scenario",
+        "scenarios/waypoints-slow-drives.toml",
+        "--law",
+        "ch4",
+        "--out",
+        dir.to_str().unwrap(),
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let stdout = String::from_utf8(out.stdout).unwrap();
+    let line = stdout
+        .lines()
+        .find(|l| l.starts_with("wheels: "))
+        .expect("a wheels line");
+    // The factor is the acceleration's: √(3.424 / 2); docs/targets.md shows the whole output
+    // (scripts/docs --check keeps it current).
+    assert!(line.contains("re-timed ×1.3084"), "{line}");
+    assert!(line.contains("now 4.684 rad/s"), "{line}");
+    let _ = std::fs::remove_dir_all(&dir);
+}

@@ -8,9 +8,9 @@ use serde::de::{self, Deserializer, Visitor};
 use serde::{Deserialize, Serialize, Serializer};
 
 use super::CampaignError;
-use crate::config::rule::Fields;
-use crate::config::{Rule, Scenario};
+use crate::config::Scenario;
 use crate::model::Trajectory;
+use crate::rule::{Fields, Rule};
 
 /// A campaign as declared: what to vary around which scenario.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]

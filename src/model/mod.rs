@@ -22,12 +22,13 @@ pub use plant::{Plant, PlantState};
 pub use profiles::{Disturbance, Payload, SlipPatch, SlipProfile};
 pub use target::{
     DriftCircle, FigureEight, FileSpec, FileTarget, PathLimits, TargetFileError, TargetState,
-    Trajectory,
+    TrackingGeometry, Trajectory, WheelDemand, WheelLimits, WheelMotion, wheel_demand,
+    wheel_motion,
 };
 
 use nalgebra::Vector3;
 
-use crate::config::{BadValue, Rule};
+use crate::rule::{BadValue, Rule};
 
 /// Planar pose of the axle midpoint M: position [m] and heading θ [rad].
 #[derive(Debug, Clone, Copy, PartialEq, Default, serde::Serialize, serde::Deserialize)]
