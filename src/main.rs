@@ -142,6 +142,10 @@ enum Command {
         /// Write the run's report (figures, counters, latency) as JSON.
         #[arg(long)]
         report: Option<PathBuf>,
+        /// Write every step the law ran as MCAP telemetry (pose, target, errors, torques,
+        /// estimator), its Foxglove layout beside it (`<stem>.layout.json`).
+        #[arg(long)]
+        telemetry: Option<PathBuf>,
         #[command(flatten)]
         bus_time: BusTime,
     },
@@ -181,6 +185,9 @@ enum Command {
         log: PathBuf,
         #[arg(long)]
         config: PathBuf,
+        /// Write the replayed steps as MCAP telemetry, as `wmr gateway --telemetry` does.
+        #[arg(long)]
+        telemetry: Option<PathBuf>,
         #[command(flatten)]
         bus_time: BusTime,
     },
@@ -427,6 +434,7 @@ fn run(cli: Cli) -> Result<Outcome, String> {
             log,
             duration_s,
             report,
+            telemetry,
             bus_time,
         } => {
             let loaded = GatewayConfig::load(&config).map_err(|e| e.to_string())?;
@@ -435,6 +443,7 @@ fn run(cli: Cli) -> Result<Outcome, String> {
                 log,
                 duration_s,
                 report,
+                telemetry,
                 time_scale: bus_time.time_scale,
             };
             let r = run_gateway(&loaded, &opts, |notes| {
@@ -489,8 +498,11 @@ fn run(cli: Cli) -> Result<Outcome, String> {
         Command::Replay {
             log,
             config,
+            telemetry,
             bus_time,
-        } => replay(&log, &config, bus_time.time_scale).map(|()| Outcome::Done),
+        } => {
+            replay(&log, &config, bus_time.time_scale, telemetry.as_deref()).map(|()| Outcome::Done)
+        }
     }
 }
 
@@ -568,8 +580,19 @@ fn bus_load(dbc: Option<&Path>, config: Option<&Path>, limit_percent: f64) -> Re
 }
 
 /// `wmr replay LOG --config FILE`.
-fn replay(log: &Path, config: &Path, time_scale: u32) -> Result<(), String> {
-    let r = wmr::can::log::replay(log, config, time_scale).map_err(|e| e.to_string())?;
+fn replay(
+    log: &Path,
+    config: &Path,
+    time_scale: u32,
+    telemetry: Option<&Path>,
+) -> Result<(), String> {
+    let r = wmr::can::log::replay(log, config, time_scale, telemetry).map_err(|e| e.to_string())?;
+    if let Some(p) = telemetry {
+        println!(
+            "wrote {} (the replayed steps; its layout beside it)",
+            p.display()
+        );
+    }
     println!(
         "replay of {}: {} frames in; law torques logged {}, replayed {}, identical {}; \
          max |Δτ| = {:.3e} N·m",
@@ -667,14 +690,13 @@ fn telemetry_every(rate_hz: f64, control_period_s: f64) -> Result<usize, String>
 /// The run as MCAP telemetry and the Foxglove layout that shows it; prints what it wrote.
 fn write_run_telemetry(out: &Path, stem: &str, run: &Run, every: usize) -> Result<(), String> {
     let path = out.join(format!("{stem}.mcap"));
-    let file =
-        fs::File::create(&path).map_err(|e| format!("cannot write `{}`: {e}", path.display()))?;
-    let summary = wmr::sim::write_telemetry(run, BufWriter::new(file), every)
-        .map_err(|e| format!("cannot write `{}`: {e}", path.display()))?;
-    let layout = out.join(format!("{stem}.layout.json"));
-    let json = serde_json::to_string_pretty(&wmr::sim::telemetry_layout(run).to_json())
-        .map_err(|e| format!("cannot write `{}`: {e}", layout.display()))?;
-    write_text(&layout, &json)?;
+    let (summary, layout) =
+        wmr::sim::write_telemetry_file(&run.samples, &path, every).map_err(|e| e.to_string())?;
+    print_telemetry(&path, &summary, &layout);
+    Ok(())
+}
+
+fn print_telemetry(path: &Path, summary: &wmr::sim::TelemetrySummary, layout: &Path) {
     let topics: Vec<String> = summary
         .topics
         .iter()
@@ -686,7 +708,6 @@ fn write_run_telemetry(out: &Path, stem: &str, run: &Run, every: usize) -> Resul
         topics.join(", "),
         layout.display()
     );
-    Ok(())
 }
 
 fn write_text(path: &Path, text: &str) -> Result<PathBuf, String> {

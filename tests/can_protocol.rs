@@ -541,10 +541,65 @@ fn replay_reproduces_an_in_process_log() {
         bus.t_us += 1000;
     }
     log.flush().unwrap();
-    let r = wmr::can::log::replay(&path, std::path::Path::new("can-dbc/gateway.toml"), 1).unwrap();
+    let mcap = path.with_extension("mcap");
+    let config = std::path::Path::new("can-dbc/gateway.toml");
+    let r = wmr::can::log::replay(&path, config, 1, Some(&mcap)).unwrap();
     std::fs::remove_file(&path).ok();
     assert!(r.reproduced(), "{r:?}");
     assert_eq!(r.logged_run_torques, 3000);
+    replayed_telemetry_is_the_gateways_steps(&mcap, &bus.gateway);
+}
+
+/// The replay's MCAP (read by the `mcap` crate's reader): every step the live gateway ran, on
+/// each topic, its torques and tracking errors the live gateway's, bit for bit, and a
+/// `/gateway` message for each of its drive cycles.
+fn replayed_telemetry_is_the_gateways_steps(
+    mcap: &std::path::Path,
+    gateway: &wmr::can::gateway::GatewayCore,
+) {
+    let live = gateway.records();
+    let bytes = std::fs::read(mcap).unwrap();
+    let layout = mcap.with_extension("layout.json");
+    let layout_text = std::fs::read_to_string(&layout).unwrap();
+    std::fs::remove_file(mcap).ok();
+    std::fs::remove_file(&layout).ok();
+    assert!(layout_text.contains("/torque.tau_r_nm"), "{layout_text}");
+    let mut per_topic = std::collections::BTreeMap::<String, Vec<serde_json::Value>>::new();
+    for m in mcap::MessageStream::new(&bytes).unwrap() {
+        let m = m.unwrap();
+        let json: serde_json::Value = serde_json::from_slice(&m.data).unwrap();
+        per_topic
+            .entry(m.channel.topic.clone())
+            .or_default()
+            .push(json);
+    }
+    assert_eq!(live.len(), 3000);
+    for topic in ["/tracking", "/torque", "/robot/pose", "/target/pose", "/tf"] {
+        let n = per_topic.get(topic).map_or(0, Vec::len);
+        assert_eq!(n, live.len(), "{topic}: {n} messages");
+    }
+    let number = |v: &serde_json::Value, field: &str| v[field].as_f64().unwrap();
+    for (i, s) in live.iter().enumerate() {
+        let torque = &per_topic["/torque"][i];
+        let tracking = &per_topic["/tracking"][i];
+        assert_eq!(number(torque, "t_s"), s.t_s);
+        assert_eq!(number(torque, "tau_r_nm"), s.torque_nm[0], "step {i}");
+        assert_eq!(number(torque, "tau_l_nm"), s.torque_nm[1], "step {i}");
+        assert_eq!(number(tracking, "e1_m"), s.e_m[0], "step {i}");
+        assert_eq!(number(tracking, "e2_m"), s.e_m[1], "step {i}");
+    }
+    let status = &per_topic["/gateway"];
+    assert_eq!(status.len(), gateway.cycles().len());
+    let ran = status
+        .iter()
+        .filter(|m| number(m, "law_ran") == 1.0)
+        .count();
+    assert_eq!(ran, live.len());
+    for (m, c) in status.iter().zip(gateway.cycles()) {
+        assert_eq!(number(m, "state"), f64::from(c.state as u8));
+        assert_eq!(number(m, "ready"), f64::from(u8::from(c.health.ready)));
+    }
+    assert!(layout_text.contains("/gateway.state"), "{layout_text}");
 }
 
 /// A drive that sends each feedback frame twice (answering another node's RTR poll, or a
@@ -609,7 +664,7 @@ fn replay_reproduces_every_profile_at_every_tick_phase() {
         for phase_us in [60, 500, 900, 999] {
             let path = dir.join(format!("{name}-{phase_us}.log"));
             logged_run(profile, phase_us, 3000, &path);
-            let r = wmr::can::log::replay(&path, &config, 1).unwrap();
+            let r = wmr::can::log::replay(&path, &config, 1, None).unwrap();
             eprintln!(
                 "{name} tick at +{phase_us} µs: {} of {} law torques identical, {} ticks",
                 r.matching, r.logged_run_torques, r.ticks_logged
@@ -626,7 +681,7 @@ fn replay_reproduces_every_profile_at_every_tick_phase() {
                     .map(|l| format!("{l}\n"))
                     .collect();
                 std::fs::write(&path, kept).unwrap();
-                let r = wmr::can::log::replay(&path, &config, 1).unwrap();
+                let r = wmr::can::log::replay(&path, &config, 1, None).unwrap();
                 eprintln!(
                     "cia402 +500 µs without its tick lines: {} of {} identical",
                     r.matching, r.logged_run_torques
@@ -669,7 +724,7 @@ fn time_jumps_in_a_log_are_reported_not_ticked_through() {
     };
     for (shift_s, forward, backward) in [(86_400, 1, 0), (100_000_000, 1, 0), (-2, 0, 1)] {
         std::fs::write(&path, shifted(shift_s)).unwrap();
-        let r = wmr::can::log::replay(&path, &config, 1).unwrap();
+        let r = wmr::can::log::replay(&path, &config, 1, None).unwrap();
         eprintln!("a jump of {shift_s} s: {:?}", r.time_jumps);
         assert_eq!(r.ticks_logged, 0);
         assert_eq!(r.time_jumps.forward, forward, "{shift_s}: {r:?}");

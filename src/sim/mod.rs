@@ -24,4 +24,7 @@ pub use output::{
 };
 pub use report::{Ablation, LawReport, Status, run_with_ablation};
 pub use status::{DIVERGED_EXIT_CODE, Divergence, DivergenceReason, RunStatus};
-pub use telemetry::{TelemetrySummary, telemetry_layout, write_telemetry};
+pub use telemetry::{
+    TelemetryFileError, TelemetrySummary, telemetry_layout, write_telemetry, write_telemetry_file,
+};
+pub(crate) use telemetry::{write_file, write_samples};

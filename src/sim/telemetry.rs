@@ -2,9 +2,11 @@
 //! topic, one message per control instant, and the poses (true, target, estimate) and the
 //! robot's frame as Foxglove's 3-D panel draws them; with the layout that shows them.
 
-use std::io::{Seek, Write};
+use std::fs::File;
+use std::io::{BufWriter, Seek, Write};
+use std::path::{Path, PathBuf};
 
-use super::Run;
+use super::Sample;
 use super::columns::{self, Column, Topic};
 use crate::telemetry::{
     Channel, FRAME_TRANSFORM, Fields, Layout, POSE_IN_FRAME, Plot, Pose2d, TelemetryError,
@@ -26,9 +28,9 @@ pub struct TelemetrySummary {
     pub topics: Vec<(&'static str, u64)>,
 }
 
-/// The topics of `run`'s series that have columns, with them.
-fn topics(run: &Run) -> Vec<(Topic, Vec<&'static Column>)> {
-    let all: Vec<&'static Column> = columns::of(&run.samples).collect();
+/// The topics of the series that have columns, with them.
+fn topics(samples: &[Sample]) -> Vec<(Topic, Vec<&'static Column>)> {
+    let all: Vec<&'static Column> = columns::of(samples).collect();
     Topic::ALL
         .iter()
         .map(|&t| {
@@ -49,18 +51,41 @@ fn ns(t_s: f64) -> u64 {
     (t_s * 1e9).round().max(0.0) as u64
 }
 
-/// Writes `run` as MCAP to `out`: the instants whose index is a multiple of `every` (1: all;
-/// a 60 s run at 1 kHz is about 200 MB of JSON at every instant).
+/// Writes a run's samples (a simulation's, or the steps a CAN gateway ran) as MCAP to `out`: the
+/// instants whose index is a multiple of `every` (1: all; a 60 s run at 1 kHz is about 200 MB
+/// of JSON at every instant).
 pub fn write_telemetry<W: Write + Seek>(
-    run: &Run,
+    samples: &[Sample],
     out: W,
     every: usize,
 ) -> Result<TelemetrySummary, TelemetryError> {
     let mut w = TelemetryWriter::new(out)?;
-    let estimated = run.samples.iter().any(|s| s.estimate.is_some());
+    let names = write_samples(&mut w, samples, every)?;
+    summary(names, w)
+}
+
+/// Finishes `w`, whose channels were declared in the order of `names`.
+pub(crate) fn summary<W: Write + Seek>(
+    names: Vec<&'static str>,
+    w: TelemetryWriter<W>,
+) -> Result<TelemetrySummary, TelemetryError> {
+    let counts = w.finish()?;
+    Ok(TelemetrySummary {
+        topics: names.into_iter().zip(counts.into_values()).collect(),
+    })
+}
+
+/// Declares the channels of `samples`' topics on `w` and writes every `every`-th instant;
+/// the topics, in the order their channels were declared.
+pub(crate) fn write_samples<W: Write + Seek>(
+    w: &mut TelemetryWriter<W>,
+    samples: &[Sample],
+    every: usize,
+) -> Result<Vec<&'static str>, TelemetryError> {
+    let estimated = samples.iter().any(|s| s.estimate.is_some());
     let mut series: Vec<(Channel, Vec<&'static Column>)> = Vec::new();
     let mut names = Vec::new();
-    for (topic, cols) in topics(run) {
+    for (topic, cols) in topics(samples) {
         let fields =
             std::iter::once("t_s").chain(cols.iter().map(|c| c.name).filter(|&n| n != "t_s"));
         let schema = numbers_schema(&schema_name(topic), fields);
@@ -69,10 +94,10 @@ pub fn write_telemetry<W: Write + Seek>(
     }
     let pose =
         |w: &mut TelemetryWriter<W>, topic| w.channel(topic, POSE_IN_FRAME.0, POSE_IN_FRAME.1);
-    let robot = pose(&mut w, ROBOT_POSE)?;
-    let target = pose(&mut w, TARGET_POSE)?;
+    let robot = pose(w, ROBOT_POSE)?;
+    let target = pose(w, TARGET_POSE)?;
     let estimate = if estimated {
-        Some(pose(&mut w, ESTIMATE_POSE)?)
+        Some(pose(w, ESTIMATE_POSE)?)
     } else {
         None
     };
@@ -83,12 +108,7 @@ pub fn write_telemetry<W: Write + Seek>(
 
     let mut heading_d = 0.0;
     let every = every.max(1);
-    for (i, s) in run
-        .samples
-        .iter()
-        .enumerate()
-        .filter(|(i, _)| i % every == 0)
-    {
+    for (i, s) in samples.iter().enumerate().filter(|(i, _)| i % every == 0) {
         let t = ns(s.t_s);
         for (channel, cols) in &series {
             w.write(*channel, t, |out| {
@@ -108,7 +128,7 @@ pub fn write_telemetry<W: Write + Seek>(
         w.write(robot, t, |out| pose_in_frame(out, t, WORLD, m))?;
         w.write(tf, t, |out| frame_transform(out, t, WORLD, ROBOT, m))?;
         // The target's heading: the direction it moves in (toward the next instant).
-        if let Some(next) = run.samples.get(i + 1) {
+        if let Some(next) = samples.get(i + 1) {
             let d = next.target_m - s.target_m;
             if d.norm() > 0.0 {
                 heading_d = d[1].atan2(d[0]);
@@ -129,20 +149,18 @@ pub fn write_telemetry<W: Write + Seek>(
             w.write(channel, t, |out| pose_in_frame(out, t, WORLD, p))?;
         }
     }
-    let counts = w.finish()?;
-    Ok(TelemetrySummary {
-        topics: names.into_iter().zip(counts.into_values()).collect(),
-    })
+    Ok(names)
 }
 
 fn schema_name(topic: Topic) -> String {
     format!("wmr{}", topic.name().replace('/', "."))
 }
 
-/// The Foxglove layout for `run`'s telemetry: the poses in the 3-D panel, following the robot;
-/// plots of the errors, the torques, the wheel speeds and (with an estimator) its pose error.
-pub fn telemetry_layout(run: &Run) -> Layout {
-    let estimated = run.samples.iter().any(|s| s.estimate.is_some());
+/// The Foxglove layout for the telemetry of `samples`: the poses in the 3-D panel, following
+/// the robot; plots of the errors, the torques, the wheel speeds and (with an estimator) its
+/// pose error.
+pub fn telemetry_layout(samples: &[Sample]) -> Layout {
+    let estimated = samples.iter().any(|s| s.estimate.is_some());
     let path = |topic: Topic, field: &str| format!("{}.{field}", topic.name());
     let mut plots = vec![
         Plot {
@@ -191,4 +209,61 @@ pub fn telemetry_layout(run: &Run) -> Layout {
         follow_frame: ROBOT.into(),
         plots,
     }
+}
+
+/// Writing a telemetry file or its layout failed.
+#[derive(Debug, thiserror::Error)]
+pub enum TelemetryFileError {
+    #[error("cannot write `{path}`: {source}")]
+    Io {
+        path: PathBuf,
+        #[source]
+        source: std::io::Error,
+    },
+    #[error("cannot write `{path}`: {source}")]
+    Telemetry {
+        path: PathBuf,
+        #[source]
+        source: TelemetryError,
+    },
+}
+
+/// The telemetry of `samples` written to `mcap`, its Foxglove layout beside it
+/// (`<stem>.layout.json`): what the file holds and the layout's path.
+pub fn write_telemetry_file(
+    samples: &[Sample],
+    mcap: &Path,
+    every: usize,
+) -> Result<(TelemetrySummary, PathBuf), TelemetryFileError> {
+    write_file(mcap, &telemetry_layout(samples), |w| {
+        write_samples(w, samples, every)
+    })
+}
+
+/// An MCAP file at `mcap` whose channels and messages `write` declares and writes (returning
+/// the topics in the order it declared them), and `layout` beside it.
+pub(crate) fn write_file(
+    mcap: &Path,
+    layout: &Layout,
+    write: impl FnOnce(
+        &mut TelemetryWriter<BufWriter<File>>,
+    ) -> Result<Vec<&'static str>, TelemetryError>,
+) -> Result<(TelemetrySummary, PathBuf), TelemetryFileError> {
+    let io = |path: &Path| {
+        let path = path.to_path_buf();
+        move |source| TelemetryFileError::Io { path, source }
+    };
+    let telemetry = |source| TelemetryFileError::Telemetry {
+        path: mcap.to_path_buf(),
+        source,
+    };
+    let file = File::create(mcap).map_err(io(mcap))?;
+    let mut w = TelemetryWriter::new(BufWriter::new(file)).map_err(telemetry)?;
+    let names = write(&mut w).map_err(telemetry)?;
+    let summary = summary(names, w).map_err(telemetry)?;
+    let layout_path = mcap.with_extension("layout.json");
+    // A JSON value always serializes.
+    let json = serde_json::to_string_pretty(&layout.to_json()).unwrap_or_default();
+    std::fs::write(&layout_path, json).map_err(io(&layout_path))?;
+    Ok((summary, layout_path))
 }

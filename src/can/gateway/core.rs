@@ -174,6 +174,26 @@ pub struct GatewayCore {
     pub waiting_steps: u64,
     /// The control steps, as the native simulator records them (for its figures of merit).
     records: Vec<Sample>,
+    /// Every drive cycle's outcome (for telemetry), up to the same capacity.
+    cycles: Vec<CycleStatus>,
+}
+
+/// What the gateway did at a drive cycle and in what state it left the drives: one telemetry
+/// message per cycle, the law's step or the hold that replaced it.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct CycleStatus {
+    /// The cycle's control time k·dt [s].
+    pub t_s: f64,
+    /// The gateway's state after the cycle.
+    pub state: GatewayState,
+    /// The drives as the profile saw them (ready, and which wheel is stale, invalid, faulted).
+    pub health: Health,
+    /// The law stepped at this cycle (its torque went out).
+    pub law_ran: bool,
+    /// Frames rejected so far.
+    pub rejected: u32,
+    /// Stops, e-stops and law restarts so far.
+    pub stops: StopCounts,
 }
 
 impl GatewayCore {
@@ -254,6 +274,7 @@ impl GatewayCore {
             held_frames: 0,
             waiting_steps: 0,
             records: Vec::with_capacity(capacity),
+            cycles: Vec::with_capacity(capacity),
         })
     }
 
@@ -294,6 +315,11 @@ impl GatewayCore {
 
     pub fn records(&self) -> &[Sample] {
         &self.records
+    }
+
+    /// Every drive cycle's outcome, in order (as many as the records' capacity).
+    pub fn cycles(&self) -> &[CycleStatus] {
+        &self.cycles
     }
 
     /// The figures of merit of the recorded steps, computed as for a native run of `law`.
@@ -547,7 +573,23 @@ impl GatewayCore {
             DriveRx::Rejected(_) => {}
         }
         if let Some(dk) = self.drives.take_cycle() {
+            let steps = self.steps_run;
             self.cycle(t_us, dk, out);
+            self.record_cycle(t_us, self.steps_run != steps);
+        }
+    }
+
+    /// Keeps the cycle's outcome, while there is room (preallocated: no allocation).
+    fn record_cycle(&mut self, t_us: u64, law_ran: bool) {
+        if self.cycles.len() < self.cycles.capacity() {
+            self.cycles.push(CycleStatus {
+                t_s: self.step as f64 * self.dt_s,
+                state: self.state,
+                health: self.drives.health(t_us),
+                law_ran,
+                rejected: self.counts.total(),
+                stops: self.stops.counts,
+            });
         }
     }
 

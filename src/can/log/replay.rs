@@ -84,6 +84,8 @@ pub enum ReplayError {
     Config(#[from] ConfigError),
     #[error(transparent)]
     Log(#[from] LogError),
+    #[error(transparent)]
+    Telemetry(#[from] crate::sim::TelemetryFileError),
 }
 
 /// What feeding a log gave.
@@ -200,12 +202,41 @@ fn logged(core: &GatewayCore, lines: &[LogLine]) -> Vec<[f64; 2]> {
     torques
 }
 
-pub fn replay(log: &Path, config: &Path, time_scale: u32) -> Result<ReplayReport, ReplayError> {
+/// Room for every step and drive cycle a replay can record: the control periods the log's
+/// lines span, and 1000 more; never more than its lines (a cycle takes a received frame), so
+/// that a jump in the time stamps costs no memory.
+fn steps_spanned(lines: &[LogLine], period_us: u64) -> usize {
+    let first = lines.iter().map(|l| l.t_us).min().unwrap_or(0);
+    let last = lines.iter().map(|l| l.t_us).max().unwrap_or(0);
+    let periods = usize::try_from((last - first) / period_us.max(1)).unwrap_or(usize::MAX);
+    periods.saturating_add(1000).min(lines.len())
+}
+
+/// Replays `log` through the gateway `config` describes; with `telemetry`, writes the steps
+/// the replayed law ran there as MCAP (and its Foxglove layout beside it), as the gateway's
+/// `--telemetry` does on the bus.
+pub fn replay(
+    log: &Path,
+    config: &Path,
+    time_scale: u32,
+    telemetry: Option<&Path>,
+) -> Result<ReplayReport, ReplayError> {
     let lines = read_log(log)?;
     let loaded = GatewayConfig::load(config)?;
-    let mut core = loaded.core(0, time_scale)?;
+    let capacity = if telemetry.is_some() {
+        steps_spanned(
+            &lines,
+            loaded.plan.control_period_us() * u64::from(time_scale.max(1)),
+        )
+    } else {
+        0
+    };
+    let mut core = loaded.core(capacity, time_scale)?;
     let logged = logged(&core, &lines);
     let fed = feed(&mut core, &lines);
+    if let Some(path) = telemetry {
+        crate::can::gateway::write_gateway_telemetry(&core, path)?;
+    }
     let mut report = ReplayReport {
         rx_frames: fed.rx,
         logged_run_torques: logged.len() as u64,
