@@ -106,6 +106,12 @@ impl Tally {
                 "{}: law torque on stale feedback at {t}",
                 p.name()
             );
+            assert_eq!(
+                core.commander_stop(t),
+                None,
+                "{}: law torque while the commander stops the drives at {t}",
+                p.name()
+            );
             self.law_torques += 1;
         }
         if stale != 0 && !out.as_slice().is_empty() {
@@ -116,10 +122,15 @@ impl Tally {
 }
 
 /// The gateway and the robot node in process, ≥ 10 000 random and mutated frames among the
-/// real ones, bus faults now and then, bursts of silence.
-fn fuzz_frames(profile: ProfileKind, seed: u64) {
-    let l = loaded(profile);
+/// real ones (the commander's heartbeat among them), bus faults now and then, bursts of
+/// silence; then 4000 clean cycles, and how the gateway came back in them. `keep_learned`: the
+/// law keeps what it learned across stops (the config switch).
+fn fuzz_frames(profile: ProfileKind, seed: u64, keep_learned: bool) -> Recovery {
+    let mut l = loaded(profile);
+    l.config.keep_learned_state = keep_learned;
     let plan = l.plan.clone();
+    let commander = plan.messages[plan.message("WMR_Commander").unwrap()].id;
+    let mut commander_injected = 0u64;
     let mut core = l.core(100, 1).unwrap();
     let mut robot = robot_for(&l);
     let ids: Vec<CanId> = core.rx_ids();
@@ -138,6 +149,7 @@ fn fuzz_frames(profile: ProfileKind, seed: u64) {
     // and the gateway must bring its drives up and run the law again by itself.
     let mut fuzz_torques = 0;
     let mut ready_after = 0u64;
+    let mut first_ready: Option<u64> = None;
     for k in 0..24_000u64 {
         let t = 1_000_000 + k * 1000;
         let clean = k >= 20_000;
@@ -191,6 +203,7 @@ fn fuzz_frames(profile: ProfileKind, seed: u64) {
             };
             if !clean && rng.chance(0.3) {
                 let g = mutate(&mut rng, &f);
+                commander_injected += u64::from(g.id == commander);
                 feed(&mut core, &g, &mut gw);
                 check(&core, &gw, tf);
                 deliver(&gw, &mut queue, tf);
@@ -198,6 +211,7 @@ fn fuzz_frames(profile: ProfileKind, seed: u64) {
             }
             if !clean && rng.chance(0.3) {
                 let g = random_frame(&mut rng, &ids);
+                commander_injected += u64::from(g.id == commander);
                 feed(&mut core, &g, &mut gw);
                 check(&core, &gw, tf);
                 deliver(&gw, &mut queue, tf);
@@ -214,6 +228,7 @@ fn fuzz_frames(profile: ProfileKind, seed: u64) {
         let h = core.drives.health(t + 999);
         if clean && h.ready && h.fault == 0 {
             ready_after += 1;
+            first_ready.get_or_insert(k - 20_000);
         }
     }
     let Tally {
@@ -223,17 +238,25 @@ fn fuzz_frames(profile: ProfileKind, seed: u64) {
     let accounted =
         core.accepted + u64::from(core.counts.total()) + core.foreign_frames + core.held_frames;
     eprintln!(
-        "{}: fed {fed} frames ({injected} random or mutated): accepted {}, rejected {:?}, \
-         foreign {}, held {}; law torques {fuzz_torques} under garbage, {} after it (drives \
-         ready in {ready_after} clean cycles), holds while stale {stale_holds}",
+        "{}{}: fed {fed} frames ({injected} random or mutated, {commander_injected} of them on \
+         the commander's id): accepted {}, rejected {:?}, foreign {}, held {}; law torques \
+         {fuzz_torques} under garbage, {} after it (drives ready in {ready_after} of 4000 clean \
+         cycles), holds while stale {stale_holds}, law restarts {}",
         profile.name(),
+        if keep_learned {
+            " (keep_learned_state)"
+        } else {
+            ""
+        },
         core.accepted,
         core.counts,
         core.foreign_frames,
         core.held_frames,
-        law_torques - fuzz_torques
+        law_torques - fuzz_torques,
+        core.stop_counts().law_restarts
     );
     assert!(injected >= 10_000, "{injected}");
+    assert!(commander_injected >= 500, "{commander_injected}");
     assert_eq!(
         accounted, fed,
         "every frame is accepted, rejected, foreign or held"
@@ -244,45 +267,91 @@ fn fuzz_frames(profile: ProfileKind, seed: u64) {
         "{}: the law ran: {fuzz_torques}",
         profile.name()
     );
-    // Ready again and the law running for at least 40 % of the 4000 clean cycles (the wmr
-    // drives at once; ODrive and CiA 402 drives after their start-up and the fault reset's
-    // pause). How soon depends on the law: it kept the state it adapted to the garbage it
-    // accepted as feedback (ODrive frames carry no CRC), and ch4's adaptive gains never
-    // decrease. Measured with the laws of issue 7: ODrive 2200, CiA 402 2955 (3160 and 3494
-    // with the earlier laws, whose gains were capped); with the IMU at 1 kHz and its 2.5 ms
-    // timeout (issue 6's bus), ODrive 1849, CiA 402 3254: the garbage-taught law spins the
-    // robot past the IMU's ±20 rad/s now and then, the gateway rejects the IMU as out of range
-    // and holds the drives within 2.5 ms (within 25 ms before), until the robot slows down.
-    // Resetting the law when the drives come back from a safe stop would shorten it; not done
-    // yet.
+    // Back by itself: the drives ready within 1000 clean cycles (the wmr drives at once;
+    // ODrive's and CiA 402's start-up, and ODrive's 500 ms pause before it re-arms an axis that
+    // failed to), and the law stepping in at least a quarter of the 4000 cycles, in every
+    // profile, seed and mode. How much more is not the gateway's doing: for ODrive and CiA 402
+    // the robot is put back at its start while the target has run on for 21 s, so the law,
+    // restarted or not, chases a large error with saturated torques and now and then spins the
+    // robot past the IMU's ±20 rad/s; the gateway holds the drives until it slows down (ODrive:
+    // torque 0, the axis stays armed and counts as ready; CiA 402: a quick stop, braked to a
+    // halt, then the enable walk). Figures per seed: `cargo test --release --test can_fuzz --
+    // random --nocapture` (docs/can.md).
+    let first = first_ready.unwrap_or(u64::MAX);
     assert!(
-        ready_after >= 1_600,
-        "{}: ready in {ready_after} clean cycles",
+        first <= 1_000,
+        "{}: first ready {first} cycles after the garbage",
         profile.name()
     );
+    let after = law_torques - fuzz_torques;
     assert!(
-        law_torques - fuzz_torques > 1_500,
-        "{}: running again after the garbage: {}",
-        profile.name(),
-        law_torques - fuzz_torques
+        after >= 1_000 && ready_after >= 1_000,
+        "{}: after the garbage, ready in {ready_after} cycles, law torques {after}",
+        profile.name()
     );
     assert!(stale_holds > 0, "stale feedback was seen and held");
     assert_eq!(core.encode_errors, 0);
+    if !keep_learned && profile != ProfileKind::Wmr {
+        assert!(
+            core.stop_counts().law_restarts > 0,
+            "the law restarted after the stops"
+        );
+    }
+    Recovery {
+        ready: ready_after,
+        first_ready: first,
+        law_restarts: core.stop_counts().law_restarts,
+    }
+}
+
+/// How the gateway came back in the 4000 clean cycles after the garbage.
+struct Recovery {
+    /// Cycles in which both drives were ready, without a fault.
+    ready: u64,
+    /// The first of them, counted from the first clean cycle.
+    first_ready: u64,
+    law_restarts: u32,
+}
+
+/// Four seeds, the law restarted after stops (the default) and kept: the ready cycles of each.
+fn fuzz_seeds(profile: ProfileKind, seed: u64) {
+    for keep in [false, true] {
+        let runs: Vec<Recovery> = (0..4)
+            .map(|i| fuzz_frames(profile, seed + i * 7919, keep))
+            .collect();
+        let line: Vec<String> = runs
+            .iter()
+            .map(|r| {
+                format!(
+                    "{} (first {}, {} restarts)",
+                    r.ready, r.first_ready, r.law_restarts
+                )
+            })
+            .collect();
+        eprintln!(
+            "{}: ready in {} of 4000 clean cycles ({}), seeds {seed:#x} + 7919 i",
+            profile.name(),
+            line.join(", "),
+            if keep { "law kept" } else { "law restarted" }
+        );
+    }
 }
 
 #[test]
 fn random_and_mutated_frames_never_crash_the_gateway_and_are_all_counted() {
-    fuzz_frames(ProfileKind::Wmr, 0x5EED_CAFE_F00D_0001);
+    fuzz_frames(ProfileKind::Wmr, 0x5EED_CAFE_F00D_0001, false);
 }
 
+/// Four seeds, each with the law restarted after stops and with it keeping what it learned
+/// (the config switch).
 #[test]
 fn random_and_mutated_frames_never_crash_an_odrive_gateway() {
-    fuzz_frames(ProfileKind::Odrive, 0x5EED_CAFE_F00D_0002);
+    fuzz_seeds(ProfileKind::Odrive, 0x5EED_CAFE_F00D_0002);
 }
 
 #[test]
 fn random_and_mutated_frames_never_crash_a_cia402_gateway() {
-    fuzz_frames(ProfileKind::Cia402, 0x5EED_CAFE_F00D_0003);
+    fuzz_seeds(ProfileKind::Cia402, 0x5EED_CAFE_F00D_0003);
 }
 
 /// One random edit of a DBC line: a number changed, a sign or byte order flipped, a line

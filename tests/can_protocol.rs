@@ -139,16 +139,16 @@ fn worst_case_bus_load_at_1_khz_stays_within_half_the_bus() {
     let load = BusLoad::of(&Plan::wmr());
     assert!(load.worst_percent <= 50.0, "{load}");
     // Torque, both encoders and the IMU at 1 kHz; the pose and its age at the localization's
-    // 100 Hz; the status at 20 Hz.
-    assert!((load.worst_percent - 46.57).abs() < 0.01, "{load}");
+    // 100 Hz; the status at 20 Hz; the commander's heartbeat at 50 Hz.
+    assert!((load.worst_percent - 46.95).abs() < 0.01, "{load}");
 }
 
 #[test]
 fn worst_case_bus_load_with_each_drive_profile_stays_below_70_percent() {
     for (profile, expected) in [
-        (ProfileKind::Wmr, 46.57),
-        (ProfileKind::Odrive, 58.34),
-        (ProfileKind::Cia402, 61.60),
+        (ProfileKind::Wmr, 46.95),
+        (ProfileKind::Odrive, 59.25),
+        (ProfileKind::Cia402, 61.97),
     ] {
         let l = loaded(profile);
         let load = wmr::can::profile::bus_load(profile, &l.plan, &l.config.wheels).unwrap();
@@ -371,9 +371,10 @@ fn after_a_bus_fault_no_torque_until_the_hold_passed_and_fresh_feedback_arrived(
         let sent = torques(&bus.cycle());
         assert!(sent.is_empty(), "cycle {k}: {sent:?}");
     }
-    // After it: counters resynced; law torques only from frames received after the fault.
+    // After it: counters resynced; law torques only from frames received after the fault,
+    // the commander's heartbeat included (it comes every 20 ms).
     let mut resumed = None;
-    for k in 150..160 {
+    for k in 150..180 {
         if torques(&bus.cycle()).iter().any(|(run, _)| *run) {
             resumed.get_or_insert(k);
         }
@@ -387,9 +388,10 @@ fn after_a_bus_fault_no_torque_until_the_hold_passed_and_fresh_feedback_arrived(
     );
 }
 
-/// After a safe stop the law resumes: the rates it measures by backward difference restart
-/// instead of spanning the hold with one period's dt. ch2 differentiates ζ, so without that
-/// the robot's and the target's motion over the hold would come back as a one-period spike.
+/// After a short safe stop the law resumes (keeping what it learned): the rates it measures by
+/// backward difference restart instead of spanning the hold with one period's dt. ch2
+/// differentiates ζ, so without that the robot's and the target's motion over the hold would
+/// come back as a one-period spike.
 #[test]
 fn after_a_stale_hold_the_law_resumes_without_a_torque_spike() {
     for profile in [ProfileKind::Wmr, ProfileKind::Odrive, ProfileKind::Cia402] {
@@ -400,6 +402,9 @@ fn after_a_stale_hold_the_law_resumes_without_a_torque_spike() {
 fn resumes_after_a_stale_hold(profile: ProfileKind) {
     let mut l = loaded(profile);
     l.config.law = Some(LawKind::Ch2);
+    // A stale hold only: the silence would otherwise also lose the commander's heartbeat (its
+    // last frame up to 20 ms before it, 60 ms timeout), an e-stop that restarts the law.
+    l.config.require_commander = false;
     let plan = l.plan.clone();
     let mut bus = Bus::new(&l, 10);
     // The law's torques a cycle's frames carry, as the profile's replay reads them.
@@ -413,8 +418,9 @@ fn resumes_after_a_stale_hold(profile: ProfileKind) {
     }
     let name = profile.name();
     assert_eq!(bus.gateway.state, GatewayState::Run, "{name}");
+    // 40 periods.
     bus.robot_heard = false;
-    for _ in 0..200 {
+    for _ in 0..40 {
         bus.cycle();
     }
     assert_eq!(bus.gateway.state, GatewayState::Stale, "{name}");
@@ -424,8 +430,18 @@ fn resumes_after_a_stale_hold(profile: ProfileKind) {
         after.len() >= 40,
         "{name}: the gateway runs again: {after:?}"
     );
-    let next = after[1..4].iter().copied().fold(0.0, f64::max);
-    eprintln!("{name}: after the hold {:?}", &after[..6]);
+    // The next five: CiA 402's torque goes in steps of 1 ‰ of the rated torque, and three
+    // periods can repeat one step.
+    let next = after[1..6].iter().copied().fold(0.0, f64::max);
+    let c = bus.gateway.stop_counts();
+    eprintln!("{name}: after the hold {:?}; {c:?}", &after[..6]);
+    // A hold this short (the drives re-armed included) keeps what the law learned: it resumes
+    // rather than restarting from its initial state (src/can/gateway/stops.rs).
+    assert_eq!(
+        (c.stops, c.long_stops, c.law_restarts),
+        (1, 0, 0),
+        "{name}: {c:?}"
+    );
     // The error the hold left is real and the law answers it; the first period is no larger
     // than the next ones (a spanned rate made it 320 N·m with `wmr`).
     assert!(
@@ -473,10 +489,13 @@ fn drive_fault_is_reported_held_and_recovered(profile: ProfileKind) {
             .any(|s| s.3),
         "{name}: a law torque during the fault"
     );
+    // The law restarts from its initial state after the drive's reset.
+    let c = bus.gateway.stop_counts();
     eprintln!(
-        "{name}: drive fault reported at cycle {}, law torques again at {}",
+        "{name}: drive fault reported at cycle {}, law torques again at {}; {c:?}",
         first_fault.0, recovered.0
     );
+    assert!(c.drive_faults >= 1 && c.law_restarts >= 1, "{name}: {c:?}");
 }
 
 #[test]
@@ -522,10 +541,65 @@ fn replay_reproduces_an_in_process_log() {
         bus.t_us += 1000;
     }
     log.flush().unwrap();
-    let r = wmr::can::log::replay(&path, std::path::Path::new("can-dbc/gateway.toml"), 1).unwrap();
+    let mcap = path.with_extension("mcap");
+    let config = std::path::Path::new("can-dbc/gateway.toml");
+    let r = wmr::can::log::replay(&path, config, 1, Some(&mcap)).unwrap();
     std::fs::remove_file(&path).ok();
     assert!(r.reproduced(), "{r:?}");
     assert_eq!(r.logged_run_torques, 3000);
+    replayed_telemetry_is_the_gateways_steps(&mcap, &bus.gateway);
+}
+
+/// The replay's MCAP (read by the `mcap` crate's reader): every step the live gateway ran, on
+/// each topic, its torques and tracking errors the live gateway's, bit for bit, and a
+/// `/gateway` message for each of its drive cycles.
+fn replayed_telemetry_is_the_gateways_steps(
+    mcap: &std::path::Path,
+    gateway: &wmr::can::gateway::GatewayCore,
+) {
+    let live = gateway.records();
+    let bytes = std::fs::read(mcap).unwrap();
+    let layout = mcap.with_extension("layout.json");
+    let layout_text = std::fs::read_to_string(&layout).unwrap();
+    std::fs::remove_file(mcap).ok();
+    std::fs::remove_file(&layout).ok();
+    assert!(layout_text.contains("/torque.tau_r_nm"), "{layout_text}");
+    let mut per_topic = std::collections::BTreeMap::<String, Vec<serde_json::Value>>::new();
+    for m in mcap::MessageStream::new(&bytes).unwrap() {
+        let m = m.unwrap();
+        let json: serde_json::Value = serde_json::from_slice(&m.data).unwrap();
+        per_topic
+            .entry(m.channel.topic.clone())
+            .or_default()
+            .push(json);
+    }
+    assert_eq!(live.len(), 3000);
+    for topic in ["/tracking", "/torque", "/robot/pose", "/target/pose", "/tf"] {
+        let n = per_topic.get(topic).map_or(0, Vec::len);
+        assert_eq!(n, live.len(), "{topic}: {n} messages");
+    }
+    let number = |v: &serde_json::Value, field: &str| v[field].as_f64().unwrap();
+    for (i, s) in live.iter().enumerate() {
+        let torque = &per_topic["/torque"][i];
+        let tracking = &per_topic["/tracking"][i];
+        assert_eq!(number(torque, "t_s"), s.t_s);
+        assert_eq!(number(torque, "tau_r_nm"), s.torque_nm[0], "step {i}");
+        assert_eq!(number(torque, "tau_l_nm"), s.torque_nm[1], "step {i}");
+        assert_eq!(number(tracking, "e1_m"), s.e_m[0], "step {i}");
+        assert_eq!(number(tracking, "e2_m"), s.e_m[1], "step {i}");
+    }
+    let status = &per_topic["/gateway"];
+    assert_eq!(status.len(), gateway.cycles().len());
+    let ran = status
+        .iter()
+        .filter(|m| number(m, "law_ran") == 1.0)
+        .count();
+    assert_eq!(ran, live.len());
+    for (m, c) in status.iter().zip(gateway.cycles()) {
+        assert_eq!(number(m, "state"), f64::from(c.state as u8));
+        assert_eq!(number(m, "ready"), f64::from(u8::from(c.health.ready)));
+    }
+    assert!(layout_text.contains("/gateway.state"), "{layout_text}");
 }
 
 /// A drive that sends each feedback frame twice (answering another node's RTR poll, or a
@@ -590,7 +664,7 @@ fn replay_reproduces_every_profile_at_every_tick_phase() {
         for phase_us in [60, 500, 900, 999] {
             let path = dir.join(format!("{name}-{phase_us}.log"));
             logged_run(profile, phase_us, 3000, &path);
-            let r = wmr::can::log::replay(&path, &config, 1).unwrap();
+            let r = wmr::can::log::replay(&path, &config, 1, None).unwrap();
             eprintln!(
                 "{name} tick at +{phase_us} µs: {} of {} law torques identical, {} ticks",
                 r.matching, r.logged_run_torques, r.ticks_logged
@@ -607,7 +681,7 @@ fn replay_reproduces_every_profile_at_every_tick_phase() {
                     .map(|l| format!("{l}\n"))
                     .collect();
                 std::fs::write(&path, kept).unwrap();
-                let r = wmr::can::log::replay(&path, &config, 1).unwrap();
+                let r = wmr::can::log::replay(&path, &config, 1, None).unwrap();
                 eprintln!(
                     "cia402 +500 µs without its tick lines: {} of {} identical",
                     r.matching, r.logged_run_torques
@@ -650,7 +724,7 @@ fn time_jumps_in_a_log_are_reported_not_ticked_through() {
     };
     for (shift_s, forward, backward) in [(86_400, 1, 0), (100_000_000, 1, 0), (-2, 0, 1)] {
         std::fs::write(&path, shifted(shift_s)).unwrap();
-        let r = wmr::can::log::replay(&path, &config, 1).unwrap();
+        let r = wmr::can::log::replay(&path, &config, 1, None).unwrap();
         eprintln!("a jump of {shift_s} s: {:?}", r.time_jumps);
         assert_eq!(r.ticks_logged, 0);
         assert_eq!(r.time_jumps.forward, forward, "{shift_s}: {r:?}");

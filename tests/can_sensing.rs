@@ -348,7 +348,9 @@ struct Hand {
 impl Hand {
     fn new() -> Hand {
         let scenario = realistic("hand", 3.0, "");
-        let l = loaded_on(ProfileKind::Wmr, &scenario);
+        let mut l = loaded_on(ProfileKind::Wmr, &scenario);
+        // Frames by hand, no commander among them.
+        l.config.require_commander = false;
         Hand {
             core: l.core(10, 1).unwrap(),
             frames: Frames {
@@ -538,7 +540,7 @@ fn replay_reproduces_a_log_of_the_gateway_with_the_estimator() {
     log.flush().unwrap();
     let (frames, est) = bus.gateway.pose_counts().unwrap();
     assert_eq!((frames.stamped, est.applied), (299, 299));
-    let r = wmr::can::log::replay(&path, &config, 1).unwrap();
+    let r = wmr::can::log::replay(&path, &config, 1, None).unwrap();
     eprintln!("{r:?}");
     assert!(r.reproduced(), "{r:?}");
     assert_eq!(

@@ -17,6 +17,7 @@
 
 use super::mapping::{AngleUnwrap, ReadingSource, WmrSignals};
 use super::sensing::{PoseFrameCounts, PoseInput};
+use super::stops::{AfterStop, DEFAULT_RESTART_AFTER_STOP_MS, StopCounts, StopRule};
 use super::supervision::{Input, Protected, RejectCounts};
 use crate::can::profile::{Command, DriveRx, Drives, Health, ProfileError};
 use crate::can::protocol::{MAX_SIGNALS, Plan};
@@ -41,6 +42,11 @@ pub enum GatewayState {
     Stopped = 5,
     /// A drive reports a fault (or its heartbeat is lost).
     DriveFault = 6,
+    /// The commander's e-stop is set: the drives' quick stop.
+    EStop = 7,
+    /// The commander's heartbeat is lost (no valid `WMR_Commander` within its timeout): the
+    /// drives' quick stop, as for an e-stop.
+    NoCommander = 8,
 }
 
 /// A fault the I/O layer reports.
@@ -110,6 +116,17 @@ pub struct GatewayCore {
     imu: Protected,
     /// An IMU frame came since the last cycle.
     imu_new: bool,
+    /// The commander's heartbeat and e-stop.
+    commander: Protected,
+    /// Without a commander's heartbeat the drives stop (the default); false: a gateway with no
+    /// commander on its bus runs without one (an e-stop frame that comes still stops it).
+    require_commander: bool,
+    /// After a stop the law keeps what it learned instead of restarting from its initial
+    /// state.
+    keep_learned_state: bool,
+    /// The stops since the law first ran, and whether the law restarts after the one under
+    /// way ([`super::stops`]).
+    stops: StopRule,
     pub drives: Drives,
     /// Rejected input frames, by cause.
     pub counts: RejectCounts,
@@ -157,6 +174,26 @@ pub struct GatewayCore {
     pub waiting_steps: u64,
     /// The control steps, as the native simulator records them (for its figures of merit).
     records: Vec<Sample>,
+    /// Every drive cycle's outcome (for telemetry), up to the same capacity.
+    cycles: Vec<CycleStatus>,
+}
+
+/// What the gateway did at a drive cycle and in what state it left the drives: one telemetry
+/// message per cycle, the law's step or the hold that replaced it.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct CycleStatus {
+    /// The cycle's control time k·dt [s].
+    pub t_s: f64,
+    /// The gateway's state after the cycle.
+    pub state: GatewayState,
+    /// The drives as the profile saw them (ready, and which wheel is stale, invalid, faulted).
+    pub health: Health,
+    /// The law stepped at this cycle (its torque went out).
+    pub law_ran: bool,
+    /// Frames rejected so far.
+    pub rejected: u32,
+    /// Stops, e-stops and law restarts so far.
+    pub stops: StopCounts,
 }
 
 impl GatewayCore {
@@ -192,8 +229,10 @@ impl GatewayCore {
         let sig = WmrSignals::new(&plan)?;
         let pose = PoseInput::new(&plan, &sig, scale32)?;
         let imu = Protected::new(&plan, "WMR_Imu", scale32)?;
+        let commander = Protected::new(&plan, "WMR_Commander", scale32)?;
         let encoders = encoders.filter(|_| controller.estimator().is_some());
-        let period_us = plan.control_period_us() * scale;
+        let plan_period_us = plan.control_period_us();
+        let period_us = plan_period_us * scale;
         let dt_s = plan.control_period_s();
         let status_period_us = u64::from(plan.messages[sig.status.msg].cycle_us.max(1000)) * scale;
         Ok(GatewayCore {
@@ -202,6 +241,10 @@ impl GatewayCore {
             pose,
             imu,
             imu_new: false,
+            commander,
+            require_commander: true,
+            keep_learned_state: false,
+            stops: StopRule::new(DEFAULT_RESTART_AFTER_STOP_MS, plan_period_us, scale32),
             drives,
             counts: RejectCounts::default(),
             accepted: 0,
@@ -231,7 +274,38 @@ impl GatewayCore {
             held_frames: 0,
             waiting_steps: 0,
             records: Vec::with_capacity(capacity),
+            cycles: Vec::with_capacity(capacity),
         })
+    }
+
+    /// Whether the drives stop without a commander's heartbeat (default: they do).
+    pub fn set_require_commander(&mut self, on: bool) {
+        self.require_commander = on;
+    }
+
+    /// Whether the law keeps what it learned across a stop (default: it restarts).
+    pub fn set_keep_learned_state(&mut self, on: bool) {
+        self.keep_learned_state = on;
+    }
+
+    /// From how long a stop [ms of bus time] the law restarts after it (default
+    /// [`DEFAULT_RESTART_AFTER_STOP_MS`]; an e-stop or a drive fault restarts it at any length).
+    pub fn set_restart_after_stop_ms(&mut self, ms: u32) {
+        self.stops.set_restart_after_ms(ms);
+    }
+
+    /// The run's stops, e-stops and law restarts so far.
+    pub fn stop_counts(&self) -> StopCounts {
+        self.stops.counts
+    }
+
+    /// Why the commander stops the drives at `now_us`, if it does: its e-stop set (in its last
+    /// valid frame, still fresh), or its heartbeat lost.
+    pub fn commander_stop(&self, now_us: u64) -> Option<GatewayState> {
+        if self.commander.stale(now_us) {
+            return self.require_commander.then_some(GatewayState::NoCommander);
+        }
+        (self.commander.value(self.sig.commander.estop) != 0.0).then_some(GatewayState::EStop)
     }
 
     /// The control period in wall-clock time (scaled).
@@ -243,6 +317,11 @@ impl GatewayCore {
         &self.records
     }
 
+    /// Every drive cycle's outcome, in order (as many as the records' capacity).
+    pub fn cycles(&self) -> &[CycleStatus] {
+        &self.cycles
+    }
+
     /// The figures of merit of the recorded steps, computed as for a native run of `law`.
     pub fn figures(&self, law: LawKind, windows: &MetricWindows) -> Figures {
         Figures::of(law, &self.records, windows)
@@ -251,7 +330,7 @@ impl GatewayCore {
     /// The ids the gateway receives (what the kernel filters pass): a law fed directly has
     /// no use for a pose's age.
     pub fn rx_ids(&self) -> Vec<CanId> {
-        let mut ids = vec![self.pose.pose.id(), self.imu.id()];
+        let mut ids = vec![self.pose.pose.id(), self.imu.id(), self.commander.id()];
         if self.estimating() {
             ids.push(self.pose.age.id());
         }
@@ -333,8 +412,12 @@ impl GatewayCore {
     }
 
     /// Whether the inputs and the drives allow a controller step.
-    fn can_run(&self, m: Masks, h: &Health) -> bool {
-        self.required_stale(m) == 0 && m.drive_fault == 0 && self.fault == Fault::None && h.ready
+    fn can_run(&self, now_us: u64, m: Masks, h: &Health) -> bool {
+        self.required_stale(m) == 0
+            && m.drive_fault == 0
+            && self.fault == Fault::None
+            && h.ready
+            && self.commander_stop(now_us).is_none()
     }
 
     fn status_frame(&mut self, now_us: u64, m: Masks, out: &mut TxFrames) {
@@ -367,6 +450,9 @@ impl GatewayCore {
     /// always says why.
     fn set_state(&mut self, now_us: u64, state: GatewayState, m: Masks, out: &mut TxFrames) {
         let reason_changed = state != GatewayState::Run && m != self.reported;
+        if state != self.state {
+            self.stops.counts.entered(state);
+        }
         if state != self.state || reason_changed {
             self.state = state;
             self.status_frame(now_us, m, out);
@@ -374,9 +460,11 @@ impl GatewayCore {
     }
 
     /// The state the inputs call for when they cannot run the law.
-    fn unhealthy_state(&self, m: Masks) -> GatewayState {
+    fn unhealthy_state(&self, now_us: u64, m: Masks) -> GatewayState {
         if self.fault != Fault::None {
             GatewayState::BusFault
+        } else if let Some(s) = self.commander_stop(now_us) {
+            s
         } else if m.drive_fault != 0 {
             GatewayState::DriveFault
         } else if self.required_stale(m) & m.invalid != 0 {
@@ -400,13 +488,36 @@ impl GatewayCore {
     /// No law torque now: a safe stop when feedback is stale, zero torque otherwise (drives
     /// starting, an input invalid, a drive in fault: its profile recovers it, e.g. a CiA 402
     /// fault reset or ODrive's Clear_Errors, after a pause).
+    ///
+    /// The commander's e-stop (or its heartbeat lost) comes first: each profile's quick stop.
+    /// Once the law has run, a hold is (part of) a stop: after the commander's stop or a drive
+    /// fault the law restarts from its initial state when it runs again, after any other stop
+    /// if it lasted `restart_after_stop_ms` (unless `keep_learned_state`: [`super::stops`]).
     fn hold(&mut self, now_us: u64, m: Masks, out: &mut TxFrames) {
-        let cmd = if self.required_stale(m) != 0 {
+        let cmd = if self.commander_stop(now_us).is_some() {
+            Command::QuickStop
+        } else if self.required_stale(m) != 0 {
             Command::Stop
         } else {
             Command::Zero
         };
+        if self.started {
+            self.stops.hold(now_us, self.step);
+            if cmd == Command::QuickStop || m.drive_fault != 0 {
+                self.stops.restart_due();
+            }
+        }
         self.drive(cmd, now_us, out);
+    }
+
+    /// A commander frame at `t_us` that stops the drives acts at once, not at the next tick.
+    fn on_commander(&mut self, t_us: u64, out: &mut TxFrames) {
+        if let Some(st) = self.commander_stop(t_us) {
+            let m = self.masks(t_us);
+            self.set_state(t_us, st, m, out);
+            self.hold(t_us, m, out);
+            self.gap |= self.started;
+        }
     }
 
     /// A received frame at `t_us` (µs, the receive timestamp).
@@ -430,6 +541,15 @@ impl GatewayCore {
         } else if frame.id == self.pose.pose.id() {
             let p = &mut self.pose.pose;
             Some(p.check(&self.plan, t_us, frame, &mut self.counts).is_ok())
+        } else if frame.id == self.commander.id() {
+            let ok = self
+                .commander
+                .check(&self.plan, t_us, frame, &mut self.counts)
+                .is_ok();
+            if ok {
+                self.on_commander(t_us, out);
+            }
+            Some(ok)
         } else if frame.id == self.imu.id() {
             let ok = self
                 .imu
@@ -453,7 +573,23 @@ impl GatewayCore {
             DriveRx::Rejected(_) => {}
         }
         if let Some(dk) = self.drives.take_cycle() {
+            let steps = self.steps_run;
             self.cycle(t_us, dk, out);
+            self.record_cycle(t_us, self.steps_run != steps);
+        }
+    }
+
+    /// Keeps the cycle's outcome, while there is room (preallocated: no allocation).
+    fn record_cycle(&mut self, t_us: u64, law_ran: bool) {
+        if self.cycles.len() < self.cycles.capacity() {
+            self.cycles.push(CycleStatus {
+                t_s: self.step as f64 * self.dt_s,
+                state: self.state,
+                health: self.drives.health(t_us),
+                law_ran,
+                rejected: self.counts.total(),
+                stops: self.stops.counts,
+            });
         }
     }
 
@@ -468,16 +604,23 @@ impl GatewayCore {
         }
         let m = self.masks(t_us);
         let h = self.drives.health(t_us);
-        if !self.can_run(m, &h) {
-            let st = self.unhealthy_state(m);
+        if !self.can_run(t_us, m, &h) {
+            let st = self.unhealthy_state(t_us, m);
             self.set_state(t_us, st, m, out);
             self.hold(t_us, m, out);
             self.gap |= self.started;
             return;
         }
         self.started = true;
-        if std::mem::take(&mut self.gap) {
-            self.controller.resume();
+        let gap = std::mem::take(&mut self.gap);
+        match self
+            .stops
+            .law_runs(t_us, self.step, self.keep_learned_state)
+        {
+            AfterStop::Restart => self.controller.restart_law(),
+            AfterStop::Resume => self.controller.resume(),
+            AfterStop::NoStop if gap => self.controller.resume(),
+            AfterStop::NoStop => {}
         }
         let t_s = self.step as f64 * self.dt_s;
         let target = self.target.at(t_s);
@@ -606,8 +749,8 @@ impl GatewayCore {
         }
         let m = self.masks(now_us);
         let h = self.drives.health(now_us);
-        if !self.can_run(m, &h) {
-            let st = self.unhealthy_state(m);
+        if !self.can_run(now_us, m, &h) {
+            let st = self.unhealthy_state(now_us, m);
             self.set_state(now_us, st, m, out);
             if self.fault == Fault::None || self.fault == Fault::Controller {
                 self.hold(now_us, m, out);
@@ -625,6 +768,10 @@ impl GatewayCore {
             self.fault = Fault::None;
             self.pose.resync();
             self.imu.resync();
+            // The commander's heartbeat is lost when its timeout says so, not by a bus fault
+            // shorter than it (a controller's error-warning pause would otherwise be an e-stop
+            // and restart the law).
+            self.commander.resync_counter();
             self.imu_new = false;
             self.drives.resync();
         }
@@ -638,6 +785,9 @@ impl GatewayCore {
         }
         let hold_us = fault.hold_periods() * self.period_us;
         self.fault_until_us = self.fault_until_us.max(now_us.saturating_add(hold_us));
+        if self.started {
+            self.stops.hold(now_us, self.step);
+        }
         self.drives.resync();
         let m = self.masks(now_us);
         self.set_state(now_us, GatewayState::BusFault, m, out);
