@@ -10,7 +10,7 @@ mod cli;
 
 use clap::{Parser, Subcommand};
 
-use wmr::can::gateway::{GatewayConfig, GatewayOptions, run_gateway};
+use wmr::can::gateway::{GatewayConfig, GatewayOptions, TelemetryRequest, run_gateway};
 use wmr::can::profile::{ProfileKind, Wheels};
 use wmr::can::protocol::{BusLoad, Plan};
 use wmr::can::robot::{RobotOptions, run_robot};
@@ -144,10 +144,8 @@ enum Command {
         /// Write the run's report (figures, counters, latency) as JSON.
         #[arg(long)]
         report: Option<PathBuf>,
-        /// Write every step the law ran as MCAP telemetry (pose, target, errors, torques,
-        /// estimator), its Foxglove layout beside it (`<stem>.layout.json`).
-        #[arg(long)]
-        telemetry: Option<PathBuf>,
+        #[command(flatten)]
+        telemetry: GatewayTelemetry,
         #[command(flatten)]
         bus_time: BusTime,
     },
@@ -187,12 +185,37 @@ enum Command {
         log: PathBuf,
         #[arg(long)]
         config: PathBuf,
-        /// Write the replayed steps as MCAP telemetry, as `wmr gateway --telemetry` does.
-        #[arg(long)]
-        telemetry: Option<PathBuf>,
+        #[command(flatten)]
+        telemetry: GatewayTelemetry,
         #[command(flatten)]
         bus_time: BusTime,
     },
+}
+
+/// A gateway run's telemetry (`wmr gateway`, `wmr replay`).
+#[derive(clap::Args)]
+struct GatewayTelemetry {
+    /// Write the steps the law ran (pose, target, errors, torques, estimator) and the
+    /// gateway's state per drive cycle as MCAP telemetry, its Foxglove layout beside it
+    /// (`<stem>.layout.json`).
+    #[arg(long)]
+    telemetry: Option<PathBuf>,
+    /// The telemetry's rate [Hz]: every step at or above the control rate; every change of
+    /// the gateway's state whatever the rate.
+    #[arg(long, default_value_t = 100.0)]
+    telemetry_rate_hz: f64,
+}
+
+impl GatewayTelemetry {
+    fn request(&self, control_period_s: f64) -> Result<Option<TelemetryRequest>, String> {
+        let Some(path) = &self.telemetry else {
+            return Ok(None);
+        };
+        Ok(Some(TelemetryRequest {
+            path: path.clone(),
+            every: telemetry_every(self.telemetry_rate_hz, control_period_s)?,
+        }))
+    }
 }
 
 /// The bus's time scale, shared by the CAN commands.
@@ -440,6 +463,7 @@ fn run(cli: Cli) -> Result<Outcome, String> {
             bus_time,
         } => {
             let loaded = GatewayConfig::load(&config).map_err(|e| e.to_string())?;
+            let telemetry = telemetry.request(loaded.scenario.control_period_s)?;
             let opts = GatewayOptions {
                 iface,
                 log,
@@ -502,9 +526,7 @@ fn run(cli: Cli) -> Result<Outcome, String> {
             config,
             telemetry,
             bus_time,
-        } => {
-            replay(&log, &config, bus_time.time_scale, telemetry.as_deref()).map(|()| Outcome::Done)
-        }
+        } => replay(&log, &config, bus_time.time_scale, &telemetry).map(|()| Outcome::Done),
     }
 }
 
@@ -586,13 +608,16 @@ fn replay(
     log: &Path,
     config: &Path,
     time_scale: u32,
-    telemetry: Option<&Path>,
+    telemetry: &GatewayTelemetry,
 ) -> Result<(), String> {
-    let r = wmr::can::log::replay(log, config, time_scale, telemetry).map_err(|e| e.to_string())?;
-    if let Some(p) = telemetry {
+    let loaded = GatewayConfig::load(config).map_err(|e| e.to_string())?;
+    let request = telemetry.request(loaded.scenario.control_period_s)?;
+    let r = wmr::can::log::replay(log, config, time_scale, request.as_ref())
+        .map_err(|e| e.to_string())?;
+    if let Some(t) = &request {
         println!(
             "wrote {} (the replayed steps; its layout beside it)",
-            p.display()
+            t.path.display()
         );
     }
     println!(

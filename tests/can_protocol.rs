@@ -543,7 +543,34 @@ fn replay_reproduces_an_in_process_log() {
     log.flush().unwrap();
     let mcap = path.with_extension("mcap");
     let config = std::path::Path::new("can-dbc/gateway.toml");
-    let r = wmr::can::log::replay(&path, config, 1, Some(&mcap)).unwrap();
+    let request = wmr::can::gateway::TelemetryRequest {
+        path: mcap.clone(),
+        every: 1,
+    };
+    let r = wmr::can::log::replay(&path, config, 1, Some(&request)).unwrap();
+    // At a tenth of the rate: every tenth step and cycle, and every change of state.
+    let tenth = wmr::can::gateway::TelemetryRequest {
+        path: path.with_extension("tenth.mcap"),
+        every: 10,
+    };
+    wmr::can::log::replay(&path, config, 1, Some(&tenth)).unwrap();
+    let bytes = std::fs::read(&tenth.path).unwrap();
+    std::fs::remove_file(&tenth.path).ok();
+    std::fs::remove_file(tenth.path.with_extension("layout.json")).ok();
+    let cycles = bus.gateway.cycles();
+    let changes = (1..cycles.len())
+        .filter(|&i| cycles[i].state != cycles[i - 1].state && i % 10 != 0)
+        .count();
+    let (mut torques, mut status) = (0, 0);
+    for m in mcap::MessageStream::new(&bytes).unwrap() {
+        match m.unwrap().channel.topic.as_str() {
+            "/torque" => torques += 1,
+            "/gateway" => status += 1,
+            _ => {}
+        }
+    }
+    assert_eq!(torques, 300);
+    assert_eq!(status, cycles.len().div_ceil(10) + changes);
     std::fs::remove_file(&path).ok();
     assert!(r.reproduced(), "{r:?}");
     assert_eq!(r.logged_run_torques, 3000);

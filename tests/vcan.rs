@@ -91,6 +91,8 @@ fn start_gateway_with(dir: &Path, scale: u32, config: &str) -> Child {
         .arg(dir.join("gateway.log"))
         .arg("--report")
         .arg(dir.join("gateway.json"))
+        .arg("--telemetry")
+        .arg(dir.join("gateway.mcap"))
         .args(["--time-scale", &scale.to_string()])
         .stdout(Stdio::null())
         .stderr(std::fs::File::create(dir.join("gateway.err")).unwrap())
@@ -329,18 +331,21 @@ fn closed_loop_on_vcan_reaches_the_native_figures_replays_and_cantools_agrees() 
         "last frame: status stopped"
     );
 
-    // Replay reproduces the logged torques.
+    // Replay reproduces the logged torques, and its telemetry is the gateway's.
     let out = Command::new(WMR)
         .arg("replay")
         .arg(dir.join("gateway.log"))
         .arg("--config")
         .arg(Path::new(env!("CARGO_MANIFEST_DIR")).join("can-dbc/gateway.toml"))
         .args(["--time-scale", &s.to_string()])
+        .arg("--telemetry")
+        .arg(dir.join("replay.mcap"))
         .output()
         .unwrap();
     let text = String::from_utf8_lossy(&out.stdout);
     eprintln!("{text}");
     assert!(out.status.success(), "replay: {text}");
+    telemetry_is_the_replays(&python, &dir, &r);
 
     // cantools, listening on the bus, decodes the gateway's frames to what the gateway logged.
     let heard: Vec<serde_json::Value> = std::fs::read_to_string(dir.join("cantools.jsonl"))
@@ -385,6 +390,43 @@ fn closed_loop_on_vcan_reaches_the_native_figures_replays_and_cantools_agrees() 
         tx.len()
     );
     assert!(matched >= 1000, "cantools heard only {matched} frames");
+}
+
+/// The gateway's MCAP, read by the `mcap` package (Foxglove's reader): a message per tenth law
+/// step on every topic (100 Hz, the default), the `/gateway` state per drive cycle, and the
+/// same messages as the replay of its log wrote.
+fn telemetry_is_the_replays(python: &str, dir: &Path, report: &serde_json::Value) {
+    let out = Command::new(python)
+        .arg(repo("can-dbc/telemetry_check.py"))
+        .arg(dir.join("gateway.mcap"))
+        .arg(dir.join("replay.mcap"))
+        .output()
+        .unwrap();
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        out.status.success(),
+        "telemetry_check.py: {text}{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let t: serde_json::Value = serde_json::from_str(text.trim()).unwrap();
+    eprintln!("telemetry: {t}");
+    let steps = report["steps"].as_u64().unwrap();
+    for topic in ["/tracking", "/torque", "/robot/pose", "/target/pose", "/tf"] {
+        assert_eq!(
+            t["counts"][topic].as_u64(),
+            Some(steps.div_ceil(10)),
+            "{topic}: {t}"
+        );
+    }
+    assert!(
+        t["counts"]["/gateway"].as_u64().unwrap() >= steps / 10,
+        "{t}"
+    );
+    assert!(t["last_torque"]["tau_r_nm"].is_number(), "{t}");
+    assert_eq!(
+        t["same"], true,
+        "the replay's telemetry differs from the gateway's: {t}"
+    );
 }
 
 fn hex(b: &[u8]) -> String {

@@ -25,8 +25,8 @@ pub struct GatewayOptions {
     pub duration_s: Option<f64>,
     /// Write the run's report as JSON here.
     pub report: Option<PathBuf>,
-    /// Write the steps the law ran as MCAP telemetry here (its Foxglove layout beside it).
-    pub telemetry: Option<PathBuf>,
+    /// Write the steps the law ran as MCAP telemetry (its Foxglove layout beside it).
+    pub telemetry: Option<super::TelemetryRequest>,
     /// Wall-clock slow-down of the bus (1 = real time); see [`GatewayCore::with_time_scale`].
     pub time_scale: u32,
 }
@@ -312,8 +312,8 @@ pub fn run_gateway(
     let end = opts.duration_s.map(|d| now_us() + (d * 1e6) as u64);
     lp.run(&mut core, end);
     let r = report(loaded, &core, &lp);
-    if let Some(p) = &opts.telemetry {
-        super::write_gateway_telemetry(&core, p)?;
+    if let Some(t) = &opts.telemetry {
+        super::write_gateway_telemetry(&core, t)?;
     }
     if let Some(p) = &opts.report {
         let text = serde_json::to_string_pretty(&r).unwrap_or_default();

@@ -20,4 +20,4 @@ pub use report::{FiguresReport, GatewayReport, Histogram, PosesReport, Quantiles
 pub use sensing::PoseFrameCounts;
 pub use stops::{DEFAULT_RESTART_AFTER_STOP_MS, StopCounts};
 pub use supervision::{Input, Protected, Reject, RejectCounts};
-pub use telemetry::write_gateway_telemetry;
+pub use telemetry::{TelemetryRequest, write_gateway_telemetry};

@@ -4,7 +4,7 @@
 //! run's counters. The live gateway and `wmr replay` write the same file.
 
 use std::io::{Seek, Write};
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 
 use super::core::{CycleStatus, GatewayCore};
 use crate::sim::{Sample, TelemetryFileError, TelemetrySummary, telemetry_layout};
@@ -28,10 +28,19 @@ const FIELDS: [&str; 12] = [
     "commander_timeouts",
 ];
 
-/// Writes `core`'s recorded steps and cycles to `mcap`, a Foxglove layout beside it.
+/// Where to write a run's telemetry, and how often: every `every`-th law step and drive cycle
+/// (1: all; a 60 s run at 1 kHz is about 200 MB of JSON at every step), and every cycle at
+/// which the gateway's state changed.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct TelemetryRequest {
+    pub path: PathBuf,
+    pub every: usize,
+}
+
+/// Writes `core`'s recorded steps and cycles as `request` says, a Foxglove layout beside it.
 pub fn write_gateway_telemetry(
     core: &GatewayCore,
-    mcap: &Path,
+    request: &TelemetryRequest,
 ) -> Result<(TelemetrySummary, PathBuf), TelemetryFileError> {
     let records = core.records();
     let mut layout = telemetry_layout(records);
@@ -42,19 +51,26 @@ pub fn write_gateway_telemetry(
             .map(|f| format!("{GATEWAY}.{f}"))
             .collect(),
     });
-    crate::sim::write_file(mcap, &layout, |w| write_all(w, records, core.cycles()))
+    let every = request.every.max(1);
+    crate::sim::write_file(&request.path, &layout, |w| {
+        write_all(w, records, core.cycles(), every)
+    })
 }
 
 fn write_all<W: Write + Seek>(
     w: &mut TelemetryWriter<W>,
     records: &[Sample],
     cycles: &[CycleStatus],
+    every: usize,
 ) -> Result<Vec<&'static str>, TelemetryError> {
-    let mut names = crate::sim::write_samples(w, records, 1)?;
+    let mut names = crate::sim::write_samples(w, records, every)?;
     let schema = numbers_schema("wmr.gateway", FIELDS);
     let channel = w.channel(GATEWAY, "wmr.gateway", &schema)?;
     names.push(GATEWAY);
-    for c in cycles {
+    let kept = cycles.iter().enumerate().filter(|&(i, c)| {
+        i % every == 0 || i.checked_sub(1).is_some_and(|p| cycles[p].state != c.state)
+    });
+    for (_, c) in kept {
         let t_ns = (c.t_s * 1e9).round().max(0.0) as u64;
         w.write(channel, t_ns, |out| {
             let mut f = Fields::begin(out);

@@ -14,7 +14,9 @@ use serde::Serialize;
 
 use super::candump::{Entry, LogError, LogLine, read_log};
 use crate::can::Frame;
-use crate::can::gateway::{ConfigError, Fault, GatewayConfig, GatewayCore, TxFrames};
+use crate::can::gateway::{
+    ConfigError, Fault, GatewayConfig, GatewayCore, TelemetryRequest, TxFrames,
+};
 use crate::can::socket::BusError;
 
 #[derive(Debug, Clone, PartialEq, Serialize)]
@@ -202,16 +204,6 @@ fn logged(core: &GatewayCore, lines: &[LogLine]) -> Vec<[f64; 2]> {
     torques
 }
 
-/// Room for every step and drive cycle a replay can record: the control periods the log's
-/// lines span, and 1000 more; never more than its lines (a cycle takes a received frame), so
-/// that a jump in the time stamps costs no memory.
-fn steps_spanned(lines: &[LogLine], period_us: u64) -> usize {
-    let first = lines.iter().map(|l| l.t_us).min().unwrap_or(0);
-    let last = lines.iter().map(|l| l.t_us).max().unwrap_or(0);
-    let periods = usize::try_from((last - first) / period_us.max(1)).unwrap_or(usize::MAX);
-    periods.saturating_add(1000).min(lines.len())
-}
-
 /// Replays `log` through the gateway `config` describes; with `telemetry`, writes the steps
 /// the replayed law ran there as MCAP (and its Foxglove layout beside it), as the gateway's
 /// `--telemetry` does on the bus.
@@ -219,23 +211,21 @@ pub fn replay(
     log: &Path,
     config: &Path,
     time_scale: u32,
-    telemetry: Option<&Path>,
+    telemetry: Option<&TelemetryRequest>,
 ) -> Result<ReplayReport, ReplayError> {
     let lines = read_log(log)?;
     let loaded = GatewayConfig::load(config)?;
+    // Room for as many steps as the live gateway keeps (the scenario's, and 1000 more).
     let capacity = if telemetry.is_some() {
-        steps_spanned(
-            &lines,
-            loaded.plan.control_period_us() * u64::from(time_scale.max(1)),
-        )
+        loaded.scenario.steps() + 1000
     } else {
         0
     };
     let mut core = loaded.core(capacity, time_scale)?;
     let logged = logged(&core, &lines);
     let fed = feed(&mut core, &lines);
-    if let Some(path) = telemetry {
-        crate::can::gateway::write_gateway_telemetry(&core, path)?;
+    if let Some(t) = telemetry {
+        crate::can::gateway::write_gateway_telemetry(&core, t)?;
     }
     let mut report = ReplayReport {
         rx_frames: fed.rx,
