@@ -65,6 +65,19 @@ CASES = {
         {"Imu_YawRate": -19.99995},
         {"Imu_YawRate": 0.00015},
     ],
+    "WMR_Target": [
+        {"Target_X": 2.99995, "Target_Y": -0.50005, "Target_Age": 0},
+        {"Target_X": -13.0, "Target_Y": 13.0, "Target_Age": 655350},
+        {"Target_X": 0.00015, "Target_Y": -0.00025, "Target_Age": 12345},
+    ],
+    "WMR_TargetMotion": [
+        {"TargetMotion_Vx": 0.6, "TargetMotion_Vy": -0.0005, "TargetMotion_Ax": 0.12,
+         "TargetMotion_Ay": -0.0015},
+        {"TargetMotion_Vx": -4.096, "TargetMotion_Vy": 4.095, "TargetMotion_Ax": 4.095,
+         "TargetMotion_Ay": -4.096},
+        {"TargetMotion_Vx": 0.0, "TargetMotion_Vy": 0.0, "TargetMotion_Ax": 0.0,
+         "TargetMotion_Ay": 0.0},
+    ],
     "WMR_GatewayStatus": [
         {"Status_State": 1, "Status_StaleMask": 0, "Status_InvalidMask": 0,
          "Status_Rejected": 0, "Status_Fault": 0, "Status_DriveFault": 0, "Status_Overruns": 0},
@@ -74,6 +87,8 @@ CASES = {
         {"Status_State": 6, "Status_StaleMask": 0, "Status_InvalidMask": 0,
          "Status_Rejected": 17, "Status_Fault": 0, "Status_DriveFault": 2, "Status_Overruns": 0},
         {"Status_State": 8, "Status_StaleMask": 0, "Status_InvalidMask": 0,
+         "Status_Rejected": 0, "Status_Fault": 0, "Status_DriveFault": 0, "Status_Overruns": 0},
+        {"Status_State": 9, "Status_StaleMask": 0, "Status_InvalidMask": 0,
          "Status_Rejected": 0, "Status_Fault": 0, "Status_DriveFault": 0, "Status_Overruns": 0},
     ],
 }

@@ -177,6 +177,10 @@ enum Command {
         /// Step when the command arrives, not on the clock (closed loop independent of speed).
         #[arg(long)]
         lockstep: bool,
+        /// Also play the planner: stream the scenario's target on the bus (`WMR_Target`,
+        /// `WMR_TargetMotion`), for a gateway whose config says `target = "bus"`.
+        #[arg(long)]
+        planner: bool,
         #[command(flatten)]
         bus_time: BusTime,
     },
@@ -493,6 +497,7 @@ fn run(cli: Cli) -> Result<Outcome, String> {
             trace,
             bus_time,
             lockstep,
+            planner,
         } => {
             let (plan, drives) = match &config {
                 Some(c) => {
@@ -515,6 +520,7 @@ fn run(cli: Cli) -> Result<Outcome, String> {
                 profile: profile.unwrap_or(drives.0),
                 wheels: drives.1,
                 sync: drives.2,
+                planner,
             };
             let r =
                 run_robot(&load(scenario.as_deref())?, &plan, &opts).map_err(|e| e.to_string())?;

@@ -139,16 +139,16 @@ fn worst_case_bus_load_at_1_khz_stays_within_half_the_bus() {
     let load = BusLoad::of(&Plan::wmr());
     assert!(load.worst_percent <= 50.0, "{load}");
     // Torque, both encoders and the IMU at 1 kHz; the pose and its age at the localization's
-    // 100 Hz; the status at 20 Hz; the commander's heartbeat at 50 Hz.
-    assert!((load.worst_percent - 46.95).abs() < 0.01, "{load}");
+    // 100 Hz; the status at 20 Hz; the commander's heartbeat and a planner's target at 50 Hz.
+    assert!((load.worst_percent - 48.30).abs() < 0.01, "{load}");
 }
 
 #[test]
 fn worst_case_bus_load_with_each_drive_profile_stays_below_70_percent() {
     for (profile, expected) in [
-        (ProfileKind::Wmr, 46.95),
-        (ProfileKind::Odrive, 59.25),
-        (ProfileKind::Cia402, 61.97),
+        (ProfileKind::Wmr, 48.30),
+        (ProfileKind::Odrive, 60.60),
+        (ProfileKind::Cia402, 63.33),
     ] {
         let l = loaded(profile);
         let load = wmr::can::profile::bus_load(profile, &l.plan, &l.config.wheels).unwrap();

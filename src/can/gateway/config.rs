@@ -22,6 +22,10 @@ use crate::laws::{AnyLaw, LawContext, LawError, LawKind};
 pub struct GatewayConfig {
     /// The scenario whose target, nominal robot and gains the law uses.
     pub scenario: PathBuf,
+    /// Where the target comes from: the scenario's (`scenario`, the default) or a planner on
+    /// the bus (`bus`: `WMR_Target` and `WMR_TargetMotion`).
+    #[serde(default)]
+    pub target: TargetFrom,
     /// Law (default: the scenario's).
     pub law: Option<LawKind>,
     /// Another DBC than the built-in `can-dbc/wmr.dbc`.
@@ -52,6 +56,17 @@ pub struct GatewayConfig {
     /// every stop). A shorter one (stale feedback for a few periods) keeps what the law learned.
     #[serde(default = "default_restart_after_stop_ms")]
     pub restart_after_stop_ms: u32,
+}
+
+/// Where a gateway's target comes from.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum TargetFrom {
+    /// The scenario's `[target]`, on the control clock.
+    #[default]
+    Scenario,
+    /// A planner streaming it on the bus.
+    Bus,
 }
 
 fn yes() -> bool {
@@ -251,6 +266,12 @@ impl Loaded {
             time_scale,
         )
         .map_err(|e| self.profile_error(e))?;
+        if self.config.target == TargetFrom::Bus {
+            core.stream_target().map_err(|source| ConfigError::Dbc {
+                path: self.path.clone(),
+                source,
+            })?;
+        }
         core.set_require_commander(self.config.require_commander);
         core.set_keep_learned_state(self.config.keep_learned_state);
         core.set_restart_after_stop_ms(self.config.restart_after_stop_ms);

@@ -14,19 +14,25 @@
 //! sits between, fed a [`SensorFrame`] per cycle of what arrived ([`sensing`](super::sensing)).
 //! The estimator waits for its first pose (zero torque meanwhile, the pose not yet required);
 //! after that a stale pose stops the drives as any stale input does.
+//!
+//! The target is the scenario's trajectory on the control clock, or a planner's stream on the
+//! bus ([`target`](super::target)): with a stream, no valid sample within its timeout stops
+//! the drives (the profile's quick stop, state `NoTarget`), and before the first one the drives
+//! wait at zero torque.
 
 use super::mapping::{AngleUnwrap, ReadingSource, WmrSignals};
 use super::sensing::{PoseFrameCounts, PoseInput};
 use super::stops::{AfterStop, DEFAULT_RESTART_AFTER_STOP_MS, StopCounts, StopRule};
 use super::supervision::{Input, Protected, RejectCounts};
+use super::target::{TargetFrameCounts, TargetInput};
 use crate::can::profile::{Command, DriveRx, Drives, Health, ProfileError};
-use crate::can::protocol::{MAX_SIGNALS, Plan};
+use crate::can::protocol::{MAX_SIGNALS, Plan, PlanError};
 use crate::can::{CanId, Frame};
 use crate::config::MetricWindows;
 use crate::control::Controller;
 use crate::estimation::PoseCounters;
 use crate::laws::{ControlInput, ControlOutput, LawKind, StepError};
-use crate::model::{Measurement, Reading, Trajectory};
+use crate::model::{Measurement, Reading, TargetState, Trajectory};
 use crate::sensors::{EncoderConfig, EncoderSample, GyroSample, PoseSample, SensorFrame};
 use crate::sim::{Figures, Sample};
 
@@ -47,6 +53,20 @@ pub enum GatewayState {
     /// The commander's heartbeat is lost (no valid `WMR_Commander` within its timeout): the
     /// drives' quick stop, as for an e-stop.
     NoCommander = 8,
+    /// The planner's streamed target is lost (no valid sample within its timeout), or none
+    /// came yet while everything else is ready: the drives' quick stop once the law has run.
+    NoTarget = 9,
+}
+
+/// Where the law's target comes from.
+#[derive(Debug, Clone)]
+// One per gateway; the stream's input is the larger, and boxing it would add a pointer chase.
+#[allow(clippy::large_enum_variant)]
+pub enum TargetSource {
+    /// The scenario's trajectory, on the control clock.
+    Scenario(Trajectory),
+    /// A planner on the bus.
+    Bus(TargetInput),
 }
 
 /// A fault the I/O layer reports.
@@ -59,11 +79,11 @@ pub enum Fault {
     Controller = 4,
 }
 
-/// Up to twelve frames to send, in order (no allocation; a tick of the busiest profile makes
+/// Up to sixteen frames to send, in order (no allocation; a tick of the busiest profile makes
 /// fewer).
 #[derive(Debug, Clone, Copy, Default)]
 pub struct TxFrames {
-    frames: [Frame; 12],
+    frames: [Frame; 16],
     n: usize,
 }
 
@@ -138,8 +158,10 @@ pub struct GatewayCore {
     encoders: Option<EncoderConfig>,
     /// What the controller was given at the last step.
     last_frame: Option<SensorFrame>,
-    target: Trajectory,
+    target: TargetSource,
     period_us: u64,
+    /// Bus time per control time.
+    scale: u32,
     dt_s: f64,
     /// Per reading, for those the bus carries modulo 2π.
     unwrap: [AngleUnwrap; Reading::COUNT],
@@ -251,8 +273,9 @@ impl GatewayCore {
             controller,
             encoders,
             last_frame: None,
-            target,
+            target: TargetSource::Scenario(target),
             period_us,
+            scale: scale32,
             dt_s,
             unwrap: [AngleUnwrap::default(); Reading::COUNT],
             step: 0,
@@ -276,6 +299,35 @@ impl GatewayCore {
             records: Vec::with_capacity(capacity),
             cycles: Vec::with_capacity(capacity),
         })
+    }
+
+    /// The target comes from a planner on the bus (`WMR_Target`, `WMR_TargetMotion`) instead
+    /// of the trajectory given at construction.
+    pub fn stream_target(&mut self) -> Result<(), PlanError> {
+        self.target = TargetSource::Bus(TargetInput::new(&self.plan, self.scale)?);
+        Ok(())
+    }
+
+    /// What became of the planner's frames, with a streamed target.
+    pub fn target_counts(&self) -> Option<TargetFrameCounts> {
+        match &self.target {
+            TargetSource::Bus(t) => Some(t.counts),
+            TargetSource::Scenario(_) => None,
+        }
+    }
+
+    /// A streamed target without a valid sample within its timeout.
+    fn target_lost(&self, now_us: u64) -> bool {
+        matches!(&self.target, TargetSource::Bus(t) if t.stale(now_us))
+    }
+
+    /// The target at this cycle's control instant `t_s` (reached at `t_us`); None: a stream
+    /// with nothing to carry to it.
+    fn target_at(&mut self, t_s: f64, t_us: u64) -> Option<TargetState> {
+        match &mut self.target {
+            TargetSource::Scenario(t) => Some(t.at(t_s)),
+            TargetSource::Bus(t) => t.at(t_us, self.period_us, self.dt_s),
+        }
     }
 
     /// Whether the drives stop without a commander's heartbeat (default: they do).
@@ -333,6 +385,9 @@ impl GatewayCore {
         let mut ids = vec![self.pose.pose.id(), self.imu.id(), self.commander.id()];
         if self.estimating() {
             ids.push(self.pose.age.id());
+        }
+        if let TargetSource::Bus(t) = &self.target {
+            ids.extend([t.target.id(), t.motion.id()]);
         }
         self.drives.rx_ids(&mut ids);
         ids
@@ -418,6 +473,7 @@ impl GatewayCore {
             && self.fault == Fault::None
             && h.ready
             && self.commander_stop(now_us).is_none()
+            && !self.target_lost(now_us)
     }
 
     fn status_frame(&mut self, now_us: u64, m: Masks, out: &mut TxFrames) {
@@ -459,8 +515,8 @@ impl GatewayCore {
         }
     }
 
-    /// The state the inputs call for when they cannot run the law.
-    fn unhealthy_state(&self, now_us: u64, m: Masks) -> GatewayState {
+    /// The state the inputs call for when they cannot run the law (`ready`: the drives are).
+    fn unhealthy_state(&self, now_us: u64, m: Masks, ready: bool) -> GatewayState {
         if self.fault != Fault::None {
             GatewayState::BusFault
         } else if let Some(s) = self.commander_stop(now_us) {
@@ -471,6 +527,8 @@ impl GatewayCore {
             GatewayState::Invalid
         } else if self.required_stale(m) != 0 && self.started {
             GatewayState::Stale
+        } else if self.target_lost(now_us) && (self.started || ready) {
+            GatewayState::NoTarget
         } else {
             GatewayState::Init
         }
@@ -498,6 +556,8 @@ impl GatewayCore {
             Command::QuickStop
         } else if self.required_stale(m) != 0 {
             Command::Stop
+        } else if self.started && self.target_lost(now_us) {
+            Command::QuickStop
         } else {
             Command::Zero
         };
@@ -550,6 +610,11 @@ impl GatewayCore {
                 self.on_commander(t_us, out);
             }
             Some(ok)
+        } else if let TargetSource::Bus(t) = &mut self.target
+            && (frame.id == t.target.id() || frame.id == t.motion.id())
+        {
+            let motion = frame.id == t.motion.id();
+            Some(t.on_frame(&self.plan, t_us, frame, motion, &mut self.counts))
         } else if frame.id == self.imu.id() {
             let ok = self
                 .imu
@@ -605,12 +670,21 @@ impl GatewayCore {
         let m = self.masks(t_us);
         let h = self.drives.health(t_us);
         if !self.can_run(t_us, m, &h) {
-            let st = self.unhealthy_state(t_us, m);
+            let st = self.unhealthy_state(t_us, m, h.ready);
             self.set_state(t_us, st, m, out);
             self.hold(t_us, m, out);
             self.gap |= self.started;
             return;
         }
+        let t_s = self.step as f64 * self.dt_s;
+        let Some(target) = self.target_at(t_s, t_us) else {
+            // A stream whose latest sample the core will not carry this far: lost, as at its
+            // timeout.
+            self.set_state(t_us, GatewayState::NoTarget, m, out);
+            self.hold(t_us, m, out);
+            self.gap |= self.started;
+            return;
+        };
         self.started = true;
         let gap = std::mem::take(&mut self.gap);
         match self
@@ -622,8 +696,6 @@ impl GatewayCore {
             AfterStop::NoStop if gap => self.controller.resume(),
             AfterStop::NoStop => {}
         }
-        let t_s = self.step as f64 * self.dt_s;
-        let target = self.target.at(t_s);
         let (frame, direct) = if self.estimating() {
             (self.estimator_frame(t_s, t_us), None)
         } else {
@@ -750,7 +822,7 @@ impl GatewayCore {
         let m = self.masks(now_us);
         let h = self.drives.health(now_us);
         if !self.can_run(now_us, m, &h) {
-            let st = self.unhealthy_state(now_us, m);
+            let st = self.unhealthy_state(now_us, m, h.ready);
             self.set_state(now_us, st, m, out);
             if self.fault == Fault::None || self.fault == Fault::Controller {
                 self.hold(now_us, m, out);
@@ -773,6 +845,9 @@ impl GatewayCore {
             // and restart the law).
             self.commander.resync_counter();
             self.imu_new = false;
+            if let TargetSource::Bus(t) = &mut self.target {
+                t.resync();
+            }
             self.drives.resync();
         }
     }

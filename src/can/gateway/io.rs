@@ -292,6 +292,7 @@ fn report(loaded: &Loaded, core: &GatewayCore, lp: &Loop) -> GatewayReport {
         poses: core
             .pose_counts()
             .map(|(frames, est)| PosesReport::of(frames, est, core.waiting_steps)),
+        target: core.target_counts(),
     }
 }
 

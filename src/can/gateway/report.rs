@@ -6,6 +6,7 @@ use serde::Serialize;
 use super::sensing::PoseFrameCounts;
 use super::stops::StopCounts;
 use super::supervision::RejectCounts;
+use super::target::TargetFrameCounts;
 use crate::estimation::PoseCounters;
 use crate::sim::Figures;
 
@@ -132,4 +133,7 @@ pub struct GatewayReport {
     /// With the estimator only.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub poses: Option<PosesReport>,
+    /// With a streamed target only: what became of the planner's frames.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub target: Option<TargetFrameCounts>,
 }

@@ -47,6 +47,8 @@ pub struct StopCounts {
     pub commander_timeouts: u32,
     /// Times it entered `DriveFault`.
     pub drive_faults: u32,
+    /// Times it entered `NoTarget` (a streamed target lost, or none yet).
+    pub target_timeouts: u32,
 }
 
 impl StopCounts {
@@ -56,6 +58,7 @@ impl StopCounts {
             GatewayState::EStop => &mut self.estops,
             GatewayState::NoCommander => &mut self.commander_timeouts,
             GatewayState::DriveFault => &mut self.drive_faults,
+            GatewayState::NoTarget => &mut self.target_timeouts,
             _ => return,
         };
         *c = c.saturating_add(1);

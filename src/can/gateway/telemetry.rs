@@ -13,7 +13,7 @@ use crate::telemetry::{Fields, Plot, TelemetryError, TelemetryWriter, numbers_sc
 const GATEWAY: &str = "/gateway";
 
 /// The `/gateway` message's fields, in order.
-const FIELDS: [&str; 12] = [
+const FIELDS: [&str; 13] = [
     "t_s",
     "state",
     "law_ran",
@@ -26,6 +26,7 @@ const FIELDS: [&str; 12] = [
     "law_restarts",
     "estops",
     "commander_timeouts",
+    "target_timeouts",
 ];
 
 /// Where to write a run's telemetry, and how often: every `every`-th law step and drive cycle
@@ -45,7 +46,8 @@ pub fn write_gateway_telemetry(
     let records = core.records();
     let mut layout = telemetry_layout(records);
     layout.plots.push(Plot {
-        title: "gateway: state (1 run, 2 stale, 5 stopped, 7 e-stop), law ran, ready".into(),
+        title: "gateway: state (1 run, 2 stale, 5 stopped, 7 e-stop, 9 no target), law ran, ready"
+            .into(),
         paths: ["state", "law_ran", "ready"]
             .iter()
             .map(|f| format!("{GATEWAY}.{f}"))
@@ -89,7 +91,8 @@ fn write_all<W: Write + Seek>(
                 .number(
                     "commander_timeouts",
                     Some(f64::from(c.stops.commander_timeouts)),
-                );
+                )
+                .number("target_timeouts", Some(f64::from(c.stops.target_timeouts)));
             f.end();
         })?;
     }

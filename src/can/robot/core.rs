@@ -16,6 +16,7 @@
 use nalgebra::Vector2;
 
 use super::faults::{FaultKind, FaultPlan};
+use super::planner::Planner;
 use crate::can::Frame;
 use crate::can::gateway::TxFrames;
 use crate::can::gateway::mapping::WmrSignals;
@@ -24,10 +25,10 @@ use crate::can::profile::cia402::{COB_SYNC, DRIVE_EDS};
 use crate::can::profile::odrive::sim::OdriveSim;
 use crate::can::profile::wmr::{FeedbackFaults, WmrDriveSim};
 use crate::can::profile::{ProfileError, ProfileKind, SyncProducer, Wheel, Wheels};
-use crate::can::protocol::{CodecError, MAX_SIGNALS, Plan};
+use crate::can::protocol::{CodecError, MAX_SIGNALS, Plan, PlanError};
 use crate::can::sensing::check_timing;
 use crate::config::Scenario;
-use crate::model::{Measurement, Plant, PlantState};
+use crate::model::{Measurement, Plant, PlantState, Trajectory};
 use crate::sensors::{LatestSamples, SensorFrame, Sensors};
 
 /// The drive side of a profile, as the robot node plays it.
@@ -228,6 +229,8 @@ pub struct RobotCore {
     commander_counter: u8,
     commander_every: u64,
     commander_estop: Option<bool>,
+    /// The planner it also plays, if it does.
+    planner: Option<Planner>,
     substeps: u32,
     h_s: f64,
     /// The cycle the next `sense` reports.
@@ -269,6 +272,7 @@ impl RobotCore {
             commander_counter: 0,
             commander_every,
             commander_estop: None,
+            planner: None,
             substeps: scenario.plant_substeps,
             h_s: scenario.plant_step_s(),
             k: 0,
@@ -279,6 +283,13 @@ impl RobotCore {
             drive_fault: false,
             plan,
         })
+    }
+
+    /// The node also plays the planner: `target` streamed on the bus (`WMR_Target`,
+    /// `WMR_TargetMotion`) at the DBC's cycle, for a gateway whose config says `target = "bus"`.
+    pub fn stream_target(&mut self, target: Trajectory) -> Result<(), PlanError> {
+        self.planner = Some(Planner::new(&self.plan, target)?);
+        Ok(())
     }
 
     fn on(&self, kind: FaultKind) -> bool {
@@ -343,6 +354,12 @@ impl RobotCore {
             pose: frame.pose.map_or(truth.pose, |p| p.pose),
         };
         self.commander(out)?;
+        let target_silent = self.on(FaultKind::NoTarget);
+        if let Some(p) = &mut self.planner
+            && !target_silent
+        {
+            p.stream(&self.plan, self.k, truth.t_s, out)?;
+        }
         let fault_now = self.on(FaultKind::DriveFault);
         if fault_now != self.drive_fault {
             self.drive_fault = fault_now;

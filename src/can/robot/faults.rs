@@ -4,7 +4,8 @@
 //! (no sensor frame at all for COUNT cycles), `bad-length@…`, `out-of-range@…`, `drive-fault@…`
 //! (the right drive faults: a CiA 402 EMCY and FAULT state, an ODrive axis error; the cause
 //! stays for COUNT cycles, a reset takes only after it), `estop@…` (the commander's e-stop set
-//! for COUNT cycles), `no-commander@…` (the commander's heartbeat silent for COUNT cycles).
+//! for COUNT cycles), `no-commander@…` (the commander's heartbeat silent for COUNT cycles), `no-target@…` (the planner's
+//! target frames silent for COUNT cycles).
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum FaultKind {
@@ -22,6 +23,8 @@ pub enum FaultKind {
     EStop,
     /// The commander's heartbeat silent.
     NoCommander,
+    /// The planner's target frames silent (with `--planner`).
+    NoTarget,
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -57,6 +60,7 @@ impl FaultPlan {
             "repeat" => FaultKind::Repeat,
             "estop" => FaultKind::EStop,
             "no-commander" => FaultKind::NoCommander,
+            "no-target" => FaultKind::NoTarget,
             _ => return Err(FaultParseError::Kind(s.to_string(), kind.to_string())),
         };
         let start_ms: u64 = start.parse().map_err(|_| err())?;

@@ -37,6 +37,9 @@ pub struct RobotOptions {
     pub wheels: Wheels,
     /// CANopen: `external` = this node produces SYNC (the gateway then does not).
     pub sync: SyncProducer,
+    /// Also the bus's planner: the scenario's target streamed as `WMR_Target` and
+    /// `WMR_TargetMotion` (for a gateway whose config says `target = "bus"`).
+    pub planner: bool,
 }
 
 /// Why the robot node could not run.
@@ -125,6 +128,10 @@ pub fn run_robot(
         .collect::<Result<Vec<_>, _>>()?;
     let drives = DriveSim::new(opts.profile, plan, &opts.wheels, opts.time_scale, opts.sync)?;
     let mut core = RobotCore::new(scenario, plan.clone(), drives, faults, opts.time_scale)?;
+    if opts.planner {
+        core.stream_target(scenario.target.clone())
+            .map_err(ProfileError::from)?;
+    }
     let bus = Bus::open(&opts.iface).map_err(|source| RobotError::Open {
         iface: opts.iface.clone(),
         source,

@@ -1,15 +1,17 @@
 //! Target trajectories with analytic derivatives: the dissertation's family (2.1) and a
 //! figure-eight whose speed and curvature vary, so that the dynamics the networks stand for are
 //! excited (beyond the dissertation); and a target read from a file, a planner's output
-//! (beyond the dissertation: [`file`]).
+//! (beyond the dissertation: [`file`]), or streamed by a planner ([`stream`]).
 
 mod csv;
 mod file;
 mod spline;
+mod stream;
 mod timing;
 mod wheels;
 
 pub use file::{FileSpec, FileTarget, PathLimits, TargetFileError};
+pub use stream::{StreamError, TargetSample, TargetStream};
 pub use wheels::{
     TrackingGeometry, WheelDemand, WheelLimits, WheelMotion, wheel_demand, wheel_motion,
 };

@@ -1,0 +1,190 @@
+//! The target from a planner on the bus (the gateway config's `target = "bus"`): `WMR_Target`
+//! (D's position and the sample's age) and `WMR_TargetMotion` (its velocity and acceleration)
+//! with the same alive counter, sent one after the other at the planner's rate. A pair is a
+//! sample of the core's [`TargetStream`], stamped on bus time: the arrival of its first frame
+//! less the age it carries (not rounded: the stream carries the sample to each cycle's
+//! instant, whatever it is).
+//!
+//! Pure translation: no socket, no clock, no allocation.
+
+use nalgebra::Vector2;
+use serde::Serialize;
+
+use super::supervision::{Freshness, Protected, RejectCounts};
+use crate::can::Frame;
+use crate::can::protocol::{Plan, PlanError};
+use crate::model::{TargetSample, TargetState, TargetStream};
+
+/// What became of the planner's frames accepted.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize)]
+pub struct TargetFrameCounts {
+    /// Pairs handed to the stream.
+    pub samples: u64,
+    /// A target frame whose motion frame did not follow, or a motion frame without the target
+    /// frame of its counter just before it: dropped.
+    pub unpaired: u64,
+    /// A pair the stream refused: a sample for an instant before the one it holds.
+    pub older: u64,
+}
+
+/// A pair's first frame, waiting for its motion frame.
+#[derive(Debug, Clone, Copy)]
+struct Pending {
+    counter: u8,
+    pos_m: Vector2<f64>,
+    age_us: u64,
+    rx_us: u64,
+}
+
+/// A whole sample, waiting for the next cycle.
+#[derive(Debug, Clone, Copy)]
+struct Received {
+    state: TargetState,
+    rx_us: u64,
+    age_us: u64,
+}
+
+/// The planner's two frames, supervised, and the stream they feed.
+#[derive(Debug, Clone, Copy)]
+pub struct TargetInput {
+    pub target: Protected,
+    pub motion: Protected,
+    /// `WMR_Target`'s x, y, age; `WMR_TargetMotion`'s vx, vy, ax, ay.
+    pos: [usize; 3],
+    rates: [usize; 4],
+    pending: Option<Pending>,
+    ready: Option<Received>,
+    /// When the last whole pair arrived.
+    paired: Freshness,
+    stream: TargetStream,
+    pub counts: TargetFrameCounts,
+}
+
+impl TargetInput {
+    /// The planner's inputs of `plan`, timeouts stretched `scale` times (the control clock is
+    /// not: a sample is carried at most the DBC's timeout of control time).
+    pub fn new(plan: &Plan, scale: u32) -> Result<TargetInput, PlanError> {
+        let target = Protected::new(plan, "WMR_Target", scale)?;
+        let motion = Protected::new(plan, "WMR_TargetMotion", scale)?;
+        let t = &plan.messages[target.msg()];
+        let m = &plan.messages[motion.msg()];
+        let timeout_us = u64::from(t.timeout_us);
+        Ok(TargetInput {
+            target,
+            motion,
+            pos: [
+                t.signal("Target_X")?,
+                t.signal("Target_Y")?,
+                t.signal("Target_Age")?,
+            ],
+            rates: [
+                m.signal("TargetMotion_Vx")?,
+                m.signal("TargetMotion_Vy")?,
+                m.signal("TargetMotion_Ax")?,
+                m.signal("TargetMotion_Ay")?,
+            ],
+            pending: None,
+            ready: None,
+            paired: Freshness::new(timeout_us * u64::from(scale.max(1))),
+            stream: TargetStream::new(timeout_us as f64 * 1e-6),
+            counts: TargetFrameCounts::default(),
+        })
+    }
+
+    /// No whole pair within the target's timeout.
+    pub fn stale(&self, now_us: u64) -> bool {
+        self.paired.stale(now_us)
+    }
+
+    pub fn invalid(&self) -> bool {
+        self.target.invalid() || self.motion.invalid()
+    }
+
+    /// A frame on the target's id (`motion = false`) or the motion's: supervised, then a motion
+    /// frame pairs with the target frame accepted just before it if it carries its counter.
+    /// Returns whether the frame was accepted.
+    pub fn on_frame(
+        &mut self,
+        plan: &Plan,
+        t_us: u64,
+        frame: &Frame,
+        motion: bool,
+        counts: &mut RejectCounts,
+    ) -> bool {
+        let input = if motion {
+            &mut self.motion
+        } else {
+            &mut self.target
+        };
+        if input.check(plan, t_us, frame, counts).is_err() {
+            return false;
+        }
+        let counter = input.counter();
+        if !motion {
+            let t = &self.target;
+            let [x, y, age] = self.pos;
+            let p = Pending {
+                counter,
+                pos_m: Vector2::new(t.value(x), t.value(y)),
+                age_us: t.value(age).max(0.0) as u64,
+                rx_us: t_us,
+            };
+            if self.pending.replace(p).is_some() {
+                self.counts.unpaired += 1; // its motion never came
+            }
+            return true;
+        }
+        match self.pending.take() {
+            Some(p) if p.counter == counter => {
+                let m = &self.motion;
+                let [vx, vy, ax, ay] = self.rates;
+                self.ready = Some(Received {
+                    state: TargetState {
+                        pos_m: p.pos_m,
+                        vel_m_s: Vector2::new(m.value(vx), m.value(vy)),
+                        acc_m_s2: Vector2::new(m.value(ax), m.value(ay)),
+                    },
+                    rx_us: p.rx_us,
+                    age_us: p.age_us,
+                });
+                self.paired.valid(t_us);
+            }
+            Some(_) => self.counts.unpaired += 2,
+            None => self.counts.unpaired += 1,
+        }
+        true
+    }
+
+    /// The target at a cycle that ran at `now_us`, on a bus whose control period is
+    /// `period_us` (bus time) and `dt_s` (control time) long: the stream, given the sample that
+    /// came since the last cycle, if one did. None: no sample yet, or the latest beyond its
+    /// horizon.
+    ///
+    /// The stream runs on bus time (in control seconds), not on the law's step clock: that
+    /// one stands still until the law first runs and skips over overruns, while a planner's
+    /// samples are for instants of the world.
+    pub fn at(&mut self, now_us: u64, period_us: u64, dt_s: f64) -> Option<TargetState> {
+        let seconds = |us: f64| us / period_us.max(1) as f64 * dt_s;
+        if let Some(r) = self.ready.take() {
+            let at_s = seconds(r.rx_us as f64 - r.age_us as f64);
+            match self.stream.push(TargetSample {
+                at_s,
+                state: r.state,
+            }) {
+                Ok(()) => self.counts.samples += 1,
+                Err(_) => self.counts.older += 1,
+            }
+        }
+        self.stream.at(seconds(now_us as f64))
+    }
+
+    /// After a bus fault: only frames received after it count.
+    pub fn resync(&mut self) {
+        self.target.resync();
+        self.motion.resync();
+        self.pending = None;
+        self.ready = None;
+        self.paired.forget();
+        self.stream.forget();
+    }
+}

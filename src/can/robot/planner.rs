@@ -1,0 +1,78 @@
+//! The robot node as the bus's planner (`wmr robot --planner`): the scenario's target streamed
+//! as `WMR_Target` and `WMR_TargetMotion` at the DBC's cycle, each pair for the robot's instant
+//! (age 0), so that a gateway with `target = "bus"` follows the scenario's target without
+//! knowing it. Beyond what the scenario's target asks, it is a planner as any: frames at its
+//! rate, nothing of the control rate.
+
+use crate::can::gateway::TxFrames;
+use crate::can::protocol::{CodecError, MAX_SIGNALS, Plan, PlanError};
+use crate::model::Trajectory;
+
+/// The two messages and their signals, resolved once, and the stream's state.
+#[derive(Debug, Clone)]
+pub(crate) struct Planner {
+    target: Trajectory,
+    msgs: [usize; 2],
+    /// x, y, age of `WMR_Target`; vx, vy, ax, ay of `WMR_TargetMotion`.
+    pos: [usize; 3],
+    rates: [usize; 4],
+    /// A pair every `every` control periods.
+    every: u64,
+    counter: u8,
+}
+
+impl Planner {
+    pub(crate) fn new(plan: &Plan, target: Trajectory) -> Result<Planner, PlanError> {
+        let (t, m) = (
+            plan.message("WMR_Target")?,
+            plan.message("WMR_TargetMotion")?,
+        );
+        let (tm, mm) = (&plan.messages[t], &plan.messages[m]);
+        let every = u64::from(tm.cycle_us) / plan.control_period_us().max(1);
+        Ok(Planner {
+            target,
+            msgs: [t, m],
+            pos: [
+                tm.signal("Target_X")?,
+                tm.signal("Target_Y")?,
+                tm.signal("Target_Age")?,
+            ],
+            rates: [
+                mm.signal("TargetMotion_Vx")?,
+                mm.signal("TargetMotion_Vy")?,
+                mm.signal("TargetMotion_Ax")?,
+                mm.signal("TargetMotion_Ay")?,
+            ],
+            every: every.max(1),
+            counter: 0,
+        })
+    }
+
+    /// At the node's cycle `k` (its time `t_s`): the pair, when due.
+    pub(crate) fn stream(
+        &mut self,
+        plan: &Plan,
+        k: u64,
+        t_s: f64,
+        out: &mut TxFrames,
+    ) -> Result<(), CodecError> {
+        if !k.is_multiple_of(self.every) {
+            return Ok(());
+        }
+        let d = self.target.at(t_s);
+        let mut pos = [0.0; MAX_SIGNALS];
+        let [x, y, _age] = self.pos;
+        (pos[x], pos[y]) = (d.pos_m.x, d.pos_m.y);
+        let mut rates = [0.0; MAX_SIGNALS];
+        let [vx, vy, ax, ay] = self.rates;
+        (rates[vx], rates[vy]) = (d.vel_m_s.x, d.vel_m_s.y);
+        (rates[ax], rates[ay]) = (d.acc_m_s2.x, d.acc_m_s2.y);
+        for (msg, mut v) in self.msgs.into_iter().zip([pos, rates]) {
+            let m = &plan.messages[msg];
+            m.saturate(&mut v);
+            out.push(m.encode(&v, self.counter)?);
+        }
+        self.counter = (self.counter + 1) & 0x0F;
+        Ok(())
+    }
+}
