@@ -2,12 +2,14 @@
 //! with ≥ 10 000 random and mutated frames mixed in (random ids of both kinds, lengths 0–8,
 //! flipped bits, swapped id kinds, bus faults and error frames); checked: no panic, every frame
 //! accounted for (accepted, rejected and counted, foreign, or held by a fault), and never a law
-//! torque while feedback is stale. Files: random mutations of the DBC and of the config give a
+//! torque while feedback is stale, the commander stops the drives or a planner's target is lost.
+//! In a debug build (`cargo test --test can_fuzz random`, run by scripts/test: overflow checks
+//! on) a quarter of the garbage and one seed. Files: random mutations of the DBC and of the config give a
 //! clear error or a working gateway, never a panic.
 
 use std::path::Path;
 
-use wmr::can::gateway::{Fault, GatewayConfig, GatewayCore, TxFrames};
+use wmr::can::gateway::{Fault, GatewayConfig, GatewayCore, TargetFrom, TxFrames};
 use wmr::can::profile::{Drives, ProfileKind, Wheels};
 use wmr::can::protocol::{MAX_SIGNALS, Plan, WMR_DBC};
 use wmr::can::{CanId, Frame};
@@ -112,6 +114,11 @@ impl Tally {
                 "{}: law torque while the commander stops the drives at {t}",
                 p.name()
             );
+            assert!(
+                !core.target_lost(t),
+                "{}: law torque without a target at {t}",
+                p.name()
+            );
             self.law_torques += 1;
         }
         if stale != 0 && !out.as_slice().is_empty() {
@@ -121,18 +128,37 @@ impl Tally {
     }
 }
 
-/// The gateway and the robot node in process, ≥ 10 000 random and mutated frames among the
-/// real ones (the commander's heartbeat among them), bus faults now and then, bursts of
-/// silence; then 4000 clean cycles, and how the gateway came back in them. `keep_learned`: the
-/// law keeps what it learned across stops (the config switch).
-fn fuzz_frames(profile: ProfileKind, seed: u64, keep_learned: bool) -> Recovery {
+/// Cycles of garbage before the clean ones (a debug build: a quarter).
+const GARBAGE: u64 = if cfg!(debug_assertions) {
+    5_000
+} else {
+    20_000
+};
+
+/// The gateway and the robot node in process, ≥ `GARBAGE`/2 random and mutated frames among the
+/// real ones (the commander's heartbeat among them, and the planner's target with `planner`),
+/// bus faults now and then, bursts of silence; then 4000 clean cycles, and how the gateway came
+/// back in them. `keep_learned`: the law keeps what it learned across stops (the config switch).
+fn fuzz_frames(profile: ProfileKind, seed: u64, keep_learned: bool, planner: bool) -> Recovery {
     let mut l = loaded(profile);
     l.config.keep_learned_state = keep_learned;
+    if planner {
+        l.config.target = TargetFrom::Bus;
+    }
     let plan = l.plan.clone();
     let commander = plan.messages[plan.message("WMR_Commander").unwrap()].id;
-    let mut commander_injected = 0u64;
+    let target_ids =
+        ["WMR_Target", "WMR_TargetMotion"].map(|n| plan.messages[plan.message(n).unwrap()].id);
+    let (mut commander_injected, mut target_injected) = (0u64, 0u64);
     let mut core = l.core(100, 1).unwrap();
-    let mut robot = robot_for(&l);
+    let robot_node = || {
+        let mut r = robot_for(&l);
+        if planner {
+            r.stream_target(l.scenario.target.clone()).unwrap();
+        }
+        r
+    };
+    let mut robot = robot_node();
     let ids: Vec<CanId> = core.rx_ids();
     let mut rng = Rng(seed);
     let (mut rb, mut gw) = (TxFrames::default(), TxFrames::default());
@@ -150,11 +176,11 @@ fn fuzz_frames(profile: ProfileKind, seed: u64, keep_learned: bool) -> Recovery 
     let mut fuzz_torques = 0;
     let mut ready_after = 0u64;
     let mut first_ready: Option<u64> = None;
-    for k in 0..24_000u64 {
+    for k in 0..GARBAGE + 4_000 {
         let t = 1_000_000 + k * 1000;
-        let clean = k >= 20_000;
-        if k == 20_000 && profile != ProfileKind::Wmr {
-            robot = robot_for(&l);
+        let clean = k >= GARBAGE;
+        if k == GARBAGE && profile != ProfileKind::Wmr {
+            robot = robot_node();
         }
         let silent = !clean && (k / 500) % 7 == 3 && k % 500 < 30;
         rb.clear();
@@ -204,6 +230,7 @@ fn fuzz_frames(profile: ProfileKind, seed: u64, keep_learned: bool) -> Recovery 
             if !clean && rng.chance(0.3) {
                 let g = mutate(&mut rng, &f);
                 commander_injected += u64::from(g.id == commander);
+                target_injected += u64::from(target_ids.contains(&g.id));
                 feed(&mut core, &g, &mut gw);
                 check(&core, &gw, tf);
                 deliver(&gw, &mut queue, tf);
@@ -212,6 +239,7 @@ fn fuzz_frames(profile: ProfileKind, seed: u64, keep_learned: bool) -> Recovery 
             if !clean && rng.chance(0.3) {
                 let g = random_frame(&mut rng, &ids);
                 commander_injected += u64::from(g.id == commander);
+                target_injected += u64::from(target_ids.contains(&g.id));
                 feed(&mut core, &g, &mut gw);
                 check(&core, &gw, tf);
                 deliver(&gw, &mut queue, tf);
@@ -222,13 +250,13 @@ fn fuzz_frames(profile: ProfileKind, seed: u64, keep_learned: bool) -> Recovery 
             deliver(&gw, &mut queue, tf);
         }
         robot.advance(t + 999);
-        if k + 1 == 20_000 {
+        if k + 1 == GARBAGE {
             fuzz_torques = check(&core, &TxFrames::default(), t).law_torques;
         }
         let h = core.drives.health(t + 999);
         if clean && h.ready && h.fault == 0 {
             ready_after += 1;
-            first_ready.get_or_insert(k - 20_000);
+            first_ready.get_or_insert(k - GARBAGE);
         }
     }
     let Tally {
@@ -239,14 +267,14 @@ fn fuzz_frames(profile: ProfileKind, seed: u64, keep_learned: bool) -> Recovery 
         core.accepted + u64::from(core.counts.total()) + core.foreign_frames + core.held_frames;
     eprintln!(
         "{}{}: fed {fed} frames ({injected} random or mutated, {commander_injected} of them on \
-         the commander's id): accepted {}, rejected {:?}, foreign {}, held {}; law torques \
+         the commander's id, {target_injected} on the planner's): accepted {}, rejected {:?}, foreign {}, held {}; law torques \
          {fuzz_torques} under garbage, {} after it (drives ready in {ready_after} of 4000 clean \
          cycles), holds while stale {stale_holds}, law restarts {}",
         profile.name(),
-        if keep_learned {
-            " (keep_learned_state)"
-        } else {
-            ""
+        match (keep_learned, planner) {
+            (true, _) => " (keep_learned_state)",
+            (false, true) => " (a planner's target)",
+            _ => "",
         },
         core.accepted,
         core.counts,
@@ -255,8 +283,12 @@ fn fuzz_frames(profile: ProfileKind, seed: u64, keep_learned: bool) -> Recovery 
         law_torques - fuzz_torques,
         core.stop_counts().law_restarts
     );
-    assert!(injected >= 10_000, "{injected}");
-    assert!(commander_injected >= 500, "{commander_injected}");
+    assert!(injected >= GARBAGE / 2, "{injected}");
+    assert!(commander_injected >= GARBAGE / 40, "{commander_injected}");
+    if planner {
+        assert!(target_injected >= GARBAGE / 20, "{target_injected}");
+        assert!(core.target_counts().unwrap().samples > 0);
+    }
     assert_eq!(
         accounted, fed,
         "every frame is accepted, rejected, foreign or held"
@@ -313,11 +345,13 @@ struct Recovery {
     law_restarts: u32,
 }
 
-/// Four seeds, the law restarted after stops (the default) and kept: the ready cycles of each.
+/// Four seeds (a debug build: one), the law restarted after stops (the default) and kept: the
+/// ready cycles of each.
 fn fuzz_seeds(profile: ProfileKind, seed: u64) {
+    let seeds = if cfg!(debug_assertions) { 1 } else { 4 };
     for keep in [false, true] {
-        let runs: Vec<Recovery> = (0..4)
-            .map(|i| fuzz_frames(profile, seed + i * 7919, keep))
+        let runs: Vec<Recovery> = (0..seeds)
+            .map(|i| fuzz_frames(profile, seed + i * 7919, keep, false))
             .collect();
         let line: Vec<String> = runs
             .iter()
@@ -339,7 +373,19 @@ fn fuzz_seeds(profile: ProfileKind, seed: u64) {
 
 #[test]
 fn random_and_mutated_frames_never_crash_the_gateway_and_are_all_counted() {
-    fuzz_frames(ProfileKind::Wmr, 0x5EED_CAFE_F00D_0001, false);
+    fuzz_frames(ProfileKind::Wmr, 0x5EED_CAFE_F00D_0001, false, false);
+}
+
+/// With a planner on the bus (`target = "bus"`), its frames fuzzed too: never a law torque
+/// without a fresh target, in every profile.
+#[test]
+fn random_and_mutated_frames_with_a_planner_never_crash_any_profile() {
+    for (i, profile) in [ProfileKind::Wmr, ProfileKind::Odrive, ProfileKind::Cia402]
+        .into_iter()
+        .enumerate()
+    {
+        fuzz_frames(profile, 0x5EED_CAFE_F00D_0010 + i as u64, false, true);
+    }
 }
 
 /// Four seeds, each with the law restarted after stops and with it keeping what it learned

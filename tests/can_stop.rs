@@ -271,12 +271,16 @@ fn a_short_hold_keeps_the_law_a_long_one_and_an_estop_restart_it() {
         }
         weights(bus)
     };
-    for _ in 0..3000 {
-        bus.cycle();
-    }
-    let learned = weights(&bus);
-    let short = hold(&mut bus, 10);
-    let c = bus.gateway.stop_counts();
+    // `run` cycles, then a hold of `n`: the weights before and after it, the stop counts.
+    let after_hold = |bus: &mut Bus, run: u64, n: u64| {
+        for _ in 0..run {
+            bus.cycle();
+        }
+        let learned = weights(bus);
+        let after = hold(bus, n);
+        (learned, after, bus.gateway.stop_counts())
+    };
+    let (learned, short, c) = after_hold(&mut bus, 3000, 10);
     eprintln!("weight norm: learned {learned:.4e}, after a 10 ms hold {short:.4e}; {c:?}");
     assert_eq!((c.stops, c.law_restarts), (1, 0), "{c:?}");
     assert!(
@@ -301,12 +305,7 @@ fn a_short_hold_keeps_the_law_a_long_one_and_an_estop_restart_it() {
         (2, 0, 0),
         "{c:?}"
     );
-    for _ in 0..500 {
-        bus.cycle();
-    }
-    let learned = weights(&bus);
-    let long = hold(&mut bus, 150);
-    let c = bus.gateway.stop_counts();
+    let (learned, long, c) = after_hold(&mut bus, 500, 150);
     eprintln!("weight norm: learned {learned:.4e}, after a 150 ms hold {long:.4e}; {c:?}");
     assert_eq!((c.stops, c.long_stops, c.law_restarts), (3, 1, 1), "{c:?}");
     assert!(long < 0.05 * learned, "restarted: {long} vs {learned}");

@@ -825,7 +825,15 @@ fn bench(s: u32) {
 /// the timeouts: ODrive and CiA 402 stop their drives on stale feedback (idle, quick stop) and
 /// take cycles to re-arm, so their runs get 8× the guest's scale (timeouts of 100 ms for the
 /// 2.5 ms feedback timeout), against the emulator's stalls.
-fn closed_loop(name: &str, config: &str, extra: &str, s: u32) -> Vec<LogLine> {
+/// `profile`'s closed loop on the circle (config `config` with `extra` lines), the robot node
+/// with `robot_args` more; its report checked against the native run, its log replayed.
+fn closed_loop(
+    name: &str,
+    config: &str,
+    extra: &str,
+    robot_args: &[&str],
+    s: u32,
+) -> (Vec<LogLine>, serde_json::Value) {
     require_vcan();
     let dir = tmp(name);
     let scenario = repo("scenarios/circle.toml");
@@ -836,7 +844,11 @@ fn closed_loop(name: &str, config: &str, extra: &str, s: u32) -> Vec<LogLine> {
     let st = robot_on(
         &scenario,
         s,
-        &["--lockstep", "--config", repo(config).to_str().unwrap()],
+        &[
+            &["--lockstep", "--config", repo(config).to_str().unwrap()],
+            robot_args,
+        ]
+        .concat(),
         &dir,
     )
     .wait()
@@ -864,7 +876,7 @@ fn closed_loop(name: &str, config: &str, extra: &str, s: u32) -> Vec<LogLine> {
         text.contains("ticks: ") && !text.contains("ticks: none"),
         "{name}: {text}"
     );
-    read_log(&dir.join("gateway.log"))
+    (read_log(&dir.join("gateway.log")), r)
 }
 
 /// A run's figures as its law measured them (e, s from the estimate, as a gateway records
@@ -1079,12 +1091,19 @@ fn odrive_closed_loop_on_vcan_reaches_the_native_figures_and_stops_with_torque_z
     let _took = Took::start(
         "odrive_closed_loop_on_vcan_reaches_the_native_figures_and_stops_with_torque_zero_then_idle",
     );
-    let log = closed_loop(
+    // The robot node is also the planner: the gateway follows the target it streams.
+    let (log, r) = closed_loop(
         "odrive-closed-loop",
         "can-dbc/gateway-odrive.toml",
-        "",
+        "target = \"bus\"",
+        &["--planner"],
         8 * scale(),
     );
+    let t = &r["target"];
+    eprintln!("odrive closed loop, the planner's target: {t}");
+    let (_, steps) = native_figures(&repo("scenarios/circle.toml"));
+    assert!(t["samples"].as_u64().unwrap() + 50 >= steps / 20, "{t}");
+    assert_eq!(t["unpaired"].as_u64(), Some(0), "{t}");
     // SIGTERM: per axis, the last commands are Set_Input_Torque 0.0, then Set_Axis_State IDLE.
     for node in [1u16, 2] {
         let cmds: Vec<(u16, Vec<u8>)> = log
@@ -1278,10 +1297,11 @@ fn cia402_closed_loop_on_vcan_reaches_the_native_figures_and_stops_with_a_quick_
     );
     // The robot node produces SYNC (another node than the gateway): in lockstep it sets the
     // cycle.
-    let log = closed_loop(
+    let (log, _) = closed_loop(
         "cia402-closed-loop",
         "can-dbc/gateway-cia402.toml",
         "sync = \"external\"",
+        &[],
         // Lockstep: the scale only stretches timeouts. Every cycle now carries the IMU (1 kHz,
         // 2.5 ms timeout) and the pose's age too; at 40× the guest's stalls held the drives.
         32 * scale(),

@@ -165,8 +165,10 @@ pub struct GatewayCore {
     dt_s: f64,
     /// Per reading, for those the bus carries modulo 2π.
     unwrap: [AngleUnwrap; Reading::COUNT],
-    /// Control step index k (t = k·dt), advanced by the drives' cycles.
+    /// Control step index k (t = k·dt), advanced by the drives' cycles once the law ran.
     step: u64,
+    /// The drives' cycles since the first (a streamed target's clock).
+    drive_cycles: u64,
     started: bool,
     /// The law was not stepped for one or more periods since its last step (a hold, an
     /// overrun): its next step follows a gap ([`Law::resume`]).
@@ -279,6 +281,7 @@ impl GatewayCore {
             dt_s,
             unwrap: [AngleUnwrap::default(); Reading::COUNT],
             step: 0,
+            drive_cycles: 0,
             started: false,
             gap: false,
             state: GatewayState::Init,
@@ -316,17 +319,20 @@ impl GatewayCore {
         }
     }
 
-    /// A streamed target without a valid sample within its timeout.
-    fn target_lost(&self, now_us: u64) -> bool {
+    /// A streamed target without a valid sample within its timeout (never with the scenario's).
+    pub fn target_lost(&self, now_us: u64) -> bool {
         matches!(&self.target, TargetSource::Bus(t) if t.stale(now_us))
     }
 
-    /// The target at this cycle's control instant `t_s` (reached at `t_us`); None: a stream
-    /// with nothing to carry to it.
+    /// The target at this cycle's control instant `t_s` (reached at `t_us`; a stream is on the
+    /// drives' clock); None: a stream with nothing to carry to it.
     fn target_at(&mut self, t_s: f64, t_us: u64) -> Option<TargetState> {
         match &mut self.target {
             TargetSource::Scenario(t) => Some(t.at(t_s)),
-            TargetSource::Bus(t) => t.at(t_us, self.period_us, self.dt_s),
+            TargetSource::Bus(t) => {
+                let drives_s = self.drive_cycles as f64 * self.dt_s;
+                t.at(drives_s, t_us, self.period_us, self.dt_s)
+            }
         }
     }
 
@@ -443,7 +449,11 @@ impl GatewayCore {
 
     /// The inputs' health at `now_us`, as the status frame carries it.
     pub fn masks(&self, now_us: u64) -> Masks {
-        let h = self.drives.health(now_us);
+        self.masks_with(now_us, &self.drives.health(now_us))
+    }
+
+    /// The masks, the drives' health `h` at `now_us` given.
+    fn masks_with(&self, now_us: u64, h: &Health) -> Masks {
         let bit = |on: bool, i: Input| if on { i.bit() } else { 0 };
         Masks {
             stale: h.stale
@@ -638,19 +648,21 @@ impl GatewayCore {
             DriveRx::Rejected(_) => {}
         }
         if let Some(dk) = self.drives.take_cycle() {
+            let h = self.drives.health(t_us);
             let steps = self.steps_run;
-            self.cycle(t_us, dk, out);
-            self.record_cycle(t_us, self.steps_run != steps);
+            self.cycle(t_us, dk, &h, out);
+            self.record_cycle(h, self.steps_run != steps);
         }
     }
 
-    /// Keeps the cycle's outcome, while there is room (preallocated: no allocation).
-    fn record_cycle(&mut self, t_us: u64, law_ran: bool) {
+    /// Keeps the cycle's outcome (`health`: the drives as the cycle saw them), while there is
+    /// room (preallocated: no allocation).
+    fn record_cycle(&mut self, health: Health, law_ran: bool) {
         if self.cycles.len() < self.cycles.capacity() {
             self.cycles.push(CycleStatus {
                 t_s: self.step as f64 * self.dt_s,
                 state: self.state,
-                health: self.drives.health(t_us),
+                health,
                 law_ran,
                 rejected: self.counts.total(),
                 stops: self.stops.counts,
@@ -658,8 +670,10 @@ impl GatewayCore {
         }
     }
 
-    /// A new drive cycle: control time moves on, and the law steps if everything allows.
-    fn cycle(&mut self, t_us: u64, dk: u64, out: &mut TxFrames) {
+    /// A new drive cycle, the drives' health `h` at it: control time moves on, and the law
+    /// steps if everything allows.
+    fn cycle(&mut self, t_us: u64, dk: u64, h: &Health, out: &mut TxFrames) {
+        self.drive_cycles += dk;
         if self.started {
             if dk > 1 {
                 self.overruns = self.overruns.saturating_add(1);
@@ -667,9 +681,8 @@ impl GatewayCore {
             }
             self.step += dk;
         }
-        let m = self.masks(t_us);
-        let h = self.drives.health(t_us);
-        if !self.can_run(t_us, m, &h) {
+        let m = self.masks_with(t_us, h);
+        if !self.can_run(t_us, m, h) {
             let st = self.unhealthy_state(t_us, m, h.ready);
             self.set_state(t_us, st, m, out);
             self.hold(t_us, m, out);
@@ -819,8 +832,8 @@ impl GatewayCore {
         if self.fault == Fault::None && self.drives.on_tick(now_us, out).is_err() {
             self.encode_errors = self.encode_errors.saturating_add(1);
         }
-        let m = self.masks(now_us);
         let h = self.drives.health(now_us);
+        let m = self.masks_with(now_us, &h);
         if !self.can_run(now_us, m, &h) {
             let st = self.unhealthy_state(now_us, m, h.ready);
             self.set_state(now_us, st, m, out);

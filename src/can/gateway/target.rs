@@ -1,9 +1,9 @@
 //! The target from a planner on the bus (the gateway config's `target = "bus"`): `WMR_Target`
 //! (D's position and the sample's age) and `WMR_TargetMotion` (its velocity and acceleration)
 //! with the same alive counter, sent one after the other at the planner's rate. A pair is a
-//! sample of the core's [`TargetStream`], stamped on bus time: the arrival of its first frame
-//! less the age it carries (not rounded: the stream carries the sample to each cycle's
-//! instant, whatever it is).
+//! sample of the core's [`TargetStream`], stamped on the drives' clock as a pose is on the
+//! law's (the cycle's instant, less the bus time since the pair's first frame and the age it
+//! carries; not rounded: the stream carries the sample to each cycle's instant).
 //!
 //! Pure translation: no socket, no clock, no allocation.
 
@@ -155,18 +155,19 @@ impl TargetInput {
         true
     }
 
-    /// The target at a cycle that ran at `now_us`, on a bus whose control period is
-    /// `period_us` (bus time) and `dt_s` (control time) long: the stream, given the sample that
-    /// came since the last cycle, if one did. None: no sample yet, or the latest beyond its
-    /// horizon.
+    /// The target at a drive cycle of instant `t_s` on the drives' clock (their cycles times
+    /// the control period) that ran at `now_us`, on a bus whose control period is `period_us`
+    /// long: the stream, given the sample that came since the last cycle, if one did, stamped
+    /// at `t_s` less the bus time since its first frame arrived and its age. None: no sample
+    /// yet, or the latest beyond its horizon.
     ///
-    /// The stream runs on bus time (in control seconds), not on the law's step clock: that
-    /// one stands still until the law first runs and skips over overruns, while a planner's
-    /// samples are for instants of the world.
-    pub fn at(&mut self, now_us: u64, period_us: u64, dt_s: f64) -> Option<TargetState> {
-        let seconds = |us: f64| us / period_us.max(1) as f64 * dt_s;
+    /// The drives' clock, not the law's steps (they start at the first law step) nor bus time
+    /// throughout (an emulated robot in lockstep runs a control period per exchange, however
+    /// long it takes on the bus): a planner's samples are for instants of the robot's world.
+    pub fn at(&mut self, t_s: f64, now_us: u64, period_us: u64, dt_s: f64) -> Option<TargetState> {
         if let Some(r) = self.ready.take() {
-            let at_s = seconds(r.rx_us as f64 - r.age_us as f64);
+            let back_us = now_us as f64 - r.rx_us as f64 + r.age_us as f64;
+            let at_s = t_s - back_us / period_us.max(1) as f64 * dt_s;
             match self.stream.push(TargetSample {
                 at_s,
                 state: r.state,
@@ -175,7 +176,7 @@ impl TargetInput {
                 Err(_) => self.counts.older += 1,
             }
         }
-        self.stream.at(seconds(now_us as f64))
+        self.stream.at(t_s)
     }
 
     /// After a bus fault: only frames received after it count.
