@@ -4,7 +4,7 @@
 //! accounted for (accepted, rejected and counted, foreign, or held by a fault), and never a law
 //! torque while feedback is stale, the commander stops the drives or a planner's target is lost.
 //! In a debug build (`cargo test --test can_fuzz random`, run by scripts/test: overflow checks
-//! on) a quarter of the garbage and one seed. Files: random mutations of the DBC and of the config give a
+//! on) one seed per profile and mode. Files: random mutations of the DBC and of the config give a
 //! clear error or a working gateway, never a panic.
 
 use std::path::Path;
@@ -128,12 +128,8 @@ impl Tally {
     }
 }
 
-/// Cycles of garbage before the clean ones (a debug build: a quarter).
-const GARBAGE: u64 = if cfg!(debug_assertions) {
-    5_000
-} else {
-    20_000
-};
+/// Cycles of garbage before the clean ones.
+const GARBAGE: u64 = 20_000;
 
 /// The gateway and the robot node in process, ≥ `GARBAGE`/2 random and mutated frames among the
 /// real ones (the commander's heartbeat among them, and the planner's target with `planner`),

@@ -142,6 +142,28 @@ fn in_process_closed_loop_with_the_estimator_reaches_the_native_figures_with_eve
         assert_eq!(est.too_old, early, "{name}: {est:?}");
         assert_eq!(est.from_the_future, 0, "{name}");
         assert_eq!(est.applied + early, frames.stamped, "{name}");
+        // Every law step recorded the estimator's state, and the telemetry carries it.
+        let records = bus.gateway.records();
+        assert!(records.iter().all(|r| r.estimate.is_some()), "{name}");
+        let dir = common::bus::scratch(&format!("sensing-telemetry-{name}"));
+        let request = wmr::can::gateway::TelemetryRequest {
+            path: dir.join("gw.mcap"),
+            every: 10,
+        };
+        let (summary, _) =
+            wmr::can::gateway::write_gateway_telemetry(&bus.gateway, &request).unwrap();
+        let count = |topic: &str| summary.topics.iter().find(|t| t.0 == topic).map(|t| t.1);
+        assert_eq!(
+            count("/estimator"),
+            count("/tracking"),
+            "{name}: {summary:?}"
+        );
+        assert_eq!(
+            count("/estimator/pose"),
+            count("/tracking"),
+            "{name}: {summary:?}"
+        );
+        std::fs::remove_dir_all(dir).unwrap();
         if profile == ProfileKind::Wmr {
             assert_eq!(
                 bus.gateway.waiting_steps, 10,

@@ -30,11 +30,11 @@ use crate::can::protocol::{MAX_SIGNALS, Plan, PlanError};
 use crate::can::{CanId, Frame};
 use crate::config::MetricWindows;
 use crate::control::Controller;
-use crate::estimation::PoseCounters;
+use crate::estimation::{Estimate, PoseCounters};
 use crate::laws::{ControlInput, ControlOutput, LawKind, StepError};
 use crate::model::{Measurement, Reading, TargetState, Trajectory};
 use crate::sensors::{EncoderConfig, EncoderSample, GyroSample, PoseSample, SensorFrame};
-use crate::sim::{Figures, Sample};
+use crate::sim::{EstimateSample, Figures, Sample};
 
 /// The status frame's state.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -716,9 +716,13 @@ impl GatewayCore {
             (held_frame(&m), Some(m))
         };
         self.last_frame = Some(frame);
+        let mut estimate = None;
         let (input, o, finite) = match self.controller.step(&frame, &target) {
             Ok(step) => match step.output {
-                Some(o) => (step.input, o, true),
+                Some(o) => {
+                    estimate = step.estimate.filter(|e| e.ready);
+                    (step.input, o, true)
+                }
                 None => {
                     // The estimator waits for its first pose: zero torque.
                     self.waiting_steps += 1;
@@ -760,8 +764,9 @@ impl GatewayCore {
         if self.records.len() < self.records.capacity() {
             // The drives' limits are not known here; the command is what was sent.
             let adaptation = self.controller.adaptation();
-            self.records
-                .push(Sample::of(&input, &o, o.torque_nm, adaptation));
+            let mut sample = Sample::of(&input, &o, o.torque_nm, adaptation);
+            sample.estimate = estimate.map(|e| estimate_sample(&e));
+            self.records.push(sample);
         }
     }
 
@@ -887,6 +892,21 @@ impl GatewayCore {
         self.state = GatewayState::Stopped;
         let m = self.masks(now_us);
         self.status_frame(now_us, m, out);
+    }
+}
+
+/// The estimator's state as the simulator records it, without the truth a gateway does not know
+/// (NaN: the telemetry leaves those fields out).
+fn estimate_sample(e: &Estimate) -> EstimateSample {
+    EstimateSample {
+        pose: e.pose,
+        wheel_speed_rad_s: e.wheel_speed_rad_s,
+        slip_m_s: e.slip_m_s,
+        gyro_bias_rad_s: e.gyro_bias_rad_s,
+        std: e.std,
+        true_slip_m_s: nalgebra::Vector3::repeat(f64::NAN),
+        true_gyro_bias_rad_s: f64::NAN,
+        nees: f64::NAN,
     }
 }
 
