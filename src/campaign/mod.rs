@@ -7,6 +7,7 @@
 
 mod distribution;
 mod figure;
+mod markdown;
 mod record;
 mod runner;
 mod sample;

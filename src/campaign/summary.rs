@@ -213,6 +213,11 @@ impl Report {
         figure::render(self)
     }
 
+    /// The summary as markdown tables (the docs').
+    pub fn markdown(&self) -> String {
+        super::markdown::render(&self.summary)
+    }
+
     /// The summary as an aligned text table.
     pub fn table(&self) -> String {
         let s = &self.summary;

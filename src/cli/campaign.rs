@@ -34,6 +34,9 @@ pub(crate) struct Args {
     /// merge several runs.
     #[arg(long)]
     pub(crate) resume: Vec<PathBuf>,
+    /// Print the summary as markdown tables (the docs') instead of the aligned text table.
+    #[arg(long)]
+    pub(crate) markdown: bool,
 }
 
 pub(crate) fn campaign(args: &Args) -> Result<(), String> {
@@ -108,11 +111,19 @@ pub(crate) fn campaign(args: &Args) -> Result<(), String> {
         &report.json(),
     )?;
     let svg_path = write(&args.out.join(format!("{name}.svg")), &report.svg())?;
-    print!("{}", report.table());
+    if args.markdown {
+        print!("{}", report.markdown());
+    } else {
+        print!("{}", report.table());
+    }
+    // How long it took goes to stderr: stdout is the same for the same campaign and seed.
     let computed = lines.len() - known.len();
+    eprintln!(
+        "\n{computed} runs in {seconds:.1} s on {} threads",
+        options.threads
+    );
     println!(
-        "\n{computed} runs in {seconds:.1} s on {} threads; wrote {}, {} and {}",
-        options.threads,
+        "wrote {}, {} and {}",
         lines_path.display(),
         summary_path.display(),
         svg_path.display()
