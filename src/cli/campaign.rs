@@ -111,23 +111,26 @@ pub(crate) fn campaign(args: &Args) -> Result<(), String> {
         &report.json(),
     )?;
     let svg_path = write(&args.out.join(format!("{name}.svg")), &report.svg())?;
-    if args.markdown {
-        print!("{}", report.markdown());
-    } else {
-        print!("{}", report.table());
-    }
-    // How long it took goes to stderr: stdout is the same for the same campaign and seed.
     let computed = lines.len() - known.len();
-    eprintln!(
-        "\n{computed} runs in {seconds:.1} s on {} threads",
-        options.threads
-    );
-    println!(
+    let wrote = format!(
         "wrote {}, {} and {}",
         lines_path.display(),
         summary_path.display(),
         svg_path.display()
     );
+    let took = format!(
+        "{computed} runs in {seconds:.1} s on {} threads",
+        options.threads
+    );
+    if args.markdown {
+        // How long it took goes to stderr: the markdown is the same for a campaign and seed.
+        print!("{}", report.markdown());
+        eprintln!("\n{took}");
+        println!("{wrote}");
+    } else {
+        print!("{}", report.table());
+        println!("\n{took}; {wrote}");
+    }
     Ok(())
 }
 
