@@ -4,13 +4,16 @@
 //! three-layer network (ch. 2), robust adaptive backstepping with a Gaussian wavelet network
 //! (ch. 3), finite-time backstepping with an RBF network (ch. 4) — and the Fierro–Lewis baseline
 //! they are compared against, as one pure-Rust core (`model`, `nets`, `laws`) behind thin
-//! adapters (`sim`). Equation numbers in comments refer to the dissertation.
+//! adapters (`sim`; the FMU's `fmi` and the CAN gateway's `can` behind the features of those names,
+//! on by default). Equation numbers in comments refer to the dissertation.
 
 pub mod campaign;
+#[cfg(feature = "can")]
 pub mod can;
 pub mod config;
 pub mod control;
 pub mod estimation;
+#[cfg(feature = "fmi")]
 pub mod fmi;
 pub mod laws;
 pub mod model;

@@ -2,7 +2,9 @@
 //! scripts/test-python and scripts/test-fmu build them `--locked`: every package of the main
 //! lock must be in them at the same version, with the same dependencies, or that build fails
 //! in CI. After changing the main dependencies, run `cargo metadata --format-version 1
-//! >/dev/null` in python/ and in fmu/abi-check/ and commit their locks.
+//! >/dev/null` in python/ and in fmu/abi-check/ and commit their locks. The Python crate builds
+//! the core without the CAN face (`default-features = false`), so its lock lacks what only
+//! that face uses: a package of the main lock it has must be there at the main lock's version.
 
 use std::collections::{BTreeMap, BTreeSet};
 use std::path::Path;
@@ -29,29 +31,60 @@ fn packages(path: &str) -> BTreeMap<(String, String), BTreeSet<String>> {
         .collect()
 }
 
-/// Every package of the main lock is in `lock` at its version, with at least its
-/// dependencies (another crate may enable more features of it).
-fn check(lock: &str) {
+/// Every package `lock` shares with the main lock (by name) is there at one of the main
+/// lock's versions at least (a build tool of its own may add another), and each shared
+/// (name, version) has the main lock's dependencies of it that `lock` has (another crate may
+/// enable more features of it); `lock` shares at least `at_least` packages with it.
+fn check(lock: &str, at_least: usize) {
     let main = packages("Cargo.lock");
     let other = packages(lock);
+    let versions = |l: &BTreeMap<(String, String), BTreeSet<String>>, name: &str| {
+        l.keys()
+            .filter(|(n, _)| n == name)
+            .map(|(_, v)| v.clone())
+            .collect::<BTreeSet<_>>()
+    };
+    let names: BTreeSet<&String> = other.keys().map(|(n, _)| n).collect();
+    let shared: BTreeSet<&String> = main
+        .keys()
+        .map(|(n, _)| n)
+        .filter(|n| names.contains(n))
+        .collect();
+    assert!(
+        shared.len() >= at_least,
+        "{lock}: {} shared packages",
+        shared.len()
+    );
+    let drifted: Vec<_> = shared
+        .iter()
+        .filter(|n| versions(&main, n).is_disjoint(&versions(&other, n)))
+        .collect();
     let missing: Vec<_> = main
         .iter()
-        .filter(|(id, deps)| other.get(*id).is_none_or(|d| !deps.is_subset(d)))
+        .filter(|(id, deps)| {
+            other.get(*id).is_some_and(|d| {
+                !deps
+                    .iter()
+                    .filter(|x| names.contains(x))
+                    .all(|x| d.contains(x))
+            })
+        })
         .map(|(id, _)| id)
         .collect();
     assert!(
-        missing.is_empty(),
-        "{lock} lacks {missing:?} (or other dependencies of them): update it (see this \
-         test's doc)"
+        drifted.is_empty() && missing.is_empty(),
+        "{lock}: {drifted:?} at none of the main lock's versions, {missing:?} without \
+         dependencies the main lock gives them: update it (see this test's doc)"
     );
 }
 
 #[test]
 fn the_python_lock_has_the_main_locks_versions() {
-    check("python/Cargo.lock");
+    // The core's dependencies (nalgebra, serde, mcap, …) without the CAN face's.
+    check("python/Cargo.lock", 60);
 }
 
 #[test]
 fn the_abi_check_lock_has_the_main_locks_versions() {
-    check("fmu/abi-check/Cargo.lock");
+    check("fmu/abi-check/Cargo.lock", 90);
 }

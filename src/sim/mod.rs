@@ -27,4 +27,5 @@ pub use status::{DIVERGED_EXIT_CODE, Divergence, DivergenceReason, RunStatus};
 pub use telemetry::{
     TelemetryFileError, TelemetrySummary, telemetry_layout, write_telemetry, write_telemetry_file,
 };
+#[cfg(feature = "can")]
 pub(crate) use telemetry::{write_file, write_samples};

@@ -36,4 +36,5 @@ pub fn allocations() -> usize {
 }
 
 #[allow(dead_code)]
+#[cfg(feature = "can")]
 pub mod bus;
