@@ -165,23 +165,25 @@ pub struct SavedState {
     pub bytes: Vec<u8>,
 }
 
+/// One FMU instance: its fields are the glue's (`pub(crate)`), so the importer's calls reach
+/// the model only through the call table.
 pub struct Instance {
-    pub logger: Logger,
+    pub(crate) logger: Logger,
     /// Which standard's rules apply (the table of [`calls`]).
-    pub version: FmiVersion,
+    pub(crate) version: FmiVersion,
     /// Co-simulation or model exchange (the robot only).
-    pub interface: Interface,
-    pub mode: Mode,
-    pub model: AnyModel,
+    pub(crate) interface: Interface,
+    pub(crate) mode: Mode,
+    pub(crate) model: AnyModel,
     /// The unzipped FMU's `resources` folder, if the importer named it at instantiation.
-    pub resources: Option<PathBuf>,
+    pub(crate) resources: Option<PathBuf>,
     /// The scenario baked into the FMU (its default configuration), read at instantiation.
-    pub baked: Option<Scenario>,
+    pub(crate) baked: Option<Scenario>,
     /// After a panic the instance's values cannot be trusted: every call but reset,
     /// set-state and free fails.
-    pub poisoned: bool,
+    pub(crate) poisoned: bool,
     /// Strings handed out by GetString stay valid until the next call.
-    pub strings: Vec<CString>,
+    pub(crate) strings: Vec<CString>,
 }
 
 /// Checks a start or stop time the importer passed.
