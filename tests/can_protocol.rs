@@ -629,6 +629,66 @@ fn replayed_telemetry_is_the_gateways_steps(
     assert!(layout_text.contains("/gateway.state"), "{layout_text}");
 }
 
+/// The drives' own states on `/drives`, one message per drive cycle (read back by the `mcap`
+/// crate's reader), equal to what the profile reported: a CiA 402 drive's statusword state
+/// (4 operation enabled) and EMCY code, an ODrive axis's heartbeat state (8 closed loop) and
+/// error, its bus voltage and current and its torque estimate; `wmr` drives report none.
+#[test]
+fn the_drives_states_are_on_their_own_telemetry_channel() {
+    for (profile, running) in [
+        (ProfileKind::Cia402, 4.0),
+        (ProfileKind::Odrive, 8.0),
+        (ProfileKind::Wmr, f64::NAN),
+    ] {
+        let name = profile.name();
+        let l = loaded(profile);
+        let mut bus = Bus::new(&l, 3000);
+        for _ in 0..2000 {
+            bus.cycle();
+        }
+        let dir = common::bus::scratch(&format!("drives-{name}"));
+        let request = wmr::can::gateway::TelemetryRequest {
+            path: dir.join("gw.mcap"),
+            every: 1,
+        };
+        wmr::can::gateway::write_gateway_telemetry(&bus.gateway, &request).unwrap();
+        let bytes = std::fs::read(&request.path).unwrap();
+        std::fs::remove_dir_all(&dir).unwrap();
+        let drives: Vec<serde_json::Value> = mcap::MessageStream::new(&bytes)
+            .unwrap()
+            .map(|m| m.unwrap())
+            .filter(|m| m.channel.topic == "/drives")
+            .map(|m| serde_json::from_slice(&m.data).unwrap())
+            .collect();
+        let cycles = bus.gateway.cycles();
+        assert_eq!(drives.len(), cycles.len(), "{name}");
+        let field = |m: &serde_json::Value, f: &str| m[f].as_f64().unwrap_or(f64::NAN);
+        let same = |a: f64, b: f64| a == b || (a.is_nan() && b.is_nan());
+        for (m, c) in drives.iter().zip(cycles) {
+            for (side, d) in ["right", "left"].iter().zip(&c.drives) {
+                assert!(
+                    same(field(m, &format!("{side}_state")), d.state),
+                    "{name}: {m}"
+                );
+                assert!(
+                    same(field(m, &format!("{side}_error")), d.error),
+                    "{name}: {m}"
+                );
+                let v = field(m, &format!("{side}_bus_voltage_v"));
+                assert!(same(v, d.bus_voltage_v), "{name}: {m}");
+            }
+        }
+        let last = drives.last().unwrap();
+        eprintln!("{name}: the last /drives message {last}");
+        assert!(same(field(last, "right_state"), running), "{name}: {last}");
+        assert!(same(field(last, "left_state"), running), "{name}: {last}");
+        if profile == ProfileKind::Odrive {
+            assert!(field(last, "right_bus_voltage_v") > 0.0, "{last}");
+            assert!(field(last, "left_torque_estimate_nm").is_finite(), "{last}");
+        }
+    }
+}
+
 /// A drive that sends each feedback frame twice (answering another node's RTR poll, or a
 /// bridge that echoes) gives one cycle, not two, with `wmr` drives: their alive counter
 /// rejects the repeat, and control time and the law's steps follow the robot's clock. CiA 402

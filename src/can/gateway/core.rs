@@ -25,7 +25,7 @@ use super::sensing::{PoseFrameCounts, PoseInput};
 use super::stops::{AfterStop, DEFAULT_RESTART_AFTER_STOP_MS, StopCounts, StopRule};
 use super::supervision::{Input, Protected, RejectCounts};
 use super::target::{TargetFrameCounts, TargetInput};
-use crate::can::profile::{Command, DriveRx, Drives, Health, ProfileError};
+use crate::can::profile::{Command, DriveRx, DriveStatus, Drives, Health, ProfileError};
 use crate::can::protocol::{MAX_SIGNALS, Plan, PlanError};
 use crate::can::{CanId, Frame};
 use crate::config::MetricWindows;
@@ -218,6 +218,8 @@ pub struct CycleStatus {
     pub rejected: u32,
     /// Stops, e-stops and law restarts so far.
     pub stops: StopCounts,
+    /// Right, left: each drive's state, error and telemetry as its protocol reports them.
+    pub drives: [DriveStatus; 2],
 }
 
 impl GatewayCore {
@@ -666,6 +668,7 @@ impl GatewayCore {
                 law_ran,
                 rejected: self.counts.total(),
                 stops: self.stops.counts,
+                drives: self.drives.status(),
             });
         }
     }

@@ -11,6 +11,26 @@ use crate::sim::{Sample, TelemetryFileError, TelemetrySummary, telemetry_layout}
 use crate::telemetry::{Fields, Plot, TelemetryError, TelemetryWriter, numbers_schema};
 
 const GATEWAY: &str = "/gateway";
+const DRIVES: &str = "/drives";
+
+/// The `/drives` message's fields besides `t_s`: per drive, right then left (a field its
+/// profile does not report is left out).
+const DRIVE_FIELDS: [[&str; 5]; 2] = [
+    [
+        "right_state",
+        "right_error",
+        "right_bus_voltage_v",
+        "right_bus_current_a",
+        "right_torque_estimate_nm",
+    ],
+    [
+        "left_state",
+        "left_error",
+        "left_bus_voltage_v",
+        "left_bus_current_a",
+        "left_torque_estimate_nm",
+    ],
+];
 
 /// The `/gateway` message's fields, in order.
 const FIELDS: [&str; 13] = [
@@ -53,6 +73,13 @@ pub fn write_gateway_telemetry(
             .map(|f| format!("{GATEWAY}.{f}"))
             .collect(),
     });
+    layout.plots.push(Plot {
+        title: "drives: state (CiA 402 4 operation enabled, ODrive 8 closed loop)".into(),
+        paths: ["right_state", "left_state"]
+            .iter()
+            .map(|f| format!("{DRIVES}.{f}"))
+            .collect(),
+    });
     let every = request.every.max(1);
     crate::sim::write_file(&request.path, &layout, |w| {
         write_all(w, records, core.cycles(), every)
@@ -69,6 +96,10 @@ fn write_all<W: Write + Seek>(
     let schema = numbers_schema("wmr.gateway", FIELDS);
     let channel = w.channel(GATEWAY, "wmr.gateway", &schema)?;
     names.push(GATEWAY);
+    let fields = std::iter::once("t_s").chain(DRIVE_FIELDS.iter().flatten().copied());
+    let schema = numbers_schema("wmr.drives", fields);
+    let drives = w.channel(DRIVES, "wmr.drives", &schema)?;
+    names.push(DRIVES);
     let kept = cycles.iter().enumerate().filter(|&(i, c)| {
         i % every == 0 || i.checked_sub(1).is_some_and(|p| cycles[p].state != c.state)
     });
@@ -93,6 +124,18 @@ fn write_all<W: Write + Seek>(
                     Some(f64::from(c.stops.commander_timeouts)),
                 )
                 .number("target_timeouts", Some(f64::from(c.stops.target_timeouts)));
+            f.end();
+        })?;
+        w.write(drives, t_ns, |out| {
+            let mut f = Fields::begin(out);
+            f.number("t_s", Some(c.t_s));
+            for (d, [state, error, volts, amps, torque]) in c.drives.iter().zip(DRIVE_FIELDS) {
+                f.number(state, Some(d.state))
+                    .number(error, Some(d.error))
+                    .number(volts, Some(d.bus_voltage_v))
+                    .number(amps, Some(d.bus_current_a))
+                    .number(torque, Some(d.torque_estimate_nm));
+            }
             f.end();
         })?;
     }

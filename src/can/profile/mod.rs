@@ -205,6 +205,34 @@ pub struct Health {
     pub ready: bool,
 }
 
+/// One drive as the telemetry shows it, whatever its profile; NaN where the profile has no
+/// such value.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct DriveStatus {
+    /// The drive's state as its protocol names it: CiA 402 the statusword's state (0 not ready
+    /// to switch on, 1 switch on disabled, 2 ready to switch on, 3 switched on, 4 operation
+    /// enabled, 5 quick stop active, 6 fault reaction active, 7 fault), ODrive the axis state
+    /// of its heartbeat (8 closed loop).
+    pub state: f64,
+    /// CiA 402: the last EMCY error code (0 none); ODrive: the axis error of its heartbeat.
+    pub error: f64,
+    /// ODrive's Get_Bus_Voltage_Current [V], [A], its Get_Torques estimate at the motor [N·m].
+    pub bus_voltage_v: f64,
+    pub bus_current_a: f64,
+    pub torque_estimate_nm: f64,
+}
+
+impl DriveStatus {
+    /// Nothing known.
+    pub const UNKNOWN: DriveStatus = DriveStatus {
+        state: f64::NAN,
+        error: f64::NAN,
+        bus_voltage_v: f64::NAN,
+        bus_current_a: f64::NAN,
+        torque_estimate_nm: f64::NAN,
+    };
+}
+
 /// The gateway's side of the drives: one of the profiles (static dispatch, no allocation).
 #[derive(Debug, Clone)]
 // One value per gateway, built once; boxing the larger variants would add a pointer chase to
@@ -321,6 +349,16 @@ impl Drives {
                 d.on_tick(now_us, out);
                 Ok(())
             }
+        }
+    }
+
+    /// Right, left: each drive's state, error and what else its protocol reports.
+    pub fn status(&self) -> [DriveStatus; 2] {
+        match self {
+            // The `wmr` drives report feedback only.
+            Drives::Wmr(_) => [DriveStatus::UNKNOWN; 2],
+            Drives::Odrive(d) => d.status(),
+            Drives::Cia402(d) => d.status(),
         }
     }
 

@@ -245,6 +245,18 @@ const SDO_TRIES: u8 = 3;
 pub const HEARTBEAT_MS: u16 = 100;
 
 impl Cia402Drives {
+    /// Right, left: each drive's state (NaN before its first statusword) and last EMCY code.
+    pub fn status(&self) -> [crate::can::profile::DriveStatus; 2] {
+        std::array::from_fn(|i| {
+            let n = &self.nodes[i];
+            crate::can::profile::DriveStatus {
+                state: n.state.map_or(f64::NAN, |s| f64::from(s as u8)),
+                error: f64::from(n.emcy),
+                ..crate::can::profile::DriveStatus::UNKNOWN
+            }
+        })
+    }
+
     pub fn new(wheels: &Wheels, timing: Timing) -> Result<Cia402Drives, ProfileError> {
         let scale = u64::from(timing.scale.max(1));
         if wheels.right.node_id == wheels.left.node_id {

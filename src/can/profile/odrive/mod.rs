@@ -217,6 +217,22 @@ pub struct OdriveDrives {
 }
 
 impl OdriveDrives {
+    /// Right, left: each axis's heartbeat state and error, and its bus and torque telemetry
+    /// (NaN until the first frame of each).
+    pub fn status(&self) -> [super::DriveStatus; 2] {
+        std::array::from_fn(|i| {
+            let (a, t) = (&self.axis[i], &self.telemetry[i]);
+            let known = |n: u64, v: f64| if n > 0 { v } else { f64::NAN };
+            super::DriveStatus {
+                state: f64::from(a.state),
+                error: f64::from(a.error),
+                bus_voltage_v: known(t.bus_frames, t.bus_voltage_v),
+                bus_current_a: known(t.bus_frames, t.bus_current_a),
+                torque_estimate_nm: known(t.torque_frames, t.torque_estimate_nm),
+            }
+        })
+    }
+
     pub fn new(wheels: &Wheels, scale: u32) -> Result<OdriveDrives, super::ProfileError> {
         let (_, sig, msgs) = axes(wheels)?;
         let scale = u64::from(scale.max(1));
