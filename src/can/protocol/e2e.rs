@@ -3,45 +3,24 @@
 //! must step by exactly one per frame. cantools' `autosar.check_profile2_crc(payload, id)`
 //! checks the same CRC.
 
-const fn table() -> [u8; 256] {
-    let mut t = [0u8; 256];
-    let mut i = 0;
-    while i < 256 {
-        let mut c = i as u8;
-        let mut b = 0;
-        while b < 8 {
-            c = if c & 0x80 != 0 {
-                (c << 1) ^ 0x2F
-            } else {
-                c << 1
-            };
-            b += 1;
-        }
-        t[i] = c;
-        i += 1;
-    }
-    t
-}
+use crc::{CRC_8_AUTOSAR, Crc};
 
-static TABLE: [u8; 256] = table();
-
-/// CRC-8H2F of `bytes` continued from register `crc` (before the final xor).
-fn update(mut crc: u8, bytes: &[u8]) -> u8 {
-    for &b in bytes {
-        crc = TABLE[usize::from(crc ^ b)];
-    }
-    crc
-}
+/// CRC-8H2F as the crc crate's catalogue names it (`CRC_8_AUTOSAR`); its 256-byte table is
+/// built at compile time, so a checksum allocates nothing. docs/hand-written.md has the
+/// measurement that replaced the table this file used to build (same values, same speed).
+static CRC8_H2F: Crc<u8> = Crc::<u8>::new(&CRC_8_AUTOSAR);
 
 /// CRC-8H2F (`CRC_8_AUTOSAR`) of `bytes`.
 pub fn crc8_h2f(bytes: &[u8]) -> u8 {
-    update(0xFF, bytes) ^ 0xFF
+    CRC8_H2F.checksum(bytes)
 }
 
 /// Profile 2's CRC of a payload (byte 0, the CRC itself, excluded) with its DataID.
 pub fn e2e_crc(data_id: u8, payload: &[u8]) -> u8 {
-    let crc = update(0xFF, payload.get(1..).unwrap_or(&[]));
-    update(crc, &[data_id]) ^ 0xFF
+    let mut digest = CRC8_H2F.digest();
+    digest.update(payload.get(1..).unwrap_or(&[]));
+    digest.update(&[data_id]);
+    digest.finalize()
 }
 
 /// What an alive counter says about a frame.
