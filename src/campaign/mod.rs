@@ -119,7 +119,7 @@ impl Campaign {
             distribution,
             base,
             origin: origin.to_path_buf(),
-            config_hash: format!("{:016x}", sample::fnv1a(&text)),
+            config_hash: format!("{:016x}", crate::nets::fnv1a(&text)),
         }
     }
 

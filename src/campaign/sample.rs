@@ -8,7 +8,7 @@ use serde::{Deserialize, Serialize};
 use super::distribution::{Distribution, Range, TorqueLimit};
 use crate::config::{Actuator, Scenario, Uncertainty};
 use crate::model::Trajectory;
-use crate::nets::SplitMix64;
+use crate::nets::{SplitMix64, fnv1a};
 use crate::sensors::{SensorsConfig, SpeedEstimate};
 
 /// What one sample changes in the base scenario: the drawn values (absent: the base's).
@@ -63,13 +63,6 @@ pub struct Overrides {
 /// One 64-bit SplitMix64 output: a bijective mix of `x`.
 fn mix(x: u64) -> u64 {
     SplitMix64::new(x).next_u64()
-}
-
-/// FNV-1a of a parameter's name: a hash that does not change between Rust versions.
-pub(super) fn fnv1a(text: &str) -> u64 {
-    text.bytes().fold(0xCBF2_9CE4_8422_2325, |h, b| {
-        (h ^ u64::from(b)).wrapping_mul(0x0000_0100_0000_01B3)
-    })
 }
 
 /// The uniform number in [0, 1) that `parameter` of sample `index` draws under `seed`.

@@ -3,6 +3,7 @@
 
 use super::instance::ModelKind;
 use super::variables::{CONTROLLER, ROBOT, Var};
+use crate::nets::{FNV_OFFSET, fnv1a_from};
 
 /// The FMI version a description or an instantiation is for.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -37,12 +38,6 @@ impl Interface {
     }
 }
 
-fn fnv1a(seed: u64, bytes: &[u8]) -> u64 {
-    bytes.iter().fold(seed, |h, b| {
-        (h ^ u64::from(*b)).wrapping_mul(0x0000_0100_0000_01b3)
-    })
-}
-
 fn table_text<C>(table: &[Var<C>]) -> String {
     table
         .iter()
@@ -72,8 +67,8 @@ pub fn token(kind: ModelKind, version: FmiVersion) -> String {
         version.name(),
         kind.name()
     );
-    let a = fnv1a(0xcbf2_9ce4_8422_2325, text.as_bytes());
-    let b = fnv1a(a ^ 0x9e37_79b9_7f4a_7c15, text.as_bytes());
+    let a = fnv1a_from(FNV_OFFSET, text.as_bytes());
+    let b = fnv1a_from(a ^ 0x9e37_79b9_7f4a_7c15, text.as_bytes());
     format!(
         "{{{:08x}-{:04x}-{:04x}-{:04x}-{:012x}}}",
         a >> 32,

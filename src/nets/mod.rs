@@ -11,6 +11,7 @@
 //! `dt_s` (seconds) using the activations cached by that `forward`.
 
 pub mod gwn;
+mod hash;
 pub mod mlp;
 pub mod rbf;
 pub mod rng;
@@ -19,6 +20,8 @@ pub use gwn::{GWN_MAX_NODES, Gwn, GwnConfig};
 pub use mlp::{MLP_MAX_HIDDEN, MLP_MAX_INPUTS, Mlp, MlpConfig};
 pub use rbf::{RBF_MAX_NODES, Rbf, RbfConfig};
 pub use rng::SplitMix64;
+
+pub(crate) use hash::{FNV_OFFSET, fnv1a, fnv1a_from};
 
 use crate::rule::{BadValue, Rule};
 

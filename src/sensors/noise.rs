@@ -1,7 +1,7 @@
 //! Seeded, deterministic noise: one stream per sensor, so declaring a further sensor does not
 //! move the noise the others draw, and the same seed gives the same bits on every face.
 
-use crate::nets::SplitMix64;
+use crate::nets::{SplitMix64, fnv1a};
 
 /// Standard normal numbers from SplitMix64 by the Box–Muller transform (Box & Muller, "A note
 /// on the generation of random normal deviates", Ann. Math. Stat. 29(2), 1958): each draw
@@ -46,13 +46,6 @@ pub(crate) fn visit_u64(x: &mut u64, f: &mut dyn FnMut(&mut f64)) {
     f(&mut hi);
     f(&mut lo);
     *x = ((hi as u64 & 0xFFFF_FFFF) << 32) | (lo as u64 & 0xFFFF_FFFF);
-}
-
-/// FNV-1a of a name: a hash that does not change between Rust versions.
-fn fnv1a(text: &str) -> u64 {
-    text.bytes().fold(0xCBF2_9CE4_8422_2325, |h, b| {
-        (h ^ u64::from(b)).wrapping_mul(0x0000_0100_0000_01B3)
-    })
 }
 
 #[cfg(test)]
