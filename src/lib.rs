@@ -15,6 +15,7 @@ pub mod fmi;
 pub mod laws;
 pub mod model;
 pub mod nets;
+pub mod record;
 pub mod rule;
 pub mod sensors;
 pub mod sim;

@@ -18,6 +18,8 @@ const LAYERS: &[&[&str]] = &[
     &["control"],
     // The scenario format, above everything it configures.
     &["config"],
+    // What a run records (samples, figures of merit, telemetry files), whichever face ran it.
+    &["record"],
     // The faces, which do not import each other: the simulator, the FMU, the CAN gateway.
     &["sim", "fmi", "can"],
     // The campaign, which runs the simulator.
@@ -31,11 +33,7 @@ const SIDEWAYS: &[(&str, &str, &str)] = &[];
 
 /// Arrows that break the layering and are known: each names the issue that removes it. The
 /// test fails when one is gone (so the list shrinks) or a new one appears.
-const KNOWN_BREAKS: &[(&str, &str, &str)] = &[(
-    "can",
-    "sim",
-    "issue 17: the gateway's report uses the simulator's Sample and Figures; they belong in the core",
-)];
+const KNOWN_BREAKS: &[(&str, &str, &str)] = &[];
 
 fn src() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("src")

@@ -12,7 +12,7 @@ use serde_json::Value;
 use crate::laws::LawKind;
 
 /// The figures of one law, by the names `wmr compare --json` and the campaign's lines give
-/// them (the fields of [`super::Figures`]): `None` where a figure does not apply. A
+/// them (the fields of [`crate::record::Figures`]): `None` where a figure does not apply. A
 /// non-finite figure stays non-finite (it is written as the string "NaN", "inf" or "-inf").
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct LawFigures {

@@ -2,119 +2,27 @@
 //! fixed-step RK4 in between. Every step is checked: a run that goes non-finite, loses the
 //! target or asks an insane torque stops there with its reason ([`RunStatus`]).
 
-use nalgebra::{Vector2, Vector3};
+use nalgebra::Vector2;
 
 use super::status::{Divergence, RunStatus};
 use super::truth::network_truth;
-use crate::config::Scenario;
+use crate::config::{MetricWindows, Scenario};
 use crate::control::{Controller, ControllerStep};
-use crate::estimation::{Estimate, EstimateStd, TrueState};
-use crate::laws::{
-    Adaptation, ControlInput, ControlOutput, LawError, LawKind, LawsConfig, tracking_error,
-};
-use crate::model::{Measurement, Plant, Pose};
+use crate::estimation::{Estimate, TrueState};
+use crate::laws::{ControlInput, ControlOutput, LawError, LawKind, LawsConfig, tracking_error};
+use crate::model::{Measurement, Plant};
+use crate::record::{EstimateSample, Figures, NAN2, Sample};
 use crate::sensors::{SensorFrame, Sensors};
 
-/// One control instant of a run. In the simulator the pose, e, s and wheel speeds are the
-/// plant's true ones (what the robot did), whatever the law measured; a gateway's record has
-/// only what the law measured.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Sample {
-    pub t_s: f64,
-    pub pose: Pose,
-    pub target_m: Vector2<f64>,
-    pub e_m: Vector2<f64>,
-    /// s = v − v_c [rad/s] with v_c the law's command; NaN for a law without one (and while
-    /// the estimator waits for its first pose).
-    pub s_rad_s: Vector2<f64>,
-    /// The law's command [N·m].
-    pub torque_nm: Vector2<f64>,
-    /// What the actuators deliver (after their limit) [N·m].
-    pub applied_torque_nm: Vector2<f64>,
-    /// What the law asked before its actuators' limit [N·m].
-    pub demand_nm: Vector2<f64>,
-    pub wheel_speed_rad_s: Vector2<f64>,
-    /// The command was at the actuators' limit.
-    pub saturated: bool,
-    /// The law's network learned at this step.
-    pub learned: bool,
-    /// f̂: the law's network output (N·m; m/s² for ch2); NaN without a network.
-    pub f_hat: Vector2<f64>,
-    /// The error the network's tuning law used (s, e_c or φ); NaN without a network.
-    pub learning_error: Vector2<f64>,
-    /// The function f̂ stands for, computed from the true plant and slip after the run
-    /// (`sim::truth`); NaN where it cannot be (the last sample, a law without a network).
-    pub f_true: Vector2<f64>,
-    /// τ_d as it enters the same error equation (`sim::truth`): the network's error signal is
-    /// driven by f_true + f_disturbance. NaN where f_true is.
-    pub f_disturbance: Vector2<f64>,
-    pub adaptation: Adaptation,
-    /// What the estimator said, beside the truth, when one runs.
-    pub estimate: Option<EstimateSample>,
-    /// What the sensors delivered at this instant, when an estimator runs (what an
-    /// independent implementation of the estimator is fed from the CSV).
-    pub frame: Option<SensorFrame>,
-}
-
-/// The estimator's state at an instant beside the plant's truth.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct EstimateSample {
-    pub pose: Pose,
-    pub wheel_speed_rad_s: Vector2<f64>,
-    /// γ̇_R, γ̇_L, η̇ [m/s].
-    pub slip_m_s: Vector3<f64>,
-    pub gyro_bias_rad_s: f64,
-    pub std: EstimateStd,
-    /// The plant's slip velocities and the gyro's bias at the instant.
-    pub true_slip_m_s: Vector3<f64>,
-    pub true_gyro_bias_rad_s: f64,
-    /// Normalized estimation error squared of the pose filter (7 degrees of freedom).
-    pub nees: f64,
-}
-
-const NAN2: Vector2<f64> = Vector2::new(f64::NAN, f64::NAN);
-
-impl Sample {
-    /// The instant `input` → `out`, with `applied` the torque the wheels get.
-    pub fn of(
-        input: &ControlInput,
-        out: &ControlOutput,
-        applied: Vector2<f64>,
-        adaptation: Adaptation,
-    ) -> Sample {
-        let m = &input.measurement;
-        Sample {
-            t_s: m.t_s,
-            pose: m.pose,
-            target_m: input.target.pos_m,
-            e_m: out.e_m,
-            s_rad_s: out.s_rad_s.unwrap_or(NAN2),
-            torque_nm: out.torque_nm,
-            applied_torque_nm: applied,
-            demand_nm: out.demand_nm,
-            wheel_speed_rad_s: m.wheel_speed_rad_s,
-            saturated: out.saturated,
-            learned: out.learning.is_some_and(|l| l.learned),
-            f_hat: out.learning.map_or(NAN2, |l| l.f_hat),
-            learning_error: out.learning.map_or(NAN2, |l| l.error),
-            f_true: NAN2,
-            f_disturbance: NAN2,
-            adaptation,
-            estimate: None,
-            frame: None,
-        }
-    }
-
-    /// This instant scored against the plant's `truth`: the pose, e, s and wheel speeds become
-    /// the true ones (with exact sensing they are already, to the bit).
-    fn scored(mut self, truth: &Measurement, scenario: &Scenario) -> Sample {
-        let measured_speed = self.wheel_speed_rad_s;
-        self.pose = truth.pose;
-        self.e_m = tracking_error(&scenario.laws.common, &truth.pose, &self.target_m);
-        self.s_rad_s += truth.wheel_speed_rad_s - measured_speed; // v − v_c, v_c the law's
-        self.wheel_speed_rad_s = truth.wheel_speed_rad_s;
-        self
-    }
+/// `sample` scored against the plant's `truth`: the pose, e, s and wheel speeds become
+/// the true ones (with exact sensing they are already, to the bit).
+fn scored(mut sample: Sample, truth: &Measurement, scenario: &Scenario) -> Sample {
+    let measured_speed = sample.wheel_speed_rad_s;
+    sample.pose = truth.pose;
+    sample.e_m = tracking_error(&scenario.laws.common, &truth.pose, &sample.target_m);
+    sample.s_rad_s += truth.wheel_speed_rad_s - measured_speed; // v − v_c, v_c the law's
+    sample.wheel_speed_rad_s = truth.wheel_speed_rad_s;
+    sample
 }
 
 /// What the drives get while the estimator waits for its first pose: zero torque, no error.
@@ -134,6 +42,13 @@ pub struct Run {
     /// Every instant up to the end, or up to and including the one the run diverged at.
     pub samples: Vec<Sample>,
     pub status: RunStatus,
+}
+
+impl Run {
+    /// [`Figures::of`] this run.
+    pub fn figures(&self, windows: &MetricWindows) -> Figures {
+        Figures::of(self.law, &self.samples, windows)
+    }
 }
 
 /// Runs `law` on `scenario` from t = 0 to its duration (or until it diverges).
@@ -280,13 +195,16 @@ fn closed_loop(
             Err(e) => return Ok(RunStatus::Diverged(Divergence::step(truth.t_s, e))),
         };
         let out = step.output.unwrap_or(WAITING);
-        let mut sample = Sample::of(
-            &step.input,
-            &out,
-            rig.plant.applied_torque(&out.torque_nm),
-            rig.controller.adaptation(),
-        )
-        .scored(&truth, scenario);
+        let mut sample = scored(
+            Sample::of(
+                &step.input,
+                &out,
+                rig.plant.applied_torque(&out.torque_nm),
+                rig.controller.adaptation(),
+            ),
+            &truth,
+            scenario,
+        );
         sample.estimate = step
             .estimate
             .filter(|e| e.ready)

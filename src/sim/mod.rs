@@ -3,28 +3,24 @@
 pub mod claims;
 mod claims_table;
 mod closed_loop;
-mod columns;
 pub mod json;
-mod metrics;
 mod output;
 pub mod plot;
 mod report;
 mod status;
-mod telemetry;
 mod truth;
 
 pub use claims_table::{ClaimsError, ConditionRow, claim_rows, claims_markdown, claims_text};
-pub use closed_loop::{
-    EstimateSample, Run, Sample, record_frames, record_inputs, simulate, simulate_with,
-};
-pub use metrics::Figures;
+pub use closed_loop::{Run, record_frames, record_inputs, simulate, simulate_with};
 pub use output::{
     compare_figure, estimator_table, figures_table, learning_table, run_figure, settling_table,
     write_csv,
 };
 pub use report::{Ablation, LawReport, Status, run_with_ablation};
 pub use status::{DIVERGED_EXIT_CODE, Divergence, DivergenceReason, RunStatus};
-pub use telemetry::{
-    TelemetryFileError, TelemetrySummary, telemetry_layout, write_telemetry, write_telemetry_file,
+// What a run records lives below the faces (`record`, shared with the CAN gateway); the
+// simulator's paths stay as they were.
+pub use crate::record::{
+    EstimateSample, Figures, Sample, TelemetryFileError, TelemetrySummary, telemetry_layout,
+    write_telemetry, write_telemetry_file,
 };
-pub(crate) use telemetry::{write_file, write_samples};

@@ -4,12 +4,13 @@
 use std::fmt::Write as _;
 use std::io::{self, Write};
 
-use super::columns::{self, Cell};
 use super::plot::{Figure, Panel, Series, render_svg};
 use super::{LawReport, Run};
+use crate::record::columns::{self, Cell};
+use crate::record::{EstimateSample, Sample};
 
 /// Writes the run as CSV, one row per control instant, units in the header (the columns of
-/// `sim::columns`). Beside the trajectory: the network's output f̂, the function it stands for
+/// `record::columns`). Beside the trajectory: the network's output f̂, the function it stands for
 /// f_true and the disturbance's term in the same error equation f_tau_d (N·m, m/s² for ch2;
 /// empty where there is none), the adaptive gains Γ̂ [m/s] and ϒ̂ [N·m] (ch4) and whether the
 /// command was saturated and whether an adapted quantity sat on a bound (0/1); with an
@@ -50,7 +51,7 @@ struct Columns {
 
 impl Columns {
     fn of(run: &Run) -> Columns {
-        let col = |f: &dyn Fn(&super::Sample) -> f64| run.samples.iter().map(f).collect::<Vec<_>>();
+        let col = |f: &dyn Fn(&Sample) -> f64| run.samples.iter().map(f).collect::<Vec<_>>();
         Columns {
             t: col(&|s| s.t_s),
             x: col(&|s| s.pose.x_m),
@@ -183,7 +184,7 @@ impl EstimateColumns {
         if run.samples.iter().all(|s| s.estimate.is_none()) {
             return None;
         }
-        let col = |f: &dyn Fn(&super::Sample, &super::EstimateSample) -> f64| {
+        let col = |f: &dyn Fn(&Sample, &EstimateSample) -> f64| {
             run.samples
                 .iter()
                 .map(|s| s.estimate.as_ref().map_or(f64::NAN, |e| f(s, e)))

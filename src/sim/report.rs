@@ -4,9 +4,10 @@
 
 use serde::Serialize;
 
-use super::{Divergence, Figures, Run, RunStatus, simulate_with};
+use super::{Divergence, Run, RunStatus, simulate_with};
 use crate::config::Scenario;
 use crate::laws::{LawError, LawKind};
+use crate::record::Figures;
 
 /// A law's result. Serialized flat: `status`, then the figures when completed or the
 /// divergence when not; never a NaN (a run that produced one is diverged).

@@ -4,9 +4,9 @@
 
 use serde::Serialize;
 
-use super::Sample;
 use crate::config::Scenario;
 use crate::laws::StepError;
+use crate::record::Sample;
 
 /// The exit code of `wmr simulate` and `wmr compare` when a requested law diverged (after
 /// writing what the runs produced).

@@ -19,10 +19,10 @@
 
 use nalgebra::Vector2;
 
-use super::Sample;
 use crate::config::Scenario;
 use crate::laws::{LawKind, LawsConfig};
 use crate::model::{h_matrix, velocity_terms, zeta};
+use crate::record::Sample;
 
 /// Fills `f_true` and `f_disturbance` of every sample but the last (which has no next period).
 pub(super) fn network_truth(

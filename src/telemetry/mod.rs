@@ -3,9 +3,10 @@
 //! Foxglove layout to open beside it.
 //!
 //! This module knows channels, messages and the Foxglove schemas, nothing of what a face
-//! records: the simulator (`sim::telemetry`) and the CAN gateway declare their topics and fill
-//! them. Chunks are left uncompressed: no C library joins the build (the FMU is linked from
-//! the same crate), and a reader needs nothing beyond the MCAP format.
+//! records: `record::telemetry` declares the topics of a run's samples (a simulation's, a CAN
+//! gateway's) and fills them, the gateway adds its own. Chunks are left uncompressed: no C
+//! library joins the build (the FMU is linked from the same crate), and a reader needs nothing
+//! beyond the MCAP format.
 
 mod foxglove;
 mod layout;

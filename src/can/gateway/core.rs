@@ -27,8 +27,8 @@ use crate::control::Controller;
 use crate::estimation::PoseCounters;
 use crate::laws::{ControlInput, ControlOutput, LawKind, StepError};
 use crate::model::{Measurement, Reading, Trajectory};
+use crate::record::{Figures, Sample};
 use crate::sensors::{EncoderConfig, EncoderSample, GyroSample, PoseSample, SensorFrame};
-use crate::sim::{Figures, Sample};
 
 /// The status frame's state.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]

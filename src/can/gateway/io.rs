@@ -49,7 +49,7 @@ pub enum GatewayError {
         source: std::io::Error,
     },
     #[error(transparent)]
-    Telemetry(#[from] crate::sim::TelemetryFileError),
+    Telemetry(#[from] crate::record::TelemetryFileError),
 }
 
 static STOP: AtomicBool = AtomicBool::new(false);

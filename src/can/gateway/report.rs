@@ -7,7 +7,7 @@ use super::sensing::PoseFrameCounts;
 use super::stops::StopCounts;
 use super::supervision::RejectCounts;
 use crate::estimation::PoseCounters;
-use crate::sim::Figures;
+use crate::record::Figures;
 
 /// A fixed histogram in µs (0..=99 999 µs; larger values go to the last bin); `add` does not
 /// allocate.

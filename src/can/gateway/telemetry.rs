@@ -1,5 +1,5 @@
 //! A gateway run as telemetry: the steps the law ran, on the simulator's topics (pose, target,
-//! errors, torques, wheels, learning, estimator: `sim::telemetry`), and one `/gateway` message
+//! errors, torques, wheels, learning, estimator: `record::telemetry`), and one `/gateway` message
 //! per drive cycle: the gateway's state, whether the law stepped, the drives' health and the
 //! run's counters. The live gateway and `wmr replay` write the same file.
 
@@ -7,7 +7,7 @@ use std::io::{Seek, Write};
 use std::path::PathBuf;
 
 use super::core::{CycleStatus, GatewayCore};
-use crate::sim::{Sample, TelemetryFileError, TelemetrySummary, telemetry_layout};
+use crate::record::{Sample, TelemetryFileError, TelemetrySummary, telemetry_layout};
 use crate::telemetry::{Fields, Plot, TelemetryError, TelemetryWriter, numbers_schema};
 
 const GATEWAY: &str = "/gateway";
@@ -52,7 +52,7 @@ pub fn write_gateway_telemetry(
             .collect(),
     });
     let every = request.every.max(1);
-    crate::sim::write_file(&request.path, &layout, |w| {
+    crate::record::write_file(&request.path, &layout, |w| {
         write_all(w, records, core.cycles(), every)
     })
 }
@@ -63,7 +63,7 @@ fn write_all<W: Write + Seek>(
     cycles: &[CycleStatus],
     every: usize,
 ) -> Result<Vec<&'static str>, TelemetryError> {
-    let mut names = crate::sim::write_samples(w, records, every)?;
+    let mut names = crate::record::write_samples(w, records, every)?;
     let schema = numbers_schema("wmr.gateway", FIELDS);
     let channel = w.channel(GATEWAY, "wmr.gateway", &schema)?;
     names.push(GATEWAY);

@@ -87,7 +87,7 @@ pub enum ReplayError {
     #[error(transparent)]
     Log(#[from] LogError),
     #[error(transparent)]
-    Telemetry(#[from] crate::sim::TelemetryFileError),
+    Telemetry(#[from] crate::record::TelemetryFileError),
 }
 
 /// What feeding a log gave.

@@ -1,4 +1,4 @@
-//! A run as telemetry: every column of the time series (`sim::columns`) on the channel of its
+//! A run as telemetry: every column of the time series (`record::columns`) on the channel of its
 //! topic, one message per control instant, and the poses (true, target, estimate) and the
 //! robot's frame as Foxglove's 3-D panel draws them; with the layout that shows them.
 
@@ -6,8 +6,8 @@ use std::fs::File;
 use std::io::{BufWriter, Seek, Write};
 use std::path::{Path, PathBuf};
 
-use super::Sample;
 use super::columns::{self, Column, Topic};
+use super::sample::Sample;
 use crate::telemetry::{
     Channel, FRAME_TRANSFORM, Fields, Layout, POSE_IN_FRAME, Plot, Pose2d, TelemetryError,
     TelemetryWriter, frame_transform, numbers_schema, pose_in_frame,

@@ -2,7 +2,7 @@
 //! topic it is grouped under in the telemetry, and how it is read from a [`Sample`]. The CSV
 //! and the MCAP telemetry are both written from this table, so they cannot disagree.
 
-use super::Sample;
+use super::sample::Sample;
 
 /// One cell of the time series.
 #[derive(Debug, Clone, Copy, PartialEq)]

@@ -4,7 +4,7 @@
 use nalgebra::Vector2;
 use serde::Serialize;
 
-use super::{Run, Sample};
+use super::sample::Sample;
 use crate::config::MetricWindows;
 use crate::laws::LawKind;
 
@@ -190,13 +190,6 @@ impl EstimatorFigures {
             est_gyro_bias_rms_rad_s: (bias2 / n).sqrt(),
             est_mean_nees: nees / n,
         })
-    }
-}
-
-impl Run {
-    /// [`Figures::of`] this run.
-    pub fn figures(&self, windows: &MetricWindows) -> Figures {
-        Figures::of(self.law, &self.samples, windows)
     }
 }
 
