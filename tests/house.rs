@@ -1,8 +1,9 @@
 //! The house rules that are kept by checking, not by habit (issue 17): the crate's top-level
-//! modules import only from layers below their own, and every `unsafe` block says why it is
-//! sound in a `// SAFETY:` comment just above it.
+//! modules import only from layers below their own, no two files of src/ import each other
+//! (directly or round a longer circle), and every `unsafe` block says why it is sound in a
+//! `// SAFETY:` comment just above it.
 
-use std::collections::BTreeSet;
+use std::collections::{BTreeMap, BTreeSet};
 use std::path::{Path, PathBuf};
 
 /// The crate's top-level modules by layer, lowest first: a module may import from its own
@@ -180,5 +181,366 @@ fn every_unsafe_block_says_why_it_is_sound() {
     assert!(
         missing.is_empty(),
         "unsafe blocks without a `// SAFETY:` comment: {missing:#?}"
+    );
+}
+
+/// Files that import each other (directly or round a longer loop), each with what keeps them
+/// so. The test fails when a circle not listed appears, or a listed one is gone or changed.
+const KNOWN_CIRCLES: &[(&[&str], &str)] = &[(
+    &[
+        "can/gateway/core.rs",
+        "can/gateway/stops.rs",
+        "can/profile/mod.rs",
+    ],
+    "issue 17: `GatewayState` (which the stops count) and `TxFrames` (which the profiles fill) \
+     are defined in gateway/core.rs, which runs the stops and the profiles; they move to files \
+     of their own once the work in progress on core.rs has landed",
+)];
+
+/// One `use` path of a file: the path, what it is known as in the file (its alias or last
+/// segment), and whether the file re-exports it (`pub use`, `pub(crate) use`).
+struct Use {
+    path: Vec<String>,
+    name: String,
+    public: bool,
+}
+
+/// A source file: its module path (`can/protocol/plan.rs` is `can::protocol::plan`, a `mod.rs`
+/// its folder's module, `lib.rs` the crate), its `use` paths, and the other `crate::`,
+/// `super::` and `self::` paths its code names.
+struct SourceFile {
+    module: Vec<String>,
+    uses: Vec<Use>,
+    paths: Vec<Vec<String>>,
+}
+
+/// `text` without its `//` comments and its unit tests (`mod tests { … }`, which see their own
+/// file through `super::`).
+fn code_of(text: &str) -> String {
+    let mut code = String::new();
+    let mut test_depth: Option<i64> = None;
+    for line in text.lines() {
+        let line = line.split("//").next().unwrap_or("");
+        if test_depth.is_none() && line.trim_start().starts_with("mod tests") {
+            test_depth = Some(0);
+        }
+        if let Some(depth) = &mut test_depth {
+            *depth += line.matches('{').count() as i64 - line.matches('}').count() as i64;
+            if *depth <= 0 && line.contains('}') {
+                test_depth = None;
+            }
+            continue;
+        }
+        code.push_str(line);
+        code.push('\n');
+    }
+    code
+}
+
+/// Splits `code` into its `use` declarations (each with whether it is a re-export, and the
+/// tree after `use`) and the rest.
+fn split_uses(code: &str) -> (Vec<(bool, String)>, String) {
+    let (mut uses, mut rest) = (Vec::new(), String::new());
+    let mut open: Option<(bool, String)> = None;
+    for line in code.lines() {
+        let trimmed = line.trim_start();
+        if open.is_none() {
+            let public = trimmed.starts_with("pub ") || trimmed.starts_with("pub(");
+            let after_pub = if trimmed.starts_with("pub(") {
+                trimmed.split_once(')').map_or("", |(_, r)| r.trim_start())
+            } else {
+                trimmed.strip_prefix("pub ").unwrap_or(trimmed)
+            };
+            match after_pub.strip_prefix("use ") {
+                Some(tree) => open = Some((public, String::new() + tree)),
+                None => {
+                    rest.push_str(line);
+                    rest.push('\n');
+                    continue;
+                }
+            }
+        } else if let Some((_, tree)) = &mut open {
+            tree.push_str(trimmed);
+        }
+        if let Some((public, tree)) = open.take_if(|(_, t)| t.contains(';')) {
+            uses.push((public, tree.split(';').next().unwrap_or("").to_owned()));
+        }
+    }
+    (uses, rest)
+}
+
+/// The top-level comma-separated parts of `list` (the inside of a `{…}`).
+fn top_level_parts(list: &str) -> Vec<&str> {
+    let (mut parts, mut depth, mut start) = (Vec::new(), 0, 0);
+    for (i, c) in list.char_indices() {
+        match c {
+            '{' => depth += 1,
+            '}' => depth -= 1,
+            ',' if depth == 0 => {
+                parts.push(&list[start..i]);
+                start = i + 1;
+            }
+            _ => {}
+        }
+    }
+    parts.push(&list[start..]);
+    parts.into_iter().filter(|p| !p.trim().is_empty()).collect()
+}
+
+/// The paths of the use tree `tree` under `prefix`, each with the name it is known by.
+fn expand(prefix: &[String], tree: &str, out: &mut Vec<(Vec<String>, String)>) {
+    let tree = tree.trim();
+    if let Some(inner) = tree.strip_prefix('{') {
+        for part in top_level_parts(inner.strip_suffix('}').unwrap_or(inner)) {
+            expand(prefix, part, out);
+        }
+        return;
+    }
+    if let Some((head, tail)) = tree.split_once("::")
+        && !head.contains('{')
+    {
+        let mut longer = prefix.to_vec();
+        longer.push(head.trim().to_owned());
+        return expand(&longer, tail, out);
+    }
+    let (segment, alias) = tree.split_once(" as ").unwrap_or((tree, tree));
+    let mut path = prefix.to_vec();
+    if segment.trim() != "self" {
+        path.push(segment.trim().to_owned());
+    }
+    let name = if segment.trim() == "self" {
+        prefix.last().cloned().unwrap_or_default()
+    } else {
+        alias.trim().to_owned()
+    };
+    out.push((path, name));
+}
+
+/// The `crate::…`, `super::…` and `self::…` paths named in `code` (outside `use`).
+fn inline_paths(code: &str) -> Vec<Vec<String>> {
+    let mut found = Vec::new();
+    for start in ["crate::", "super::", "self::"] {
+        for (at, _) in code.match_indices(start) {
+            let before = code[..at].chars().next_back();
+            if before.is_some_and(|c| c.is_alphanumeric() || c == '_' || c == ':') {
+                continue;
+            }
+            let path: String = code[at..]
+                .chars()
+                .take_while(|c| c.is_alphanumeric() || *c == '_' || *c == ':')
+                .collect();
+            found.push(
+                path.split("::")
+                    .filter(|s| !s.is_empty())
+                    .map(str::to_owned)
+                    .collect(),
+            );
+        }
+    }
+    found
+}
+
+/// Every file of src/ but the binary's (main.rs and cli/, above everything), by path under
+/// src/ (`can/protocol/plan.rs`).
+fn source_files() -> BTreeMap<String, SourceFile> {
+    let mut paths = Vec::new();
+    rust_files(&src(), &mut paths);
+    let mut files = BTreeMap::new();
+    for path in paths {
+        let rel = path
+            .strip_prefix(src())
+            .unwrap()
+            .to_string_lossy()
+            .replace('\\', "/");
+        if rel == "main.rs" || rel.starts_with("cli/") {
+            continue;
+        }
+        let mut module: Vec<String> = rel
+            .trim_end_matches(".rs")
+            .split('/')
+            .map(str::to_owned)
+            .collect();
+        if matches!(module.last().map(String::as_str), Some("mod" | "lib")) {
+            module.pop();
+        }
+        let code = code_of(&std::fs::read_to_string(&path).unwrap());
+        let (declarations, rest) = split_uses(&code);
+        let mut uses = Vec::new();
+        for (public, tree) in declarations {
+            let mut expanded = Vec::new();
+            expand(&[], &tree, &mut expanded);
+            uses.extend(
+                expanded
+                    .into_iter()
+                    .map(|(path, name)| Use { path, name, public }),
+            );
+        }
+        let paths = inline_paths(&rest);
+        files.insert(
+            rel,
+            SourceFile {
+                module,
+                uses,
+                paths,
+            },
+        );
+    }
+    files
+}
+
+/// The file of module `module`, if it is one.
+fn file_of(files: &BTreeMap<String, SourceFile>, module: &[String]) -> Option<String> {
+    if module.is_empty() {
+        return Some("lib.rs".into());
+    }
+    let base = module.join("/");
+    [format!("{base}.rs"), format!("{base}/mod.rs")]
+        .into_iter()
+        .find(|f| files.contains_key(f))
+}
+
+/// The module `name` in `module`.
+fn child(module: &[String], name: &str) -> Vec<String> {
+    let mut path = module.to_vec();
+    path.push(name.to_owned());
+    path
+}
+
+/// The file that defines what `path`, written in `from`, names: the deepest module the path
+/// walks into, and from there through that module's `use` of the item (a re-export) to where
+/// it is defined. None for another crate's path.
+fn resolve(files: &BTreeMap<String, SourceFile>, from: &str, path: &[String]) -> Option<String> {
+    let mut module = files[from].module.clone();
+    let mut rest = path;
+    match rest.first().map(String::as_str) {
+        Some("crate") => {
+            module.clear();
+            rest = &rest[1..];
+        }
+        Some("super" | "self") => {
+            while let Some(head) = rest.first().filter(|h| *h == "super" || *h == "self") {
+                if head == "super" {
+                    module.pop();
+                }
+                rest = &rest[1..];
+            }
+        }
+        // A path from a child module (`use codec::Values` in a mod.rs), else another crate's.
+        Some(head) if file_of(files, &child(&module, head)).is_some() => {}
+        _ => return None,
+    }
+    while let Some(head) = rest.first() {
+        let deeper = child(&module, head);
+        if file_of(files, &deeper).is_none() {
+            break;
+        }
+        module = deeper;
+        rest = &rest[1..];
+    }
+    let file = file_of(files, &module)?;
+    // The item is imported there (re-exported, or seen by a child through `super::`): follow.
+    let through = rest.first().and_then(|name| {
+        files[&file]
+            .uses
+            .iter()
+            .find(|u| &u.name == name && u.path != path)
+            .and_then(|u| resolve(files, &file, &u.path))
+    });
+    Some(through.unwrap_or(file))
+}
+
+/// Which files each file imports from, each with a path that does it: its `use` paths but its
+/// re-exports (a `pub use` makes the item visible, it does not use it), and the paths its code
+/// names. An import through a re-export is one of the file that defines the item.
+fn import_graph() -> BTreeMap<String, BTreeMap<String, String>> {
+    let files = source_files();
+    let mut graph = BTreeMap::new();
+    for (name, file) in &files {
+        let used = file.uses.iter().filter(|u| !u.public).map(|u| &u.path);
+        let mut edges = BTreeMap::new();
+        for path in used.chain(&file.paths) {
+            if let Some(target) = resolve(&files, name, path).filter(|t| t != name) {
+                edges.entry(target).or_insert_with(|| path.join("::"));
+            }
+        }
+        graph.insert(name.clone(), edges);
+    }
+    graph
+}
+
+/// The files `start` reaches by its imports, directly or through others.
+fn reachable(graph: &BTreeMap<String, BTreeMap<String, String>>, start: &str) -> BTreeSet<String> {
+    let mut seen = BTreeSet::new();
+    let mut todo = vec![start.to_owned()];
+    while let Some(file) = todo.pop() {
+        for next in graph[&file].keys() {
+            if seen.insert(next.clone()) {
+                todo.push(next.clone());
+            }
+        }
+    }
+    seen
+}
+
+/// The circles of `graph`: the groups of files each of which reaches every other.
+fn circles(graph: &BTreeMap<String, BTreeMap<String, String>>) -> BTreeSet<BTreeSet<String>> {
+    let reach: BTreeMap<&String, BTreeSet<String>> =
+        graph.keys().map(|f| (f, reachable(graph, f))).collect();
+    graph
+        .keys()
+        .filter(|f| reach[f].contains(*f))
+        .map(|f| {
+            reach[f]
+                .iter()
+                .filter(|g| reach[g].contains(f))
+                .cloned()
+                .collect()
+        })
+        .collect()
+}
+
+#[test]
+fn no_two_files_import_each_other() {
+    let graph = import_graph();
+    let edges: usize = graph.values().map(|e| e.len()).sum();
+    assert!(
+        edges > 300,
+        "found only {edges} imports: the scan is broken"
+    );
+    // The scan follows a direct import, and one through a re-export to the defining file.
+    let codec = &graph["can/protocol/codec.rs"];
+    assert!(
+        codec.contains_key("can/protocol/plan.rs") && codec.contains_key("can/frame.rs"),
+        "the scan does not see the codec's imports of the plan and the frame: {codec:?}"
+    );
+    assert!(
+        !codec.contains_key("can/mod.rs"),
+        "the scan stops at a re-export: {codec:?}"
+    );
+    let found = circles(&graph);
+    let known: BTreeSet<BTreeSet<String>> = KNOWN_CIRCLES
+        .iter()
+        .map(|(files, _)| files.iter().map(|f| (*f).to_owned()).collect())
+        .collect();
+    let describe = |circle: &BTreeSet<String>| -> Vec<String> {
+        circle
+            .iter()
+            .flat_map(|f| {
+                graph[f]
+                    .iter()
+                    .filter(|(to, _)| circle.contains(*to))
+                    .map(move |(to, path)| format!("{f} -> {to} (`{path}`)"))
+            })
+            .collect()
+    };
+    let new: Vec<Vec<String>> = found.difference(&known).map(describe).collect();
+    assert!(
+        new.is_empty(),
+        "files that import each other (move what both need where it belongs): {new:#?}"
+    );
+    let gone: Vec<_> = known.difference(&found).collect();
+    assert!(
+        gone.is_empty(),
+        "known circles now broken or changed, update KNOWN_CIRCLES: {gone:?}"
     );
 }

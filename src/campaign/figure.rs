@@ -94,7 +94,14 @@ fn slot(law: LawKind) -> usize {
     LawKind::ALL.iter().position(|&l| l == law).unwrap_or(0)
 }
 
-pub(super) fn render(report: &Report) -> String {
+impl Report {
+    /// The SVG: CDFs of the laws' figures, a histogram of each claim's ratios.
+    pub fn svg(&self) -> String {
+        render(self)
+    }
+}
+
+fn render(report: &Report) -> String {
     let laws = &report.laws;
     let labels: Vec<String> = laws
         .iter()

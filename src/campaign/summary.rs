@@ -9,7 +9,7 @@ use serde::Serialize;
 
 use super::record::{Identity, Record, Status};
 use super::runner::Options;
-use super::{Campaign, CampaignError, figure};
+use super::{Campaign, CampaignError};
 use crate::laws::LawKind;
 use crate::sim::claims::{CLAIMS, Claim, Condition, LawFigures, Quantity};
 use crate::sim::json;
@@ -206,11 +206,6 @@ impl Report {
     pub fn json(&self) -> String {
         let value = json::to_value(&self.summary).expect("the summary is plain data");
         serde_json::to_string_pretty(&value).expect("a JSON value") + "\n"
-    }
-
-    /// The SVG: CDFs of the laws' figures, a histogram of each claim's ratios.
-    pub fn svg(&self) -> String {
-        figure::render(self)
     }
 
     /// The summary as an aligned text table.

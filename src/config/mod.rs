@@ -7,7 +7,6 @@ mod retime;
 mod scenario;
 
 pub use crate::rule::{BadValue, Rule};
-pub use retime::Retiming;
 pub use scenario::{
-    Actuator, DivergenceLimits, MetricWindows, Scenario, ScenarioError, Uncertainty,
+    Actuator, DivergenceLimits, MetricWindows, Retiming, Scenario, ScenarioError, Uncertainty,
 };

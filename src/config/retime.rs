@@ -6,19 +6,8 @@
 
 use std::path::Path;
 
-use super::scenario::{Scenario, ScenarioError};
+use super::scenario::{Retiming, Scenario, ScenarioError};
 use crate::model::{TrackingGeometry, Trajectory, WheelDemand, wheel_demand};
-
-/// What the loader did to a file target for the wheel limits.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Retiming {
-    /// The file's time scale as declared (1 when absent).
-    pub declared_scale: f64,
-    /// The time scale it runs at.
-    pub scale: f64,
-    /// The demand at the declared timing, the one beyond the limits.
-    pub declared_demand: WheelDemand,
-}
 
 /// A file's timing is stretched only when its demand exceeds a limit by more than this
 /// fraction: a scenario written back with its stretched timing (an FMU state) loads unchanged.

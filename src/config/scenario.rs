@@ -6,13 +6,12 @@ use std::path::{Path, PathBuf};
 
 use serde::{Deserialize, Serialize};
 
-use super::retime::Retiming;
 use crate::control::Controller;
 use crate::estimation::{EstimatorConfig, EstimatorError};
 use crate::laws::{AnyLaw, LawContext, LawError, LawKind, LawsConfig, MotionScale};
 use crate::model::{
     Disturbance, FileSpec, FileTarget, ModelError, Payload, Plant, PlantState, RobotParams,
-    SlipProfile, TargetFileError, Trajectory, WheelLimits,
+    SlipProfile, TargetFileError, Trajectory, WheelDemand, WheelLimits,
 };
 use crate::rule::{BadValue, Fields, Rule};
 use crate::sensors::{SensorError, Sensors, SensorsConfig};
@@ -194,6 +193,17 @@ pub struct Scenario {
     /// The law `wmr simulate` runs when none is named.
     pub default_law: LawKind,
     pub laws: LawsConfig,
+}
+
+/// What the loader did (`config::retime`) to a file target for the wheel limits.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Retiming {
+    /// The file's time scale as declared (1 when absent).
+    pub declared_scale: f64,
+    /// The time scale it runs at.
+    pub scale: f64,
+    /// The demand at the declared timing, the one beyond the limits.
+    pub declared_demand: WheelDemand,
 }
 
 impl Scenario {

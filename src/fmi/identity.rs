@@ -1,8 +1,25 @@
 //! Model names and GUIDs / instantiation tokens, derived from the variable tables so a
 //! modelDescription.xml of an older interface is refused at instantiation.
 
-use super::instance::ModelKind;
 use super::variables::{CONTROLLER, ROBOT, Var};
+
+/// Which of the two models an instance is.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum ModelKind {
+    Controller = 1,
+    Robot = 2,
+}
+
+impl ModelKind {
+    pub const ALL: [ModelKind; 2] = [ModelKind::Controller, ModelKind::Robot];
+
+    pub fn name(self) -> &'static str {
+        match self {
+            ModelKind::Controller => "WmrController",
+            ModelKind::Robot => "WmrRobot",
+        }
+    }
+}
 
 /// The FMI version a description or an instantiation is for.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]

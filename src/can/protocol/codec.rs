@@ -7,11 +7,8 @@
 //! the plan was built, and a value that does not fit is an error, never a wrapped number.
 
 use super::e2e::e2e_crc;
-use super::plan::{MessagePlan, RawKind, SignalPlan};
+use super::plan::{MAX_SIGNALS, MessagePlan, RawKind, SignalPlan};
 use crate::can::Frame;
-
-/// At most this many signals per message (a fixed array, so decoding allocates nothing).
-pub const MAX_SIGNALS: usize = 12;
 
 /// A message's physical values, in the DBC's signal order.
 pub type Values = [f64; MAX_SIGNALS];

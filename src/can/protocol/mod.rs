@@ -8,9 +8,9 @@ mod e2e;
 mod plan;
 
 pub use busload::{BusLoad, BusLoadRow, frame_bits_nominal, frame_bits_worst};
-pub use codec::{CodecError, MAX_SIGNALS, Values};
+pub use codec::{CodecError, Values};
 pub use e2e::{CounterCheck, CounterState, crc8_h2f, e2e_crc};
-pub use plan::{E2e, MessagePlan, Plan, PlanError, RawKind, SignalPlan};
+pub use plan::{E2e, MAX_SIGNALS, MessagePlan, Plan, PlanError, RawKind, SignalPlan};
 
 /// The project's DBC, built in (a config file may name another one).
 pub const WMR_DBC: &str = include_str!("../../../can-dbc/wmr.dbc");

@@ -6,8 +6,11 @@ use can_dbc::{
     AttributeValue, ByteOrder, Dbc, MessageId, NumericValue, SignalExtendedValueType, ValueType,
 };
 
-use super::codec::MAX_SIGNALS;
 use crate::can::CanId;
+
+/// At most this many signals per message: a plan refuses a message with more, and the codec
+/// holds a message's values in a fixed array of this size, so decoding allocates nothing.
+pub const MAX_SIGNALS: usize = 12;
 
 /// A DBC this gateway cannot use, naming what is wrong.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]

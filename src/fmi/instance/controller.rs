@@ -18,10 +18,11 @@
 
 use nalgebra::Vector2;
 
-use super::model::{Model, ModelKind};
+use super::model::Model;
 use crate::config::Scenario;
 use crate::control::{self, ControllerStep};
 use crate::fmi::error::{FmuError, StateFormatError};
+use crate::fmi::identity::ModelKind;
 use crate::fmi::variables::controller::{
     INPUTS_RAW, INPUTS_STATE, LAW_CODE_MAX, input as i, output as o,
 };

@@ -21,7 +21,10 @@ pub use calls::Call;
 
 pub use controller::Controller;
 pub use log::{Callback, Logger};
-pub use model::{Model, ModelKind};
+pub use model::Model;
+// The models' names are their identity (`fmi::identity`); kept here too, where instances are
+// made.
+pub use crate::fmi::identity::ModelKind;
 pub use robot::Robot;
 pub use slot::Slot;
 

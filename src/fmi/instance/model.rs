@@ -2,25 +2,8 @@
 //! save and restore its evolving state as plain numbers.
 
 use crate::fmi::error::{FmuError, StateFormatError};
+use crate::fmi::identity::ModelKind;
 use crate::fmi::variables::{ScenarioConfig, States, Terminal, Var};
-
-/// Which of the two models an instance is.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum ModelKind {
-    Controller = 1,
-    Robot = 2,
-}
-
-impl ModelKind {
-    pub const ALL: [ModelKind; 2] = [ModelKind::Controller, ModelKind::Robot];
-
-    pub fn name(self) -> &'static str {
-        match self {
-            ModelKind::Controller => "WmrController",
-            ModelKind::Robot => "WmrRobot",
-        }
-    }
-}
 
 /// A model behind the FMI: its configuration type, its table and its running core.
 pub trait Model: Sized {

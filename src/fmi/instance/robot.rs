@@ -11,9 +11,10 @@
 
 use nalgebra::Vector2;
 
-use super::model::{Model, ModelKind};
+use super::model::Model;
 use crate::config::Scenario;
 use crate::fmi::error::{FmuError, StateFormatError};
+use crate::fmi::identity::ModelKind;
 use crate::fmi::variables::robot::{ROBOT_STATES, input as i, output as o, state};
 use crate::fmi::variables::{ROBOT, RobotConfig, ScenarioConfig, States, Var, raw, robot_inputs};
 use crate::model::{Measurement, Plant, PlantState, Pose, Reading};

@@ -12,9 +12,10 @@ pub use terminals::terminals_and_icons;
 use std::fmt::Write as _;
 
 use super::error::FmuError;
+use super::identity::ModelKind;
 use super::identity::{FmiVersion, token};
+use super::instance::Model;
 use super::instance::log::CATEGORIES;
-use super::instance::{Model, ModelKind};
 use super::variables::{Causality, EnumType, ScenarioConfig, Start, UNITS, Var, start_value};
 use crate::config::Scenario;
 

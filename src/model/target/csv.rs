@@ -13,7 +13,7 @@
 
 use std::path::Path;
 
-use super::file::TargetFileError;
+use super::error::TargetFileError;
 
 /// What a file's header says it holds.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]

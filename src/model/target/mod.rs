@@ -4,12 +4,14 @@
 //! (beyond the dissertation: [`file`]).
 
 mod csv;
+mod error;
 mod file;
 mod spline;
 mod timing;
 mod wheels;
 
-pub use file::{FileSpec, FileTarget, PathLimits, TargetFileError};
+pub use error::TargetFileError;
+pub use file::{FileSpec, FileTarget, PathLimits};
 pub use wheels::{
     TrackingGeometry, WheelDemand, WheelLimits, WheelMotion, wheel_demand, wheel_motion,
 };

@@ -4,20 +4,15 @@
 //! enough for the gateway to read the encoder counts back. A model the bus cannot carry is
 //! refused with the field at fault.
 
+mod error;
+
 use std::f64::consts::TAU;
 
 use crate::can::profile::{ProfileKind, Wheel, Wheels};
 use crate::can::protocol::{Plan, PlanError};
 use crate::sensors::{EncoderConfig, SensorsConfig};
 
-/// A sensor model the bus cannot carry.
-#[derive(Debug, Clone, PartialEq, thiserror::Error)]
-pub enum SensingError {
-    #[error(transparent)]
-    Plan(#[from] PlanError),
-    #[error("`{field}` {reason}")]
-    Invalid { field: &'static str, reason: String },
-}
+pub use error::SensingError;
 
 fn invalid(field: &'static str, reason: String) -> SensingError {
     SensingError::Invalid { field, reason }
