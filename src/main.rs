@@ -17,7 +17,7 @@ use wmr::can::robot::{RobotOptions, run_robot};
 use wmr::config::Scenario;
 use wmr::laws::LawKind;
 use wmr::sim::{
-    DIVERGED_EXIT_CODE, LawReport, Run, Status, claim_rows, claims_markdown, claims_text,
+    DIVERGED_EXIT_CODE, LawReport, Run, RunEnd, claim_rows, claims_markdown, claims_text,
     compare_figure, estimator_table, figures_table, learning_table, run_figure, run_with_ablation,
     settling_table, simulate, write_csv,
 };
@@ -247,7 +247,7 @@ enum Outcome {
 
 impl Outcome {
     fn of(reports: &[LawReport]) -> Outcome {
-        if reports.iter().any(|r| r.status == Status::Diverged) {
+        if reports.iter().any(|r| r.status == RunEnd::Diverged) {
             Outcome::Diverged
         } else {
             Outcome::Done

@@ -5,7 +5,7 @@
 //! too.
 
 use wmr::can::gateway::TxFrames;
-use wmr::can::log::{Direction, LogWriter};
+use wmr::can::log::{FrameDirection, LogWriter};
 use wmr::can::profile::ProfileKind;
 use wmr::laws::LawKind;
 
@@ -40,7 +40,7 @@ fn count_with(mut l: wmr::can::gateway::Loaded, law: LawKind) {
         robot.sense(&mut rb).unwrap();
         gw.clear();
         for f in rb.as_slice() {
-            log.frame(t, f, Direction::Rx).unwrap();
+            log.frame(t, f, FrameDirection::Rx).unwrap();
             core.on_frame(t + 50, f, &mut gw);
         }
         core.on_tick(t + 500, &mut gw);
@@ -49,12 +49,12 @@ fn count_with(mut l: wmr::can::gateway::Loaded, law: LawKind) {
         for round in 0..8u64 {
             back.clear();
             for f in gw.as_slice() {
-                log.frame(t + 510 + round, f, Direction::Tx).unwrap();
+                log.frame(t + 510 + round, f, FrameDirection::Tx).unwrap();
                 robot.on_frame(t + 520 + round, f, &mut back);
             }
             gw.clear();
             for f in back.as_slice() {
-                log.frame(t + 530 + round, f, Direction::Rx).unwrap();
+                log.frame(t + 530 + round, f, FrameDirection::Rx).unwrap();
                 core.on_frame(t + 530 + round, f, &mut gw);
             }
             if gw.as_slice().is_empty() {

@@ -510,7 +510,7 @@ fn an_odrive_axis_error_is_reported_held_and_cleared() {
 
 #[test]
 fn replay_reproduces_an_in_process_log() {
-    use wmr::can::log::{Direction, LogWriter};
+    use wmr::can::log::{FrameDirection, LogWriter};
     let l = loaded(ProfileKind::Wmr);
     let mut bus = Bus::new(&l, 4000);
     let path = std::path::Path::new(env!("CARGO_TARGET_TMPDIR"))
@@ -523,11 +523,11 @@ fn replay_reproduces_an_in_process_log() {
         robot_out.clear();
         bus.robot.sense(&mut robot_out).unwrap();
         for f in robot_out.as_slice() {
-            log.frame(t + 100, f, Direction::Rx).unwrap();
+            log.frame(t + 100, f, FrameDirection::Rx).unwrap();
             let mut out = wmr::can::gateway::TxFrames::default();
             bus.gateway.on_frame(t + 100, f, &mut out);
             for g in out.as_slice() {
-                log.frame(t + 110, g, Direction::Tx).unwrap();
+                log.frame(t + 110, g, FrameDirection::Tx).unwrap();
                 let mut none = wmr::can::gateway::TxFrames::default();
                 bus.robot.on_frame(t + 120, g, &mut none);
             }
@@ -535,7 +535,7 @@ fn replay_reproduces_an_in_process_log() {
         let mut out = wmr::can::gateway::TxFrames::default();
         bus.gateway.on_tick(t + 500, &mut out);
         for g in out.as_slice() {
-            log.frame(t + 500, g, Direction::Tx).unwrap();
+            log.frame(t + 500, g, FrameDirection::Tx).unwrap();
         }
         bus.robot.advance(t + 999);
         bus.t_us += 1000;

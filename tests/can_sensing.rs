@@ -504,7 +504,7 @@ fn config_file(profile: ProfileKind, scenario: &Path) -> PathBuf {
 /// every law torque comes out identical.
 #[test]
 fn replay_reproduces_a_log_of_the_gateway_with_the_estimator() {
-    use wmr::can::log::{Direction, LogWriter};
+    use wmr::can::log::{FrameDirection, LogWriter};
     let scenario = realistic("replay", 3.0, "");
     let config = config_file(ProfileKind::Wmr, &scenario);
     let l = GatewayConfig::load(&config).unwrap();
@@ -520,11 +520,11 @@ fn replay_reproduces_a_log_of_the_gateway_with_the_estimator() {
         bus.robot.sense(&mut robot_out).unwrap();
         for (i, f) in robot_out.as_slice().iter().enumerate() {
             let rx = t + 100 + 30 * i as u64;
-            log.frame(rx, f, Direction::Rx).unwrap();
+            log.frame(rx, f, FrameDirection::Rx).unwrap();
             let mut out = TxFrames::default();
             bus.gateway.on_frame(rx, f, &mut out);
             for g in out.as_slice() {
-                log.frame(rx + 10, g, Direction::Tx).unwrap();
+                log.frame(rx + 10, g, FrameDirection::Tx).unwrap();
                 let mut none = TxFrames::default();
                 bus.robot.on_frame(rx + 20, g, &mut none);
             }
@@ -532,7 +532,7 @@ fn replay_reproduces_a_log_of_the_gateway_with_the_estimator() {
         let mut out = TxFrames::default();
         bus.gateway.on_tick(t + 500, &mut out);
         for g in out.as_slice() {
-            log.frame(t + 500, g, Direction::Tx).unwrap();
+            log.frame(t + 500, g, FrameDirection::Tx).unwrap();
         }
         bus.robot.advance(t + 999);
         bus.t_us += 1000;

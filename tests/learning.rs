@@ -7,7 +7,7 @@ use std::path::Path;
 
 use wmr::config::{Actuator, Scenario};
 use wmr::laws::LawKind;
-use wmr::sim::{DivergenceReason, LawReport, RunStatus, Status, run_with_ablation, simulate};
+use wmr::sim::{DivergenceReason, LawReport, RunEnd, RunStatus, run_with_ablation, simulate};
 
 fn scenario(name: &str) -> Scenario {
     let path = Path::new(env!("CARGO_MANIFEST_DIR"))
@@ -18,7 +18,7 @@ fn scenario(name: &str) -> Scenario {
 
 fn report(sc: &Scenario, law: LawKind) -> LawReport {
     let (_, r) = run_with_ablation(sc, law).unwrap();
-    assert_eq!(r.status, Status::Completed, "{law} on {}: {r:?}", sc.name);
+    assert_eq!(r.status, RunEnd::Completed, "{law} on {}: {r:?}", sc.name);
     r
 }
 

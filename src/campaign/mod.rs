@@ -18,7 +18,7 @@ pub use distribution::{
     ActuatorChoices, ControlRanges, Distribution, DisturbanceRanges, ModelRanges, Range,
     SlipRanges, StartRanges, TargetRanges, TorqueLimit,
 };
-pub use record::{LineError, Record, Status};
+pub use record::{LineError, Record, RunOutcome};
 pub use runner::{Known, Options, Progress, ResumeReason, batch_lines, run};
 pub use sample::{Overrides, draw};
 pub use summary::{ClaimSummary, ConditionSummary, LawSummary, Quantiles, Report, Summary};

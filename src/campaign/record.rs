@@ -12,9 +12,10 @@ use crate::sim::claims::{LawFigures, NotAnObject};
 use crate::sim::json;
 use crate::sim::{Run, simulate};
 
-/// How a run ended.
+/// How a campaign's run ended, as its line says it (read back: the reason is the text the line
+/// holds).
 #[derive(Debug, Clone, PartialEq)]
-pub enum Status {
+pub enum RunOutcome {
     Completed,
     /// The run produced a value it must not have, first at `at_s`.
     Diverged {
@@ -29,13 +30,14 @@ pub struct Record {
     pub sample: u64,
     pub law: LawKind,
     pub overrides: Overrides,
-    pub status: Status,
+    pub status: RunOutcome,
     pub figures: LawFigures,
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
-enum StatusKind {
+/// The line's `status` field (`completed`, `diverged`).
+enum OutcomeKind {
     Completed,
     Diverged,
 }
@@ -50,7 +52,7 @@ struct Line {
     sample: u64,
     law: LawKind,
     overrides: Overrides,
-    status: StatusKind,
+    status: OutcomeKind,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     reason: Option<String>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -79,11 +81,11 @@ pub(super) fn run_one(
     let figures = json::to_value(&figures)?;
     let status = status_of(&run, &figures);
     let (status, reason, diverged_at_s) = match status {
-        Status::Completed => (StatusKind::Completed, None, None),
-        Status::Diverged { reason, at_s } => (StatusKind::Diverged, Some(reason), Some(at_s)),
+        RunOutcome::Completed => (OutcomeKind::Completed, None, None),
+        RunOutcome::Diverged { reason, at_s } => (OutcomeKind::Diverged, Some(reason), Some(at_s)),
     };
     // A diverged run has no figures: what it did before it stopped is not a result.
-    let figures = if status == StatusKind::Completed {
+    let figures = if status == OutcomeKind::Completed {
         figures
     } else {
         Value::Null
@@ -106,9 +108,9 @@ pub(super) fn run_one(
 /// The run's status: the simulator's, which stops a run at its first non-finite value (every
 /// step is checked); else, as a second line of defence, diverged at its end when a figure is
 /// non-finite.
-fn status_of(run: &Run, figures: &Value) -> Status {
+fn status_of(run: &Run, figures: &Value) -> RunOutcome {
     if let Some(d) = run.status.diverged() {
-        return Status::Diverged {
+        return RunOutcome::Diverged {
             reason: d.reason.to_string(),
             at_s: d.t_s,
         };
@@ -117,11 +119,11 @@ fn status_of(run: &Run, figures: &Value) -> Status {
         .as_object()
         .and_then(|m| m.iter().find(|(_, v)| v.is_string()));
     match bad_figure {
-        Some((name, _)) => Status::Diverged {
+        Some((name, _)) => RunOutcome::Diverged {
             reason: format!("non-finite figure `{name}`"),
             at_s: run.samples.last().map_or(0.0, |s| s.t_s),
         },
-        None => Status::Completed,
+        None => RunOutcome::Completed,
     }
 }
 
@@ -175,8 +177,10 @@ impl Record {
             });
         }
         let status = match (line.status, line.reason, line.diverged_at_s) {
-            (StatusKind::Completed, None, None) => Status::Completed,
-            (StatusKind::Diverged, Some(reason), Some(at_s)) => Status::Diverged { reason, at_s },
+            (OutcomeKind::Completed, None, None) => RunOutcome::Completed,
+            (OutcomeKind::Diverged, Some(reason), Some(at_s)) => {
+                RunOutcome::Diverged { reason, at_s }
+            }
             _ => return Err(LineError::Status),
         };
         Ok(Record {
@@ -208,16 +212,19 @@ mod tests {
         scenario.metrics.initial_to_s = 0.005;
         let run = simulate(&scenario, LawKind::Ch4).unwrap();
         let figures = json::to_value(&run.figures(&scenario.metrics)).unwrap();
-        assert_eq!(status_of(&run, &figures), Status::Completed);
+        assert_eq!(status_of(&run, &figures), RunOutcome::Completed);
         let blown = serde_json::json!({ "ss_max_norm_e_m": "inf" });
-        assert!(matches!(status_of(&run, &blown), Status::Diverged { .. }));
+        assert!(matches!(
+            status_of(&run, &blown),
+            RunOutcome::Diverged { .. }
+        ));
 
         // The plant overflows: the simulator stops the run at the first non-finite input.
         scenario.slip.right_m_s = 1e200;
         let run = simulate(&scenario, LawKind::Ch4).unwrap();
         let stop = run.status.diverged().expect("the simulator stops the run");
         let figures = json::to_value(&run.figures(&scenario.metrics)).unwrap();
-        let Status::Diverged { reason, at_s } = status_of(&run, &figures) else {
+        let RunOutcome::Diverged { reason, at_s } = status_of(&run, &figures) else {
             panic!("a stopped run is a divergence");
         };
         assert_eq!((reason, at_s), (stop.reason.to_string(), stop.t_s));
@@ -237,7 +244,7 @@ mod tests {
             sample: 2,
             law: LawKind::Ch3,
             overrides: Overrides::default(),
-            status: StatusKind::Diverged,
+            status: OutcomeKind::Diverged,
             reason: Some("non-finite value".into()),
             diverged_at_s: Some(1.5),
             figures: json::to_value(&serde_json::json!({ "a": 1.0 })).unwrap(),
@@ -247,7 +254,7 @@ mod tests {
         let record = Record::parse(&text, &identity).unwrap();
         assert_eq!(
             record.status,
-            Status::Diverged {
+            RunOutcome::Diverged {
                 reason: "non-finite value".into(),
                 at_s: 1.5
             }

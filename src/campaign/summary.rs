@@ -7,7 +7,7 @@ use std::fmt::Write as _;
 
 use serde::Serialize;
 
-use super::record::{Identity, Record, Status};
+use super::record::{Identity, Record, RunOutcome};
 use super::runner::Options;
 use super::{Campaign, CampaignError};
 use crate::laws::LawKind;
@@ -297,7 +297,7 @@ fn completed(sample: &Sample, law: LawKind) -> Option<&LawFigures> {
     let slot = LawKind::ALL.iter().position(|&l| l == law)?;
     sample[slot]
         .as_ref()
-        .filter(|r| r.status == Status::Completed)
+        .filter(|r| r.status == RunOutcome::Completed)
         .map(|r| &r.figures)
 }
 

@@ -16,7 +16,7 @@ pub use output::{
     compare_figure, estimator_table, figures_table, learning_table, run_figure, settling_table,
     write_csv,
 };
-pub use report::{Ablation, LawReport, Status, run_with_ablation};
+pub use report::{Ablation, LawReport, RunEnd, run_with_ablation};
 pub use status::{DIVERGED_EXIT_CODE, Divergence, DivergenceReason, RunStatus};
 // What a run records lives below the faces (`record`, shared with the CAN gateway); the
 // simulator's paths stay as they were.

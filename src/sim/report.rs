@@ -14,7 +14,7 @@ use crate::record::Figures;
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct LawReport {
     pub law: LawKind,
-    pub status: Status,
+    pub status: RunEnd,
     #[serde(skip_serializing_if = "Option::is_none")]
     pub divergence: Option<Divergence>,
     #[serde(flatten, skip_serializing_if = "Option::is_none")]
@@ -23,9 +23,11 @@ pub struct LawReport {
     pub ablation: Option<Ablation>,
 }
 
+/// How a reported run ended, as its report says it (`status`: `completed`, `diverged`); the run's
+/// own [`RunStatus`] carries the divergence.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
 #[serde(rename_all = "kebab-case")]
-pub enum Status {
+pub enum RunEnd {
     Completed,
     Diverged,
 }
@@ -34,7 +36,7 @@ pub enum Status {
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Ablation {
     /// How the run with learning off ended.
-    pub status: Status,
+    pub status: RunEnd,
     /// Steady max‖e‖ ratio (the issue's `ablation_ratio`).
     pub ablation_ratio: Option<f64>,
     /// Steady total variation of τ ratio.
@@ -51,14 +53,14 @@ impl LawReport {
         match &run.status {
             RunStatus::Completed => LawReport {
                 law: run.law,
-                status: Status::Completed,
+                status: RunEnd::Completed,
                 divergence: None,
                 figures: Some(run.figures(&scenario.metrics)),
                 ablation: None,
             },
             RunStatus::Diverged(d) => LawReport {
                 law: run.law,
-                status: Status::Diverged,
+                status: RunEnd::Diverged,
                 divergence: Some(d.clone()),
                 figures: None,
                 ablation: None,

@@ -7,7 +7,7 @@ use std::path::{Path, PathBuf};
 
 use wmr::can::Frame;
 use wmr::can::gateway::{GatewayConfig, GatewayCore, Loaded, TxFrames};
-use wmr::can::log::Direction;
+use wmr::can::log::FrameDirection;
 use wmr::can::profile::ProfileKind;
 use wmr::can::robot::{DriveSim, RobotCore};
 
@@ -124,7 +124,7 @@ impl Bus {
         }
     }
 
-    fn log_frame(&mut self, t_us: u64, f: &Frame, dir: Direction) {
+    fn log_frame(&mut self, t_us: u64, f: &Frame, dir: FrameDirection) {
         if let Some(l) = &mut self.log {
             l.frame(t_us, f, dir).unwrap();
         }
@@ -136,7 +136,7 @@ impl Bus {
         let mut to_robot: VecDeque<Frame> = from_gateway.as_slice().iter().copied().collect();
         for f in from_gateway.as_slice() {
             self.sent.push((t_us, *f));
-            self.log_frame(t_us, f, Direction::Tx);
+            self.log_frame(t_us, f, FrameDirection::Tx);
         }
         if !self.robot_heard {
             to_gw.clear();
@@ -158,11 +158,11 @@ impl Bus {
                 if self.record {
                     self.inputs.push(GatewayInput::Frame(t_us + 50, f));
                 }
-                self.log_frame(t_us + 50, &f, Direction::Rx);
+                self.log_frame(t_us + 50, &f, FrameDirection::Rx);
                 self.gateway.on_frame(t_us + 50, &f, &mut out);
                 for g in out.as_slice() {
                     self.sent.push((t_us + 50, *g));
-                    self.log_frame(t_us + 50, g, Direction::Tx);
+                    self.log_frame(t_us + 50, g, FrameDirection::Tx);
                 }
                 to_robot.extend(out.as_slice().iter().copied());
             }

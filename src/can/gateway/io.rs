@@ -12,7 +12,7 @@ use super::config::{ConfigError, Loaded};
 use super::core::{Fault, GatewayCore, TxFrames};
 use super::report::{FiguresReport, GatewayReport, Histogram, PosesReport};
 use crate::can::CanId;
-use crate::can::log::{Direction, LogWriter};
+use crate::can::log::{FrameDirection, LogWriter};
 use crate::can::rt;
 use crate::can::socket::{Bus, BusError, Rx, now_us, sleep_until_us};
 
@@ -97,7 +97,7 @@ impl Loop {
             match bus.send(f) {
                 Ok(()) => {
                     if let Some(l) = &mut self.log {
-                        let _ = l.frame(t, f, Direction::Tx);
+                        let _ = l.frame(t, f, FrameDirection::Tx);
                     }
                 }
                 Err(e) => {
@@ -130,7 +130,7 @@ impl Loop {
         match rx {
             Ok(Rx::Frame(t, f)) => {
                 if let Some(l) = &mut self.log {
-                    let _ = l.frame(t, &f, Direction::Rx);
+                    let _ = l.frame(t, &f, FrameDirection::Rx);
                 }
                 let before = core.steps_run;
                 core.on_frame(t, &f, &mut self.out);

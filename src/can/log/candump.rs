@@ -15,8 +15,9 @@ use socketcan::{CanAnyFrame, EmbeddedFrame, Id};
 
 use crate::can::{CanId, Frame};
 
+/// Whether a logged frame was received or sent (candump's `R` and `T`).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Direction {
+pub enum FrameDirection {
     Rx,
     Tx,
 }
@@ -78,7 +79,13 @@ impl LogWriter {
         })
     }
 
-    fn write(&mut self, t_us: u64, id: (u32, u32), data: &[u8], dir: Direction) -> io::Result<()> {
+    fn write(
+        &mut self,
+        t_us: u64,
+        id: (u32, u32),
+        data: &[u8],
+        dir: FrameDirection,
+    ) -> io::Result<()> {
         let (iface, n) = (self.iface, self.iface_len);
         self.write_on(&iface[..n], t_us, id, data, dir)
     }
@@ -89,7 +96,7 @@ impl LogWriter {
         t_us: u64,
         id: (u32, u32),
         data: &[u8],
-        dir: Direction,
+        dir: FrameDirection,
     ) -> io::Result<()> {
         let mut l = Line {
             buf: [0; 128],
@@ -112,15 +119,15 @@ impl LogWriter {
         }
         l.put(b' ');
         l.put(match dir {
-            Direction::Rx => b'R',
-            Direction::Tx => b'T',
+            FrameDirection::Rx => b'R',
+            FrameDirection::Tx => b'T',
         });
         l.put(b'\n');
         self.out.write_all(&l.buf[..l.n])
     }
 
     /// A data frame.
-    pub fn frame(&mut self, t_us: u64, f: &Frame, dir: Direction) -> io::Result<()> {
+    pub fn frame(&mut self, t_us: u64, f: &Frame, dir: FrameDirection) -> io::Result<()> {
         let id = match f.id {
             CanId::Standard(i) => (u32::from(i), 3),
             CanId::Extended(i) => (i, 8),
@@ -130,12 +137,18 @@ impl LogWriter {
 
     /// An error frame: `id_bits` = CAN_ERR_FLAG | its error class bits.
     pub fn error(&mut self, t_us: u64, id_bits: u32, data: &[u8; 8]) -> io::Result<()> {
-        self.write(t_us, (id_bits, 8), data, Direction::Rx)
+        self.write(t_us, (id_bits, 8), data, FrameDirection::Rx)
     }
 
     /// The gateway's watchdog tick at `t_us` (what replay feeds back as the tick it was).
     pub fn tick(&mut self, t_us: u64) -> io::Result<()> {
-        self.write_on(TICK_DEVICE.as_bytes(), t_us, (0, 3), &[], Direction::Tx)
+        self.write_on(
+            TICK_DEVICE.as_bytes(),
+            t_us,
+            (0, 3),
+            &[],
+            FrameDirection::Tx,
+        )
     }
 
     pub fn flush(&mut self) -> io::Result<()> {
@@ -160,7 +173,7 @@ pub enum Entry {
 pub struct LogLine {
     pub t_us: u64,
     pub entry: Entry,
-    pub dir: Option<Direction>,
+    pub dir: Option<FrameDirection>,
 }
 
 impl LogLine {
@@ -173,12 +186,12 @@ impl LogLine {
     }
 
     pub fn is_tx(&self) -> bool {
-        self.dir == Some(Direction::Tx)
+        self.dir == Some(FrameDirection::Tx)
     }
 
     /// Received: a frame from the bus (a tick is the gateway's own).
     pub fn is_rx(&self) -> bool {
-        self.dir != Some(Direction::Tx) && self.entry != Entry::Tick
+        self.dir != Some(FrameDirection::Tx) && self.entry != Entry::Tick
     }
 }
 
@@ -250,8 +263,8 @@ fn read_records(
             t_us: rec.t_us,
             entry,
             dir: rec.direction.map(|d| match d {
-                socketcan::dump::Direction::Received => Direction::Rx,
-                socketcan::dump::Direction::Transmitted => Direction::Tx,
+                socketcan::dump::Direction::Received => FrameDirection::Rx,
+                socketcan::dump::Direction::Transmitted => FrameDirection::Tx,
             }),
         });
     }
@@ -268,9 +281,9 @@ mod tests {
         let mut w = LogWriter::create(&path, "vcan0").unwrap();
         let std_frame = Frame::std(0x110, &[0xAB, 0x01, 0xFF]);
         let ext_frame = Frame::new(CanId::Extended(0x110), &[1, 2]);
-        w.frame(1_702_467_600_000_123, &std_frame, Direction::Rx)
+        w.frame(1_702_467_600_000_123, &std_frame, FrameDirection::Rx)
             .unwrap();
-        w.frame(1_702_467_600_000_124, &ext_frame, Direction::Tx)
+        w.frame(1_702_467_600_000_124, &ext_frame, FrameDirection::Tx)
             .unwrap();
         w.error(5, 0x2000_0040, &[0; 8]).unwrap();
         w.tick(1_702_467_600_000_500).unwrap();
@@ -286,7 +299,7 @@ mod tests {
         let lines = read_log(&path).unwrap();
         assert_eq!(lines[0].t_us, 1_702_467_600_000_123);
         assert_eq!(lines[0].entry, Entry::Data(std_frame));
-        assert_eq!(lines[0].dir, Some(Direction::Rx));
+        assert_eq!(lines[0].dir, Some(FrameDirection::Rx));
         assert_eq!(lines[1].entry, Entry::Data(ext_frame));
         assert_eq!(lines[2].entry, Entry::Error(0x2000_0040, [0; 8]));
         assert_eq!(lines[3].entry, Entry::Tick);

@@ -3,5 +3,5 @@
 mod candump;
 mod replay;
 
-pub use candump::{Direction, Entry, LogError, LogLine, LogWriter, TICK_DEVICE, read_log};
+pub use candump::{Entry, FrameDirection, LogError, LogLine, LogWriter, TICK_DEVICE, read_log};
 pub use replay::{JUMP_PERIODS, ReplayError, ReplayReport, TimeJumps, replay};

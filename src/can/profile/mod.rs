@@ -23,7 +23,7 @@ use crate::can::gateway::TxFrames;
 use crate::can::gateway::supervision::RejectCounts;
 use crate::can::protocol::{CodecError, Plan, PlanError};
 use crate::can::{CanId, Frame};
-pub use wheel::{Direction, Wheel, WheelConfig, WheelState, Wheels};
+pub use wheel::{Polarity, Wheel, WheelConfig, WheelState, Wheels};
 
 /// Which drives the robot has.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Deserialize)]

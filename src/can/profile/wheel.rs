@@ -38,30 +38,30 @@ impl Wheel {
 /// other way (the mirrored motor of a differential drive).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
 #[serde(try_from = "i8")]
-pub struct Direction(i8);
+pub struct Polarity(i8);
 
 /// A mounting direction other than 1 or -1.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, thiserror::Error)]
 #[error("direction must be 1 or -1, not {0}")]
-pub struct BadDirection(pub i8);
+pub struct BadPolarity(pub i8);
 
-impl TryFrom<i8> for Direction {
-    type Error = BadDirection;
-    fn try_from(v: i8) -> Result<Self, BadDirection> {
+impl TryFrom<i8> for Polarity {
+    type Error = BadPolarity;
+    fn try_from(v: i8) -> Result<Self, BadPolarity> {
         match v {
-            1 | -1 => Ok(Direction(v)),
-            _ => Err(BadDirection(v)),
+            1 | -1 => Ok(Polarity(v)),
+            _ => Err(BadPolarity(v)),
         }
     }
 }
 
-impl Default for Direction {
+impl Default for Polarity {
     fn default() -> Self {
-        Direction(1)
+        Polarity(1)
     }
 }
 
-impl Direction {
+impl Polarity {
     pub fn sign(self) -> f64 {
         f64::from(self.0)
     }
@@ -89,7 +89,7 @@ pub struct WheelConfig {
     #[serde(default = "one")]
     pub gear_ratio: f64,
     #[serde(default)]
-    pub direction: Direction,
+    pub direction: Polarity,
     /// CiA 402: the motor's rated torque (0x6076) [N·m]; target torque is in per mille of it.
     pub rated_torque_nm: Option<f64>,
     /// ODrive: the motor's torque constant [N·m/A]: the drive turns torque into current, and
@@ -119,7 +119,7 @@ impl Default for WheelConfig {
         WheelConfig {
             node_id: 0,
             gear_ratio: 1.0,
-            direction: Direction::default(),
+            direction: Polarity::default(),
             rated_torque_nm: None,
             torque_constant_nm_per_a: None,
             torque_limit_nm: None,
@@ -254,7 +254,7 @@ mod tests {
     fn conversions_invert_each_other_and_respect_the_mirror() {
         let w = WheelConfig {
             gear_ratio: 15.0,
-            direction: Direction(-1),
+            direction: Polarity(-1),
             ..WheelConfig::default()
         };
         let rev = w.motor_rev(1.25);

@@ -11,7 +11,7 @@ use std::path::PathBuf;
 use super::core::{DriveSim, RobotCore, RobotReport};
 use super::faults::{FaultParseError, FaultPlan};
 use crate::can::gateway::TxFrames;
-use crate::can::log::{Direction, LogWriter};
+use crate::can::log::{FrameDirection, LogWriter};
 use crate::can::profile::{ProfileError, ProfileKind, SyncProducer, Wheels};
 use crate::can::protocol::{CodecError, Plan};
 use crate::can::socket::{Bus, Rx, now_us, sleep_until_us};
@@ -78,7 +78,7 @@ impl Io {
             if self.bus.send(f).is_ok()
                 && let Some(l) = &mut self.log
             {
-                let _ = l.frame(now_us(), f, Direction::Tx);
+                let _ = l.frame(now_us(), f, FrameDirection::Tx);
             }
         }
         self.out.clear();
@@ -94,7 +94,7 @@ impl Io {
             match self.bus.recv_until(deadline_us) {
                 Ok(Rx::Frame(t, f)) => {
                     if let Some(l) = &mut self.log {
-                        let _ = l.frame(t, &f, Direction::Rx);
+                        let _ = l.frame(t, &f, FrameDirection::Rx);
                     }
                     core.on_frame(t, &f, &mut self.out);
                     self.send();

@@ -28,7 +28,7 @@ pub use crate::fmi::identity::ModelKind;
 pub use robot::Robot;
 pub use slot::Slot;
 
-/// The FMI status codes (the same numbers in 2.0 and 3.0).
+/// The FMI status codes, `fmi2Status` and `fmi3Status` (the same numbers in 2.0 and 3.0).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Status {
     Ok = 0,

@@ -1,4 +1,5 @@
-//! The running `WmrRobot`: the plant, stepped by RK4 at control_period/plant_substeps in
+//! The running `WmrRobot` (the FMU of the plant, `model::Plant`; not the CAN face's emulated
+//! robot node, `can::robot`): the plant, stepped by RK4 at control_period/plant_substeps in
 //! co-simulation, or handed to the importer's integrator in model exchange: its continuous
 //! states, their derivatives from the plant's own right-hand side
 //! ([`Plant::state_derivative`]), and time events where the scenario's profiles switch.
