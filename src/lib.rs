@@ -18,6 +18,7 @@ pub mod fmi;
 pub mod laws;
 pub mod model;
 pub mod nets;
+pub mod record;
 pub mod rule;
 pub mod sensors;
 pub mod sim;

@@ -4,10 +4,17 @@
 
 use std::fmt::Write as _;
 
-use super::summary::{ClaimSummary, Quantiles, Summary};
+use super::summary::{ClaimSummary, Quantiles, Report, Summary};
+
+impl Report {
+    /// The summary as markdown tables (the docs').
+    pub fn markdown(&self) -> String {
+        render(&self.summary)
+    }
+}
 
 /// The summary's two tables.
-pub(crate) fn render(s: &Summary) -> String {
+fn render(s: &Summary) -> String {
     let mut out = format!(
         "{} samples × {} laws, seed {}:\n\n| claim | holds | worst case |\n|---|---|---|\n",
         s.samples,

@@ -7,9 +7,9 @@ use std::fmt::Write as _;
 
 use serde::Serialize;
 
-use super::record::{Identity, Record, Status};
+use super::record::{Identity, Record, RunOutcome};
 use super::runner::Options;
-use super::{Campaign, CampaignError, figure};
+use super::{Campaign, CampaignError};
 use crate::laws::LawKind;
 use crate::sim::claims::{CLAIMS, Claim, Condition, LawFigures, Quantity};
 use crate::sim::json;
@@ -208,16 +208,6 @@ impl Report {
         serde_json::to_string_pretty(&value).expect("a JSON value") + "\n"
     }
 
-    /// The SVG: CDFs of the laws' figures, a histogram of each claim's ratios.
-    pub fn svg(&self) -> String {
-        figure::render(self)
-    }
-
-    /// The summary as markdown tables (the docs').
-    pub fn markdown(&self) -> String {
-        super::markdown::render(&self.summary)
-    }
-
     /// The summary as an aligned text table.
     pub fn table(&self) -> String {
         let s = &self.summary;
@@ -307,7 +297,7 @@ fn completed(sample: &Sample, law: LawKind) -> Option<&LawFigures> {
     let slot = LawKind::ALL.iter().position(|&l| l == law)?;
     sample[slot]
         .as_ref()
-        .filter(|r| r.status == Status::Completed)
+        .filter(|r| r.status == RunOutcome::Completed)
         .map(|r| &r.figures)
 }
 

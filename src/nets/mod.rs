@@ -21,7 +21,9 @@ pub use mlp::{MLP_MAX_HIDDEN, MLP_MAX_INPUTS, Mlp, MlpConfig};
 pub use rbf::{RBF_MAX_NODES, Rbf, RbfConfig};
 pub use rng::SplitMix64;
 
-pub(crate) use hash::{FNV_OFFSET, fnv1a, fnv1a_from};
+pub(crate) use hash::fnv1a;
+#[cfg(feature = "fmi")]
+pub(crate) use hash::{FNV_OFFSET, fnv1a_from};
 
 use crate::rule::{BadValue, Rule};
 

@@ -4,16 +4,17 @@
 
 use serde::Serialize;
 
-use super::{Divergence, Figures, Run, RunStatus, simulate_with};
+use super::{Divergence, Run, RunStatus, simulate_with};
 use crate::config::Scenario;
 use crate::laws::{LawError, LawKind};
+use crate::record::Figures;
 
 /// A law's result. Serialized flat: `status`, then the figures when completed or the
 /// divergence when not; never a NaN (a run that produced one is diverged).
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct LawReport {
     pub law: LawKind,
-    pub status: Status,
+    pub status: RunEnd,
     #[serde(skip_serializing_if = "Option::is_none")]
     pub divergence: Option<Divergence>,
     #[serde(flatten, skip_serializing_if = "Option::is_none")]
@@ -22,9 +23,11 @@ pub struct LawReport {
     pub ablation: Option<Ablation>,
 }
 
+/// How a reported run ended, as its report says it (`status`: `completed`, `diverged`); the run's
+/// own [`RunStatus`] carries the divergence.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
 #[serde(rename_all = "kebab-case")]
-pub enum Status {
+pub enum RunEnd {
     Completed,
     Diverged,
 }
@@ -33,7 +36,7 @@ pub enum Status {
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Ablation {
     /// How the run with learning off ended.
-    pub status: Status,
+    pub status: RunEnd,
     /// Steady max‖e‖ ratio (the issue's `ablation_ratio`).
     pub ablation_ratio: Option<f64>,
     /// Steady total variation of τ ratio.
@@ -50,14 +53,14 @@ impl LawReport {
         match &run.status {
             RunStatus::Completed => LawReport {
                 law: run.law,
-                status: Status::Completed,
+                status: RunEnd::Completed,
                 divergence: None,
                 figures: Some(run.figures(&scenario.metrics)),
                 ablation: None,
             },
             RunStatus::Diverged(d) => LawReport {
                 law: run.law,
-                status: Status::Diverged,
+                status: RunEnd::Diverged,
                 divergence: Some(d.clone()),
                 figures: None,
                 ablation: None,

@@ -33,8 +33,8 @@ use crate::control::Controller;
 use crate::estimation::{Estimate, PoseCounters};
 use crate::laws::{ControlInput, ControlOutput, LawKind, StepError};
 use crate::model::{Measurement, Reading, TargetState, Trajectory};
+use crate::record::{EstimateSample, Figures, Sample};
 use crate::sensors::{EncoderConfig, EncoderSample, GyroSample, PoseSample, SensorFrame};
-use crate::sim::{EstimateSample, Figures, Sample};
 
 /// The status frame's state.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]

@@ -1,4 +1,5 @@
-//! The running `WmrRobot`: the plant, stepped by RK4 at control_period/plant_substeps in
+//! The running `WmrRobot` (the FMU of the plant, `model::Plant`; not the CAN face's emulated
+//! robot node, `can::robot`): the plant, stepped by RK4 at control_period/plant_substeps in
 //! co-simulation, or handed to the importer's integrator in model exchange: its continuous
 //! states, their derivatives from the plant's own right-hand side
 //! ([`Plant::state_derivative`]), and time events where the scenario's profiles switch.
@@ -11,9 +12,10 @@
 
 use nalgebra::Vector2;
 
-use super::model::{Model, ModelKind};
+use super::model::Model;
 use crate::config::Scenario;
 use crate::fmi::error::{FmuError, StateFormatError};
+use crate::fmi::identity::ModelKind;
 use crate::fmi::variables::robot::{ROBOT_STATES, input as i, output as o, state};
 use crate::fmi::variables::{ROBOT, RobotConfig, ScenarioConfig, States, Var, raw, robot_inputs};
 use crate::model::{Measurement, Plant, PlantState, Pose, Reading};

@@ -4,13 +4,15 @@
 //! (beyond the dissertation: [`file`]), or streamed by a planner ([`stream`]).
 
 mod csv;
+mod error;
 mod file;
 mod spline;
 mod stream;
 mod timing;
 mod wheels;
 
-pub use file::{FileSpec, FileTarget, PathLimits, TargetFileError};
+pub use error::TargetFileError;
+pub use file::{FileSpec, FileTarget, PathLimits};
 pub use stream::{StreamError, TargetSample, TargetStream};
 pub use wheels::{
     TrackingGeometry, WheelDemand, WheelLimits, WheelMotion, wheel_demand, wheel_motion,
