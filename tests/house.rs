@@ -186,16 +186,7 @@ fn every_unsafe_block_says_why_it_is_sound() {
 
 /// Files that import each other (directly or round a longer loop), each with what keeps them
 /// so. The test fails when a circle not listed appears, or a listed one is gone or changed.
-const KNOWN_CIRCLES: &[(&[&str], &str)] = &[(
-    &[
-        "can/gateway/core.rs",
-        "can/gateway/stops.rs",
-        "can/profile/mod.rs",
-    ],
-    "issue 17: `GatewayState` (which the stops count) and `TxFrames` (which the profiles fill) \
-     are defined in gateway/core.rs, which runs the stops and the profiles; they move to files \
-     of their own once the work in progress on core.rs has landed",
-)];
+const KNOWN_CIRCLES: &[(&[&str], &str)] = &[];
 
 /// One `use` path of a file: the path, what it is known as in the file (its alias or last
 /// segment), and whether the file re-exports it (`pub use`, `pub(crate) use`).

@@ -19,5 +19,7 @@ pub mod robot;
 pub mod rt;
 pub mod sensing;
 pub mod socket;
+mod tx;
 
 pub use frame::{CanId, Frame};
+pub use tx::TxFrames;

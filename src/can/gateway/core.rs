@@ -22,9 +22,11 @@
 
 use super::mapping::{AngleUnwrap, ReadingSource, WmrSignals};
 use super::sensing::{PoseFrameCounts, PoseInput};
+pub use super::state::GatewayState;
 use super::stops::{AfterStop, DEFAULT_RESTART_AFTER_STOP_MS, StopCounts, StopRule};
 use super::supervision::{Input, Protected, RejectCounts};
 use super::target::{TargetFrameCounts, TargetInput};
+pub use crate::can::TxFrames;
 use crate::can::profile::{Command, DriveRx, DriveStatus, Drives, Health, ProfileError};
 use crate::can::protocol::{MAX_SIGNALS, Plan, PlanError};
 use crate::can::{CanId, Frame};
@@ -35,28 +37,6 @@ use crate::laws::{ControlInput, ControlOutput, LawKind, StepError};
 use crate::model::{Measurement, Reading, TargetState, Trajectory};
 use crate::record::{EstimateSample, Figures, Sample};
 use crate::sensors::{EncoderConfig, EncoderSample, GyroSample, PoseSample, SensorFrame};
-
-/// The status frame's state.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum GatewayState {
-    /// No feedback yet, or the drives are starting (not yet accepting torque).
-    Init = 0,
-    Run = 1,
-    Stale = 2,
-    Invalid = 3,
-    BusFault = 4,
-    Stopped = 5,
-    /// A drive reports a fault (or its heartbeat is lost).
-    DriveFault = 6,
-    /// The commander's e-stop is set: the drives' quick stop.
-    EStop = 7,
-    /// The commander's heartbeat is lost (no valid `WMR_Commander` within its timeout): the
-    /// drives' quick stop, as for an e-stop.
-    NoCommander = 8,
-    /// The planner's streamed target is lost (no valid sample within its timeout), or none
-    /// came yet while everything else is ready: the drives' quick stop once the law has run.
-    NoTarget = 9,
-}
 
 /// Where the law's target comes from.
 #[derive(Debug, Clone)]
@@ -77,31 +57,6 @@ pub enum Fault {
     TxQueueFull = 2,
     BusOff = 3,
     Controller = 4,
-}
-
-/// Up to sixteen frames to send, in order (no allocation; a tick of the busiest profile makes
-/// fewer).
-#[derive(Debug, Clone, Copy, Default)]
-pub struct TxFrames {
-    frames: [Frame; 16],
-    n: usize,
-}
-
-impl TxFrames {
-    pub fn clear(&mut self) {
-        self.n = 0;
-    }
-
-    pub fn push(&mut self, f: Frame) {
-        if let Some(slot) = self.frames.get_mut(self.n) {
-            *slot = f;
-            self.n += 1;
-        }
-    }
-
-    pub fn as_slice(&self) -> &[Frame] {
-        self.frames.get(..self.n).unwrap_or(&[])
-    }
 }
 
 impl Fault {

@@ -8,6 +8,7 @@ mod io;
 pub mod mapping;
 mod report;
 pub mod sensing;
+mod state;
 mod stops;
 pub mod supervision;
 mod target;

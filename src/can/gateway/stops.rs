@@ -22,7 +22,7 @@
 
 use serde::Serialize;
 
-use super::core::GatewayState;
+use super::state::GatewayState;
 
 /// The default of `restart_after_stop_ms`: 100 ms, 40 times the drives' feedback timeout
 /// (2.5 ms), five times the commander's cycle. A hold that long is no stall of the feedback:
