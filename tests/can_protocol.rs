@@ -629,39 +629,151 @@ fn replayed_telemetry_is_the_gateways_steps(
     assert!(layout_text.contains("/gateway.state"), "{layout_text}");
 }
 
-/// A drive that sends each feedback frame twice (answering another node's RTR poll, or a
-/// bridge that echoes) gives one cycle, not two, with `wmr` drives: their alive counter
-/// rejects the repeat, and control time and the law's steps follow the robot's clock. CiA 402
-/// and ODrive still count a repeat as a cycle (CiA 402: 6995 law steps in 3996 cycles): see the
-/// README.
+/// A profile's drive feedback ids: those that make a cycle, right and left (the `wmr` encoder
+/// frames, the ODrive estimates, CiA 402 TPDO1), and the others (CiA 402 TPDO2: position, every
+/// tenth SYNC).
+fn feedback_ids(l: &wmr::can::gateway::Loaded) -> ([CanId; 2], Vec<CanId>) {
+    let w = &l.config.wheels;
+    let nodes = [w.right.node_id, w.left.node_id];
+    let id = |m: &str| l.plan.messages[l.plan.message(m).unwrap()].id;
+    match l.config.profile {
+        ProfileKind::Wmr => ([id("WMR_EncR"), id("WMR_EncL")], vec![]),
+        ProfileKind::Odrive => (
+            nodes.map(|n| CanId::Standard((u16::from(n) << 5) | 0x009)),
+            vec![],
+        ),
+        ProfileKind::Cia402 => {
+            let c = nodes.map(wmr::can::profile::cia402::Cobs::of);
+            (
+                c.map(|c| CanId::Standard(c.tpdo1)),
+                c.iter().map(|c| CanId::Standard(c.tpdo2)).collect(),
+            )
+        }
+    }
+}
+
+/// What a closed loop did: the law's steps, the robot's cycles, the rejections, the frames
+/// delivered twice, and every frame the gateway sent but its status (which carries the reject
+/// count), with its time.
+#[derive(Debug)]
+struct LoopRun {
+    steps: u64,
+    robot_cycles: u64,
+    counts: RejectCounts,
+    doubled: Vec<CanId>,
+    sent: Vec<(u64, Frame)>,
+}
+
+/// `cycles` periods of `l`'s closed loop in process with the robot's `faults`, the robot's
+/// frames that `twice` picks (given the period's index and the frame) delivered twice.
+fn loop_run(
+    l: &wmr::can::gateway::Loaded,
+    cycles: u64,
+    faults: &[&str],
+    twice: impl Fn(u64, &Frame) -> bool + 'static,
+) -> LoopRun {
+    let mut bus = Bus::new(l, cycles as usize + 10);
+    bus.robot = common::bus::robot_with_faults(l, faults);
+    let doubled = std::rc::Rc::new(std::cell::RefCell::new(Vec::new()));
+    let (d, period, t0) = (doubled.clone(), bus.period_us, bus.t_us);
+    bus.twice = Some(Box::new(move |t_us, f| {
+        let on = twice((t_us - t0) / period, f);
+        if on {
+            d.borrow_mut().push(f.id);
+        }
+        on
+    }));
+    for _ in 0..cycles {
+        bus.cycle();
+    }
+    let status = l.plan.messages[l.plan.message("WMR_GatewayStatus").unwrap()].id;
+    LoopRun {
+        steps: bus.gateway.steps_run,
+        robot_cycles: bus.robot.cycles(),
+        counts: bus.gateway.counts,
+        doubled: doubled.borrow().clone(),
+        sent: bus
+            .sent
+            .iter()
+            .filter(|(_, f)| f.id != status)
+            .copied()
+            .collect(),
+    }
+}
+
+/// A drive feedback frame delivered twice (a drive answering another node's RTR poll, a
+/// bridge that echoes) is one cycle, not two, in every profile: `wmr` by its alive counter,
+/// CiA 402 by the SYNC (a drive's TPDO1 with no SYNC since its last one is a repeat), ODrive
+/// by time (an estimate within half the estimates' cycle of the axis' last new one is a
+/// repeat). Each repeat is counted as `repeated`, and the gateway does exactly what it did on
+/// the clean bus: the same frames (status apart, which carries the count) at the same times,
+/// so the same law steps and torques. Before, a doubled TPDO1 or estimate doubled the control
+/// rate (9 989 / 9 997 law steps instead of 4 995 / 4 999: the target ran at twice real time).
+/// Cases: every feedback frame twice; only some (the right drive's on every third period, the
+/// left's on every seventh, both for 40 periods); the robot node's `repeat@` fault over 3 000
+/// periods, which also repeats the drives' heartbeats and SDO answers.
 #[test]
-fn a_repeated_feedback_frame_is_one_cycle_with_wmr_drives() {
-    for profile in [ProfileKind::Wmr] {
+fn a_repeated_feedback_frame_is_one_cycle_in_every_profile() {
+    for profile in [ProfileKind::Wmr, ProfileKind::Odrive, ProfileKind::Cia402] {
         let name = profile.name();
         let l = loaded(profile);
-        let run = |faults: &[&str]| {
-            let mut bus = Bus::new(&l, 5000);
-            bus.robot = common::bus::robot_with_faults(&l, faults);
-            for _ in 0..4000 {
-                bus.cycle();
-            }
-            (bus.gateway.steps_run, bus.robot.cycles())
-        };
-        let (clean_steps, clean_cycles) = run(&[]);
-        let (steps, cycles) = run(&["repeat@500+3000"]);
+        let (cycle_ids, others) = feedback_ids(&l);
+        let [right, left] = cycle_ids;
+        let cycles = 5000;
+        let clean = loop_run(&l, cycles, &[], |_, _| false);
+        assert_eq!(clean.counts, RejectCounts::default(), "{name}: {clean:?}");
+        let o = others.clone();
+        let every = loop_run(&l, cycles, &[], move |_, f| {
+            f.id == right || f.id == left || o.contains(&f.id)
+        });
+        let o = others.clone();
+        let some = loop_run(&l, cycles, &[], move |k, f| {
+            let burst = (2000..2040).contains(&k);
+            let is = |id: CanId| f.id == id;
+            (is(right) && (k % 3 == 0 || burst))
+                || (is(left) && (k % 7 == 0 || burst))
+                || (o.contains(&f.id) && burst)
+        });
+        let fault = loop_run(&l, cycles, &["repeat@500+3000"], |_, _| false);
         eprintln!(
-            "{name}: law steps {steps} in {cycles} robot cycles with every feedback frame twice \
-             for 3000 (clean: {clean_steps} in {clean_cycles})"
+            "{name}: clean {} law steps in {} robot cycles; every feedback frame twice: {} \
+             law steps ({} repeats counted, {} frames doubled); some: {} ({} of {}); \
+             repeat@500+3000: {} ({} repeats counted)",
+            clean.steps,
+            clean.robot_cycles,
+            every.steps,
+            every.counts.repeated,
+            every.doubled.len(),
+            some.steps,
+            some.counts.repeated,
+            some.doubled.len(),
+            fault.steps,
+            fault.counts.repeated,
         );
-        assert_eq!(cycles, clean_cycles, "{name}");
+        for (case, run) in [("every", &every), ("some", &some)] {
+            let cycle_frames = run.doubled.iter().filter(|&&id| id == right || id == left);
+            let extra = cycle_frames.count() as u32;
+            assert!(extra > 1000, "{name} {case}: {} doubled", run.doubled.len());
+            // CiA 402's TPDO2 has no cycle to double: taken again as it is, not a repeat.
+            assert_eq!(run.counts.repeated, extra, "{name} {case}: each counted");
+            assert_eq!(run.counts.total(), extra, "{name} {case}: nothing else");
+            assert_eq!(run.robot_cycles, clean.robot_cycles, "{name} {case}");
+            assert_eq!(run.steps, clean.steps, "{name} {case}: law steps");
+            assert!(
+                run.sent == clean.sent,
+                "{name} {case}: the gateway did otherwise"
+            );
+        }
+        // Both drives' feedback twice for 3 000 periods (ODrive: 5 940, the robot node's twelve
+        // frames of a period leaving no room for the repeats in the periods that also carry
+        // the axes' heartbeats and telemetry).
         assert!(
-            steps <= cycles,
-            "{name}: {steps} law steps in {cycles} cycles"
+            fault.counts.repeated >= 2 * 3000 - 100,
+            "{name}: {:?}",
+            fault.counts
         );
-        assert!(
-            steps + 20 >= clean_steps,
-            "{name}: {steps} vs {clean_steps}"
-        );
+        assert_eq!(fault.robot_cycles, clean.robot_cycles, "{name} repeat@");
+        assert_eq!(fault.steps, clean.steps, "{name} repeat@: law steps");
     }
 }
 

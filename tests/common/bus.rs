@@ -105,7 +105,13 @@ pub struct Bus {
     pub tick_phase_us: u64,
     /// A candump log of what the gateway got and sent, ticks included, as its loop logs.
     pub log: Option<wmr::can::log::LogWriter>,
+    /// Which of the robot's frames reach the gateway twice (right after the first time), given
+    /// the period's start [µs]: a drive answering another node's RTR poll, a bridge's echo.
+    pub twice: Option<Twice>,
 }
+
+/// Picks the robot's frames that reach the gateway twice: (period's start [µs], frame).
+pub type Twice = Box<dyn FnMut(u64, &Frame) -> bool>;
 
 impl Bus {
     pub fn new(l: &Loaded, capacity: usize) -> Bus {
@@ -121,6 +127,7 @@ impl Bus {
             robot_heard: true,
             tick_phase_us: 500,
             log: None,
+            twice: None,
         }
     }
 
@@ -130,9 +137,20 @@ impl Bus {
         }
     }
 
+    /// Queues the robot's frames for the gateway, those `twice` picks twice.
+    fn queue_for_gateway(&mut self, frames: &[Frame], to_gw: &mut VecDeque<Frame>) {
+        for f in frames {
+            to_gw.push_back(*f);
+            if self.twice.as_mut().is_some_and(|twice| twice(self.t_us, f)) {
+                to_gw.push_back(*f);
+            }
+        }
+    }
+
     /// Delivers frames both ways until nobody has anything more to say.
     fn exchange(&mut self, t_us: u64, from_robot: &TxFrames, from_gateway: &TxFrames) {
-        let mut to_gw: VecDeque<Frame> = from_robot.as_slice().iter().copied().collect();
+        let mut to_gw = VecDeque::new();
+        self.queue_for_gateway(from_robot.as_slice(), &mut to_gw);
         let mut to_robot: VecDeque<Frame> = from_gateway.as_slice().iter().copied().collect();
         for f in from_gateway.as_slice() {
             self.sent.push((t_us, *f));
@@ -150,7 +168,7 @@ impl Bus {
                 out.clear();
                 self.robot.on_frame(t_us + 20, &f, &mut out);
                 if self.robot_heard {
-                    to_gw.extend(out.as_slice().iter().copied());
+                    self.queue_for_gateway(out.as_slice(), &mut to_gw);
                 }
             }
             if let Some(f) = to_gw.pop_front() {

@@ -261,7 +261,11 @@ impl Drives {
         }
         match kind {
             ProfileKind::Wmr => Ok(Drives::Wmr(wmr::WmrDrives::new(plan, scale)?)),
-            ProfileKind::Odrive => Ok(Drives::Odrive(odrive::OdriveDrives::new(wheels, scale)?)),
+            ProfileKind::Odrive => Ok(Drives::Odrive(odrive::OdriveDrives::new(
+                wheels,
+                plan.control_period_us(),
+                scale,
+            )?)),
             ProfileKind::Cia402 => {
                 let timing = cia402::master::Timing {
                     period_us: plan.control_period_us() * u64::from(scale.max(1)),

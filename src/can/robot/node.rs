@@ -3,7 +3,10 @@
 //! (zero-order hold, as the native simulator), then sends what the sensors read; in between it
 //! hands every received frame to the core and sends what the core answers. With `lockstep`,
 //! the plant steps as soon as the command answering the last feedback arrives, so a closed
-//! loop's result does not depend on how fast the machine is.
+//! loop's result does not depend on how fast the machine is; but its cycles never come faster
+//! than real time (one unscaled control period of wall time apart at least), as a real
+//! drive's: the `odrive` profile takes an estimate within half a cycle of the last for a
+//! repeat.
 
 use std::fmt::Write as _;
 use std::path::PathBuf;
@@ -153,6 +156,7 @@ pub fn run_robot(
     // The plant runs `steps` periods once the drives are enabled (they may take a few cycles
     // to arm); `k` counts the periods on the bus.
     let mut k = 0u64;
+    let mut last_sense_us = 0u64;
     loop {
         if k > 0 {
             core.advance(now_us());
@@ -175,6 +179,9 @@ pub fn run_robot(
             break;
         }
         if opts.lockstep {
+            // No faster than real time (what comes meanwhile is read past below).
+            sleep_until_us(last_sense_us.saturating_add(control_period_us));
+            last_sense_us = now_us();
             // Whatever is queued answers earlier cycles: read it past (counters still see
             // it), so the next command is the answer to this cycle.
             io.collect(&mut core, 0, false);

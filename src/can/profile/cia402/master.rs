@@ -14,7 +14,8 @@
 //! operation; a fault is reset (a rising edge of bit 7) after a pause.
 //!
 //! Every control period (the tick) the master sends SYNC, unless another node produces it.
-//! A drive cycle is complete when both drives' TPDO1 arrived; the law's torques go out in
+//! A drive cycle is complete when both drives' TPDO1 of a SYNC arrived (a TPDO1 with no SYNC
+//! since the drive's last one is a repeat: counted, not a cycle); the law's torques go out in
 //! RPDO1 (per mille of the rated torque 0x6076). Supervision: the drives' heartbeat
 //! (consumer timeout), their TPDOs' age, their statusword's fault bit and their EMCY
 //! messages. Stale feedback, an e-stop or stopping: quick stop (the drive reacts as 0x605A
@@ -185,6 +186,9 @@ struct Node {
     heartbeat_state: Option<u8>,
     /// TPDO1 (statusword, velocity) since the last cycle.
     got: bool,
+    /// A SYNC came since this drive's last TPDO1 taken: its next TPDO1 is that SYNC's sample
+    /// (TPDO1 goes out on every SYNC, transmission type 1); without one it is a repeat.
+    synced: bool,
     last_pos: Option<i32>,
     counts: i64,
     vel: i32,
@@ -295,6 +299,7 @@ impl Cia402Drives {
                 heartbeat: Freshness::new(3 * u64::from(heartbeat_ms) * 1000),
                 heartbeat_state: None,
                 got: false,
+                synced: false,
                 last_pos: None,
                 counts: 0,
                 vel: 0,
@@ -437,6 +442,13 @@ impl Cia402Drives {
             n.tpdo.rejected();
             return DriveRx::Rejected(w);
         };
+        if which == 0 && !n.synced {
+            // A TPDO1 with no SYNC since this drive's last one (an RTR answer, a bridge's
+            // echo, a drive that also sends on an event): not a new sample. Counted, its values
+            // not taken, no cycle; the input stays valid (the frame is not corrupt) and ages.
+            counts.add(Reject::Repeated);
+            return DriveRx::Rejected(w);
+        }
         for (o, raw) in values {
             match o.index {
                 0x6041 => {
@@ -464,6 +476,7 @@ impl Cia402Drives {
         }
         if which == 0 {
             n.got = true;
+            n.synced = false;
             n.tpdo.valid(t_us);
             DriveRx::Feedback(w)
         } else {
@@ -482,7 +495,7 @@ impl Cia402Drives {
             return DriveRx::NotMine;
         };
         if id == super::COB_SYNC && !self.sync_producer {
-            self.syncs += 1;
+            self.on_sync();
             return DriveRx::Consumed;
         }
         for w in Wheel::BOTH {
@@ -575,7 +588,16 @@ impl Cia402Drives {
         }
         if self.sync_producer {
             out.push(Frame::std(super::COB_SYNC, &[]));
-            self.syncs += 1;
+            self.on_sync();
+        }
+    }
+
+    /// A SYNC sent or heard: control time moves by one period, and each drive's next TPDO1 is
+    /// this SYNC's sample.
+    fn on_sync(&mut self) {
+        self.syncs += 1;
+        for n in &mut self.nodes {
+            n.synced = true;
         }
     }
 
@@ -604,10 +626,12 @@ impl Cia402Drives {
         h
     }
 
-    /// Both drives' TPDO1 after a SYNC: by how many SYNCs control time moved. A pair with no
-    /// SYNC since the last cycle still counts as one (drives whose TPDO1 also goes out on an
-    /// event, as python-canopen's does, would otherwise never cycle): a repeated TPDO1 is
-    /// still a cycle of its own here (issue 16).
+    /// Both drives' TPDO1 after a SYNC: by how many SYNCs control time moved. A cycle is a
+    /// SYNC's: each drive's first TPDO1 after a SYNC is taken, any other TPDO1 before the next
+    /// SYNC is a repeat ([`Reject::Repeated`], in `on_tpdo`), so a doubled TPDO1 (an RTR
+    /// answer, an echo) cannot double the control rate. The pair that completes a cycle always
+    /// has a SYNC since the last cycle (the second drive's TPDO1 of the last one needs a new
+    /// SYNC); only after a bus fault's resync, which forgets the count, can it have none: one.
     pub fn take_cycle(&mut self) -> Option<u64> {
         if !self.nodes.iter().all(|n| n.got) {
             return None;

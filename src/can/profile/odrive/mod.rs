@@ -27,6 +27,16 @@
 //! and `Get_Torques` (0x01C), when a drive sends them, are decoded and kept for the report.
 //! ODrive frames carry no CRC or counter: they
 //! are guarded by their length, their DBC ranges (NaN included) and their timeouts.
+//!
+//! Cycles: an axis sends its estimates every `encoder_msg_rate_ms` (the DBC's cycle of
+//! Get_Encoder_Estimates, 1 ms), and a cycle is both axes' new estimates. An estimate received
+//! less than half that cycle after the axis' last new one is a repeat (an answer to another
+//! node's RTR poll, a bridge's echo): counted as [`Reject::Repeated`], its values not taken, no
+//! cycle. Half the cycle is the one threshold that keeps a drive's jitter (below half a cycle)
+//! from swallowing a cyclic estimate and one extra estimate per cycle, wherever it falls, from
+//! making a second cycle (before half a cycle it is the repeat, after it the next cyclic one
+//! is). The threshold is the DBC's, not stretched by `--time-scale`: a slowed bus only makes it
+//! more lenient, and the robot node in lockstep sends its cycles no faster than real time.
 
 pub mod sim;
 
@@ -198,6 +208,8 @@ struct Axis {
     pos_rev: f64,
     vel_rev_s: f64,
     new: bool,
+    /// When the axis' last new estimate arrived.
+    last_new_us: Option<u64>,
 }
 
 /// The gateway's side of two ODrive axes.
@@ -214,11 +226,23 @@ pub struct OdriveDrives {
     pub telemetry: [AxisTelemetry; 2],
     /// Estop frames sent.
     pub estops_sent: u64,
+    /// An estimate sooner than this after the axis' last new one is a repeat [µs].
+    repeat_within_us: u64,
 }
 
 impl OdriveDrives {
-    pub fn new(wheels: &Wheels, scale: u32) -> Result<OdriveDrives, super::ProfileError> {
+    /// `period_us`: the control period (unscaled), for drives whose DBC gives the estimates no
+    /// cycle.
+    pub fn new(
+        wheels: &Wheels,
+        period_us: u64,
+        scale: u32,
+    ) -> Result<OdriveDrives, super::ProfileError> {
         let (_, sig, msgs) = axes(wheels)?;
+        let cycle_us = match u64::from(msgs[0].estimates.cycle_us) {
+            0 => period_us,
+            c => c,
+        };
         let scale = u64::from(scale.max(1));
         let timeout = |m: &MessagePlan| u64::from(m.timeout_us.max(1)) * scale;
         let axis = |m: &AxisMessages| Axis {
@@ -230,6 +254,7 @@ impl OdriveDrives {
             pos_rev: 0.0,
             vel_rev_s: 0.0,
             new: false,
+            last_new_us: None,
         };
         let limits = |w: Wheel| {
             wheels
@@ -246,6 +271,7 @@ impl OdriveDrives {
             limits: [limits(Wheel::Right)?, limits(Wheel::Left)?],
             telemetry: [AxisTelemetry::default(); 2],
             estops_sent: 0,
+            repeat_within_us: cycle_us / 2,
             axis: [axis(&msgs[0]), axis(&msgs[1])],
             msgs,
             wheels: *wheels,
@@ -296,13 +322,27 @@ impl OdriveDrives {
                     Ok(()) if m.estimates.out_of_range(&v).is_some() => Err(Reject::Range),
                     Ok(()) => Ok(()),
                 };
+                // A step back in time (a log's jump) cannot be judged: the estimate is new.
+                let repeat = a
+                    .last_new_us
+                    .is_some_and(|l| t_us >= l && t_us - l < self.repeat_within_us);
+                let verdict = match verdict {
+                    Ok(()) if repeat => Err(Reject::Repeated),
+                    v => v,
+                };
                 return match verdict {
                     Ok(()) => {
+                        a.last_new_us = Some(t_us);
                         a.estimates.valid(t_us);
                         a.pos_rev = v[self.sig.pos];
                         a.vel_rev_s = v[self.sig.vel];
                         a.new = true;
                         DriveRx::Feedback(w)
+                    }
+                    Err(Reject::Repeated) => {
+                        // Not corrupt: the input stays valid, and ages.
+                        counts.add(Reject::Repeated);
+                        DriveRx::Rejected(w)
                     }
                     Err(r) => {
                         counts.add(r);
@@ -444,7 +484,8 @@ impl OdriveDrives {
         h
     }
 
-    /// Both axes' estimates of a new cycle (the protocol carries no counter: one period each).
+    /// Both axes' new estimates: a cycle (the protocol carries no counter: one period each;
+    /// repeats are not new, see the module's doc).
     pub fn take_cycle(&mut self) -> Option<u64> {
         if !(self.axis[0].new && self.axis[1].new) {
             return None;
