@@ -263,6 +263,9 @@ fn gateway_vs_native(name: &str, scenario: &Path, s: u32, wall: Duration, r: &se
     );
     // A few cycles go to the start-up and the stop.
     assert!(r["steps"].as_u64().unwrap() >= steps * 98 / 100, "{r}");
+    // The robot node repeats nothing, and its lockstep cycles, as fast as the gateway answers
+    // but never faster than real time, are never taken for repeats (ODrive's rule is by time).
+    assert_eq!(r["rejected"]["repeated"].as_u64(), Some(0), "{name}: {r}");
     let rel = |a: f64, b: f64| (a - b).abs() / b.abs();
     assert!(get("ss_max_norm_e_m") < 2.0 * native.ss_max_norm_e_m, "{f}");
     assert!(rel(get("ss_rms_e_m"), native.ss_rms_e_m) < 0.05, "{f}");

@@ -156,7 +156,8 @@ pub fn run_robot(
     // The plant runs `steps` periods once the drives are enabled (they may take a few cycles
     // to arm); `k` counts the periods on the bus.
     let mut k = 0u64;
-    let mut last_sense_us = 0u64;
+    // When the last cycle's frames had all gone out.
+    let mut last_sent_us = 0u64;
     loop {
         if k > 0 {
             core.advance(now_us());
@@ -179,9 +180,12 @@ pub fn run_robot(
             break;
         }
         if opts.lockstep {
-            // No faster than real time (what comes meanwhile is read past below).
-            sleep_until_us(last_sense_us.saturating_add(control_period_us));
-            last_sense_us = now_us();
+            // No faster than real time: a frame of this cycle goes out a period or more after
+            // the last cycle's last (what comes meanwhile is read past below).
+            let due_us = last_sent_us.saturating_add(control_period_us);
+            if now_us() < due_us {
+                sleep_until_us(due_us);
+            }
             // Whatever is queued answers earlier cycles: read it past (counters still see
             // it), so the next command is the answer to this cycle.
             io.collect(&mut core, 0, false);
@@ -192,6 +196,7 @@ pub fn run_robot(
                 source,
             })?;
         io.send();
+        last_sent_us = now_us();
         let deadline = if opts.lockstep {
             now_us() + 1_000_000
         } else {
