@@ -181,10 +181,12 @@ pub fn run_robot(
         }
         if opts.lockstep {
             // No faster than real time: a frame of this cycle goes out a period or more after
-            // the last cycle's last (what comes meanwhile is read past below).
+            // the last cycle's last (what comes meanwhile is read past below). A busy wait, at
+            // most a period: a sleep that short overshoots by milliseconds in an emulated guest
+            // (the ODrive vcan loop took 453 s instead of 48).
             let due_us = last_sent_us.saturating_add(control_period_us);
-            if now_us() < due_us {
-                sleep_until_us(due_us);
+            while now_us() < due_us {
+                std::hint::spin_loop();
             }
             // Whatever is queued answers earlier cycles: read it past (counters still see
             // it), so the next command is the answer to this cycle.
