@@ -3,7 +3,10 @@
 //! (zero-order hold, as the native simulator), then sends what the sensors read; in between it
 //! hands every received frame to the core and sends what the core answers. With `lockstep`,
 //! the plant steps as soon as the command answering the last feedback arrives, so a closed
-//! loop's result does not depend on how fast the machine is.
+//! loop's result does not depend on how fast the machine is; with ODrive drives its cycles
+//! never come faster than real time (one unscaled control period of wall time apart at least),
+//! as a real drive's: the `odrive` profile takes an estimate within half a cycle of the last
+//! for a repeat.
 
 use std::fmt::Write as _;
 use std::path::PathBuf;
@@ -160,6 +163,8 @@ pub fn run_robot(
     // The plant runs `steps` periods once the drives are enabled (they may take a few cycles
     // to arm); `k` counts the periods on the bus.
     let mut k = 0u64;
+    // When the last cycle's frames had all gone out.
+    let mut last_sent_us = 0u64;
     loop {
         if k > 0 {
             core.advance(now_us());
@@ -182,6 +187,17 @@ pub fn run_robot(
             break;
         }
         if opts.lockstep {
+            // ODrive drives no faster than real time (the gateway tells a repeated estimate by
+            // its time: within half a cycle of the axis' last): a frame of this cycle goes out
+            // a period or more after the last cycle's last (what comes meanwhile is read past
+            // below). A busy wait, at most a period: a sleep that short overshoots by
+            // milliseconds in an emulated guest (the ODrive vcan loop took 453 s instead of
+            // 48). The other profiles tell a repeat by a counter or the SYNC: they step as fast
+            // as the gateway answers, and leave the guest's CPU to the others.
+            let due_us = last_sent_us.saturating_add(control_period_us);
+            while opts.profile == ProfileKind::Odrive && now_us() < due_us {
+                std::hint::spin_loop();
+            }
             // Whatever is queued answers earlier cycles: read it past (counters still see
             // it), so the next command is the answer to this cycle.
             io.collect(&mut core, 0, false);
@@ -192,6 +208,7 @@ pub fn run_robot(
                 source,
             })?;
         io.send();
+        last_sent_us = now_us();
         let deadline = if opts.lockstep {
             now_us() + 1_000_000
         } else {
