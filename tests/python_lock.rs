@@ -2,9 +2,9 @@
 //! scripts/test-python and scripts/test-fmu build them `--locked`: every package of the main
 //! lock must be in them at the same version, with the same dependencies, or that build fails
 //! in CI. After changing the main dependencies, run `cargo metadata --format-version 1
-//! >/dev/null` in python/ and in fmu/abi-check/ and commit their locks. The Python crate builds
-//! the core without the CAN face (`default-features = false`), so its lock lacks what only
-//! that face uses: a package of the main lock it has must be there at the main lock's version.
+//! >/dev/null` in python/ and in fmu/abi-check/ and commit their locks. A crate may build the
+//! core with other features (without the CAN face), so its lock may lack what only a face uses:
+//! a package of the main lock it has must be there at the main lock's version.
 
 use std::collections::{BTreeMap, BTreeSet};
 use std::path::Path;
