@@ -4,7 +4,7 @@
 
 use std::fmt::Write as _;
 
-use super::summary::{ClaimSummary, Quantiles, Report, Summary};
+use super::summary::{ClaimSummary, Quantiles, Report, Summary, percent};
 
 impl Report {
     /// The summary as markdown tables (the docs').
@@ -88,8 +88,4 @@ fn quantiles(q: &Option<Quantiles>) -> String {
 /// Markdown table cells: a `|` in the text escaped.
 fn cell(text: &str) -> String {
     text.replace('|', "\\|")
-}
-
-fn percent(f: f64) -> String {
-    format!("{:.1} %", 100.0 * f)
 }

@@ -288,7 +288,7 @@ fn fraction(count: usize, of: usize) -> f64 {
     }
 }
 
-fn percent(f: f64) -> String {
+pub(super) fn percent(f: f64) -> String {
     format!("{:.1} %", 100.0 * f)
 }
 

@@ -50,7 +50,7 @@ impl AngleUnwrap {
 }
 
 /// One message and the signal index of each named field, resolved once.
-fn lookup<const N: usize>(
+pub(crate) fn lookup<const N: usize>(
     plan: &Plan,
     message: &str,
     signals: [&str; N],

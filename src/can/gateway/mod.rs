@@ -11,7 +11,7 @@ pub mod sensing;
 mod state;
 mod stops;
 pub mod supervision;
-mod target;
+pub(crate) mod target;
 mod telemetry;
 
 pub use config::{ConfigError, GatewayConfig, Loaded, TargetFrom};

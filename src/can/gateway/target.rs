@@ -10,10 +10,19 @@
 use nalgebra::Vector2;
 use serde::Serialize;
 
+use super::mapping::lookup;
 use super::supervision::{Freshness, Protected, RejectCounts};
 use crate::can::Frame;
 use crate::can::protocol::{Plan, PlanError};
 use crate::model::{TargetSample, TargetState, TargetStream};
+
+/// `WMR_TargetMotion`'s signals: the target's velocity and acceleration.
+pub(crate) const MOTION_SIGNALS: [&str; 4] = [
+    "TargetMotion_Vx",
+    "TargetMotion_Vy",
+    "TargetMotion_Ax",
+    "TargetMotion_Ay",
+];
 
 /// What became of the planner's frames accepted.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize)]
@@ -66,23 +75,14 @@ impl TargetInput {
     pub fn new(plan: &Plan, scale: u32) -> Result<TargetInput, PlanError> {
         let target = Protected::new(plan, "WMR_Target", scale)?;
         let motion = Protected::new(plan, "WMR_TargetMotion", scale)?;
-        let t = &plan.messages[target.msg()];
-        let m = &plan.messages[motion.msg()];
-        let timeout_us = u64::from(t.timeout_us);
+        let (_, pos) = lookup(plan, "WMR_Target", ["Target_X", "Target_Y", "Target_Age"])?;
+        let (_, rates) = lookup(plan, "WMR_TargetMotion", MOTION_SIGNALS)?;
+        let timeout_us = u64::from(plan.messages[target.msg()].timeout_us);
         Ok(TargetInput {
             target,
             motion,
-            pos: [
-                t.signal("Target_X")?,
-                t.signal("Target_Y")?,
-                t.signal("Target_Age")?,
-            ],
-            rates: [
-                m.signal("TargetMotion_Vx")?,
-                m.signal("TargetMotion_Vy")?,
-                m.signal("TargetMotion_Ax")?,
-                m.signal("TargetMotion_Ay")?,
-            ],
+            pos,
+            rates,
             pending: None,
             ready: None,
             paired: Freshness::new(timeout_us * u64::from(scale.max(1))),

@@ -4,7 +4,9 @@
 //! knowing it. Beyond what the scenario's target asks, it is a planner as any: frames at its
 //! rate, nothing of the control rate.
 
-use crate::can::gateway::TxFrames;
+use crate::can::TxFrames;
+use crate::can::gateway::mapping::lookup;
+use crate::can::gateway::target::MOTION_SIGNALS;
 use crate::can::protocol::{CodecError, MAX_SIGNALS, Plan, PlanError};
 use crate::model::Trajectory;
 
@@ -23,26 +25,14 @@ pub(crate) struct Planner {
 
 impl Planner {
     pub(crate) fn new(plan: &Plan, target: Trajectory) -> Result<Planner, PlanError> {
-        let (t, m) = (
-            plan.message("WMR_Target")?,
-            plan.message("WMR_TargetMotion")?,
-        );
-        let (tm, mm) = (&plan.messages[t], &plan.messages[m]);
-        let every = u64::from(tm.cycle_us) / plan.control_period_us().max(1);
+        let (t, pos) = lookup(plan, "WMR_Target", ["Target_X", "Target_Y", "Target_Age"])?;
+        let (m, rates) = lookup(plan, "WMR_TargetMotion", MOTION_SIGNALS)?;
+        let every = u64::from(plan.messages[t].cycle_us) / plan.control_period_us().max(1);
         Ok(Planner {
             target,
             msgs: [t, m],
-            pos: [
-                tm.signal("Target_X")?,
-                tm.signal("Target_Y")?,
-                tm.signal("Target_Age")?,
-            ],
-            rates: [
-                mm.signal("TargetMotion_Vx")?,
-                mm.signal("TargetMotion_Vy")?,
-                mm.signal("TargetMotion_Ax")?,
-                mm.signal("TargetMotion_Ay")?,
-            ],
+            pos,
+            rates,
             every: every.max(1),
             counter: 0,
         })
