@@ -8,8 +8,8 @@
 use std::hint::black_box;
 use std::time::Instant;
 
+use wmr::can::drives::ProfileKind;
 use wmr::can::gateway::TxFrames;
-use wmr::can::profile::ProfileKind;
 use wmr::laws::{Law, LawKind};
 use wmr::sim::record_inputs;
 

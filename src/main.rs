@@ -10,8 +10,9 @@ mod cli;
 
 use clap::{Parser, Subcommand};
 
+use wmr::can::drives::ProfileKind;
 use wmr::can::gateway::{GatewayConfig, GatewayOptions, TelemetryRequest, run_gateway};
-use wmr::can::profile::{ProfileKind, Wheels};
+use wmr::can::profile::Wheels;
 use wmr::can::protocol::{BusLoad, Plan};
 use wmr::can::robot::{RobotOptions, run_robot};
 use wmr::config::Scenario;
@@ -585,7 +586,10 @@ fn bus_load(dbc: Option<&Path>, config: Option<&Path>, limit_percent: f64) -> Re
     let (plan, load) = match config {
         Some(c) => {
             let l = GatewayConfig::load(c).map_err(|e| e.to_string())?;
-            let load = wmr::can::profile::bus_load(l.config.profile, &l.plan, &l.config.wheels)
+            let load = l
+                .config
+                .profile
+                .bus_load(&l.plan, &l.config.wheels)
                 .map_err(|e| e.to_string())?;
             (l.plan, load)
         }

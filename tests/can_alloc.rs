@@ -4,9 +4,9 @@
 //! estimator too. The robot node's core, on the other side of the in-process bus, is counted
 //! too.
 
+use wmr::can::drives::ProfileKind;
 use wmr::can::gateway::TxFrames;
 use wmr::can::log::{FrameDirection, LogWriter};
-use wmr::can::profile::ProfileKind;
 use wmr::laws::LawKind;
 
 mod common;

@@ -9,8 +9,10 @@
 
 use std::path::Path;
 
+use wmr::can::drives::{Drives, ProfileKind};
 use wmr::can::gateway::{Fault, GatewayConfig, GatewayCore, TargetFrom, TxFrames};
-use wmr::can::profile::{Drives, ProfileKind, Wheels};
+use wmr::can::profile::DriveProfile;
+use wmr::can::profile::{DriveSetup, Wheels};
 use wmr::can::protocol::{MAX_SIGNALS, Plan, WMR_DBC};
 use wmr::can::{CanId, Frame};
 use wmr::config::Scenario;
@@ -466,7 +468,10 @@ fn mutated_dbcs_give_a_clear_error_or_a_working_gateway() {
             ..sc.law_context()
         };
         let law = AnyLaw::new(LawKind::Ch4, &sc.laws, &ctx).unwrap();
-        let Ok(drives) = Drives::new(ProfileKind::Wmr, &plan, &Wheels::default(), 1) else {
+        let Ok(drives) = Drives::new(
+            ProfileKind::Wmr,
+            &DriveSetup::new(&plan, &Wheels::default()),
+        ) else {
             refused += 1;
             continue;
         };
@@ -516,7 +521,11 @@ fn a_dbc_whose_ranges_exceed_their_bits_is_refused_at_load() {
     let plan = Plan::from_dbc(&ok).unwrap();
     let sc = scenario();
     let law = sc.build_law(LawKind::Ch4).unwrap();
-    let drives = Drives::new(ProfileKind::Wmr, &plan, &Wheels::default(), 1).unwrap();
+    let drives = Drives::new(
+        ProfileKind::Wmr,
+        &DriveSetup::new(&plan, &Wheels::default()),
+    )
+    .unwrap();
     let mut core = GatewayCore::new(
         plan.clone(),
         drives,
@@ -580,16 +589,19 @@ fn mutated_configs_give_a_clear_error_or_a_gateway() {
 /// Never a panic, and never a drive left silently unusable.
 #[test]
 fn mutated_edss_give_a_clear_error_a_running_gateway_or_a_named_problem() {
+    use wmr::can::drives::EmulatedDrives;
     use wmr::can::profile::cia402::DRIVE_EDS;
-    use wmr::can::robot::{DriveSim, RobotCore};
+    use wmr::can::robot::RobotCore;
+    use wmr::can::robot::drives::cia402::Cia402Emulator;
     let l = loaded(ProfileKind::Cia402);
     let mut rng = Rng(0xED50_0000_0000_0402);
     let (mut refused, mut ran, mut named) = (0, 0, 0);
     let mut problems = std::collections::BTreeMap::<String, u32>::new();
     for _ in 0..300 {
         let eds = mutate_text(&mut rng, DRIVE_EDS);
-        let drives = match DriveSim::cia402(&eds, &l.plan, &l.config.wheels, 1, l.config.sync) {
-            Ok(d) => d,
+        let setup = DriveSetup::new(&l.plan, &l.config.wheels).with_sync(l.config.sync);
+        let drives = match Cia402Emulator::with_eds(&eds, &setup) {
+            Ok(d) => EmulatedDrives::Cia402(d),
             Err(e) => {
                 let e = e.to_string();
                 assert!(e.contains("EDS"), "{e}");

@@ -5,9 +5,11 @@
 use std::collections::HashMap;
 
 use nalgebra::Vector2;
-use wmr::can::gateway::{Fault, GatewayState, Protected, RejectCounts};
-use wmr::can::profile::ProfileKind;
+use wmr::can::drives::ProfileKind;
+use wmr::can::gateway::{Fault, GatewayState};
+use wmr::can::profile::DriveProfile;
 use wmr::can::protocol::{BusLoad, MAX_SIGNALS, Plan, crc8_h2f, e2e_crc};
+use wmr::can::supervision::{Protected, RejectCounts};
 use wmr::can::{CanId, Frame};
 use wmr::laws::LawKind;
 use wmr::sim::simulate;
@@ -151,7 +153,7 @@ fn worst_case_bus_load_with_each_drive_profile_stays_below_70_percent() {
         (ProfileKind::Cia402, 63.33),
     ] {
         let l = loaded(profile);
-        let load = wmr::can::profile::bus_load(profile, &l.plan, &l.config.wheels).unwrap();
+        let load = profile.bus_load(&l.plan, &l.config.wheels).unwrap();
         eprintln!("{}:\n{load}", profile.name());
         assert!((load.worst_percent - expected).abs() < 0.01, "{load}");
         assert!(load.worst_percent < 70.0);

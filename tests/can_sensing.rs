@@ -10,8 +10,8 @@
 use std::path::{Path, PathBuf};
 
 use wmr::can::Frame;
+use wmr::can::drives::ProfileKind;
 use wmr::can::gateway::{GatewayConfig, GatewayCore, TxFrames};
-use wmr::can::profile::ProfileKind;
 use wmr::can::protocol::{MAX_SIGNALS, Plan};
 use wmr::config::Scenario;
 use wmr::laws::{LawKind, tracking_error};
@@ -615,14 +615,9 @@ fn sensors_the_bus_cannot_carry_are_refused_with_the_field_named() {
         assert!(e.contains(field) && e.contains("scenario"), "{name}: {e}");
         if field != "sensors.encoders.counts_per_rev" {
             let l = loaded_on(ProfileKind::Wmr, &realistic("ok", 3.0, ""));
-            let drives = wmr::can::robot::DriveSim::new(
-                ProfileKind::Wmr,
-                &l.plan,
-                &l.config.wheels,
-                1,
-                l.config.sync,
-            )
-            .unwrap();
+            let setup = wmr::can::profile::DriveSetup::new(&l.plan, &l.config.wheels)
+                .with_sync(l.config.sync);
+            let drives = wmr::can::drives::EmulatedDrives::new(ProfileKind::Wmr, &setup).unwrap();
             let r = wmr::can::robot::RobotCore::new(&sc, l.plan.clone(), drives, Vec::new(), 1);
             let e = r
                 .err()

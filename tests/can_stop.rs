@@ -4,8 +4,9 @@
 //! `cargo test --release --test can_stop -- --nocapture`.
 
 use wmr::can::Frame;
+use wmr::can::drives::ProfileKind;
 use wmr::can::gateway::{Fault, GatewayState, Loaded, StopCounts, TxFrames};
-use wmr::can::profile::ProfileKind;
+use wmr::can::profile::DriveProfile;
 
 mod common;
 use common::bus::{Bus, loaded, robot_with_faults};

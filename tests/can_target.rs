@@ -4,8 +4,9 @@
 //! timeout, the stream back runs them again; no target, no torque. Prints the figures docs/can.md
 //! quotes: `cargo test --release --test can_target -- --nocapture`.
 
+use wmr::can::drives::ProfileKind;
 use wmr::can::gateway::{GatewayConfig, GatewayState, Loaded};
-use wmr::can::profile::ProfileKind;
+use wmr::can::profile::DriveProfile;
 use wmr::laws::LawKind;
 use wmr::sim::Figures;
 

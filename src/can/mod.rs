@@ -10,15 +10,18 @@
 //! - [`sensing`]: what a scenario's sensor models ask of the bus, checked before either side
 //!   runs them.
 
+pub mod drives;
 pub mod frame;
 pub mod gateway;
 pub mod log;
+pub mod mapping;
 pub mod profile;
 pub mod protocol;
 pub mod robot;
 pub mod rt;
 pub mod sensing;
 pub mod socket;
+pub mod supervision;
 mod tx;
 
 pub use frame::{CanId, Frame};

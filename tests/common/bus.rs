@@ -6,10 +6,12 @@ use std::collections::VecDeque;
 use std::path::{Path, PathBuf};
 
 use wmr::can::Frame;
+use wmr::can::drives::EmulatedDrives;
+use wmr::can::drives::ProfileKind;
 use wmr::can::gateway::{GatewayConfig, GatewayCore, Loaded, TxFrames};
 use wmr::can::log::FrameDirection;
-use wmr::can::profile::ProfileKind;
-use wmr::can::robot::{DriveSim, RobotCore};
+use wmr::can::profile::DriveSetup;
+use wmr::can::robot::RobotCore;
 
 /// The shipped gateway config of a profile.
 pub fn config_path(profile: ProfileKind) -> &'static Path {
@@ -30,8 +32,12 @@ pub fn repo(path: &str) -> PathBuf {
 
 /// A scratch folder of this test process.
 pub fn scratch(name: &str) -> PathBuf {
+    // A folder per call: tests of one binary run in parallel and may ask for the same name
+    // (one removing its folder while another still writes into it).
+    static CALLS: std::sync::atomic::AtomicU32 = std::sync::atomic::AtomicU32::new(0);
+    let n = CALLS.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
     let d = std::path::Path::new(env!("CARGO_TARGET_TMPDIR"))
-        .join(format!("wmr-can-{}-{name}", std::process::id()));
+        .join(format!("wmr-can-{}-{n}-{name}", std::process::id()));
     std::fs::create_dir_all(&d).unwrap();
     d
 }
@@ -70,14 +76,8 @@ pub fn robot_with_faults(l: &Loaded, faults: &[&str]) -> RobotCore {
         .iter()
         .map(|f| wmr::can::robot::FaultPlan::parse(f, l.plan.control_period_us()).unwrap())
         .collect();
-    let drives = DriveSim::new(
-        l.config.profile,
-        &l.plan,
-        &l.config.wheels,
-        1,
-        l.config.sync,
-    )
-    .unwrap();
+    let setup = DriveSetup::new(&l.plan, &l.config.wheels).with_sync(l.config.sync);
+    let drives = EmulatedDrives::new(l.config.profile, &setup).unwrap();
     RobotCore::new(&l.scenario, l.plan.clone(), drives, faults, 1).unwrap()
 }
 

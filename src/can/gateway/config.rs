@@ -9,7 +9,8 @@ use serde::Deserialize;
 
 use super::core::GatewayCore;
 use super::stops::DEFAULT_RESTART_AFTER_STOP_MS;
-use crate::can::profile::{Drives, ProfileError, ProfileKind, SyncProducer, Wheels};
+use crate::can::drives::{Drives, ProfileKind};
+use crate::can::profile::{DriveSetup, ProfileError, SyncProducer, Wheels};
 use crate::can::protocol::{Plan, PlanError};
 use crate::can::sensing::{SensingError, check_counts, check_timing};
 use crate::config::{Scenario, ScenarioError};
@@ -216,15 +217,13 @@ impl Loaded {
 
     /// The gateway's side of the configured drives.
     pub fn drives(&self, time_scale: u32) -> Result<Drives, ConfigError> {
-        Drives::configured(
-            self.config.profile,
-            &self.plan,
-            &self.config.wheels,
-            time_scale,
-            self.config.sync,
-            self.estimating(),
-        )
-        .map_err(|e| self.profile_error(e))
+        let setup = DriveSetup {
+            counts_every_cycle: self.estimating(),
+            ..DriveSetup::new(&self.plan, &self.config.wheels)
+                .scaled(time_scale)
+                .with_sync(self.config.sync)
+        };
+        Drives::new(self.config.profile, &setup).map_err(|e| self.profile_error(e))
     }
 
     /// The controller this config runs: its law on the DBC's control period, fed by the

@@ -1,7 +1,8 @@
 //! The gateway's state machine: supervised frames and times in, drive and status frames out.
 //! No socket and no clock: the loop (`io.rs`) feeds it, the tests and `wmr replay` feed it the
 //! same way, so a log reproduces bit for bit. What differs between motor drivers is behind the
-//! drive profile ([`Drives`]); supervision, the law and safety are this one logic.
+//! drive profile (a [`DriveProfile`]; by default [`Drives`], any registered one); supervision,
+//! the law and safety are this one logic.
 //!
 //! Trigger: a control step runs when both wheels' feedback of a new drive cycle has arrived and
 //! been accepted (the drives' clock, or the SYNC the gateway produces, sets the rate; computing
@@ -20,15 +21,17 @@
 //! the drives (the profile's quick stop, state `NoTarget`), and before the first one the drives
 //! wait at zero torque.
 
-use super::mapping::{AngleUnwrap, ReadingSource, WmrSignals};
 use super::sensing::{PoseFrameCounts, PoseInput};
 pub use super::state::GatewayState;
 use super::stops::{AfterStop, DEFAULT_RESTART_AFTER_STOP_MS, StopCounts, StopRule};
-use super::supervision::{Input, Protected, RejectCounts};
 use super::target::{TargetFrameCounts, TargetInput};
 pub use crate::can::TxFrames;
-use crate::can::profile::{Command, DriveRx, DriveStatus, Drives, Health, ProfileError};
+use crate::can::drives::Drives;
+use crate::can::mapping::{ReadingSource, WmrSignals};
+use crate::can::profile::{Command, DriveProfile, DriveRx, DriveStatus, Health, ProfileError};
+use crate::can::protocol::AngleUnwrap;
 use crate::can::protocol::{MAX_SIGNALS, Plan, PlanError};
+use crate::can::supervision::{Input, Protected, RejectCounts};
 use crate::can::{CanId, Frame};
 use crate::config::MetricWindows;
 use crate::control::Controller;
@@ -83,7 +86,7 @@ pub struct Masks {
     pub drive_fault: u8,
 }
 
-pub struct GatewayCore {
+pub struct GatewayCore<P: DriveProfile = Drives> {
     pub plan: Plan,
     pub sig: WmrSignals,
     /// The pose and, with the estimator, its age.
@@ -102,7 +105,7 @@ pub struct GatewayCore {
     /// The stops since the law first ran, and whether the law restarts after the one under
     /// way ([`super::stops`]).
     stops: StopRule,
-    pub drives: Drives,
+    pub drives: P,
     /// Rejected input frames, by cause.
     pub counts: RejectCounts,
     /// Accepted input frames (every received frame is accepted, rejected, foreign or held).
@@ -177,17 +180,17 @@ pub struct CycleStatus {
     pub drives: [DriveStatus; 2],
 }
 
-impl GatewayCore {
+impl<P: DriveProfile> GatewayCore<P> {
     /// `capacity`: how many step records to keep (preallocated; later steps are not recorded).
     /// `encoders`: with an estimating `controller`, the encoders the scenario declares.
     pub fn new(
         plan: Plan,
-        drives: Drives,
+        drives: P,
         controller: Controller,
         encoders: Option<EncoderConfig>,
         target: Trajectory,
         capacity: usize,
-    ) -> Result<GatewayCore, ProfileError> {
+    ) -> Result<GatewayCore<P>, ProfileError> {
         Self::with_time_scale(plan, drives, controller, encoders, target, capacity, 1)
     }
 
@@ -198,13 +201,13 @@ impl GatewayCore {
     #[allow(clippy::too_many_arguments)]
     pub fn with_time_scale(
         plan: Plan,
-        drives: Drives,
+        drives: P,
         controller: Controller,
         encoders: Option<EncoderConfig>,
         target: Trajectory,
         capacity: usize,
         scale: u32,
-    ) -> Result<GatewayCore, ProfileError> {
+    ) -> Result<GatewayCore<P>, ProfileError> {
         let scale32 = scale.max(1);
         let scale = u64::from(scale32);
         let sig = WmrSignals::new(&plan)?;

@@ -13,6 +13,7 @@ use super::core::{Fault, GatewayCore, TxFrames};
 use super::report::{FiguresReport, GatewayReport, Histogram, PosesReport};
 use crate::can::CanId;
 use crate::can::log::{FrameDirection, LogWriter};
+use crate::can::profile::DriveProfile;
 use crate::can::rt;
 use crate::can::socket::{Bus, BusError, Rx, now_us, sleep_until_us};
 
@@ -269,7 +270,7 @@ fn setup(
 fn report(loaded: &Loaded, core: &GatewayCore, lp: &Loop) -> GatewayReport {
     let law = loaded.law_kind();
     GatewayReport {
-        profile: core.drives.kind().name(),
+        profile: core.drives.name(),
         drive_problems: core.drives.problems(),
         steps: core.steps_run,
         zero_torque_frames: core.zero_frames,

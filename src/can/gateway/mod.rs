@@ -5,22 +5,18 @@
 mod config;
 mod core;
 mod io;
-pub mod mapping;
 mod report;
 pub mod sensing;
 mod state;
 mod stops;
-pub mod supervision;
 pub(crate) mod target;
 mod telemetry;
 
 pub use config::{ConfigError, GatewayConfig, Loaded, TargetFrom};
 pub use core::{CycleStatus, Fault, GatewayCore, GatewayState, Masks, TargetSource, TxFrames};
 pub use io::{GatewayError, GatewayOptions, IoCounts, run_gateway};
-pub use mapping::{AngleUnwrap, WmrSignals, wrap_two_pi};
 pub use report::{FiguresReport, GatewayReport, Histogram, PosesReport, Quantiles};
 pub use sensing::PoseFrameCounts;
 pub use stops::{DEFAULT_RESTART_AFTER_STOP_MS, StopCounts};
-pub use supervision::{Input, Protected, Reject, RejectCounts};
 pub use target::{TargetFrameCounts, TargetInput};
 pub use telemetry::{TelemetryRequest, write_gateway_telemetry};

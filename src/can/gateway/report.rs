@@ -5,8 +5,8 @@ use serde::Serialize;
 
 use super::sensing::PoseFrameCounts;
 use super::stops::StopCounts;
-use super::supervision::RejectCounts;
 use super::target::TargetFrameCounts;
+use crate::can::supervision::RejectCounts;
 use crate::estimation::PoseCounters;
 use crate::record::Figures;
 

@@ -10,10 +10,10 @@
 //!
 //! Pure translation: no socket, no clock, no allocation.
 
-use super::mapping::WmrSignals;
-use super::supervision::{Freshness, Protected, RejectCounts};
 use crate::can::Frame;
+use crate::can::mapping::WmrSignals;
 use crate::can::protocol::{Plan, PlanError};
+use crate::can::supervision::{Freshness, Protected, RejectCounts};
 use crate::model::Pose;
 use crate::sensors::{PoseSample, wrap_angle};
 

@@ -10,10 +10,10 @@
 use nalgebra::Vector2;
 use serde::Serialize;
 
-use super::mapping::lookup;
-use super::supervision::{Freshness, Protected, RejectCounts};
 use crate::can::Frame;
+use crate::can::protocol::lookup;
 use crate::can::protocol::{Plan, PlanError};
+use crate::can::supervision::{Freshness, Protected, RejectCounts};
 use crate::model::{TargetSample, TargetState, TargetStream};
 
 /// `WMR_TargetMotion`'s signals: the target's velocity and acceleration.

@@ -17,6 +17,7 @@ use crate::can::Frame;
 use crate::can::gateway::{
     ConfigError, Fault, GatewayConfig, GatewayCore, TelemetryRequest, TxFrames,
 };
+use crate::can::profile::DriveProfile;
 use crate::can::socket::BusError;
 
 #[derive(Debug, Clone, PartialEq, Serialize)]

@@ -428,6 +428,21 @@ impl SignalPlan {
     }
 }
 
+/// One message and the signal index of each named field, resolved once.
+pub(crate) fn lookup<const N: usize>(
+    plan: &Plan,
+    message: &str,
+    signals: [&str; N],
+) -> Result<(usize, [usize; N]), PlanError> {
+    let msg = plan.message(message)?;
+    let m = &plan.messages[msg];
+    let mut idx = [0; N];
+    for (i, s) in idx.iter_mut().zip(signals) {
+        *i = m.signal(s)?;
+    }
+    Ok((msg, idx))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -15,171 +15,19 @@
 
 use nalgebra::Vector2;
 
+use super::drives::{DriveEmulator, FeedbackFaults};
 use super::faults::{FaultKind, FaultPlan};
 use super::planner::Planner;
-use crate::can::Frame;
-use crate::can::gateway::TxFrames;
-use crate::can::gateway::mapping::WmrSignals;
-use crate::can::profile::cia402::drive::Drive;
-use crate::can::profile::cia402::{COB_SYNC, DRIVE_EDS};
-use crate::can::profile::odrive::sim::OdriveSim;
-use crate::can::profile::wmr::{FeedbackFaults, WmrDriveSim};
-use crate::can::profile::{ProfileError, ProfileKind, SyncProducer, Wheel, Wheels};
+use crate::can::drives::EmulatedDrives;
+use crate::can::mapping::WmrSignals;
+use crate::can::profile::ProfileError;
+use crate::can::profile::cia402::COB_SYNC;
 use crate::can::protocol::{CodecError, MAX_SIGNALS, Plan, PlanError};
 use crate::can::sensing::check_timing;
+use crate::can::{Frame, TxFrames};
 use crate::config::Scenario;
 use crate::model::{Measurement, Plant, PlantState, Trajectory};
 use crate::sensors::{LatestSamples, SensorFrame, Sensors};
-
-/// The drive side of a profile, as the robot node plays it.
-#[derive(Debug, Clone)]
-// One value per gateway, built once; boxing the larger variants would add a pointer chase to
-// every frame.
-#[allow(clippy::large_enum_variant)]
-pub enum DriveSim {
-    Wmr(WmrDriveSim),
-    Odrive(OdriveSim),
-    /// Two CiA 402 drives; with `sync`, the robot node also produces SYNC (as the bus's
-    /// external SYNC producer, one per cycle, before its drives answer).
-    Cia402 {
-        drives: [Drive; 2],
-        sync: bool,
-    },
-}
-
-impl DriveSim {
-    /// The drives of `kind` with the wheels' configs; `sync` = external: this node produces
-    /// SYNC on a CANopen bus.
-    pub fn new(
-        kind: ProfileKind,
-        plan: &Plan,
-        wheels: &Wheels,
-        scale: u32,
-        sync: SyncProducer,
-    ) -> Result<DriveSim, ProfileError> {
-        let period = plan.control_period_us();
-        match kind {
-            ProfileKind::Wmr => Ok(DriveSim::Wmr(WmrDriveSim::new(plan, scale)?)),
-            ProfileKind::Odrive => Ok(DriveSim::Odrive(OdriveSim::new(wheels, period, scale)?)),
-            ProfileKind::Cia402 => Self::cia402(DRIVE_EDS, plan, wheels, scale, sync),
-        }
-    }
-
-    /// Two CiA 402 drives described by the EDS `eds` (the project's, or another one: a
-    /// different drive).
-    pub fn cia402(
-        eds: &str,
-        plan: &Plan,
-        wheels: &Wheels,
-        scale: u32,
-        sync: SyncProducer,
-    ) -> Result<DriveSim, ProfileError> {
-        let period = plan.control_period_us();
-        let drive = |w: Wheel| {
-            Drive::new(eds, wheels.get(w), period, scale)
-                .map_err(|e| ProfileError::Setup(e.to_string()))
-        };
-        Ok(DriveSim::Cia402 {
-            drives: [drive(Wheel::Right)?, drive(Wheel::Left)?],
-            sync: sync == SyncProducer::External,
-        })
-    }
-
-    fn on_frame(&mut self, plan: &Plan, t_us: u64, f: &Frame, out: &mut TxFrames) {
-        match self {
-            DriveSim::Wmr(d) => d.on_frame(plan, t_us, f),
-            DriveSim::Odrive(d) => d.on_frame(t_us, f),
-            DriveSim::Cia402 { drives, .. } => {
-                for d in drives {
-                    d.on_frame(t_us, f, out);
-                }
-            }
-        }
-    }
-
-    /// The wheel torques applied at `now_us` [N·m], and whether a drive's watchdog zeroed
-    /// them.
-    fn applied(&mut self, now_us: u64) -> ([f64; 2], bool) {
-        match self {
-            DriveSim::Wmr(d) => d.applied(now_us),
-            DriveSim::Odrive(d) => d.applied(now_us),
-            DriveSim::Cia402 { drives, .. } => {
-                let [r, l] = drives;
-                ([r.applied(now_us), l.applied(now_us)], false)
-            }
-        }
-    }
-
-    /// The drives accept torque (the robot's scenario time runs only then: a robot whose
-    /// drives are not armed stands still).
-    fn enabled(&self) -> bool {
-        match self {
-            DriveSim::Wmr(_) => true,
-            DriveSim::Odrive(d) => d.enabled(),
-            DriveSim::Cia402 { drives, .. } => drives.iter().all(Drive::enabled),
-        }
-    }
-
-    fn answered(&self) -> bool {
-        match self {
-            DriveSim::Wmr(d) => d.answered(),
-            DriveSim::Odrive(d) => d.answered(),
-            DriveSim::Cia402 { drives, .. } => drives.iter().all(Drive::answered),
-        }
-    }
-
-    fn feedback(
-        &mut self,
-        plan: &Plan,
-        m: &Measurement,
-        faults: FeedbackFaults,
-        out: &mut TxFrames,
-    ) -> Result<(), CodecError> {
-        match self {
-            DriveSim::Wmr(d) => d.feedback(plan, m, faults, out),
-            DriveSim::Odrive(d) => d.feedback(m, faults.drop, out),
-            DriveSim::Cia402 { drives, sync } => {
-                for (i, d) in drives.iter_mut().enumerate() {
-                    d.sense(m, i);
-                    d.cycle(out);
-                }
-                if *sync && !faults.drop {
-                    let s = Frame::std(COB_SYNC, &[]);
-                    out.push(s);
-                    for d in drives {
-                        d.on_frame(0, &s, out);
-                    }
-                }
-                Ok(())
-            }
-        }
-    }
-
-    /// The right drive's fault cause present (`drive-fault@…`) or gone.
-    fn drive_fault(&mut self, on: bool) {
-        match self {
-            DriveSim::Wmr(_) => {}
-            DriveSim::Odrive(d) => d.drive_fault(on),
-            DriveSim::Cia402 { drives, .. } => {
-                if on {
-                    drives[0].fault(crate::can::profile::cia402::EMCY_GENERIC);
-                } else {
-                    drives[0].clear_fault_cause();
-                }
-            }
-        }
-    }
-
-    fn counts(&self) -> (u64, u64) {
-        match self {
-            DriveSim::Wmr(d) => (d.accepted, d.rejected),
-            DriveSim::Odrive(d) => (d.accepted, d.rejected),
-            DriveSim::Cia402 { drives, .. } => {
-                (drives.iter().map(|d| d.rpdos + d.sdo_requests).sum(), 0)
-            }
-        }
-    }
-}
 
 /// What the robot node did.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
@@ -209,8 +57,8 @@ impl std::fmt::Display for RobotReport {
     }
 }
 
-/// The robot: plant, sensors, drives.
-pub struct RobotCore {
+/// The robot: plant, sensors, drives (of any profile by default; `E` one profile's).
+pub struct RobotCore<E: DriveEmulator = EmulatedDrives> {
     plan: Plan,
     sig: WmrSignals,
     plant: Plant,
@@ -221,7 +69,7 @@ pub struct RobotCore {
     last_frame: Option<SensorFrame>,
     /// Bus time per model time (a pose's age goes out in bus time).
     scale: u32,
-    drives: DriveSim,
+    drives: E,
     faults: Vec<FaultPlan>,
     /// Pose (and its age), IMU alive counters.
     counters: [u8; 2],
@@ -243,15 +91,15 @@ pub struct RobotCore {
     drive_fault: bool,
 }
 
-impl RobotCore {
+impl<E: DriveEmulator> RobotCore<E> {
     /// The robot of `scenario` with its sensors, on a bus slowed `scale` times.
     pub fn new(
         scenario: &Scenario,
         plan: Plan,
-        drives: DriveSim,
+        drives: E,
         faults: Vec<FaultPlan>,
         scale: u32,
-    ) -> Result<RobotCore, ProfileError> {
+    ) -> Result<RobotCore<E>, ProfileError> {
         let sig = WmrSignals::new(&plan)?;
         let commander_every = (u64::from(plan.messages[sig.commander.msg].cycle_us)
             / plan.control_period_us().max(1))
@@ -442,9 +290,9 @@ impl RobotCore {
     /// enabled the robot stands still and its scenario time does not run (the run starts when
     /// its drives are armed); afterwards time runs whatever the drives do.
     pub fn advance(&mut self, now_us: u64) {
-        let (applied, watchdog) = self.drives.applied(now_us);
-        self.applied = applied;
-        if watchdog {
+        let a = self.drives.applied(now_us);
+        self.applied = a.torque_nm;
+        if a.watchdog {
             self.watchdog_cycles += 1;
         }
         self.started |= self.drives.enabled();
@@ -471,17 +319,23 @@ impl RobotCore {
         self.applied
     }
 
+    /// The drives' cycles must be one real control period apart in lockstep (see
+    /// [`DriveEmulator::paced`]).
+    pub fn paced(&self) -> bool {
+        self.drives.paced()
+    }
+
     /// Control periods the plant has run.
     pub fn cycles(&self) -> u64 {
         self.cycles
     }
 
     pub fn report(&self) -> RobotReport {
-        let (accepted, rejected) = self.drives.counts();
+        let c = self.drives.counts();
         RobotReport {
             cycles: self.cycles,
-            commands_accepted: accepted,
-            commands_rejected: rejected,
+            commands_accepted: c.accepted,
+            commands_rejected: c.rejected,
             watchdog_cycles: self.watchdog_cycles,
             final_pose: self.plant.state().pose,
         }

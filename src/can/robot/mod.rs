@@ -6,10 +6,11 @@
 //! same one the FMU exports as `WmrRobot` (`fmi::instance::robot`).
 
 mod core;
+pub mod drives;
 mod faults;
 mod node;
 mod planner;
 
-pub use core::{DriveSim, RobotCore, RobotReport};
+pub use core::{RobotCore, RobotReport};
 pub use faults::{FaultKind, FaultParseError, FaultPlan};
 pub use node::{RobotError, RobotOptions, run_robot};

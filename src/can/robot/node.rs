@@ -11,11 +11,13 @@
 use std::fmt::Write as _;
 use std::path::PathBuf;
 
-use super::core::{DriveSim, RobotCore, RobotReport};
+use super::core::{RobotCore, RobotReport};
 use super::faults::{FaultParseError, FaultPlan};
-use crate::can::gateway::TxFrames;
+use crate::can::TxFrames;
+use crate::can::drives::EmulatedDrives;
+use crate::can::drives::ProfileKind;
 use crate::can::log::{FrameDirection, LogWriter};
-use crate::can::profile::{ProfileError, ProfileKind, SyncProducer, Wheels};
+use crate::can::profile::{DriveSetup, ProfileError, SyncProducer, Wheels};
 use crate::can::protocol::{CodecError, Plan};
 use crate::can::socket::{Bus, Rx, now_us, sleep_until_us};
 use crate::config::Scenario;
@@ -129,7 +131,10 @@ pub fn run_robot(
         .iter()
         .map(|f| FaultPlan::parse(f, control_period_us))
         .collect::<Result<Vec<_>, _>>()?;
-    let drives = DriveSim::new(opts.profile, plan, &opts.wheels, opts.time_scale, opts.sync)?;
+    let setup = DriveSetup::new(plan, &opts.wheels)
+        .scaled(opts.time_scale)
+        .with_sync(opts.sync);
+    let drives = EmulatedDrives::new(opts.profile, &setup)?;
     let mut core = RobotCore::new(scenario, plan.clone(), drives, faults, opts.time_scale)?;
     if opts.planner {
         core.stream_target(scenario.target.clone())
@@ -187,15 +192,15 @@ pub fn run_robot(
             break;
         }
         if opts.lockstep {
-            // ODrive drives no faster than real time (the gateway tells a repeated estimate by
-            // its time: within half a cycle of the axis' last): a frame of this cycle goes out
+            // Paced drives (ODrive's: the gateway tells a repeated estimate by its time, within
+            // half a cycle of the axis' last) no faster than real time: a frame of this cycle goes out
             // a period or more after the last cycle's last (what comes meanwhile is read past
             // below). A busy wait, at most a period: a sleep that short overshoots by
             // milliseconds in an emulated guest (the ODrive vcan loop took 453 s instead of
             // 48). The other profiles tell a repeat by a counter or the SYNC: they step as fast
             // as the gateway answers, and leave the guest's CPU to the others.
             let due_us = last_sent_us.saturating_add(control_period_us);
-            while opts.profile == ProfileKind::Odrive && now_us() < due_us {
+            while core.paced() && now_us() < due_us {
                 std::hint::spin_loop();
             }
             // Whatever is queued answers earlier cycles: read it past (counters still see

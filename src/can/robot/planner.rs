@@ -5,8 +5,8 @@
 //! rate, nothing of the control rate.
 
 use crate::can::TxFrames;
-use crate::can::gateway::mapping::lookup;
 use crate::can::gateway::target::MOTION_SIGNALS;
+use crate::can::protocol::lookup;
 use crate::can::protocol::{CodecError, MAX_SIGNALS, Plan, PlanError};
 use crate::model::Trajectory;
 

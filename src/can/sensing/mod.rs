@@ -6,9 +6,8 @@
 
 mod error;
 
-use std::f64::consts::TAU;
-
-use crate::can::profile::{ProfileKind, Wheel, Wheels};
+use crate::can::drives::ProfileKind;
+use crate::can::profile::Wheels;
 use crate::can::protocol::{Plan, PlanError};
 use crate::sensors::{EncoderConfig, SensorsConfig};
 
@@ -122,30 +121,8 @@ pub fn check_counts(
             ),
         ))
     };
-    match profile {
-        ProfileKind::Wmr => {
-            for (msg, sig) in [("WMR_EncR", "EncR_Angle"), ("WMR_EncL", "EncL_Angle")] {
-                let m = &plan.messages[plan.message(msg)?];
-                coarse(
-                    format!("{msg}.{sig}"),
-                    m.signals[m.signal(sig)?].factor.abs(),
-                )?;
-            }
-        }
-        ProfileKind::Odrive | ProfileKind::Cia402 => {
-            for w in Wheel::BOTH {
-                let c = wheels.get(w);
-                let cpr = match (profile, c.encoder_counts_per_rev) {
-                    (_, Some(cpr)) => cpr,
-                    (ProfileKind::Cia402, None) => 1,
-                    _ => continue,
-                };
-                coarse(
-                    format!("the {} drive's position increment", w.name()),
-                    TAU / (f64::from(cpr) * c.gear_ratio),
-                )?;
-            }
-        }
+    for lsb in profile.position_lsb(plan, wheels)?.into_iter().flatten() {
+        coarse(lsb.source, lsb.lsb_rad)?;
     }
     Ok(())
 }

@@ -26,13 +26,17 @@ use super::pdo::{Mapped, Mapping, signed};
 use super::sdo::{Address, Request, Response};
 use super::state::{State, controlword_toward, cw};
 use super::{
-    CST_MODE, Cobs, DEVICE_TYPE_402, EMCY_NO_ERROR, NMT_OPERATIONAL, NMT_PRE_OPERATIONAL,
+    COB_SYNC, CST_MODE, Cobs, DEVICE_TYPE_402, EMCY_NO_ERROR, NMT_OPERATIONAL, NMT_PRE_OPERATIONAL,
     NMT_START, SUPPORTED_CST, nmt_frame,
 };
-use crate::can::gateway::TxFrames;
-use crate::can::gateway::supervision::{Freshness, Reject, RejectCounts};
-use crate::can::profile::{Command, DriveRx, Health, ProfileError, Wheel, WheelState, Wheels};
-use crate::can::{CanId, Frame};
+use crate::can::profile::drive_profile::{increments_lsb, load_beside_sensors};
+use crate::can::profile::{
+    Command, DriveProfile, DriveRx, DriveSetup, DriveStatus, Health, PositionLsb, ProfileError,
+    SyncProducer, Wheel, WheelState, Wheels,
+};
+use crate::can::protocol::{BusLoad, BusLoadRow, CodecError, Plan, PlanError};
+use crate::can::supervision::{Freshness, Reject, RejectCounts};
+use crate::can::{CanId, Frame, TxFrames};
 
 /// The master's PDO layout (what it writes into the drives and then decodes).
 pub const RPDO1: [Mapped; 2] = [Mapped::new(0x6040, 0, 16), Mapped::new(0x6071, 0, 16)];
@@ -249,18 +253,6 @@ const SDO_TRIES: u8 = 3;
 pub const HEARTBEAT_MS: u16 = 100;
 
 impl Cia402Drives {
-    /// Right, left: each drive's state (NaN before its first statusword) and last EMCY code.
-    pub fn status(&self) -> [crate::can::profile::DriveStatus; 2] {
-        std::array::from_fn(|i| {
-            let n = &self.nodes[i];
-            crate::can::profile::DriveStatus {
-                state: n.state.map_or(f64::NAN, |s| f64::from(s as u8)),
-                error: f64::from(n.emcy),
-                ..crate::can::profile::DriveStatus::UNKNOWN
-            }
-        })
-    }
-
     pub fn new(wheels: &Wheels, timing: Timing) -> Result<Cia402Drives, ProfileError> {
         let scale = u64::from(timing.scale.max(1));
         if wheels.right.node_id == wheels.left.node_id {
@@ -333,18 +325,8 @@ impl Cia402Drives {
         })
     }
 
-    pub fn rx_ids(&self, out: &mut Vec<CanId>) {
-        for n in &self.nodes {
-            let c = &n.cobs;
-            out.extend([c.sdo_rx, c.tpdo1, c.tpdo2, c.emcy, c.heartbeat].map(CanId::Standard));
-        }
-        if !self.sync_producer {
-            out.push(CanId::Standard(super::COB_SYNC));
-        }
-    }
-
     /// Problems that keep a drive from running (a failed start-up step), for the report.
-    pub fn problems(&self) -> impl Iterator<Item = DriveProblem> + '_ {
+    pub fn drive_problems(&self) -> impl Iterator<Item = DriveProblem> + '_ {
         Wheel::BOTH
             .into_iter()
             .filter_map(|w| match self.nodes[w.index()].phase {
@@ -496,8 +478,110 @@ impl Cia402Drives {
         }
     }
 
-    pub fn on_frame(
+    /// A SYNC sent or heard: control time moves by one period, and each drive's next TPDO1 is
+    /// this SYNC's sample.
+    fn on_sync(&mut self) {
+        self.syncs += 1;
+        for n in &mut self.nodes {
+            n.synced = true;
+        }
+    }
+}
+
+impl DriveProfile for Cia402Drives {
+    fn build(setup: &DriveSetup<'_>) -> Result<Cia402Drives, ProfileError> {
+        let timing = Timing {
+            period_us: setup.plan.control_period_us() * u64::from(setup.scale.max(1)),
+            scale: setup.scale,
+            sync_producer: setup.sync == SyncProducer::Gateway,
+            feedback: if setup.counts_every_cycle {
+                PdoFeedback::Position
+            } else {
+                PdoFeedback::Velocity
+            },
+        };
+        Cia402Drives::new(setup.wheels, timing)
+    }
+
+    /// SYNC at the control rate; per drive TPDO1 and RPDO1 each cycle, TPDO2 every
+    /// [`TPDO2_EVERY`], its heartbeat.
+    fn bus_load(plan: &Plan, wheels: &Wheels) -> Result<BusLoad, ProfileError> {
+        let rate = f64::from(plan.control_rate_hz);
+        let b = plan.bitrate;
+        let mut rows = Vec::new();
+        rows.push(BusLoadRow::new(
+            "SYNC",
+            CanId::Standard(COB_SYNC),
+            0,
+            rate,
+            b,
+        ));
+        for w in Wheel::BOTH {
+            let c = Cobs::of(wheels.get(w).node_id);
+            let every = f64::from(TPDO2_EVERY);
+            for (name, id, len, hz) in [
+                ("TPDO1", c.tpdo1, 6, rate),
+                ("TPDO2", c.tpdo2, 4, rate / every),
+                ("RPDO1", c.rpdo1, 4, rate),
+                (
+                    "heartbeat",
+                    c.heartbeat,
+                    1,
+                    1000.0 / f64::from(HEARTBEAT_MS),
+                ),
+            ] {
+                rows.push(BusLoadRow::new(
+                    &format!("{} {name}", w.name()),
+                    CanId::Standard(id),
+                    len,
+                    hz,
+                    b,
+                ));
+            }
+        }
+
+        Ok(load_beside_sensors(plan, rows))
+    }
+
+    /// The drives' position increments through the gear (one per motor turn where the wheel
+    /// config gives none).
+    fn position_lsb(_plan: &Plan, wheels: &Wheels) -> Result<[Option<PositionLsb>; 2], PlanError> {
+        Ok(increments_lsb(wheels, Some(1)))
+    }
+
+    fn name(&self) -> &'static str {
+        "cia402"
+    }
+
+    fn problems(&self) -> Vec<String> {
+        self.drive_problems().map(|p| p.to_string()).collect()
+    }
+
+    /// Right, left: each drive's state (NaN before its first statusword) and last EMCY code.
+    fn status(&self) -> [DriveStatus; 2] {
+        std::array::from_fn(|i| {
+            let n = &self.nodes[i];
+            crate::can::profile::DriveStatus {
+                state: n.state.map_or(f64::NAN, |s| f64::from(s as u8)),
+                error: f64::from(n.emcy),
+                ..crate::can::profile::DriveStatus::UNKNOWN
+            }
+        })
+    }
+
+    fn rx_ids(&self, out: &mut Vec<CanId>) {
+        for n in &self.nodes {
+            let c = &n.cobs;
+            out.extend([c.sdo_rx, c.tpdo1, c.tpdo2, c.emcy, c.heartbeat].map(CanId::Standard));
+        }
+        if !self.sync_producer {
+            out.push(CanId::Standard(super::COB_SYNC));
+        }
+    }
+
+    fn on_frame(
         &mut self,
+        _plan: &Plan,
         t_us: u64,
         f: &Frame,
         counts: &mut RejectCounts,
@@ -551,7 +635,7 @@ impl Cia402Drives {
     }
 
     /// Start-up and supervision per drive, and SYNC when this master produces it.
-    pub fn on_tick(&mut self, now_us: u64, out: &mut TxFrames) {
+    fn on_tick(&mut self, now_us: u64, out: &mut TxFrames) -> Result<(), CodecError> {
         for w in Wheel::BOTH {
             let n = &self.nodes[w.index()];
             match n.phase {
@@ -599,21 +683,13 @@ impl Cia402Drives {
             };
         }
         if self.sync_producer {
-            out.push(Frame::std(super::COB_SYNC, &[]));
+            out.push(Frame::std(COB_SYNC, &[]));
             self.on_sync();
         }
+        Ok(())
     }
 
-    /// A SYNC sent or heard: control time moves by one period, and each drive's next TPDO1 is
-    /// this SYNC's sample.
-    fn on_sync(&mut self) {
-        self.syncs += 1;
-        for n in &mut self.nodes {
-            n.synced = true;
-        }
-    }
-
-    pub fn health(&self, now_us: u64) -> Health {
+    fn health(&self, now_us: u64) -> Health {
         let mut h = Health {
             ready: true,
             ..Health::default()
@@ -644,7 +720,7 @@ impl Cia402Drives {
     /// answer, an echo) cannot double the control rate. The pair that completes a cycle always
     /// has a SYNC since the last cycle (the second drive's TPDO1 of the last one needs a new
     /// SYNC); only after a bus fault's resync, which forgets the count, can it have none: one.
-    pub fn take_cycle(&mut self) -> Option<u64> {
+    fn take_cycle(&mut self) -> Option<u64> {
         if !self.nodes.iter().all(|n| n.got) {
             return None;
         }
@@ -656,7 +732,7 @@ impl Cia402Drives {
         Some(dk)
     }
 
-    pub fn wheels(&self) -> [WheelState; 2] {
+    fn wheels(&mut self) -> [WheelState; 2] {
         Wheel::BOTH.map(|w| {
             let (c, n) = (self.wheels.get(w), &self.nodes[w.index()]);
             let cpr = f64::from(c.encoder_counts_per_rev.unwrap_or(1).max(1));
@@ -669,7 +745,13 @@ impl Cia402Drives {
 
     /// RPDO1 to each operational drive: the controlword toward operation enabled (run, zero)
     /// or quick stop (stop), and the target torque in per mille of the rated torque.
-    pub fn command(&mut self, cmd: Command, now_us: u64, out: &mut TxFrames) {
+    fn command(
+        &mut self,
+        _plan: &Plan,
+        cmd: Command,
+        now_us: u64,
+        out: &mut TxFrames,
+    ) -> Result<(), CodecError> {
         let retry = self.retry_us;
         for w in Wheel::BOTH {
             let c = *self.wheels.get(w);
@@ -714,10 +796,11 @@ impl Cia402Drives {
                 out.push(Frame::std(n.cobs.rpdo1, data.get(..len).unwrap_or(&[])));
             }
         }
+        Ok(())
     }
 
     /// The wheel torques [N·m] two RPDO1s carry when they run the law (for replay).
-    pub fn run_torques(&self, frames: &[Frame]) -> Option<[f64; 2]> {
+    fn run_torques(&self, _plan: &Plan, frames: &[Frame]) -> Option<[f64; 2]> {
         let mut t = [None; 2];
         for f in frames {
             for w in Wheel::BOTH {
@@ -739,7 +822,7 @@ impl Cia402Drives {
         crate::can::profile::run_pair(t)
     }
 
-    pub fn resync(&mut self) {
+    fn resync(&mut self) {
         for n in &mut self.nodes {
             n.tpdo.forget();
             n.heartbeat.forget();

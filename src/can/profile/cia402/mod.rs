@@ -10,7 +10,6 @@
 //! mapping, EMCY, the 402 state machine) is a few hundred lines, allocation-free in the loop,
 //! and tested against python-canopen both ways.
 
-pub mod drive;
 pub mod eds;
 pub mod master;
 pub mod pdo;

@@ -38,14 +38,17 @@
 //! is). The threshold is the DBC's, not stretched by `--time-scale`: a slowed bus only makes it
 //! more lenient, and the robot node in lockstep sends its cycles no faster than real time.
 
-pub mod sim;
-
+use super::drive_profile::{increments_lsb, load_beside_sensors};
 use super::wheel::OdriveLimits;
-use super::{Command, DriveRx, Health, Wheel, WheelConfig, WheelState, Wheels};
-use crate::can::gateway::TxFrames;
-use crate::can::gateway::supervision::{Freshness, Reject, RejectCounts};
-use crate::can::protocol::{CodecError, MAX_SIGNALS, MessagePlan, Plan, PlanError, Values};
-use crate::can::{CanId, Frame};
+use super::{
+    Command, DriveProfile, DriveRx, DriveSetup, DriveStatus, Health, PositionLsb, ProfileError,
+    Wheel, WheelConfig, WheelState, Wheels,
+};
+use crate::can::protocol::{
+    BusLoad, BusLoadRow, CodecError, MAX_SIGNALS, MessagePlan, Plan, PlanError, Values,
+};
+use crate::can::supervision::{Freshness, Reject, RejectCounts};
+use crate::can::{CanId, Frame, TxFrames};
 
 /// The project's ODrive DBC (node 0), built in.
 pub const ODRIVE_DBC: &str = include_str!("../../../../can-dbc/odrive.dbc");
@@ -142,14 +145,12 @@ impl OdriveSignals {
 }
 
 /// The ODrive plan and both axes' messages, checked against the wheels' node ids.
-pub fn axes(
-    wheels: &Wheels,
-) -> Result<(Plan, OdriveSignals, [AxisMessages; 2]), super::ProfileError> {
+pub fn axes(wheels: &Wheels) -> Result<(Plan, OdriveSignals, [AxisMessages; 2]), ProfileError> {
     let plan = Plan::from_dbc(ODRIVE_DBC)?;
     let sig = OdriveSignals::new(&plan)?;
     for w in Wheel::BOTH {
         if wheels.get(w).node_id > 63 {
-            return Err(super::ProfileError::Wheel {
+            return Err(ProfileError::Wheel {
                 wheel: w.name(),
                 field: "node_id",
                 reason: "an ODrive node id is 0..=63".into(),
@@ -157,7 +158,7 @@ pub fn axes(
         }
     }
     if wheels.right.node_id == wheels.left.node_id {
-        return Err(super::ProfileError::Setup(
+        return Err(ProfileError::Setup(
             "both wheels have the same node_id".into(),
         ));
     }
@@ -231,29 +232,9 @@ pub struct OdriveDrives {
 }
 
 impl OdriveDrives {
-    /// Right, left: each axis's heartbeat state and error, and its bus and torque telemetry
-    /// (NaN until the first frame of each).
-    pub fn status(&self) -> [super::DriveStatus; 2] {
-        std::array::from_fn(|i| {
-            let (a, t) = (&self.axis[i], &self.telemetry[i]);
-            let known = |n: u64, v: f64| if n > 0 { v } else { f64::NAN };
-            super::DriveStatus {
-                state: f64::from(a.state),
-                error: f64::from(a.error),
-                bus_voltage_v: known(t.bus_frames, t.bus_voltage_v),
-                bus_current_a: known(t.bus_frames, t.bus_current_a),
-                torque_estimate_nm: known(t.torque_frames, t.torque_estimate_nm),
-            }
-        })
-    }
-
     /// `period_us`: the control period (unscaled), for drives whose DBC gives the estimates no
     /// cycle.
-    pub fn new(
-        wheels: &Wheels,
-        period_us: u64,
-        scale: u32,
-    ) -> Result<OdriveDrives, super::ProfileError> {
+    pub fn new(wheels: &Wheels, period_us: u64, scale: u32) -> Result<OdriveDrives, ProfileError> {
         let (_, sig, msgs) = axes(wheels)?;
         let cycle_us = match u64::from(msgs[0].estimates.cycle_us) {
             0 => period_us,
@@ -276,7 +257,7 @@ impl OdriveDrives {
             wheels
                 .get(w)
                 .odrive_limits()
-                .map_err(|(field, reason)| super::ProfileError::Wheel {
+                .map_err(|(field, reason)| ProfileError::Wheel {
                     wheel: w.name(),
                     field,
                     reason,
@@ -294,81 +275,6 @@ impl OdriveDrives {
             // Half a second between arming attempts (a drive takes a moment to arm).
             retry_us: 500_000 * scale,
         })
-    }
-
-    pub fn rx_ids(&self, out: &mut Vec<CanId>) {
-        for m in &self.msgs {
-            out.extend([m.heartbeat.id, m.estimates.id, m.bus.id, m.torques.id]);
-        }
-    }
-
-    pub fn on_frame(
-        &mut self,
-        t_us: u64,
-        f: &Frame,
-        counts: &mut RejectCounts,
-        out: &mut TxFrames,
-    ) -> DriveRx {
-        let mut v: Values = [0.0; MAX_SIGNALS];
-        for w in Wheel::BOTH {
-            let (m, a) = (&self.msgs[w.index()], &mut self.axis[w.index()]);
-            if f.id == m.heartbeat.id {
-                if m.heartbeat.decode(f.bytes(), &mut v).is_err() {
-                    counts.add(Reject::Length);
-                    a.heartbeat.rejected();
-                    return DriveRx::Rejected(w);
-                }
-                a.heartbeat.valid(t_us);
-                a.error = v[self.sig.axis_error] as u32;
-                a.state = v[self.sig.axis_state] as u32;
-                if a.phase == Phase::EStopped && a.error & ERROR_ESTOP_REQUESTED == 0 {
-                    // Not e-stopped yet (the Estop lost, or not yet acted on): again.
-                    let _ = self.estop(w, out);
-                }
-                // Act on what it says now (armed, or a fault), not at the next tick.
-                let _ = self.step(w, t_us, out);
-                return DriveRx::Consumed;
-            }
-            if f.id == m.bus.id || f.id == m.torques.id {
-                return self.on_telemetry(w, f, counts);
-            }
-            if f.id == m.estimates.id {
-                let verdict = match m.estimates.decode(f.bytes(), &mut v) {
-                    Err(_) => Err(Reject::Length),
-                    Ok(()) if m.estimates.out_of_range(&v).is_some() => Err(Reject::Range),
-                    Ok(()) => Ok(()),
-                };
-                // A step back in time (a log's jump) cannot be judged: the estimate is new.
-                let repeat = a
-                    .last_new_us
-                    .is_some_and(|l| t_us >= l && t_us - l < self.repeat_within_us);
-                let verdict = match verdict {
-                    Ok(()) if repeat => Err(Reject::Repeated),
-                    v => v,
-                };
-                return match verdict {
-                    Ok(()) => {
-                        a.last_new_us = Some(t_us);
-                        a.estimates.valid(t_us);
-                        a.pos_rev = v[self.sig.pos];
-                        a.vel_rev_s = v[self.sig.vel];
-                        a.new = true;
-                        DriveRx::Feedback(w)
-                    }
-                    Err(Reject::Repeated) => {
-                        // Not corrupt: the input stays valid, and ages.
-                        counts.add(Reject::Repeated);
-                        DriveRx::Rejected(w)
-                    }
-                    Err(r) => {
-                        counts.add(r);
-                        a.estimates.rejected();
-                        DriveRx::Rejected(w)
-                    }
-                };
-            }
-        }
-        DriveRx::NotMine
     }
 
     /// Get_Bus_Voltage_Current or Get_Torques of axis `w`: decoded, range-checked, kept.
@@ -442,14 +348,6 @@ impl OdriveDrives {
         a.error == 0 && a.state == AXIS_STATE_CLOSED_LOOP
     }
 
-    /// Each axis' start-up and supervision, every control period.
-    pub fn on_tick(&mut self, now_us: u64, out: &mut TxFrames) -> Result<(), CodecError> {
-        for w in Wheel::BOTH {
-            self.step(w, now_us, out)?;
-        }
-        Ok(())
-    }
-
     /// One axis' next phase from what its heartbeat says at `now_us`.
     fn step(&mut self, w: Wheel, now_us: u64, out: &mut TxFrames) -> Result<(), CodecError> {
         {
@@ -478,7 +376,160 @@ impl OdriveDrives {
         Ok(())
     }
 
-    pub fn health(&self, now_us: u64) -> Health {
+    fn torque(&self, w: Wheel, motor_nm: f64, out: &mut TxFrames) -> Result<(), CodecError> {
+        let mut v: Values = [0.0; MAX_SIGNALS];
+        v[self.sig.input_torque] = motor_nm;
+        Self::push(&self.msgs[w.index()].set_torque, &v, out)
+    }
+}
+
+impl DriveProfile for OdriveDrives {
+    fn build(setup: &DriveSetup<'_>) -> Result<OdriveDrives, ProfileError> {
+        OdriveDrives::new(setup.wheels, setup.plan.control_period_us(), setup.scale)
+    }
+
+    /// Per axis its estimates, torque setpoint, heartbeat and telemetry at their DBC cycles
+    /// (the setpoint, with none, at the control rate).
+    fn bus_load(plan: &Plan, wheels: &Wheels) -> Result<BusLoad, ProfileError> {
+        let rate = f64::from(plan.control_rate_hz);
+        let b = plan.bitrate;
+        let mut rows = Vec::new();
+        let (_, _, axes) = axes(wheels)?;
+        for (w, a) in Wheel::BOTH.iter().zip(&axes) {
+            for m in [
+                &a.estimates,
+                &a.set_torque,
+                &a.heartbeat,
+                &a.bus,
+                &a.torques,
+            ] {
+                let hz = if m.cycle_us > 0 {
+                    1e6 / f64::from(m.cycle_us)
+                } else {
+                    rate
+                };
+                rows.push(BusLoadRow::new(
+                    &format!("{} {}", w.name(), m.name),
+                    m.id,
+                    m.len,
+                    hz,
+                    b,
+                ));
+            }
+        }
+        Ok(load_beside_sensors(plan, rows))
+    }
+
+    /// The encoders' counts through the gear, where the wheel configs give them.
+    fn position_lsb(_plan: &Plan, wheels: &Wheels) -> Result<[Option<PositionLsb>; 2], PlanError> {
+        Ok(increments_lsb(wheels, None))
+    }
+
+    fn name(&self) -> &'static str {
+        "odrive"
+    }
+
+    /// Right, left: each axis's heartbeat state and error, and its bus and torque telemetry
+    /// (NaN until the first frame of each).
+    fn status(&self) -> [DriveStatus; 2] {
+        std::array::from_fn(|i| {
+            let (a, t) = (&self.axis[i], &self.telemetry[i]);
+            let known = |n: u64, v: f64| if n > 0 { v } else { f64::NAN };
+            DriveStatus {
+                state: f64::from(a.state),
+                error: f64::from(a.error),
+                bus_voltage_v: known(t.bus_frames, t.bus_voltage_v),
+                bus_current_a: known(t.bus_frames, t.bus_current_a),
+                torque_estimate_nm: known(t.torque_frames, t.torque_estimate_nm),
+            }
+        })
+    }
+
+    fn rx_ids(&self, out: &mut Vec<CanId>) {
+        for m in &self.msgs {
+            out.extend([m.heartbeat.id, m.estimates.id, m.bus.id, m.torques.id]);
+        }
+    }
+
+    fn on_frame(
+        &mut self,
+        _plan: &Plan,
+        t_us: u64,
+        f: &Frame,
+        counts: &mut RejectCounts,
+        out: &mut TxFrames,
+    ) -> DriveRx {
+        let mut v: Values = [0.0; MAX_SIGNALS];
+        for w in Wheel::BOTH {
+            let (m, a) = (&self.msgs[w.index()], &mut self.axis[w.index()]);
+            if f.id == m.heartbeat.id {
+                if m.heartbeat.decode(f.bytes(), &mut v).is_err() {
+                    counts.add(Reject::Length);
+                    a.heartbeat.rejected();
+                    return DriveRx::Rejected(w);
+                }
+                a.heartbeat.valid(t_us);
+                a.error = v[self.sig.axis_error] as u32;
+                a.state = v[self.sig.axis_state] as u32;
+                if a.phase == Phase::EStopped && a.error & ERROR_ESTOP_REQUESTED == 0 {
+                    // Not e-stopped yet (the Estop lost, or not yet acted on): again.
+                    let _ = self.estop(w, out);
+                }
+                // Act on what it says now (armed, or a fault), not at the next tick.
+                let _ = self.step(w, t_us, out);
+                return DriveRx::Consumed;
+            }
+            if f.id == m.bus.id || f.id == m.torques.id {
+                return self.on_telemetry(w, f, counts);
+            }
+            if f.id == m.estimates.id {
+                let verdict = match m.estimates.decode(f.bytes(), &mut v) {
+                    Err(_) => Err(Reject::Length),
+                    Ok(()) if m.estimates.out_of_range(&v).is_some() => Err(Reject::Range),
+                    Ok(()) => Ok(()),
+                };
+                // A step back in time (a log's jump) cannot be judged: the estimate is new.
+                let repeat = a
+                    .last_new_us
+                    .is_some_and(|l| t_us >= l && t_us - l < self.repeat_within_us);
+                let verdict = match verdict {
+                    Ok(()) if repeat => Err(Reject::Repeated),
+                    v => v,
+                };
+                return match verdict {
+                    Ok(()) => {
+                        a.last_new_us = Some(t_us);
+                        a.estimates.valid(t_us);
+                        a.pos_rev = v[self.sig.pos];
+                        a.vel_rev_s = v[self.sig.vel];
+                        a.new = true;
+                        DriveRx::Feedback(w)
+                    }
+                    Err(Reject::Repeated) => {
+                        // Not corrupt: the input stays valid, and ages.
+                        counts.add(Reject::Repeated);
+                        DriveRx::Rejected(w)
+                    }
+                    Err(r) => {
+                        counts.add(r);
+                        a.estimates.rejected();
+                        DriveRx::Rejected(w)
+                    }
+                };
+            }
+        }
+        DriveRx::NotMine
+    }
+
+    /// Each axis' start-up and supervision, every control period.
+    fn on_tick(&mut self, now_us: u64, out: &mut TxFrames) -> Result<(), CodecError> {
+        for w in Wheel::BOTH {
+            self.step(w, now_us, out)?;
+        }
+        Ok(())
+    }
+
+    fn health(&self, now_us: u64) -> Health {
         let mut h = Health {
             ready: true,
             ..Health::default()
@@ -502,7 +553,7 @@ impl OdriveDrives {
 
     /// Both axes' new estimates: a cycle (the protocol carries no counter: one period each;
     /// repeats are not new, see the module's doc).
-    pub fn take_cycle(&mut self) -> Option<u64> {
+    fn take_cycle(&mut self) -> Option<u64> {
         if !(self.axis[0].new && self.axis[1].new) {
             return None;
         }
@@ -511,7 +562,7 @@ impl OdriveDrives {
         Some(1)
     }
 
-    pub fn wheels(&self) -> [WheelState; 2] {
+    fn wheels(&mut self) -> [WheelState; 2] {
         Wheel::BOTH.map(|w| {
             let (c, a) = (self.wheels.get(w), &self.axis[w.index()]);
             WheelState {
@@ -521,16 +572,16 @@ impl OdriveDrives {
         })
     }
 
-    fn torque(&self, w: Wheel, motor_nm: f64, out: &mut TxFrames) -> Result<(), CodecError> {
-        let mut v: Values = [0.0; MAX_SIGNALS];
-        v[self.sig.input_torque] = motor_nm;
-        Self::push(&self.msgs[w.index()].set_torque, &v, out)
-    }
-
     /// Run: each wheel's torque as motor torque (saturated into the DBC range); zero: torque 0
     /// (which still feeds the watchdog); stop: torque 0, then idle, once; quick stop: torque
     /// 0, then Estop, once.
-    pub fn command(&mut self, cmd: Command, out: &mut TxFrames) -> Result<(), CodecError> {
+    fn command(
+        &mut self,
+        _plan: &Plan,
+        cmd: Command,
+        _now_us: u64,
+        out: &mut TxFrames,
+    ) -> Result<(), CodecError> {
         for w in Wheel::BOTH {
             let c: &WheelConfig = self.wheels.get(w);
             let motor = match cmd {
@@ -565,7 +616,7 @@ impl OdriveDrives {
     }
 
     /// The wheel torques [N·m] two Set_Input_Torque frames carry (for replay).
-    pub fn run_torques(&self, frames: &[Frame]) -> Option<[f64; 2]> {
+    fn run_torques(&self, _plan: &Plan, frames: &[Frame]) -> Option<[f64; 2]> {
         let mut t = [None; 2];
         let mut v: Values = [0.0; MAX_SIGNALS];
         for f in frames {
@@ -580,7 +631,7 @@ impl OdriveDrives {
         super::run_pair(t)
     }
 
-    pub fn resync(&mut self) {
+    fn resync(&mut self) {
         for a in &mut self.axis {
             a.estimates.forget();
             a.heartbeat.forget();

@@ -14,15 +14,16 @@
 //! current a lossless drive draws for the motor's mechanical power) and Get_Torques (the
 //! setpoint and the torque applied).
 
-use super::{
+use super::{Applied, CommandCounts, DriveEmulator, FeedbackFaults};
+use crate::can::profile::odrive::{
     AXIS_STATE_CLOSED_LOOP, AXIS_STATE_IDLE, AxisMessages, CONTROL_MODE_TORQUE,
     ERROR_ESTOP_REQUESTED, ERROR_WATCHDOG_TIMER_EXPIRED, INPUT_MODE_PASSTHROUGH, OdriveSignals,
     axes,
 };
-use crate::can::Frame;
-use crate::can::gateway::TxFrames;
-use crate::can::profile::{ProfileError, Wheel, Wheels};
+use crate::can::profile::{DriveSetup, ProfileError, Wheel, Wheels};
+use crate::can::protocol::Plan;
 use crate::can::protocol::{CodecError, MAX_SIGNALS, Values};
+use crate::can::{Frame, TxFrames};
 use crate::model::Measurement;
 
 #[derive(Debug, Clone, Copy)]
@@ -65,7 +66,7 @@ fn limited(a: &Axis, torque_constant_nm_per_a: Option<f64>) -> f64 {
 
 /// Two emulated ODrive axes.
 #[derive(Debug, Clone)]
-pub struct OdriveSim {
+pub struct OdriveEmulator {
     sig: OdriveSignals,
     msgs: [AxisMessages; 2],
     wheels: Wheels,
@@ -80,8 +81,12 @@ pub struct OdriveSim {
     pub watchdog_trips: [u32; 2],
 }
 
-impl OdriveSim {
-    pub fn new(wheels: &Wheels, period_us: u64, scale: u32) -> Result<OdriveSim, ProfileError> {
+impl OdriveEmulator {
+    pub fn new(
+        wheels: &Wheels,
+        period_us: u64,
+        scale: u32,
+    ) -> Result<OdriveEmulator, ProfileError> {
         let (_, sig, msgs) = axes(wheels)?;
         let scale = u64::from(scale.max(1));
         let watchdog_us = u64::from(msgs[0].set_torque.timeout_us.max(1)) * scale;
@@ -102,7 +107,7 @@ impl OdriveSim {
             applied_nm: 0.0,
         };
         let telemetry_every = (u64::from(msgs[0].bus.cycle_us) / period_us.max(1)).max(1);
-        Ok(OdriveSim {
+        Ok(OdriveEmulator {
             sig,
             msgs,
             wheels: *wheels,
@@ -124,8 +129,38 @@ impl OdriveSim {
         }
     }
 
+    /// The limits axis `w` applies: velocity [rev/s], current [A] (infinite until Set_Limits).
+    pub fn limits(&self, w: Wheel) -> (f64, f64) {
+        let a = &self.axis[w.index()];
+        (a.velocity_limit_rev_s, a.current_limit_a)
+    }
+
+    /// Axis `w`'s state and error bits, as its heartbeat reports them.
+    pub fn axis_state(&self, w: Wheel) -> (u32, u32) {
+        let a = &self.axis[w.index()];
+        (a.state, a.error)
+    }
+}
+
+impl DriveEmulator for OdriveEmulator {
+    fn build(setup: &DriveSetup<'_>) -> Result<OdriveEmulator, ProfileError> {
+        OdriveEmulator::new(setup.wheels, setup.plan.control_period_us(), setup.scale)
+    }
+
+    fn counts(&self) -> CommandCounts {
+        CommandCounts {
+            accepted: self.accepted,
+            rejected: self.rejected,
+        }
+    }
+
+    /// ODrive's estimates carry no counter: the gateway counts a new cycle by time.
+    fn paced(&self) -> bool {
+        true
+    }
+
     /// A command to one of the axes (anything else is not for them).
-    pub fn on_frame(&mut self, t_us: u64, f: &Frame) {
+    fn on_frame(&mut self, _plan: &Plan, t_us: u64, f: &Frame, _out: &mut TxFrames) {
         let s = self.sig;
         let mut v: Values = [0.0; MAX_SIGNALS];
         for w in Wheel::BOTH {
@@ -186,7 +221,7 @@ impl OdriveSim {
 
     /// Checks each axis' watchdog at `now_us`; returns the wheel torques applied [N·m] and
     /// whether an axis is disarmed by its watchdog.
-    pub fn applied(&mut self, now_us: u64) -> ([f64; 2], bool) {
+    fn applied(&mut self, now_us: u64) -> Applied {
         let mut t = [0.0; 2];
         for w in Wheel::BOTH {
             let a = &mut self.axis[w.index()];
@@ -212,12 +247,15 @@ impl OdriveSim {
             .axis
             .iter()
             .any(|a| a.error & ERROR_WATCHDOG_TIMER_EXPIRED != 0);
-        (t, tripped)
+        Applied {
+            torque_nm: t,
+            watchdog: tripped,
+        }
     }
 
     /// An axis error on the right axis (DRV_FAULT), present while `on`: it disarms the axis,
     /// and Clear_Errors does not clear it until the cause is gone.
-    pub fn drive_fault(&mut self, on: bool) {
+    fn drive_fault(&mut self, on: bool) {
         const DRV_FAULT: u32 = 0x20;
         let a = &mut self.axis[0];
         if on {
@@ -227,36 +265,27 @@ impl OdriveSim {
         a.fault_cause = on;
     }
 
-    /// The limits axis `w` applies: velocity [rev/s], current [A] (infinite until Set_Limits).
-    pub fn limits(&self, w: Wheel) -> (f64, f64) {
-        let a = &self.axis[w.index()];
-        (a.velocity_limit_rev_s, a.current_limit_a)
-    }
-
-    /// Axis `w`'s state and error bits, as its heartbeat reports them.
-    pub fn axis_state(&self, w: Wheel) -> (u32, u32) {
-        let a = &self.axis[w.index()];
-        (a.state, a.error)
-    }
-
     /// Both axes in closed loop: the robot's time runs.
-    pub fn enabled(&self) -> bool {
+    fn enabled(&self) -> bool {
         self.axis.iter().all(|a| a.state == AXIS_STATE_CLOSED_LOOP)
     }
 
     /// Both axes got a torque since the last feedback (the answer to it, in lockstep).
-    pub fn answered(&self) -> bool {
+    fn answered(&self) -> bool {
         self.axis.iter().all(|a| a.torque_since_sense)
     }
 
     /// Each axis' heartbeat (cyclic, or on a state change) and encoder estimates; `drop`
     /// sends no estimates this cycle.
-    pub fn feedback(
+    /// Of the faults only `drop`: CANSimple has no counter or CRC to corrupt.
+    fn feedback(
         &mut self,
+        _plan: &Plan,
         m: &Measurement,
-        drop: bool,
+        faults: FeedbackFaults,
         out: &mut TxFrames,
     ) -> Result<(), CodecError> {
+        let drop = faults.drop;
         let s = self.sig;
         let cyclic = self.k.is_multiple_of(self.heartbeat_every);
         let telemetry = self.k.is_multiple_of(self.telemetry_every);

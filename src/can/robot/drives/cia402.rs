@@ -18,18 +18,20 @@
 //! under a velocity loop does; one that only ramps its torque to zero would let the robot
 //! coast.)
 
-use super::eds::{self, DataType, EdsError, Entry};
-use super::pdo::{Mapped, Mapping, signed};
-use super::sdo::{Address, Request, Response, abort};
-use super::state::State;
-use super::{
+use super::{Applied, CommandCounts, DriveEmulator, FeedbackFaults};
+use crate::can::profile::cia402::eds::{self, DataType, EdsError, Entry};
+use crate::can::profile::cia402::pdo::{Mapped, Mapping, signed};
+use crate::can::profile::cia402::sdo::{Address, Request, Response, abort};
+use crate::can::profile::cia402::state::State;
+use crate::can::profile::cia402::{
     COB_NMT, COB_SYNC, CST_MODE, Cobs, EMCY_NO_ERROR, EMCY_RPDO_TIMEOUT, NMT_BOOT_UP,
     NMT_OPERATIONAL, NMT_PRE_OPERATIONAL, NMT_RESET_COMMUNICATION, NMT_RESET_NODE, NMT_START,
     NMT_STATE_PRE_OPERATIONAL, NMT_STOP, NMT_STOPPED,
 };
-use crate::can::gateway::TxFrames;
-use crate::can::profile::WheelConfig;
-use crate::can::{CanId, Frame};
+use crate::can::profile::cia402::{DRIVE_EDS, EMCY_GENERIC};
+use crate::can::profile::{DriveSetup, ProfileError, SyncProducer, Wheel, WheelConfig};
+use crate::can::protocol::{CodecError, Plan};
+use crate::can::{CanId, Frame, TxFrames};
 use crate::model::Measurement;
 
 /// The emulated drive's velocity loop in a quick stop: per mille of the rated torque per
@@ -483,5 +485,100 @@ impl Drive {
     /// Its data types, for the tests.
     pub fn data_type(&self, index: u16, sub: u8) -> Option<DataType> {
         find(&self.od, index, sub).map(|i| self.od[i].data_type)
+    }
+}
+
+/// The two CiA 402 drives of the robot; with `sync`, the node also produces SYNC (as the
+/// bus's external SYNC producer, one per cycle, before its drives answer).
+#[derive(Debug, Clone)]
+pub struct Cia402Emulator {
+    /// Right, left.
+    pub drives: [Drive; 2],
+    sync: bool,
+}
+
+impl Cia402Emulator {
+    /// Two drives described by the EDS `eds` (the project's, or another one: a different
+    /// drive).
+    pub fn with_eds(eds: &str, setup: &DriveSetup<'_>) -> Result<Cia402Emulator, ProfileError> {
+        let period = setup.plan.control_period_us();
+        let drive = |w: Wheel| {
+            Drive::new(eds, setup.wheels.get(w), period, setup.scale)
+                .map_err(|e| ProfileError::Setup(e.to_string()))
+        };
+        Ok(Cia402Emulator {
+            drives: [drive(Wheel::Right)?, drive(Wheel::Left)?],
+            sync: setup.sync == SyncProducer::External,
+        })
+    }
+}
+
+impl DriveEmulator for Cia402Emulator {
+    /// With the project's EDS.
+    fn build(setup: &DriveSetup<'_>) -> Result<Cia402Emulator, ProfileError> {
+        Cia402Emulator::with_eds(DRIVE_EDS, setup)
+    }
+
+    fn on_frame(&mut self, _plan: &Plan, t_us: u64, f: &Frame, out: &mut TxFrames) {
+        for d in &mut self.drives {
+            d.on_frame(t_us, f, out);
+        }
+    }
+
+    /// No watchdog flag: a drive's RPDO deadline is a fault of its own (EMCY 0x8250).
+    fn applied(&mut self, now_us: u64) -> Applied {
+        let [r, l] = &mut self.drives;
+        Applied {
+            torque_nm: [r.applied(now_us), l.applied(now_us)],
+            watchdog: false,
+        }
+    }
+
+    fn enabled(&self) -> bool {
+        self.drives.iter().all(Drive::enabled)
+    }
+
+    fn answered(&self) -> bool {
+        self.drives.iter().all(Drive::answered)
+    }
+
+    /// Of the faults only `drop` (of the SYNC it produces): a CiA 402 drive's TPDOs carry no
+    /// counter or CRC.
+    fn feedback(
+        &mut self,
+        _plan: &Plan,
+        m: &Measurement,
+        faults: FeedbackFaults,
+        out: &mut TxFrames,
+    ) -> Result<(), CodecError> {
+        for (i, d) in self.drives.iter_mut().enumerate() {
+            d.sense(m, i);
+            d.cycle(out);
+        }
+        if self.sync && !faults.drop {
+            let s = Frame::std(COB_SYNC, &[]);
+            out.push(s);
+            for d in &mut self.drives {
+                d.on_frame(0, &s, out);
+            }
+        }
+        Ok(())
+    }
+
+    fn drive_fault(&mut self, on: bool) {
+        if on {
+            self.drives[0].fault(EMCY_GENERIC);
+        } else {
+            self.drives[0].clear_fault_cause();
+        }
+    }
+
+    /// The RPDOs and SDO requests the drives took (they refuse none: a bad one is an SDO abort
+    /// or a fault).
+    fn counts(&self) -> CommandCounts {
+        CommandCounts {
+            accepted: self.drives.iter().map(|d| d.rpdos + d.sdo_requests).sum(),
+            rejected: 0,
+        }
     }
 }
