@@ -622,7 +622,7 @@ fn replay(
 ) -> Result<(), String> {
     let loaded = GatewayConfig::load(config).map_err(|e| e.to_string())?;
     let request = telemetry.request(loaded.scenario.control_period_s)?;
-    let r = wmr::can::log::replay(log, config, time_scale, request.as_ref())
+    let r = wmr::can::replay::replay(log, config, time_scale, request.as_ref())
         .map_err(|e| e.to_string())?;
     if let Some(t) = &request {
         println!(
@@ -653,7 +653,7 @@ fn replay(
             "time jumps in the log: {} forward (> {} periods), {} backward, largest {:.6} s; \
              not ticked through",
             j.forward,
-            wmr::can::log::JUMP_PERIODS,
+            wmr::can::replay::JUMP_PERIODS,
             j.backward,
             j.largest_us as f64 / 1e6
         );

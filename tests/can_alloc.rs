@@ -100,7 +100,7 @@ fn decode_supervise_step_encode_and_log_make_no_allocation() {
 #[test]
 fn with_the_estimator_nothing_allocates_either() {
     let scenario = realistic("alloc", 3.0, "");
-    for profile in [ProfileKind::Wmr, ProfileKind::Odrive, ProfileKind::Cia402] {
+    for &profile in ProfileKind::ALL {
         let l = loaded_on(profile, &scenario);
         assert!(l.estimating());
         count_with(l, LawKind::Ch4);

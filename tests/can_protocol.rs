@@ -396,7 +396,7 @@ fn after_a_bus_fault_no_torque_until_the_hold_passed_and_fresh_feedback_arrived(
 /// come back as a one-period spike.
 #[test]
 fn after_a_stale_hold_the_law_resumes_without_a_torque_spike() {
-    for profile in [ProfileKind::Wmr, ProfileKind::Odrive, ProfileKind::Cia402] {
+    for &profile in ProfileKind::ALL {
         resumes_after_a_stale_hold(profile);
     }
 }
@@ -549,13 +549,13 @@ fn replay_reproduces_an_in_process_log() {
         path: mcap.clone(),
         every: 1,
     };
-    let r = wmr::can::log::replay(&path, config, 1, Some(&request)).unwrap();
+    let r = wmr::can::replay::replay(&path, config, 1, Some(&request)).unwrap();
     // At a tenth of the rate: every tenth step and cycle, and every change of state.
     let tenth = wmr::can::gateway::TelemetryRequest {
         path: path.with_extension("tenth.mcap"),
         every: 10,
     };
-    wmr::can::log::replay(&path, config, 1, Some(&tenth)).unwrap();
+    wmr::can::replay::replay(&path, config, 1, Some(&tenth)).unwrap();
     let bytes = std::fs::read(&tenth.path).unwrap();
     std::fs::remove_file(&tenth.path).ok();
     std::fs::remove_file(tenth.path.with_extension("layout.json")).ok();
@@ -776,7 +776,7 @@ fn loop_run(
 /// periods, which also repeats the drives' heartbeats and SDO answers.
 #[test]
 fn a_repeated_feedback_frame_is_one_cycle_in_every_profile() {
-    for profile in [ProfileKind::Wmr, ProfileKind::Odrive, ProfileKind::Cia402] {
+    for &profile in ProfileKind::ALL {
         let name = profile.name();
         let l = loaded(profile);
         let (cycle_ids, others) = feedback_ids(&l);
@@ -859,13 +859,13 @@ fn logged_run(profile: ProfileKind, phase_us: u64, cycles: usize, path: &std::pa
 #[test]
 fn replay_reproduces_every_profile_at_every_tick_phase() {
     let dir = common::bus::scratch("replay-phases");
-    for profile in [ProfileKind::Wmr, ProfileKind::Odrive, ProfileKind::Cia402] {
+    for &profile in ProfileKind::ALL {
         let name = profile.name();
         let config = common::bus::repo(common::bus::config_path(profile).to_str().unwrap());
         for phase_us in [60, 500, 900, 999] {
             let path = dir.join(format!("{name}-{phase_us}.log"));
             logged_run(profile, phase_us, 3000, &path);
-            let r = wmr::can::log::replay(&path, &config, 1, None).unwrap();
+            let r = wmr::can::replay::replay(&path, &config, 1, None).unwrap();
             eprintln!(
                 "{name} tick at +{phase_us} µs: {} of {} law torques identical, {} ticks",
                 r.matching, r.logged_run_torques, r.ticks_logged
@@ -882,7 +882,7 @@ fn replay_reproduces_every_profile_at_every_tick_phase() {
                     .map(|l| format!("{l}\n"))
                     .collect();
                 std::fs::write(&path, kept).unwrap();
-                let r = wmr::can::log::replay(&path, &config, 1, None).unwrap();
+                let r = wmr::can::replay::replay(&path, &config, 1, None).unwrap();
                 eprintln!(
                     "cia402 +500 µs without its tick lines: {} of {} identical",
                     r.matching, r.logged_run_torques
@@ -925,7 +925,7 @@ fn time_jumps_in_a_log_are_reported_not_ticked_through() {
     };
     for (shift_s, forward, backward) in [(86_400, 1, 0), (100_000_000, 1, 0), (-2, 0, 1)] {
         std::fs::write(&path, shifted(shift_s)).unwrap();
-        let r = wmr::can::log::replay(&path, &config, 1, None).unwrap();
+        let r = wmr::can::replay::replay(&path, &config, 1, None).unwrap();
         eprintln!("a jump of {shift_s} s: {:?}", r.time_jumps);
         assert_eq!(r.ticks_logged, 0);
         assert_eq!(r.time_jumps.forward, forward, "{shift_s}: {r:?}");

@@ -562,7 +562,7 @@ fn replay_reproduces_a_log_of_the_gateway_with_the_estimator() {
     log.flush().unwrap();
     let (frames, est) = bus.gateway.pose_counts().unwrap();
     assert_eq!((frames.stamped, est.applied), (299, 299));
-    let r = wmr::can::log::replay(&path, &config, 1, None).unwrap();
+    let r = wmr::can::replay::replay(&path, &config, 1, None).unwrap();
     eprintln!("{r:?}");
     assert!(r.reproduced(), "{r:?}");
     assert_eq!(

@@ -137,7 +137,7 @@ fn check_common(name: &str, s: &Stop, within: u64) {
 
 #[test]
 fn an_estop_stops_every_profile_and_the_release_reenables_it() {
-    for profile in [ProfileKind::Wmr, ProfileKind::Odrive, ProfileKind::Cia402] {
+    for &profile in ProfileKind::ALL {
         let l = loaded(profile);
         let s = run(&l, "estop");
         print(&format!("{} e-stop", profile.name()), &s);
@@ -171,7 +171,7 @@ fn an_estop_stops_every_profile_and_the_release_reenables_it() {
 
 #[test]
 fn a_lost_commander_heartbeat_stops_the_drives_within_its_timeout() {
-    for profile in [ProfileKind::Wmr, ProfileKind::Odrive, ProfileKind::Cia402] {
+    for &profile in ProfileKind::ALL {
         let s = run(&loaded(profile), "no-commander");
         print(&format!("{} heartbeat lost", profile.name()), &s);
         // The last heartbeat came up to a cycle (20 ms) before the silence; 60 ms timeout.

@@ -79,7 +79,7 @@ fn figures(bus: &Bus, l: &Loaded) -> Figures {
 
 #[test]
 fn a_streamed_target_is_followed_as_the_scenario_s_in_every_profile() {
-    for profile in [ProfileKind::Wmr, ProfileKind::Odrive, ProfileKind::Cia402] {
+    for &profile in ProfileKind::ALL {
         let own = config(profile, false, 20.0);
         let mut a = Bus::new(&own, own.scenario.steps() + 10);
         run(&mut a, &own);
@@ -135,7 +135,7 @@ fn a_streamed_target_is_followed_as_the_scenario_s_in_every_profile() {
 /// lasted more than `restart_after_stop_ms`).
 #[test]
 fn the_planner_lost_stops_the_drives_within_its_timeout_and_its_return_runs_them() {
-    for profile in [ProfileKind::Wmr, ProfileKind::Odrive, ProfileKind::Cia402] {
+    for &profile in ProfileKind::ALL {
         let l = config(profile, true, 8.0);
         let plan = l.plan.clone();
         let mut bus = bus_with_planner(&l, &["no-target@5000+300"]);

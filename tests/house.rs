@@ -535,3 +535,72 @@ fn no_two_files_import_each_other() {
         "known circles now broken or changed, update KNOWN_CIRCLES: {gone:?}"
     );
 }
+
+/// The CAN face's rooms by layer, lowest first: a file of one room imports only from its own
+/// room and from rooms of a layer below (issue 16: profiles below the gateway, emulated drives
+/// apart from the masters, one registration of both).
+const CAN_LAYERS: &[&[&str]] = &[
+    &["frame"],
+    // The frames one event sends, the real-time setup, SocketCAN.
+    &["tx", "rt", "socket"],
+    &["protocol"],
+    // Input supervision; candump lines.
+    &["supervision", "log"],
+    // The drive profiles' masters (the gateway's side).
+    &["profile"],
+    // Their emulated drives (the robot node's side).
+    &["robot/drives"],
+    // The one registration of every profile's two sides.
+    &["drives"],
+    // Frames ↔ the core's measurement; what sensor models ask of the bus.
+    &["mapping", "sensing"],
+    &["gateway", "robot"],
+    &["replay"],
+];
+
+/// The room of a file under src/can/ (`can/robot/drives/odrive.rs` → `robot/drives`); None for
+/// the face's own mod.rs (its re-exports) and for files elsewhere.
+fn can_room(file: &str) -> Option<String> {
+    let rel = file.strip_prefix("can/")?;
+    if rel == "mod.rs" {
+        return None;
+    }
+    if rel.starts_with("robot/drives/") {
+        return Some("robot/drives".into());
+    }
+    Some(rel.split('/').next()?.trim_end_matches(".rs").to_owned())
+}
+
+fn can_layer_of(room: &str) -> Option<usize> {
+    CAN_LAYERS.iter().position(|l| l.contains(&room))
+}
+
+#[test]
+fn can_rooms_import_only_from_rooms_below() {
+    let graph = import_graph();
+    let mut rooms = BTreeSet::new();
+    let mut breaks = Vec::new();
+    for (file, edges) in &graph {
+        let Some(here) = can_room(file) else {
+            continue;
+        };
+        rooms.insert(here.clone());
+        let layer = can_layer_of(&here).unwrap_or_else(|| panic!("room `{here}` has no layer"));
+        for (target, path) in edges {
+            let Some(there) = can_room(target).filter(|t| *t != here) else {
+                continue;
+            };
+            if can_layer_of(&there).is_none_or(|l| l >= layer) {
+                breaks.push(format!("{file} ({here}) → {target} ({there}) by `{path}`"));
+            }
+        }
+    }
+    assert!(
+        rooms.len() >= 12 && rooms.contains("robot/drives") && rooms.contains("profile"),
+        "the scan found too few rooms: {rooms:?}"
+    );
+    assert!(
+        breaks.is_empty(),
+        "imports from a CAN room of the same or a higher layer: {breaks:#?}"
+    );
+}

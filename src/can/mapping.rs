@@ -54,6 +54,50 @@ pub struct StatusSignals {
     pub overruns: usize,
 }
 
+/// A planner's target: `WMR_Target` (position, the sample's age) and `WMR_TargetMotion`
+/// (velocity, acceleration), a pair by their alive counter.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct TargetSignals {
+    pub target_msg: usize,
+    pub motion_msg: usize,
+    pub x: usize,
+    pub y: usize,
+    /// From the sample's instant to its frame's transmission [µs].
+    pub age: usize,
+    pub vx: usize,
+    pub vy: usize,
+    pub ax: usize,
+    pub ay: usize,
+}
+
+impl TargetSignals {
+    pub fn new(plan: &Plan) -> Result<TargetSignals, PlanError> {
+        let (target_msg, [x, y, age]) =
+            lookup(plan, "WMR_Target", ["Target_X", "Target_Y", "Target_Age"])?;
+        let (motion_msg, [vx, vy, ax, ay]) = lookup(
+            plan,
+            "WMR_TargetMotion",
+            [
+                "TargetMotion_Vx",
+                "TargetMotion_Vy",
+                "TargetMotion_Ax",
+                "TargetMotion_Ay",
+            ],
+        )?;
+        Ok(TargetSignals {
+            target_msg,
+            motion_msg,
+            x,
+            y,
+            age,
+            vx,
+            vy,
+            ax,
+            ay,
+        })
+    }
+}
+
 /// A sensor reading's signal on the bus.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct SensorSignal {

@@ -233,3 +233,48 @@ impl Protected {
         self.counter.resync();
     }
 }
+
+/// One sample sent as two frames (a pose and its age, a target and its motion): the first
+/// frame's payload waits for the second frame with the same alive counter. A first frame
+/// replaced before its second came, a second with another counter (both dropped) or with no
+/// first are counted unpaired.
+#[derive(Debug, Clone, Copy)]
+pub struct FramePair<T> {
+    /// The first frame's counter, payload and arrival [µs].
+    pending: Option<(u8, T, u64)>,
+}
+
+impl<T: Copy> Default for FramePair<T> {
+    fn default() -> FramePair<T> {
+        FramePair { pending: None }
+    }
+}
+
+impl<T: Copy> FramePair<T> {
+    /// The first frame of a pair, alive counter `counter`, arrived at `rx_us`.
+    pub fn first(&mut self, counter: u8, payload: T, rx_us: u64, unpaired: &mut u64) {
+        if self.pending.replace((counter, payload, rx_us)).is_some() {
+            *unpaired += 1; // its second frame never came
+        }
+    }
+
+    /// The second frame, alive counter `counter`: the first's payload and arrival if it has
+    /// that counter.
+    pub fn second(&mut self, counter: u8, unpaired: &mut u64) -> Option<(T, u64)> {
+        match self.pending.take() {
+            Some((c, payload, rx_us)) if c == counter => Some((payload, rx_us)),
+            Some(_) => {
+                *unpaired += 2; // another sample's second frame (its own first lost)
+                None
+            }
+            None => {
+                *unpaired += 1;
+                None
+            }
+        }
+    }
+
+    pub fn clear(&mut self) {
+        self.pending = None;
+    }
+}

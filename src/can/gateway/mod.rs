@@ -9,7 +9,7 @@ mod report;
 pub mod sensing;
 mod state;
 mod stops;
-pub(crate) mod target;
+mod target;
 mod telemetry;
 
 pub use config::{ConfigError, GatewayConfig, Loaded, TargetFrom};

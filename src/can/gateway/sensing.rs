@@ -13,7 +13,7 @@
 use crate::can::Frame;
 use crate::can::mapping::WmrSignals;
 use crate::can::protocol::{Plan, PlanError};
-use crate::can::supervision::{Freshness, Protected, RejectCounts};
+use crate::can::supervision::{FramePair, Freshness, Protected, RejectCounts};
 use crate::model::Pose;
 use crate::sensors::{PoseSample, wrap_angle};
 
@@ -50,8 +50,8 @@ pub struct PoseInput {
     y: usize,
     theta: usize,
     age_signal: usize,
-    /// The last pose frame accepted and not yet paired: its counter, pose, arrival.
-    pending_pose: Option<(u8, Pose, u64)>,
+    /// The last pose frame accepted, waiting for its age.
+    pair: FramePair<Pose>,
     ready: Option<Stamped>,
     /// When the last pose with its age arrived.
     stamped: Freshness,
@@ -71,7 +71,7 @@ impl PoseInput {
             y: sig.pose.y,
             theta: sig.pose.theta,
             age_signal: sig.pose_age.age,
-            pending_pose: None,
+            pair: FramePair::default(),
             ready: None,
             counts: PoseFrameCounts::default(),
         })
@@ -105,11 +105,8 @@ impl PoseInput {
         if age {
             // The age of the pose frame just before it, if that one has its counter.
             let age_us = self.age.value(self.age_signal).max(0.0) as u64;
-            match self.pending_pose.take() {
-                Some((pc, pose, rx_us)) if pc == c => self.stamp(pose, rx_us, age_us),
-                // Another pose's age (its own frame lost): both dropped.
-                Some(_) => self.counts.unpaired += 2,
-                None => self.counts.unpaired += 1,
+            if let Some((pose, rx_us)) = self.pair.second(c, &mut self.counts.unpaired) {
+                self.stamp(pose, rx_us, age_us);
             }
         } else {
             let v = &self.pose;
@@ -119,9 +116,7 @@ impl PoseInput {
                 // The bus carries θ modulo 2π; localizers report it in (−π, π].
                 theta_rad: wrap_angle(v.value(self.theta)),
             };
-            if self.pending_pose.replace((c, pose, t_us)).is_some() {
-                self.counts.unpaired += 1; // its age never came
-            }
+            self.pair.first(c, pose, t_us, &mut self.counts.unpaired);
         }
         true
     }
@@ -166,7 +161,7 @@ impl PoseInput {
     pub fn resync(&mut self) {
         self.pose.resync();
         self.age.resync();
-        self.pending_pose = None;
+        self.pair.clear();
         self.ready = None;
         self.stamped.forget();
     }

@@ -11,18 +11,10 @@ use nalgebra::Vector2;
 use serde::Serialize;
 
 use crate::can::Frame;
-use crate::can::protocol::lookup;
+use crate::can::mapping::TargetSignals;
 use crate::can::protocol::{Plan, PlanError};
-use crate::can::supervision::{Freshness, Protected, RejectCounts};
+use crate::can::supervision::{FramePair, Freshness, Protected, RejectCounts};
 use crate::model::{TargetSample, TargetState, TargetStream};
-
-/// `WMR_TargetMotion`'s signals: the target's velocity and acceleration.
-pub(crate) const MOTION_SIGNALS: [&str; 4] = [
-    "TargetMotion_Vx",
-    "TargetMotion_Vy",
-    "TargetMotion_Ax",
-    "TargetMotion_Ay",
-];
 
 /// What became of the planner's frames accepted.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize)]
@@ -38,11 +30,9 @@ pub struct TargetFrameCounts {
 
 /// A pair's first frame, waiting for its motion frame.
 #[derive(Debug, Clone, Copy)]
-struct Pending {
-    counter: u8,
+struct Position {
     pos_m: Vector2<f64>,
     age_us: u64,
-    rx_us: u64,
 }
 
 /// A whole sample, waiting for the next cycle.
@@ -58,10 +48,8 @@ struct Received {
 pub struct TargetInput {
     pub target: Protected,
     pub motion: Protected,
-    /// `WMR_Target`'s x, y, age; `WMR_TargetMotion`'s vx, vy, ax, ay.
-    pos: [usize; 3],
-    rates: [usize; 4],
-    pending: Option<Pending>,
+    sig: TargetSignals,
+    pair: FramePair<Position>,
     ready: Option<Received>,
     /// When the last whole pair arrived.
     paired: Freshness,
@@ -75,15 +63,12 @@ impl TargetInput {
     pub fn new(plan: &Plan, scale: u32) -> Result<TargetInput, PlanError> {
         let target = Protected::new(plan, "WMR_Target", scale)?;
         let motion = Protected::new(plan, "WMR_TargetMotion", scale)?;
-        let (_, pos) = lookup(plan, "WMR_Target", ["Target_X", "Target_Y", "Target_Age"])?;
-        let (_, rates) = lookup(plan, "WMR_TargetMotion", MOTION_SIGNALS)?;
         let timeout_us = u64::from(plan.messages[target.msg()].timeout_us);
         Ok(TargetInput {
             target,
             motion,
-            pos,
-            rates,
-            pending: None,
+            sig: TargetSignals::new(plan)?,
+            pair: FramePair::default(),
             ready: None,
             paired: Freshness::new(timeout_us * u64::from(scale.max(1))),
             stream: TargetStream::new(timeout_us as f64 * 1e-6),
@@ -121,36 +106,26 @@ impl TargetInput {
         }
         let counter = input.counter();
         if !motion {
-            let t = &self.target;
-            let [x, y, age] = self.pos;
-            let p = Pending {
-                counter,
-                pos_m: Vector2::new(t.value(x), t.value(y)),
-                age_us: t.value(age).max(0.0) as u64,
-                rx_us: t_us,
+            let (t, s) = (&self.target, self.sig);
+            let p = Position {
+                pos_m: Vector2::new(t.value(s.x), t.value(s.y)),
+                age_us: t.value(s.age).max(0.0) as u64,
             };
-            if self.pending.replace(p).is_some() {
-                self.counts.unpaired += 1; // its motion never came
-            }
+            self.pair.first(counter, p, t_us, &mut self.counts.unpaired);
             return true;
         }
-        match self.pending.take() {
-            Some(p) if p.counter == counter => {
-                let m = &self.motion;
-                let [vx, vy, ax, ay] = self.rates;
-                self.ready = Some(Received {
-                    state: TargetState {
-                        pos_m: p.pos_m,
-                        vel_m_s: Vector2::new(m.value(vx), m.value(vy)),
-                        acc_m_s2: Vector2::new(m.value(ax), m.value(ay)),
-                    },
-                    rx_us: p.rx_us,
-                    age_us: p.age_us,
-                });
-                self.paired.valid(t_us);
-            }
-            Some(_) => self.counts.unpaired += 2,
-            None => self.counts.unpaired += 1,
+        if let Some((p, rx_us)) = self.pair.second(counter, &mut self.counts.unpaired) {
+            let (m, s) = (&self.motion, self.sig);
+            self.ready = Some(Received {
+                state: TargetState {
+                    pos_m: p.pos_m,
+                    vel_m_s: Vector2::new(m.value(s.vx), m.value(s.vy)),
+                    acc_m_s2: Vector2::new(m.value(s.ax), m.value(s.ay)),
+                },
+                rx_us,
+                age_us: p.age_us,
+            });
+            self.paired.valid(t_us);
         }
         true
     }
@@ -183,7 +158,7 @@ impl TargetInput {
     pub fn resync(&mut self) {
         self.target.resync();
         self.motion.resync();
-        self.pending = None;
+        self.pair.clear();
         self.ready = None;
         self.paired.forget();
         self.stream.forget();

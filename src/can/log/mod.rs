@@ -1,7 +1,6 @@
-//! candump logs of every frame in and out, and their replay through a law.
+//! candump logs of every frame in and out, with the gateway's ticks (their replay through a
+//! law is `can::replay`).
 
 mod candump;
-mod replay;
 
 pub use candump::{Entry, FrameDirection, LogError, LogLine, LogWriter, TICK_DEVICE, read_log};
-pub use replay::{JUMP_PERIODS, ReplayError, ReplayReport, TimeJumps, replay};

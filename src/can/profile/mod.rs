@@ -39,8 +39,6 @@ pub enum ProfileError {
     },
     #[error("{0}")]
     Setup(String),
-    #[error(transparent)]
-    Sensing(#[from] crate::can::sensing::SensingError),
 }
 
 /// Who produces SYNC on a CANopen bus: the gateway (at its control rate), or another node

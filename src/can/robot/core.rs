@@ -20,14 +20,23 @@ use super::faults::{FaultKind, FaultPlan};
 use super::planner::Planner;
 use crate::can::drives::EmulatedDrives;
 use crate::can::mapping::WmrSignals;
-use crate::can::profile::ProfileError;
 use crate::can::profile::cia402::COB_SYNC;
 use crate::can::protocol::{CodecError, MAX_SIGNALS, Plan, PlanError};
+use crate::can::sensing::SensingError;
 use crate::can::sensing::check_timing;
 use crate::can::{Frame, TxFrames};
 use crate::config::Scenario;
 use crate::model::{Measurement, Plant, PlantState, Trajectory};
 use crate::sensors::{LatestSamples, SensorFrame, Sensors};
+
+/// Why the robot node cannot run a scenario on this bus.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum RobotSetupError {
+    #[error(transparent)]
+    Plan(#[from] PlanError),
+    #[error(transparent)]
+    Sensing(#[from] SensingError),
+}
 
 /// What the robot node did.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
@@ -99,7 +108,7 @@ impl<E: DriveEmulator> RobotCore<E> {
         drives: E,
         faults: Vec<FaultPlan>,
         scale: u32,
-    ) -> Result<RobotCore<E>, ProfileError> {
+    ) -> Result<RobotCore<E>, RobotSetupError> {
         let sig = WmrSignals::new(&plan)?;
         let commander_every = (u64::from(plan.messages[sig.commander.msg].cycle_us)
             / plan.control_period_us().max(1))

@@ -11,6 +11,6 @@ mod faults;
 mod node;
 mod planner;
 
-pub use core::{RobotCore, RobotReport};
+pub use core::{RobotCore, RobotReport, RobotSetupError};
 pub use faults::{FaultKind, FaultParseError, FaultPlan};
 pub use node::{RobotError, RobotOptions, run_robot};

@@ -11,7 +11,7 @@
 use std::fmt::Write as _;
 use std::path::PathBuf;
 
-use super::core::{RobotCore, RobotReport};
+use super::core::{RobotCore, RobotReport, RobotSetupError};
 use super::faults::{FaultParseError, FaultPlan};
 use crate::can::TxFrames;
 use crate::can::drives::EmulatedDrives;
@@ -54,6 +54,8 @@ pub enum RobotError {
     Fault(#[from] FaultParseError),
     #[error(transparent)]
     Profile(#[from] ProfileError),
+    #[error(transparent)]
+    Setup(#[from] RobotSetupError),
     #[error("cannot open `{iface}`: {source}")]
     Open {
         iface: String,

@@ -5,8 +5,7 @@
 //! rate, nothing of the control rate.
 
 use crate::can::TxFrames;
-use crate::can::gateway::target::MOTION_SIGNALS;
-use crate::can::protocol::lookup;
+use crate::can::mapping::TargetSignals;
 use crate::can::protocol::{CodecError, MAX_SIGNALS, Plan, PlanError};
 use crate::model::Trajectory;
 
@@ -14,10 +13,7 @@ use crate::model::Trajectory;
 #[derive(Debug, Clone)]
 pub(crate) struct Planner {
     target: Trajectory,
-    msgs: [usize; 2],
-    /// x, y, age of `WMR_Target`; vx, vy, ax, ay of `WMR_TargetMotion`.
-    pos: [usize; 3],
-    rates: [usize; 4],
+    sig: TargetSignals,
     /// A pair every `every` control periods.
     every: u64,
     counter: u8,
@@ -25,14 +21,12 @@ pub(crate) struct Planner {
 
 impl Planner {
     pub(crate) fn new(plan: &Plan, target: Trajectory) -> Result<Planner, PlanError> {
-        let (t, pos) = lookup(plan, "WMR_Target", ["Target_X", "Target_Y", "Target_Age"])?;
-        let (m, rates) = lookup(plan, "WMR_TargetMotion", MOTION_SIGNALS)?;
-        let every = u64::from(plan.messages[t].cycle_us) / plan.control_period_us().max(1);
+        let sig = TargetSignals::new(plan)?;
+        let every =
+            u64::from(plan.messages[sig.target_msg].cycle_us) / plan.control_period_us().max(1);
         Ok(Planner {
             target,
-            msgs: [t, m],
-            pos,
-            rates,
+            sig,
             every: every.max(1),
             counter: 0,
         })
@@ -50,14 +44,13 @@ impl Planner {
             return Ok(());
         }
         let d = self.target.at(t_s);
+        let s = self.sig;
         let mut pos = [0.0; MAX_SIGNALS];
-        let [x, y, _age] = self.pos;
-        (pos[x], pos[y]) = (d.pos_m.x, d.pos_m.y);
+        (pos[s.x], pos[s.y]) = (d.pos_m.x, d.pos_m.y);
         let mut rates = [0.0; MAX_SIGNALS];
-        let [vx, vy, ax, ay] = self.rates;
-        (rates[vx], rates[vy]) = (d.vel_m_s.x, d.vel_m_s.y);
-        (rates[ax], rates[ay]) = (d.acc_m_s2.x, d.acc_m_s2.y);
-        for (msg, mut v) in self.msgs.into_iter().zip([pos, rates]) {
+        (rates[s.vx], rates[s.vy]) = (d.vel_m_s.x, d.vel_m_s.y);
+        (rates[s.ax], rates[s.ay]) = (d.acc_m_s2.x, d.acc_m_s2.y);
+        for (msg, mut v) in [(s.target_msg, pos), (s.motion_msg, rates)] {
             let m = &plan.messages[msg];
             m.saturate(&mut v);
             out.push(m.encode(&v, self.counter)?);

@@ -1,6 +1,5 @@
 //! Why a scenario's sensor models cannot run on the bus: the DBC's plan, or the field at fault.
-//! Apart from the checks, so that the drive profiles, whose errors carry it, need not import
-//! them.
+//! Apart from the checks.
 
 use crate::can::protocol::PlanError;
 

@@ -12,11 +12,11 @@ use std::path::Path;
 
 use serde::Serialize;
 
-use super::candump::{Entry, LogError, LogLine, read_log};
 use crate::can::Frame;
 use crate::can::gateway::{
     ConfigError, Fault, GatewayConfig, GatewayCore, TelemetryRequest, TxFrames,
 };
+use crate::can::log::{Entry, LogError, LogLine, read_log};
 use crate::can::profile::DriveProfile;
 use crate::can::socket::BusError;
 
