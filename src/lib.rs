@@ -5,7 +5,8 @@
 //! (ch. 3), finite-time backstepping with an RBF network (ch. 4) — and the Fierro–Lewis baseline
 //! they are compared against, as one pure-Rust core (`model`, `nets`, `laws`) behind thin
 //! adapters (`sim`; the FMU's `fmi` and the CAN gateway's `can` behind the features of those names,
-//! on by default). Equation numbers in comments refer to the dissertation.
+//! on by default; `fmi-models` is the FMU's models without its exported C functions). Equation
+//! numbers in comments refer to the dissertation.
 
 pub mod campaign;
 #[cfg(feature = "can")]
@@ -13,7 +14,7 @@ pub mod can;
 pub mod config;
 pub mod control;
 pub mod estimation;
-#[cfg(feature = "fmi")]
+#[cfg(feature = "fmi-models")]
 pub mod fmi;
 pub mod laws;
 pub mod model;

@@ -110,7 +110,8 @@ enum Command {
         /// Output folder.
         #[arg(long, default_value = "target/fmu")]
         out: PathBuf,
-        /// The shared library to package (default: libwmr.so next to this binary).
+        /// The shared library to package (default: libwmr_fmu.so next to this binary, which
+        /// `cargo build --release -p wmr-fmu` writes).
         #[arg(long)]
         library: Option<PathBuf>,
         /// Bake this scenario file into the FMUs: their default configuration and start values.

@@ -78,7 +78,7 @@ def test_wmr_fmu_says_which_glibc_its_binary_needs(tmp_path):
 
     shipped = tmp_path / "shipped.so"
     shipped.write_bytes(zipfile.ZipFile(wmrfmu.fmu_path("WmrRobot", 2)).read("binaries/linux64/WmrRobot.so"))
-    host = Path(os.environ["WMR_BIN"]).parent / "libwmr.so"
+    host = Path(os.environ["WMR_BIN"]).parent / "libwmr_fmu.so"
     assert host.is_file(), f"{host}: build the library first"
     said = {}
     for name, lib in [("shipped", shipped), ("host", host)]:

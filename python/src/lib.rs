@@ -540,7 +540,11 @@ impl Controller {
     /// What the measurement given to `step` is: "state" or "raw_sensors".
     #[getter]
     fn inputs(&self) -> &'static str {
-        if self.slot.config.raw_inputs() { "raw_sensors" } else { "state" }
+        if self.slot.config.raw_inputs() {
+            "raw_sensors"
+        } else {
+            "state"
+        }
     }
 
     /// The controller's time [s]: the `t_s` the next `step` must be given.

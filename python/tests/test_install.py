@@ -30,3 +30,17 @@ def test_the_public_names_have_docstrings() -> None:
         assert getattr(wmr.Controller, name).__doc__, name
     assert wmr.Plant.step.__doc__
     assert wmr.campaign.run.__doc__ and wmr.campaign.summary.__doc__
+
+
+def test_the_extension_exports_its_init_alone() -> None:
+    """The extension links the core with `fmi-models` (python/Cargo.toml): the FMU's models
+    without their `#[no_mangle]` FMI functions, which a cdylib linking them would export (119
+    symbols before the workspace split). nm reads its dynamic symbols."""
+    import shutil
+    import subprocess
+
+    nm = shutil.which("nm")
+    assert nm, "nm (binutils) is needed to read the extension's dynamic symbols"
+    out = subprocess.run([nm, "-D", "--defined-only", wmr._wmr.__file__], capture_output=True,
+                         text=True, check=True).stdout
+    assert [line.split()[-1] for line in out.splitlines() if line.strip()] == ["PyInit__wmr"], out

@@ -21,6 +21,7 @@ use super::instance::{AnyModel, Callback, Fail, Instance, Logger, ModelKind, Sav
 ///     call(instance, "fmi3SetTime", unsupported("fmi3SetTime")) as fmi3Status
 /// }
 /// ```
+#[cfg(feature = "fmi")]
 macro_rules! unsupported_fns {
     ($instance:ty => $status:ty; $(fn $name:ident($($arg:ident: $t:ty),* $(,)?) $(=> $why:literal)?;)*) => {$(
         #[unsafe(no_mangle)]
@@ -33,6 +34,7 @@ macro_rules! unsupported_fns {
         }
     )*};
 }
+#[cfg(feature = "fmi")]
 pub(crate) use unsupported_fns;
 
 /// The `resources` folder from FMI 2.0's `fmuResourceLocation` (a `file:` URI, RFC 3986,

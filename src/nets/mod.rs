@@ -22,7 +22,7 @@ pub use rbf::{RBF_MAX_NODES, Rbf, RbfConfig};
 pub use rng::SplitMix64;
 
 pub(crate) use hash::fnv1a;
-#[cfg(feature = "fmi")]
+#[cfg(feature = "fmi-models")]
 pub(crate) use hash::{FNV_OFFSET, fnv1a_from};
 
 use crate::rule::{BadValue, Rule};

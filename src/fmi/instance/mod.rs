@@ -129,6 +129,8 @@ macro_rules! with_slot {
         }
     };
 }
+// Beyond this module: for the C functions (fmi3/exports.rs).
+#[cfg(feature = "fmi")]
 pub(crate) use with_slot;
 
 impl AnyModel {

@@ -142,20 +142,24 @@ pub fn write_fmus(
     Ok(written)
 }
 
-/// Where `cargo build` puts the library next to the running `wmr` binary.
+/// The FMU binary's file name as cargo writes it (fmu/Cargo.toml's library name).
+const LIBRARY: &str = "libwmr_fmu.so";
+
+/// The FMU binary, `libwmr_fmu.so` (the crate `fmu/`), where `cargo build -p wmr-fmu` puts it:
+/// next to the running `wmr` binary.
 pub fn default_library() -> Result<PathBuf, FmuError> {
     let exe = std::env::current_exe().map_err(|e| FmuError::NoLibrary(e.to_string()))?;
     let dir = exe
         .parent()
         .ok_or_else(|| FmuError::NoLibrary("the wmr binary has no folder".into()))?;
-    // `target/release/wmr` → `target/release/libwmr.so`; a test binary lives in `deps/`.
-    for candidate in [dir.join("libwmr.so"), dir.join("../libwmr.so")] {
+    // `target/release/wmr` → `target/release/libwmr_fmu.so`; a test binary lives in `deps/`.
+    for candidate in [dir.join(LIBRARY), dir.join("..").join(LIBRARY)] {
         if candidate.exists() {
             return Ok(candidate);
         }
     }
     Err(FmuError::NoLibrary(format!(
-        "no libwmr.so next to `{}`: build the library (cargo build --release) or pass --library",
+        "no {LIBRARY} next to `{}`: build it (cargo build --release -p wmr-fmu) or pass --library",
         exe.display()
     )))
 }

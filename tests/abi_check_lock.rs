@@ -1,10 +1,11 @@
-//! `python/` (the Python package's crate) and `fmu/abi-check/` have their own Cargo.lock, and
-//! scripts/test-python and scripts/test-fmu build them `--locked`: every package of the main
-//! lock must be in them at the same version, with the same dependencies, or that build fails
-//! in CI. After changing the main dependencies, run `cargo metadata --format-version 1
-//! >/dev/null` in python/ and in fmu/abi-check/ and commit their locks. A crate may build the
-//! core with other features (without the CAN face), so its lock may lack what only a face uses:
-//! a package of the main lock it has must be there at the main lock's version.
+//! `fmu/abi-check/` (the bindgen check of the FMU's C ABI) is a workspace of its own, with its
+//! own Cargo.lock (its graph adds bindgen and libclang's bindings, which the main build never
+//! needs), and scripts/test-fmu builds it `--locked`: every package of the main lock it has must
+//! be there at the main lock's version, with the same dependencies, or that build fails in CI.
+//! After changing the main dependencies, run `cargo metadata --format-version 1 >/dev/null` in
+//! fmu/abi-check/ and commit its lock. It builds the core with the FMU face alone (as fmu/
+//! does), so its lock lacks what only the CAN face and the Python extension use. (The Python
+//! extension, python/, is a member of the root workspace: it has no lock of its own.)
 
 use std::collections::{BTreeMap, BTreeSet};
 use std::path::Path;
@@ -31,10 +32,31 @@ fn packages(path: &str) -> BTreeMap<(String, String), BTreeSet<String>> {
         .collect()
 }
 
-/// Every package `lock` shares with the main lock (by name) is there at one of the main
-/// lock's versions at least (a build tool of its own may add another), and each shared
-/// (name, version) has the main lock's dependencies of it that `lock` has (another crate may
-/// enable more features of it); `lock` shares at least `at_least` packages with it.
+/// The names of the packages `root` links in `lock`, itself included (a dependency named
+/// without its version stands for every version of that name the lock has).
+fn closure(lock: &BTreeMap<(String, String), BTreeSet<String>>, root: &str) -> BTreeSet<String> {
+    let mut seen = BTreeSet::from([root.to_string()]);
+    let mut todo = vec![root.to_string()];
+    while let Some(name) = todo.pop() {
+        for ((n, _), deps) in lock {
+            if *n == name {
+                for d in deps {
+                    if seen.insert(d.clone()) {
+                        todo.push(d.clone());
+                    }
+                }
+            }
+        }
+    }
+    seen
+}
+
+/// Every package the core (`wmr`) links in `lock` that the main lock has too (by name) is
+/// there at one of the main lock's versions at least (the core is built from the same
+/// dependencies as in the main build; what only `lock`'s own build tools use, bindgen's tree,
+/// may be at another version), and each shared (name, version) has the main lock's
+/// dependencies of it that `lock` has (another crate may enable more features of it); the
+/// core links at least `at_least` of the shared packages.
 fn check(lock: &str, at_least: usize) {
     let main = packages("Cargo.lock");
     let other = packages(lock);
@@ -45,14 +67,15 @@ fn check(lock: &str, at_least: usize) {
             .collect::<BTreeSet<_>>()
     };
     let names: BTreeSet<&String> = other.keys().map(|(n, _)| n).collect();
+    let core = closure(&other, "wmr");
     let shared: BTreeSet<&String> = main
         .keys()
         .map(|(n, _)| n)
-        .filter(|n| names.contains(n))
+        .filter(|n| names.contains(n) && core.contains(*n))
         .collect();
     assert!(
         shared.len() >= at_least,
-        "{lock}: {} shared packages",
+        "{lock}: the core links {} packages of the main lock",
         shared.len()
     );
     let drifted: Vec<_> = shared
@@ -76,12 +99,6 @@ fn check(lock: &str, at_least: usize) {
         "{lock}: {drifted:?} at none of the main lock's versions, {missing:?} without \
          dependencies the main lock gives them: update it (see this test's doc)"
     );
-}
-
-#[test]
-fn the_python_lock_has_the_main_locks_versions() {
-    // The core's dependencies (nalgebra, serde, mcap, …) without the CAN face's.
-    check("python/Cargo.lock", 60);
 }
 
 #[test]
