@@ -213,13 +213,13 @@ struct GatewayTelemetry {
 }
 
 impl GatewayTelemetry {
-    fn request(&self, control_period_s: f64) -> Result<Option<TelemetryRequest>, String> {
+    fn request(&self) -> Result<Option<TelemetryRequest>, String> {
         let Some(path) = &self.telemetry else {
             return Ok(None);
         };
         Ok(Some(TelemetryRequest {
             path: path.clone(),
-            every: telemetry_every(self.telemetry_rate_hz, control_period_s)?,
+            rate: telemetry_rate(self.telemetry_rate_hz)?,
         }))
     }
 }
@@ -317,8 +317,9 @@ fn run(cli: Cli) -> Result<Outcome, String> {
         } => {
             let sc = load(scenario.as_deref())?;
             let every = telemetry
-                .then(|| telemetry_every(telemetry_rate_hz, sc.control_period_s))
-                .transpose()?;
+                .then(|| telemetry_rate(telemetry_rate_hz))
+                .transpose()?
+                .map(|r| r.every(sc.control_period_s));
             let law = law.unwrap_or(sc.default_law);
             let run = simulate(&sc, law).map_err(|e| e.to_string())?;
             let report = LawReport::of(&run, &sc);
@@ -469,7 +470,7 @@ fn run(cli: Cli) -> Result<Outcome, String> {
             bus_time,
         } => {
             let loaded = GatewayConfig::load(&config).map_err(|e| e.to_string())?;
-            let telemetry = telemetry.request(loaded.scenario.control_period_s)?;
+            let telemetry = telemetry.request()?;
             let opts = GatewayOptions {
                 iface,
                 log,
@@ -621,8 +622,7 @@ fn replay(
     time_scale: u32,
     telemetry: &GatewayTelemetry,
 ) -> Result<(), String> {
-    let loaded = GatewayConfig::load(config).map_err(|e| e.to_string())?;
-    let request = telemetry.request(loaded.scenario.control_period_s)?;
+    let request = telemetry.request()?;
     let r = wmr::can::replay::replay(log, config, time_scale, request.as_ref())
         .map_err(|e| e.to_string())?;
     if let Some(t) = &request {
@@ -714,15 +714,10 @@ fn write_run_csv(out: &Path, stem: &str, run: &Run) -> Result<PathBuf, String> {
     Ok(path)
 }
 
-/// Which control instants the telemetry keeps at `rate_hz`: every one at or above the control
-/// rate, else every n-th, n the nearest whole number.
-fn telemetry_every(rate_hz: f64, control_period_s: f64) -> Result<usize, String> {
-    if !(rate_hz.is_finite() && rate_hz > 0.0) {
-        return Err(format!(
-            "`--telemetry-rate-hz` = {rate_hz}: a positive rate"
-        ));
-    }
-    Ok((1.0 / (rate_hz * control_period_s)).round().max(1.0) as usize)
+/// `--telemetry-rate-hz`, checked.
+fn telemetry_rate(rate_hz: f64) -> Result<wmr::sim::TelemetryRate, String> {
+    wmr::sim::TelemetryRate::hz(rate_hz)
+        .map_err(|_| format!("`--telemetry-rate-hz` = {rate_hz}: a positive rate"))
 }
 
 /// The run as MCAP telemetry and the Foxglove layout that shows it; prints what it wrote.

@@ -547,13 +547,13 @@ fn replay_reproduces_an_in_process_log() {
     let config = std::path::Path::new("can-dbc/gateway.toml");
     let request = wmr::can::gateway::TelemetryRequest {
         path: mcap.clone(),
-        every: 1,
+        rate: wmr::sim::TelemetryRate::hz(1000.0).unwrap(),
     };
     let r = wmr::can::replay::replay(&path, config, 1, Some(&request)).unwrap();
     // At a tenth of the rate: every tenth step and cycle, and every change of state.
     let tenth = wmr::can::gateway::TelemetryRequest {
         path: path.with_extension("tenth.mcap"),
-        every: 10,
+        rate: wmr::sim::TelemetryRate::hz(100.0).unwrap(),
     };
     wmr::can::replay::replay(&path, config, 1, Some(&tenth)).unwrap();
     let bytes = std::fs::read(&tenth.path).unwrap();
@@ -651,7 +651,7 @@ fn the_drives_states_are_on_their_own_telemetry_channel() {
         let dir = common::bus::scratch(&format!("drives-{name}"));
         let request = wmr::can::gateway::TelemetryRequest {
             path: dir.join("gw.mcap"),
-            every: 1,
+            rate: wmr::sim::TelemetryRate::hz(1000.0).unwrap(),
         };
         wmr::can::gateway::write_gateway_telemetry(&bus.gateway, &request).unwrap();
         let bytes = std::fs::read(&request.path).unwrap();

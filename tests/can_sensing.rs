@@ -148,7 +148,7 @@ fn in_process_closed_loop_with_the_estimator_reaches_the_native_figures_with_eve
         let dir = common::bus::scratch(&format!("sensing-telemetry-{name}"));
         let request = wmr::can::gateway::TelemetryRequest {
             path: dir.join("gw.mcap"),
-            every: 10,
+            rate: wmr::sim::TelemetryRate::hz(100.0).unwrap(),
         };
         let (summary, _) =
             wmr::can::gateway::write_gateway_telemetry(&bus.gateway, &request).unwrap();

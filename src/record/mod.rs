@@ -12,7 +12,8 @@ pub use figures::Figures;
 pub(crate) use sample::NAN2;
 pub use sample::{EstimateSample, Sample};
 pub use telemetry::{
-    TelemetryFileError, TelemetrySummary, telemetry_layout, write_telemetry, write_telemetry_file,
+    BadTelemetryRate, TelemetryFileError, TelemetryRate, TelemetrySummary, telemetry_layout,
+    write_telemetry, write_telemetry_file,
 };
 #[cfg(feature = "can")]
 pub(crate) use telemetry::{write_file, write_samples};

@@ -22,6 +22,39 @@ const TARGET_POSE: &str = "/target/pose";
 const ESTIMATE_POSE: &str = "/estimator/pose";
 const TF: &str = "/tf";
 
+/// How often telemetry keeps a control instant: a rate [Hz], positive (whatever the rate,
+/// the gateway also keeps every change of its state).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TelemetryRate {
+    rate_hz: f64,
+}
+
+/// A telemetry rate that is not a positive number.
+#[derive(Debug, Clone, Copy, PartialEq, thiserror::Error)]
+#[error("telemetry rate {0} Hz: a positive rate")]
+pub struct BadTelemetryRate(pub f64);
+
+impl TelemetryRate {
+    pub fn hz(rate_hz: f64) -> Result<TelemetryRate, BadTelemetryRate> {
+        if rate_hz > 0.0 && !rate_hz.is_nan() {
+            Ok(TelemetryRate { rate_hz })
+        } else {
+            Err(BadTelemetryRate(rate_hz))
+        }
+    }
+
+    /// Which control instants it keeps with a control period `control_period_s`: every one at
+    /// or above the control rate, else every n-th, n the nearest whole number (≥ 1).
+    pub fn every(self, control_period_s: f64) -> usize {
+        let n = (1.0 / (self.rate_hz * control_period_s)).round();
+        if n.is_finite() {
+            n.max(1.0) as usize
+        } else {
+            1
+        }
+    }
+}
+
 /// What a telemetry file holds: messages per topic.
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct TelemetrySummary {
@@ -266,4 +299,22 @@ pub(crate) fn write_file(
     let json = serde_json::to_string_pretty(&layout.to_json()).unwrap_or_default();
     std::fs::write(&layout_path, json).map_err(io(&layout_path))?;
     Ok((summary, layout_path))
+}
+
+#[cfg(test)]
+mod rate_tests {
+    use super::*;
+
+    #[test]
+    fn a_rate_keeps_every_nth_control_instant() {
+        let every = |hz: f64, dt_s: f64| TelemetryRate::hz(hz).unwrap().every(dt_s);
+        assert_eq!(every(100.0, 1e-3), 10);
+        assert_eq!(every(1000.0, 1e-3), 1);
+        assert_eq!(every(5000.0, 1e-3), 1, "above the control rate: all");
+        assert_eq!(every(300.0, 1e-3), 3, "the nearest whole number");
+        assert_eq!(every(f64::INFINITY, 1e-3), 1);
+        for bad in [0.0, -1.0, f64::NAN, f64::NEG_INFINITY] {
+            assert!(TelemetryRate::hz(bad).is_err(), "{bad}");
+        }
+    }
 }

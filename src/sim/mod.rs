@@ -21,6 +21,6 @@ pub use status::{DIVERGED_EXIT_CODE, Divergence, DivergenceReason, RunStatus};
 // What a run records lives below the faces (`record`, shared with the CAN gateway); the
 // simulator's paths stay as they were.
 pub use crate::record::{
-    EstimateSample, Figures, Sample, TelemetryFileError, TelemetrySummary, telemetry_layout,
-    write_telemetry, write_telemetry_file,
+    BadTelemetryRate, EstimateSample, Figures, Sample, TelemetryFileError, TelemetryRate,
+    TelemetrySummary, telemetry_layout, write_telemetry, write_telemetry_file,
 };

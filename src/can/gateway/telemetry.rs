@@ -7,7 +7,9 @@ use std::io::{Seek, Write};
 use std::path::PathBuf;
 
 use super::core::{CycleStatus, GatewayCore};
-use crate::record::{Sample, TelemetryFileError, TelemetrySummary, telemetry_layout};
+use crate::record::{
+    Sample, TelemetryFileError, TelemetryRate, TelemetrySummary, telemetry_layout,
+};
 use crate::telemetry::{Fields, Plot, TelemetryError, TelemetryWriter, numbers_schema};
 
 const GATEWAY: &str = "/gateway";
@@ -49,13 +51,13 @@ const FIELDS: [&str; 13] = [
     "target_timeouts",
 ];
 
-/// Where to write a run's telemetry, and how often: every `every`-th law step and drive cycle
-/// (1: all; a 60 s run at 1 kHz is about 200 MB of JSON at every step), and every cycle at
+/// Where to write a run's telemetry, and how often: law steps and drive cycles at `rate` (at
+/// the control rate, all: a 60 s run at 1 kHz is about 200 MB of JSON), and every cycle at
 /// which the gateway's state changed.
-#[derive(Debug, Clone, PartialEq, Eq)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct TelemetryRequest {
     pub path: PathBuf,
-    pub every: usize,
+    pub rate: TelemetryRate,
 }
 
 /// Writes `core`'s recorded steps and cycles as `request` says, a Foxglove layout beside it.
@@ -80,7 +82,7 @@ pub fn write_gateway_telemetry(
             .map(|f| format!("{DRIVES}.{f}"))
             .collect(),
     });
-    let every = request.every.max(1);
+    let every = request.rate.every(core.plan.control_period_s());
     crate::record::write_file(&request.path, &layout, |w| {
         write_all(w, records, core.cycles(), every)
     })
