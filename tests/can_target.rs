@@ -192,3 +192,44 @@ fn without_a_target_the_drives_wait_at_zero_torque() {
     );
     assert_eq!(bus.gateway.target_counts().unwrap().samples, 0);
 }
+
+/// A planner asking more of the wheels than `[wheel_limits]` allow: the gateway cannot re-time
+/// a stream, it counts the steps beyond and the time factor they would have needed. The
+/// circle's settled demand in closed form (exact tracking: M on the circle of radius
+/// √(R² − C²) at the target's rate υ, v = υ√(R² − C²), ω = υ, no acceleration): the outer wheel
+/// at (v + b ω) / r.
+#[test]
+fn a_stream_beyond_the_wheel_limits_is_counted_and_measured() {
+    let l = config(ProfileKind::Wmr, true, 6.0);
+    let wmr::model::Trajectory::DriftCircle(c) = l.scenario.target else {
+        panic!("the circle scenario's target is a drift circle");
+    };
+    let g = l.scenario.tracking_geometry();
+    let v = c.rate_rad_s * (c.radius_m.powi(2) - g.distance_m.powi(2)).sqrt();
+    let settled_rad_s = (v + g.half_track_m * c.rate_rad_s.abs()) / g.wheel_radius_m;
+    let run_with = |speed_factor: f64| {
+        let mut bus = bus_with_planner(&l, &[]);
+        let limits = wmr::model::WheelLimits {
+            max_speed_rad_s: speed_factor * settled_rad_s,
+            max_accel_rad_s2: 1e6,
+        };
+        bus.gateway.watch_wheel_limits(g, limits);
+        run(&mut bus, &l);
+        (bus.gateway.stream_demand().unwrap(), bus.gateway.steps_run)
+    };
+    let (tight, steps) = run_with(0.8);
+    let (loose, _) = run_with(1.25);
+    eprintln!(
+        "settled outer wheel {settled_rad_s:.4} rad/s; limit ×0.8: {} of {steps} steps beyond, \
+         largest factor {:.5}; limit ×1.25: {} beyond, largest factor {:.5}",
+        tight.beyond_limits, tight.max_time_factor, loose.beyond_limits, loose.max_time_factor
+    );
+    // Settled on the circle the demand is 1/0.8 = 1.25 times the limit at every step.
+    assert!(
+        tight.beyond_limits as f64 >= 0.9 * steps as f64,
+        "{tight:?}"
+    );
+    assert!((tight.max_time_factor - 1.25).abs() < 0.05, "{tight:?}");
+    assert_eq!(loose.beyond_limits, 0, "{loose:?}");
+    assert_eq!(loose.max_time_factor, 1.0, "{loose:?}");
+}

@@ -21,9 +21,9 @@ pub use params::RobotParams;
 pub use plant::{Plant, PlantState};
 pub use profiles::{Disturbance, Payload, SlipPatch, SlipProfile};
 pub use target::{
-    DriftCircle, FigureEight, FileSpec, FileTarget, PathLimits, StreamError, TargetFileError,
-    TargetSample, TargetState, TargetStream, TrackingGeometry, Trajectory, WheelDemand,
-    WheelLimits, WheelMotion, wheel_demand, wheel_motion,
+    DriftCircle, FigureEight, FileSpec, FileTarget, PathLimits, StreamDemand, StreamError,
+    TargetFileError, TargetSample, TargetState, TargetStream, TrackingGeometry, Trajectory,
+    WheelDemand, WheelLimits, WheelMotion, wheel_demand, wheel_motion,
 };
 
 use nalgebra::Vector3;

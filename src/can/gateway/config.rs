@@ -270,6 +270,9 @@ impl Loaded {
                 path: self.path.clone(),
                 source,
             })?;
+            if let Some(limits) = self.scenario.wheel_limits {
+                core.watch_wheel_limits(self.scenario.tracking_geometry(), limits);
+            }
         }
         core.set_require_commander(self.config.require_commander);
         core.set_keep_learned_state(self.config.keep_learned_state);

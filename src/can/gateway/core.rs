@@ -37,7 +37,9 @@ use crate::config::MetricWindows;
 use crate::control::Controller;
 use crate::estimation::{Estimate, PoseCounters};
 use crate::laws::{ControlInput, ControlOutput, LawKind, StepError};
-use crate::model::{Measurement, Reading, TargetState, Trajectory};
+use crate::model::{
+    Measurement, Reading, StreamDemand, TargetState, TrackingGeometry, Trajectory, WheelLimits,
+};
 use crate::record::{EstimateSample, Figures, Sample};
 use crate::sensors::{EncoderConfig, EncoderSample, GyroSample, PoseSample, SensorFrame};
 
@@ -117,6 +119,8 @@ pub struct GatewayCore<P: DriveProfile = Drives> {
     /// What the controller was given at the last step.
     last_frame: Option<SensorFrame>,
     target: TargetSource,
+    /// With a streamed target and declared wheel limits: its demand against them.
+    stream_limits: Option<StreamLimits>,
     period_us: u64,
     /// Bus time per control time.
     scale: u32,
@@ -158,6 +162,14 @@ pub struct GatewayCore<P: DriveProfile = Drives> {
     records: Vec<Sample>,
     /// Every drive cycle's outcome (for telemetry), up to the same capacity.
     cycles: Vec<CycleStatus>,
+}
+
+/// A streamed target's wheel limits and what it asked of them.
+#[derive(Debug, Clone, Copy)]
+struct StreamLimits {
+    geometry: TrackingGeometry,
+    limits: WheelLimits,
+    demand: StreamDemand,
 }
 
 /// What the gateway did at a drive cycle and in what state it left the drives: one telemetry
@@ -236,6 +248,7 @@ impl<P: DriveProfile> GatewayCore<P> {
             encoders,
             last_frame: None,
             target: TargetSource::Scenario(target),
+            stream_limits: None,
             period_us,
             scale: scale32,
             dt_s,
@@ -269,6 +282,25 @@ impl<P: DriveProfile> GatewayCore<P> {
     pub fn stream_target(&mut self) -> Result<(), PlanError> {
         self.target = TargetSource::Bus(TargetInput::new(&self.plan, self.scale)?);
         Ok(())
+    }
+
+    /// With a streamed target: check each step's target against the wheels' `limits` (the
+    /// demand of exact tracking with `geometry`), reported in [`GatewayCore::stream_demand`].
+    /// A stream is not re-timed (its planner's clock is not the gateway's to slow).
+    pub fn watch_wheel_limits(&mut self, geometry: TrackingGeometry, limits: WheelLimits) {
+        self.stream_limits = Some(StreamLimits {
+            geometry,
+            limits,
+            demand: StreamDemand::default(),
+        });
+    }
+
+    /// The streamed target's demand against the wheels' limits, when they are watched.
+    pub fn stream_demand(&self) -> Option<StreamDemand> {
+        match self.target {
+            TargetSource::Bus(_) => self.stream_limits.map(|s| s.demand),
+            TargetSource::Scenario(_) => None,
+        }
     }
 
     /// What became of the planner's frames, with a streamed target.
@@ -714,6 +746,14 @@ impl<P: DriveProfile> GatewayCore<P> {
                 return;
             }
         };
+        if let (Some(s), TargetSource::Bus(_)) = (&mut self.stream_limits, &self.target) {
+            s.demand.observe(
+                &s.geometry,
+                &s.limits,
+                input.measurement.pose.theta_rad,
+                &target,
+            );
+        }
         self.set_state(t_us, GatewayState::Run, m, out);
         let cmd = if finite {
             Command::Run([o.torque_nm[0], o.torque_nm[1]])

@@ -294,6 +294,7 @@ fn report(loaded: &Loaded, core: &GatewayCore, lp: &Loop) -> GatewayReport {
             .pose_counts()
             .map(|(frames, est)| PosesReport::of(frames, est, core.waiting_steps)),
         target: core.target_counts(),
+        target_demand: core.stream_demand(),
     }
 }
 

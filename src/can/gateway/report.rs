@@ -8,6 +8,7 @@ use super::stops::StopCounts;
 use super::target::TargetFrameCounts;
 use crate::can::supervision::RejectCounts;
 use crate::estimation::PoseCounters;
+use crate::model::StreamDemand;
 use crate::record::Figures;
 
 /// A fixed histogram in µs (0..=99 999 µs; larger values go to the last bin); `add` does not
@@ -136,4 +137,8 @@ pub struct GatewayReport {
     /// With a streamed target only: what became of the planner's frames.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub target: Option<TargetFrameCounts>,
+    /// With a streamed target and the scenario's `[wheel_limits]`: the steps whose target
+    /// asked more of a wheel than they allow (not re-timed: the planner's to keep).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub target_demand: Option<StreamDemand>,
 }

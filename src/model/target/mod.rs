@@ -15,7 +15,8 @@ pub use error::TargetFileError;
 pub use file::{FileSpec, FileTarget, PathLimits};
 pub use stream::{StreamError, TargetSample, TargetStream};
 pub use wheels::{
-    TrackingGeometry, WheelDemand, WheelLimits, WheelMotion, wheel_demand, wheel_motion,
+    StreamDemand, TrackingGeometry, WheelDemand, WheelLimits, WheelMotion, wheel_demand,
+    wheel_motion,
 };
 
 use nalgebra::Vector2;

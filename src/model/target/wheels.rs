@@ -69,6 +69,43 @@ impl WheelDemand {
     }
 }
 
+/// A streamed target against the wheels' declared limits, step by step. Its follower cannot
+/// re-time a stream (what comes next is the planner's; slowing the timing would put the target
+/// behind the planner's clock): the planner must keep within the limits, and the face reports
+/// the steps at which it did not and by how much the timing would have had to slow.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize)]
+pub struct StreamDemand {
+    /// Steps whose target asked more than a limit of a wheel (exact tracking at the robot's
+    /// heading of the step).
+    pub beyond_limits: u64,
+    /// The largest time factor a step's demand asked for (1: within the limits).
+    pub max_time_factor: f64,
+}
+
+impl StreamDemand {
+    /// The step at heading `theta_rad` following `target` (its velocity and acceleration).
+    pub fn observe(
+        &mut self,
+        geometry: &TrackingGeometry,
+        limits: &WheelLimits,
+        theta_rad: f64,
+        target: &super::TargetState,
+    ) {
+        let m = geometry.wheels(0.0, theta_rad, &target.vel_m_s, &target.acc_m_s2);
+        let demand = WheelDemand {
+            max_speed_rad_s: m.speed_rad_s.amax(),
+            max_accel_rad_s2: m.accel_rad_s2.amax(),
+            ..WheelDemand::default()
+        };
+        let factor = demand.time_factor(limits);
+        // NaN (a target or heading not finite) counts as beyond: never a silent pass.
+        if factor.is_nan() || factor > 1.0 {
+            self.beyond_limits += 1;
+        }
+        self.max_time_factor = self.max_time_factor.max(factor).max(1.0);
+    }
+}
+
 /// Below this speed [m/s] the target is at rest and gives the heading no direction.
 const AT_REST_M_S: f64 = 1e-9;
 
