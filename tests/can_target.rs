@@ -5,7 +5,7 @@
 //! quotes: `cargo test --release --test can_target -- --nocapture`.
 
 use wmr::can::drives::ProfileKind;
-use wmr::can::gateway::{GatewayConfig, GatewayState, Loaded};
+use wmr::can::gateway::{ConfigError, GatewayConfig, GatewayState, Loaded};
 use wmr::can::profile::DriveProfile;
 use wmr::laws::LawKind;
 use wmr::sim::Figures;
@@ -16,13 +16,23 @@ use common::bus::{Bus, config_path, repo, robot_with_faults};
 /// The shipped config of `profile` on the circle, shortened to `duration_s` (the steady
 /// window its last third), with its target streamed (`stream`) or the scenario's.
 fn config(profile: ProfileKind, stream: bool, duration_s: f64) -> Loaded {
+    config_with(profile, stream, duration_s, "").unwrap()
+}
+
+/// As [`config`], with `more` appended to the scenario (TOML tables).
+fn config_with(
+    profile: ProfileKind,
+    stream: bool,
+    duration_s: f64,
+    more: &str,
+) -> Result<Loaded, ConfigError> {
     let dir = common::bus::scratch(&format!("target-{}-{stream}", profile.name()));
     let scenario = dir.join("scenario.toml");
     std::fs::write(
         &scenario,
         format!(
             "base = {:?}\nduration_s = {duration_s}\n\n[metrics]\nsteady_from_s = {}\n\
-             steady_to_s = {duration_s}\ninitial_to_s = 2.0\n",
+             steady_to_s = {duration_s}\ninitial_to_s = 2.0\n{more}",
             repo("scenarios/circle.toml"),
             duration_s * 2.0 / 3.0
         ),
@@ -37,7 +47,7 @@ fn config(profile: ProfileKind, stream: bool, duration_s: f64) -> Loaded {
     } else {
         text
     };
-    let l = GatewayConfig::from_toml(&text, &path).unwrap();
+    let l = GatewayConfig::from_toml(&text, &path);
     std::fs::remove_dir_all(dir).unwrap();
     l
 }
@@ -193,8 +203,9 @@ fn without_a_target_the_drives_wait_at_zero_torque() {
     assert_eq!(bus.gateway.target_counts().unwrap().samples, 0);
 }
 
-/// A planner asking more of the wheels than `[wheel_limits]` allow: the gateway cannot re-time
-/// a stream, it counts the steps beyond and the time factor they would have needed. The
+/// A planner asking more of the wheels than the scenario's `[wheel_limits]` allow: the gateway
+/// cannot re-time a stream, it counts the steps beyond and the time factor they would have
+/// needed; the scenario's own circle, beyond them too, is refused only where it is followed. The
 /// circle's settled demand in closed form (exact tracking: M on the circle of radius
 /// √(R² − C²) at the target's rate υ, v = υ√(R² − C²), ω = υ, no acceleration): the outer wheel
 /// at (v + b ω) / r.
@@ -207,13 +218,20 @@ fn a_stream_beyond_the_wheel_limits_is_counted_and_measured() {
     let g = l.scenario.tracking_geometry();
     let v = c.rate_rad_s * (c.radius_m.powi(2) - g.distance_m.powi(2)).sqrt();
     let settled_rad_s = (v + g.half_track_m * c.rate_rad_s.abs()) / g.wheel_radius_m;
+    // The limits in the scenario, as an integrator declares them: with the planner's target
+    // the scenario's own circle (beyond them) is unused, and the config loads.
+    let with_limits = |speed_factor: f64, stream: bool| {
+        let limits = format!(
+            "\n[wheel_limits]\nmax_speed_rad_s = {}\nmax_accel_rad_s2 = 1e6\n",
+            speed_factor * settled_rad_s
+        );
+        config_with(ProfileKind::Wmr, stream, 6.0, &limits)
+    };
+    let refused = with_limits(0.8, false).expect_err("the scenario's circle is beyond the limits");
+    assert!(refused.to_string().contains("wheel_limits"), "{refused}");
     let run_with = |speed_factor: f64| {
+        let l = with_limits(speed_factor, true).unwrap();
         let mut bus = bus_with_planner(&l, &[]);
-        let limits = wmr::model::WheelLimits {
-            max_speed_rad_s: speed_factor * settled_rad_s,
-            max_accel_rad_s2: 1e6,
-        };
-        bus.gateway.watch_wheel_limits(g, limits);
         run(&mut bus, &l);
         (bus.gateway.stream_demand().unwrap(), bus.gateway.steps_run)
     };

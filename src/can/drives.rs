@@ -265,6 +265,12 @@ macro_rules! register_profiles {
                     $(EmulatedDrives::$kind(d) => d.paced(),)+
                 }
             }
+
+            fn is_feedback(&self, f: &Frame) -> bool {
+                match self {
+                    $(EmulatedDrives::$kind(d) => d.is_feedback(f),)+
+                }
+            }
         }
     };
 }

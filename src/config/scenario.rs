@@ -206,11 +206,28 @@ pub struct Retiming {
     pub declared_demand: WheelDemand,
 }
 
+/// Whether a loaded scenario's own target is the one followed (and so fitted to its
+/// `[wheel_limits]`: `config::retime`) or unused.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum TargetFit {
+    Followed,
+    Unused,
+}
+
 impl Scenario {
     /// Reads and validates a scenario file, resolving its `base` chain.
     pub fn load(path: &Path) -> Result<Scenario, ScenarioError> {
         let table = load_table(path, 0)?;
         Self::from_table(table, path)
+    }
+
+    /// Reads and validates a scenario file for a face that follows a target from elsewhere (a
+    /// CAN gateway following the planner's stream): the scenario's own target is left as
+    /// declared, not fitted to (nor refused by) `[wheel_limits]`, which then watch the
+    /// followed target instead.
+    pub fn load_following_another_target(path: &Path) -> Result<Scenario, ScenarioError> {
+        let table = load_table(path, 0)?;
+        Self::from_table_as(table, path, TargetFit::Unused)
     }
 
     /// The circle of examples 2.1, 3.1 and 4.1 on the reference robot, built into the binary
@@ -241,6 +258,14 @@ impl Scenario {
     }
 
     fn from_table(table: toml::Table, path: &Path) -> Result<Scenario, ScenarioError> {
+        Self::from_table_as(table, path, TargetFit::Followed)
+    }
+
+    fn from_table_as(
+        table: toml::Table,
+        path: &Path,
+        fit: TargetFit,
+    ) -> Result<Scenario, ScenarioError> {
         check_target_file(&table, path)?;
         // serde_path_to_error names the field of a type error (`laws.ch4.rho: invalid type …`).
         let scenario: Scenario = serde_path_to_error::deserialize(toml::Value::Table(table))
@@ -250,7 +275,10 @@ impl Scenario {
                 field: Some(e.path().to_string()),
             })?;
         scenario.validate(path)?;
-        scenario.fit_target_to_wheels(path)
+        match fit {
+            TargetFit::Followed => scenario.fit_target_to_wheels(path),
+            TargetFit::Unused => Ok(scenario),
+        }
     }
 
     /// Checks what a scenario file is checked for (after parsing); errors name `path`.

@@ -150,7 +150,12 @@ impl GatewayConfig {
         }
         let dir = path.parent().unwrap_or(Path::new("."));
         config.scenario = dir.join(&config.scenario);
-        let scenario = Scenario::load(&config.scenario)?;
+        // Following the bus's target, the scenario's own is unused: not refused by its
+        // `[wheel_limits]`, which watch the stream instead (`GatewayCore::watch_wheel_limits`).
+        let scenario = match config.target {
+            TargetFrom::Bus => Scenario::load_following_another_target(&config.scenario)?,
+            TargetFrom::Scenario => Scenario::load(&config.scenario)?,
+        };
         let plan =
             Plan::load(config.dbc.as_ref().map(|p| dir.join(p)).as_deref()).map_err(|source| {
                 ConfigError::Dbc {

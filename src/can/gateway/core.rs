@@ -666,6 +666,32 @@ impl<P: DriveProfile> GatewayCore<P> {
     /// A new drive cycle, the drives' health `h` at it: control time moves on, and the law
     /// steps if everything allows.
     fn cycle(&mut self, t_us: u64, dk: u64, h: &Health, out: &mut TxFrames) {
+        self.advance_clock(dk);
+        let m = self.masks_with(t_us, h);
+        let Some(target) = self.runnable_target(t_us, m, h, out) else {
+            return;
+        };
+        let t_s = self.step as f64 * self.dt_s;
+        self.started = true;
+        self.resume_law(t_us);
+        let Some(law) = self.law_step(t_s, t_us, &target, m, out) else {
+            return;
+        };
+        self.watch_demand(&law.input, &target);
+        self.set_state(t_us, GatewayState::Run, m, out);
+        let cmd = if law.finite {
+            Command::Run([law.output.torque_nm[0], law.output.torque_nm[1]])
+        } else {
+            Command::Zero
+        };
+        self.drive(cmd, t_us, out);
+        self.steps_run += 1;
+        self.record_step(&law);
+    }
+
+    /// Control time moves on by the `dk` drive cycles that passed (once the law first ran); a
+    /// skipped cycle is an overrun and a gap in the law's time.
+    fn advance_clock(&mut self, dk: u64) {
         self.drive_cycles += dk;
         if self.started {
             if dk > 1 {
@@ -674,24 +700,37 @@ impl<P: DriveProfile> GatewayCore<P> {
             }
             self.step += dk;
         }
-        let m = self.masks_with(t_us, h);
-        if !self.can_run(t_us, m, h) {
-            let st = self.unhealthy_state(t_us, m, h.ready);
-            self.set_state(t_us, st, m, out);
-            self.hold(t_us, m, out);
-            self.gap |= self.started;
-            return;
-        }
-        let t_s = self.step as f64 * self.dt_s;
-        let Some(target) = self.target_at(t_s, t_us) else {
-            // A stream whose latest sample the core will not carry this far: lost, as at its
-            // timeout.
-            self.set_state(t_us, GatewayState::NoTarget, m, out);
-            self.hold(t_us, m, out);
-            self.gap |= self.started;
-            return;
+    }
+
+    /// The target of this cycle when the law may run (the drives, sensors, commander and
+    /// target all allow it); otherwise the drives are held, the state says why, and `None`.
+    fn runnable_target(
+        &mut self,
+        t_us: u64,
+        m: Masks,
+        h: &Health,
+        out: &mut TxFrames,
+    ) -> Option<TargetState> {
+        let state = if self.can_run(t_us, m, h) {
+            let t_s = self.step as f64 * self.dt_s;
+            match self.target_at(t_s, t_us) {
+                Some(target) => return Some(target),
+                // A stream whose latest sample the core will not carry this far: lost, as at
+                // its timeout.
+                None => GatewayState::NoTarget,
+            }
+        } else {
+            self.unhealthy_state(t_us, m, h.ready)
         };
-        self.started = true;
+        self.set_state(t_us, state, m, out);
+        self.hold(t_us, m, out);
+        self.gap |= self.started;
+        None
+    }
+
+    /// The law about to step again: restarted or resumed after a stop (as the config says), or
+    /// resumed across a gap in its time.
+    fn resume_law(&mut self, t_us: u64) {
         let gap = std::mem::take(&mut self.gap);
         match self
             .stops
@@ -702,6 +741,19 @@ impl<P: DriveProfile> GatewayCore<P> {
             AfterStop::NoStop if gap => self.controller.resume(),
             AfterStop::NoStop => {}
         }
+    }
+
+    /// The controller's step at `t_s` toward `target`: what it was given and returned, or
+    /// `None` when it returned no torque (the estimator waiting for its first pose, or an
+    /// input refused), the drives then commanded to zero.
+    fn law_step(
+        &mut self,
+        t_s: f64,
+        t_us: u64,
+        target: &TargetState,
+        m: Masks,
+        out: &mut TxFrames,
+    ) -> Option<LawStep> {
         let (frame, direct) = if self.estimating() {
             (self.estimator_frame(t_s, t_us), None)
         } else {
@@ -709,19 +761,20 @@ impl<P: DriveProfile> GatewayCore<P> {
             (held_frame(&m), Some(m))
         };
         self.last_frame = Some(frame);
-        let mut estimate = None;
-        let (input, o, finite) = match self.controller.step(&frame, &target) {
+        match self.controller.step(&frame, target) {
             Ok(step) => match step.output {
-                Some(o) => {
-                    estimate = step.estimate.filter(|e| e.ready);
-                    (step.input, o, true)
-                }
+                Some(output) => Some(LawStep {
+                    input: step.input,
+                    output,
+                    finite: true,
+                    estimate: step.estimate.filter(|e| e.ready),
+                }),
                 None => {
                     // The estimator waits for its first pose: zero torque.
                     self.waiting_steps += 1;
                     self.set_state(t_us, GatewayState::Init, m, out);
                     self.drive(Command::Zero, t_us, out);
-                    return;
+                    None
                 }
             },
             Err(StepError::Torque { torque_nm, .. }) => {
@@ -732,41 +785,47 @@ impl<P: DriveProfile> GatewayCore<P> {
                         t_s,
                         ..Measurement::default()
                     }),
-                    target,
+                    target: *target,
                     pose_rate: None,
                     noise: None,
                     slip_m_s: None,
                 };
-                (input, ControlOutput::failed(torque_nm), false)
+                Some(LawStep {
+                    input,
+                    output: ControlOutput::failed(torque_nm),
+                    finite: false,
+                    estimate: None,
+                })
             }
             Err(StepError::Input(_)) => {
                 self.refused_inputs = self.refused_inputs.saturating_add(1);
                 self.gap = true; // refused before the law stepped
                 self.drive(Command::Zero, t_us, out);
-                return;
+                None
             }
-        };
+        }
+    }
+
+    /// A streamed target's demand on the wheels at the robot's heading of the step, against
+    /// the declared limits (when watched).
+    fn watch_demand(&mut self, input: &ControlInput, target: &TargetState) {
         if let (Some(s), TargetSource::Bus(_)) = (&mut self.stream_limits, &self.target) {
             s.demand.observe(
                 &s.geometry,
                 &s.limits,
                 input.measurement.pose.theta_rad,
-                &target,
+                target,
             );
         }
-        self.set_state(t_us, GatewayState::Run, m, out);
-        let cmd = if finite {
-            Command::Run([o.torque_nm[0], o.torque_nm[1]])
-        } else {
-            Command::Zero
-        };
-        self.drive(cmd, t_us, out);
-        self.steps_run += 1;
+    }
+
+    /// Keeps the step as the simulator records it, while there is room (preallocated).
+    fn record_step(&mut self, law: &LawStep) {
         if self.records.len() < self.records.capacity() {
             // The drives' limits are not known here; the command is what was sent.
             let adaptation = self.controller.adaptation();
-            let mut sample = Sample::of(&input, &o, o.torque_nm, adaptation);
-            sample.estimate = estimate.map(|e| estimate_sample(&e));
+            let mut sample = Sample::of(&law.input, &law.output, law.output.torque_nm, adaptation);
+            sample.estimate = law.estimate.as_ref().map(estimate_sample);
             self.records.push(sample);
         }
     }
@@ -894,6 +953,15 @@ impl<P: DriveProfile> GatewayCore<P> {
         let m = self.masks(now_us);
         self.status_frame(now_us, m, out);
     }
+}
+
+/// One step of the law: what it was given and returned, whether its torque was finite (else
+/// the drives got zero), the estimator's state when ready.
+struct LawStep {
+    input: ControlInput,
+    output: ControlOutput,
+    finite: bool,
+    estimate: Option<Estimate>,
 }
 
 /// The estimator's state as the simulator records it, without the truth a gateway does not know

@@ -20,7 +20,6 @@ use super::faults::{FaultKind, FaultPlan};
 use super::planner::Planner;
 use crate::can::drives::EmulatedDrives;
 use crate::can::mapping::WmrSignals;
-use crate::can::profile::cia402::COB_SYNC;
 use crate::can::protocol::{CodecError, MAX_SIGNALS, Plan, PlanError};
 use crate::can::sensing::SensingError;
 use crate::can::sensing::check_timing;
@@ -163,14 +162,14 @@ impl<E: DriveEmulator> RobotCore<E> {
     }
 
     /// With `repeat@…` active: every frame the drives added to `out` since `before` is sent
-    /// again right after (SYNC apart: it is not feedback).
+    /// again right after, when it is feedback (`DriveEmulator::is_feedback`).
     fn repeat_since(&self, before: usize, out: &mut TxFrames) {
         if !self.on(FaultKind::Repeat) {
             return;
         }
         let added = *out;
         for f in added.as_slice().iter().skip(before) {
-            if f.id != crate::can::CanId::Standard(COB_SYNC) {
+            if self.drives.is_feedback(f) {
                 out.push(*f);
             }
         }

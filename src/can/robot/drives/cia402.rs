@@ -565,6 +565,11 @@ impl DriveEmulator for Cia402Emulator {
         Ok(())
     }
 
+    /// The SYNC this side produces is the bus's clock, not a drive's feedback.
+    fn is_feedback(&self, f: &Frame) -> bool {
+        f.id != CanId::Standard(COB_SYNC)
+    }
+
     fn drive_fault(&mut self, on: bool) {
         if on {
             self.drives[0].fault(EMCY_GENERIC);

@@ -74,6 +74,13 @@ pub trait DriveEmulator {
         out: &mut TxFrames,
     ) -> Result<(), CodecError>;
 
+    /// Whether `f`, a frame these drives sent, is drive feedback (what `repeat@…` sends twice):
+    /// all of them, unless the drive side also produces frames of another kind (CiA 402's
+    /// SYNC).
+    fn is_feedback(&self, _f: &Frame) -> bool {
+        true
+    }
+
     /// The right drive's fault cause present (`drive-fault@…`) or gone.
     fn drive_fault(&mut self, _on: bool) {}
 
