@@ -691,6 +691,83 @@ fn the_drives_states_are_on_their_own_telemetry_channel() {
     }
 }
 
+/// A run's telemetry streamed as it goes (a thread writing the file, fed after every frame as
+/// the live loop and `wmr replay` feed it) holds the same messages as the file written after
+/// the run from the core's records, and, past the records' capacity, the whole run: read back
+/// by the `mcap` crate's reader, per topic (log time and payload, in order).
+#[test]
+fn streamed_telemetry_is_the_recorded_one_and_outlasts_the_records() {
+    use wmr::can::gateway::{TelemetryRequest, TelemetryStream, WhenFull};
+    type Topics = HashMap<String, Vec<(u64, Vec<u8>)>>;
+    let read = |path: &std::path::Path| -> Topics {
+        let bytes = std::fs::read(path).unwrap();
+        let mut topics = Topics::new();
+        for m in mcap::MessageStream::new(&bytes).unwrap() {
+            let m = m.unwrap();
+            topics
+                .entry(m.channel.topic.clone())
+                .or_default()
+                .push((m.log_time, m.data.into_owned()));
+        }
+        topics
+    };
+    for &profile in ProfileKind::ALL {
+        let name = profile.name();
+        let l = loaded(profile);
+        let dir = common::bus::scratch(&format!("stream-{name}"));
+        let request = |file: &str| TelemetryRequest {
+            path: dir.join(file),
+            rate: wmr::sim::TelemetryRate::hz(1000.0).unwrap(),
+        };
+        let run = |capacity: usize, file: &str| {
+            let mut bus = Bus::new(&l, capacity);
+            bus.telemetry =
+                Some(TelemetryStream::start(&bus.gateway, &request(file), WhenFull::Wait).unwrap());
+            for _ in 0..2000 {
+                bus.cycle();
+            }
+            let streamed = bus.telemetry.take().unwrap().finish().unwrap();
+            assert_eq!(streamed.dropped, 0, "{name}");
+            assert!(streamed.layout.exists(), "{name}");
+            bus
+        };
+        let whole = run(3000, "streamed.mcap");
+        wmr::can::gateway::write_gateway_telemetry(&whole.gateway, &request("recorded.mcap"))
+            .unwrap();
+        let (streamed, recorded) = (
+            read(&dir.join("streamed.mcap")),
+            read(&dir.join("recorded.mcap")),
+        );
+        let steps = whole.gateway.steps_run;
+        assert!(steps > 1000, "{name}: {steps} steps");
+        assert_eq!(streamed["/tracking"].len() as u64, steps, "{name}");
+        assert_eq!(
+            streamed["/gateway"].len(),
+            whole.gateway.cycles().len(),
+            "{name}"
+        );
+        assert!(streamed == recorded, "{name}: the streamed file differs");
+
+        let short = run(100, "short.mcap");
+        let short_streamed = read(&dir.join("short.mcap"));
+        assert_eq!(short.gateway.records().len(), 100, "{name}");
+        assert_eq!(
+            short_streamed["/tracking"].len() as u64,
+            short.gateway.steps_run,
+            "{name}"
+        );
+        assert!(
+            short_streamed == streamed,
+            "{name}: a run is the same whatever it records"
+        );
+        eprintln!(
+            "{name}: {steps} steps, {} cycles streamed (records of 100 steps kept)",
+            short_streamed["/gateway"].len()
+        );
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+}
+
 /// A profile's drive feedback ids: those that make a cycle, right and left (the `wmr` encoder
 /// frames, the ODrive estimates, CiA 402 TPDO1), and the others (CiA 402 TPDO2: position, every
 /// tenth SYNC).

@@ -414,6 +414,13 @@ fn telemetry_is_the_replays(python: &str, dir: &Path, report: &serde_json::Value
     let t: serde_json::Value = serde_json::from_str(text.trim()).unwrap();
     eprintln!("telemetry: {t}");
     let steps = report["steps"].as_u64().unwrap();
+    // Written as the run went: nothing dropped on the way to the writer thread.
+    assert_eq!(
+        report["telemetry"]["dropped"].as_u64(),
+        Some(0),
+        "{}",
+        report["telemetry"]
+    );
     for topic in ["/tracking", "/torque", "/robot/pose", "/target/pose", "/tf"] {
         assert_eq!(
             t["counts"][topic].as_u64(),

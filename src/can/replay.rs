@@ -14,7 +14,8 @@ use serde::Serialize;
 
 use crate::can::Frame;
 use crate::can::gateway::{
-    ConfigError, Fault, GatewayConfig, GatewayCore, TelemetryRequest, TxFrames,
+    ConfigError, Fault, GatewayConfig, GatewayCore, TelemetryRequest, TelemetryStream, TxFrames,
+    WhenFull,
 };
 use crate::can::log::{Entry, LogError, LogLine, read_log};
 use crate::can::profile::DriveProfile;
@@ -101,7 +102,11 @@ struct Fed {
 
 /// Feeds the log's received lines and ticks through `core` as the loop did; returns the law
 /// torques of each step it ran.
-fn feed(core: &mut GatewayCore, lines: &[LogLine]) -> Fed {
+fn feed(
+    core: &mut GatewayCore,
+    lines: &[LogLine],
+    mut telemetry: Option<&mut TelemetryStream>,
+) -> Fed {
     let period = core.period_us().max(1);
     let ticks_logged = lines.iter().filter(|l| l.entry == Entry::Tick).count() as u64;
     let mut fed = Fed {
@@ -145,6 +150,9 @@ fn feed(core: &mut GatewayCore, lines: &[LogLine]) -> Fed {
             && let Some(t) = core.drives.run_torques(&core.plan, out.as_slice())
         {
             fed.torques.push(t);
+        }
+        if let Some(t) = telemetry.as_deref_mut() {
+            t.take(core);
         }
     }
     fed
@@ -216,17 +224,16 @@ pub fn replay(
 ) -> Result<ReplayReport, ReplayError> {
     let lines = read_log(log)?;
     let loaded = GatewayConfig::load(config)?;
-    // Room for as many steps as the live gateway keeps (the scenario's, and 1000 more).
-    let capacity = if telemetry.is_some() {
-        loaded.scenario.steps() + 1000
-    } else {
-        0
-    };
-    let mut core = loaded.core(capacity, time_scale)?;
+    // No records kept: the telemetry is streamed, as the live gateway's, a log of any length
+    // whole.
+    let mut core = loaded.core(0, time_scale)?;
     let logged = logged(&core, &lines);
-    let fed = feed(&mut core, &lines);
-    if let Some(t) = telemetry {
-        crate::can::gateway::write_gateway_telemetry(&core, t)?;
+    let mut stream = telemetry
+        .map(|t| TelemetryStream::start(&core, t, WhenFull::Wait))
+        .transpose()?;
+    let fed = feed(&mut core, &lines, stream.as_mut());
+    if let Some(s) = stream {
+        s.finish()?;
     }
     let mut report = ReplayReport {
         rx_frames: fed.rx,

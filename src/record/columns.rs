@@ -213,7 +213,11 @@ pub(crate) const FRAME: &[Column] = &[
 /// The columns of `samples`: the base ones, and the estimator's and the sensors' when an
 /// estimator ran.
 pub(crate) fn of(samples: &[Sample]) -> impl Iterator<Item = &'static Column> + Clone {
-    let estimated = samples.iter().any(|s| s.estimate.is_some());
+    with(samples.iter().any(|s| s.estimate.is_some()))
+}
+
+/// The base columns, and the estimator's and the sensors' when `estimated`.
+pub(crate) fn with(estimated: bool) -> impl Iterator<Item = &'static Column> + Clone {
     let extra: &[&[Column]] = if estimated { &[ESTIMATE, FRAME] } else { &[] };
     BASE.iter().chain(extra.iter().flat_map(|c| c.iter()))
 }

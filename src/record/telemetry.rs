@@ -62,8 +62,8 @@ pub struct TelemetrySummary {
 }
 
 /// The topics of the series that have columns, with them.
-fn topics(samples: &[Sample]) -> Vec<(Topic, Vec<&'static Column>)> {
-    let all: Vec<&'static Column> = columns::of(samples).collect();
+fn topics(estimated: bool) -> Vec<(Topic, Vec<&'static Column>)> {
+    let all: Vec<&'static Column> = columns::with(estimated).collect();
     Topic::ALL
         .iter()
         .map(|&t| {
@@ -116,34 +116,112 @@ pub(crate) fn write_samples<W: Write + Seek>(
     every: usize,
 ) -> Result<Vec<&'static str>, TelemetryError> {
     let estimated = samples.iter().any(|s| s.estimate.is_some());
-    let mut series: Vec<(Channel, Vec<&'static Column>)> = Vec::new();
-    let mut names = Vec::new();
-    for (topic, cols) in topics(samples) {
-        let fields =
-            std::iter::once("t_s").chain(cols.iter().map(|c| c.name).filter(|&n| n != "t_s"));
-        let schema = numbers_schema(&schema_name(topic), fields);
-        series.push((w.channel(topic.name(), &schema_name(topic), &schema)?, cols));
-        names.push(topic.name());
+    let mut channels = SampleChannels::declare(w, estimated, every)?;
+    for s in samples {
+        channels.push(w, s)?;
     }
-    let pose =
-        |w: &mut TelemetryWriter<W>, topic| w.channel(topic, POSE_IN_FRAME.0, POSE_IN_FRAME.1);
-    let robot = pose(w, ROBOT_POSE)?;
-    let target = pose(w, TARGET_POSE)?;
-    let estimate = if estimated {
-        Some(pose(w, ESTIMATE_POSE)?)
-    } else {
-        None
-    };
-    let tf = w.channel(TF, FRAME_TRANSFORM.0, FRAME_TRANSFORM.1)?;
-    names.extend([ROBOT_POSE, TARGET_POSE]);
-    names.extend(estimate.map(|_| ESTIMATE_POSE));
-    names.push(TF);
+    channels.finish(w)
+}
 
-    let mut heading_d = 0.0;
-    let every = every.max(1);
-    for (i, s) in samples.iter().enumerate().filter(|(i, _)| i % every == 0) {
+/// The channels of a run's samples in a telemetry file, written an instant at a time as the run
+/// goes: every `every`-th instant. The target's heading is the direction it moves in, toward
+/// the next instant: an instant is written when the next one arrives, the last at `finish`.
+pub(crate) struct SampleChannels {
+    /// The time series' topics, each with its columns.
+    series: Vec<(Channel, Vec<&'static Column>)>,
+    robot: Channel,
+    target: Channel,
+    estimate: Option<Channel>,
+    tf: Channel,
+    /// The topics, in the order their channels were declared.
+    names: Vec<&'static str>,
+    every: usize,
+    /// Instants pushed so far.
+    pushed: usize,
+    /// The kept instant waiting for the next (for the target's heading).
+    pending: Option<Sample>,
+    /// The target's latest heading (kept while it stands still).
+    heading_d_rad: f64,
+}
+
+impl SampleChannels {
+    /// Declares the channels on `w`: the estimator's and the sensors' too when `estimated`.
+    pub(crate) fn declare<W: Write + Seek>(
+        w: &mut TelemetryWriter<W>,
+        estimated: bool,
+        every: usize,
+    ) -> Result<SampleChannels, TelemetryError> {
+        let mut series = Vec::new();
+        let mut names = Vec::new();
+        for (topic, cols) in topics(estimated) {
+            let fields =
+                std::iter::once("t_s").chain(cols.iter().map(|c| c.name).filter(|&n| n != "t_s"));
+            let schema = numbers_schema(&schema_name(topic), fields);
+            series.push((w.channel(topic.name(), &schema_name(topic), &schema)?, cols));
+            names.push(topic.name());
+        }
+        let mut pose = |topic| w.channel(topic, POSE_IN_FRAME.0, POSE_IN_FRAME.1);
+        let robot = pose(ROBOT_POSE)?;
+        let target = pose(TARGET_POSE)?;
+        let estimate = if estimated {
+            Some(pose(ESTIMATE_POSE)?)
+        } else {
+            None
+        };
+        let tf = w.channel(TF, FRAME_TRANSFORM.0, FRAME_TRANSFORM.1)?;
+        names.extend([ROBOT_POSE, TARGET_POSE]);
+        names.extend(estimate.map(|_| ESTIMATE_POSE));
+        names.push(TF);
+        Ok(SampleChannels {
+            series,
+            robot,
+            target,
+            estimate,
+            tf,
+            names,
+            every: every.max(1),
+            pushed: 0,
+            pending: None,
+            heading_d_rad: 0.0,
+        })
+    }
+
+    /// The run's next instant.
+    pub(crate) fn push<W: Write + Seek>(
+        &mut self,
+        w: &mut TelemetryWriter<W>,
+        s: &Sample,
+    ) -> Result<(), TelemetryError> {
+        if let Some(kept) = self.pending.take() {
+            self.write(w, &kept, Some(s))?;
+        }
+        if self.pushed % self.every == 0 {
+            self.pending = Some(*s);
+        }
+        self.pushed += 1;
+        Ok(())
+    }
+
+    /// Writes the last kept instant; the topics, in the order their channels were declared.
+    pub(crate) fn finish<W: Write + Seek>(
+        mut self,
+        w: &mut TelemetryWriter<W>,
+    ) -> Result<Vec<&'static str>, TelemetryError> {
+        if let Some(kept) = self.pending.take() {
+            self.write(w, &kept, None)?;
+        }
+        Ok(self.names)
+    }
+
+    /// The messages of instant `s`, `next` the one after it (none at the end).
+    fn write<W: Write + Seek>(
+        &mut self,
+        w: &mut TelemetryWriter<W>,
+        s: &Sample,
+        next: Option<&Sample>,
+    ) -> Result<(), TelemetryError> {
         let t = ns(s.t_s);
-        for (channel, cols) in &series {
+        for (channel, cols) in &self.series {
             w.write(*channel, t, |out| {
                 let mut f = Fields::begin(out);
                 f.number("t_s", Some(s.t_s));
@@ -158,22 +236,21 @@ pub(crate) fn write_samples<W: Write + Seek>(
             y_m: s.pose.y_m,
             heading_rad: s.pose.theta_rad,
         };
-        w.write(robot, t, |out| pose_in_frame(out, t, WORLD, m))?;
-        w.write(tf, t, |out| frame_transform(out, t, WORLD, ROBOT, m))?;
-        // The target's heading: the direction it moves in (toward the next instant).
-        if let Some(next) = samples.get(i + 1) {
+        w.write(self.robot, t, |out| pose_in_frame(out, t, WORLD, m))?;
+        w.write(self.tf, t, |out| frame_transform(out, t, WORLD, ROBOT, m))?;
+        if let Some(next) = next {
             let d = next.target_m - s.target_m;
             if d.norm() > 0.0 {
-                heading_d = d[1].atan2(d[0]);
+                self.heading_d_rad = d[1].atan2(d[0]);
             }
         }
         let d = Pose2d {
             x_m: s.target_m[0],
             y_m: s.target_m[1],
-            heading_rad: heading_d,
+            heading_rad: self.heading_d_rad,
         };
-        w.write(target, t, |out| pose_in_frame(out, t, WORLD, d))?;
-        if let (Some(channel), Some(e)) = (estimate, &s.estimate) {
+        w.write(self.target, t, |out| pose_in_frame(out, t, WORLD, d))?;
+        if let (Some(channel), Some(e)) = (self.estimate, &s.estimate) {
             let p = Pose2d {
                 x_m: e.pose.x_m,
                 y_m: e.pose.y_m,
@@ -181,8 +258,8 @@ pub(crate) fn write_samples<W: Write + Seek>(
             };
             w.write(channel, t, |out| pose_in_frame(out, t, WORLD, p))?;
         }
+        Ok(())
     }
-    Ok(names)
 }
 
 fn schema_name(topic: Topic) -> String {
@@ -193,7 +270,11 @@ fn schema_name(topic: Topic) -> String {
 /// the robot; plots of the errors, the torques, the wheel speeds and (with an estimator) its
 /// pose error.
 pub fn telemetry_layout(samples: &[Sample]) -> Layout {
-    let estimated = samples.iter().any(|s| s.estimate.is_some());
+    layout(samples.iter().any(|s| s.estimate.is_some()))
+}
+
+/// The Foxglove layout of a run's telemetry, with the estimator's plot when `estimated`.
+pub(crate) fn layout(estimated: bool) -> Layout {
     let path = |topic: Topic, field: &str| format!("{}.{field}", topic.name());
     let mut plots = vec![
         Plot {
@@ -259,6 +340,9 @@ pub enum TelemetryFileError {
         #[source]
         source: TelemetryError,
     },
+    /// The thread writing a streamed telemetry file stopped without finishing it.
+    #[error("cannot write `{path}`: its writer thread stopped")]
+    WriterStopped { path: PathBuf },
 }
 
 /// The telemetry of `samples` written to `mcap`, its Foxglove layout beside it
@@ -282,23 +366,66 @@ pub(crate) fn write_file(
         &mut TelemetryWriter<BufWriter<File>>,
     ) -> Result<Vec<&'static str>, TelemetryError>,
 ) -> Result<(TelemetrySummary, PathBuf), TelemetryFileError> {
-    let io = |path: &Path| {
-        let path = path.to_path_buf();
-        move |source| TelemetryFileError::Io { path, source }
-    };
-    let telemetry = |source| TelemetryFileError::Telemetry {
-        path: mcap.to_path_buf(),
-        source,
-    };
-    let file = File::create(mcap).map_err(io(mcap))?;
-    let mut w = TelemetryWriter::new(BufWriter::new(file)).map_err(telemetry)?;
-    let names = write(&mut w).map_err(telemetry)?;
-    let summary = summary(names, w).map_err(telemetry)?;
-    let layout_path = mcap.with_extension("layout.json");
-    // A JSON value always serializes.
-    let json = serde_json::to_string_pretty(&layout.to_json()).unwrap_or_default();
-    std::fs::write(&layout_path, json).map_err(io(&layout_path))?;
-    Ok((summary, layout_path))
+    let mut file = TelemetryFile::create(mcap)?;
+    let names = file.write(write)?;
+    file.finish(names, layout)
+}
+
+/// A telemetry file being written, its path named in every error.
+pub(crate) struct TelemetryFile {
+    path: PathBuf,
+    w: TelemetryWriter<BufWriter<File>>,
+}
+
+impl TelemetryFile {
+    pub(crate) fn create(path: &Path) -> Result<TelemetryFile, TelemetryFileError> {
+        let file = File::create(path).map_err(|source| TelemetryFileError::Io {
+            path: path.to_path_buf(),
+            source,
+        })?;
+        let w = TelemetryWriter::new(BufWriter::new(file)).map_err(|source| {
+            TelemetryFileError::Telemetry {
+                path: path.to_path_buf(),
+                source,
+            }
+        })?;
+        Ok(TelemetryFile {
+            path: path.to_path_buf(),
+            w,
+        })
+    }
+
+    /// `f` on the file's writer: channels declared, messages written.
+    pub(crate) fn write<T>(
+        &mut self,
+        f: impl FnOnce(&mut TelemetryWriter<BufWriter<File>>) -> Result<T, TelemetryError>,
+    ) -> Result<T, TelemetryFileError> {
+        f(&mut self.w).map_err(|source| TelemetryFileError::Telemetry {
+            path: self.path.clone(),
+            source,
+        })
+    }
+
+    /// Finishes the file, whose channels were declared in the order of `names`, and writes
+    /// `layout` beside it (`<stem>.layout.json`): what the file holds and the layout's path.
+    pub(crate) fn finish(
+        self,
+        names: Vec<&'static str>,
+        layout: &Layout,
+    ) -> Result<(TelemetrySummary, PathBuf), TelemetryFileError> {
+        let summary = summary(names, self.w).map_err(|source| TelemetryFileError::Telemetry {
+            path: self.path.clone(),
+            source,
+        })?;
+        let layout_path = self.path.with_extension("layout.json");
+        // A JSON value always serializes.
+        let json = serde_json::to_string_pretty(&layout.to_json()).unwrap_or_default();
+        std::fs::write(&layout_path, json).map_err(|source| TelemetryFileError::Io {
+            path: layout_path.clone(),
+            source,
+        })?;
+        Ok((summary, layout_path))
+    }
 }
 
 #[cfg(test)]

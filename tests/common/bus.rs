@@ -108,6 +108,9 @@ pub struct Bus {
     /// Which of the robot's frames reach the gateway twice (right after the first time), given
     /// the period's start [µs]: a drive answering another node's RTR poll, a bridge's echo.
     pub twice: Option<Twice>,
+    /// The gateway's telemetry streamed as the run goes, handed every frame's outcome as the
+    /// live loop does.
+    pub telemetry: Option<wmr::can::gateway::TelemetryStream>,
 }
 
 /// Picks the robot's frames that reach the gateway twice: (period's start [µs], frame).
@@ -128,6 +131,7 @@ impl Bus {
             tick_phase_us: 500,
             log: None,
             twice: None,
+            telemetry: None,
         }
     }
 
@@ -178,6 +182,9 @@ impl Bus {
                 }
                 self.log_frame(t_us + 50, &f, FrameDirection::Rx);
                 self.gateway.on_frame(t_us + 50, &f, &mut out);
+                if let Some(t) = &mut self.telemetry {
+                    t.take(&self.gateway);
+                }
                 for g in out.as_slice() {
                     self.sent.push((t_us + 50, *g));
                     self.log_frame(t_us + 50, g, FrameDirection::Tx);

@@ -162,6 +162,11 @@ pub struct GatewayCore<P: DriveProfile = Drives> {
     records: Vec<Sample>,
     /// Every drive cycle's outcome (for telemetry), up to the same capacity.
     cycles: Vec<CycleStatus>,
+    /// The latest step and cycle, recorded or not (what a telemetry stream takes as the run
+    /// goes, `TelemetryStream`), and how many cycles there were.
+    latest_step: Option<Sample>,
+    latest_cycle: Option<CycleStatus>,
+    cycles_run: u64,
 }
 
 /// A streamed target's wheel limits and what it asked of them.
@@ -274,6 +279,9 @@ impl<P: DriveProfile> GatewayCore<P> {
             waiting_steps: 0,
             records: Vec::with_capacity(capacity),
             cycles: Vec::with_capacity(capacity),
+            latest_step: None,
+            latest_cycle: None,
+            cycles_run: 0,
         })
     }
 
@@ -370,6 +378,22 @@ impl<P: DriveProfile> GatewayCore<P> {
     /// Every drive cycle's outcome, in order (as many as the records' capacity).
     pub fn cycles(&self) -> &[CycleStatus] {
         &self.cycles
+    }
+
+    /// The latest law step as recorded (also beyond the records' capacity); the step count is
+    /// `steps_run`.
+    pub fn latest_step(&self) -> Option<&Sample> {
+        self.latest_step.as_ref()
+    }
+
+    /// The latest drive cycle's outcome (also beyond the records' capacity).
+    pub fn latest_cycle(&self) -> Option<&CycleStatus> {
+        self.latest_cycle.as_ref()
+    }
+
+    /// The drive cycles so far.
+    pub fn cycles_run(&self) -> u64 {
+        self.cycles_run
     }
 
     /// The figures of merit of the recorded steps, computed as for a native run of `law`.
@@ -647,19 +671,22 @@ impl<P: DriveProfile> GatewayCore<P> {
         }
     }
 
-    /// Keeps the cycle's outcome (`health`: the drives as the cycle saw them), while there is
-    /// room (preallocated: no allocation).
+    /// Keeps the cycle's outcome (`health`: the drives as the cycle saw them) as the latest,
+    /// and in the records while there is room (preallocated: no allocation).
     fn record_cycle(&mut self, health: Health, law_ran: bool) {
+        let status = CycleStatus {
+            t_s: self.step as f64 * self.dt_s,
+            state: self.state,
+            health,
+            law_ran,
+            rejected: self.counts.total(),
+            stops: self.stops.counts,
+            drives: self.drives.status(),
+        };
+        self.latest_cycle = Some(status);
+        self.cycles_run += 1;
         if self.cycles.len() < self.cycles.capacity() {
-            self.cycles.push(CycleStatus {
-                t_s: self.step as f64 * self.dt_s,
-                state: self.state,
-                health,
-                law_ran,
-                rejected: self.counts.total(),
-                stops: self.stops.counts,
-                drives: self.drives.status(),
-            });
+            self.cycles.push(status);
         }
     }
 
@@ -819,13 +846,15 @@ impl<P: DriveProfile> GatewayCore<P> {
         }
     }
 
-    /// Keeps the step as the simulator records it, while there is room (preallocated).
+    /// Keeps the step as the simulator records it: as the latest, and in the records while
+    /// there is room (preallocated).
     fn record_step(&mut self, law: &LawStep) {
+        // The drives' limits are not known here; the command is what was sent.
+        let adaptation = self.controller.adaptation();
+        let mut sample = Sample::of(&law.input, &law.output, law.output.torque_nm, adaptation);
+        sample.estimate = law.estimate.as_ref().map(estimate_sample);
+        self.latest_step = Some(sample);
         if self.records.len() < self.records.capacity() {
-            // The drives' limits are not known here; the command is what was sent.
-            let adaptation = self.controller.adaptation();
-            let mut sample = Sample::of(&law.input, &law.output, law.output.torque_nm, adaptation);
-            sample.estimate = law.estimate.as_ref().map(estimate_sample);
             self.records.push(sample);
         }
     }

@@ -10,7 +10,8 @@ use serde::Serialize;
 
 use super::config::{ConfigError, Loaded};
 use super::core::{Fault, GatewayCore, TxFrames};
-use super::report::{FiguresReport, GatewayReport, Histogram, PosesReport};
+use super::report::{FiguresReport, GatewayReport, Histogram, PosesReport, TelemetryCounts};
+use super::telemetry::{TelemetryStream, WhenFull};
 use crate::can::CanId;
 use crate::can::log::{FrameDirection, LogWriter};
 use crate::can::profile::DriveProfile;
@@ -77,6 +78,8 @@ struct Loop {
     counts: IoCounts,
     latency: Histogram,
     jitter: Histogram,
+    /// The run's telemetry, written as it goes (`--telemetry`).
+    telemetry: Option<TelemetryStream>,
 }
 
 impl Loop {
@@ -138,6 +141,9 @@ impl Loop {
                 self.flush(core);
                 if core.steps_run != before {
                     self.latency.add(now_us().saturating_sub(t));
+                }
+                if let Some(telemetry) = &mut self.telemetry {
+                    telemetry.take(core);
                 }
             }
             Ok(Rx::Error(t, e)) => {
@@ -233,6 +239,12 @@ fn setup(
         (d * rate) as usize / opts.time_scale.max(1) as usize + 1000
     });
     let core = loaded.core(capacity, opts.time_scale)?;
+    // The telemetry's writer thread before real-time setup: it must not inherit SCHED_FIFO.
+    let telemetry = opts
+        .telemetry
+        .as_ref()
+        .map(|t| TelemetryStream::start(&core, t, WhenFull::Drop))
+        .transpose()?;
     // Real-time setup first (mlockall can take a while), then the bus.
     let notes = match loaded.config.rt_priority.unwrap_or(50) {
         0 => vec!["rt_priority = 0: no mlockall, no SCHED_FIFO".to_string()],
@@ -263,11 +275,17 @@ fn setup(
         counts: IoCounts::default(),
         latency: Histogram::default(),
         jitter: Histogram::default(),
+        telemetry,
     };
     Ok((core, lp, notes))
 }
 
-fn report(loaded: &Loaded, core: &GatewayCore, lp: &Loop) -> GatewayReport {
+fn report(
+    loaded: &Loaded,
+    core: &GatewayCore,
+    lp: &Loop,
+    telemetry: Option<TelemetryCounts>,
+) -> GatewayReport {
     let law = loaded.law_kind();
     GatewayReport {
         profile: core.drives.name(),
@@ -295,6 +313,7 @@ fn report(loaded: &Loaded, core: &GatewayCore, lp: &Loop) -> GatewayReport {
             .map(|(frames, est)| PosesReport::of(frames, est, core.waiting_steps)),
         target: core.target_counts(),
         target_demand: core.stream_demand(),
+        telemetry,
     }
 }
 
@@ -314,10 +333,17 @@ pub fn run_gateway(
     on_ready(&notes);
     let end = opts.duration_s.map(|d| now_us() + (d * 1e6) as u64);
     lp.run(&mut core, end);
-    let r = report(loaded, &core, &lp);
-    if let Some(t) = &opts.telemetry {
-        super::write_gateway_telemetry(&core, t)?;
-    }
+    let telemetry = match lp.telemetry.take() {
+        Some(t) => {
+            let t = t.finish()?;
+            Some(TelemetryCounts {
+                messages: t.summary.topics.iter().map(|(_, n)| n).sum(),
+                dropped: t.dropped,
+            })
+        }
+        None => None,
+    };
+    let r = report(loaded, &core, &lp, telemetry);
     if let Some(p) = &opts.report {
         let text = serde_json::to_string_pretty(&r).unwrap_or_default();
         std::fs::write(p, text).map_err(|source| GatewayError::Write {

@@ -19,4 +19,6 @@ pub use report::{FiguresReport, GatewayReport, Histogram, PosesReport, Quantiles
 pub use sensing::PoseFrameCounts;
 pub use stops::{DEFAULT_RESTART_AFTER_STOP_MS, StopCounts};
 pub use target::{TargetFrameCounts, TargetInput};
-pub use telemetry::{TelemetryRequest, write_gateway_telemetry};
+pub use telemetry::{
+    StreamedTelemetry, TelemetryRequest, TelemetryStream, WhenFull, write_gateway_telemetry,
+};

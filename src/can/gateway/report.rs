@@ -11,6 +11,15 @@ use crate::estimation::PoseCounters;
 use crate::model::StreamDemand;
 use crate::record::Figures;
 
+/// What a streamed telemetry file got.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+pub struct TelemetryCounts {
+    /// Messages in the file, all topics.
+    pub messages: u64,
+    /// Steps and cycles the control loop could not hand the writer (its queue full).
+    pub dropped: u64,
+}
+
 /// A fixed histogram in µs (0..=99 999 µs; larger values go to the last bin); `add` does not
 /// allocate.
 pub struct Histogram {
@@ -141,4 +150,8 @@ pub struct GatewayReport {
     /// asked more of a wheel than they allow (not re-timed: the planner's to keep).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub target_demand: Option<StreamDemand>,
+    /// With `--telemetry`: the messages its file holds and the records dropped on the way to
+    /// it (the writer slower than the loop).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub telemetry: Option<TelemetryCounts>,
 }
