@@ -351,6 +351,7 @@ struct Recovery {
 /// ready cycles of each.
 fn fuzz_seeds(profile: ProfileKind, seed: u64) {
     let seeds = if cfg!(debug_assertions) { 1 } else { 4 };
+    let mut cells = vec![format!("`{}`", profile.name())];
     for keep in [false, true] {
         let runs: Vec<Recovery> = (0..seeds)
             .map(|i| fuzz_frames(profile, seed + i * 7919, keep, false))
@@ -370,7 +371,22 @@ fn fuzz_seeds(profile: ProfileKind, seed: u64) {
             line.join(", "),
             if keep { "law kept" } else { "law restarted" }
         );
+        cells.push(
+            runs.iter()
+                .map(|r| r.ready.to_string())
+                .collect::<Vec<_>>()
+                .join(", "),
+        );
     }
+    common::table::head(
+        "recovery",
+        &[
+            "profile",
+            "law restarted (default)",
+            "law kept (`keep_learned_state`)",
+        ],
+    );
+    common::table::row("recovery", &cells);
 }
 
 #[test]

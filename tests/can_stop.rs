@@ -1,6 +1,6 @@
 //! The commander's e-stop and heartbeat, in process (the robot node is the commander): per
 //! profile, from the e-stop frame to the plant's standstill, then the release. Prints the
-//! stop figures the README's "Stopping" subsection quotes:
+//! tables of docs/can.md's "Stopping" (`scripts/docs` regenerates them from this output):
 //! `cargo test --release --test can_stop -- --nocapture`.
 
 use wmr::can::Frame;
@@ -119,6 +119,40 @@ fn print(name: &str, s: &Stop) {
     );
 }
 
+/// The docs' table `table` (docs/can.md, "Stopping"): a row for the stop of `name` (the
+/// profile's cell).
+fn table_row(table: &str, name: &str, s: &Stop) {
+    common::table::head(
+        table,
+        &[
+            "profile",
+            "stopped state after",
+            "torque off after",
+            "standstill after",
+            "path of M until then",
+            "wheel speed: at the stop → its end",
+            "law running after the release",
+        ],
+    );
+    let ms = |k: Option<u64>| k.map_or("never".to_string(), |k| format!("{k} ms"));
+    let standstill = match s.standstill_after {
+        Some(k) => format!("**{k} ms**"),
+        None => format!("never in {} s (coasts)", ESTOP_FOR / 1000),
+    };
+    common::table::row(
+        table,
+        &[
+            name.to_string(),
+            ms(s.state_after),
+            ms(s.torque_off_after),
+            standstill,
+            format!("{:.3} m", s.distance_m),
+            format!("{:.2} → {:.2} rad/s", s.speed_at_estop, s.speed_at_end),
+            ms(s.running_after_release),
+        ],
+    );
+}
+
 /// What every profile guarantees: the e-stop state and no law torque from the period of the
 /// e-stop frame on (heartbeat lost: within its timeout, 60 ms, and a period), the drives
 /// released and the law running (from its initial state) again after the release.
@@ -141,6 +175,11 @@ fn an_estop_stops_every_profile_and_the_release_reenables_it() {
         let l = loaded(profile);
         let s = run(&l, "estop");
         print(&format!("{} e-stop", profile.name()), &s);
+        let name = match profile {
+            ProfileKind::Cia402 => "`cia402` (0x605A = 6)".to_string(),
+            _ => format!("`{}`", profile.name()),
+        };
+        table_row("estop", &name, &s);
         check_common(profile.name(), &s, 0);
         match profile {
             // Zero torque (wmr's zero mode, ODrive's Estop disarming the motor): the robot
@@ -163,6 +202,7 @@ fn an_estop_stops_every_profile_and_the_release_reenables_it() {
     l.config.wheels.left.quick_stop_option_code = Some(2);
     let s = run(&l, "estop");
     print("cia402 e-stop, 0x605A = 2", &s);
+    table_row("estop", "`cia402` (0x605A = 2)", &s);
     check_common("cia402, 2", &s, 0);
     assert!(s.standstill_after.is_some_and(|k| k < 1000), "{s:?}");
     // Each drive switches off at its own standstill: then for good (no torque).
@@ -174,6 +214,7 @@ fn a_lost_commander_heartbeat_stops_the_drives_within_its_timeout() {
     for &profile in ProfileKind::ALL {
         let s = run(&loaded(profile), "no-commander");
         print(&format!("{} heartbeat lost", profile.name()), &s);
+        table_row("heartbeat", &format!("`{}`", profile.name()), &s);
         // The last heartbeat came up to a cycle (20 ms) before the silence; 60 ms timeout.
         check_common(profile.name(), &s, 61);
     }

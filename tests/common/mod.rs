@@ -38,3 +38,6 @@ pub fn allocations() -> usize {
 #[allow(dead_code)]
 #[cfg(feature = "can")]
 pub mod bus;
+
+#[allow(dead_code)]
+pub mod table;
