@@ -123,6 +123,28 @@ fn a_streamed_target_is_followed_as_the_scenario_s_in_every_profile() {
             b.gateway.steps_run,
             a.gateway.steps_run,
         );
+        common::table::head(
+            "stream",
+            &[
+                "profile",
+                "steady max‖e‖: planner's / scenario's target",
+                "steady rms e",
+                "peak τ",
+                "carried target off the curve by",
+                "the scenario's target seen late by",
+            ],
+        );
+        common::table::row(
+            "stream",
+            &[
+                format!("`{}`", profile.name()),
+                format!("{:.3e} / {:.3e} m", fb.ss_max_norm_e_m, fa.ss_max_norm_e_m),
+                format!("{:.3e} / {:.3e} m", fb.ss_rms_e_m, fa.ss_rms_e_m),
+                format!("{:.3} / {:.3} N·m", fb.peak_tau_nm(), fa.peak_tau_nm()),
+                format!("{carried:.1e} m"),
+                format!("{shift} periods"),
+            ],
+        );
         // One sample per 20 ms of the run; every step the law ran had a target.
         let samples = streamed.scenario.steps() as u64 / 20;
         assert!(counts.samples + 50 >= samples, "{counts:?}");
@@ -242,6 +264,27 @@ fn a_stream_beyond_the_wheel_limits_is_counted_and_measured() {
          largest factor {:.5}; limit ×1.25: {} beyond, largest factor {:.5}",
         tight.beyond_limits, tight.max_time_factor, loose.beyond_limits, loose.max_time_factor
     );
+    common::table::head(
+        "demand",
+        &[
+            "wheel-speed limit",
+            "steps beyond it",
+            "largest time factor asked",
+        ],
+    );
+    for (factor, d) in [(0.8, &tight), (1.25, &loose)] {
+        common::table::row(
+            "demand",
+            &[
+                format!(
+                    "{factor} × the settled outer wheel ({:.3} rad/s)",
+                    factor * settled_rad_s
+                ),
+                format!("{} of {steps}", d.beyond_limits),
+                format!("{:.3}", d.max_time_factor),
+            ],
+        );
+    }
     // Settled on the circle the demand is 1/0.8 = 1.25 times the limit at every step.
     assert!(
         tight.beyond_limits as f64 >= 0.9 * steps as f64,
