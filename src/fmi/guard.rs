@@ -44,19 +44,26 @@ fn quiet_panics() {
     });
 }
 
-/// Runs `body` with panics caught and kept off stderr; `Err` holds the panic's message and
-/// location.
-fn caught<R>(body: impl FnOnce() -> R) -> Result<R, String> {
+/// A panic caught at the C boundary: its message and, when the hook saw it, its location.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[error("{message}")]
+struct Panicked {
+    message: String,
+}
+
+/// Runs `body` with panics caught and kept off stderr.
+fn caught<R>(body: impl FnOnce() -> R) -> Result<R, Panicked> {
     quiet_panics();
     let outer = IN_CALL.with(|c| c.replace(true));
     let outcome = catch_unwind(AssertUnwindSafe(body));
     IN_CALL.with(|c| c.set(outer));
     outcome.map_err(|payload| {
         let at = PANIC_AT.with(|p| p.borrow_mut().take());
-        match at {
+        let message = match at {
             Some(at) => format!("{} (at {at})", panic_message(payload.as_ref())),
             None => panic_message(payload.as_ref()),
-        }
+        };
+        Panicked { message }
     })
 }
 
@@ -173,7 +180,10 @@ mod tests {
     #[test]
     fn a_caught_panic_reports_its_message_and_location() {
         let err = caught(|| panic!("boom")).unwrap_err();
-        assert!(err.starts_with("boom (at src/fmi/guard.rs:"), "{err}");
+        assert!(
+            err.message.starts_with("boom (at src/fmi/guard.rs:"),
+            "{err}"
+        );
         assert!(!IN_CALL.with(Cell::get));
     }
 }
