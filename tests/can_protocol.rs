@@ -768,6 +768,50 @@ fn streamed_telemetry_is_the_recorded_one_and_outlasts_the_records() {
     }
 }
 
+/// A live stream never waits: with room for one record between the loop and the writer, what
+/// the writer could not take is dropped and counted, never lost silently (every step and cycle
+/// is in the file or in the count, however the threads were scheduled).
+#[test]
+fn a_stream_that_cannot_keep_up_drops_and_counts() {
+    use wmr::can::gateway::{TelemetryRequest, TelemetryStream, WhenFull};
+    let l = loaded(ProfileKind::Wmr);
+    let dir = common::bus::scratch("stream-drop");
+    let request = TelemetryRequest {
+        path: dir.join("live.mcap"),
+        rate: wmr::sim::TelemetryRate::hz(1000.0).unwrap(),
+    };
+    let mut bus = Bus::new(&l, 10);
+    bus.telemetry =
+        Some(TelemetryStream::start_with_queue(&bus.gateway, &request, WhenFull::Drop, 1).unwrap());
+    for _ in 0..2000 {
+        bus.cycle();
+    }
+    let streamed = bus.telemetry.take().unwrap().finish().unwrap();
+    let count = |topic: &str| {
+        streamed
+            .summary
+            .topics
+            .iter()
+            .find(|(t, _)| *t == topic)
+            .map_or(0, |(_, n)| *n)
+    };
+    // A step's record is on every sample topic, a cycle's on /gateway and /drives: each
+    // record is one message of /tracking or of /gateway. The last step kept waits for the next
+    // (its target's heading): written at the end, it is never dropped.
+    let (steps, cycles) = (bus.gateway.steps_run, bus.gateway.cycles_run());
+    let written = count("/tracking") + count("/gateway");
+    eprintln!(
+        "{steps} steps and {cycles} cycles: {} and {} written, {} dropped",
+        count("/tracking"),
+        count("/gateway"),
+        streamed.dropped
+    );
+    assert_eq!(count("/tracking"), count("/robot/pose"));
+    assert_eq!(count("/gateway"), count("/drives"));
+    assert_eq!(written + streamed.dropped, steps + cycles);
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
 /// A profile's drive feedback ids: those that make a cycle, right and left (the `wmr` encoder
 /// frames, the ODrive estimates, CiA 402 TPDO1), and the others (CiA 402 TPDO2: position, every
 /// tenth SYNC).

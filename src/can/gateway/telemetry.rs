@@ -264,10 +264,21 @@ impl TelemetryStream {
         request: &TelemetryRequest,
         when_full: WhenFull,
     ) -> Result<TelemetryStream, TelemetryFileError> {
+        Self::start_with_queue(core, request, when_full, QUEUE)
+    }
+
+    /// As [`TelemetryStream::start`], with room for `queue_records` records between the loop
+    /// and the writer (at least one).
+    pub fn start_with_queue(
+        core: &GatewayCore,
+        request: &TelemetryRequest,
+        when_full: WhenFull,
+        queue_records: usize,
+    ) -> Result<TelemetryStream, TelemetryFileError> {
         let estimated = core.estimating();
         let every = request.rate.every(core.plan.control_period_s());
         let layout = gateway_layout(estimated);
-        let (tx, rx) = sync_channel::<Record>(QUEUE);
+        let (tx, rx) = sync_channel::<Record>(queue_records.max(1));
         let mut file = crate::record::TelemetryFile::create(&request.path)?;
         let mut channels = file.write(|w| GatewayChannels::declare(w, estimated, every))?;
         let writer = std::thread::Builder::new()
