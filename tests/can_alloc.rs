@@ -1,11 +1,12 @@
 //! The gateway's hot path allocates nothing: frame decode, supervision, the drive profile,
-//! mapping, the law's step, the drive frames' encoding and candump logging, counted by the
+//! mapping, the law's step, the drive frames' encoding, candump logging and the hand-over of
+//! each step and cycle to the telemetry's writer thread, counted by the
 //! counting allocator of tests/common, for every law and every drive profile, with the state
 //! estimator too. The robot node's core, on the other side of the in-process bus, is counted
 //! too.
 
 use wmr::can::drives::ProfileKind;
-use wmr::can::gateway::TxFrames;
+use wmr::can::gateway::{TelemetryRequest, TelemetryStream, TxFrames, WhenFull};
 use wmr::can::log::{FrameDirection, LogWriter};
 use wmr::laws::LawKind;
 
@@ -29,6 +30,14 @@ fn count_with(mut l: wmr::can::gateway::Loaded, law: LawKind) {
         profile.name()
     ));
     let mut log = LogWriter::create(&path, "vcan0").unwrap();
+    // The telemetry streamed as the live loop streams it (the writer's thread allocates; the
+    // loop's hand-over does not).
+    let mcap = path.with_extension("mcap");
+    let request = TelemetryRequest {
+        path: mcap.clone(),
+        rate: wmr::sim::TelemetryRate::hz(1000.0).unwrap(),
+    };
+    let mut stream = TelemetryStream::start(&core, &request, WhenFull::Drop).unwrap();
     let (mut rb, mut gw, mut back) = (
         TxFrames::default(),
         TxFrames::default(),
@@ -42,6 +51,7 @@ fn count_with(mut l: wmr::can::gateway::Loaded, law: LawKind) {
         for f in rb.as_slice() {
             log.frame(t, f, FrameDirection::Rx).unwrap();
             core.on_frame(t + 50, f, &mut gw);
+            stream.take(core);
         }
         core.on_tick(t + 500, &mut gw);
         // What the gateway sent goes to the drives, their answers (SDO, TPDOs on SYNC) back
@@ -56,6 +66,7 @@ fn count_with(mut l: wmr::can::gateway::Loaded, law: LawKind) {
             for f in back.as_slice() {
                 log.frame(t + 530 + round, f, FrameDirection::Rx).unwrap();
                 core.on_frame(t + 530 + round, f, &mut gw);
+                stream.take(core);
             }
             if gw.as_slice().is_empty() {
                 break;
@@ -81,8 +92,13 @@ fn count_with(mut l: wmr::can::gateway::Loaded, law: LawKind) {
         "{} {law}: {n} allocations in 2000 cycles",
         profile.name()
     );
+    drop(cycle);
     drop(log);
+    let streamed = stream.finish().unwrap();
+    assert!(streamed.summary.topics.iter().all(|(_, n)| *n > 0));
     std::fs::remove_file(path).ok();
+    std::fs::remove_file(&mcap).ok();
+    std::fs::remove_file(mcap.with_extension("layout.json")).ok();
 }
 
 #[test]
