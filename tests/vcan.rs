@@ -155,8 +155,21 @@ fn robot_on(scenario: &Path, scale: u32, args: &[&str], dir: &Path) -> Child {
         .args(["--time-scale", &scale.to_string()])
         .args(args)
         .stdout(std::fs::File::create(dir.join("robot.out")).unwrap())
+        .stderr(std::fs::File::create(dir.join("robot.err")).unwrap())
         .spawn()
         .expect("start the robot node")
+}
+
+/// The robot node of `dir` exited with success; else its status, what it and the gateway
+/// said on stderr.
+fn robot_succeeded(st: std::process::ExitStatus, dir: &Path) {
+    let said = |f: &str| std::fs::read_to_string(dir.join(f)).unwrap_or_default();
+    assert!(
+        st.success(),
+        "robot node failed ({st}); its stderr:\n{}\nthe gateway's:\n{}",
+        said("robot.err"),
+        said("gateway.err")
+    );
 }
 
 fn read_log(path: &Path) -> Vec<LogLine> {
@@ -302,7 +315,7 @@ fn closed_loop_on_vcan_reaches_the_native_figures_replays_and_cantools_agrees() 
     let t0 = Instant::now();
     let st = robot(s, &["--lockstep"], &dir).wait().unwrap();
     let wall = t0.elapsed();
-    assert!(st.success(), "robot node failed");
+    robot_succeeded(st, &dir);
     stop(&mut gw.0);
     // SAFETY: our own child.
     unsafe { libc::kill(listener.0.id() as i32, libc::SIGTERM) };
@@ -499,7 +512,7 @@ fn faults_on_vcan_give_the_specified_behaviour() {
     at(6.5);
     let busoff_wall = wmr::can::socket::now_us();
     sh("cansend vcan0 20000040#0000000000000000");
-    assert!(rb.wait().unwrap().success(), "robot node failed");
+    robot_succeeded(rb.wait().unwrap(), &dir);
     stop(&mut gw.0);
     keep(&dir, "faults");
     let r = report(&dir);
@@ -733,11 +746,10 @@ fn bench(s: u32) {
     let mut py = Guard(py);
     wait_for(&dir.join("py.out"), "ready", "the python loop");
     let mut gw = Guard(start_gateway(&dir, s));
-    let ok = robot(s, &["--duration-s", &seconds.to_string()], &dir)
+    let st = robot(s, &["--duration-s", &seconds.to_string()], &dir)
         .wait()
-        .unwrap()
-        .success();
-    assert!(ok, "robot node failed");
+        .unwrap();
+    robot_succeeded(st, &dir);
     stop(&mut gw.0);
     let _ = py.0.wait();
     stop_flag.store(true, std::sync::atomic::Ordering::SeqCst);
@@ -864,7 +876,7 @@ fn closed_loop(
     .wait()
     .unwrap();
     let wall = t0.elapsed();
-    assert!(st.success(), "robot node failed");
+    robot_succeeded(st, &dir);
     stop(&mut gw.0);
     keep(&dir, name);
     let r = report(&dir);
@@ -985,7 +997,7 @@ fn realistic_sensing_closed_loop_on_vcan_runs_the_estimator_as_the_native_run_do
     .wait()
     .unwrap();
     let wall = t0.elapsed();
-    assert!(st.success(), "robot node failed");
+    robot_succeeded(st, &dir);
     stop(&mut gw.0);
     keep(&dir, "realistic");
     let r = report(&dir);
