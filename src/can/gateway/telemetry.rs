@@ -250,8 +250,11 @@ pub enum WhenFull {
 /// writer could not keep up with.
 #[derive(Debug, Clone, PartialEq)]
 pub struct StreamedTelemetry {
+    /// The messages per topic in the file.
     pub summary: TelemetrySummary,
+    /// The Foxglove layout written beside it.
     pub layout: PathBuf,
+    /// Steps and cycles the loop could not hand the writer (its queue full).
     pub dropped: u64,
 }
 
