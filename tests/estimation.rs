@@ -182,7 +182,7 @@ impl Consistency {
             self.time_average,
             self.max
         );
-        for s in 0..STATES {
+        for (s, name) in STATE_NAMES.iter().enumerate() {
             let verdict = match self.z2_mean[s] {
                 v if v > 1.5 => "optimistic",
                 v if v < 0.67 => "pessimistic",
@@ -190,7 +190,7 @@ impl Consistency {
             };
             println!(
                 "  {:5} mean z {:+.2}, mean z² {:7.2} ({verdict})",
-                STATE_NAMES[s], self.z_mean[s], self.z2_mean[s]
+                name, self.z_mean[s], self.z2_mean[s]
             );
         }
     }
@@ -249,8 +249,8 @@ fn nees_of_the_shipped_estimator_over_seeds() {
         (0.5 * 7.0..=7.0).contains(&settled.time_average),
         "{settled:?}"
     );
-    for s in 0..6 {
-        assert!(settled.z2_mean[s] <= 2.0, "{}: {settled:?}", STATE_NAMES[s]);
+    for (z2, name) in settled.z2_mean.iter().zip(STATE_NAMES).take(6) {
+        assert!(*z2 <= 2.0, "{name}: {settled:?}");
     }
     assert!(settled.z2_mean[6] <= 4.0, "b_g: {settled:?}");
 }
@@ -272,8 +272,8 @@ fn with_walks_that_cover_the_plant_the_filter_is_not_optimistic_after_the_rise()
     figures[0].print("realistic-sensing, slip walk 1e-2, wheel walk 3, t in [5, 40) s");
     let f = &figures[0];
     assert!(f.above <= 0.05 && f.time_average <= 7.0, "{f:?}");
-    for s in 0..Estimator::NEES_DOF {
-        assert!(f.z2_mean[s] <= 2.0, "{}: {f:?}", STATE_NAMES[s]);
+    for (z2, name) in f.z2_mean.iter().zip(STATE_NAMES).take(Estimator::NEES_DOF) {
+        assert!(*z2 <= 2.0, "{name}: {f:?}");
     }
 }
 

@@ -114,8 +114,7 @@ fn messages_show_numbers_as_given_or_shortest() {
             Type::Enumeration,
             false,
         )
-        .err()
-        .expect("beyond its range");
+        .expect_err("beyond its range");
     assert!(e.message.contains("`law` = 1099511627776"), "{}", e.message);
     let e = wmr::laws::StepError::Torque {
         t_s: 1e22,

@@ -118,10 +118,10 @@ fn py_to_toml(v: &Bound<'_, PyAny>, at: &str) -> PyResult<toml::Value> {
         return Ok(toml::Value::Integer(v.extract::<i64>()?));
     }
     // NumPy scalars and other numbers: an index is an integer, anything with __float__ a float.
-    if v.hasattr("__index__")? {
-        if let Ok(i) = v.extract::<i64>() {
-            return Ok(toml::Value::Integer(i));
-        }
+    if v.hasattr("__index__")?
+        && let Ok(i) = v.extract::<i64>()
+    {
+        return Ok(toml::Value::Integer(i));
     }
     if let Ok(f) = v.extract::<f64>() {
         return Ok(toml::Value::Float(f));
@@ -130,12 +130,11 @@ fn py_to_toml(v: &Bound<'_, PyAny>, at: &str) -> PyResult<toml::Value> {
         "`{at}`: a {} is not a scenario value (bool, int, float, str, list or dict)",
         v.get_type().name()?
     )))
-    .map_err(|e: PyErr| {
+    .inspect_err(|e: &PyErr| {
         Python::attach(|py| {
             let _ = e.value(py).setattr("field", at);
             let _ = e.value(py).setattr("path", "<dict>");
         });
-        e
     })
 }
 

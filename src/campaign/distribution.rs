@@ -313,15 +313,15 @@ impl Distribution {
                 reason: "needs a base scenario that declares `[sensors]`".into(),
             });
         }
-        if self.sensors.pose_rate_hz.is_some() || self.sensors.pose_latency_s.is_some() {
-            if base.sensors.is_some_and(|s| s.pose.is_none()) {
-                return Err(CampaignError::Invalid {
-                    field: "sensors".into(),
-                    reason: "draws the pose's rate or latency, but the base declares no \
-                             `[sensors.pose]`"
-                        .into(),
-                });
-            }
+        if (self.sensors.pose_rate_hz.is_some() || self.sensors.pose_latency_s.is_some())
+            && base.sensors.is_some_and(|s| s.pose.is_none())
+        {
+            return Err(CampaignError::Invalid {
+                field: "sensors".into(),
+                reason: "draws the pose's rate or latency, but the base declares no \
+                         `[sensors.pose]`"
+                    .into(),
+            });
         }
         if let Some(h) = self.control.plant_step_max_s {
             Rule::Positive.check("control.plant_step_max_s", h)?;

@@ -62,8 +62,9 @@ pub enum CampaignError {
     Resume {
         path: PathBuf,
         line: usize,
+        // Boxed: the largest variant by far, it would make every `Result<_, CampaignError>` 128 bytes.
         #[source]
-        reason: ResumeReason,
+        reason: Box<ResumeReason>,
     },
     #[error("cannot write the campaign's lines: {0}")]
     Write(#[source] std::io::Error),

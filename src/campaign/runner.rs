@@ -98,7 +98,7 @@ impl Known {
             let error = |reason: ResumeReason| CampaignError::Resume {
                 path: path.to_path_buf(),
                 line: i + 1,
-                reason,
+                reason: Box::new(reason),
             };
             if line.trim().is_empty() {
                 continue;

@@ -140,7 +140,7 @@ pub(super) struct LawValues {
 }
 
 impl LawValues {
-    pub fn runs(&self) -> usize {
+    pub(super) fn runs(&self) -> usize {
         self.ss_max_norm_e_m.len() + self.diverged
     }
 }

@@ -62,10 +62,13 @@ pub const SHIPPED_PATHS: &[(&str, &str)] = &[(
 /// it, relative to `default.toml`).
 const BAKED_TARGET_DIR: &str = "baked-target";
 
+/// A file baked into the FMU's resources: its name there and its bytes.
+pub type BakedFile = (String, Vec<u8>);
+
 /// A scenario ready to bake into an FMU: its text for `resources/default.toml` and, for a file
 /// target, the file under its name in resources (the text names it there), read again from
 /// where the scenario found it.
-pub fn bake(scenario: &Scenario) -> Result<(String, Option<(String, Vec<u8>)>), FmuError> {
+pub fn bake(scenario: &Scenario) -> Result<(String, Option<BakedFile>), FmuError> {
     let Trajectory::File(file) = &scenario.target else {
         return Ok((encode(scenario)?, None));
     };

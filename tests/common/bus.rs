@@ -14,7 +14,7 @@ use wmr::can::profile::DriveSetup;
 use wmr::can::robot::RobotCore;
 
 /// The shipped gateway config of a profile.
-pub fn config_path(profile: ProfileKind) -> &'static Path {
+pub(crate) fn config_path(profile: ProfileKind) -> &'static Path {
     Path::new(match profile {
         ProfileKind::Wmr => "can-dbc/gateway.toml",
         ProfileKind::Odrive => "can-dbc/gateway-odrive.toml",
@@ -22,16 +22,16 @@ pub fn config_path(profile: ProfileKind) -> &'static Path {
     })
 }
 
-pub fn loaded(profile: ProfileKind) -> Loaded {
+pub(crate) fn loaded(profile: ProfileKind) -> Loaded {
     GatewayConfig::load(config_path(profile)).unwrap()
 }
 
-pub fn repo(path: &str) -> PathBuf {
+pub(crate) fn repo(path: &str) -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join(path)
 }
 
 /// A scratch folder of this test process.
-pub fn scratch(name: &str) -> PathBuf {
+pub(crate) fn scratch(name: &str) -> PathBuf {
     // A folder per call: tests of one binary run in parallel and may ask for the same name
     // (one removing its folder while another still writes into it).
     static CALLS: std::sync::atomic::AtomicU32 = std::sync::atomic::AtomicU32::new(0);
@@ -44,7 +44,7 @@ pub fn scratch(name: &str) -> PathBuf {
 
 /// scenarios/realistic-sensing.toml shortened to `duration_s` (the steady window over its last
 /// third), with `extra` TOML appended, in a scratch folder `name`.
-pub fn realistic(name: &str, duration_s: f64, extra: &str) -> PathBuf {
+pub(crate) fn realistic(name: &str, duration_s: f64, extra: &str) -> PathBuf {
     let path = scratch(name).join("scenario.toml");
     let text = format!(
         "base = {:?}\nname = \"{name}\"\nduration_s = {duration_s}\n\n[metrics]\nsteady_from_s = \
@@ -57,7 +57,7 @@ pub fn realistic(name: &str, duration_s: f64, extra: &str) -> PathBuf {
 }
 
 /// The shipped gateway config of `profile` on `scenario`.
-pub fn loaded_on(profile: ProfileKind, scenario: &Path) -> Loaded {
+pub(crate) fn loaded_on(profile: ProfileKind, scenario: &Path) -> Loaded {
     let path = repo(config_path(profile).to_str().unwrap());
     let text = std::fs::read_to_string(&path).unwrap();
     let line = "scenario = \"../scenarios/circle.toml\"";
@@ -66,12 +66,12 @@ pub fn loaded_on(profile: ProfileKind, scenario: &Path) -> Loaded {
     GatewayConfig::from_toml(&text, &path).unwrap()
 }
 
-pub fn robot_for(l: &Loaded) -> RobotCore {
+pub(crate) fn robot_for(l: &Loaded) -> RobotCore {
     robot_with_faults(l, &[])
 }
 
 /// The robot node with faults injected (`KIND@START_MS+COUNT`).
-pub fn robot_with_faults(l: &Loaded, faults: &[&str]) -> RobotCore {
+pub(crate) fn robot_with_faults(l: &Loaded, faults: &[&str]) -> RobotCore {
     let faults = faults
         .iter()
         .map(|f| wmr::can::robot::FaultPlan::parse(f, l.plan.control_period_us()).unwrap())
@@ -83,13 +83,13 @@ pub fn robot_with_faults(l: &Loaded, faults: &[&str]) -> RobotCore {
 
 /// What the gateway was given, in order (to replay it, e.g. in a benchmark).
 #[derive(Debug, Clone, Copy)]
-pub enum GatewayInput {
+pub(crate) enum GatewayInput {
     Frame(u64, Frame),
     Tick(u64),
 }
 
 /// Both cores on a perfect bus; `t_us` is the simulated clock.
-pub struct Bus {
+pub(crate) struct Bus {
     /// Everything the gateway was given, when `record` is set.
     pub inputs: Vec<GatewayInput>,
     pub record: bool,
@@ -111,10 +111,10 @@ pub struct Bus {
 }
 
 /// Picks the robot's frames that reach the gateway twice: (period's start [µs], frame).
-pub type Twice = Box<dyn FnMut(u64, &Frame) -> bool>;
+pub(crate) type Twice = Box<dyn FnMut(u64, &Frame) -> bool>;
 
 impl Bus {
-    pub fn new(l: &Loaded, capacity: usize) -> Bus {
+    pub(crate) fn new(l: &Loaded, capacity: usize) -> Bus {
         let gateway = l.core(capacity, 1).unwrap();
         Bus {
             inputs: Vec::new(),
@@ -190,7 +190,7 @@ impl Bus {
     /// One control period: the robot's sensors at its start, the gateway's tick at its middle
     /// (a CiA 402 gateway's SYNC), every answer at once, the plant's step at its end. Returns
     /// the gateway's frames of this period.
-    pub fn cycle(&mut self) -> Vec<Frame> {
+    pub(crate) fn cycle(&mut self) -> Vec<Frame> {
         let first = self.sent.len();
         let none = TxFrames::default();
         let mut rb = TxFrames::default();

@@ -101,8 +101,9 @@ pub enum ConfigError {
     Profile {
         path: PathBuf,
         profile: &'static str,
+        // Boxed: the largest variant by far, it would make every `Result<_, ConfigError>` 128 bytes.
         #[source]
-        source: ProfileError,
+        source: Box<ProfileError>,
     },
     #[error("`{path}`: law: {source}")]
     Law {
@@ -187,7 +188,7 @@ impl Loaded {
         ConfigError::Profile {
             path: self.path.clone(),
             profile: self.config.profile.name(),
-            source,
+            source: Box::new(source),
         }
     }
 

@@ -158,8 +158,8 @@ macro_rules! getter {
             value: *mut $t,
         ) -> fmi2Status {
             st(call(c, stringify!($name), |i| {
-                // SAFETY: `vr` and `value` are NULL or nvr elements (FMI contract).
                 let (vr, value) =
+                    // SAFETY: `vr` and `value` are NULL or nvr elements (FMI contract).
                     unsafe { (slice(vr, nvr, "vr")?, slice_mut(value, nvr, "value")?) };
                 $fill(i, vr, value)
             }))

@@ -129,9 +129,9 @@ pub unsafe extern "C" fn fmi3InstantiateCoSimulation(
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn fmi3FreeInstance(instance: fmi3Instance) {
     if !instance.is_null() {
-        // SAFETY: a non-null instance is one fmi3InstantiateCoSimulation made with
-        // Box::into_raw, freed once (FMI contract).
         call_free((), || {
+            // SAFETY: a non-null instance is one fmi3InstantiateCoSimulation made with
+            // Box::into_raw, freed once (FMI contract).
             drop(unsafe { Box::from_raw(instance as *mut Instance) })
         });
     }

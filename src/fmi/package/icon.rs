@@ -4,10 +4,10 @@
 use super::png::png;
 
 /// The icon's side [px].
-pub const SIZE: u32 = 128;
+pub(super) const SIZE: u32 = 128;
 
 /// model.png / terminalsAndIcons/icon.png: the same picture for both models.
-pub fn icon_png() -> Vec<u8> {
+pub(super) fn icon_png() -> Vec<u8> {
     let s = SIZE as f64;
     let mut rgba = Vec::with_capacity((SIZE * SIZE * 4) as usize);
     for j in 0..SIZE {

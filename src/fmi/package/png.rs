@@ -2,7 +2,7 @@
 //! dependency. The file is a fixed function of the pixels, so packaging stays reproducible.
 
 /// The PNG file of a `width`×`height` RGBA image (`rgba` row by row, 4 bytes a pixel).
-pub fn png(width: u32, height: u32, rgba: &[u8]) -> Vec<u8> {
+pub(super) fn png(width: u32, height: u32, rgba: &[u8]) -> Vec<u8> {
     assert_eq!(
         rgba.len(),
         (width * height * 4) as usize,

@@ -17,7 +17,7 @@ const CONTROLLER: &str = "controller";
 const ROBOT: &str = "robot";
 
 /// The SSP of the closed loop around the FMI 2.0 FMUs `controller_fmu` and `robot_fmu`.
-pub fn ssp(controller_fmu: &[u8], robot_fmu: &[u8], generated: &Generated) -> Vec<u8> {
+pub(super) fn ssp(controller_fmu: &[u8], robot_fmu: &[u8], generated: &Generated) -> Vec<u8> {
     let sc = generated.config::<Controller>();
     let sc = sc.scenario();
     zip(&[

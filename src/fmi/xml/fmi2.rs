@@ -15,7 +15,7 @@ const COMMON: &str = "needsExecutionTool=\"false\" canBeInstantiatedOnlyOncePerP
      canNotUseMemoryManagementFunctions=\"true\" canGetAndSetFMUstate=\"true\" \
      canSerializeFMUstate=\"true\" providesDirectionalDerivative=\"false\"";
 
-pub fn description<M: Model>(generated: &Generated) -> String {
+pub(super) fn description<M: Model>(generated: &Generated) -> String {
     let exchange = format!("completedIntegratorStepNotNeeded=\"true\" {COMMON}");
     let co_simulation = format!(
         "canInterpolateInputs=\"false\" maxOutputDerivativeOrder=\"0\" canRunAsynchronuously=\"false\" {COMMON}"

@@ -19,7 +19,7 @@ const COMMON: &str = "needsExecutionTool=\"false\" canBeInstantiatedOnlyOncePerP
 /// The co-simulation capabilities as they are. `fixedInternalStepSize` is the internal step
 /// of the default configuration (the built-in circle's, or the baked scenario's): a parameter
 /// that changes the control period or plant_substeps changes it too.
-pub fn description<M: Model>(generated: &Generated) -> String {
+pub(super) fn description<M: Model>(generated: &Generated) -> String {
     let step = M::internal_step_of(&generated.config::<M>());
     let capabilities = format!(
         "fixedInternalStepSize=\"{step:?}\" {COMMON} \

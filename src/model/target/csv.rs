@@ -17,7 +17,7 @@ use super::error::TargetFileError;
 
 /// What a file's header says it holds.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Form {
+pub(super) enum Form {
     Samples,
     Waypoints,
     RosPath,
@@ -25,7 +25,7 @@ pub enum Form {
 
 /// One data row's numbers, with the line it is on.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Row {
+pub(super) struct Row {
     pub line: usize,
     /// t [s] for samples, else NaN.
     pub t_s: f64,
@@ -35,7 +35,7 @@ pub struct Row {
 
 /// A parsed file: its form, its rows and the number of its last line.
 #[derive(Debug, Clone, PartialEq)]
-pub struct Table {
+pub(super) struct Table {
     pub form: Form,
     pub rows: Vec<Row>,
     pub last_line: usize,
@@ -118,7 +118,7 @@ fn columns(header: &[&str]) -> Option<Columns> {
 
 /// Reads `text` (the contents of `file`) into rows, checking its header, its widths and that
 /// every number it reads is finite.
-pub fn parse(file: &Path, text: &str) -> Result<Table, TargetFileError> {
+pub(super) fn parse(file: &Path, text: &str) -> Result<Table, TargetFileError> {
     let mut lines = text
         .lines()
         .enumerate()

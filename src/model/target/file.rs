@@ -73,7 +73,7 @@ const CHECKS_PER_SEGMENT: u32 = 16;
 
 /// The spline through the file's points.
 #[derive(Debug, Clone, PartialEq)]
-pub struct PathSpline {
+pub(super) struct PathSpline {
     t_s: Vec<f64>,
     /// The knots' times as the file gives them (before `time_scale`): a re-timing starts
     /// from these, so that it equals loading the file at the new scale bit for bit.
@@ -327,6 +327,7 @@ impl PathSpline {
                 for (quantity, field, value, limit) in checks {
                     // Not `value > limit`: a spline through points near f64::MAX overflows
                     // to NaN, which compares false (found by tests/target_fuzz.rs).
+                    #[allow(clippy::neg_cmp_op_on_partial_ord)] // NaN must fail, as said above.
                     if !(value <= limit) {
                         let line = if 2.0 * b < h { lines[i] } else { lines[i + 1] };
                         return Err(TargetFileError::Limit {

@@ -4,7 +4,7 @@
 
 /// The boundary condition at both ends.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Ends {
+pub(super) enum Ends {
     /// y''(t_0) = y''(t_n) = 0 (scipy's `bc_type="natural"`).
     Natural,
     /// y'(t_0) = y'(t_n) = 0 (scipy's `bc_type="clamped"`): the motion starts and ends at rest.
@@ -14,14 +14,14 @@ pub enum Ends {
 /// One axis of a spline: y(t) = y_i + c1 b + c2 b² + c3 b³ with b = t − t_i on [t_i, t_{i+1}]
 /// (the local form reproduces y_i exactly at each knot).
 #[derive(Debug, Clone, PartialEq)]
-pub struct Axis {
+pub(super) struct Axis {
     /// Per segment i: [y_i, c1, c2, c3]; one more entry for the last knot ([y_n, 0, 0, 0]).
     coeffs: Vec<[f64; 4]>,
 }
 
 /// Value, first and second derivative of one axis at one instant.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
-pub struct AxisState {
+pub(super) struct AxisState {
     pub value: f64,
     pub rate: f64,
     pub accel: f64,
@@ -29,7 +29,7 @@ pub struct AxisState {
 
 impl Axis {
     /// The spline through (`t[i]`, `y[i]`); `t` strictly increasing, at least two knots.
-    pub fn new(t: &[f64], y: &[f64], ends: Ends) -> Axis {
+    pub(super) fn new(t: &[f64], y: &[f64], ends: Ends) -> Axis {
         let m = second_derivatives(t, y, ends);
         let n = t.len() - 1;
         let mut coeffs = Vec::with_capacity(n + 1);
@@ -48,7 +48,7 @@ impl Axis {
     }
 
     /// The value and derivatives at offset `b` into segment `i`.
-    pub fn eval(&self, i: usize, b: f64) -> AxisState {
+    pub(super) fn eval(&self, i: usize, b: f64) -> AxisState {
         let [c0, c1, c2, c3] = self.coeffs[i];
         AxisState {
             value: c0 + b * (c1 + b * (c2 + b * c3)),
@@ -58,7 +58,7 @@ impl Axis {
     }
 
     /// The knot value y_i.
-    pub fn knot(&self, i: usize) -> f64 {
+    pub(super) fn knot(&self, i: usize) -> f64 {
         self.coeffs[i][0]
     }
 }
@@ -107,7 +107,7 @@ fn second_derivatives(t: &[f64], y: &[f64], ends: Ends) -> Vec<f64> {
 
 /// Where `t_s` falls among the knots `t`: `Some((i, b))` with t_i ≤ t_s < t_{i+1} (or t_s = t_n,
 /// the last segment at its end), `None` outside [t_0, t_n].
-pub fn locate(t: &[f64], t_s: f64) -> Option<(usize, f64)> {
+pub(super) fn locate(t: &[f64], t_s: f64) -> Option<(usize, f64)> {
     let n = t.len() - 1;
     if !(t_s >= t[0] && t_s <= t[n]) {
         return None;

@@ -11,7 +11,7 @@
 /// (v_{i+1} ≤ √(v_i² + 2aΔs_i)) and a backward one (v_i ≤ √(v_{i+1}² + 2aΔs_i)); each segment
 /// takes Δt_i = 2Δs_i/(v_i + v_{i+1}) (constant acceleration along it). Needs ≥ 3 points with
 /// no two consecutive ones equal.
-pub fn waypoint_times(
+pub(super) fn waypoint_times(
     points: &[[f64; 2]],
     cruise_m_s: f64,
     accel_m_s2: f64,
