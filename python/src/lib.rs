@@ -530,7 +530,7 @@ impl Controller {
         self.law.name()
     }
 
-    /// The control period [s]: each `step` advances the controller's clock by it.
+    /// The control period \[s\]: each `step` advances the controller's clock by it.
     #[getter]
     fn control_period_s(&self) -> f64 {
         self.dt_s
@@ -546,7 +546,7 @@ impl Controller {
         }
     }
 
-    /// The controller's time [s]: the `t_s` the next `step` must be given.
+    /// The controller's time \[s\]: the `t_s` the next `step` must be given.
     #[getter]
     fn t_s(&mut self) -> PyResult<f64> {
         Ok(self.core()?.time())
@@ -680,7 +680,7 @@ impl Plant {
         Ok(p)
     }
 
-    /// The control period [s]: each `step` advances the plant by it.
+    /// The control period \[s\]: each `step` advances the plant by it.
     #[getter]
     fn control_period_s(&self) -> f64 {
         self.dt_s
@@ -748,7 +748,7 @@ impl Plant {
 
 /// The bench's native side: `steps` periods of the closed loop in Rust, the plant's readings
 /// handed to the same controller as `Controller.step` drives, and the time of each
-/// controller step [ns] (what one `Controller.step` costs without Python).
+/// controller step \[ns\] (what one `Controller.step` costs without Python).
 #[pyfunction]
 #[pyo3(signature = (scenario=None, law=None, steps=10_000))]
 fn _native_step_ns(

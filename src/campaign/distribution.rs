@@ -50,9 +50,9 @@ pub struct Distribution {
 pub struct SensorRanges {
     /// Factor on the pose's σ (x, y, θ) and the gyro's noise density, bias and bias walk.
     pub noise_scale: Option<Range>,
-    /// The localization's rate [Hz].
+    /// The localization's rate \[Hz\].
     pub pose_rate_hz: Option<Range>,
-    /// The localization's latency [s].
+    /// The localization's latency \[s\].
     pub pose_latency_s: Option<Range>,
 }
 

@@ -52,7 +52,7 @@ pub struct LawSummary {
     pub runs: usize,
     pub diverged: usize,
     pub diverged_fraction: f64,
-    /// Steady-state max ‖e‖ over the completed runs [m]; `None` if none completed.
+    /// Steady-state max ‖e‖ over the completed runs \[m\]; `None` if none completed.
     pub ss_max_norm_e_m: Option<Quantiles>,
     /// Peak initial |τ| over the completed runs [N·m].
     pub peak_tau_nm: Option<Quantiles>,

@@ -22,7 +22,7 @@ pub struct PoseSignals {
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct PoseAgeSignals {
     pub msg: usize,
-    /// From the pose's measurement to its frame's transmission [µs].
+    /// From the pose's measurement to its frame's transmission \[µs\].
     pub age: usize,
 }
 
@@ -62,7 +62,7 @@ pub struct TargetSignals {
     pub motion_msg: usize,
     pub x: usize,
     pub y: usize,
-    /// From the sample's instant to its frame's transmission [µs].
+    /// From the sample's instant to its frame's transmission \[µs\].
     pub age: usize,
     pub vx: usize,
     pub vy: usize,

@@ -45,7 +45,7 @@ pub struct TimeJumps {
     pub forward: u64,
     /// Lines stamped more than [`JUMP_PERIODS`] control periods before the line before them.
     pub backward: u64,
-    /// The largest such gap or step back [µs].
+    /// The largest such gap or step back \[µs\].
     pub largest_us: u64,
 }
 

@@ -12,7 +12,7 @@ use socketcan::{
 
 use super::{CanId, Frame};
 
-/// CLOCK_REALTIME now [µs].
+/// CLOCK_REALTIME now \[µs\].
 pub fn now_us() -> u64 {
     let mut ts = libc::timespec {
         tv_sec: 0,

@@ -240,7 +240,7 @@ impl Protected {
 /// first are counted unpaired.
 #[derive(Debug, Clone, Copy)]
 pub struct FramePair<T> {
-    /// The first frame's counter, payload and arrival [µs].
+    /// The first frame's counter, payload and arrival \[µs\].
     pending: Option<(u8, T, u64)>,
 }
 

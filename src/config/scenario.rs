@@ -123,7 +123,7 @@ pub struct Actuator {
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct DivergenceLimits {
-    /// In the steady-state window, ‖e‖ above this means the target is lost [m].
+    /// In the steady-state window, ‖e‖ above this means the target is lost \[m\].
     pub lost_target_m: f64,
     /// A command above this is not a torque any wheel drive gives: the law has blown up [N·m].
     pub max_torque_nm: f64,
@@ -138,7 +138,7 @@ impl Default for DivergenceLimits {
     }
 }
 
-/// Time windows of the figures of merit [s].
+/// Time windows of the figures of merit \[s\].
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct MetricWindows {
@@ -155,9 +155,9 @@ pub struct MetricWindows {
 pub struct Scenario {
     pub name: String,
     pub description: String,
-    /// Simulated time [s].
+    /// Simulated time \[s\].
     pub duration_s: f64,
-    /// Control period; the command is held in between (zero-order hold) [s].
+    /// Control period; the command is held in between (zero-order hold) \[s\].
     pub control_period_s: f64,
     /// RK4 steps of the plant per control period.
     pub plant_substeps: u32,
@@ -427,7 +427,7 @@ impl Scenario {
         AnyLaw::new(kind, &self.laws, &self.law_context())
     }
 
-    /// The plant's RK4 step [s]: the control period split into `plant_substeps`.
+    /// The plant's RK4 step \[s\]: the control period split into `plant_substeps`.
     pub fn plant_step_s(&self) -> f64 {
         self.control_period_s / f64::from(self.plant_substeps)
     }

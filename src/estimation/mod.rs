@@ -3,12 +3,12 @@
 //!
 //! Two filters in cascade, both Kalman filters whose measurement noise comes from the sensors'
 //! declared models:
-//! - the wheel filter ([`wheel`]): each wheel's angle, speed and unmodelled acceleration from
+//! - the wheel filter (`wheel.rs`): each wheel's angle, speed and unmodelled acceleration from
 //!   its count, with the commanded torque through the nominal dynamics as known input;
-//! - the pose filter ([`pose`]): an EKF on the pose of M, the slip velocities γ̇_R, γ̇_L, η̇ and
+//! - the pose filter (`pose.rs`): an EKF on the pose of M, the slip velocities γ̇_R, γ̇_L, η̇ and
 //!   the gyro's bias, predicted at the control rate from the wheel filter's odometry, corrected
 //!   by every gyro reading and by each pose at the instant it was measured (its time stamp):
-//!   late poses are handled by state history and re-filtering ([`history`]).
+//!   late poses are handled by state history and re-filtering (`history.rs`).
 //!
 //! It does not assume pure rolling: slip is three of its states, estimated from what the
 //! sensors see of it. The laws are not told the slip estimate (they keep what the
@@ -50,7 +50,7 @@ pub struct EstimatorConfig {
     /// Density of the random walk of what the nominal dynamics miss, per wheel
     /// [rad/s³/√Hz]: it sets the wheel filter's bandwidth against the count's noise.
     pub wheel_acceleration_walk_rad_s3_sqrt_hz: f64,
-    /// How late a pose may arrive and still be used [s] (at least the pose's latency).
+    /// How late a pose may arrive and still be used \[s\] (at least the pose's latency).
     pub history_s: f64,
     /// Tell the laws the slip estimate (off: they know nothing of slip, as in the
     /// dissertation).
@@ -131,7 +131,7 @@ const EXACT_VAR: f64 = 1e-14;
 /// Standard deviations the estimator reports beside its estimate.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct EstimateStd {
-    /// x [m], y [m], θ [rad].
+    /// x \[m\], y \[m\], θ \[rad\].
     pub pose: Vector3<f64>,
     /// γ̇_R, γ̇_L, η̇ [m/s].
     pub slip_m_s: Vector3<f64>,
@@ -212,7 +212,7 @@ pub struct Estimator {
     counters: PoseCounters,
     /// Normalized innovation squared of the last pose applied (NaN before any).
     last_pose_nis: f64,
-    /// The time stamp of the last pose applied [s].
+    /// The time stamp of the last pose applied \[s\].
     last_pose_stamp_s: f64,
     slip_adaptation: SlipAdaptation,
 }
@@ -234,7 +234,7 @@ struct SlipAdaptation {
 impl SlipAdaptation {
     /// Degrees of freedom of a pose innovation: the NIS's mean for a consistent filter.
     const DOF: f64 = 3.0;
-    /// Time constant of the average [s].
+    /// Time constant of the average \[s\].
     const AVERAGE_S: f64 = 0.3;
     /// The largest factor on the walk's variance.
     const MAX_SCALE: f64 = 1e6;

@@ -38,9 +38,9 @@ pub(crate) mod ix {
 /// What the filter's model knows of the robot and of how its unknowns drift.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub(crate) struct PoseModel {
-    /// r [m].
+    /// r \[m\].
     pub(crate) wheel_radius_m: f64,
-    /// b [m].
+    /// b \[m\].
     pub(crate) half_track_m: f64,
     /// Variance rate of each slip velocity's walk [(m/s)²/s], as configured.
     pub(crate) slip_walk_var: f64,

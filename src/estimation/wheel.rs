@@ -31,7 +31,7 @@ pub(crate) struct WheelFilter {
     wheels: [Wheel; 2],
     /// R: variance of the count's angle [rad²].
     angle_var_rad2: f64,
-    /// Half a count [rad]: the floor's mean error.
+    /// Half a count \[rad\]: the floor's mean error.
     half_count_rad: f64,
     /// q_a² [rad²/s⁵]·s: the walk's variance per second.
     walk_var: f64,

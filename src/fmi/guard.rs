@@ -132,7 +132,7 @@ pub unsafe fn slice<'a, T>(p: *const T, n: usize, what: &str) -> Result<&'a [T],
 }
 
 /// # Safety
-/// As [`slice`], for an output array.
+/// As [`slice()`], for an output array.
 pub unsafe fn slice_mut<'a, T>(p: *mut T, n: usize, what: &str) -> Result<&'a mut [T], Fail> {
     if n == 0 {
         return Ok(&mut []);

@@ -170,7 +170,7 @@ pub fn unsupported(function: &'static str) -> impl FnOnce(&mut Instance) -> Resu
 /// [`CATEGORIES`](crate::fmi::instance::log::CATEGORIES).
 ///
 /// # Safety
-/// As [`slice`] and [`c_str`].
+/// As [`slice()`] and [`c_str`].
 pub unsafe fn set_debug_logging(
     inst: &mut Instance,
     on: bool,

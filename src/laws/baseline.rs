@@ -1,4 +1,4 @@
-//! The baseline [8]: Fierro & Lewis (IEEE TNN 9(4), 1998), a three-layer NN backstepping
+//! The baseline \[8\]: Fierro & Lewis (IEEE TNN 9(4), 1998), a three-layer NN backstepping
 //! controller that assumes pure rolling (spec §3.4).
 //!
 //! Adapted to the target-point task as the spec suggests: the same ζ-error mapping as the

@@ -13,15 +13,15 @@ use crate::rule::{Fields, Rule};
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct CommonGains {
-    /// C: desired distance of the target ahead of M, ζ_d = [C, 0]ᵀ (2.9) [m]; must be > 0.
+    /// C: desired distance of the target ahead of M, ζ_d = [C, 0]ᵀ (2.9) \[m\]; must be > 0.
     pub desired_distance_m: f64,
-    /// Guard of h⁻¹: |ζ1| is never taken below this [m] (Remark 2.2).
+    /// Guard of h⁻¹: |ζ1| is never taken below this \[m\] (Remark 2.2).
     pub zeta1_min_m: f64,
     /// Λ: diagonal error gain of (2.10) and (3.9) [1/s].
     pub lambda_per_s: [f64; 2],
 }
 
-/// Fierro–Lewis baseline [8] (spec §3.4).
+/// Fierro–Lewis baseline \[8\] (spec §3.4).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct BaselineGains {
@@ -51,7 +51,7 @@ pub struct BacksteppingGains {
     pub lambda_i_per_s2: [f64; 2],
     /// K of (3.14) [N·m·s/rad] and of (4.12) [N·m/(rad/s)^ρ].
     pub k: [f64; 2],
-    /// δ_e: boundary layer of the kinematic unit vector e/(‖e‖ + δ_e) in (3.10), (4.7) [m];
+    /// δ_e: boundary layer of the kinematic unit vector e/(‖e‖ + δ_e) in (3.10), (4.7) \[m\];
     /// at least Γ·dt (`laws::sampled_layer`).
     pub kinematic_layer_m: f64,
     /// Add −hᵀe to τ, the cross term strict backstepping needs (not shown in the summary).

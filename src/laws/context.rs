@@ -12,7 +12,7 @@ use crate::rule::Rule;
 pub struct LawContext {
     /// The robot the law believes in (the true one scaled by the model uncertainty).
     pub nominal: RobotParams,
-    /// Control period; the command is held in between (zero-order hold) [s].
+    /// Control period; the command is held in between (zero-order hold) \[s\].
     pub dt_s: f64,
     /// The actuators' torque limit per wheel [N·m]: the law saturates its command there and,
     /// while saturated, stops its integrators and adaptive laws winding up. None: no limit.

@@ -1,6 +1,6 @@
 //! The control laws: one trait (measurement in, torque out) and the four laws.
 //!
-//! - [`Baseline`]: Fierro–Lewis NN controller [8] without slip compensation (spec §3.4);
+//! - [`Baseline`]: Fierro–Lewis NN controller \[8\] without slip compensation (spec §3.4);
 //! - [`Ch2`]: adaptive computed torque with a three-layer NN (2.10–2.25);
 //! - [`Ch3`]: robust adaptive backstepping with a Gaussian wavelet network (3.9–3.25),
 //!   plain or with the anti-chattering boundary layer (`ch3-bl`);
@@ -70,7 +70,7 @@ pub struct ControlInput {
 /// Standard deviations of what a law reads, from the estimator's covariance.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct InputNoise {
-    /// Of the tracking error e, as a vector: √(σ_x² + σ_y² + ‖ζ‖²σ_θ²) [m].
+    /// Of the tracking error e, as a vector: √(σ_x² + σ_y² + ‖ζ‖²σ_θ²) \[m\].
     pub tracking_error_m: f64,
     /// Of each wheel's speed (the larger of the two) [rad/s].
     pub wheel_speed_rad_s: f64,
@@ -179,7 +179,7 @@ pub struct ControlOutput {
     pub torque_nm: Vector2<f64>,
     /// What the law asked before the actuators' limit [N·m] (= `torque_nm` when unsaturated).
     pub demand_nm: Vector2<f64>,
-    /// Tracking error e = ζ − ζ_d [m] (2.9).
+    /// Tracking error e = ζ − ζ_d \[m\] (2.9).
     pub e_m: Vector2<f64>,
     /// Velocity tracking error s = v − v_c [rad/s] (3.13), for the laws that have one.
     pub s_rad_s: Option<Vector2<f64>>,
@@ -300,7 +300,7 @@ impl LawKind {
         }
     }
 
-    /// Whether the law has a velocity error s = v − v_c (the backstepping laws and [8]).
+    /// Whether the law has a velocity error s = v − v_c (the backstepping laws and \[8\]).
     pub fn has_velocity_error(self) -> bool {
         !matches!(self, LawKind::Ch2)
     }

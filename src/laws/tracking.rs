@@ -6,7 +6,7 @@ use nalgebra::{Matrix2, Vector2};
 use super::{CommonGains, ControlInput};
 use crate::model::{Pose, RobotParams, chi, h_inverse, h_matrix, rotate_to_body, zeta};
 
-/// e = ζ − [C, 0]ᵀ (2.9) of a robot at `pose` with the target at `target_pos_m` [m]: what the
+/// e = ζ − [C, 0]ᵀ (2.9) of a robot at `pose` with the target at `target_pos_m` \[m\]: what the
 /// laws compute from what they measure, and the simulator from the true pose.
 pub fn tracking_error(
     common: &CommonGains,
@@ -19,9 +19,9 @@ pub fn tracking_error(
 /// The geometry of the tracking task at one control instant.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Tracking {
-    /// ζ [m] (2.6).
+    /// ζ \[m\] (2.6).
     pub zeta_m: Vector2<f64>,
-    /// e = ζ − [C, 0]ᵀ [m] (2.9).
+    /// e = ζ − [C, 0]ᵀ \[m\] (2.9).
     pub e_m: Vector2<f64>,
     /// R(θ)ᵀ ṗ_D: the target's velocity in the body frame [m/s].
     pub target_vel_body_m_s: Vector2<f64>,

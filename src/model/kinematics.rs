@@ -56,7 +56,7 @@ pub fn yaw_rotation_rate(theta_rad: f64, w: &Vector2<f64>) -> Vector2<f64> {
     Vector2::new(-s * w[0] + c * w[1], -c * w[0] - s * w[1])
 }
 
-/// (2.6): ζ = R(θ)ᵀ (p_D − p_M), the target D seen from M in the body frame [m].
+/// (2.6): ζ = R(θ)ᵀ (p_D − p_M), the target D seen from M in the body frame \[m\].
 pub fn zeta(pose: &Pose, target_pos_m: &Vector2<f64>) -> Vector2<f64> {
     let d = Vector2::new(target_pos_m[0] - pose.x_m, target_pos_m[1] - pose.y_m);
     rotate_to_body(pose.theta_rad, &d)

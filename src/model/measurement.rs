@@ -10,7 +10,7 @@ use super::{Pose, TargetState};
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct Measurement {
     pub t_s: f64,
-    /// Encoders: φ_R, φ_L [rad].
+    /// Encoders: φ_R, φ_L \[rad\].
     pub wheel_angle_rad: Vector2<f64>,
     /// Encoders: φ̇_R, φ̇_L [rad/s].
     pub wheel_speed_rad_s: Vector2<f64>,

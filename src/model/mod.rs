@@ -30,7 +30,7 @@ use nalgebra::Vector3;
 
 use crate::rule::{BadValue, Rule};
 
-/// Planar pose of the axle midpoint M: position [m] and heading θ [rad].
+/// Planar pose of the axle midpoint M: position \[m\] and heading θ \[rad\].
 #[derive(Debug, Clone, Copy, PartialEq, Default, serde::Serialize, serde::Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Pose {

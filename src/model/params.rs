@@ -11,15 +11,15 @@ use super::ModelError;
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct RobotParams {
-    /// m: total mass [kg].
+    /// m: total mass \[kg\].
     pub mass_kg: f64,
     /// I_G: yaw inertia about the centre of mass G [kg·m²].
     pub yaw_inertia_kg_m2: f64,
-    /// a: distance from M forward to G [m].
+    /// a: distance from M forward to G \[m\].
     pub com_offset_m: f64,
-    /// r: wheel radius [m].
+    /// r: wheel radius \[m\].
     pub wheel_radius_m: f64,
-    /// b: half of the axle length [m].
+    /// b: half of the axle length \[m\].
     pub half_track_m: f64,
     /// I_w: spin inertia of one wheel with its rotor [kg·m²].
     pub wheel_inertia_kg_m2: f64,

@@ -8,7 +8,7 @@ use super::{
     body_twist, finite, pose_rate,
 };
 
-/// The plant's state: pose of M, wheel angles φ_R, φ_L [rad] and wheel speeds v [rad/s].
+/// The plant's state: pose of M, wheel angles φ_R, φ_L \[rad\] and wheel speeds v [rad/s].
 #[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct PlantState {
@@ -115,7 +115,7 @@ impl Plant {
         PlantState::from_vector(&self.state)
     }
 
-    /// Visits time [s] then the state [x, y, θ, φ_R, φ_L, φ̇_R, φ̇_L] (for saving and restoring).
+    /// Visits time \[s\] then the state [x, y, θ, φ_R, φ_L, φ̇_R, φ̇_L] (for saving and restoring).
     pub fn visit_state(&mut self, f: &mut dyn FnMut(&mut f64)) {
         f(&mut self.t_s);
         self.state.iter_mut().for_each(f);
@@ -166,7 +166,7 @@ impl Plant {
         StateVector::from([pose[0], pose[1], pose[2], v[0], v[1], acc[0], acc[1]])
     }
 
-    /// The state's derivative ẋ = f(t, x, τ) at time `t_s` [s], state `state` and torque
+    /// The state's derivative ẋ = f(t, x, τ) at time `t_s` \[s\], state `state` and torque
     /// command `command_nm` (the actuators' limit applied, as in [`Plant::step`]), with the
     /// `dynamics` in force ([`Plant::dynamics_at`]: a model-exchange importer switches them at
     /// the payload's time event). The integrator's own right-hand side, in the order of

@@ -19,7 +19,7 @@ pub struct SlipProfile {
     pub left_m_s: f64,
     /// Final η̇, lateral slip speed [m/s].
     pub lateral_m_s: f64,
-    /// τ: time constant of the rise [s].
+    /// τ: time constant of the rise \[s\].
     pub rise_time_s: f64,
     /// A stretch where slip is scaled up.
     #[serde(default, skip_serializing_if = "Option::is_none")]

@@ -11,13 +11,13 @@ use crate::laws::LawKind;
 /// The figures of one law on one scenario; `None` where a figure does not apply.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct Figures {
-    /// max |e1| over the steady-state window [m].
+    /// max |e1| over the steady-state window \[m\].
     pub ss_max_abs_e1_m: f64,
-    /// max |e2| over the steady-state window [m].
+    /// max |e2| over the steady-state window \[m\].
     pub ss_max_abs_e2_m: f64,
-    /// max ‖e‖ over the steady-state window [m].
+    /// max ‖e‖ over the steady-state window \[m\].
     pub ss_max_norm_e_m: f64,
-    /// RMS of ‖e‖ over the steady-state window [m].
+    /// RMS of ‖e‖ over the steady-state window \[m\].
     pub ss_rms_e_m: f64,
     /// Peak |τ_R| of the command over the initial window [N·m].
     pub peak_tau_r_nm: f64,
@@ -67,9 +67,9 @@ pub struct Figures {
 /// The estimator against the truth over the steady-state window.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct EstimatorFigures {
-    /// RMS of the position error ‖p̂_M − p_M‖ [m].
+    /// RMS of the position error ‖p̂_M − p_M‖ \[m\].
     pub est_position_rms_m: f64,
-    /// RMS of the heading error [rad].
+    /// RMS of the heading error \[rad\].
     pub est_heading_rms_rad: f64,
     /// RMS of the wheel-speed error, both wheels [rad/s].
     pub est_wheel_speed_rms_rad_s: f64,

@@ -22,7 +22,7 @@ const TARGET_POSE: &str = "/target/pose";
 const ESTIMATE_POSE: &str = "/estimator/pose";
 const TF: &str = "/tf";
 
-/// How often telemetry keeps a control instant: a rate [Hz], positive (whatever the rate,
+/// How often telemetry keeps a control instant: a rate \[Hz\], positive (whatever the rate,
 /// the gateway also keeps every change of its state).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct TelemetryRate {

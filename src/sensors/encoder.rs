@@ -19,7 +19,7 @@ use super::schedule::Schedule;
 pub struct EncoderConfig {
     /// Counts per wheel revolution, every quadrature edge counted (4× the line count).
     pub counts_per_rev: u32,
-    /// How often the drive samples the count and updates its speed estimate [Hz].
+    /// How often the drive samples the count and updates its speed estimate \[Hz\].
     pub rate_hz: f64,
     /// The drive's speed estimate.
     pub speed: SpeedEstimate,
@@ -40,7 +40,7 @@ pub enum SpeedEstimate {
 pub(crate) const MAX_WINDOW_SAMPLES: usize = 1000;
 
 impl EncoderConfig {
-    /// The angle one count stands for [rad].
+    /// The angle one count stands for \[rad\].
     pub fn count_rad(&self) -> f64 {
         TAU / f64::from(self.counts_per_rev)
     }
@@ -61,9 +61,9 @@ impl EncoderConfig {
 /// One encoder reading of both wheels.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct EncoderSample {
-    /// When the drives sampled the count [s].
+    /// When the drives sampled the count \[s\].
     pub t_s: f64,
-    /// The count as an angle, count·2π/N [rad] (right, left).
+    /// The count as an angle, count·2π/N \[rad\] (right, left).
     pub angle_rad: Vector2<f64>,
     /// The drives' speed estimates [rad/s] (right, left).
     pub speed_rad_s: Vector2<f64>,
@@ -80,12 +80,12 @@ pub(crate) struct Encoders {
 /// One wheel: its last counts (the M method's window, oldest first, as a ring) or its PLL.
 #[derive(Debug, Clone, PartialEq)]
 struct Wheel {
-    /// Ring of the last `window + 1` counts and the instants they were read at [s]; `head`
+    /// Ring of the last `window + 1` counts and the instants they were read at \[s\]; `head`
     /// is the oldest.
     counts: Vec<f64>,
     times_s: Vec<f64>,
     head: usize,
-    /// PLL position [counts] and speed [counts/s], and the instant of its last update [s].
+    /// PLL position [counts] and speed [counts/s], and the instant of its last update \[s\].
     pll_pos: f64,
     pll_vel: f64,
     pll_t_s: f64,

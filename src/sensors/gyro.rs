@@ -15,7 +15,7 @@ use super::schedule::Schedule;
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct GyroConfig {
-    /// Output rate [Hz].
+    /// Output rate \[Hz\].
     pub rate_hz: f64,
     /// σ_g: white rate-noise density (angle random walk) [rad/s/√Hz].
     pub noise_density_rad_s_sqrt_hz: f64,
@@ -28,7 +28,7 @@ pub struct GyroConfig {
 /// One gyro reading.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct GyroSample {
-    /// When it was sampled [s].
+    /// When it was sampled \[s\].
     pub t_s: f64,
     pub yaw_rate_rad_s: f64,
 }

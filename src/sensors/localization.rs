@@ -16,13 +16,13 @@ use crate::model::Pose;
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct PoseConfig {
-    /// Measurement rate [Hz].
+    /// Measurement rate \[Hz\].
     pub rate_hz: f64,
-    /// From the measurement instant to its arrival [s].
+    /// From the measurement instant to its arrival \[s\].
     pub latency_s: f64,
-    /// Standard deviation of the white noise on x and on y [m].
+    /// Standard deviation of the white noise on x and on y \[m\].
     pub noise_xy_m: f64,
-    /// Standard deviation of the white noise on θ [rad].
+    /// Standard deviation of the white noise on θ \[rad\].
     pub noise_theta_rad: f64,
     /// Probability that a measurement is lost [-].
     #[serde(default)]
@@ -32,7 +32,7 @@ pub struct PoseConfig {
 /// One pose as it arrives: what was measured and when.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct PoseSample {
-    /// The instant the pose was measured (its time stamp) [s].
+    /// The instant the pose was measured (its time stamp) \[s\].
     pub measured_at_s: f64,
     pub pose: Pose,
 }

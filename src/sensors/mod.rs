@@ -145,7 +145,7 @@ fn invalid(field: &'static str, reason: &str) -> SensorError {
 /// with the time stamp of the instant it was measured.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct SensorFrame {
-    /// The control instant [s].
+    /// The control instant \[s\].
     pub t_s: f64,
     pub encoders: Option<EncoderSample>,
     pub gyro: Option<GyroSample>,
@@ -280,7 +280,7 @@ pub struct LatestSamples {
 /// stamps) hands the controller the same frames as the simulator's sensors deliver.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct FrameAssembler {
-    /// The stamps of the last encoder, gyro and pose readings taken in [s].
+    /// The stamps of the last encoder, gyro and pose readings taken in \[s\].
     last_s: [f64; 3],
 }
 

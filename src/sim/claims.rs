@@ -87,7 +87,7 @@ fn non_finite_from_str(s: &str) -> Option<f64> {
 /// A figure of merit a claim compares between two laws.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Quantity {
-    /// Steady-state max ‖e‖ [m].
+    /// Steady-state max ‖e‖ \[m\].
     SteadyMaxNormE,
     /// Peak initial |τ| the law asked over both wheels, before its actuators' limit [N·m].
     PeakInitialTorque,

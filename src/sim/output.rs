@@ -168,7 +168,7 @@ fn time_panel<'a>(title: &'a str, y_label: &'a str, series: Vec<Series<'a>>) -> 
 
 /// The estimator against the truth, for the runs where one ran (NaN before its first pose).
 struct EstimateColumns {
-    /// x̂ − x, ŷ − y [m]; θ̂ − θ [rad].
+    /// x̂ − x, ŷ − y \[m\]; θ̂ − θ \[rad\].
     position_error: [Vec<f64>; 2],
     heading_error: Vec<f64>,
     /// φ̂̇ − φ̇ of both wheels [rad/s].

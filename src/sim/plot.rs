@@ -21,9 +21,9 @@ pub struct Series<'a> {
 #[derive(Debug, Clone, Default)]
 pub struct Panel<'a> {
     pub title: &'a str,
-    /// With units, e.g. "t [s]".
+    /// With units, e.g. "t \[s\]".
     pub x_label: &'a str,
-    /// With units, e.g. "e1 [m]".
+    /// With units, e.g. "e1 \[m\]".
     pub y_label: &'a str,
     pub series: Vec<Series<'a>>,
     /// Same px per unit on both axes (x–y path plot). Ignored when `y_log` is set.

@@ -30,7 +30,7 @@ impl RunStatus {
 /// When and why a run was stopped.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Divergence {
-    /// Time of the control instant at fault [s].
+    /// Time of the control instant at fault \[s\].
     pub t_s: f64,
     pub reason: DivergenceReason,
 }

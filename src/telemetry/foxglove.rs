@@ -31,7 +31,7 @@ pub const FRAME_TRANSFORM: (&str, &str) = (
     ),
 );
 
-/// A pose in the plane: position [m] and heading about z [rad].
+/// A pose in the plane: position \[m\] and heading about z \[rad\].
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Pose2d {
     pub x_m: f64,

@@ -176,7 +176,7 @@ struct StreamLimits {
 /// message per cycle, the law's step or the hold that replaced it.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct CycleStatus {
-    /// The cycle's control time k·dt [s].
+    /// The cycle's control time k·dt \[s\].
     pub t_s: f64,
     /// The gateway's state after the cycle.
     pub state: GatewayState,

@@ -22,7 +22,7 @@ use crate::can::socket::{Bus, BusError, Rx, now_us, sleep_until_us};
 pub struct GatewayOptions {
     pub iface: String,
     pub log: Option<PathBuf>,
-    /// Stop by itself after this long [s].
+    /// Stop by itself after this long \[s\].
     pub duration_s: Option<f64>,
     /// Write the run's report as JSON here.
     pub report: Option<PathBuf>,

@@ -29,7 +29,7 @@ impl Default for Histogram {
     }
 }
 
-/// Quantiles of a histogram [µs].
+/// Quantiles of a histogram \[µs\].
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
 pub struct Quantiles {
     pub n: u64,

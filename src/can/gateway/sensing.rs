@@ -1,4 +1,4 @@
-//! What the bus brought since the last drive cycle, as the core's [`SensorFrame`] for the state
+//! What the bus brought since the last drive cycle, as the core's [`SensorFrame`](crate::sensors::SensorFrame) for the state
 //! estimator: the drives' encoder reading every cycle (their position read back as the count
 //! the scenario's encoder model declares), the IMU's yaw rate when a new IMU frame came, and a
 //! pose when one came with its age: `WMR_Pose` and the `WMR_PoseAge` with the same alive
@@ -35,7 +35,7 @@ pub struct PoseFrameCounts {
 #[derive(Debug, Clone, Copy, PartialEq)]
 struct Stamped {
     pose: Pose,
-    /// When the pose frame arrived [µs].
+    /// When the pose frame arrived \[µs\].
     rx_us: u64,
     /// Its age when it was sent [µs of bus time].
     age_us: u64,

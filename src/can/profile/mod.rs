@@ -102,7 +102,7 @@ pub struct DriveStatus {
     pub state: f64,
     /// CiA 402: the last EMCY error code (0 none); ODrive: the axis error of its heartbeat.
     pub error: f64,
-    /// ODrive's Get_Bus_Voltage_Current [V], [A], its Get_Torques estimate at the motor [N·m].
+    /// ODrive's Get_Bus_Voltage_Current \[V\], \[A\], its Get_Torques estimate at the motor [N·m].
     pub bus_voltage_v: f64,
     pub bus_current_a: f64,
     pub torque_estimate_nm: f64,

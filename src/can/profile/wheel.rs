@@ -152,13 +152,13 @@ impl Wheels {
 /// What a wheel's feedback says, in the law's units.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct WheelState {
-    /// Continuous wheel angle [rad].
+    /// Continuous wheel angle \[rad\].
     pub angle_rad: f64,
     pub speed_rad_s: f64,
 }
 
 impl WheelConfig {
-    /// Wheel angle [rad] of a motor angle [rev].
+    /// Wheel angle \[rad\] of a motor angle \[rev\].
     pub fn wheel_angle_rad(&self, motor_rev: f64) -> f64 {
         self.direction.sign() * TAU * motor_rev / self.gear_ratio
     }
@@ -168,7 +168,7 @@ impl WheelConfig {
         self.direction.sign() * TAU * motor_rev_s / self.gear_ratio
     }
 
-    /// Motor angle [rev] of a wheel angle [rad] (the drive's side).
+    /// Motor angle \[rev\] of a wheel angle \[rad\] (the drive's side).
     pub fn motor_rev(&self, wheel_rad: f64) -> f64 {
         self.direction.sign() * wheel_rad * self.gear_ratio / TAU
     }

@@ -142,7 +142,7 @@ pub struct MessagePlan {
     pub name: String,
     pub id: CanId,
     pub len: u8,
-    /// `GenMsgCycleTime` [ms] as µs; 0 = not cyclic.
+    /// `GenMsgCycleTime` \[ms\] as µs; 0 = not cyclic.
     pub cycle_us: u32,
     /// `WmrTimeoutUs`: the receiver's timeout; 0 = none.
     pub timeout_us: u32,
@@ -329,7 +329,7 @@ impl Plan {
         u64::from(1_000_000 / self.control_rate_hz.max(1))
     }
 
-    /// The control period [s] the law steps by.
+    /// The control period \[s\] the law steps by.
     pub fn control_period_s(&self) -> f64 {
         1.0 / f64::from(self.control_rate_hz.max(1))
     }

@@ -26,7 +26,7 @@ use crate::config::Scenario;
 pub struct RobotOptions {
     pub iface: String,
     pub faults: Vec<String>,
-    /// Stop after this long of simulated time [s] (default: the scenario's duration).
+    /// Stop after this long of simulated time \[s\] (default: the scenario's duration).
     pub duration_s: Option<f64>,
     pub log: Option<PathBuf>,
     /// Write the true trajectory (t, x, y, θ, applied τ) as CSV here.

@@ -17,7 +17,7 @@ fn invalid(field: &'static str, reason: String) -> SensingError {
     SensingError::Invalid { field, reason }
 }
 
-/// A message's receive timeout [µs] (0 when it has none).
+/// A message's receive timeout \[µs\] (0 when it has none).
 fn timeout_us(plan: &Plan, name: &str) -> Result<u64, PlanError> {
     Ok(u64::from(plan.messages[plan.message(name)?].timeout_us))
 }

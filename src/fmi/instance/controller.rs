@@ -304,7 +304,7 @@ impl Model for Controller {
     }
 
     /// One controller step per control period with the inputs held
-    /// ([`Controller::advance_one`]).
+    /// (`Controller::advance_one`).
     ///
     /// A failure (a non-finite torque) in period k leaves everything as before the call: one
     /// period fails before it commits; over several, the committed controller at the start

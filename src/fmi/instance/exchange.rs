@@ -10,7 +10,7 @@ use crate::fmi::variables::robot::state;
 /// What an event update tells the importer (fmi2EventInfo, fmi3UpdateDiscreteStates).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct EventInfo {
-    /// The next time event [s], if there is one.
+    /// The next time event \[s\], if there is one.
     pub next_event_time: Option<f64>,
 }
 

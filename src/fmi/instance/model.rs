@@ -30,11 +30,11 @@ pub trait Model: Sized {
     /// [`Model::build`] for a configuration whose scenario is already validated (restored
     /// from a state: decoding it validated it); the rest is still checked.
     fn build_valid_scenario(config: &Self::Config, start_time_s: f64) -> Result<Self, FmuError>;
-    /// The model's time [s].
+    /// The model's time \[s\].
     fn time(&self) -> f64;
-    /// The internal step [s]: a communication step must be a whole number of these.
+    /// The internal step \[s\]: a communication step must be a whole number of these.
     fn internal_step(&self) -> f64;
-    /// The internal step a configuration gives (fixedInternalStepSize) [s].
+    /// The internal step a configuration gives (fixedInternalStepSize) \[s\].
     fn internal_step_of(config: &Self::Config) -> f64;
     /// The work of `n` internal steps, in internal steps of the robot (one RK4 step each):
     /// what the step-work bound of doStep counts.

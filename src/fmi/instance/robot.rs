@@ -21,7 +21,7 @@ use crate::fmi::variables::{ROBOT, RobotConfig, ScenarioConfig, States, Var, raw
 use crate::model::{Measurement, Plant, PlantState, Pose, Reading};
 use crate::sensors::{LatestSamples, Sensors};
 
-/// Two times closer than this are one event instant [s]: an importer that reaches a time
+/// Two times closer than this are one event instant \[s\]: an importer that reaches a time
 /// event by adding steps lands within rounding of it (60 000 additions of 1 ms: ~1e-11 s).
 pub const EVENT_TIME_TOLERANCE_S: f64 = 1e-9;
 
@@ -33,7 +33,7 @@ pub struct Robot {
     /// Model exchange: the time of the last event update (or the start); the dynamics in force
     /// then hold until the next one, so the right-hand side is smooth between events.
     regime_t_s: f64,
-    /// The times [s] where the right-hand side is not smooth, ascending: the payload's
+    /// The times \[s\] where the right-hand side is not smooth, ascending: the payload's
     /// switch and the slip patch's four ramp ends.
     events_s: Vec<f64>,
     /// The sensor models of `[sensors]`, if the scenario declares them.

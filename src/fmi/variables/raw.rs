@@ -47,11 +47,11 @@ pub const NAMES: [&str; COUNT] = [
 /// The time stamps' positions.
 pub const STAMPS: [usize; 3] = [ENCODER_T, GYRO_T, POSE_T];
 
-/// Before the first reading of a kind, the robot stamps it this long before its start time [s].
+/// Before the first reading of a kind, the robot stamps it this long before its start time \[s\].
 pub const NO_READING_BEFORE_S: f64 = 1.0;
 
 /// A stamp within this of the controller's time is not in the future (the two clocks are
-/// the same sums, so in a co-simulation they agree to the bit) [s].
+/// the same sums, so in a co-simulation they agree to the bit) \[s\].
 pub const STAMP_TOLERANCE_S: f64 = 1e-9;
 
 /// The values of `latest` in layout order; a kind not yet read shows zeros stamped

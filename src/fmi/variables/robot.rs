@@ -37,7 +37,7 @@ pub mod input {
 }
 
 /// Outputs: the plant's exact readings in the core's measurement layout ([`Reading`] order),
-/// then the raw sensor readings ([`raw`](super::super::raw) layout).
+/// then the raw sensor readings ([`raw`](super::raw) layout).
 ///
 /// [`Reading`]: crate::model::Reading
 pub mod output {

@@ -27,7 +27,7 @@ pub(super) enum Form {
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub(super) struct Row {
     pub line: usize,
-    /// t [s] for samples, else NaN.
+    /// t \[s\] for samples, else NaN.
     pub t_s: f64,
     pub x_m: f64,
     pub y_m: f64,

@@ -233,7 +233,7 @@ impl FileTarget {
         self.shared.spec.time_scale.unwrap_or(1.0)
     }
 
-    /// The knots' times [s]: the first and last bound the spline.
+    /// The knots' times \[s\]: the first and last bound the spline.
     pub fn knot_times_s(&self) -> &[f64] {
         &self.shared.spline.t_s
     }

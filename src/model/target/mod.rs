@@ -24,7 +24,7 @@ use serde::{Deserialize, Serialize};
 
 use super::{ModelError, finite, positive};
 
-/// The target D's position [m], velocity [m/s] and acceleration [m/s²] at one instant: the
+/// The target D's position \[m\], velocity [m/s] and acceleration [m/s²] at one instant: the
 /// "known motion" every law may use.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct TargetState {
@@ -55,7 +55,7 @@ pub struct DriftCircle {
     pub drift_m_s: f64,
     /// β: slope of the drift (y drift = β T_D) [-].
     pub drift_slope: f64,
-    /// R: radius of the circular part [m].
+    /// R: radius of the circular part \[m\].
     pub radius_m: f64,
     /// υ: angular rate of the circular part [rad/s].
     pub rate_rad_s: f64,
@@ -71,9 +71,9 @@ pub struct DriftCircle {
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct FigureEight {
-    /// A: half-length along x [m].
+    /// A: half-length along x \[m\].
     pub half_length_m: f64,
-    /// B: half-width along y [m].
+    /// B: half-width along y \[m\].
     pub half_width_m: f64,
     /// ω: rate of the x motion (one figure per 2π/ω seconds) [rad/s].
     pub rate_rad_s: f64,

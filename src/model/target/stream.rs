@@ -15,7 +15,7 @@ use super::TargetState;
 /// D's motion at one instant, as a planner sent it.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct TargetSample {
-    /// The instant the sample is for, on the control clock [s].
+    /// The instant the sample is for, on the control clock \[s\].
     pub at_s: f64,
     pub state: TargetState,
 }
@@ -24,7 +24,7 @@ pub struct TargetSample {
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct TargetStream {
     latest: Option<TargetSample>,
-    /// How long a sample is carried forward [s].
+    /// How long a sample is carried forward \[s\].
     horizon_s: f64,
 }
 
@@ -38,7 +38,7 @@ pub enum StreamError {
 }
 
 impl TargetState {
-    /// This state carried forward over `tau_s` [s] at constant acceleration: the position and
+    /// This state carried forward over `tau_s` \[s\] at constant acceleration: the position and
     /// velocity a planner's sample predicts (exact for a target whose acceleration is constant;
     /// off by jerk·τ³/6 otherwise).
     pub fn carried(&self, tau_s: f64) -> TargetState {
@@ -59,7 +59,7 @@ impl TargetState {
 }
 
 impl TargetStream {
-    /// A stream whose samples are carried at most `horizon_s` [s] (a planner's timeout).
+    /// A stream whose samples are carried at most `horizon_s` \[s\] (a planner's timeout).
     pub fn new(horizon_s: f64) -> TargetStream {
         TargetStream {
             latest: None,

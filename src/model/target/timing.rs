@@ -3,7 +3,7 @@
 //! where the path bends so that the centripetal acceleration v²κ stays within what the limits
 //! leave beside the declared rate.
 
-/// Times [s] at which the target passes `points`, from 0, for a cruise speed `cruise_m_s`,
+/// Times \[s\] at which the target passes `points`, from 0, for a cruise speed `cruise_m_s`,
 /// a tangential acceleration `accel_m_s2` and a lateral budget `lateral_m_s2`.
 ///
 /// Speeds at the waypoints: v_0 = v_n = 0, v_i ≤ min(cruise, √(lateral/κ_i)) with κ_i the

@@ -33,11 +33,11 @@ pub struct WheelLimits {
 /// What the demand is computed on: the robot's geometry and where D sits.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct TrackingGeometry {
-    /// r [m].
+    /// r \[m\].
     pub wheel_radius_m: f64,
-    /// b [m].
+    /// b \[m\].
     pub half_track_m: f64,
-    /// C: the target's place ahead of the axle, ζ_d = [C, 0]ᵀ (2.9) [m].
+    /// C: the target's place ahead of the axle, ζ_d = [C, 0]ᵀ (2.9) \[m\].
     pub distance_m: f64,
 }
 

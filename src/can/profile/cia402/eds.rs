@@ -31,7 +31,7 @@ impl DataType {
         })
     }
 
-    /// Size on the bus [bytes].
+    /// Size on the bus \[bytes\].
     pub fn bytes(self) -> usize {
         match self {
             DataType::Bool | DataType::I8 | DataType::U8 => 1,

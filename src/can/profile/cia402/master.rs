@@ -249,7 +249,7 @@ pub struct Timing {
 }
 
 const SDO_TRIES: u8 = 3;
-/// The drives' heartbeat producer time [ms] the master configures, before scaling.
+/// The drives' heartbeat producer time \[ms\] the master configures, before scaling.
 pub const HEARTBEAT_MS: u16 = 100;
 
 impl Cia402Drives {

@@ -58,7 +58,7 @@ impl Mapping {
         self.n == 0
     }
 
-    /// Total length [bytes]; `None` beyond 8 bytes or for an object not a whole byte count.
+    /// Total length \[bytes\]; `None` beyond 8 bytes or for an object not a whole byte count.
     pub fn bytes(&self) -> Option<usize> {
         let mut bits = 0usize;
         for o in self.objects() {

@@ -1,7 +1,7 @@
 //! The `odrive` profile: ODrive's CANSimple (`can-dbc/odrive.dbc`, written from the protocol's
 //! published facts). One axis per wheel, each its own node: arbitration id = node_id << 5 |
 //! cmd_id. The drive sends Heartbeat (axis error, axis state) and Get_Encoder_Estimates (motor
-//! position [rev], velocity [rev/s], IEEE float32) cyclically; the gateway sends
+//! position \[rev\], velocity [rev/s], IEEE float32) cyclically; the gateway sends
 //! Set_Controller_Mode (torque control, passthrough), Set_Axis_State (closed loop; idle) and
 //! Set_Input_Torque (motor torque [N·m], float32) once per control step, which also feeds the
 //! drive's watchdog; Clear_Errors clears an axis error before arming again.
@@ -22,7 +22,7 @@
 //! reports the latched error, then torque mode and closed loop).
 //!
 //! Limits: with `velocity_limit_rev_s` and `torque_limit_nm` in the wheel's config,
-//! `Set_Limits` (cmd 0x00F: velocity limit [rev/s], current limit [A] = torque limit over
+//! `Set_Limits` (cmd 0x00F: velocity limit [rev/s], current limit \[A\] = torque limit over
 //! `torque_constant_nm_per_a`) goes out before each arming. `Get_Bus_Voltage_Current` (0x017)
 //! and `Get_Torques` (0x01C), when a drive sends them, are decoded and kept for the report.
 //! ODrive frames carry no CRC or counter: they
@@ -189,7 +189,7 @@ enum Phase {
 /// What an axis reports beyond its feedback (when it sends it), for the report.
 #[derive(Debug, Clone, Copy, PartialEq, Default, serde::Serialize)]
 pub struct AxisTelemetry {
-    /// Get_Bus_Voltage_Current frames decoded, and the last values [V], [A].
+    /// Get_Bus_Voltage_Current frames decoded, and the last values \[V\], \[A\].
     pub bus_frames: u64,
     pub bus_voltage_v: f64,
     pub bus_current_a: f64,
@@ -227,7 +227,7 @@ pub struct OdriveDrives {
     pub telemetry: [AxisTelemetry; 2],
     /// Estop frames sent.
     pub estops_sent: u64,
-    /// An estimate sooner than this after the axis' last new one is a repeat [µs].
+    /// An estimate sooner than this after the axis' last new one is a repeat \[µs\].
     repeat_within_us: u64,
 }
 

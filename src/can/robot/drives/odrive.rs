@@ -37,7 +37,7 @@ struct Axis {
     torque_since_sense: bool,
     state_changed: bool,
     fault_cause: bool,
-    /// Set_Limits: [rev/s], [A].
+    /// Set_Limits: [rev/s], \[A\].
     velocity_limit_rev_s: f64,
     current_limit_a: f64,
     /// The motor's speed at the last feedback [rev/s].
@@ -46,7 +46,7 @@ struct Axis {
     applied_nm: f64,
 }
 
-/// The bus voltage the emulated axes report [V].
+/// The bus voltage the emulated axes report \[V\].
 const BUS_VOLTAGE_V: f64 = 24.0;
 
 /// The motor torque an axis applies for its setpoint under its limits [N·m]: clamped to the
@@ -129,7 +129,7 @@ impl OdriveEmulator {
         }
     }
 
-    /// The limits axis `w` applies: velocity [rev/s], current [A] (infinite until Set_Limits).
+    /// The limits axis `w` applies: velocity [rev/s], current \[A\] (infinite until Set_Limits).
     pub fn limits(&self, w: Wheel) -> (f64, f64) {
         let a = &self.axis[w.index()];
         (a.velocity_limit_rev_s, a.current_limit_a)
