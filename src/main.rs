@@ -51,7 +51,7 @@ enum Command {
         /// beside it (`<name>-<law>.layout.json`).
         #[arg(long)]
         telemetry: bool,
-        /// The telemetry's rate \[Hz\]: every control instant at or above the control rate.
+        /// The telemetry's rate [Hz]: every control instant at or above the control rate.
         #[arg(long, default_value_t = 100.0)]
         telemetry_rate_hz: f64,
     },
@@ -206,7 +206,7 @@ struct GatewayTelemetry {
     /// (`<stem>.layout.json`).
     #[arg(long)]
     telemetry: Option<PathBuf>,
-    /// The telemetry's rate \[Hz\]: every step at or above the control rate; every change of
+    /// The telemetry's rate [Hz]: every step at or above the control rate; every change of
     /// the gateway's state whatever the rate.
     #[arg(long, default_value_t = 100.0)]
     telemetry_rate_hz: f64,
