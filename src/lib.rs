@@ -44,6 +44,12 @@
 //! # }
 //! ```
 
+// What is `pub` is the API of a user of the library, of the FMU binary (fmu/), of the Python
+// extension (python/) and of the CAN face; everything else is `pub(crate)` or a private module
+// whose public items are re-exported (`rule`, `record`, `telemetry`: by `config` and `sim`).
+// Tests, benches and python/ use this API only (no back door: what they need is public and
+// documented). `unreachable_pub` (Cargo.toml) and tests/house.rs (the list of public modules)
+// keep it; docs/layout.md, "The public API".
 pub mod campaign;
 #[cfg(feature = "can")]
 pub mod can;
@@ -55,9 +61,9 @@ pub mod fmi;
 pub mod laws;
 pub mod model;
 pub mod nets;
-pub mod record;
-pub mod rule;
+mod record;
+mod rule;
 pub mod sensors;
 pub mod sim;
 pub mod state;
-pub mod telemetry;
+mod telemetry;

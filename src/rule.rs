@@ -71,16 +71,16 @@ pub struct BadValue {
 /// Field names under a common prefix (`laws.ch4` + `rho` → `laws.ch4.rho`); the joined name is
 /// built only when a check fails.
 #[derive(Debug, Clone, Copy)]
-pub struct Fields<'a> {
+pub(crate) struct Fields<'a> {
     pub prefix: &'a str,
 }
 
 impl Fields<'_> {
-    pub fn check(&self, name: &str, value: f64, rule: Rule) -> Result<(), BadValue> {
+    pub(crate) fn check(&self, name: &str, value: f64, rule: Rule) -> Result<(), BadValue> {
         rule.check(name, value).map_err(|e| self.named(e))
     }
 
-    pub fn check2(&self, name: &str, values: [f64; 2], rule: Rule) -> Result<(), BadValue> {
+    pub(crate) fn check2(&self, name: &str, values: [f64; 2], rule: Rule) -> Result<(), BadValue> {
         rule.check2(name, values).map_err(|e| self.named(e))
     }
 

@@ -1,7 +1,7 @@
 //! The house rules that are kept by checking, not by habit (issue 17): the crate's top-level
 //! modules import only from layers below their own, no two files of src/ import each other
-//! (directly or round a longer circle), and every `unsafe` block says why it is sound in a
-//! `// SAFETY:` comment just above it.
+//! (directly or round a longer circle), every `unsafe` block says why it is sound in a
+//! `// SAFETY:` comment just above it, and the public modules are the declared ones.
 
 use std::collections::{BTreeMap, BTreeSet};
 use std::path::{Path, PathBuf};
@@ -602,5 +602,115 @@ fn can_rooms_import_only_from_rooms_below() {
     assert!(
         breaks.is_empty(),
         "imports from a CAN room of the same or a higher layer: {breaks:#?}"
+    );
+}
+
+// ----------------------------------------------------------------------------- public API
+
+/// Every `pub mod` of the library, by path: the modules a user of the library, of the FMU
+/// binary (fmu/), of the Python extension (python/) or of the CAN face names. Everything else
+/// is `pub(crate)` or private (`mod x;` with a `pub use` of what is public); `unreachable_pub`
+/// in Cargo.toml turns a `pub` item no user can reach into a warning, which the clippy stage of
+/// scripts/test makes an error. The rule for tests/, benches/ and python/: they use this API
+/// only, no back door into internals; what they need is public, documented API
+/// (docs/layout.md, "The public API").
+/// A new public module is a decision: add it here.
+const PUBLIC_MODULES: &[&str] = &[
+    // The core: what a researcher scripts.
+    "campaign",
+    "config",
+    "control",
+    "estimation",
+    "laws",
+    "model",
+    "nets",
+    "sensors",
+    "sim",
+    "sim::claims",
+    "sim::json",
+    "state",
+    // The CAN face: the gateway, the robot node, the profiles and their emulated drives, the
+    // bus (SocketCAN, candump logs and their replay, the protocol and its supervision).
+    "can",
+    "can::drives",
+    "can::gateway",
+    "can::log",
+    "can::profile",
+    "can::profile::cia402",
+    "can::profile::odrive",
+    "can::profile::wmr",
+    "can::protocol",
+    "can::replay",
+    "can::robot",
+    "can::robot::drives",
+    "can::robot::drives::cia402",
+    "can::robot::drives::odrive",
+    "can::robot::drives::wmr",
+    "can::socket",
+    "can::supervision",
+    // The FMU face: the models' instances and variable tables (the Python extension steps
+    // them), the C types and functions (the FMU binary exports them), the packaging.
+    "fmi",
+    "fmi::error",
+    "fmi::fmi2",
+    "fmi::fmi2::exports",
+    "fmi::fmi2::types",
+    "fmi::fmi3",
+    "fmi::fmi3::exports",
+    "fmi::fmi3::types",
+    "fmi::identity",
+    "fmi::instance",
+    "fmi::package",
+    "fmi::scenario",
+    "fmi::variables",
+    "fmi::variables::controller",
+    "fmi::variables::controller::input",
+    "fmi::variables::controller::output",
+    "fmi::variables::raw",
+    "fmi::variables::robot",
+    "fmi::variables::robot::input",
+    "fmi::variables::robot::output",
+    "fmi::variables::robot::state",
+];
+
+#[test]
+fn the_public_modules_are_the_declared_ones() {
+    let mut files = Vec::new();
+    rust_files(&src(), &mut files);
+    let mut found = BTreeSet::new();
+    for f in &files {
+        let rel = f.strip_prefix(src()).unwrap().with_extension("");
+        let mut module: Vec<String> = rel
+            .iter()
+            .map(|p| p.to_string_lossy().into_owned())
+            .collect();
+        // The binary's modules (src/main.rs, src/cli/) are not the library's.
+        if module[0] == "main" || module[0] == "cli" {
+            continue;
+        }
+        if matches!(module.last().map(String::as_str), Some("mod" | "lib")) {
+            module.pop();
+        }
+        let text = std::fs::read_to_string(f).unwrap();
+        for line in text.lines() {
+            let Some(rest) = line.trim_start().strip_prefix("pub mod ") else {
+                continue;
+            };
+            let name: String = rest
+                .chars()
+                .take_while(|c| c.is_ascii_alphanumeric() || *c == '_')
+                .collect();
+            let mut path = module.clone();
+            path.push(name);
+            found.insert(path.join("::"));
+        }
+    }
+    let declared: BTreeSet<String> = PUBLIC_MODULES.iter().map(|m| m.to_string()).collect();
+    let new: Vec<_> = found.difference(&declared).collect();
+    let gone: Vec<_> = declared.difference(&found).collect();
+    assert!(
+        new.is_empty() && gone.is_empty(),
+        "public modules not in PUBLIC_MODULES (make them `pub(crate)` or private, or declare \
+         them): {new:?}; declared but not public (remove them): {gone:?}"
     );
 }

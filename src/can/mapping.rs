@@ -57,7 +57,7 @@ pub struct StatusSignals {
 /// A planner's target: `WMR_Target` (position, the sample's age) and `WMR_TargetMotion`
 /// (velocity, acceleration), a pair by their alive counter.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub struct TargetSignals {
+pub(crate) struct TargetSignals {
     pub target_msg: usize,
     pub motion_msg: usize,
     pub x: usize,
@@ -71,7 +71,7 @@ pub struct TargetSignals {
 }
 
 impl TargetSignals {
-    pub fn new(plan: &Plan) -> Result<TargetSignals, PlanError> {
+    pub(crate) fn new(plan: &Plan) -> Result<TargetSignals, PlanError> {
         let (target_msg, [x, y, age]) =
             lookup(plan, "WMR_Target", ["Target_X", "Target_Y", "Target_Age"])?;
         let (motion_msg, [vx, vy, ax, ay]) = lookup(

@@ -3,7 +3,7 @@
 
 /// Locks all memory and switches this thread to SCHED_FIFO at `priority`; returns a line per
 /// step saying what was done or refused.
-pub fn setup(priority: i32) -> Vec<String> {
+pub(crate) fn setup(priority: i32) -> Vec<String> {
     let mut notes = Vec::new();
     // SAFETY: plain syscalls with valid arguments.
     let r = unsafe { libc::mlockall(libc::MCL_CURRENT | libc::MCL_FUTURE) };

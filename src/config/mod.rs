@@ -1,6 +1,6 @@
 //! Configuration, as the core defines it once for every face: the scenario format (serde,
 //! TOML with `base` inheritance). The rules its numbers are checked against sit below every
-//! layer that checks a number ([`crate::rule`]), so that the model, the networks and the laws
+//! layer that checks a number (`crate::rule`), so that the model, the networks and the laws
 //! need nothing from here.
 
 mod retime;

@@ -60,7 +60,7 @@ fn caught<R>(body: impl FnOnce() -> R) -> Result<R, String> {
     })
 }
 
-pub fn panic_message(payload: &(dyn Any + Send)) -> String {
+pub(crate) fn panic_message(payload: &(dyn Any + Send)) -> String {
     if let Some(s) = payload.downcast_ref::<&str>() {
         (*s).to_string()
     } else if let Some(s) = payload.downcast_ref::<String>() {
@@ -71,7 +71,7 @@ pub fn panic_message(payload: &(dyn Any + Send)) -> String {
 }
 
 /// Runs `body` on the instance behind `c`; a null instance is an error.
-pub fn call(
+pub(crate) fn call(
     c: *mut c_void,
     function: &str,
     body: impl FnOnce(&mut Instance) -> Result<(), Fail>,
@@ -98,7 +98,7 @@ pub fn call(
 }
 
 /// A catch-all for calls without an instance (instantiate, free): a panic gives `fallback`.
-pub fn call_free<R>(fallback: R, body: impl FnOnce() -> R) -> R {
+pub(crate) fn call_free<R>(fallback: R, body: impl FnOnce() -> R) -> R {
     caught(body).unwrap_or(fallback)
 }
 
@@ -106,7 +106,7 @@ pub fn call_free<R>(fallback: R, body: impl FnOnce() -> R) -> R {
 ///
 /// # Safety
 /// `p` is NULL or a NUL-terminated string (FMI contract).
-pub unsafe fn c_str<'a>(p: *const c_char, what: &str) -> Result<&'a str, Fail> {
+pub(crate) unsafe fn c_str<'a>(p: *const c_char, what: &str) -> Result<&'a str, Fail> {
     if p.is_null() {
         return Err(Fail::error(format!("{what} is NULL")));
     }
@@ -120,7 +120,7 @@ pub unsafe fn c_str<'a>(p: *const c_char, what: &str) -> Result<&'a str, Fail> {
 ///
 /// # Safety
 /// Non-null pointers point to `n` elements (FMI contract).
-pub unsafe fn slice<'a, T>(p: *const T, n: usize, what: &str) -> Result<&'a [T], Fail> {
+pub(crate) unsafe fn slice<'a, T>(p: *const T, n: usize, what: &str) -> Result<&'a [T], Fail> {
     if n == 0 {
         return Ok(&[]);
     }
@@ -133,7 +133,11 @@ pub unsafe fn slice<'a, T>(p: *const T, n: usize, what: &str) -> Result<&'a [T],
 
 /// # Safety
 /// As [`slice()`], for an output array.
-pub unsafe fn slice_mut<'a, T>(p: *mut T, n: usize, what: &str) -> Result<&'a mut [T], Fail> {
+pub(crate) unsafe fn slice_mut<'a, T>(
+    p: *mut T,
+    n: usize,
+    what: &str,
+) -> Result<&'a mut [T], Fail> {
     if n == 0 {
         return Ok(&mut []);
     }

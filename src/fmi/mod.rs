@@ -15,11 +15,14 @@
 pub mod error;
 pub mod fmi2;
 pub mod fmi3;
-pub mod guard;
+// The C functions' guard and their shared bodies: only the exports (feature `fmi`) call them.
+#[cfg(feature = "fmi")]
+pub(crate) mod guard;
 pub mod identity;
 pub mod instance;
 pub mod package;
 pub mod scenario;
-pub mod shared;
+#[cfg(feature = "fmi")]
+pub(crate) mod shared;
 pub mod variables;
-pub mod xml;
+pub(crate) mod xml;

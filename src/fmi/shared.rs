@@ -39,7 +39,7 @@ pub(crate) use unsupported_fns;
 
 /// The `resources` folder from FMI 2.0's `fmuResourceLocation` (a `file:` URI, RFC 3986,
 /// percent-encoded) or FMI 3.0's `resourcePath` (a path); `None` for NULL or another scheme.
-pub fn resource_dir(version: FmiVersion, location: &str) -> Option<PathBuf> {
+pub(crate) fn resource_dir(version: FmiVersion, location: &str) -> Option<PathBuf> {
     match version {
         FmiVersion::Fmi3 => Some(PathBuf::from(location)),
         FmiVersion::Fmi2 => {
@@ -76,7 +76,7 @@ fn percent_decode(s: &str) -> Option<String> {
 ///
 /// # Safety
 /// As [`c_str`], for `instance_name`, `token` and `resources` (which may be NULL).
-pub unsafe fn instantiate(
+pub(crate) unsafe fn instantiate(
     (version, interface): (FmiVersion, Interface),
     instance_name: *const c_char,
     token: *const c_char,
@@ -158,7 +158,9 @@ pub unsafe fn instantiate(
     })
 }
 
-pub fn unsupported(function: &'static str) -> impl FnOnce(&mut Instance) -> Result<(), Fail> {
+pub(crate) fn unsupported(
+    function: &'static str,
+) -> impl FnOnce(&mut Instance) -> Result<(), Fail> {
     move |_| {
         Err(Fail::error(format!(
             "{function} is not supported (not declared in modelDescription.xml)"
@@ -171,7 +173,7 @@ pub fn unsupported(function: &'static str) -> impl FnOnce(&mut Instance) -> Resu
 ///
 /// # Safety
 /// As [`slice()`] and [`c_str`].
-pub unsafe fn set_debug_logging(
+pub(crate) unsafe fn set_debug_logging(
     inst: &mut Instance,
     on: bool,
     categories: *const *const c_char,
@@ -198,7 +200,7 @@ pub unsafe fn set_debug_logging(
 
 /// A getter's fill from a getter of one value: `out[k] = get(inst, vr[k])`, stopping at the
 /// first failure.
-pub fn get_each<T>(
+pub(crate) fn get_each<T>(
     mut get: impl FnMut(&mut Instance, u32) -> Result<T, Fail>,
 ) -> impl FnOnce(&mut Instance, &[u32], &mut [T]) -> Result<(), Fail> {
     move |inst, vr, out| {
@@ -210,7 +212,11 @@ pub fn get_each<T>(
 }
 
 /// The string getter's fill: the strings live in `inst.strings` until the next call.
-pub fn get_strings(inst: &mut Instance, vr: &[u32], out: &mut [*const c_char]) -> Result<(), Fail> {
+pub(crate) fn get_strings(
+    inst: &mut Instance,
+    vr: &[u32],
+    out: &mut [*const c_char],
+) -> Result<(), Fail> {
     inst.strings.clear();
     for r in vr {
         let s = inst.get_string(*r)?;
@@ -223,7 +229,7 @@ pub fn get_strings(inst: &mut Instance, vr: &[u32], out: &mut [*const c_char]) -
 }
 
 /// `set(inst, vr[k], values[k])` in order, stopping at the first failure.
-pub fn set_each<T: Copy>(
+pub(crate) fn set_each<T: Copy>(
     inst: &mut Instance,
     vr: &[u32],
     values: &[T],
@@ -239,7 +245,7 @@ pub fn set_each<T: Copy>(
 ///
 /// # Safety
 /// `state` is NULL or points to NULL or to a state this library handed out.
-pub unsafe fn get_state(
+pub(crate) unsafe fn get_state(
     inst: &mut Instance,
     state: *mut *mut c_void,
     what: &str,
@@ -265,7 +271,11 @@ pub unsafe fn get_state(
 ///
 /// # Safety
 /// `state` is NULL or a state this library handed out.
-pub unsafe fn set_state(inst: &mut Instance, state: *mut c_void, what: &str) -> Result<(), Fail> {
+pub(crate) unsafe fn set_state(
+    inst: &mut Instance,
+    state: *mut c_void,
+    what: &str,
+) -> Result<(), Fail> {
     if state.is_null() {
         return Err(Fail::error(format!("{what} is NULL")));
     }
@@ -279,7 +289,7 @@ pub unsafe fn set_state(inst: &mut Instance, state: *mut c_void, what: &str) -> 
 ///
 /// # Safety
 /// As [`get_state`].
-pub unsafe fn free_state(state: *mut *mut c_void) -> Result<(), Fail> {
+pub(crate) unsafe fn free_state(state: *mut *mut c_void) -> Result<(), Fail> {
     if state.is_null() {
         return Ok(());
     }
@@ -297,7 +307,11 @@ pub unsafe fn free_state(state: *mut *mut c_void) -> Result<(), Fail> {
 ///
 /// # Safety
 /// As [`set_state`]; `size` is NULL or writable.
-pub unsafe fn state_size(state: *mut c_void, size: *mut usize, what: &str) -> Result<(), Fail> {
+pub(crate) unsafe fn state_size(
+    state: *mut c_void,
+    size: *mut usize,
+    what: &str,
+) -> Result<(), Fail> {
     if state.is_null() || size.is_null() {
         return Err(Fail::error(format!("{what} or size is NULL")));
     }
@@ -310,7 +324,7 @@ pub unsafe fn state_size(state: *mut c_void, size: *mut usize, what: &str) -> Re
 ///
 /// # Safety
 /// As [`set_state`]; `out` is NULL or `size` writable bytes.
-pub unsafe fn serialize_state(
+pub(crate) unsafe fn serialize_state(
     state: *mut c_void,
     out: *mut u8,
     size: usize,
@@ -337,7 +351,7 @@ pub unsafe fn serialize_state(
 ///
 /// # Safety
 /// `state` is NULL or writable; `bytes` is NULL or `size` readable bytes.
-pub unsafe fn deserialize_state(
+pub(crate) unsafe fn deserialize_state(
     inst: &mut Instance,
     bytes: *const u8,
     size: usize,

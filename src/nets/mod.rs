@@ -10,11 +10,11 @@
 //! `update(err, dt_s)`; the update is one explicit Euler step of length
 //! `dt_s` (seconds) using the activations cached by that `forward`.
 
-pub mod gwn;
+mod gwn;
 mod hash;
-pub mod mlp;
-pub mod rbf;
-pub mod rng;
+mod mlp;
+mod rbf;
+mod rng;
 
 pub use gwn::{GWN_MAX_NODES, Gwn, GwnConfig};
 pub use mlp::{MLP_MAX_HIDDEN, MLP_MAX_INPUTS, Mlp, MlpConfig};

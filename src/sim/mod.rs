@@ -5,7 +5,7 @@ mod claims_table;
 mod closed_loop;
 pub mod json;
 mod output;
-pub mod plot;
+pub(crate) mod plot;
 mod report;
 mod status;
 mod truth;

@@ -11,7 +11,7 @@ use std::fmt::{self, Write as _};
 /// One line: the points `(x[i], y[i])` for `i < min(x.len(), y.len())`.
 /// Non-finite samples (and magnitudes beyond 1e300) are skipped and break the line.
 #[derive(Debug, Clone, Copy)]
-pub struct Series<'a> {
+pub(crate) struct Series<'a> {
     pub label: &'a str,
     pub x: &'a [f64],
     pub y: &'a [f64],
@@ -19,7 +19,7 @@ pub struct Series<'a> {
 
 /// One chart of the figure grid.
 #[derive(Debug, Clone, Default)]
-pub struct Panel<'a> {
+pub(crate) struct Panel<'a> {
     pub title: &'a str,
     /// With units, e.g. "t \[s\]".
     pub x_label: &'a str,
@@ -44,7 +44,7 @@ fn colour_of(slots: &[usize], k: usize) -> &'static str {
 
 /// A titled grid of panels, `columns` per row (0 is treated as 1).
 #[derive(Debug, Clone, Default)]
-pub struct Figure<'a> {
+pub(crate) struct Figure<'a> {
     pub title: &'a str,
     pub panels: Vec<Panel<'a>>,
     pub columns: usize,
@@ -77,7 +77,7 @@ const PALETTE: [&str; 8] = [
 ];
 
 /// Renders the figure as a standalone SVG document.
-pub fn render_svg(fig: &Figure) -> String {
+pub(crate) fn render_svg(fig: &Figure) -> String {
     let n = fig.panels.len();
     let cols = fig.columns.clamp(1, n.max(1));
     let rows = n.div_ceil(cols).max(1);

@@ -5,7 +5,7 @@
 use std::fmt::Write as _;
 
 /// `foxglove.PoseInFrame`'s name and JSON schema.
-pub const POSE_IN_FRAME: (&str, &str) = (
+pub(crate) const POSE_IN_FRAME: (&str, &str) = (
     "foxglove.PoseInFrame",
     concat!(
         r#"{"title":"foxglove.PoseInFrame","type":"object","properties":{"#,
@@ -19,7 +19,7 @@ pub const POSE_IN_FRAME: (&str, &str) = (
 );
 
 /// `foxglove.FrameTransform`'s name and JSON schema.
-pub const FRAME_TRANSFORM: (&str, &str) = (
+pub(crate) const FRAME_TRANSFORM: (&str, &str) = (
     "foxglove.FrameTransform",
     concat!(
         r#"{"title":"foxglove.FrameTransform","type":"object","properties":{"#,
@@ -33,7 +33,7 @@ pub const FRAME_TRANSFORM: (&str, &str) = (
 
 /// A pose in the plane: position \[m\] and heading about z \[rad\].
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Pose2d {
+pub(crate) struct Pose2d {
     pub x_m: f64,
     pub y_m: f64,
     pub heading_rad: f64,
@@ -76,7 +76,7 @@ fn placed(out: &mut String, position: &str, rotation: &str, pose: Pose2d) {
 }
 
 /// A `foxglove.PoseInFrame` message of `pose` in `frame`.
-pub fn pose_in_frame(out: &mut String, t_ns: u64, frame: &str, pose: Pose2d) {
+pub(crate) fn pose_in_frame(out: &mut String, t_ns: u64, frame: &str, pose: Pose2d) {
     out.push('{');
     timestamp(out, t_ns);
     let _ = write!(out, r#","frame_id":"{frame}","pose":{{"#);
@@ -85,7 +85,13 @@ pub fn pose_in_frame(out: &mut String, t_ns: u64, frame: &str, pose: Pose2d) {
 }
 
 /// A `foxglove.FrameTransform` message: `child` at `pose` in `parent`.
-pub fn frame_transform(out: &mut String, t_ns: u64, parent: &str, child: &str, pose: Pose2d) {
+pub(crate) fn frame_transform(
+    out: &mut String,
+    t_ns: u64,
+    parent: &str,
+    child: &str,
+    pose: Pose2d,
+) {
     out.push('{');
     timestamp(out, t_ns);
     let _ = write!(

@@ -12,6 +12,6 @@ mod foxglove;
 mod layout;
 mod writer;
 
-pub use foxglove::{FRAME_TRANSFORM, POSE_IN_FRAME, Pose2d, frame_transform, pose_in_frame};
-pub use layout::{Layout, Plot};
-pub use writer::{Channel, Fields, TelemetryError, TelemetryWriter, numbers_schema};
+pub(crate) use foxglove::{FRAME_TRANSFORM, POSE_IN_FRAME, Pose2d, frame_transform, pose_in_frame};
+pub(crate) use layout::{Layout, Plot};
+pub(crate) use writer::{Channel, Fields, TelemetryError, TelemetryWriter, numbers_schema};

@@ -13,12 +13,12 @@ pub enum TelemetryError {
 
 /// A channel of the file: its topic and the id its messages are written with.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub struct Channel {
+pub(crate) struct Channel {
     pub(crate) id: u16,
 }
 
 /// An MCAP file of JSON messages, one schema per channel.
-pub struct TelemetryWriter<W: Write + Seek> {
+pub(crate) struct TelemetryWriter<W: Write + Seek> {
     mcap: mcap::Writer<W>,
     /// The message being built (kept between messages: no allocation per message once grown).
     json: String,
@@ -28,7 +28,7 @@ pub struct TelemetryWriter<W: Write + Seek> {
 
 impl<W: Write + Seek> TelemetryWriter<W> {
     /// Starts the file (profile "" : plain JSON messages, as Foxglove reads them).
-    pub fn new(out: W) -> Result<Self, TelemetryError> {
+    pub(crate) fn new(out: W) -> Result<Self, TelemetryError> {
         let options = mcap::WriteOptions::new().compression(None);
         Ok(TelemetryWriter {
             mcap: mcap::Writer::with_options(out, options)?,
@@ -38,7 +38,7 @@ impl<W: Write + Seek> TelemetryWriter<W> {
     }
 
     /// A channel on `topic` whose messages follow the JSON schema `schema` named `schema_name`.
-    pub fn channel(
+    pub(crate) fn channel(
         &mut self,
         topic: &str,
         schema_name: &str,
@@ -56,7 +56,7 @@ impl<W: Write + Seek> TelemetryWriter<W> {
 
     /// Writes one message on `channel` at `t_ns` (log and publish time), its JSON built by
     /// `fill` into the writer's buffer.
-    pub fn write(
+    pub(crate) fn write(
         &mut self,
         channel: Channel,
         t_ns: u64,
@@ -78,7 +78,7 @@ impl<W: Write + Seek> TelemetryWriter<W> {
     }
 
     /// Finishes the file (summary, index, footer); the messages written per channel.
-    pub fn finish(mut self) -> Result<BTreeMap<u16, u64>, TelemetryError> {
+    pub(crate) fn finish(mut self) -> Result<BTreeMap<u16, u64>, TelemetryError> {
         self.mcap.finish()?;
         Ok(self.counts)
     }
@@ -86,19 +86,19 @@ impl<W: Write + Seek> TelemetryWriter<W> {
 
 /// A flat JSON object of numbers being written: `{"t_s":1.5,"e1_m":0.01}`. A field without a
 /// value, or whose value is not finite (JSON has no NaN), is left out.
-pub struct Fields<'a> {
+pub(crate) struct Fields<'a> {
     out: &'a mut String,
     first: bool,
 }
 
 impl<'a> Fields<'a> {
-    pub fn begin(out: &'a mut String) -> Self {
+    pub(crate) fn begin(out: &'a mut String) -> Self {
         out.push('{');
         Fields { out, first: true }
     }
 
     /// Adds `name: v` (Rust's shortest round-trip decimal, as the CSV writes it).
-    pub fn number(&mut self, name: &str, v: Option<f64>) -> &mut Self {
+    pub(crate) fn number(&mut self, name: &str, v: Option<f64>) -> &mut Self {
         if let Some(v) = v.filter(|v| v.is_finite()) {
             let sep = if self.first { "" } else { "," };
             self.first = false;
@@ -108,18 +108,13 @@ impl<'a> Fields<'a> {
         self
     }
 
-    /// No field was written yet.
-    pub fn is_empty(&self) -> bool {
-        self.first
-    }
-
-    pub fn end(self) {
+    pub(crate) fn end(self) {
         self.out.push('}');
     }
 }
 
 /// The JSON schema of a flat object of numbers with these fields.
-pub fn numbers_schema<'a>(title: &str, fields: impl IntoIterator<Item = &'a str>) -> String {
+pub(crate) fn numbers_schema<'a>(title: &str, fields: impl IntoIterator<Item = &'a str>) -> String {
     let mut s = format!("{{\"title\":\"{title}\",\"type\":\"object\",\"properties\":{{");
     for (i, f) in fields.into_iter().enumerate() {
         let sep = if i == 0 { "" } else { "," };

@@ -6,7 +6,7 @@ mod config;
 mod core;
 mod io;
 mod report;
-pub mod sensing;
+pub(crate) mod sensing;
 mod state;
 mod stops;
 mod target;

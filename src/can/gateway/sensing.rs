@@ -43,7 +43,7 @@ struct Stamped {
 
 /// The localization's two frames, supervised, and the pose they make together.
 #[derive(Debug, Clone, Copy)]
-pub struct PoseInput {
+pub(crate) struct PoseInput {
     pub pose: Protected,
     pub age: Protected,
     x: usize,
@@ -60,7 +60,7 @@ pub struct PoseInput {
 
 impl PoseInput {
     /// The pose and age inputs of `plan` (`sig`'s signals), timeouts stretched `scale` times.
-    pub fn new(plan: &Plan, sig: &WmrSignals, scale: u32) -> Result<PoseInput, PlanError> {
+    pub(crate) fn new(plan: &Plan, sig: &WmrSignals, scale: u32) -> Result<PoseInput, PlanError> {
         let pose = Protected::new(plan, "WMR_Pose", scale)?;
         let timeout_us = u64::from(plan.messages[pose.msg()].timeout_us) * u64::from(scale.max(1));
         Ok(PoseInput {
@@ -78,18 +78,18 @@ impl PoseInput {
     }
 
     /// No pose with its age within the pose's timeout (frames that never pair do not count).
-    pub fn stale(&self, now_us: u64) -> bool {
+    pub(crate) fn stale(&self, now_us: u64) -> bool {
         self.stamped.stale(now_us)
     }
 
-    pub fn invalid(&self) -> bool {
+    pub(crate) fn invalid(&self) -> bool {
         self.pose.invalid() || self.age.invalid()
     }
 
     /// A frame on the pose's id (`age = false`) or the age's: supervised, then an age frame
     /// pairs with the pose frame accepted just before it if it carries that frame's alive
     /// counter. Returns whether the frame was accepted.
-    pub fn on_frame(
+    pub(crate) fn on_frame(
         &mut self,
         plan: &Plan,
         t_us: u64,
@@ -137,7 +137,7 @@ impl PoseInput {
     /// The pose that came since the last cycle, if one did, for the cycle at control instant
     /// `step` (`step`·`dt_s`) that ran at `now_us`, on a bus whose control period is
     /// `period_us` long.
-    pub fn take(
+    pub(crate) fn take(
         &mut self,
         step: u64,
         dt_s: f64,
@@ -158,7 +158,7 @@ impl PoseInput {
     }
 
     /// After a bus fault: only frames received after it count.
-    pub fn resync(&mut self) {
+    pub(crate) fn resync(&mut self) {
         self.pose.resync();
         self.age.resync();
         self.pair.clear();

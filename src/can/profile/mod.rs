@@ -16,7 +16,7 @@
 pub mod cia402;
 pub(crate) mod drive_profile;
 pub mod odrive;
-pub mod wheel;
+pub(crate) mod wheel;
 pub mod wmr;
 
 use serde::Deserialize;

@@ -69,7 +69,7 @@ impl Polarity {
 
 /// The quick stop option code (0x605A) the master writes when the config gives none: ramp
 /// down, then stay in quick stop active (released by enable operation).
-pub const DEFAULT_QUICK_STOP_OPTION_CODE: i16 = 6;
+pub(crate) const DEFAULT_QUICK_STOP_OPTION_CODE: i16 = 6;
 
 /// ODrive's limits, as `Set_Limits` carries them.
 #[derive(Debug, Clone, Copy, PartialEq)]

@@ -11,7 +11,7 @@ use crate::can::profile::Wheels;
 use crate::can::protocol::{Plan, PlanError};
 use crate::sensors::{EncoderConfig, SensorsConfig};
 
-pub use error::SensingError;
+pub(crate) use error::SensingError;
 
 fn invalid(field: &'static str, reason: String) -> SensingError {
     SensingError::Invalid { field, reason }
@@ -26,7 +26,7 @@ fn timeout_us(plan: &Plan, name: &str) -> Result<u64, PlanError> {
 /// encoders are read every drive cycle, the gyro and the localization send within their
 /// frames' timeouts, and a pose's age (in bus time: `scale` times the model's) fits
 /// `PoseAge_Age`.
-pub fn check_timing(
+pub(crate) fn check_timing(
     sensors: &SensorsConfig,
     control_period_s: f64,
     plan: &Plan,
@@ -101,7 +101,7 @@ pub fn check_timing(
 /// position finer than one count at the wheel (the `wmr` angle signal; the CiA 402 and ODrive
 /// drives' increments per motor turn through the gear, when the config gives them; ODrive's
 /// float32 turns lose precision only after thousands of motor turns).
-pub fn check_counts(
+pub(crate) fn check_counts(
     encoders: &EncoderConfig,
     profile: ProfileKind,
     plan: &Plan,

@@ -1,6 +1,6 @@
 //! The FMI 2.0 API (co-simulation and model exchange), `extern "C"`, each function a thin
-//! shell over [`crate::fmi::instance::Instance`] run through [`crate::fmi::guard::call`].
-//! Every `unsafe` here relies on the FMI safety contract written in [`crate::fmi::guard`].
+//! shell over [`crate::fmi::instance::Instance`] run through `crate::fmi::guard::call`.
+//! Every `unsafe` here relies on the FMI safety contract written in `crate::fmi::guard`.
 #![allow(non_snake_case, non_upper_case_globals, clippy::missing_safety_doc)]
 
 use std::ffi::c_char;

@@ -1,7 +1,7 @@
 //! The FMI 3.0 API (co-simulation, model exchange and the common functions), `extern "C"`,
 //! each a thin shell over [`crate::fmi::instance::Instance`] run through
-//! [`crate::fmi::guard::call`]. Every `unsafe` here relies on the FMI safety contract written in
-//! [`crate::fmi::guard`].
+//! `crate::fmi::guard::call`. Every `unsafe` here relies on the FMI safety contract written in
+//! `crate::fmi::guard`.
 #![allow(non_snake_case, clippy::missing_safety_doc, clippy::too_many_arguments)]
 
 use std::ffi::c_char;

@@ -11,41 +11,41 @@
 
 use crate::fmi::error::StateFormatError;
 
-pub const MAGIC: &[u8; 8] = b"WMRFMUST";
+pub(crate) const MAGIC: &[u8; 8] = b"WMRFMUST";
 /// 2: the stop time after the start time. 3: the robot's state ends with its dynamics regime
 /// (model exchange), modes 4 and 5 (Event, Continuous-Time). 4: sensing — the controller's
 /// `inputs` parameter, its held outputs with the estimate's, its frame assembler and its
 /// core controller (law, estimator, held torque); the robot's sensor models and their latest
 /// readings. 5: a CRC-32 (IEEE, as zip's) at the end: a damaged state is refused before
 /// anything of it is read.
-pub const VERSION: u32 = 5;
+pub(crate) const VERSION: u32 = 5;
 
 #[derive(Default)]
-pub struct Writer {
+pub(crate) struct Writer {
     pub bytes: Vec<u8>,
 }
 
 impl Writer {
-    pub fn u32(&mut self, v: u32) {
+    pub(crate) fn u32(&mut self, v: u32) {
         self.bytes.extend_from_slice(&v.to_le_bytes());
     }
-    pub fn u64(&mut self, v: u64) {
+    pub(crate) fn u64(&mut self, v: u64) {
         self.bytes.extend_from_slice(&v.to_le_bytes());
     }
-    pub fn f64(&mut self, v: f64) {
+    pub(crate) fn f64(&mut self, v: f64) {
         self.bytes.extend_from_slice(&v.to_le_bytes());
     }
-    pub fn str(&mut self, s: &str) {
+    pub(crate) fn str(&mut self, s: &str) {
         self.u64(s.len() as u64);
         self.bytes.extend_from_slice(s.as_bytes());
     }
-    pub fn f64s(&mut self, v: &[f64]) {
+    pub(crate) fn f64s(&mut self, v: &[f64]) {
         self.u64(v.len() as u64);
         v.iter().for_each(|x| self.f64(*x));
     }
 
     /// The bytes, with their checksum appended.
-    pub fn finish(mut self) -> Vec<u8> {
+    pub(crate) fn finish(mut self) -> Vec<u8> {
         let crc = crc32fast::hash(&self.bytes);
         self.u32(crc);
         self.bytes
@@ -53,7 +53,7 @@ impl Writer {
 }
 
 /// The bytes of a state before its checksum, if the checksum holds.
-pub fn checked(data: &[u8]) -> Result<&[u8], StateFormatError> {
+pub(crate) fn checked(data: &[u8]) -> Result<&[u8], StateFormatError> {
     let split = data
         .len()
         .checked_sub(4)
@@ -67,12 +67,12 @@ pub fn checked(data: &[u8]) -> Result<&[u8], StateFormatError> {
     Ok(body)
 }
 
-pub struct Reader<'a> {
+pub(crate) struct Reader<'a> {
     bytes: &'a [u8],
 }
 
 impl<'a> Reader<'a> {
-    pub fn new(bytes: &'a [u8]) -> Self {
+    pub(crate) fn new(bytes: &'a [u8]) -> Self {
         Reader { bytes }
     }
 
@@ -84,24 +84,24 @@ impl<'a> Reader<'a> {
         self.bytes = tail;
         Ok(head)
     }
-    pub fn magic(&mut self) -> Result<(), StateFormatError> {
+    pub(crate) fn magic(&mut self) -> Result<(), StateFormatError> {
         if self.take(8)? == MAGIC {
             Ok(())
         } else {
             Err(StateFormatError::BadMagic)
         }
     }
-    pub fn u32(&mut self) -> Result<u32, StateFormatError> {
+    pub(crate) fn u32(&mut self) -> Result<u32, StateFormatError> {
         Ok(u32::from_le_bytes(
             self.take(4)?.try_into().expect("4 bytes"),
         ))
     }
-    pub fn u64(&mut self) -> Result<u64, StateFormatError> {
+    pub(crate) fn u64(&mut self) -> Result<u64, StateFormatError> {
         Ok(u64::from_le_bytes(
             self.take(8)?.try_into().expect("8 bytes"),
         ))
     }
-    pub fn f64(&mut self) -> Result<f64, StateFormatError> {
+    pub(crate) fn f64(&mut self) -> Result<f64, StateFormatError> {
         Ok(f64::from_le_bytes(
             self.take(8)?.try_into().expect("8 bytes"),
         ))
@@ -113,15 +113,15 @@ impl<'a> Reader<'a> {
             _ => Err(StateFormatError::Truncated),
         }
     }
-    pub fn str(&mut self) -> Result<String, StateFormatError> {
+    pub(crate) fn str(&mut self) -> Result<String, StateFormatError> {
         let n = self.len(1)?;
         String::from_utf8(self.take(n)?.to_vec()).map_err(|_| StateFormatError::Utf8)
     }
-    pub fn f64s(&mut self) -> Result<Vec<f64>, StateFormatError> {
+    pub(crate) fn f64s(&mut self) -> Result<Vec<f64>, StateFormatError> {
         let n = self.len(8)?;
         (0..n).map(|_| self.f64()).collect()
     }
-    pub fn end(&self) -> Result<(), StateFormatError> {
+    pub(crate) fn end(&self) -> Result<(), StateFormatError> {
         if self.bytes.is_empty() {
             Ok(())
         } else {

@@ -16,7 +16,7 @@ pub struct EventInfo {
 
 /// The nominal magnitude of every state (m, rad, rad/s): what an integrator scales its
 /// absolute tolerance by.
-pub const NOMINAL: f64 = 1.0;
+pub(crate) const NOMINAL: f64 = 1.0;
 
 fn count(what: &str, n: usize, expected: usize) -> Result<(), Fail> {
     if n == expected {

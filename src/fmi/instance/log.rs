@@ -8,7 +8,7 @@ use crate::fmi::fmi2::types as t2;
 use crate::fmi::fmi3::types as t3;
 
 /// The log categories declared in both modelDescription.xml versions.
-pub const CATEGORIES: &[(&str, &str)] = &[
+pub(crate) const CATEGORIES: &[(&str, &str)] = &[
     ("logEvents", "mode changes, steps, state save and restore"),
     ("logStatusWarning", "calls that return a warning"),
     ("logStatusDiscard", "calls that return discard"),
@@ -41,7 +41,7 @@ pub struct Logger {
 }
 
 /// The category a status is logged under.
-pub fn status_category(status: Status) -> &'static str {
+pub(crate) fn status_category(status: Status) -> &'static str {
     match status {
         Status::Ok => "logEvents",
         Status::Warning => "logStatusWarning",

@@ -1,14 +1,14 @@
 //! An FMU instance, whichever FMI version calls it: the model behind it, its mode (the FMI
 //! state machine), its logger and its serializable state.
 
-pub mod bytes;
-pub mod calls;
-pub mod controller;
-pub mod exchange;
-pub mod log;
-pub mod model;
-pub mod robot;
-pub mod slot;
+pub(crate) mod bytes;
+pub(crate) mod calls;
+pub(crate) mod controller;
+pub(crate) mod exchange;
+pub(crate) mod log;
+pub(crate) mod model;
+pub(crate) mod robot;
+pub(crate) mod slot;
 
 use std::ffi::CString;
 use std::path::PathBuf;
@@ -188,6 +188,8 @@ pub struct Instance {
     /// set-state and free fails.
     pub(crate) poisoned: bool,
     /// Strings handed out by GetString stay valid until the next call.
+    // Only the C string getters (feature `fmi`) read it.
+    #[cfg_attr(not(feature = "fmi"), allow(dead_code))]
     pub(crate) strings: Vec<CString>,
 }
 

@@ -23,7 +23,7 @@ use crate::sensors::{LatestSamples, Sensors};
 
 /// Two times closer than this are one event instant \[s\]: an importer that reaches a time
 /// event by adding steps lands within rounding of it (60 000 additions of 1 ms: ~1e-11 s).
-pub const EVENT_TIME_TOLERANCE_S: f64 = 1e-9;
+pub(crate) const EVENT_TIME_TOLERANCE_S: f64 = 1e-9;
 
 pub struct Robot {
     plant: Plant,
@@ -130,7 +130,7 @@ impl Sampled {
 /// Where the scenario's profiles switch: the payload's time (the dynamics jump) and the slip
 /// patch's start, end of rise, end and end of fall (`SlipPatch`'s raised-cosine pieces: the
 /// slip acceleration's slope jumps there).
-pub fn switch_times(sc: &Scenario) -> Vec<f64> {
+pub(crate) fn switch_times(sc: &Scenario) -> Vec<f64> {
     let mut t: Vec<f64> = sc.payload.iter().map(|p| p.time_s).collect();
     if let Some(p) = &sc.slip.patch {
         t.extend([p.start_s, p.start_s + p.ramp_s, p.end_s, p.end_s + p.ramp_s]);

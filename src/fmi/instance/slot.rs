@@ -20,11 +20,11 @@ enum Override {
 }
 
 /// A communication step is `n` internal steps if it is within this relative tolerance of one.
-pub const STEP_TOLERANCE: f64 = 1e-9;
+pub(crate) const STEP_TOLERANCE: f64 = 1e-9;
 
 /// The most work one doStep may do, in robot RK4 steps ([`Model::work`]): about 2–5 s of
 /// CPU here. A longer step is refused (split it into several).
-pub const MAX_STEP_WORK: u64 = 10_000_000;
+pub(crate) const MAX_STEP_WORK: u64 = 10_000_000;
 
 pub struct Slot<M: Model> {
     pub config: M::Config,
@@ -344,7 +344,7 @@ impl<M: Model> Slot<M> {
     }
 
     /// Advances from `t` by `h`: `h` must be a whole number n ≥ 1 of internal steps (within
-    /// [`STEP_TOLERANCE`]), at most [`MAX_STEP_WORK`] of work, not past a defined stop time,
+    /// `STEP_TOLERANCE`), at most `MAX_STEP_WORK` of work, not past a defined stop time,
     /// and `t` the model's time; otherwise nothing changes.
     pub fn do_step(&mut self, t: f64, h: f64) -> Result<(), Fail> {
         let inputs = std::mem::take(&mut self.inputs);

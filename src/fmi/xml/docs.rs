@@ -10,7 +10,7 @@ use crate::fmi::variables::Start;
 /// How the FMUs step, feed through, save state and fail (hand-written, shared by all four).
 const SEMANTICS: &str = include_str!("../../../fmu/semantics.html");
 
-pub fn documentation<M: Model>(version: FmiVersion, generated: &Generated) -> String {
+pub(crate) fn documentation<M: Model>(version: FmiVersion, generated: &Generated) -> String {
     let kind = M::KIND;
     let mut out = format!(
         "<!DOCTYPE html>\n<html><head><meta charset=\"utf-8\"><title>{0} (FMI {1})</title>\

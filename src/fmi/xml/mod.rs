@@ -6,8 +6,8 @@ mod fmi2;
 mod fmi3;
 mod terminals;
 
-pub use docs::documentation;
-pub use terminals::terminals_and_icons;
+pub(crate) use docs::documentation;
+pub(crate) use terminals::terminals_and_icons;
 
 use std::fmt::Write as _;
 
@@ -20,7 +20,7 @@ use super::variables::{Causality, EnumType, ScenarioConfig, Start, UNITS, Var, s
 use crate::config::Scenario;
 
 /// Escapes text for an XML attribute.
-pub fn esc(s: &str) -> String {
+pub(crate) fn esc(s: &str) -> String {
     s.replace('&', "&amp;")
         .replace('<', "&lt;")
         .replace('>', "&gt;")
@@ -29,7 +29,7 @@ pub fn esc(s: &str) -> String {
 }
 
 /// The modelDescription.xml of model `M` for FMI `version`, generated at `generated`.
-pub fn model_description<M: Model>(version: FmiVersion, generated: &Generated) -> String {
+pub(crate) fn model_description<M: Model>(version: FmiVersion, generated: &Generated) -> String {
     match version {
         FmiVersion::Fmi2 => fmi2::description::<M>(generated),
         FmiVersion::Fmi3 => fmi3::description::<M>(generated),
@@ -38,21 +38,21 @@ pub fn model_description<M: Model>(version: FmiVersion, generated: &Generated) -
 
 /// Who made the FMUs and when, and from which default scenario: what the generated files
 /// say beyond the tables.
-pub struct Generated {
+pub(crate) struct Generated {
     /// Seconds since 1970-01-01 UTC: `SOURCE_DATE_EPOCH` when set (reproducible builds).
     pub epoch_s: u64,
     /// A scenario baked in (`wmr fmu --scenario F`): the start values are its values.
     pub baked: Option<Scenario>,
 }
 
-pub const AUTHOR: &str = "the wmr project";
-pub const COPYRIGHT: &str = "Copyright (c) 2026 the wmr project contributors";
+pub(crate) const AUTHOR: &str = "the wmr project";
+pub(crate) const COPYRIGHT: &str = "Copyright (c) 2026 the wmr project contributors";
 /// The crate's license (Cargo.toml), also in documentation/licenses/.
-pub const LICENSE: &str = env!("CARGO_PKG_LICENSE");
+pub(crate) const LICENSE: &str = env!("CARGO_PKG_LICENSE");
 
 impl Generated {
     /// `SOURCE_DATE_EPOCH` if set (an error if it is not a number of seconds), else now.
-    pub fn from_env() -> Result<Generated, FmuError> {
+    pub(crate) fn from_env() -> Result<Generated, FmuError> {
         match std::env::var("SOURCE_DATE_EPOCH") {
             Ok(v) => v
                 .trim()
@@ -72,12 +72,12 @@ impl Generated {
     }
 
     /// The configuration the start values come from.
-    pub fn config<M: Model>(&self) -> M::Config {
+    pub(crate) fn config<M: Model>(&self) -> M::Config {
         M::Config::default_of(self.baked.as_ref())
     }
 
     /// xs:dateTime in UTC, `2026-12-15T16:14:03Z`.
-    pub fn date_time(&self) -> String {
+    pub(crate) fn date_time(&self) -> String {
         let days = (self.epoch_s / 86_400) as i64;
         let secs = self.epoch_s % 86_400;
         let (y, m, d) = civil_from_days(days);
@@ -104,7 +104,7 @@ fn civil_from_days(z: i64) -> (i64, u32, u32) {
 }
 
 /// What every generated file says about itself.
-pub fn description_of(kind: super::instance::ModelKind) -> &'static str {
+pub(crate) fn description_of(kind: super::instance::ModelKind) -> &'static str {
     match kind {
         super::instance::ModelKind::Controller => {
             "Slip-compensating motion controller of a differential-drive robot (laws of Nguyen Van Tinh 2018: baseline, ch2, ch3, ch3-bl, ch4): measurements in, wheel torques out"
@@ -330,7 +330,7 @@ fn integer_attributes<C: 'static>(out: &mut String, v: &Var<C>, start: i32) {
 
 /// One unknown's ModelStructure entries: its key and its dependencies in continuous time
 /// (Outputs, Derivatives) and in InitialUnknowns.
-pub struct Unknown {
+pub(crate) struct Unknown {
     pub key: u32,
     pub outputs: Vec<u32>,
     pub initial: Vec<u32>,

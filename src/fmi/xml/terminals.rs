@@ -6,7 +6,7 @@ use std::fmt::Write as _;
 use super::esc;
 use crate::fmi::instance::Model;
 
-pub fn terminals_and_icons<M: Model>() -> String {
+pub(crate) fn terminals_and_icons<M: Model>() -> String {
     let mut out = String::from(
         "<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n<fmiTerminalsAndIcons fmiVersion=\"3.0\">\n\
          \x20 <GraphicalRepresentation>\n\

@@ -47,7 +47,7 @@ impl DataType {
 
 /// One entry (index, sub-index) of the dictionary.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub struct Entry {
+pub(crate) struct Entry {
     pub index: u16,
     pub sub: u8,
     pub data_type: DataType,
@@ -179,7 +179,7 @@ fn entry(
 }
 
 /// Every entry of the EDS text for a drive at `node_id`, sorted by (index, sub-index).
-pub fn parse(text: &str, node_id: u8) -> Result<Vec<Entry>, EdsError> {
+pub(crate) fn parse(text: &str, node_id: u8) -> Result<Vec<Entry>, EdsError> {
     let sections = sections(text)?;
     let mut entries = Vec::new();
     for (name, keys) in &sections {

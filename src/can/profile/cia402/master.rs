@@ -39,14 +39,15 @@ use crate::can::supervision::{Freshness, Reject, RejectCounts};
 use crate::can::{CanId, Frame, TxFrames};
 
 /// The master's PDO layout (what it writes into the drives and then decodes).
-pub const RPDO1: [Mapped; 2] = [Mapped::new(0x6040, 0, 16), Mapped::new(0x6071, 0, 16)];
-pub const TPDO1: [Mapped; 2] = [Mapped::new(0x6041, 0, 16), Mapped::new(0x606C, 0, 32)];
-pub const TPDO2: [Mapped; 1] = [Mapped::new(0x6064, 0, 32)];
+pub(crate) const RPDO1: [Mapped; 2] = [Mapped::new(0x6040, 0, 16), Mapped::new(0x6071, 0, 16)];
+pub(crate) const TPDO1: [Mapped; 2] = [Mapped::new(0x6041, 0, 16), Mapped::new(0x606C, 0, 32)];
+pub(crate) const TPDO2: [Mapped; 1] = [Mapped::new(0x6064, 0, 32)];
 /// With [`PdoFeedback::Position`]: TPDO1 = statusword + position actual, TPDO2 = velocity.
-pub const TPDO1_POSITION: [Mapped; 2] = [Mapped::new(0x6041, 0, 16), Mapped::new(0x6064, 0, 32)];
-pub const TPDO2_VELOCITY: [Mapped; 1] = [Mapped::new(0x606C, 0, 32)];
+pub(crate) const TPDO1_POSITION: [Mapped; 2] =
+    [Mapped::new(0x6041, 0, 16), Mapped::new(0x6064, 0, 32)];
+pub(crate) const TPDO2_VELOCITY: [Mapped; 1] = [Mapped::new(0x606C, 0, 32)];
 /// TPDO2 goes out on every this many SYNCs.
-pub const TPDO2_EVERY: u8 = 10;
+pub(crate) const TPDO2_EVERY: u8 = 10;
 
 /// Which feedback goes out with the statusword on every SYNC (TPDO1, 6 bytes); the other goes
 /// in TPDO2 on every tenth (both on every SYNC would put the bus at 81 %).
@@ -250,7 +251,7 @@ pub struct Timing {
 
 const SDO_TRIES: u8 = 3;
 /// The drives' heartbeat producer time \[ms\] the master configures, before scaling.
-pub const HEARTBEAT_MS: u16 = 100;
+pub(crate) const HEARTBEAT_MS: u16 = 100;
 
 impl Cia402Drives {
     pub fn new(wheels: &Wheels, timing: Timing) -> Result<Cia402Drives, ProfileError> {

@@ -10,11 +10,11 @@
 //! mapping, EMCY, the 402 state machine) is a few hundred lines, allocation-free in the loop,
 //! and tested against python-canopen both ways.
 
-pub mod eds;
-pub mod master;
-pub mod pdo;
-pub mod sdo;
-pub mod state;
+pub(crate) mod eds;
+pub(crate) mod master;
+pub(crate) mod pdo;
+pub(crate) mod sdo;
+pub(crate) mod state;
 
 use crate::can::Frame;
 

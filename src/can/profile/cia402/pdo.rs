@@ -31,13 +31,13 @@ impl Mapped {
 
 /// A PDO's mapping: up to eight objects.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
-pub struct Mapping {
+pub(crate) struct Mapping {
     entries: [Option<Mapped>; 8],
     n: usize,
 }
 
 impl Mapping {
-    pub fn of(objects: &[Mapped]) -> Mapping {
+    pub(crate) fn of(objects: &[Mapped]) -> Mapping {
         let mut m = Mapping::default();
         for &o in objects.iter().take(8) {
             m.entries[m.n] = Some(o);
@@ -46,20 +46,12 @@ impl Mapping {
         m
     }
 
-    pub fn objects(&self) -> impl Iterator<Item = Mapped> + '_ {
+    pub(crate) fn objects(&self) -> impl Iterator<Item = Mapped> + '_ {
         self.entries.iter().take(self.n).flatten().copied()
     }
 
-    pub fn len(&self) -> usize {
-        self.n
-    }
-
-    pub fn is_empty(&self) -> bool {
-        self.n == 0
-    }
-
     /// Total length \[bytes\]; `None` beyond 8 bytes or for an object not a whole byte count.
-    pub fn bytes(&self) -> Option<usize> {
+    pub(crate) fn bytes(&self) -> Option<usize> {
         let mut bits = 0usize;
         for o in self.objects() {
             if o.bits == 0 || o.bits % 8 != 0 || o.bits > 32 {
@@ -71,7 +63,7 @@ impl Mapping {
     }
 
     /// Packs each object's raw value (its low `bits`) in order.
-    pub fn pack(&self, value_of: impl Fn(Mapped) -> u32) -> Option<([u8; 8], usize)> {
+    pub(crate) fn pack(&self, value_of: impl Fn(Mapped) -> u32) -> Option<([u8; 8], usize)> {
         let len = self.bytes()?;
         let mut out = [0u8; 8];
         let mut at = 0usize;
@@ -86,7 +78,7 @@ impl Mapping {
 
     /// The raw value of each object in `data` (sign not extended), in order; `None` when the
     /// length does not match the mapping.
-    pub fn unpack<'a>(
+    pub(crate) fn unpack<'a>(
         &'a self,
         data: &'a [u8],
     ) -> Option<impl Iterator<Item = (Mapped, u32)> + 'a> {
@@ -107,7 +99,7 @@ impl Mapping {
 }
 
 /// A raw value of `bits` read as signed.
-pub fn signed(raw: u32, bits: u8) -> i64 {
+pub(crate) fn signed(raw: u32, bits: u8) -> i64 {
     match bits {
         8 => i64::from(raw as u8 as i8),
         16 => i64::from(raw as u16 as i16),

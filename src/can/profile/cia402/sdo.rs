@@ -11,18 +11,17 @@ const SCS_DOWNLOAD_INITIATE: u8 = 3 << 5;
 const CS_ABORT: u8 = 4 << 5;
 
 /// Abort codes (CiA 301 table 22) this profile uses.
-pub mod abort {
-    pub const COMMAND_SPECIFIER: u32 = 0x0504_0001;
-    pub const UNSUPPORTED_ACCESS: u32 = 0x0601_0000;
-    pub const READ_WRITE_ONLY: u32 = 0x0601_0001;
-    pub const WRITE_READ_ONLY: u32 = 0x0601_0002;
-    pub const NO_OBJECT: u32 = 0x0602_0000;
-    pub const CANNOT_MAP: u32 = 0x0604_0041;
-    pub const PDO_LENGTH: u32 = 0x0604_0042;
-    pub const LENGTH_MISMATCH: u32 = 0x0607_0010;
-    pub const NO_SUB: u32 = 0x0609_0011;
-    pub const VALUE_RANGE: u32 = 0x0609_0030;
-    pub const DEVICE_STATE: u32 = 0x0800_0022;
+pub(crate) mod abort {
+    pub(crate) const COMMAND_SPECIFIER: u32 = 0x0504_0001;
+    pub(crate) const READ_WRITE_ONLY: u32 = 0x0601_0001;
+    pub(crate) const WRITE_READ_ONLY: u32 = 0x0601_0002;
+    pub(crate) const NO_OBJECT: u32 = 0x0602_0000;
+    pub(crate) const CANNOT_MAP: u32 = 0x0604_0041;
+    pub(crate) const PDO_LENGTH: u32 = 0x0604_0042;
+    pub(crate) const LENGTH_MISMATCH: u32 = 0x0607_0010;
+    pub(crate) const NO_SUB: u32 = 0x0609_0011;
+    pub(crate) const VALUE_RANGE: u32 = 0x0609_0030;
+    pub(crate) const DEVICE_STATE: u32 = 0x0800_0022;
 }
 
 /// An object's address.
@@ -34,7 +33,7 @@ pub struct Address {
 
 /// What a client asks.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Request {
+pub(crate) enum Request {
     /// Write `len` (1..=4) bytes of `value`.
     Download {
         at: Address,
@@ -48,7 +47,7 @@ pub enum Request {
 
 /// What a server answers.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Response {
+pub(crate) enum Response {
     Downloaded { at: Address },
     Uploaded { at: Address, value: u32, len: u8 },
     Aborted { at: Address, code: u32 },
@@ -90,7 +89,7 @@ fn expedited_value(cs: u8, value: u32) -> (u32, u8) {
 }
 
 impl Request {
-    pub fn encode(self) -> [u8; 8] {
+    pub(crate) fn encode(self) -> [u8; 8] {
         match self {
             Request::Download { at, value, len } => {
                 with_value(header(expedited(CCS_DOWNLOAD_INITIATE, len), at), value)
@@ -102,7 +101,7 @@ impl Request {
     /// A request frame's payload; `Err(address, abort code)` for what this server does not
     /// support (segmented or block transfers, unknown specifiers), `None` when too short to
     /// name an object.
-    pub fn decode(data: &[u8]) -> Option<Result<Request, (Address, u32)>> {
+    pub(crate) fn decode(data: &[u8]) -> Option<Result<Request, (Address, u32)>> {
         let d: [u8; 8] = data.try_into().ok()?;
         let at = address(&d);
         let value = u32::from_le_bytes([d[4], d[5], d[6], d[7]]);
@@ -118,7 +117,7 @@ impl Request {
 }
 
 impl Response {
-    pub fn encode(self) -> [u8; 8] {
+    pub(crate) fn encode(self) -> [u8; 8] {
         match self {
             Response::Downloaded { at } => header(SCS_DOWNLOAD_INITIATE, at),
             Response::Uploaded { at, value, len } => {
@@ -129,7 +128,7 @@ impl Response {
     }
 
     /// A response frame's payload (`None`: not an expedited answer this client understands).
-    pub fn decode(data: &[u8]) -> Option<Response> {
+    pub(crate) fn decode(data: &[u8]) -> Option<Response> {
         let d: [u8; 8] = data.try_into().ok()?;
         let at = address(&d);
         let value = u32::from_le_bytes([d[4], d[5], d[6], d[7]]);

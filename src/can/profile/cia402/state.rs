@@ -3,13 +3,13 @@
 //! next controlword toward a wanted state, and the drive's next state for a controlword.
 
 /// Controlword commands (CiA 402 table 4, bits 0–3 and 7).
-pub mod cw {
-    pub const SHUTDOWN: u16 = 0x0006;
-    pub const SWITCH_ON: u16 = 0x0007;
-    pub const ENABLE_OPERATION: u16 = 0x000F;
-    pub const DISABLE_VOLTAGE: u16 = 0x0000;
-    pub const QUICK_STOP: u16 = 0x0002;
-    pub const FAULT_RESET: u16 = 0x0080;
+pub(crate) mod cw {
+    pub(crate) const SHUTDOWN: u16 = 0x0006;
+    pub(crate) const SWITCH_ON: u16 = 0x0007;
+    pub(crate) const ENABLE_OPERATION: u16 = 0x000F;
+    pub(crate) const DISABLE_VOLTAGE: u16 = 0x0000;
+    pub(crate) const QUICK_STOP: u16 = 0x0002;
+    pub(crate) const FAULT_RESET: u16 = 0x0080;
 }
 
 /// The drive's states.
@@ -93,7 +93,11 @@ impl State {
 /// The master's controlword that moves a drive in `state` toward operation enabled
 /// (`enable`) or toward a standstill (quick stop from operation enabled, else hold).
 /// `fault_reset_edge` alternates the fault reset bit so that a reset is a rising edge.
-pub fn controlword_toward(state: Option<State>, enable: bool, fault_reset_edge: bool) -> u16 {
+pub(crate) fn controlword_toward(
+    state: Option<State>,
+    enable: bool,
+    fault_reset_edge: bool,
+) -> u16 {
     match (state, enable) {
         (Some(State::Fault), _) => {
             if fault_reset_edge {
