@@ -1,6 +1,7 @@
 //! The rules a configured number is checked against, written once for the scenario file, the
 //! model's parameters, the laws' gains and the networks, so that every face names a bad value
 //! the same way: "`laws.ch4.rho` must lie in (0, 1), got 1.5".
+#![warn(missing_docs)]
 
 use std::fmt;
 
@@ -63,8 +64,11 @@ impl fmt::Display for Rule {
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 #[error("`{field}` {rule}, got {value}")]
 pub struct BadValue {
+    /// The field's dotted name (`laws.ch4.rho`).
     pub field: String,
+    /// The value given.
     pub value: f64,
+    /// The rule it breaks.
     pub rule: Rule,
 }
 

@@ -1,13 +1,26 @@
 //! Saving and restoring the evolving state of a law or the plant as a flat list of numbers:
 //! what FMU state serialization and log replay need, with no pointer ever copied.
+#![warn(missing_docs)]
 
 /// A saved state that does not fit the law or plant it is restored into.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum StateError {
+    /// Not as many numbers as the configuration's state holds.
     #[error("state has {got} numbers, this configuration needs {expected}")]
-    Length { expected: usize, got: usize },
+    Length {
+        /// How many the configuration needs.
+        expected: usize,
+        /// How many were given.
+        got: usize,
+    },
+    /// A number that is NaN or infinite.
     #[error("state number {index} is not finite ({value})")]
-    NotFinite { index: usize, value: f64 },
+    NotFinite {
+        /// Its position in the list.
+        index: usize,
+        /// The number.
+        value: f64,
+    },
 }
 
 /// The evolving state of `law` as a flat list of numbers (see [`StateVisit`]).
@@ -37,5 +50,6 @@ pub fn set_state_words(law: &mut impl StateVisit, words: &[f64]) -> Result<(), S
 
 /// Anything whose evolving state can be visited number by number: a law, the plant.
 pub trait StateVisit: Clone {
+    /// Calls `f` on every number of the evolving state, always in the same order.
     fn visit(&mut self, f: &mut dyn FnMut(&mut f64));
 }

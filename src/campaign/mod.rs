@@ -33,7 +33,9 @@ use crate::sim::claims::MissingFigure;
 pub enum CampaignError {
     #[error("cannot read `{path}`: {source}")]
     Read {
+        /// The file at fault.
         path: PathBuf,
+        /// The cause.
         #[source]
         source: std::io::Error,
     },
@@ -48,6 +50,7 @@ pub enum CampaignError {
     #[error("sample {sample}: {source}")]
     Sample {
         sample: u64,
+        /// The cause.
         #[source]
         source: ScenarioError,
     },
@@ -55,14 +58,17 @@ pub enum CampaignError {
     Law {
         sample: u64,
         law: &'static str,
+        /// The cause.
         #[source]
         source: LawError,
     },
     #[error("`{path}` line {line}: {reason}")]
     Resume {
+        /// The file at fault.
         path: PathBuf,
         line: usize,
         // Boxed: the largest variant by far, it would make every `Result<_, CampaignError>` 128 bytes.
+        /// The cause.
         #[source]
         reason: Box<ResumeReason>,
     },
@@ -71,12 +77,14 @@ pub enum CampaignError {
     #[error("line {line} of the results: {source}")]
     Record {
         line: usize,
+        /// The cause.
         #[source]
         source: record::LineError,
     },
     #[error("sample {sample}: {source}")]
     Figure {
         sample: u64,
+        /// The cause.
         #[source]
         source: MissingFigure,
     },

@@ -19,59 +19,87 @@ use crate::sensors::{SensorError, Sensors, SensorsConfig};
 /// A scenario that cannot be run, with the field or file at fault.
 #[derive(Debug, thiserror::Error)]
 pub enum ScenarioError {
+    /// The file cannot be read.
     #[error("cannot read `{path}`: {source}")]
     Read {
+        /// The scenario file (the one at fault in a `base` chain).
         path: PathBuf,
+        /// The cause.
         #[source]
         source: std::io::Error,
     },
+    /// Not TOML, or not a scenario's fields and types.
     #[error("`{path}`: {message}")]
     Parse {
+        /// The scenario file (the one at fault in a `base` chain).
         path: PathBuf,
+        /// What the parser says.
         message: String,
         /// The field a type error is at (`laws.ch4.rho`); none for a syntax error.
         field: Option<String>,
     },
+    /// The robot, the target or a profile cannot work.
     #[error("`{path}`: {source}")]
     Model {
+        /// The scenario file (the one at fault in a `base` chain).
         path: PathBuf,
+        /// The cause.
         #[source]
         source: ModelError,
     },
+    /// A law's gains cannot work.
     #[error("`{path}`: {source}")]
     Law {
+        /// The scenario file (the one at fault in a `base` chain).
         path: PathBuf,
+        /// The cause.
         #[source]
         source: LawError,
     },
+    /// A number outside its rule.
     #[error("`{path}`: {source}")]
     Value {
+        /// The scenario file (the one at fault in a `base` chain).
         path: PathBuf,
+        /// The cause.
         #[source]
         source: BadValue,
     },
+    /// A sensor declaration cannot work.
     #[error("`{path}`: {source}")]
     Sensor {
+        /// The scenario file (the one at fault in a `base` chain).
         path: PathBuf,
+        /// The cause.
         #[source]
         source: SensorError,
     },
+    /// The estimator's configuration cannot work.
     #[error("`{path}`: {source}")]
     Estimator {
+        /// The scenario file (the one at fault in a `base` chain).
         path: PathBuf,
+        /// The cause.
         #[source]
         source: EstimatorError,
     },
+    /// The target file is unreadable or asks the impossible.
     #[error("`{path}`: {source}")]
     Target {
+        /// The scenario file (the one at fault in a `base` chain).
         path: PathBuf,
+        /// The cause.
         #[source]
         source: TargetFileError,
     },
+    /// A combination of fields that cannot work.
     #[error("`{path}`: `{field}` {reason}")]
     Invalid {
+        /// The scenario file (the one at fault in a `base` chain).
         path: PathBuf,
+        /// The field's dotted name.
         field: &'static str,
+        /// What is wrong with it.
         reason: String,
     },
 }
@@ -108,7 +136,9 @@ fn quoted(message: &str) -> Option<String> {
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Uncertainty {
+    /// m̂/m, the nominal mass over the true one \[-\].
     pub mass_factor: f64,
+    /// Î/I_G, the nominal yaw inertia over the true one \[-\].
     pub inertia_factor: f64,
 }
 
@@ -116,6 +146,7 @@ pub struct Uncertainty {
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Actuator {
+    /// The largest |τ| a wheel's actuator delivers [N·m].
     pub torque_limit_nm: f64,
 }
 
@@ -144,6 +175,7 @@ impl Default for DivergenceLimits {
 pub struct MetricWindows {
     /// Steady state: max |e|, RMS ‖e‖, max |s| and the total variation of τ over [from, to].
     pub steady_from_s: f64,
+    /// The steady-state window's end \[s\].
     pub steady_to_s: f64,
     /// Initial torques: peak |τ| over [0, initial_to_s].
     pub initial_to_s: f64,
@@ -153,7 +185,9 @@ pub struct MetricWindows {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Scenario {
+    /// The scenario's name (output files are named after it).
     pub name: String,
+    /// One line on what it is.
     pub description: String,
     /// Simulated time \[s\].
     pub duration_s: f64,
@@ -163,13 +197,20 @@ pub struct Scenario {
     pub plant_substeps: u32,
     /// The true robot.
     pub robot: RobotParams,
+    /// How far the laws' nominal model is off the true robot.
     pub uncertainty: Uncertainty,
+    /// The plant's state at t = 0.
     pub initial: PlantState,
+    /// The trajectory the reference point M tracks.
     pub target: Trajectory,
+    /// The wheels' slip over time.
     pub slip: SlipProfile,
+    /// The disturbance torques over time.
     pub disturbance: Disturbance,
+    /// A payload put on during the run; none: no payload.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub payload: Option<Payload>,
+    /// The actuators' torque limit; none: unlimited.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub actuator: Option<Actuator>,
     /// What the wheels can do; a file target asking more is re-timed at load, an analytic
@@ -179,6 +220,7 @@ pub struct Scenario {
     /// Set by the loader when it slowed a file target's timing for `wheel_limits`.
     #[serde(skip)]
     pub retimed: Option<Retiming>,
+    /// The time windows of the figures of merit.
     pub metrics: MetricWindows,
     /// When a run counts as diverged; the defaults when absent.
     #[serde(default)]
@@ -192,6 +234,7 @@ pub struct Scenario {
     pub estimator: Option<EstimatorConfig>,
     /// The law `wmr simulate` runs when none is named.
     pub default_law: LawKind,
+    /// The laws' gains.
     pub laws: LawsConfig,
 }
 

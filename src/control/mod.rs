@@ -2,6 +2,7 @@
 //! with the state estimator (or, where a scenario says so, nothing) between the sensors and
 //! the law. The simulator, the FMU and the CAN gateway only translate their inputs into a
 //! [`SensorFrame`] and hand it here.
+#![warn(missing_docs)]
 
 use nalgebra::Vector2;
 
@@ -206,10 +207,12 @@ impl Controller {
         }
     }
 
+    /// The law this controller runs.
     pub fn law(&self) -> &AnyLaw {
         &self.law
     }
 
+    /// The law's adapted quantities now (Γ̂, ϒ̂, the network's weight norm: [`Adaptation`]).
     pub fn adaptation(&self) -> Adaptation {
         self.law.adaptation()
     }

@@ -21,6 +21,7 @@
 //! error that the pose corrections pull back; here the robot's own slip kinematics (1.8) is the
 //! model and slip is estimated. Both handle lagged measurements the same way: a history of
 //! filter states and inputs, re-filtered from the late measurement's time stamp.
+#![warn(missing_docs)]
 
 mod history;
 mod pose;
@@ -73,10 +74,17 @@ impl Default for EstimatorConfig {
 /// An estimator configuration that cannot work, with the field at fault.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum EstimatorError {
+    /// A number outside its rule.
     #[error(transparent)]
     Value(#[from] BadValue),
+    /// A combination of fields that cannot work.
     #[error("`{field}` {reason}")]
-    Invalid { field: &'static str, reason: String },
+    Invalid {
+        /// The field's dotted name.
+        field: &'static str,
+        /// What is wrong with it.
+        reason: String,
+    },
 }
 
 impl EstimatorConfig {
@@ -135,6 +143,7 @@ pub struct EstimateStd {
     pub pose: Vector3<f64>,
     /// γ̇_R, γ̇_L, η̇ [m/s].
     pub slip_m_s: Vector3<f64>,
+    /// The gyro's bias \[rad/s\].
     pub gyro_bias_rad_s: f64,
     /// φ̇_R, φ̇_L [rad/s].
     pub wheel_speed_rad_s: Vector2<f64>,
@@ -143,12 +152,15 @@ pub struct EstimateStd {
 /// What the estimator says at one control instant.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct Estimate {
+    /// The control instant \[s\].
     pub t_s: f64,
     /// Whether a pose has arrived yet (before it, nothing below the wheels is known).
     pub ready: bool,
     /// The pose of M, θ continuous (unwrapped) from the first pose's.
     pub pose: Pose,
+    /// φ_R, φ_L \[rad\].
     pub wheel_angle_rad: Vector2<f64>,
+    /// φ̇_R, φ̇_L [rad/s].
     pub wheel_speed_rad_s: Vector2<f64>,
     /// θ̇, slip included [rad/s].
     pub yaw_rate_rad_s: f64,
@@ -156,7 +168,9 @@ pub struct Estimate {
     pub velocity_m_s: Vector2<f64>,
     /// γ̇_R, γ̇_L, η̇ [m/s].
     pub slip_m_s: Vector3<f64>,
+    /// The gyro's bias \[rad/s\].
     pub gyro_bias_rad_s: f64,
+    /// The standard deviations of the above.
     pub std: EstimateStd,
 }
 
@@ -176,8 +190,11 @@ impl Estimate {
 /// What the estimator is scored against: the plant's true state at an instant.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct TrueState {
+    /// The true pose of M.
     pub pose: Pose,
+    /// γ̇_R, γ̇_L, η̇ [m/s].
     pub slip_m_s: Vector3<f64>,
+    /// The gyro's true bias \[rad/s\].
     pub gyro_bias_rad_s: f64,
 }
 
@@ -590,6 +607,7 @@ impl Estimator {
     /// Degrees of freedom of [`Estimator::nees`].
     pub const NEES_DOF: usize = pose::N;
 
+    /// What happened to the poses so far (applied, too old, from the future).
     pub fn pose_counters(&self) -> PoseCounters {
         self.counters
     }

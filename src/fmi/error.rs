@@ -47,7 +47,9 @@ pub enum FmuError {
     #[error("cannot {what} `{path}`: {source}")]
     Io {
         what: &'static str,
+        /// The file at fault.
         path: PathBuf,
+        /// The cause.
         #[source]
         source: std::io::Error,
     },

@@ -17,7 +17,7 @@ use crate::nets::{Gwn, Rbf};
 /// each time e changes sign, and the dynamic level would have to follow that in one period.
 /// The layer is at least Γ·dt ([`sampled_layer`]), so it widens with the period and the gain.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct KinematicLaw {
+pub(crate) struct KinematicLaw {
     lambda_per_s: Vector2<f64>,
     lambda_i_per_s2: Vector2<f64>,
     layer_m: f64,
@@ -27,7 +27,7 @@ pub struct KinematicLaw {
 }
 
 impl KinematicLaw {
-    pub fn new(common: &CommonGains, gains: &BacksteppingGains, ctx: &LawContext) -> Self {
+    pub(crate) fn new(common: &CommonGains, gains: &BacksteppingGains, ctx: &LawContext) -> Self {
         KinematicLaw {
             lambda_per_s: Vector2::from(common.lambda_per_s),
             lambda_i_per_s2: Vector2::from(gains.lambda_i_per_s2),
@@ -44,7 +44,7 @@ impl KinematicLaw {
     /// least the noise floor of [`noise_layer`]: inside the layer the robust term is the gain
     /// Γ/δ_e on e, and that gain must not turn the pose estimate's noise into more command
     /// noise than the wheel-speed estimate already carries.
-    pub fn command(
+    pub(crate) fn command(
         &self,
         tr: &Tracking,
         gamma_m_s: f64,
@@ -79,24 +79,24 @@ impl KinematicLaw {
 
     /// Integrates e over one period (explicit Euler, after the command was formed), unless the
     /// actuators are saturated (conditional integration: no windup).
-    pub fn advance(&mut self, e_m: &Vector2<f64>, saturated: bool) {
+    pub(crate) fn advance(&mut self, e_m: &Vector2<f64>, saturated: bool) {
         if !saturated {
             self.integral_e_m_s += e_m * self.dt_s;
         }
     }
 
-    pub fn reset(&mut self) {
+    pub(crate) fn reset(&mut self) {
         self.integral_e_m_s = Vector2::zeros();
     }
 
-    pub fn visit_state(&mut self, f: &mut dyn FnMut(&mut f64)) {
+    pub(crate) fn visit_state(&mut self, f: &mut dyn FnMut(&mut f64)) {
         self.integral_e_m_s.iter_mut().for_each(f);
     }
 }
 
 /// The kinematic command and the noise it carries.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct KinematicCommand {
+pub(crate) struct KinematicCommand {
     pub vc_rad_s: Vector2<f64>,
     /// Standard deviation of the measurement noise in v_c, as a vector [rad/s] (0 for exact
     /// inputs).
@@ -107,7 +107,7 @@ pub struct KinematicCommand {
 /// tracking-error noise σ_e (a vector's) into command noise ‖h⁻¹‖_F·(Γ/δ_e)·σ_e/√2, which must
 /// not exceed the noise √2·σ_v the wheel-speed estimate already puts into s = v − v_c: so
 /// δ_e ≥ Γ·‖h⁻¹‖_F·σ_e/(2σ_v). With exact wheel speeds (σ_v = 0) there is no floor.
-pub fn noise_layer(gamma_m_s: f64, h_inv_norm: f64, noise: &InputNoise) -> f64 {
+pub(crate) fn noise_layer(gamma_m_s: f64, h_inv_norm: f64, noise: &InputNoise) -> f64 {
     if noise.wheel_speed_rad_s > 0.0 {
         gamma_m_s * h_inv_norm * noise.tracking_error_m / (2.0 * noise.wheel_speed_rad_s)
     } else {

@@ -13,6 +13,8 @@ use super::{
 };
 use crate::nets::Mlp;
 
+/// The Fierro–Lewis baseline \[8\]: a backstepping kinematic law and a three-layer network
+/// at the dynamic level, without slip compensation (spec §3.4).
 #[derive(Debug, Clone)]
 pub struct Baseline {
     ctx: LawContext,
@@ -25,6 +27,7 @@ pub struct Baseline {
 }
 
 impl Baseline {
+    /// The law with the gains of `config` for the robot and period of `ctx`.
     pub fn new(config: &LawsConfig, ctx: &LawContext) -> Result<Self, LawError> {
         let net = Mlp::new(6, &config.baseline.net).map_err(|source| LawError::Net {
             law: "baseline",

@@ -44,6 +44,7 @@ struct InputScale {
 }
 
 impl Ch2 {
+    /// The law with the gains of `config` for the robot and period of `ctx`.
     pub fn new(config: &LawsConfig, ctx: &LawContext) -> Result<Self, LawError> {
         let net = Mlp::new(NET_INPUTS, &config.ch2.net)
             .map_err(|source| LawError::Net { law: "ch2", source })?;

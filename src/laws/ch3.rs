@@ -10,6 +10,8 @@ use super::{
 };
 use crate::nets::Gwn;
 
+/// Chapter 3: robust adaptive backstepping with a Gaussian wavelet network; with
+/// `anti_chattering` its robust term has a boundary layer (`ch3-bl`).
 #[derive(Debug, Clone)]
 pub struct Ch3 {
     ctx: LawContext,
@@ -22,6 +24,8 @@ pub struct Ch3 {
 }
 
 impl Ch3 {
+    /// The law with the gains of `config` for the robot and period of `ctx`, with the
+    /// boundary layer of `ch3-bl` if `anti_chattering`.
     pub fn new(
         config: &LawsConfig,
         ctx: &LawContext,

@@ -11,6 +11,8 @@ use super::{
 };
 use crate::nets::Rbf;
 
+/// Chapter 4: finite-time backstepping at the dynamic level with an RBF network and the
+/// adaptive bounds Γ̂ (4.7) and ϒ̂ (4.16).
 #[derive(Debug, Clone)]
 pub struct Ch4 {
     ctx: LawContext,
@@ -28,6 +30,7 @@ pub struct Ch4 {
 }
 
 impl Ch4 {
+    /// The law with the gains of `config` for the robot and period of `ctx`.
     pub fn new(config: &LawsConfig, ctx: &LawContext) -> Result<Self, LawError> {
         let net = Rbf::new(&config.ch4.net, &NET_SPAN)
             .map_err(|source| LawError::Net { law: "ch4", source })?;

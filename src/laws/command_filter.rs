@@ -12,7 +12,7 @@ use nalgebra::{Matrix2, Vector2};
 
 /// Both channels (wheels) of a command filter.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct CommandFilter {
+pub(crate) struct CommandFilter {
     /// x⁺ = Φ x + Γ u per channel, x = [value, rate].
     phi: Matrix2<f64>,
     gamma: Vector2<f64>,
@@ -25,7 +25,7 @@ pub struct CommandFilter {
 
 /// The filtered command and its rate.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Filtered {
+pub(crate) struct Filtered {
     pub value: Vector2<f64>,
     pub rate: Vector2<f64>,
 }
@@ -40,16 +40,16 @@ pub struct Filtered {
 ///   max‖e‖ and TV(τ) of ch3-bl within 1 %, and raise ch. 4's transient ϒ̂): what keeps noise
 ///   out of v̇_c is the kinematic layer's noise floor ([`noise_layer`](super::noise_layer)),
 ///   which bounds the noise in v_c itself.
-pub const COMMAND_FILTER_RATIO: f64 = 2.0;
+pub(crate) const COMMAND_FILTER_RATIO: f64 = 2.0;
 
 impl CommandFilter {
     /// The filter of the laws' rule for control period `dt_s`.
-    pub fn for_period(dt_s: f64) -> CommandFilter {
+    pub(crate) fn for_period(dt_s: f64) -> CommandFilter {
         CommandFilter::new(COMMAND_FILTER_RATIO / dt_s, dt_s)
     }
 
     /// A filter of natural frequency `bandwidth_rad_s` run every `dt_s`.
-    pub fn new(bandwidth_rad_s: f64, dt_s: f64) -> CommandFilter {
+    pub(crate) fn new(bandwidth_rad_s: f64, dt_s: f64) -> CommandFilter {
         let (w, h) = (bandwidth_rad_s, dt_s);
         let decay = (-w * h).exp();
         // e^{A h} for A = [0 1; −ω² −2ω] (double pole at −ω), and ∫₀ʰ e^{A s} ds · [0, ω²]ᵀ.
@@ -68,7 +68,7 @@ impl CommandFilter {
 
     /// Takes the command `u` of this period; returns the filtered command and its rate. The
     /// first input sets the filter at rest on it (rate 0, not measured).
-    pub fn step(&mut self, u: &Vector2<f64>) -> Filtered {
+    pub(crate) fn step(&mut self, u: &Vector2<f64>) -> Filtered {
         let [value, rate] = match self.state {
             None => [*u, Vector2::zeros()],
             Some([value, rate]) => {
@@ -88,17 +88,17 @@ impl CommandFilter {
 
     /// Whether the next rate is a measured one: the filter has followed the command long
     /// enough for its start at rest to have died out.
-    pub fn primed(&self) -> bool {
+    pub(crate) fn primed(&self) -> bool {
         self.inputs >= self.settle_inputs
     }
 
-    pub fn reset(&mut self) {
+    pub(crate) fn reset(&mut self) {
         self.state = None;
         self.inputs = 0;
     }
 
     /// Visits the state as [inputs taken, value₁, value₂, rate₁, rate₂] (0 inputs: no state).
-    pub fn visit_state(&mut self, f: &mut dyn FnMut(&mut f64)) {
+    pub(crate) fn visit_state(&mut self, f: &mut dyn FnMut(&mut f64)) {
         let mut inputs = f64::from(self.inputs);
         let [mut value, mut rate] = self.state.unwrap_or([Vector2::zeros(); 2]);
         f(&mut inputs);

@@ -31,6 +31,7 @@ pub struct BaselineGains {
     pub robust_kz: f64,
     /// Z_M: bound on the ideal weights' norm [-].
     pub weight_bound: f64,
+    /// The three-layer network.
     pub net: MlpConfig,
 }
 
@@ -40,6 +41,7 @@ pub struct BaselineGains {
 pub struct Ch2Gains {
     /// K of (2.19): diagonal gain on the filtered error φ [1/s].
     pub k_per_s: [f64; 2],
+    /// The three-layer network.
     pub net: MlpConfig,
 }
 
@@ -69,6 +71,7 @@ pub struct Ch3Gains {
     /// δ_s of the anti-chattering variant `ch3-bl`: ϒ s/(‖s‖ + δ_s) [rad/s], at least
     /// ϒ·dt/λ_min(M̂) (`laws::sampled_layer`). Plain `ch3` uses 0.
     pub anti_chattering_layer_rad_s: f64,
+    /// The Gaussian wavelet network.
     pub net: GwnConfig,
 }
 
@@ -99,11 +102,17 @@ pub struct Ch4Gains {
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct LawsConfig {
+    /// The gains every law shares (`[laws.common]`).
     pub common: CommonGains,
+    /// The baseline's (`[laws.baseline]`).
     pub baseline: BaselineGains,
+    /// Chapter 2's (`[laws.ch2]`).
     pub ch2: Ch2Gains,
+    /// The kinematic level of the backstepping laws ch3, ch3-bl and ch4 (`[laws.backstepping]`).
     pub backstepping: BacksteppingGains,
+    /// Chapter 3's (`[laws.ch3]`).
     pub ch3: Ch3Gains,
+    /// Chapter 4's (`[laws.ch4]`).
     pub ch4: Ch4Gains,
 }
 

@@ -34,6 +34,7 @@ pub struct MotionScale {
 impl MotionScale {
     /// Floors, so that a target at rest or on a straight line still gives a finite scaling.
     pub const MIN_SPEED_M_S: f64 = 0.1;
+    /// The floor of the peak acceleration [m/s²].
     pub const MIN_ACCELERATION_M_S2: f64 = 0.1;
     /// Samples over the run the peaks are taken on.
     const SAMPLES: u32 = 4096;
@@ -75,6 +76,7 @@ impl MotionScale {
 }
 
 impl LawContext {
+    /// Checks the period, the nominal robot and the motion scale: what every law's `new` assumes.
     pub fn validate(&self) -> Result<(), LawError> {
         if !Rule::Positive.holds(self.dt_s) {
             return Err(LawError::Period(self.dt_s));

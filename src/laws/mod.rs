@@ -8,6 +8,7 @@
 //!
 //! A law sees only what sensors measure (encoders, gyro, localization) and the target's known
 //! motion; it never reads slip. A step allocates nothing and is deterministic.
+#![warn(missing_docs)]
 
 mod backstepping;
 mod baseline;
@@ -25,22 +26,24 @@ use std::str::FromStr;
 
 use nalgebra::{Vector2, Vector3};
 
-pub use backstepping::{KinematicCommand, KinematicLaw, noise_layer};
+// The laws' building blocks (the kinematic law, the command filter, the shaping functions)
+// are the crate's: a user runs a law, not its parts.
+pub(crate) use backstepping::KinematicLaw;
 pub use baseline::Baseline;
 pub use ch2::Ch2;
 pub use ch3::Ch3;
 pub use ch4::Ch4;
-pub use command_filter::{COMMAND_FILTER_RATIO, CommandFilter, Filtered};
+pub(crate) use command_filter::CommandFilter;
 pub use config::{
     BacksteppingGains, BaselineGains, Ch2Gains, Ch3Gains, Ch4Gains, CommonGains, LawsConfig,
 };
 pub use context::{LawContext, MotionScale};
-pub use shaping::{
-    Differentiator, KINEMATIC_GAIN_RATIO, Limited, NET_DOMAIN, NOISE_ZONE, SAMPLED_GAIN_RATIO,
-    implicit_sig_pow, implicit_sig_pow_layered, in_net_domain, limit, sampled_layer, saturate,
-    sig_pow, sign, unit_vector,
+pub(crate) use shaping::{
+    Differentiator, KINEMATIC_GAIN_RATIO, NOISE_ZONE, SAMPLED_GAIN_RATIO, implicit_sig_pow_layered,
+    in_net_domain, limit, sampled_layer, unit_vector,
 };
-pub use tracking::{Tracking, tracking_error};
+pub(crate) use tracking::Tracking;
+pub use tracking::tracking_error;
 
 use crate::rule::BadValue;
 use crate::state::StateVisit;
@@ -51,7 +54,9 @@ use crate::nets::NetError;
 /// One control instant's input: the sensors and the target's known motion.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct ControlInput {
+    /// What the sensors (or the estimator) say of the robot.
     pub measurement: Measurement,
+    /// The target's position and its derivatives at this instant.
     pub target: TargetState,
     /// The rate of the pose of M as a state estimator gives it (slip included); None when
     /// the law is fed the sensors directly. ch. 2 takes ζ̇ from it instead of differentiating
@@ -95,6 +100,7 @@ impl ControlInput {
         Reading::COUNT + c.index()
     }
 
+    /// The input as one flat array: the measurement's readings, then the target's components.
     pub fn to_array(&self) -> [f64; Self::COUNT] {
         let mut a = [0.0; Self::COUNT];
         let (readings, target) = a.split_at_mut(Reading::COUNT);
@@ -157,19 +163,31 @@ impl ControlInput {
 /// An input a law must not be given.
 #[derive(Debug, Clone, Copy, PartialEq, thiserror::Error)]
 pub enum InputError {
+    /// A reading or target component that is NaN or infinite.
     #[error("input `{field}` is not finite ({value:?})")]
-    NotFinite { field: &'static str, value: f64 },
+    NotFinite {
+        /// The input's name.
+        field: &'static str,
+        /// Its value.
+        value: f64,
+    },
 }
 
 /// Why a checked step gave no torque.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum StepError {
+    /// The input was refused before the law stepped.
     #[error(transparent)]
     Input(InputError),
     /// The law stepped, but its torque is not finite (small by value: a law whose state is
     /// poisoned fails every period, and the real-time loop that reports it must not allocate).
     #[error("the law's torque is not finite ({:?}, {:?}) at t = {t_s:?} s", torque_nm[0], torque_nm[1])]
-    Torque { t_s: f64, torque_nm: Vector2<f64> },
+    Torque {
+        /// The control instant \[s\].
+        t_s: f64,
+        /// The torque the law gave [N·m].
+        torque_nm: Vector2<f64>,
+    },
 }
 
 /// One control instant's output.
@@ -213,7 +231,7 @@ pub struct Learning {
     /// for ch2.
     pub error: Vector2<f64>,
     /// Whether the tuning law ran this step (not while saturated, outside the compact set
-    /// [`NET_DOMAIN`], or on a rate that was not measured).
+    /// `NET_DOMAIN`, or on a rate that was not measured).
     pub learned: bool,
 }
 
@@ -269,19 +287,25 @@ pub trait Law {
 /// The laws by name, as the CLI and the scenario files spell them.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, serde::Serialize, serde::Deserialize)]
 pub enum LawKind {
+    /// `baseline`: Fierro–Lewis, without slip compensation.
     #[serde(rename = "baseline")]
     Baseline,
+    /// `ch2`: adaptive computed torque with a three-layer network.
     #[serde(rename = "ch2")]
     Ch2,
+    /// `ch3`: robust adaptive backstepping with a Gaussian wavelet network.
     #[serde(rename = "ch3")]
     Ch3,
+    /// `ch3-bl`: ch3 with a boundary layer on its robust term (no chattering).
     #[serde(rename = "ch3-bl")]
     Ch3Bl,
+    /// `ch4`: finite-time backstepping with an RBF network.
     #[serde(rename = "ch4")]
     Ch4,
 }
 
 impl LawKind {
+    /// The five laws, in the order of the tables.
     pub const ALL: [LawKind; 5] = [
         LawKind::Baseline,
         LawKind::Ch2,
@@ -290,6 +314,7 @@ impl LawKind {
         LawKind::Ch4,
     ];
 
+    /// The law's name as the CLI and the scenario files spell it (`ch3-bl`).
     pub fn name(self) -> &'static str {
         match self {
             LawKind::Baseline => "baseline",
@@ -325,18 +350,25 @@ impl FromStr for LawKind {
 /// A law's configuration that cannot work.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum LawError {
+    /// A gain outside its rule.
     #[error(transparent)]
     Gain(#[from] BadValue),
+    /// A law's network configuration cannot work.
     #[error("`laws.{law}.net`: {source}")]
     Net {
+        /// The law's name.
         law: &'static str,
+        /// The network's error.
         #[source]
         source: NetError,
     },
+    /// A law's name that is none of the five.
     #[error("unknown law `{0}` (expected one of baseline, ch2, ch3, ch3-bl, ch4)")]
     UnknownLaw(String),
+    /// A control period that is not finite and positive \[s\].
     #[error("control period must be finite and > 0 s, got {0:?}")]
     Period(f64),
+    /// The nominal robot (the true one scaled by the uncertainty) cannot work.
     #[error("nominal robot: {0}")]
     Nominal(crate::model::ModelError),
 }
@@ -347,9 +379,13 @@ pub enum LawError {
 #[allow(clippy::large_enum_variant)]
 #[derive(Debug, Clone)]
 pub enum AnyLaw {
+    /// The Fierro–Lewis baseline.
     Baseline(Baseline),
+    /// Chapter 2.
     Ch2(Ch2),
+    /// Chapter 3, with or without its boundary layer.
     Ch3(Ch3),
+    /// Chapter 4.
     Ch4(Ch4),
 }
 

@@ -3,7 +3,7 @@
 use nalgebra::Vector2;
 
 /// sign(x) with sign(0) = 0 (unlike `f64::signum`, which returns 1 for +0.0).
-pub fn sign(x: f64) -> f64 {
+pub(crate) fn sign(x: f64) -> f64 {
     if x > 0.0 {
         1.0
     } else if x < 0.0 {
@@ -14,8 +14,10 @@ pub fn sign(x: f64) -> f64 {
 }
 
 /// sig^ρ(s) = [|s1|^ρ sign(s1), |s2|^ρ sign(s2)]ᵀ (4.12); `powf` only ever sees |s| ≥ 0,
-/// and sig^ρ(0) = 0.
-pub fn sig_pow(s: &Vector2<f64>, rho: f64) -> Vector2<f64> {
+/// and sig^ρ(0) = 0. The laws use its implicit form ([`implicit_sig_pow`]); this explicit one
+/// is the definition the tests check that against.
+#[cfg(test)]
+pub(crate) fn sig_pow(s: &Vector2<f64>, rho: f64) -> Vector2<f64> {
     s.map(|x| {
         if x == 0.0 {
             0.0
@@ -28,7 +30,7 @@ pub fn sig_pow(s: &Vector2<f64>, rho: f64) -> Vector2<f64> {
 /// The unit-vector term x/‖x‖ of (3.10), (3.25), (4.7), (4.16), smoothed by a boundary layer
 /// δ ≥ 0 as x/(‖x‖ + δ) (Slotine & Li). Rule: where ‖x‖ + δ = 0 (x = 0 with δ = 0) the result is
 /// 0, as sign(0) = 0.
-pub fn unit_vector(x: &Vector2<f64>, delta: f64) -> Vector2<f64> {
+pub(crate) fn unit_vector(x: &Vector2<f64>, delta: f64) -> Vector2<f64> {
     let denom = x.norm() + delta;
     if denom > 0.0 {
         x / denom
@@ -38,7 +40,7 @@ pub fn unit_vector(x: &Vector2<f64>, delta: f64) -> Vector2<f64> {
 }
 
 /// Clamps each component to ±limit [N·m] when a limit is set.
-pub fn saturate(torque_nm: Vector2<f64>, limit_nm: Option<f64>) -> Vector2<f64> {
+pub(crate) fn saturate(torque_nm: Vector2<f64>, limit_nm: Option<f64>) -> Vector2<f64> {
     match limit_nm {
         Some(l) => torque_nm.map(|t| t.clamp(-l, l)),
         None => torque_nm,
@@ -50,12 +52,12 @@ pub fn saturate(torque_nm: Vector2<f64>, limit_nm: Option<f64>) -> Vector2<f64> 
 /// integration, Åström & Hägglund, *PID Controllers*, 2nd ed., 1995, §3.5): what the
 /// wheels cannot deliver must not be integrated into a command that would later overshoot.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Limited {
+pub(crate) struct Limited {
     pub torque_nm: Vector2<f64>,
     pub saturated: bool,
 }
 
-pub fn limit(torque_nm: Vector2<f64>, limit_nm: Option<f64>) -> Limited {
+pub(crate) fn limit(torque_nm: Vector2<f64>, limit_nm: Option<f64>) -> Limited {
     let clamped = saturate(torque_nm, limit_nm);
     Limited {
         saturated: clamped != torque_nm,
@@ -70,10 +72,10 @@ pub fn limit(torque_nm: Vector2<f64>, limit_nm: Option<f64>) -> Limited {
 /// weights are not tuned while the input is outside: there the robust term and the gains
 /// carry the loop, and a start far from the target (v̇_c of hundreds of rad/s²) teaches the
 /// network nothing it would have to unlearn.
-pub const NET_DOMAIN: f64 = 1.5;
+pub(crate) const NET_DOMAIN: f64 = 1.5;
 
 /// Whether every scaled input lies in [`NET_DOMAIN`].
-pub fn in_net_domain(x: &[f64]) -> bool {
+pub(crate) fn in_net_domain(x: &[f64]) -> bool {
     x.iter().all(|v| v.abs() <= NET_DOMAIN)
 }
 
@@ -88,18 +90,18 @@ pub fn in_net_domain(x: &[f64]) -> bool {
 /// once more through v̇_c, which the networks of ch. 3 and ch. 4 learn to compensate one
 /// period late (measured: at 1 the learned M v̇_c feedback destabilizes the loop on the
 /// figure-eight; at 1/2 it does not).
-pub const SAMPLED_GAIN_RATIO: f64 = 1.0;
-pub const KINEMATIC_GAIN_RATIO: f64 = 0.5;
+pub(crate) const SAMPLED_GAIN_RATIO: f64 = 1.0;
+pub(crate) const KINEMATIC_GAIN_RATIO: f64 = 0.5;
 
 /// Dead zones and layers sized to a measurement's noise cover this many standard deviations:
 /// a noise vector of standard deviation σ exceeds 3σ with probability e^(−9) ≈ 1e-4 (χ² with 2
 /// degrees of freedom), so an adaptive gain whose dead zone is 3σ wide integrates noise in one
 /// step of 10⁴ instead of every step (Ioannou & Sun, *Robust Adaptive Control*, 1996, §8.5.4:
 /// a dead zone must cover the noise level, not only the sampling residual).
-pub const NOISE_ZONE: f64 = 3.0;
+pub(crate) const NOISE_ZONE: f64 = 3.0;
 
 /// max(δ, G·dt/(J·ratio)) for gain `gain`, period `dt_s` and plant gain 1/`inertia`.
-pub fn sampled_layer(layer: f64, gain: f64, dt_s: f64, inertia: f64, ratio: f64) -> f64 {
+pub(crate) fn sampled_layer(layer: f64, gain: f64, dt_s: f64, inertia: f64, ratio: f64) -> f64 {
     layer.max(gain * dt_s / (inertia * ratio))
 }
 
@@ -115,7 +117,7 @@ pub fn sampled_layer(layer: f64, gain: f64, dt_s: f64, inertia: f64, ratio: f64)
 /// finite-time and fixed-time stable systems", SIAM J. Control Optim. 57(1), 2019; Acary &
 /// Brogliato, Syst. Control Lett. 59, 2010, for the sign function). Far from 0 it equals the
 /// explicit sig^ρ(s) to O(c).
-pub fn implicit_sig_pow(s: &Vector2<f64>, rho: f64, c: &Vector2<f64>) -> Vector2<f64> {
+pub(crate) fn implicit_sig_pow(s: &Vector2<f64>, rho: f64, c: &Vector2<f64>) -> Vector2<f64> {
     Vector2::new(
         implicit_sig_pow1(s[0], rho, c[0]),
         implicit_sig_pow1(s[1], rho, c[1]),
@@ -129,7 +131,7 @@ pub fn implicit_sig_pow(s: &Vector2<f64>, rho: f64, c: &Vector2<f64>) -> Vector2
 /// ([`NOISE_ZONE`] standard deviations), so the finite-time convergence of (4.12) holds down to
 /// the layer, and inside it the convergence is exponential (rate K δ^(ρ−1)/J): the price of
 /// not differentiating noise. δ = 0 is [`implicit_sig_pow`] exactly.
-pub fn implicit_sig_pow_layered(
+pub(crate) fn implicit_sig_pow_layered(
     s: &Vector2<f64>,
     rho: f64,
     c: &Vector2<f64>,
@@ -183,13 +185,13 @@ const MAX_NEWTON: usize = 30;
 
 /// Backward difference of a sampled signal, zero on the first sample and after a reset.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
-pub struct Differentiator {
+pub(crate) struct Differentiator {
     previous: Option<Vector2<f64>>,
 }
 
 impl Differentiator {
     /// (x_k − x_{k−1})/dt, or `first` when there is no previous sample.
-    pub fn rate(&mut self, x: Vector2<f64>, dt_s: f64, first: Vector2<f64>) -> Vector2<f64> {
+    pub(crate) fn rate(&mut self, x: Vector2<f64>, dt_s: f64, first: Vector2<f64>) -> Vector2<f64> {
         let rate = match self.previous {
             Some(prev) => (x - prev) / dt_s,
             None => first,
@@ -199,16 +201,16 @@ impl Differentiator {
     }
 
     /// Whether a previous sample exists, so the next rate is a measured one.
-    pub fn primed(&self) -> bool {
+    pub(crate) fn primed(&self) -> bool {
         self.previous.is_some()
     }
 
-    pub fn reset(&mut self) {
+    pub(crate) fn reset(&mut self) {
         self.previous = None;
     }
 
     /// Visits the state as [has-previous flag (0 or 1), x1, x2].
-    pub fn visit_state(&mut self, f: &mut dyn FnMut(&mut f64)) {
+    pub(crate) fn visit_state(&mut self, f: &mut dyn FnMut(&mut f64)) {
         let mut flag = if self.previous.is_some() { 1.0 } else { 0.0 };
         let mut x = self.previous.unwrap_or_else(Vector2::zeros);
         f(&mut flag);

@@ -18,7 +18,7 @@ pub fn tracking_error(
 
 /// The geometry of the tracking task at one control instant.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Tracking {
+pub(crate) struct Tracking {
     /// ζ \[m\] (2.6).
     pub zeta_m: Vector2<f64>,
     /// e = ζ − [C, 0]ᵀ \[m\] (2.9).
@@ -36,7 +36,7 @@ pub struct Tracking {
 
 impl Tracking {
     /// `nominal` holds the wheel radius and track the law assumes; `common` C and the guard.
-    pub fn new(nominal: &RobotParams, common: &CommonGains, input: &ControlInput) -> Self {
+    pub(crate) fn new(nominal: &RobotParams, common: &CommonGains, input: &ControlInput) -> Self {
         let (desired_distance_m, zeta1_min_m) = (common.desired_distance_m, common.zeta1_min_m);
         let pose = &input.measurement.pose;
         let zeta_m = zeta(pose, &input.target.pos_m);

@@ -9,6 +9,7 @@
 //! touch the heap. Usage per control step: call `forward(x)`, then
 //! `update(err, dt_s)`; the update is one explicit Euler step of length
 //! `dt_s` (seconds) using the activations cached by that `forward`.
+#![warn(missing_docs)]
 
 mod gwn;
 mod hash;
@@ -34,9 +35,13 @@ pub enum NetError {
     /// size given, or the node count it implies (`usize::MAX` on overflow).
     #[error("`{field}` = {value} is outside {min}..={max}")]
     Size {
+        /// The parameter's name.
         field: &'static str,
+        /// The size given (or implied).
         value: usize,
+        /// The least size allowed.
         min: usize,
+        /// The largest size allowed.
         max: usize,
     },
     /// A real parameter is non-finite or outside its allowed range.
@@ -45,8 +50,11 @@ pub enum NetError {
     /// A real parameter breaks a bound that depends on other parameters.
     #[error("`{field}` = {value} is invalid: must be {requirement}")]
     Bound {
+        /// The parameter's name.
         field: &'static str,
+        /// The value given.
         value: f64,
+        /// The bound it must keep, in words.
         requirement: &'static str,
     },
 }

@@ -27,6 +27,7 @@ pub struct Figures {
     /// "asks for large initial torques" compares (under a limit every law's command is clamped
     /// to the same value).
     pub peak_demand_r_nm: f64,
+    /// Peak |τ_L| the law asked over the initial window, as above [N·m].
     pub peak_demand_l_nm: f64,
     /// max |s1| over the steady-state window, backstepping laws [rad/s].
     pub ss_max_abs_s1_rad_s: Option<f64>,
@@ -48,6 +49,7 @@ pub struct Figures {
     pub ss_net_nrmse_with_disturbance: Option<f64>,
     /// The largest adaptive robust gains reached, Γ̂ [m/s] and ϒ̂ [N·m] (ch. 4).
     pub max_gamma_hat_m_s: Option<f64>,
+    /// The largest ϒ̂ reached [N·m] (ch. 4).
     pub max_upsilon_hat_nm: Option<f64>,
     /// Fraction of the run an adapted quantity sat on a projection bound [-].
     pub at_bound_fraction: f64,
@@ -57,7 +59,9 @@ pub struct Figures {
     /// adaptive gains Γ̂, ϒ̂ (ch. 4) and of the network's weight norm: an adaptation that has
     /// settled grows by ~0; one that integrates noise keeps growing.
     pub gamma_hat_growth: Option<f64>,
+    /// The same growth of ϒ̂ (ch. 4) [-].
     pub upsilon_hat_growth: Option<f64>,
+    /// The same growth of the network's weight norm [-].
     pub weight_norm_growth: Option<f64>,
     /// How well the estimator did, when one ran.
     #[serde(flatten)]

@@ -13,9 +13,13 @@ use crate::sensors::SensorFrame;
 /// only what the law measured.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Sample {
+    /// The control instant \[s\].
     pub t_s: f64,
+    /// The pose of M.
     pub pose: Pose,
+    /// The target's position [x_D, y_D] \[m\].
     pub target_m: Vector2<f64>,
+    /// The tracking error e = [e1, e2] (2.9) in the robot's frame \[m\].
     pub e_m: Vector2<f64>,
     /// s = v − v_c [rad/s] with v_c the law's command; NaN for a law without one (and while
     /// the estimator waits for its first pose).
@@ -26,6 +30,7 @@ pub struct Sample {
     pub applied_torque_nm: Vector2<f64>,
     /// What the law asked before its actuators' limit [N·m].
     pub demand_nm: Vector2<f64>,
+    /// φ̇_R, φ̇_L [rad/s].
     pub wheel_speed_rad_s: Vector2<f64>,
     /// The command was at the actuators' limit.
     pub saturated: bool,
@@ -41,6 +46,7 @@ pub struct Sample {
     /// τ_d as it enters the same error equation (`sim::truth`): the network's error signal is
     /// driven by f_true + f_disturbance. NaN where f_true is.
     pub f_disturbance: Vector2<f64>,
+    /// The law's adapted quantities after this step.
     pub adaptation: Adaptation,
     /// What the estimator said, beside the truth, when one runs.
     pub estimate: Option<EstimateSample>,
@@ -52,14 +58,19 @@ pub struct Sample {
 /// The estimator's state at an instant beside the plant's truth.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct EstimateSample {
+    /// The estimated pose of M.
     pub pose: Pose,
+    /// The estimated φ̇_R, φ̇_L [rad/s].
     pub wheel_speed_rad_s: Vector2<f64>,
     /// γ̇_R, γ̇_L, η̇ [m/s].
     pub slip_m_s: Vector3<f64>,
+    /// The estimated gyro bias [rad/s].
     pub gyro_bias_rad_s: f64,
+    /// The standard deviations of the estimate.
     pub std: EstimateStd,
     /// The plant's slip velocities and the gyro's bias at the instant.
     pub true_slip_m_s: Vector3<f64>,
+    /// The gyro's true bias [rad/s].
     pub true_gyro_bias_rad_s: f64,
     /// Normalized estimation error squared of the pose filter (7 degrees of freedom).
     pub nees: f64,

@@ -35,6 +35,7 @@ pub struct TelemetryRate {
 pub struct BadTelemetryRate(pub f64);
 
 impl TelemetryRate {
+    /// `rate_hz` \[Hz\], if positive (infinite: every control instant).
     pub fn hz(rate_hz: f64) -> Result<TelemetryRate, BadTelemetryRate> {
         if rate_hz > 0.0 && !rate_hz.is_nan() {
             Ok(TelemetryRate { rate_hz })
@@ -58,6 +59,7 @@ impl TelemetryRate {
 /// What a telemetry file holds: messages per topic.
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct TelemetrySummary {
+    /// Each topic's name and how many messages it holds.
     pub topics: Vec<(&'static str, u64)>,
 }
 
@@ -247,15 +249,21 @@ pub fn telemetry_layout(samples: &[Sample]) -> Layout {
 /// Writing a telemetry file or its layout failed.
 #[derive(Debug, thiserror::Error)]
 pub enum TelemetryFileError {
+    /// The file could not be written.
     #[error("cannot write `{path}`: {source}")]
     Io {
+        /// The file at fault.
         path: PathBuf,
+        /// The cause.
         #[source]
         source: std::io::Error,
     },
+    /// The telemetry could not be encoded.
     #[error("cannot write `{path}`: {source}")]
     Telemetry {
+        /// The file at fault.
         path: PathBuf,
+        /// The cause.
         #[source]
         source: TelemetryError,
     },

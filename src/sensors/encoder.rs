@@ -30,10 +30,16 @@ pub struct EncoderConfig {
 #[serde(tag = "method", rename_all = "kebab-case", deny_unknown_fields)]
 pub enum SpeedEstimate {
     /// M method: the count difference over the last `window_s` (one sample: Δcount/dt).
-    Window { window_s: f64 },
+    Window {
+        /// The window's length \[s\].
+        window_s: f64,
+    },
     /// A phase-locked tracking loop on the count of bandwidth `bandwidth_rad_s` (ODrive's
     /// `encoder.config.bandwidth`); the discrete loop needs bandwidth·dt ≤ 1/2.
-    Pll { bandwidth_rad_s: f64 },
+    Pll {
+        /// The loop's bandwidth [rad/s].
+        bandwidth_rad_s: f64,
+    },
 }
 
 /// The longest M-method window, in samples.

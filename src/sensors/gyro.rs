@@ -30,6 +30,7 @@ pub struct GyroConfig {
 pub struct GyroSample {
     /// When it was sampled \[s\].
     pub t_s: f64,
+    /// The measured yaw rate θ̇, noise and bias included [rad/s].
     pub yaw_rate_rad_s: f64,
 }
 

@@ -34,6 +34,7 @@ pub struct PoseConfig {
 pub struct PoseSample {
     /// The instant the pose was measured (its time stamp) \[s\].
     pub measured_at_s: f64,
+    /// The measured pose of M, noise included.
     pub pose: Pose,
 }
 

@@ -7,6 +7,7 @@
 //!
 //! Pure functions of the true readings and a seed: no I/O, and no allocation after
 //! construction.
+#![warn(missing_docs)]
 
 mod encoder;
 mod gyro;
@@ -34,10 +35,13 @@ pub struct SensorsConfig {
     /// Seed of every sensor's noise (each sensor draws from its own stream).
     #[serde(default)]
     pub seed: u64,
+    /// The wheels' encoders (`[sensors.encoders]`); none: the exact wheel angles and speeds.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub encoders: Option<EncoderConfig>,
+    /// The yaw-rate gyro (`[sensors.gyro]`); none: no gyro.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub gyro: Option<GyroConfig>,
+    /// The localization's poses (`[sensors.pose]`); none: the exact pose every instant.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub pose: Option<PoseConfig>,
 }
@@ -45,10 +49,17 @@ pub struct SensorsConfig {
 /// A sensor declaration that cannot work, with the field at fault.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum SensorError {
+    /// A number outside its rule.
     #[error(transparent)]
     Value(#[from] BadValue),
+    /// A combination of fields that cannot work.
     #[error("`{field}` {reason}")]
-    Invalid { field: &'static str, reason: String },
+    Invalid {
+        /// The field's dotted name.
+        field: &'static str,
+        /// What is wrong with it.
+        reason: String,
+    },
 }
 
 impl SensorsConfig {
@@ -147,8 +158,11 @@ fn invalid(field: &'static str, reason: &str) -> SensorError {
 pub struct SensorFrame {
     /// The control instant \[s\].
     pub t_s: f64,
+    /// The encoders' reading, if they sampled at this instant.
     pub encoders: Option<EncoderSample>,
+    /// The gyro's reading, if it sampled at this instant.
     pub gyro: Option<GyroSample>,
+    /// A pose, if one arrived at this instant (measured earlier: its stamp says when).
     pub pose: Option<PoseSample>,
 }
 
@@ -270,8 +284,11 @@ impl HeldReadings {
 /// hold between samples (an FMU's input variables, the last frame of each kind on a bus).
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct LatestSamples {
+    /// The encoders' latest reading, none before the first.
     pub encoders: Option<EncoderSample>,
+    /// The gyro's latest reading, none before the first.
     pub gyro: Option<GyroSample>,
+    /// The latest pose, none before the first.
     pub pose: Option<PoseSample>,
 }
 
@@ -319,6 +336,7 @@ impl FrameAssembler {
 /// Holds the latest reading of each kind from a stream of frames (the inverse of
 /// [`FrameAssembler`]): what a robot face keeps in its outputs.
 impl LatestSamples {
+    /// Keeps each reading `frame` brings, the older ones where it brings none.
     pub fn update(&mut self, frame: &SensorFrame) {
         if frame.encoders.is_some() {
             self.encoders = frame.encoders;

@@ -209,9 +209,13 @@ impl fmt::Display for Bound {
 /// One condition of a claim: `quantity` of `numerator` ÷ that of `denominator`, within `bound`.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Condition {
+    /// The law above the fraction bar.
     pub numerator: LawKind,
+    /// The law below it.
     pub denominator: LawKind,
+    /// The figure of merit compared.
     pub quantity: Quantity,
+    /// Where the ratio must lie.
     pub bound: Bound,
 }
 
@@ -250,6 +254,7 @@ impl Condition {
 /// A claim of the dissertation, as the project shows it.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Claim {
+    /// The claim's number (1–6).
     pub number: u8,
     /// The dissertation's words.
     pub name: &'static str,
@@ -260,11 +265,14 @@ pub struct Claim {
 /// A claim on one scenario: each condition's ratio, and whether all hold.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Outcome {
+    /// The claim.
     pub claim: Claim,
+    /// Each condition's ratio, in the claim's order.
     pub ratios: Vec<f64>,
 }
 
 impl Outcome {
+    /// Whether every condition's ratio lies within its bound.
     pub fn holds(&self) -> bool {
         self.claim
             .conditions

@@ -15,23 +15,32 @@ use crate::laws::LawKind;
 /// law that diverged or whose figure does not apply) and their ratio.
 #[derive(Debug, Clone, PartialEq)]
 pub struct ConditionRow {
+    /// The claim's number.
     pub claim_number: u8,
+    /// The claim's words.
     pub claim_name: &'static str,
     /// Whether the whole claim (every condition) holds.
     pub claim_holds: bool,
+    /// The condition.
     pub condition: Condition,
+    /// The numerator law's value of the quantity (its unit).
     pub numerator_value: f64,
+    /// The denominator law's value.
     pub denominator_value: f64,
+    /// Their ratio \[-\].
     pub ratio: f64,
 }
 
 /// Why the claims could not be evaluated.
 #[derive(Debug, thiserror::Error)]
 pub enum ClaimsError {
+    /// A law's report could not be read as JSON.
     #[error("a law's report as JSON: {0}")]
     Json(#[from] JsonError),
+    /// A law's figures are not a JSON object.
     #[error("a law's figures: {0}")]
     Figures(#[from] super::claims::NotAnObject),
+    /// A claim reads a figure the report does not have.
     #[error("a claim reads {0}")]
     Missing(#[from] MissingFigure),
 }

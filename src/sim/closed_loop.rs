@@ -38,9 +38,11 @@ const WAITING: ControlOutput = ControlOutput {
 /// A finished run of one law on one scenario.
 #[derive(Debug, Clone)]
 pub struct Run {
+    /// The law that ran.
     pub law: LawKind,
     /// Every instant up to the end, or up to and including the one the run diverged at.
     pub samples: Vec<Sample>,
+    /// How it ended.
     pub status: RunStatus,
 }
 

@@ -13,12 +13,17 @@ use crate::record::Figures;
 /// divergence when not; never a NaN (a run that produced one is diverged).
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct LawReport {
+    /// The law that ran.
     pub law: LawKind,
+    /// How its run ended.
     pub status: RunEnd,
+    /// When and why it diverged, if it did.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub divergence: Option<Divergence>,
+    /// Its figures of merit, if it completed.
     #[serde(flatten, skip_serializing_if = "Option::is_none")]
     pub figures: Option<Figures>,
+    /// The run with learning off against this one, if asked.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub ablation: Option<Ablation>,
 }
@@ -28,7 +33,9 @@ pub struct LawReport {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum RunEnd {
+    /// It ran to the scenario's duration.
     Completed,
+    /// It was stopped as diverged.
     Diverged,
 }
 

@@ -12,13 +12,17 @@ use crate::record::Sample;
 /// writing what the runs produced).
 pub const DIVERGED_EXIT_CODE: u8 = 3;
 
+/// How a run ended.
 #[derive(Debug, Clone, PartialEq)]
 pub enum RunStatus {
+    /// It ran to the scenario's duration.
     Completed,
+    /// It was stopped: when and why.
     Diverged(Divergence),
 }
 
 impl RunStatus {
+    /// The divergence, if the run diverged.
     pub fn diverged(&self) -> Option<&Divergence> {
         match self {
             RunStatus::Completed => None,
@@ -32,18 +36,33 @@ impl RunStatus {
 pub struct Divergence {
     /// Time of the control instant at fault \[s\].
     pub t_s: f64,
+    /// Why.
     pub reason: DivergenceReason,
 }
 
+/// Why a run was stopped.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 #[serde(tag = "kind", rename_all = "kebab-case")]
 pub enum DivergenceReason {
     /// An input (the plant's state) or the law's torque is not a finite number.
-    NotFinite { what: String },
+    NotFinite {
+        /// Which number.
+        what: String,
+    },
     /// In the steady-state window, ‖e‖ exceeded the scenario's bound: the target is lost.
-    LostTarget { error_m: f64, bound_m: f64 },
+    LostTarget {
+        /// ‖e‖ \[m\].
+        error_m: f64,
+        /// The scenario's bound \[m\].
+        bound_m: f64,
+    },
     /// The law asked a torque above the scenario's sanity bound.
-    Torque { torque_nm: f64, bound_nm: f64 },
+    Torque {
+        /// The torque asked [N·m].
+        torque_nm: f64,
+        /// The scenario's bound [N·m].
+        bound_nm: f64,
+    },
 }
 
 impl std::fmt::Display for DivergenceReason {

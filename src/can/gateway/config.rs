@@ -83,7 +83,9 @@ fn default_restart_after_stop_ms() -> u32 {
 pub enum ConfigError {
     #[error("cannot read `{path}`: {source}")]
     Read {
+        /// The file at fault.
         path: PathBuf,
+        /// The cause.
         #[source]
         source: std::io::Error,
     },
@@ -93,33 +95,42 @@ pub enum ConfigError {
     Scenario(#[from] ScenarioError),
     #[error("`{path}`: DBC: {source}")]
     Dbc {
+        /// The file at fault.
         path: PathBuf,
+        /// The cause.
         #[source]
         source: PlanError,
     },
     #[error("`{path}`: profile `{profile}`: {source}")]
     Profile {
+        /// The file at fault.
         path: PathBuf,
         profile: &'static str,
         // Boxed: the largest variant by far, it would make every `Result<_, ConfigError>` 128 bytes.
+        /// The cause.
         #[source]
         source: Box<ProfileError>,
     },
     #[error("`{path}`: law: {source}")]
     Law {
+        /// The file at fault.
         path: PathBuf,
+        /// The cause.
         #[source]
         source: LawError,
     },
     #[error("`{path}`: scenario `{scenario}`: {source}")]
     Sensing {
+        /// The file at fault.
         path: PathBuf,
         scenario: PathBuf,
+        /// The cause.
         #[source]
         source: Box<SensingError>,
     },
     #[error("`{path}`: `{field}` {reason}")]
     Invalid {
+        /// The file at fault.
         path: PathBuf,
         field: &'static str,
         reason: String,

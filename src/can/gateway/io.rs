@@ -40,12 +40,15 @@ pub enum GatewayError {
     #[error("cannot open `{iface}`: {source}")]
     Open {
         iface: String,
+        /// The cause.
         #[source]
         source: std::io::Error,
     },
     #[error("cannot write `{path}`: {source}")]
     Write {
+        /// The file at fault.
         path: PathBuf,
+        /// The cause.
         #[source]
         source: std::io::Error,
     },

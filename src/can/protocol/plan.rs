@@ -31,6 +31,7 @@ pub enum PlanError {
     Signal {
         message: String,
         signal: String,
+        /// The cause.
         #[source]
         problem: SignalProblem,
     },

@@ -59,18 +59,22 @@ pub enum RobotError {
     #[error("cannot open `{iface}`: {source}")]
     Open {
         iface: String,
+        /// The cause.
         #[source]
         source: std::io::Error,
     },
     #[error("cannot write `{path}`: {source}")]
     Write {
+        /// The file at fault.
         path: PathBuf,
+        /// The cause.
         #[source]
         source: std::io::Error,
     },
     #[error("a sensor frame cannot be encoded at t = {t_s} s: {source}")]
     Encode {
         t_s: f64,
+        /// The cause.
         #[source]
         source: CodecError,
     },

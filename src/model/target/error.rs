@@ -10,6 +10,7 @@ pub enum TargetFileError {
     #[error("cannot read target file `{file}`: {source}")]
     Read {
         file: PathBuf,
+        /// The cause.
         #[source]
         source: std::io::Error,
     },
