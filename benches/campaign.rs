@@ -17,7 +17,7 @@ fn main() {
     println!(
         "campaign {}: {samples} samples × 5 laws, {} s each; {cores} logical CPUs",
         campaign.name(),
-        campaign.base.duration_s
+        campaign.base().duration_s
     );
     // CPU time beside wall time: on a machine shared with other jobs, wall time alone hides
     // whether the threads got their cores.
@@ -32,7 +32,7 @@ fn main() {
     for threads in thread_counts {
         let options = Options {
             samples,
-            seed: campaign.distribution.seed,
+            seed: campaign.distribution().seed,
             threads,
         };
         let (started, cpu0) = (Instant::now(), cpu_s());

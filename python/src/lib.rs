@@ -814,8 +814,8 @@ fn _campaign_info<'py>(py: Python<'py>, config: PathBuf) -> PyResult<Bound<'py, 
     let d = PyDict::new(py);
     d.set_item("name", c.name())?;
     d.set_item("config_hash", c.config_hash())?;
-    d.set_item("samples", c.distribution.samples)?;
-    d.set_item("seed", c.distribution.seed)?;
+    d.set_item("samples", c.distribution().samples)?;
+    d.set_item("seed", c.distribution().seed)?;
     Ok(d)
 }
 

@@ -16,7 +16,9 @@ use crate::rule::{Fields, Rule};
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Distribution {
+    /// The campaign's name (its lines and summary carry it).
     pub name: String,
+    /// One line on what it varies.
     pub description: String,
     /// The base scenario file, relative to the campaign file.
     pub base: PathBuf,
@@ -24,20 +26,28 @@ pub struct Distribution {
     pub samples: u64,
     /// Seed when the command line names none.
     pub seed: u64,
+    /// The slip's scale (`[slip]`).
     #[serde(default)]
     pub slip: SlipRanges,
+    /// The disturbance's scale (`[disturbance]`).
     #[serde(default)]
     pub disturbance: DisturbanceRanges,
+    /// The initial pose's offsets (`[start]`).
     #[serde(default)]
     pub start: StartRanges,
+    /// The laws' nominal model (`[model]`).
     #[serde(default)]
     pub model: ModelRanges,
+    /// The control period (`[control]`).
     #[serde(default)]
     pub control: ControlRanges,
+    /// The torque limit (`[actuator]`).
     #[serde(default)]
     pub actuator: ActuatorChoices,
+    /// The target's parameters (`[target]`).
     #[serde(default)]
     pub target: TargetRanges,
+    /// The sensors' rate and latency (`[sensors]`).
     #[serde(default)]
     pub sensors: SensorRanges,
 }
@@ -66,7 +76,9 @@ impl SensorRanges {
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Range {
+    /// The least value (the field's unit).
     pub min: f64,
+    /// The largest value.
     pub max: f64,
 }
 
@@ -94,6 +106,7 @@ impl Range {
 #[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct SlipRanges {
+    /// The factor on the amplitudes \[-\].
     pub scale: Option<Range>,
 }
 
@@ -101,6 +114,7 @@ pub struct SlipRanges {
 #[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct DisturbanceRanges {
+    /// The factor on the amplitudes \[-\].
     pub scale: Option<Range>,
 }
 
@@ -108,8 +122,11 @@ pub struct DisturbanceRanges {
 #[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct StartRanges {
+    /// Added to x \[m\].
     pub x_offset_m: Option<Range>,
+    /// Added to y \[m\].
     pub y_offset_m: Option<Range>,
+    /// Added to θ \[rad\].
     pub heading_offset_rad: Option<Range>,
 }
 
@@ -118,7 +135,9 @@ pub struct StartRanges {
 #[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct ModelRanges {
+    /// m̂/m \[-\].
     pub mass_factor: Option<Range>,
+    /// Î/I_G \[-\].
     pub inertia_factor: Option<Range>,
 }
 
@@ -127,7 +146,9 @@ pub struct ModelRanges {
 #[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct ControlRanges {
+    /// The control period \[s\].
     pub period_s: Option<Range>,
+    /// The plant's largest RK4 step \[s\].
     pub plant_step_max_s: Option<f64>,
 }
 
@@ -135,6 +156,7 @@ pub struct ControlRanges {
 #[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct ActuatorChoices {
+    /// The limits to choose from.
     pub torque_limit_nm: Option<Vec<TorqueLimit>>,
 }
 
@@ -144,9 +166,13 @@ pub struct ActuatorChoices {
 #[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct TargetRanges {
+    /// The circle's radius \[m\].
     pub radius_m: Option<Range>,
+    /// Its angular rate [rad/s].
     pub rate_rad_s: Option<Range>,
+    /// The drift's speed [m/s].
     pub drift_m_s: Option<Range>,
+    /// The drift's slope \[-\].
     pub drift_slope: Option<Range>,
 }
 
@@ -162,7 +188,9 @@ impl TargetRanges {
 /// A torque limit: `"none"` or a limit per wheel [N·m].
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum TorqueLimit {
+    /// `"none"`: no limit.
     Unlimited,
+    /// A limit per wheel [N·m].
     Nm(f64),
 }
 

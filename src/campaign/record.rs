@@ -16,10 +16,13 @@ use crate::sim::{Run, simulate};
 /// holds).
 #[derive(Debug, Clone, PartialEq)]
 pub enum RunOutcome {
+    /// It ran to the scenario's duration.
     Completed,
     /// The run produced a value it must not have, first at `at_s`.
     Diverged {
+        /// Why, as the line says it.
         reason: String,
+        /// When \[s\].
         at_s: f64,
     },
 }
@@ -27,10 +30,15 @@ pub enum RunOutcome {
 /// One line as read back.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Record {
+    /// The sample's number.
     pub sample: u64,
+    /// The law that ran.
     pub law: LawKind,
+    /// What the sample drew (the fields that differ from the base scenario).
     pub overrides: Overrides,
+    /// How the run ended.
     pub status: RunOutcome,
+    /// Its figures of merit.
     pub figures: LawFigures,
 }
 
@@ -138,22 +146,36 @@ pub(super) struct Identity<'a> {
 /// Why a line of results cannot be read back.
 #[derive(Debug, thiserror::Error)]
 pub enum LineError {
+    /// The line is not JSON, or not a campaign line's fields.
     #[error(transparent)]
     Json(#[from] serde_json::Error),
+    /// The line was written by another campaign or configuration.
     #[error(
         "written by campaign `{campaign}` with configuration {config_hash}, not \
          `{expected_campaign}` with {expected_hash} (the ranges or the base scenario changed)"
     )]
     OtherCampaign {
+        /// The line's campaign.
         campaign: String,
+        /// The line's fingerprint.
         config_hash: String,
+        /// This campaign's name.
         expected_campaign: String,
+        /// This campaign's fingerprint.
         expected_hash: String,
     },
+    /// The line was written with another seed.
     #[error("written with seed {seed}, not {expected}")]
-    OtherSeed { seed: u64, expected: u64 },
+    OtherSeed {
+        /// The line's seed.
+        seed: u64,
+        /// This run's seed.
+        expected: u64,
+    },
+    /// The status and the divergence fields disagree.
     #[error("a diverged run needs `reason` and `diverged_at_s`, a completed one neither")]
     Status,
+    /// The figures are not a JSON object.
     #[error(transparent)]
     Figures(#[from] NotAnObject),
 }

@@ -17,7 +17,9 @@ use crate::laws::LawKind;
 /// How many samples, under which seed, on how many threads.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct Options {
+    /// Samples 0..samples are run.
     pub samples: u64,
+    /// The campaign's seed (each sample draws from its own stream of it).
     pub seed: u64,
     /// Worker threads (at least 1).
     pub threads: usize,
@@ -26,19 +28,32 @@ pub struct Options {
 /// Jobs done out of the jobs to do (known lines are not jobs).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct Progress {
+    /// Jobs done.
     pub done: usize,
+    /// Jobs to do.
     pub total: usize,
 }
 
 /// Why a line kept from an earlier run cannot be merged with this one.
 #[derive(Debug, thiserror::Error)]
 pub enum ResumeReason {
+    /// The line cannot be read back.
     #[error(transparent)]
     Line(LineError),
+    /// The line's overrides are not what this campaign draws for its sample.
     #[error("sample {sample}'s overrides are not what this campaign draws for it")]
-    Overrides { sample: u64 },
+    Overrides {
+        /// The sample's number.
+        sample: u64,
+    },
+    /// Another line has the same sample and law with other results.
     #[error("sample {sample}, law {law} is already known with other results")]
-    Conflict { sample: u64, law: LawKind },
+    Conflict {
+        /// The sample's number.
+        sample: u64,
+        /// The law.
+        law: LawKind,
+    },
 }
 
 /// Lines of earlier runs of the same campaign and seed, by (sample, law).
@@ -173,6 +188,7 @@ impl Known {
         self.lines.len()
     }
 
+    /// No line is known.
     pub fn is_empty(&self) -> bool {
         self.lines.is_empty()
     }

@@ -24,28 +24,37 @@ pub struct Overrides {
     /// Added to the base's initial pose.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub start_x_offset_m: Option<f64>,
+    /// Added to the base's initial y \[m\].
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub start_y_offset_m: Option<f64>,
+    /// Added to the base's initial θ \[rad\].
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub start_heading_offset_rad: Option<f64>,
     /// The laws' m̂/m and Î/I_G.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub mass_factor: Option<f64>,
+    /// The laws' Î/I_G \[-\].
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub inertia_factor: Option<f64>,
+    /// The control period \[s\].
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub control_period_s: Option<f64>,
     /// RK4 steps per control period, set with the period (plant step ≤ `plant_step_max_s`).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub plant_substeps: Option<u32>,
+    /// The actuators' torque limit.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub torque_limit_nm: Option<TorqueLimit>,
+    /// The circle's radius \[m\].
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub target_radius_m: Option<f64>,
+    /// The circle's angular rate [rad/s].
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub target_rate_rad_s: Option<f64>,
+    /// The drift's speed [m/s].
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub target_drift_m_s: Option<f64>,
+    /// The drift's slope \[-\].
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub target_drift_slope: Option<f64>,
     /// The sensors' noise seed (drawn for every sample of a base with `[sensors]`).
@@ -54,8 +63,10 @@ pub struct Overrides {
     /// Factor on the sensors' noise.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub sensor_noise_scale: Option<f64>,
+    /// The localization's rate \[Hz\].
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub pose_rate_hz: Option<f64>,
+    /// The localization's latency \[s\].
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub pose_latency_s: Option<f64>,
 }

@@ -17,9 +17,13 @@ use crate::sim::json;
 /// p5, p50, p95 (linear interpolation between order statistics) and the maximum.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct Quantiles {
+    /// The 5th percentile (the values' unit).
     pub p5: f64,
+    /// The median.
     pub p50: f64,
+    /// The 95th percentile.
     pub p95: f64,
+    /// The largest value.
     pub max: f64,
 }
 
@@ -48,9 +52,13 @@ impl Quantiles {
 /// One law over the campaign.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct LawSummary {
+    /// The law.
     pub law: LawKind,
+    /// Its runs (one per sample).
     pub runs: usize,
+    /// How many diverged.
     pub diverged: usize,
+    /// diverged / runs \[-\].
     pub diverged_fraction: f64,
     /// Steady-state max ‖e‖ over the completed runs \[m\]; `None` if none completed.
     pub ss_max_norm_e_m: Option<Quantiles>,
@@ -77,41 +85,56 @@ pub struct ConditionSummary {
     pub key: String,
     /// "≥ 10".
     pub bound: String,
+    /// The bound's number (10 of "≥ 10").
     pub threshold: f64,
+    /// The fraction of samples where the condition holds \[-\].
     pub holds_fraction: f64,
     /// Over the samples where both laws completed; `None` if there are none.
     pub worst: Option<Worst>,
+    /// The ratio's quantiles over those samples.
     pub quantiles: Option<Quantiles>,
 }
 
 /// One claim over the campaign.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct ClaimSummary {
+    /// The claim's number.
     pub number: u8,
+    /// The claim's words.
     pub name: &'static str,
+    /// The fraction of samples where every condition holds \[-\].
     pub holds_fraction: f64,
     /// Samples where a law the claim compares diverged (the claim does not hold there).
     pub not_evaluated: usize,
+    /// The sample with the smallest margin, if any was evaluated.
     pub worst: Option<Worst>,
+    /// Each condition's summary, in the claim's order.
     pub conditions: Vec<ConditionSummary>,
 }
 
 /// A campaign's summary (the JSON file `<name>-summary.json`).
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Summary {
+    /// The campaign's name.
     pub campaign: String,
+    /// Its fingerprint (see [`Campaign::config_hash`](super::Campaign::config_hash)).
     pub config_hash: String,
+    /// The seed.
     pub seed: u64,
+    /// The samples summarized.
     pub samples: usize,
     /// Fraction of samples where all six claims hold together.
     pub all_claims_hold_fraction: f64,
+    /// Each claim's summary, in order.
     pub claims: Vec<ClaimSummary>,
+    /// Each law's summary, in [`LawKind::ALL`] order.
     pub laws: Vec<LawSummary>,
 }
 
 /// A campaign's records, with what the summary and the figure are made from.
 #[derive(Debug, Clone)]
 pub struct Report {
+    /// The summary.
     pub summary: Summary,
     /// Per condition, claims in order.
     pub(super) ratios: Vec<RatioValues>,

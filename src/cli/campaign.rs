@@ -48,8 +48,8 @@ pub(crate) fn campaign(args: &Args) -> Result<(), String> {
         None => std::thread::available_parallelism().map_or(1, |n| n.get()),
     };
     let options = Options {
-        samples: args.samples.unwrap_or(campaign.distribution.samples),
-        seed: args.seed.unwrap_or(campaign.distribution.seed),
+        samples: args.samples.unwrap_or(campaign.distribution().samples),
+        seed: args.seed.unwrap_or(campaign.distribution().seed),
         threads,
     };
     if options.samples == 0 {

@@ -26,6 +26,7 @@ pub fn velocity_terms(p: &RobotParams, v: &Vector2<f64>, slip: &Slip) -> Vector2
 /// The dynamics of one robot with its constant matrices computed once.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Dynamics {
+    /// The robot these are of.
     pub params: RobotParams,
     /// M [kg·m²].
     pub mass_matrix: Matrix2<f64>,

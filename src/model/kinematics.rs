@@ -10,8 +10,11 @@ use super::{Pose, RobotParams};
 /// ω = μ + ϑ (1.7).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct BodyTwist {
+    /// Ω: the speed of M along the robot's axis [m/s].
     pub forward_m_s: f64,
+    /// η̇: the lateral slip speed [m/s].
     pub lateral_m_s: f64,
+    /// ω: the yaw rate [rad/s].
     pub yaw_rate_rad_s: f64,
 }
 

@@ -9,6 +9,7 @@ use super::{Pose, TargetState};
 /// What the robot's sensors report at one instant; all a law ever sees of the plant.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct Measurement {
+    /// The instant \[s\].
     pub t_s: f64,
     /// Encoders: φ_R, φ_L \[rad\].
     pub wheel_angle_rad: Vector2<f64>,
@@ -23,13 +24,21 @@ pub struct Measurement {
 /// One sensor reading of a [`Measurement`] (time apart), in the layout's order.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub enum Reading {
+    /// φ_R \[rad\].
     WheelAngleR,
+    /// φ_L \[rad\].
     WheelAngleL,
+    /// φ̇_R [rad/s].
     WheelSpeedR,
+    /// φ̇_L [rad/s].
     WheelSpeedL,
+    /// θ̇ [rad/s].
     YawRate,
+    /// x of M \[m\].
     X,
+    /// y of M \[m\].
     Y,
+    /// θ \[rad\].
     Theta,
 }
 
@@ -45,6 +54,7 @@ impl Reading {
         Reading::Y,
         Reading::Theta,
     ];
+    /// How many readings there are.
     pub const COUNT: usize = Self::ALL.len();
 
     /// Position in the layout.
@@ -68,6 +78,7 @@ impl Reading {
 }
 
 impl Measurement {
+    /// The value of reading `r`.
     pub fn get(&self, r: Reading) -> f64 {
         match r {
             Reading::WheelAngleR => self.wheel_angle_rad[0],
@@ -81,6 +92,7 @@ impl Measurement {
         }
     }
 
+    /// Sets reading `r` to `value`.
     pub fn set(&mut self, r: Reading, value: f64) {
         let slot = match r {
             Reading::WheelAngleR => &mut self.wheel_angle_rad[0],
@@ -116,15 +128,22 @@ impl Measurement {
 /// One component of the target's known motion ([`TargetState`]), in the layout's order.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub enum TargetComponent {
+    /// x_D \[m\].
     X,
+    /// y_D \[m\].
     Y,
+    /// ẋ_D [m/s].
     Vx,
+    /// ẏ_D [m/s].
     Vy,
+    /// ẍ_D [m/s²].
     Ax,
+    /// ÿ_D [m/s²].
     Ay,
 }
 
 impl TargetComponent {
+    /// Every component, in the layout's order.
     pub const ALL: [TargetComponent; 6] = [
         TargetComponent::X,
         TargetComponent::Y,
@@ -133,12 +152,15 @@ impl TargetComponent {
         TargetComponent::Ax,
         TargetComponent::Ay,
     ];
+    /// How many components there are.
     pub const COUNT: usize = Self::ALL.len();
 
+    /// Position in the layout.
     pub const fn index(self) -> usize {
         self as usize
     }
 
+    /// The component's variable name, unit included (`target_vx_m_s`).
     pub const fn name(self) -> &'static str {
         match self {
             TargetComponent::X => "target_x_m",
@@ -152,6 +174,7 @@ impl TargetComponent {
 }
 
 impl TargetState {
+    /// The value of component `c`.
     pub fn get(&self, c: TargetComponent) -> f64 {
         match c {
             TargetComponent::X => self.pos_m[0],
@@ -163,6 +186,7 @@ impl TargetState {
         }
     }
 
+    /// Sets component `c` to `value`.
     pub fn set(&mut self, c: TargetComponent, value: f64) {
         let slot = match c {
             TargetComponent::X => &mut self.pos_m[0],
@@ -175,10 +199,12 @@ impl TargetState {
         *slot = value;
     }
 
+    /// The components in the layout's order.
     pub fn to_array(&self) -> [f64; TargetComponent::COUNT] {
         TargetComponent::ALL.map(|c| self.get(c))
     }
 
+    /// The state from its components in the layout's order.
     pub fn from_array(values: &[f64; TargetComponent::COUNT]) -> TargetState {
         let mut s = TargetState::default();
         for (c, &v) in TargetComponent::ALL.iter().zip(values) {

@@ -2,6 +2,7 @@
 //! the dynamics (1.23), slip and disturbance profiles, target trajectories and the plant.
 //!
 //! Pure functions of state and time: no I/O, no allocation.
+#![warn(missing_docs)]
 
 mod dynamics;
 mod kinematics;
@@ -34,8 +35,11 @@ use crate::rule::{BadValue, Rule};
 #[derive(Debug, Clone, Copy, PartialEq, Default, serde::Serialize, serde::Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Pose {
+    /// x of M \[m\].
     pub x_m: f64,
+    /// y of M \[m\].
     pub y_m: f64,
+    /// θ, the heading \[rad\].
     pub theta_rad: f64,
 }
 
@@ -43,18 +47,24 @@ pub struct Pose {
 /// (1.9–1.11)) and their time derivatives in m/s². Known to the plant only, never to a law.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct Slip {
+    /// [γ̇_R, γ̇_L, η̇] [m/s].
     pub velocity_m_s: Vector3<f64>,
+    /// Their time derivatives [m/s²].
     pub acceleration_m_s2: Vector3<f64>,
 }
 
 /// A model parameter that is not physical.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum ModelError {
+    /// A number outside its rule.
     #[error(transparent)]
     Value(#[from] BadValue),
+    /// A combination of fields that cannot work.
     #[error("`{field}`: {reason}")]
     Invalid {
+        /// The field's dotted name.
         field: &'static str,
+        /// What is wrong with it.
         reason: &'static str,
     },
 }

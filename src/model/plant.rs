@@ -12,8 +12,11 @@ use super::{
 #[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct PlantState {
+    /// The pose of M.
     pub pose: Pose,
+    /// φ_R, φ_L \[rad\].
     pub wheel_angle_rad: [f64; 2],
+    /// φ̇_R, φ̇_L [rad/s].
     pub wheel_speed_rad_s: [f64; 2],
 }
 
@@ -44,6 +47,7 @@ impl PlantState {
         }
     }
 
+    /// Checks every number is finite (naming the field of `[initial]`).
     pub fn validate(&self) -> Result<(), ModelError> {
         finite("initial.pose.x_m", self.pose.x_m)?;
         finite("initial.pose.y_m", self.pose.y_m)?;
@@ -73,6 +77,7 @@ pub struct Plant {
 }
 
 impl Plant {
+    /// The plant of `robot` at `initial` (t = 0) with its environment.
     pub fn new(
         robot: RobotParams,
         slip: SlipProfile,
@@ -107,10 +112,12 @@ impl Plant {
         })
     }
 
+    /// The plant's time \[s\].
     pub fn t_s(&self) -> f64 {
         self.t_s
     }
 
+    /// The plant's state now.
     pub fn state(&self) -> PlantState {
         PlantState::from_vector(&self.state)
     }
@@ -135,10 +142,12 @@ impl Plant {
         }
     }
 
+    /// The slip at `t_s` \[s\].
     pub fn slip_at(&self, t_s: f64) -> Slip {
         self.slip.at(t_s)
     }
 
+    /// The disturbance torques [τ_dR, τ_dL] at `t_s` \[s\] [N·m].
     pub fn disturbance_at(&self, t_s: f64) -> Vector2<f64> {
         self.disturbance.at(t_s)
     }

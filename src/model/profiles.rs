@@ -31,14 +31,18 @@ pub struct SlipProfile {
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct SlipPatch {
+    /// When the patch starts (w begins to rise) \[s\].
     pub start_s: f64,
+    /// When w begins to fall \[s\].
     pub end_s: f64,
+    /// The length of each ramp \[s\].
     pub ramp_s: f64,
     /// Slip multiplier on the patch [-].
     pub gain: f64,
 }
 
 impl SlipProfile {
+    /// Checks every number is finite and the patch, if any, physical (naming the field).
     pub fn validate(&self) -> Result<(), ModelError> {
         finite("slip.right_m_s", self.right_m_s)?;
         finite("slip.left_m_s", self.left_m_s)?;
@@ -110,14 +114,20 @@ fn raised_cosine(u: f64, ramp_s: f64) -> (f64, f64) {
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Disturbance {
+    /// A_R [N·m].
     pub right_amplitude_nm: f64,
+    /// A_L [N·m].
     pub left_amplitude_nm: f64,
+    /// Ω_d [rad/s].
     pub frequency_rad_s: f64,
+    /// φ_R \[rad\].
     pub right_phase_rad: f64,
+    /// φ_L \[rad\].
     pub left_phase_rad: f64,
 }
 
 impl Disturbance {
+    /// No disturbance.
     pub const NONE: Disturbance = Disturbance {
         right_amplitude_nm: 0.0,
         left_amplitude_nm: 0.0,
@@ -126,6 +136,7 @@ impl Disturbance {
         left_phase_rad: 0.0,
     };
 
+    /// Checks every number is finite (naming the field).
     pub fn validate(&self) -> Result<(), ModelError> {
         finite("disturbance.right_amplitude_nm", self.right_amplitude_nm)?;
         finite("disturbance.left_amplitude_nm", self.left_amplitude_nm)?;
@@ -134,6 +145,7 @@ impl Disturbance {
         finite("disturbance.left_phase_rad", self.left_phase_rad)
     }
 
+    /// τ_d at `t_s` \[s\] [N·m].
     pub fn at(&self, t_s: f64) -> Vector2<f64> {
         let wt = self.frequency_rad_s * t_s;
         Vector2::new(
@@ -148,8 +160,11 @@ impl Disturbance {
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Payload {
+    /// When the payload is put on \[s\].
     pub time_s: f64,
+    /// The mass's factor \[-\].
     pub mass_factor: f64,
+    /// The yaw inertia's factor (1 when absent) \[-\].
     #[serde(default = "one")]
     pub inertia_factor: f64,
 }
@@ -159,6 +174,7 @@ fn one() -> f64 {
 }
 
 impl Payload {
+    /// Checks the time is finite and the factors positive (naming the field).
     pub fn validate(&self) -> Result<(), ModelError> {
         finite("payload.time_s", self.time_s)?;
         positive("payload.mass_factor", self.mass_factor)?;

@@ -53,6 +53,7 @@ pub struct FileSpec {
     /// the wheels' `[wheel_limits]` give, and says so.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub time_scale: Option<f64>,
+    /// What the path must not exceed (`[target.limits]`), checked at load.
     pub limits: PathLimits,
 }
 

@@ -28,8 +28,11 @@ use super::{ModelError, finite, positive};
 /// "known motion" every law may use.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct TargetState {
+    /// [x_D, y_D] \[m\].
     pub pos_m: Vector2<f64>,
+    /// [ẋ_D, ẏ_D] [m/s].
     pub vel_m_s: Vector2<f64>,
+    /// [ẍ_D, ÿ_D] [m/s²].
     pub acc_m_s2: Vector2<f64>,
 }
 
@@ -39,8 +42,11 @@ pub struct TargetState {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(tag = "shape", rename_all = "kebab-case")]
 pub enum Trajectory {
+    /// `drift-circle`: the family (2.1).
     DriftCircle(DriftCircle),
+    /// `figure-eight`: a lemniscate.
     FigureEight(FigureEight),
+    /// `file`: samples or waypoints from a file.
     File(FileTarget),
 }
 
@@ -59,7 +65,9 @@ pub struct DriftCircle {
     pub radius_m: f64,
     /// υ: angular rate of the circular part [rad/s].
     pub rate_rad_s: f64,
+    /// x of the centre \[m\].
     pub x0_m: f64,
+    /// y of the centre \[m\].
     pub y0_m: f64,
 }
 
@@ -77,7 +85,9 @@ pub struct FigureEight {
     pub half_width_m: f64,
     /// ω: rate of the x motion (one figure per 2π/ω seconds) [rad/s].
     pub rate_rad_s: f64,
+    /// x of the centre \[m\].
     pub x0_m: f64,
+    /// y of the centre \[m\].
     pub y0_m: f64,
 }
 
@@ -101,6 +111,7 @@ impl Trajectory {
         y0_m: 0.5,
     });
 
+    /// Checks the shape's numbers (finite, a positive radius or size, naming the field).
     pub fn validate(&self) -> Result<(), ModelError> {
         match self {
             Trajectory::DriftCircle(c) => {

@@ -17,6 +17,7 @@ use super::TargetState;
 pub struct TargetSample {
     /// The instant the sample is for, on the control clock \[s\].
     pub at_s: f64,
+    /// D's position, velocity and acceleration.
     pub state: TargetState,
 }
 
@@ -31,10 +32,17 @@ pub struct TargetStream {
 /// A sample the stream cannot use.
 #[derive(Debug, Clone, Copy, PartialEq, thiserror::Error)]
 pub enum StreamError {
+    /// A value is NaN or infinite.
     #[error("a target sample with a value that is not a finite number")]
     NotFinite,
+    /// The sample is for an instant before the one held.
     #[error("a target sample for {at_s} s, before the one held (for {held_s} s)")]
-    Older { at_s: f64, held_s: f64 },
+    Older {
+        /// The sample's instant \[s\].
+        at_s: f64,
+        /// The held sample's instant \[s\].
+        held_s: f64,
+    },
 }
 
 impl TargetState {

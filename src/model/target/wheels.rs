@@ -44,6 +44,7 @@ pub struct TrackingGeometry {
 /// The wheels' motion at one instant of exact tracking.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct WheelMotion {
+    /// The instant \[s\].
     pub t_s: f64,
     /// φ̇_R, φ̇_L [rad/s].
     pub speed_rad_s: Vector2<f64>,
@@ -54,9 +55,13 @@ pub struct WheelMotion {
 /// The largest wheel speed and acceleration over a run, and when.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct WheelDemand {
+    /// The largest |φ̇| of either wheel [rad/s].
     pub max_speed_rad_s: f64,
+    /// When \[s\].
     pub speed_at_s: f64,
+    /// The largest |φ̈| of either wheel [rad/s²].
     pub max_accel_rad_s2: f64,
+    /// When \[s\].
     pub accel_at_s: f64,
 }
 
