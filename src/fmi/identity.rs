@@ -7,13 +7,17 @@ use crate::nets::{FNV_OFFSET, fnv1a_from};
 /// Which of the two models an instance is.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum ModelKind {
+    /// `WmrController`: the laws.
     Controller = 1,
+    /// `WmrRobot`: the plant with slip.
     Robot = 2,
 }
 
 impl ModelKind {
+    /// Both models.
     pub const ALL: [ModelKind; 2] = [ModelKind::Controller, ModelKind::Robot];
 
+    /// The model's name and identifier.
     pub fn name(self) -> &'static str {
         match self {
             ModelKind::Controller => "WmrController",
@@ -25,11 +29,14 @@ impl ModelKind {
 /// The FMI version a description or an instantiation is for.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum FmiVersion {
+    /// FMI 2.0.
     Fmi2,
+    /// FMI 3.0.
     Fmi3,
 }
 
 impl FmiVersion {
+    /// The version as the XML writes it (`2.0`).
     pub fn name(self) -> &'static str {
         match self {
             FmiVersion::Fmi2 => "2.0",
@@ -42,11 +49,14 @@ impl FmiVersion {
 /// (one model identifier, one binary, one token), the controller is co-simulation only.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Interface {
+    /// Co-simulation: the FMU steps itself.
     CoSimulation,
+    /// Model exchange: the importer integrates the states.
     ModelExchange,
 }
 
 impl Interface {
+    /// The interface's name in messages.
     pub fn name(self) -> &'static str {
         match self {
             Interface::CoSimulation => "co-simulation",

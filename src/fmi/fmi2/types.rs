@@ -1,5 +1,7 @@
 //! The FMI 2.0 C types, declared by hand; `fmu/abi-check` proves them equal to the official
 //! headers' (bindgen), so a mismatch fails the test suite.
+// The C types and constants of the FMI headers, named and documented as there.
+#![allow(missing_docs)]
 #![allow(non_camel_case_types, non_upper_case_globals, non_snake_case)]
 
 use std::ffi::{c_char, c_int, c_uint, c_void};

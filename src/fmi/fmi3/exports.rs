@@ -2,6 +2,9 @@
 //! each a thin shell over [`crate::fmi::instance::Instance`] run through
 //! `crate::fmi::guard::call`. Every `unsafe` here relies on the FMI safety contract written in
 //! `crate::fmi::guard`.
+// Each function is the FMI standard's of its name, documented there (and its shell's
+// behaviour in docs/fmu.md): no doc comment of its own.
+#![allow(missing_docs)]
 #![allow(non_snake_case, clippy::missing_safety_doc, clippy::too_many_arguments)]
 
 use std::ffi::c_char;

@@ -47,10 +47,15 @@ const ANY_ME: Modes = Modes::of(&[Inst, Init, Event, Cont, Term]);
 /// The FMI functions an instance answers, by what they do (one row per function or family).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Call {
+    /// fmi2SetupExperiment.
     SetupExperiment,
+    /// fmi2/fmi3EnterInitializationMode.
     EnterInitializationMode,
+    /// fmi2/fmi3ExitInitializationMode.
     ExitInitializationMode,
+    /// fmi2/fmi3Terminate.
     Terminate,
+    /// fmi2/fmi3DoStep.
     DoStep,
     /// fmi2Get{Real,Integer,Boolean,String}, fmi3Get{Float64,Int32,Int64,Boolean,String}.
     GetValues,
@@ -62,14 +67,21 @@ pub enum Call {
     EnterEventMode,
     /// fmi2NewDiscreteStates, fmi3UpdateDiscreteStates.
     UpdateDiscreteStates,
+    /// fmi2/fmi3EnterContinuousTimeMode.
     EnterContinuousTimeMode,
+    /// fmi2/fmi3CompletedIntegratorStep.
     CompletedIntegratorStep,
+    /// fmi2/fmi3SetTime.
     SetTime,
+    /// fmi2/fmi3SetContinuousStates.
     SetContinuousStates,
     /// fmi2GetDerivatives, fmi3GetContinuousStateDerivatives.
     GetDerivatives,
+    /// fmi2/fmi3GetEventIndicators.
     GetEventIndicators,
+    /// fmi2/fmi3GetContinuousStates.
     GetContinuousStates,
+    /// fmi2/fmi3GetNominalsOfContinuousStates.
     GetNominalsOfContinuousStates,
     /// fmi3GetNumberOfContinuousStates, fmi3GetNumberOfEventIndicators.
     GetNumberOf,

@@ -36,6 +36,7 @@ use crate::sensors::{EncoderSample, FrameAssembler, GyroSample, PoseSample, Sens
 /// The outputs' values, in [`output`](o) order.
 type Outputs = [f64; o::COUNT];
 
+/// `WmrController`'s running core: the laws behind the FMI.
 pub struct Controller {
     /// The committed controller and the pending copy, `controllers[active]` and
     /// `controllers[1 − active]`: committing flips the index instead of moving them.

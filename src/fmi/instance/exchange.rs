@@ -43,6 +43,7 @@ impl Instance {
         }
     }
 
+    /// fmi2/fmi3EnterEventMode.
     pub fn enter_event_mode(&mut self) -> Result<(), Fail> {
         self.require(Call::EnterEventMode)?;
         self.mode = Mode::Event;
@@ -64,6 +65,7 @@ impl Instance {
         Ok(EventInfo { next_event_time })
     }
 
+    /// fmi2/fmi3EnterContinuousTimeMode.
     pub fn enter_continuous_time_mode(&mut self) -> Result<(), Fail> {
         self.require(Call::EnterContinuousTimeMode)?;
         self.mode = Mode::ContinuousTime;
@@ -75,6 +77,7 @@ impl Instance {
         self.require(Call::CompletedIntegratorStep)
     }
 
+    /// fmi2/fmi3SetTime: the plant to `t_s` \[s\].
     pub fn set_time(&mut self, t_s: f64) -> Result<(), Fail> {
         let (robot, _) = self.robot(Call::SetTime)?;
         if !t_s.is_finite() {
@@ -101,6 +104,7 @@ impl Instance {
         Ok(())
     }
 
+    /// fmi2/fmi3GetContinuousStates into `out`.
     pub fn get_continuous_states(&mut self, out: &mut [f64]) -> Result<(), Fail> {
         let (robot, _) = self.robot(Call::GetContinuousStates)?;
         count("continuous states", out.len(), state::COUNT)?;
@@ -124,6 +128,7 @@ impl Instance {
         Ok(())
     }
 
+    /// fmi2/fmi3GetNominalsOfContinuousStates into `out`.
     pub fn get_nominals(&mut self, out: &mut [f64]) -> Result<(), Fail> {
         self.require(Call::GetNominalsOfContinuousStates)?;
         count("nominals", out.len(), state::COUNT)?;

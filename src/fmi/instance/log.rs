@@ -20,21 +20,33 @@ pub(crate) const CATEGORIES: &[(&str, &str)] = &[
     ("logAll", "everything"),
 ];
 
+/// The importer's logging function, as the FMI version passes it.
 pub enum Callback {
+    /// None given: nothing is logged.
     None,
+    /// FMI 2.0's `logger` of `fmi2CallbackFunctions`.
     Fmi2 {
+        /// The function.
         logger: t2::fmi2CallbackLogger,
+        /// The importer's `componentEnvironment`, passed back.
         env: *mut c_void,
     },
+    /// FMI 3.0's `logMessage`.
     Fmi3 {
+        /// The function.
         log: t3::fmi3LogMessageCallback,
+        /// The importer's `instanceEnvironment`, passed back.
         env: *mut c_void,
     },
 }
 
+/// An instance's logger: the callback, the instance's name and which categories are on.
 pub struct Logger {
+    /// The importer's function.
     pub callback: Callback,
+    /// The instance's name, passed with every message.
     pub instance_name: CString,
+    /// Whether logging is on (`loggingOn`).
     pub on: bool,
     /// Enabled categories; empty: all.
     pub categories: Vec<String>,
@@ -66,6 +78,7 @@ impl Logger {
         }
     }
 
+    /// Whether a message of `category` is logged.
     pub fn enabled(&self, category: &str) -> bool {
         self.on
             && (self.categories.is_empty()
@@ -75,6 +88,7 @@ impl Logger {
                     .any(|c| c == category || c == "logAll"))
     }
 
+    /// Logs `message` under `category` if enabled (errors always).
     pub fn log(&self, status: Status, category: &str, message: &str) {
         let always = matches!(status, Status::Error | Status::Fatal);
         if !(always || self.enabled(category)) {

@@ -31,21 +31,29 @@ pub use slot::Slot;
 /// The FMI status codes, `fmi2Status` and `fmi3Status` (the same numbers in 2.0 and 3.0).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Status {
+    /// The call succeeded.
     Ok = 0,
+    /// It succeeded, with a message worth reading.
     Warning = 1,
+    /// Its result cannot be used (a step refused); the instance can go on.
     Discard = 2,
+    /// It failed; the instance can be reset or freed.
     Error = 3,
+    /// It failed and the instance cannot be used any more.
     Fatal = 4,
 }
 
 /// A call that did not succeed: its status and why.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Fail {
+    /// The status the C function returns.
     pub status: Status,
+    /// What the importer's logger is told.
     pub message: String,
 }
 
 impl Fail {
+    /// A failure with status `Error`.
     pub fn error(message: impl Into<String>) -> Fail {
         Fail {
             status: Status::Error,
@@ -70,15 +78,22 @@ impl From<StateFormatError> for Fail {
 /// alternates Event Mode and Continuous-Time Mode.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Mode {
+    /// After instantiation, before initialization.
     Instantiated = 0,
+    /// Initialization Mode.
     Initialization = 1,
+    /// Step Mode (co-simulation).
     Step = 2,
+    /// After terminate.
     Terminated = 3,
+    /// Event Mode (model exchange).
     Event = 4,
+    /// Continuous-Time Mode (model exchange).
     ContinuousTime = 5,
 }
 
 impl Mode {
+    /// The mode's name in messages.
     pub fn name(self) -> &'static str {
         match self {
             Mode::Instantiated => "the instantiated state",
@@ -90,6 +105,7 @@ impl Mode {
         }
     }
 
+    /// The mode of its code (its discriminant), if one is.
     pub fn from_code(code: u32) -> Option<Mode> {
         [
             Mode::Instantiated,
@@ -116,7 +132,9 @@ impl Mode {
 /// Either model. (An instance lives on the heap; the size difference does not matter.)
 #[allow(clippy::large_enum_variant)]
 pub enum AnyModel {
+    /// `WmrController`.
     Controller(Slot<Controller>),
+    /// `WmrRobot`.
     Robot(Slot<Robot>),
 }
 
@@ -142,6 +160,7 @@ impl AnyModel {
         }
     }
 
+    /// Which model it is.
     pub fn kind(&self) -> ModelKind {
         match self {
             AnyModel::Controller(_) => ModelKind::Controller,
@@ -167,6 +186,7 @@ impl AnyModel {
 /// A saved FMU state: the serialized bytes themselves (no pointer into the instance), so
 /// get/set and serialize/deserialize are the same thing.
 pub struct SavedState {
+    /// The serialized state (checked by its CRC-32 when restored).
     pub bytes: Vec<u8>,
 }
 
@@ -224,6 +244,7 @@ impl Instance {
         }
     }
 
+    /// Logs `message` to the importer under the category `logEvents`.
     pub fn log_event(&self, message: &str) {
         self.logger.log(Status::Ok, "logEvents", message);
     }
@@ -328,6 +349,7 @@ impl Instance {
         Ok(())
     }
 
+    /// fmi2/fmi3Terminate: to the terminated state.
     pub fn terminate(&mut self) -> Result<(), Fail> {
         self.require(Call::Terminate)?;
         self.mode = Mode::Terminated;
@@ -335,6 +357,8 @@ impl Instance {
         Ok(())
     }
 
+    /// fmi2/fmi3Reset: back to the instantiated state with the default configuration (the baked
+    /// scenario or the built-in circle).
     pub fn reset(&mut self) {
         self.model = AnyModel::new(self.model.kind(), self.baked.as_ref());
         self.mode = Mode::Instantiated;
@@ -342,11 +366,13 @@ impl Instance {
         self.log_event("reset");
     }
 
+    /// fmi2/fmi3DoStep: from `t` by `h` \[s\].
     pub fn do_step(&mut self, t: f64, h: f64) -> Result<(), Fail> {
         self.require(Call::DoStep)?;
         with_slot!(&mut self.model, s => s.do_step(t, h))
     }
 
+    /// fmi2/fmi3GetFMUState: the instance's state as bytes.
     pub fn save(&self) -> Result<SavedState, Fail> {
         if self.poisoned {
             return Err(Fail::error(
@@ -374,12 +400,14 @@ impl Instance {
         Ok(())
     }
 
+    /// The Real (Float64) variable `vr`.
     pub fn get_real(&mut self, vr: u32) -> Result<f64, Fail> {
         self.require(Call::GetValues)?;
         let mode = self.mode;
         with_slot!(&mut self.model, s => s.get_real(vr, mode))
     }
 
+    /// Sets the Real (Float64) variable `vr`, if the mode admits it.
     pub fn set_real(&mut self, vr: u32, v: f64) -> Result<(), Fail> {
         self.require(Call::SetValues)?;
         let mode = self.mode;
@@ -391,6 +419,7 @@ impl Instance {
         self.get_int(vr, Type::Integer)
     }
 
+    /// Sets the Integer variable `vr` (FMI 2.0: an Enumeration too).
     pub fn set_integer(&mut self, vr: u32, v: i32) -> Result<(), Fail> {
         self.set_int(vr, i64::from(v), Type::Integer)
     }
@@ -400,6 +429,7 @@ impl Instance {
         self.get_int(vr, Type::Enumeration).map(i64::from)
     }
 
+    /// Sets the Enumeration variable `vr` (FMI 3.0, through Int64).
     pub fn set_enumeration(&mut self, vr: u32, v: i64) -> Result<(), Fail> {
         // The value as given: the range check (and its message) sees it whole.
         self.set_int(vr, v, Type::Enumeration)
@@ -417,22 +447,26 @@ impl Instance {
         with_slot!(&mut self.model, s => s.set_integer(vr, v, mode, ty, fmi2))
     }
 
+    /// The Boolean variable `vr`.
     pub fn get_boolean(&mut self, vr: u32) -> Result<bool, Fail> {
         self.require(Call::GetValues)?;
         with_slot!(&mut self.model, s => s.get_boolean(vr))
     }
 
+    /// Sets the Boolean variable `vr`.
     pub fn set_boolean(&mut self, vr: u32, v: bool) -> Result<(), Fail> {
         self.require(Call::SetValues)?;
         let mode = self.mode;
         with_slot!(&mut self.model, s => s.set_boolean(vr, v, mode))
     }
 
+    /// The String variable `vr` (the scenario parameter).
     pub fn get_string(&mut self, vr: u32) -> Result<String, Fail> {
         self.require(Call::GetValues)?;
         with_slot!(&mut self.model, s => s.get_string(vr))
     }
 
+    /// Sets the String variable `vr` (loads the scenario it names).
     pub fn set_string(&mut self, vr: u32, v: &str) -> Result<(), Fail> {
         self.require(Call::SetValues)?;
         let mode = self.mode;

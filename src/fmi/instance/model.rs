@@ -7,9 +7,12 @@ use crate::fmi::variables::{ScenarioConfig, States, Terminal, Var};
 
 /// A model behind the FMI: its configuration type, its table and its running core.
 pub trait Model: Sized {
+    /// Its parameters.
     type Config: ScenarioConfig + Clone + PartialEq + 'static;
+    /// Which model it is.
     const KIND: ModelKind;
 
+    /// Its variables.
     fn table() -> &'static [Var<Self::Config>];
     /// The groups of variables importers connect as one (terminalsAndIcons.xml).
     fn terminals() -> &'static [Terminal];
@@ -71,5 +74,6 @@ pub trait Model: Sized {
     ) -> Result<Self::Config, StateFormatError>;
     /// The evolving state (time first), as numbers.
     fn state_words(&self) -> Vec<f64>;
+    /// Restores what [`Model::state_words`] saved.
     fn set_state_words(&mut self, words: &[f64]) -> Result<(), StateFormatError>;
 }

@@ -25,6 +25,7 @@ use crate::sensors::{LatestSamples, Sensors};
 /// event by adding steps lands within rounding of it (60 000 additions of 1 ms: ~1e-11 s).
 pub(crate) const EVENT_TIME_TOLERANCE_S: f64 = 1e-9;
 
+/// `WmrRobot`'s running core: the plant with slip, its sensors.
 pub struct Robot {
     plant: Plant,
     h_s: f64,
@@ -170,6 +171,7 @@ impl Robot {
         Vector2::new(inputs[i::TAU_R], inputs[i::TAU_L])
     }
 
+    /// The plant's time \[s\].
     pub fn plant_time(&self) -> f64 {
         self.plant.t_s()
     }
@@ -180,10 +182,12 @@ impl Robot {
         self.measured = self.plant.measure();
     }
 
+    /// The continuous states, in [`state`] order.
     pub fn continuous_states(&self) -> [f64; state::COUNT] {
         to_states(&self.plant.state())
     }
 
+    /// Sets the continuous states (model exchange: the importer's integrator).
     pub fn set_continuous_states(&mut self, x: &[f64; state::COUNT]) {
         self.plant.set_state(self.plant.t_s(), from_states(x));
         self.measured = self.plant.measure();

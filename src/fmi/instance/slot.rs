@@ -26,13 +26,19 @@ pub(crate) const STEP_TOLERANCE: f64 = 1e-9;
 /// CPU here. A longer step is refused (split it into several).
 pub(crate) const MAX_STEP_WORK: u64 = 10_000_000;
 
+/// One model's instance data behind the FMI: its configuration, inputs, running core and
+/// experiment times.
 pub struct Slot<M: Model> {
+    /// The parameters' values.
     pub config: M::Config,
     /// The parameters set so far, in order (not saved in an FMU state).
     overrides: Vec<(&'static Var<M::Config>, Override)>,
+    /// The inputs' values, in the table's input order.
     pub inputs: Vec<f64>,
     inputs_set: Vec<bool>,
+    /// The running core, from the end of initialization on.
     pub core: Option<M>,
+    /// The experiment's start time \[s\].
     pub start_time: f64,
     /// The stop time the importer defined, if it did: no step may end after it.
     pub stop_time: Option<f64>,
@@ -184,6 +190,7 @@ impl<M: Model> Slot<M> {
         Ok(())
     }
 
+    /// The Real variable `vr` in `mode`.
     pub fn get_real(&mut self, vr: u32, mode: Mode) -> Result<f64, Fail> {
         let var = Self::var(vr, Type::Real)?;
         match &var.access {
@@ -216,6 +223,7 @@ impl<M: Model> Slot<M> {
         }
     }
 
+    /// Sets the Real variable `vr` in `mode`, if it admits it.
     pub fn set_real(&mut self, vr: u32, v: f64, mode: Mode) -> Result<(), Fail> {
         let var = Self::var(vr, Type::Real)?;
         Self::check_settable(var, mode)?;
@@ -255,6 +263,7 @@ impl<M: Model> Slot<M> {
         Ok(())
     }
 
+    /// The Integer or Enumeration (`ty`) variable `vr`.
     pub fn get_integer(&mut self, vr: u32, ty: Type, fmi2: bool) -> Result<i32, Fail> {
         match &Self::int_var(vr, ty, fmi2)?.access {
             Access::Integer { get, .. } => Ok(get(&self.config)),
@@ -262,6 +271,7 @@ impl<M: Model> Slot<M> {
         }
     }
 
+    /// Sets the Integer or Enumeration variable `vr` in `mode`, within its range.
     pub fn set_integer(
         &mut self,
         vr: u32,
@@ -292,6 +302,7 @@ impl<M: Model> Slot<M> {
         }
     }
 
+    /// The Boolean variable `vr`.
     pub fn get_boolean(&mut self, vr: u32) -> Result<bool, Fail> {
         match &Self::var(vr, Type::Boolean)?.access {
             Access::Boolean { get, .. } => Ok(get(&self.config)),
@@ -299,6 +310,7 @@ impl<M: Model> Slot<M> {
         }
     }
 
+    /// Sets the Boolean variable `vr` in `mode`.
     pub fn set_boolean(&mut self, vr: u32, v: bool, mode: Mode) -> Result<(), Fail> {
         let var = Self::var(vr, Type::Boolean)?;
         Self::check_settable(var, mode)?;
@@ -313,6 +325,7 @@ impl<M: Model> Slot<M> {
         }
     }
 
+    /// The String variable `vr`.
     pub fn get_string(&mut self, vr: u32) -> Result<String, Fail> {
         Self::var(vr, Type::String)?;
         Ok(self.config.scenario_path().to_string())

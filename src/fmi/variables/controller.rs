@@ -14,6 +14,7 @@ use crate::model::RobotParams;
 pub struct ControllerConfig {
     /// "" for the built-in circle, else an absolute path.
     pub scenario_path: String,
+    /// The scenario the parameters start from.
     pub scenario: Scenario,
     /// The robot the law believes in (the scenario's robot scaled by its uncertainty).
     pub nominal: RobotParams,
@@ -53,6 +54,7 @@ impl ScenarioConfig for ControllerConfig {
 }
 
 impl ControllerConfig {
+    /// The law the `law` parameter names.
     pub fn law_kind(&self) -> LawKind {
         usize::try_from(self.law)
             .ok()
@@ -72,43 +74,75 @@ pub mod input {
     use crate::laws::ControlInput;
     use crate::model::{Reading, TargetComponent};
 
+    /// The index of φ_R \[rad\].
     pub const WHEEL_ANGLE_R: usize = Reading::WheelAngleR.index();
+    /// The index of φ_L \[rad\].
     pub const WHEEL_ANGLE_L: usize = Reading::WheelAngleL.index();
+    /// The index of φ̇_R [rad/s].
     pub const WHEEL_SPEED_R: usize = Reading::WheelSpeedR.index();
+    /// The index of φ̇_L [rad/s].
     pub const WHEEL_SPEED_L: usize = Reading::WheelSpeedL.index();
+    /// The index of θ̇ [rad/s].
     pub const YAW_RATE: usize = Reading::YawRate.index();
+    /// The index of x of M \[m\].
     pub const X: usize = Reading::X.index();
+    /// The index of y of M \[m\].
     pub const Y: usize = Reading::Y.index();
+    /// The index of θ \[rad\].
     pub const THETA: usize = Reading::Theta.index();
+    /// The index of x_D \[m\].
     pub const TARGET_X: usize = ControlInput::target_index(TargetComponent::X);
+    /// The index of y_D \[m\].
     pub const TARGET_Y: usize = ControlInput::target_index(TargetComponent::Y);
+    /// The index of ẋ_D [m/s].
     pub const TARGET_VX: usize = ControlInput::target_index(TargetComponent::Vx);
+    /// The index of ẏ_D [m/s].
     pub const TARGET_VY: usize = ControlInput::target_index(TargetComponent::Vy);
+    /// The index of ẍ_D [m/s²].
     pub const TARGET_AX: usize = ControlInput::target_index(TargetComponent::Ax);
+    /// The index of ÿ_D [m/s²].
     pub const TARGET_AY: usize = ControlInput::target_index(TargetComponent::Ay);
     /// Where the raw sensor readings start ([`raw`](super::super::raw) layout).
     pub const RAW: usize = ControlInput::COUNT;
+    /// How many there are.
     pub const COUNT: usize = RAW + super::super::raw::COUNT;
 }
 
 /// Outputs, in the order of [`Access::Output`] indices.
 pub mod output {
+    /// The index of τ_R [N·m].
     pub const TAU_R: usize = 0;
+    /// The index of τ_L [N·m].
     pub const TAU_L: usize = 1;
+    /// The index of e1, the tracking error along the robot's axis \[m\].
     pub const E1: usize = 2;
+    /// The index of e2, across it \[m\].
     pub const E2: usize = 3;
+    /// The index of s1 = v1 − v_c1 [rad/s].
     pub const S1: usize = 4;
+    /// The index of s2 [rad/s].
     pub const S2: usize = 5;
+    /// The index of whether the estimator has its first pose.
     pub const READY: usize = 6;
+    /// The index of the estimated x \[m\].
     pub const EST_X: usize = 7;
+    /// The index of the estimated y \[m\].
     pub const EST_Y: usize = 8;
+    /// The index of the estimated θ \[rad\].
     pub const EST_THETA: usize = 9;
+    /// The index of the estimated φ̇_R [rad/s].
     pub const EST_WHEEL_SPEED_R: usize = 10;
+    /// The index of the estimated φ̇_L [rad/s].
     pub const EST_WHEEL_SPEED_L: usize = 11;
+    /// The index of the estimated γ̇_R [m/s].
     pub const EST_SLIP_R: usize = 12;
+    /// The index of the estimated γ̇_L [m/s].
     pub const EST_SLIP_L: usize = 13;
+    /// The index of the estimated η̇ [m/s].
     pub const EST_SLIP_LATERAL: usize = 14;
+    /// The index of the estimated gyro bias [rad/s].
     pub const EST_GYRO_BIAS: usize = 15;
+    /// How many there are.
     pub const COUNT: usize = 16;
 }
 
@@ -287,6 +321,8 @@ use super::raw as r;
 use input as i;
 use output as o;
 
+/// The controller's variables: its table, the single source of the XML, the value references and
+/// the C functions' access.
 pub static CONTROLLER: &[Var<ControllerConfig>] = &[
     Var::input(
         "wheel_angle_R",

@@ -19,6 +19,7 @@ pub trait ScenarioConfig: Sized {
     fn from_scenario(scenario_path: String, scenario: Scenario) -> Self;
     /// "" for the built-in circle, else an absolute path.
     fn scenario_path(&self) -> &str;
+    /// The scenario the configuration starts from.
     fn scenario(&self) -> &Scenario;
 
     /// The configuration an instance starts with: the built-in circle.
@@ -47,16 +48,22 @@ pub trait ScenarioConfig: Sized {
 /// A group of variables an importer connects as one (FMI 3.0 terminalsAndIcons.xml): the
 /// members are variable names of the model's table, matched by name (`plug`).
 pub struct Terminal {
+    /// The terminal's name.
     pub name: &'static str,
+    /// What it connects.
     pub description: &'static str,
+    /// Its variables' names.
     pub members: &'static [&'static str],
 }
 
 /// FMI causality (the subset these models use; FMI 3.0's `independent` time is implicit).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Causality {
+    /// `parameter`: set before initialization.
     Parameter,
+    /// `input`: set by the importer at any communication point.
     Input,
+    /// `output`: computed by the model.
     Output,
     /// Computed, neither input nor output: the state derivatives of model exchange.
     Local,
@@ -65,19 +72,25 @@ pub enum Causality {
 /// FMI variability.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Variability {
+    /// `fixed`: constant after initialization.
     Fixed,
+    /// `discrete`: changes at events (communication points) only.
     Discrete,
+    /// `continuous`: changes with time.
     Continuous,
 }
 
 /// FMI `initial`.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Initial {
+    /// `exact`: the start value is the value.
     Exact,
+    /// `calculated`: computed at initialization.
     Calculated,
 }
 
 impl Causality {
+    /// The XML attribute's value.
     pub fn name(self) -> &'static str {
         match self {
             Causality::Parameter => "parameter",
@@ -89,6 +102,7 @@ impl Causality {
 }
 
 impl Variability {
+    /// The XML attribute's value.
     pub fn name(self) -> &'static str {
         match self {
             Variability::Fixed => "fixed",
@@ -99,6 +113,7 @@ impl Variability {
 }
 
 impl Initial {
+    /// The XML attribute's value.
     pub fn name(self) -> &'static str {
         match self {
             Initial::Exact => "exact",
@@ -116,20 +131,29 @@ pub enum Access<C: 'static> {
     /// The derivative of the model's i-th continuous state ([`States`] order), computed by
     /// the model at the current time, states and inputs.
     Derivative(usize),
+    /// A Real parameter of the configuration.
     Real {
+        /// Reads it.
         get: fn(&C) -> f64,
+        /// Writes it.
         set: fn(&mut C, f64),
     },
     /// Set only with a value inside the row's `range` (checked before `set`). With an
     /// `enumeration`, the XML declares an Enumeration of that type (FMI 2.0: through the
     /// Integer functions; FMI 3.0: through the Int64 functions).
     Integer {
+        /// Reads it.
         get: fn(&C) -> i32,
+        /// Writes it.
         set: fn(&mut C, i32),
+        /// Its enumeration type, if it is one.
         enumeration: Option<&'static EnumType>,
     },
+    /// A Boolean parameter of the configuration.
     Boolean {
+        /// Reads it.
         get: fn(&C) -> bool,
+        /// Writes it.
         set: fn(&mut C, bool),
     },
     /// The scenario file parameter (setting it loads the file).
@@ -138,26 +162,36 @@ pub enum Access<C: 'static> {
 
 /// An enumeration type (TypeDefinitions): its name and its items (name, value, description).
 pub struct EnumType {
+    /// The type's name.
     pub name: &'static str,
+    /// What it enumerates.
     pub description: &'static str,
+    /// Its items: name, value, description.
     pub items: &'static [(&'static str, i32, &'static str)],
 }
 
 /// One row of a model's table.
 pub struct Var<C: 'static> {
+    /// The variable's name.
     pub name: &'static str,
     /// Value reference, the same in FMI 2.0 and 3.0 (FMI 3.0's `time` is VR 0).
     pub vr: u32,
+    /// Its causality.
     pub causality: Causality,
+    /// Its variability.
     pub variability: Variability,
+    /// Its unit (one of the tables' `UNITS`), if it has one.
     pub unit: Option<&'static str>,
+    /// The unit an importer shows it in, if not `unit`.
     pub display_unit: Option<&'static str>,
+    /// What it is.
     pub description: &'static str,
     /// The declared `min` and `max` (inclusive): a set outside is refused, and the values a
     /// scenario file brings are checked against them when initialization ends.
     pub range: Option<(f64, f64)>,
     /// For outputs: what else than the inputs they depend on (ModelStructure).
     pub depends: Depends,
+    /// How its value is reached.
     pub access: Access<C>,
 }
 
@@ -191,10 +225,15 @@ pub type States = &'static [(&'static str, &'static str)];
 /// The scalar types the FMI sees.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Type {
+    /// A 64-bit float.
     Real,
+    /// A 32-bit integer.
     Integer,
+    /// An integer of an enumeration type.
     Enumeration,
+    /// A boolean.
     Boolean,
+    /// A string.
     String,
 }
 
@@ -207,6 +246,7 @@ impl<C> Var<C> {
         }
     }
 
+    /// The variable's scalar type.
     pub fn ty(&self) -> Type {
         match self.access {
             Access::Input(_) | Access::Output(_) | Access::Derivative(_) | Access::Real { .. } => {
@@ -355,7 +395,7 @@ pub(crate) use substeps_param;
 
 /// A start value, as written into the XML.
 #[derive(Debug, Clone, PartialEq)]
-pub enum Start {
+pub(crate) enum Start {
     Real(f64),
     Integer(i32),
     Boolean(bool),
@@ -385,7 +425,7 @@ macro_rules! real_param {
 pub(crate) use real_param;
 
 /// The table's start values, taken from the default configuration (the built-in circle).
-pub fn start_value<C>(
+pub(crate) fn start_value<C>(
     var: &Var<C>,
     config: &C,
     scenario_path: &str,
@@ -403,7 +443,7 @@ pub fn start_value<C>(
 
 /// The units the tables use, with their SI base-unit exponents (kg, m, s, rad) and display
 /// units (name, factor) — the `UnitDefinitions` of both XML versions.
-pub struct UnitDef {
+pub(crate) struct UnitDef {
     pub name: &'static str,
     pub kg: i32,
     pub m: i32,
@@ -412,7 +452,7 @@ pub struct UnitDef {
     pub display: &'static [(&'static str, f64)],
 }
 
-pub const UNITS: &[UnitDef] = &[
+pub(crate) const UNITS: &[UnitDef] = &[
     UnitDef {
         name: "s",
         kg: 0,

@@ -16,17 +16,29 @@ use nalgebra::Vector2;
 use crate::model::{Measurement, Pose};
 use crate::sensors::{EncoderSample, GyroSample, LatestSamples, PoseSample};
 
+/// The index of the right encoder's angle \[rad\].
 pub const ENCODER_ANGLE_R: usize = 0;
+/// The index of the left encoder's angle \[rad\].
 pub const ENCODER_ANGLE_L: usize = 1;
+/// The index of the right encoder's speed [rad/s].
 pub const ENCODER_SPEED_R: usize = 2;
+/// The index of the left encoder's speed [rad/s].
 pub const ENCODER_SPEED_L: usize = 3;
+/// The index of the encoders' stamp \[s\].
 pub const ENCODER_T: usize = 4;
+/// The index of the gyro's yaw rate [rad/s].
 pub const GYRO_YAW_RATE: usize = 5;
+/// The index of the gyro's stamp \[s\].
 pub const GYRO_T: usize = 6;
+/// The index of the pose's x \[m\].
 pub const POSE_X: usize = 7;
+/// The index of the pose's y \[m\].
 pub const POSE_Y: usize = 8;
+/// The index of the pose's θ \[rad\].
 pub const POSE_THETA: usize = 9;
+/// The index of the pose's stamp (when measured) \[s\].
 pub const POSE_T: usize = 10;
+/// How many there are.
 pub const COUNT: usize = 11;
 
 /// The variables' names, in layout order (both models' tables use them).

@@ -10,6 +10,7 @@ use crate::config::{Actuator, Scenario};
 pub struct RobotConfig {
     /// "" for the built-in circle, else an absolute path.
     pub scenario_path: String,
+    /// The scenario the parameters start from.
     pub scenario: Scenario,
 }
 
@@ -30,9 +31,13 @@ impl ScenarioConfig for RobotConfig {
     }
 }
 
+/// Inputs: the wheels' torques.
 pub mod input {
+    /// The index of τ_R [N·m].
     pub const TAU_R: usize = 0;
+    /// The index of τ_L [N·m].
     pub const TAU_L: usize = 1;
+    /// How many there are.
     pub const COUNT: usize = 2;
 }
 
@@ -45,28 +50,45 @@ pub mod output {
 
     /// Where the raw readings start.
     pub const RAW: usize = Reading::COUNT;
+    /// How many there are.
     pub const COUNT: usize = RAW + super::super::raw::COUNT;
 
+    /// The index of φ_R \[rad\].
     pub const WHEEL_ANGLE_R: usize = Reading::WheelAngleR.index();
+    /// The index of φ_L \[rad\].
     pub const WHEEL_ANGLE_L: usize = Reading::WheelAngleL.index();
+    /// The index of φ̇_R [rad/s].
     pub const WHEEL_SPEED_R: usize = Reading::WheelSpeedR.index();
+    /// The index of φ̇_L [rad/s].
     pub const WHEEL_SPEED_L: usize = Reading::WheelSpeedL.index();
+    /// The index of θ̇ [rad/s].
     pub const YAW_RATE: usize = Reading::YawRate.index();
+    /// The index of x of M \[m\].
     pub const X: usize = Reading::X.index();
+    /// The index of y of M \[m\].
     pub const Y: usize = Reading::Y.index();
+    /// The index of θ \[rad\].
     pub const THETA: usize = Reading::Theta.index();
 }
 
 /// The continuous states (model exchange), in the order of the plant's state vector
 /// ([`Plant::visit_state`](crate::model::Plant::visit_state)).
 pub mod state {
+    /// The index of x of M \[m\].
     pub const X: usize = 0;
+    /// The index of y of M \[m\].
     pub const Y: usize = 1;
+    /// The index of θ \[rad\].
     pub const THETA: usize = 2;
+    /// The index of φ_R \[rad\].
     pub const WHEEL_ANGLE_R: usize = 3;
+    /// The index of φ_L \[rad\].
     pub const WHEEL_ANGLE_L: usize = 4;
+    /// The index of φ̇_R [rad/s].
     pub const WHEEL_SPEED_R: usize = 5;
+    /// The index of φ̇_L [rad/s].
     pub const WHEEL_SPEED_L: usize = 6;
+    /// How many there are.
     pub const COUNT: usize = 7;
 }
 
@@ -156,6 +178,8 @@ const YAW_RATE_PARAMETERS: &[&str] = &[
     "slip_rise_time",
 ];
 
+/// The robot's variables: its table, the single source of the XML, the value references and the
+/// C functions' access.
 pub static ROBOT: &[Var<RobotConfig>] = &[
     input(
         "tau_R",
