@@ -320,7 +320,7 @@ fn stale_feedback_gives_zero_torque_within_three_periods_and_the_status_says_why
             last_run_us = t;
         }
     }
-    assert_eq!(bus.gateway.state, GatewayState::Run);
+    assert_eq!(bus.gateway.state(), GatewayState::Run);
     // The robot falls silent.
     bus.robot_heard = false;
     let mut zero_at = None;
@@ -364,10 +364,10 @@ fn after_a_bus_fault_no_torque_until_the_hold_passed_and_fresh_feedback_arrived(
     for _ in 0..50 {
         bus.cycle();
     }
-    assert_eq!(bus.gateway.state, GatewayState::Run);
+    assert_eq!(bus.gateway.state(), GatewayState::Run);
     let mut out = wmr::can::gateway::TxFrames::default();
     bus.gateway.on_fault(bus.t_us, Fault::BusOff, &mut out);
-    assert_eq!(bus.gateway.state, GatewayState::BusFault);
+    assert_eq!(bus.gateway.state(), GatewayState::BusFault);
     // During the hold: feedback keeps coming, but no torque frame at all.
     for k in 50..150 {
         let sent = torques(&bus.cycle());
@@ -382,7 +382,7 @@ fn after_a_bus_fault_no_torque_until_the_hold_passed_and_fresh_feedback_arrived(
         }
     }
     assert!(resumed.is_some(), "the gateway recovers");
-    assert_eq!(bus.gateway.state, GatewayState::Run);
+    assert_eq!(bus.gateway.state(), GatewayState::Run);
     assert_eq!(
         bus.gateway.counts.total(),
         0,
@@ -419,13 +419,13 @@ fn resumes_after_a_stale_hold(profile: ProfileKind) {
         bus.cycle();
     }
     let name = profile.name();
-    assert_eq!(bus.gateway.state, GatewayState::Run, "{name}");
+    assert_eq!(bus.gateway.state(), GatewayState::Run, "{name}");
     // 40 periods.
     bus.robot_heard = false;
     for _ in 0..40 {
         bus.cycle();
     }
-    assert_eq!(bus.gateway.state, GatewayState::Stale, "{name}");
+    assert_eq!(bus.gateway.state(), GatewayState::Stale, "{name}");
     bus.robot_heard = true;
     let after: Vec<f64> = (0..200).filter_map(|_| run_torque(&mut bus)).collect();
     assert!(
@@ -467,7 +467,7 @@ fn drive_fault_is_reported_held_and_recovered(profile: ProfileKind) {
         let frames = bus.cycle();
         let ran = run(&bus, &frames);
         let m = bus.gateway.masks(bus.t_us);
-        states.push((k, bus.gateway.state, m.drive_fault, ran));
+        states.push((k, bus.gateway.state(), m.drive_fault, ran));
     }
     let name = profile.name();
     // The robot's cycle count starts when its drives armed; the fault begins 1000 cycles after.
@@ -628,7 +628,7 @@ fn replayed_telemetry_is_the_gateways_steps(
         assert_eq!(number(m, "state"), f64::from(c.state as u8));
         assert_eq!(number(m, "ready"), f64::from(u8::from(c.health.ready)));
     }
-    assert!(layout_text.contains("/gateway.state"), "{layout_text}");
+    assert!(layout_text.contains("/gateway.state()"), "{layout_text}");
 }
 
 /// The drives' own states on `/drives`, one message per drive cycle (read back by the `mcap`

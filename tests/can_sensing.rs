@@ -506,7 +506,7 @@ fn a_poses_age_becomes_its_stamp_and_stale_future_or_unpaired_poses_are_counted_
     // Pose frames kept coming, but none with its age for 26 ms (> the pose's 25 ms timeout):
     // the pose is stale, and the drives were stopped.
     assert_eq!(h.core.masks(h.t_us()).stale, 0b0100);
-    assert_eq!(h.core.state, wmr::can::gateway::GatewayState::Stale);
+    assert_eq!(h.core.state(), wmr::can::gateway::GatewayState::Stale);
 }
 
 /// The shipped config of `profile` on `scenario`, written next to it (what `wmr replay` reads).

@@ -56,7 +56,7 @@ fn run(l: &Loaded, fault: &str) -> Stop {
         bus.cycle();
     }
     assert_eq!(
-        bus.gateway.state,
+        bus.gateway.state(),
         GatewayState::Run,
         "running before the e-stop"
     );
@@ -69,7 +69,7 @@ fn run(l: &Loaded, fault: &str) -> Stop {
     };
     for k in 0..ESTOP_FOR {
         let frames = bus.cycle();
-        if bus.gateway.state == want {
+        if bus.gateway.state() == want {
             s.state_after.get_or_insert(k);
         }
         s.law_torques_during += u64::from(law(&bus, &frames));
@@ -92,7 +92,7 @@ fn run(l: &Loaded, fault: &str) -> Stop {
     let restarts = bus.gateway.stop_counts().law_restarts;
     for k in 0..3000 {
         let frames = bus.cycle();
-        if law(&bus, &frames) && bus.gateway.state == GatewayState::Run {
+        if law(&bus, &frames) && bus.gateway.state() == GatewayState::Run {
             s.running_after_release.get_or_insert(k);
         }
     }
@@ -196,7 +196,7 @@ fn a_quick_stop_option_code_the_drive_refuses_is_a_named_startup_problem() {
             .any(|p| p.contains("0x605A") && p.starts_with("right")),
         "{problems:?}"
     );
-    assert_ne!(bus.gateway.state, GatewayState::Run);
+    assert_ne!(bus.gateway.state(), GatewayState::Run);
 }
 
 /// ODrive's Set_Limits goes out before arming with the configured limits: the velocity
@@ -213,7 +213,7 @@ fn odrive_set_limits_carries_the_configured_limits() {
     for _ in 0..500 {
         bus.cycle();
     }
-    assert_eq!(bus.gateway.state, GatewayState::Run);
+    assert_eq!(bus.gateway.state(), GatewayState::Run);
     let node = u16::from(l.config.wheels.right.node_id);
     let limits: Vec<(f32, f32)> = bus
         .sent
@@ -264,7 +264,7 @@ fn a_short_hold_keeps_the_law_a_long_one_and_an_estop_restart_it() {
         for _ in 0..n {
             bus.cycle();
         }
-        assert_eq!(bus.gateway.state, GatewayState::Stale);
+        assert_eq!(bus.gateway.state(), GatewayState::Stale);
         bus.robot_heard = true;
         let steps = bus.gateway.steps_run;
         while bus.gateway.steps_run == steps {
@@ -316,15 +316,15 @@ fn a_short_hold_keeps_the_law_a_long_one_and_an_estop_restart_it() {
     let mut estopped = false;
     for _ in 0..3000 {
         bus.cycle();
-        estopped |= bus.gateway.state == GatewayState::EStop;
-        if estopped && bus.gateway.state == GatewayState::Run {
+        estopped |= bus.gateway.state() == GatewayState::EStop;
+        if estopped && bus.gateway.state() == GatewayState::Run {
             break;
         }
     }
     let c = bus.gateway.stop_counts();
     eprintln!("after a 5 ms e-stop: {c:?}");
     assert!(estopped, "{c:?}");
-    assert_eq!(bus.gateway.state, GatewayState::Run, "{c:?}");
+    assert_eq!(bus.gateway.state(), GatewayState::Run, "{c:?}");
     assert_eq!(
         (
             c.stops,

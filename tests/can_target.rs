@@ -146,10 +146,10 @@ fn the_planner_lost_stops_the_drives_within_its_timeout_and_its_return_runs_them
             if lost_at.is_some() && back_at.is_none() {
                 law_during += u64::from(law);
             }
-            if bus.gateway.state == GatewayState::NoTarget && k >= 4000 {
+            if bus.gateway.state() == GatewayState::NoTarget && k >= 4000 {
                 lost_at.get_or_insert(k);
             }
-            if lost_at.is_some() && back_at.is_none() && bus.gateway.state == GatewayState::Run {
+            if lost_at.is_some() && back_at.is_none() && bus.gateway.state() == GatewayState::Run {
                 back_at = Some(k);
                 law_during -= u64::from(law); // the torque of the cycle that ran again
             }
@@ -168,7 +168,7 @@ fn the_planner_lost_stops_the_drives_within_its_timeout_and_its_return_runs_them
         assert!((5300..5300 + 300).contains(&back), "{back}");
         assert_eq!(c.target_timeouts, 1, "{c:?}");
         assert!(c.law_restarts >= 1, "{c:?}");
-        assert!(bus.gateway.state == GatewayState::Run);
+        assert!(bus.gateway.state() == GatewayState::Run);
     }
 }
 
@@ -184,7 +184,7 @@ fn without_a_target_the_drives_wait_at_zero_torque() {
         law += u64::from(bus.gateway.drives.run_torques(&plan, &frames).is_some());
     }
     assert_eq!((law, bus.gateway.steps_run), (0, 0));
-    assert_eq!(bus.gateway.state, GatewayState::NoTarget);
+    assert_eq!(bus.gateway.state(), GatewayState::NoTarget);
     assert!(
         bus.gateway.zero_frames >= 999,
         "{}",

@@ -7,6 +7,7 @@
 //! arming) depended on the tick's phase. Time jumps (a gap of more than [`JUMP_PERIODS`]
 //! periods, a step back) are reported, and never ticked through. Compared: the law's torques
 //! of every step, as the drive profile's command frames carry them, in order.
+#![warn(missing_docs)]
 
 use std::path::Path;
 
@@ -20,11 +21,16 @@ use crate::can::log::{Entry, LogError, LogLine, read_log};
 use crate::can::profile::DriveProfile;
 use crate::can::socket::BusError;
 
+/// What a replay found: the logged torques against those the replayed gateway computed.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct ReplayReport {
+    /// Frames the log says were received.
     pub rx_frames: u64,
+    /// Torque frames the log holds from the Run state.
     pub logged_run_torques: u64,
+    /// Those the replay sent.
     pub replayed_run_torques: u64,
+    /// How many of them are the logged ones to the bit.
     pub matching: u64,
     /// Largest difference between a logged and a replayed torque [N·m].
     pub max_abs_diff_nm: f64,
@@ -32,6 +38,7 @@ pub struct ReplayReport {
     pub first_mismatch: Option<(u64, [f64; 2], [f64; 2])>,
     /// Tick lines in the log (0: ticks were made at whole periods).
     pub ticks_logged: u64,
+    /// Where the log's time stamps jump.
     pub time_jumps: TimeJumps,
 }
 
@@ -67,12 +74,14 @@ impl TimeJumps {
         self.largest_us = self.largest_us.max(gap);
     }
 
+    /// Whether the log has a jump.
     pub fn any(&self) -> bool {
         self.forward + self.backward > 0
     }
 }
 
 impl ReplayReport {
+    /// Whether the replay sent every logged torque, each to the bit.
     pub fn reproduced(&self) -> bool {
         self.logged_run_torques > 0
             && self.logged_run_torques == self.replayed_run_torques
@@ -83,10 +92,13 @@ impl ReplayReport {
 /// Why a log could not be replayed.
 #[derive(Debug, thiserror::Error)]
 pub enum ReplayError {
+    /// The config cannot run a gateway.
     #[error(transparent)]
     Config(#[from] ConfigError),
+    /// The log cannot be read.
     #[error(transparent)]
     Log(#[from] LogError),
+    /// The telemetry cannot be written.
     #[error(transparent)]
     Telemetry(#[from] crate::record::TelemetryFileError),
 }

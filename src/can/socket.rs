@@ -2,6 +2,7 @@
 //! kernel filters for the ids the gateway uses, wait for a frame until an absolute deadline,
 //! send. Ids keep their kind (standard or extended) both ways. Times are CLOCK_REALTIME µs,
 //! the clock of SO_TIMESTAMPNS and of candump logs.
+#![warn(missing_docs)]
 
 use std::io;
 
@@ -81,15 +82,20 @@ impl BusError {
 /// An error frame: what it means, and its id bits (CAN_ERR_FLAG | class) and data for the log.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct ErrorFrame {
+    /// What it means.
     pub error: BusError,
+    /// Its id: CAN_ERR_FLAG | the error class bits.
     pub id_bits: u32,
+    /// Its data (the error's details).
     pub data: [u8; 8],
 }
 
 /// What waiting on the bus gave.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Rx {
+    /// A frame and its kernel receive time \[µs\].
     Frame(u64, Frame),
+    /// An error frame and its receive time \[µs\].
     Error(u64, ErrorFrame),
     /// The deadline passed.
     Deadline,
@@ -120,6 +126,7 @@ fn frame_of(d: &CanDataFrame) -> Frame {
     Frame::new(id, d.data())
 }
 
+/// A raw SocketCAN socket on one interface, with kernel receive time stamps (SO_TIMESTAMPNS).
 pub struct Bus {
     sock: CanSocket,
 }

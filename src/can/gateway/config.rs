@@ -81,6 +81,7 @@ fn default_restart_after_stop_ms() -> u32 {
 /// A config that cannot run a gateway.
 #[derive(Debug, thiserror::Error)]
 pub enum ConfigError {
+    /// The config cannot be read.
     #[error("cannot read `{path}`: {source}")]
     Read {
         /// The file at fault.
@@ -89,10 +90,18 @@ pub enum ConfigError {
         #[source]
         source: std::io::Error,
     },
+    /// Not TOML, or not a config's fields.
     #[error("`{path}`: {message}")]
-    Parse { path: PathBuf, message: String },
+    Parse {
+        /// The config file.
+        path: PathBuf,
+        /// What the parser says.
+        message: String,
+    },
+    /// The scenario it names cannot be used.
     #[error(transparent)]
     Scenario(#[from] ScenarioError),
+    /// The DBC it names cannot be used.
     #[error("`{path}`: DBC: {source}")]
     Dbc {
         /// The file at fault.
@@ -101,16 +110,19 @@ pub enum ConfigError {
         #[source]
         source: PlanError,
     },
+    /// The drive profile cannot work with this config.
     #[error("`{path}`: profile `{profile}`: {source}")]
     Profile {
         /// The file at fault.
         path: PathBuf,
+        /// The profile's name.
         profile: &'static str,
         // Boxed: the largest variant by far, it would make every `Result<_, ConfigError>` 128 bytes.
         /// The cause.
         #[source]
         source: Box<ProfileError>,
     },
+    /// The law cannot be built.
     #[error("`{path}`: law: {source}")]
     Law {
         /// The file at fault.
@@ -119,20 +131,25 @@ pub enum ConfigError {
         #[source]
         source: LawError,
     },
+    /// The scenario's sensors cannot be carried by the bus.
     #[error("`{path}`: scenario `{scenario}`: {source}")]
     Sensing {
         /// The file at fault.
         path: PathBuf,
+        /// The scenario file.
         scenario: PathBuf,
         /// The cause.
         #[source]
         source: Box<SensingError>,
     },
+    /// A combination of fields that cannot work.
     #[error("`{path}`: `{field}` {reason}")]
     Invalid {
         /// The file at fault.
         path: PathBuf,
+        /// The field's dotted name.
         field: &'static str,
+        /// What is wrong with it.
         reason: String,
     },
 }
@@ -140,9 +157,13 @@ pub enum ConfigError {
 /// A loaded config: the file's content, the scenario and the protocol plan it names.
 #[derive(Debug, Clone)]
 pub struct Loaded {
+    /// The config file.
     pub path: PathBuf,
+    /// Its content.
     pub config: GatewayConfig,
+    /// The scenario it names.
     pub scenario: Scenario,
+    /// The protocol plan of the DBC it names.
     pub plan: Plan,
 }
 
@@ -180,6 +201,7 @@ impl GatewayConfig {
         Ok(loaded)
     }
 
+    /// Reads and checks a config file, its scenario and its DBC.
     pub fn load(path: &Path) -> Result<Loaded, ConfigError> {
         let text = std::fs::read_to_string(path).map_err(|source| ConfigError::Read {
             path: path.to_path_buf(),

@@ -57,10 +57,15 @@ pub enum TargetSource {
 /// A fault the I/O layer reports.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Fault {
+    /// No fault.
     None = 0,
+    /// The interface is down.
     LinkDown = 1,
+    /// The transmit queue is full.
     TxQueueFull = 2,
+    /// The controller is bus-off.
     BusOff = 3,
+    /// Another CAN controller error.
     Controller = 4,
 }
 
@@ -82,14 +87,20 @@ impl Fault {
 /// What the status frame's masks say (bit 0 right drive, 1 left drive, 2 pose, 3 IMU).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub struct Masks {
+    /// Inputs whose frames stopped coming.
     pub stale: u8,
+    /// Inputs whose frames failed their checks.
     pub invalid: u8,
     /// Drives in fault (bit 0 right, 1 left).
     pub drive_fault: u8,
 }
 
+/// The gateway's pure core: frames in, frames out, the law in between, no I/O (the I/O layer,
+/// a test or a bench drives it with bus time).
 pub struct GatewayCore<P: DriveProfile = Drives> {
+    /// The protocol plan (from the DBC).
     pub plan: Plan,
+    /// The wmr protocol's signals in the plan.
     pub sig: WmrSignals,
     /// The pose and, with the estimator, its age.
     pose: PoseInput,
@@ -107,6 +118,7 @@ pub struct GatewayCore<P: DriveProfile = Drives> {
     /// The stops since the law first ran, and whether the law restarts after the one under
     /// way ([`super::stops`]).
     stops: StopRule,
+    /// The drives' master (the profile's gateway side).
     pub drives: P,
     /// Rejected input frames, by cause.
     pub counts: RejectCounts,
@@ -135,15 +147,18 @@ pub struct GatewayCore<P: DriveProfile = Drives> {
     /// The law was not stepped for one or more periods since its last step (a hold, an
     /// overrun): its next step follows a gap ([`Law::resume`]).
     gap: bool,
-    pub state: GatewayState,
-    pub fault: Fault,
+    // The state machine's: read through state() and fault(), changed only by the core.
+    pub(crate) state: GatewayState,
+    pub(crate) fault: Fault,
     fault_until_us: u64,
     status_counter: u8,
     /// The masks the last status frame carried.
     reported: Masks,
     next_status_us: u64,
     status_period_us: u64,
+    /// Control periods the law's step overran.
     pub overruns: u32,
+    /// Control steps the law ran.
     pub steps_run: u64,
     /// Frames the core asked the drives to hold torque with (zero or safe stop).
     pub zero_frames: u64,
@@ -363,6 +378,18 @@ impl<P: DriveProfile> GatewayCore<P> {
         self.period_us
     }
 
+    /// The gateway's state now.
+    pub fn state(&self) -> GatewayState {
+        self.state
+    }
+
+    /// The fault the I/O layer reported last (`None` once cleared).
+    pub fn fault(&self) -> Fault {
+        self.fault
+    }
+
+    /// The control steps recorded so far, as the native simulator records them (up to the
+    /// capacity the core was made with).
     pub fn records(&self) -> &[Sample] {
         &self.records
     }

@@ -20,7 +20,9 @@ use crate::can::socket::{Bus, BusError, Rx, now_us, sleep_until_us};
 /// Command-line options of a gateway run.
 #[derive(Debug, Clone, Default)]
 pub struct GatewayOptions {
+    /// The SocketCAN interface (`vcan0`, `can0`).
     pub iface: String,
+    /// Write every frame sent and received to this candump log.
     pub log: Option<PathBuf>,
     /// Stop by itself after this long \[s\].
     pub duration_s: Option<f64>,
@@ -35,15 +37,19 @@ pub struct GatewayOptions {
 /// Why a gateway could not run (or could not write its report).
 #[derive(Debug, thiserror::Error)]
 pub enum GatewayError {
+    /// The config cannot run a gateway.
     #[error(transparent)]
     Config(#[from] ConfigError),
+    /// The interface cannot be opened.
     #[error("cannot open `{iface}`: {source}")]
     Open {
+        /// The interface.
         iface: String,
         /// The cause.
         #[source]
         source: std::io::Error,
     },
+    /// The report cannot be written.
     #[error("cannot write `{path}`: {source}")]
     Write {
         /// The file at fault.
@@ -52,6 +58,7 @@ pub enum GatewayError {
         #[source]
         source: std::io::Error,
     },
+    /// The telemetry cannot be written.
     #[error(transparent)]
     Telemetry(#[from] crate::record::TelemetryFileError),
 }
@@ -65,9 +72,13 @@ extern "C" fn on_signal(_: libc::c_int) {
 /// Counters of the I/O side.
 #[derive(Debug, Clone, Copy, Default, Serialize)]
 pub struct IoCounts {
+    /// Frames the socket refused to send.
     pub tx_errors: u64,
+    /// Receive errors.
     pub rx_errors: u64,
+    /// Times the socket was opened again after a fault.
     pub reopens: u64,
+    /// CAN error frames received.
     pub error_frames: u64,
 }
 

@@ -32,14 +32,20 @@ impl Default for Histogram {
 /// Quantiles of a histogram \[µs\].
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
 pub struct Quantiles {
+    /// How many values.
     pub n: u64,
+    /// The median \[µs\].
     pub p50_us: u64,
+    /// The 99th percentile \[µs\].
     pub p99_us: u64,
+    /// The 99.9th percentile \[µs\].
     pub p999_us: u64,
+    /// The largest \[µs\].
     pub max_us: u64,
 }
 
 impl Histogram {
+    /// Counts one value `us` \[µs\] (beyond 0.1 s in the last bin).
     pub fn add(&mut self, us: u64) {
         if let Some(b) = self.bins.get_mut((us as usize).min(99_999)) {
             *b = b.saturating_add(1);
@@ -48,6 +54,7 @@ impl Histogram {
         self.max = self.max.max(us);
     }
 
+    /// The `q` quantile \[µs\] (the bin's lower edge; the largest value beyond the bins).
     pub fn quantile(&self, q: f64) -> u64 {
         let target = ((self.n as f64) * q).ceil().max(1.0) as u64;
         let mut acc = 0u64;
@@ -60,6 +67,7 @@ impl Histogram {
         self.max
     }
 
+    /// The median, 99th and 99.9th percentiles and the maximum.
     pub fn summary(&self) -> Quantiles {
         Quantiles {
             n: self.n,
@@ -74,8 +82,11 @@ impl Histogram {
 /// The law's figures over the steps the gateway ran.
 #[derive(Debug, Clone, Copy, Serialize)]
 pub struct FiguresReport {
+    /// The law's name.
     pub law: &'static str,
+    /// The last step's time \[s\].
     pub last_t_s: f64,
+    /// The figures of merit over the steps recorded.
     pub figures: Figures,
 }
 
@@ -83,6 +94,7 @@ pub struct FiguresReport {
 /// estimator's verdict on each pose it was given.
 #[derive(Debug, Clone, Copy, Serialize)]
 pub struct PosesReport {
+    /// The pose frames' pairing with their ages.
     pub frames: PoseFrameCounts,
     /// Applied at their measurement instant.
     pub applied: u64,
@@ -95,6 +107,7 @@ pub struct PosesReport {
 }
 
 impl PosesReport {
+    /// The report of the frames' pairing, the estimator's counters and its waiting steps.
     pub fn of(frames: PoseFrameCounts, estimator: PoseCounters, waiting_steps: u64) -> Self {
         PosesReport {
             frames,
@@ -114,22 +127,34 @@ pub struct GatewayReport {
     /// What keeps a drive from running, when something does at the end (a failed start-up
     /// step of a CiA 402 drive).
     pub drive_problems: Vec<String>,
+    /// Control steps the law ran.
     pub steps: u64,
+    /// Frames that held the drives' torque (zero or safe stop).
     pub zero_torque_frames: u64,
+    /// Rejected input frames, by cause.
     pub rejected: RejectCounts,
+    /// Control periods the law's step overran.
     pub overruns: u32,
+    /// Control steps refused because an input was not finite.
     pub refused_inputs: u32,
     /// Stops of the drives after the law first ran, e-stops, commander timeouts, drive
     /// faults, and how often the law restarted from its initial state.
     pub stopping: StopCounts,
     /// Frames the gateway could not encode (a NaN reaching a codec); none is sent.
     pub encode_errors: u32,
+    /// Frames the socket refused to send.
     pub tx_errors: u64,
+    /// Receive errors.
     pub rx_errors: u64,
+    /// Times the socket was opened again.
     pub reopens: u64,
+    /// CAN error frames received.
     pub error_frames: u64,
+    /// From a drive's frame received to the torque frame sent.
     pub latency_rx_to_tx: Quantiles,
+    /// How late the control tick woke.
     pub tick_lateness: Quantiles,
+    /// The law's figures of merit.
     pub figures: FiguresReport,
     /// With the estimator only.
     #[serde(skip_serializing_if = "Option::is_none")]

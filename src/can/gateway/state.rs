@@ -6,10 +6,15 @@
 pub enum GatewayState {
     /// No feedback yet, or the drives are starting (not yet accepting torque).
     Init = 0,
+    /// The law runs and its torques are sent.
     Run = 1,
+    /// An input's frames stopped coming: the drives hold.
     Stale = 2,
+    /// An input's frames fail their checks: the drives hold.
     Invalid = 3,
+    /// The I/O layer reports a bus fault.
     BusFault = 4,
+    /// An e-stop or the commander's timeout stopped the drives.
     Stopped = 5,
     /// A drive reports a fault (or its heartbeat is lost).
     DriveFault = 6,

@@ -46,7 +46,9 @@ struct Received {
 /// The planner's two frames, supervised, and the stream they feed.
 #[derive(Debug, Clone, Copy)]
 pub struct TargetInput {
+    /// The target frame's supervision.
     pub target: Protected,
+    /// The motion frame's supervision.
     pub motion: Protected,
     sig: TargetSignals,
     pair: FramePair<Position>,
@@ -54,6 +56,7 @@ pub struct TargetInput {
     /// When the last whole pair arrived.
     paired: Freshness,
     stream: TargetStream,
+    /// What became of the planner's frames.
     pub counts: TargetFrameCounts,
 }
 
@@ -81,6 +84,7 @@ impl TargetInput {
         self.paired.stale(now_us)
     }
 
+    /// Whether either frame fails its checks now.
     pub fn invalid(&self) -> bool {
         self.target.invalid() || self.motion.invalid()
     }

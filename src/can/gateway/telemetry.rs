@@ -56,7 +56,9 @@ const FIELDS: [&str; 13] = [
 /// which the gateway's state changed.
 #[derive(Debug, Clone, PartialEq)]
 pub struct TelemetryRequest {
+    /// The MCAP file.
     pub path: PathBuf,
+    /// How often a step is written.
     pub rate: TelemetryRate,
 }
 

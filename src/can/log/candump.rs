@@ -18,7 +18,9 @@ use crate::can::{CanId, Frame};
 /// Whether a logged frame was received or sent (candump's `R` and `T`).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum FrameDirection {
+    /// Received (`R`).
     Rx,
+    /// Sent (`T`).
     Tx,
 }
 
@@ -61,6 +63,7 @@ impl Line {
     }
 }
 
+/// Writes frames as candump log lines (`(t) iface id#data R|T`), buffered.
 pub struct LogWriter {
     out: BufWriter<File>,
     iface: [u8; 16],
@@ -68,6 +71,7 @@ pub struct LogWriter {
 }
 
 impl LogWriter {
+    /// A new log at `path` whose lines name `iface` (at most 16 bytes of it).
     pub fn create(path: &Path, iface: &str) -> io::Result<LogWriter> {
         let mut name = [0u8; 16];
         let n = iface.len().min(16);
@@ -151,6 +155,7 @@ impl LogWriter {
         )
     }
 
+    /// Writes out what is buffered.
     pub fn flush(&mut self) -> io::Result<()> {
         self.out.flush()
     }
@@ -159,6 +164,7 @@ impl LogWriter {
 /// What a log line holds.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Entry {
+    /// A data frame.
     Data(Frame),
     /// A remote (RTR) request on this id.
     Remote(CanId),
@@ -171,8 +177,11 @@ pub enum Entry {
 /// One parsed log line.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct LogLine {
+    /// The line's time stamp \[µs\].
     pub t_us: u64,
+    /// What it holds.
     pub entry: Entry,
+    /// Received or sent, if the line says.
     pub dir: Option<FrameDirection>,
 }
 
@@ -185,6 +194,7 @@ impl LogLine {
         }
     }
 
+    /// Sent by the logging node.
     pub fn is_tx(&self) -> bool {
         self.dir == Some(FrameDirection::Tx)
     }
@@ -198,16 +208,32 @@ impl LogLine {
 /// Why a log cannot be read.
 #[derive(Debug, thiserror::Error)]
 pub enum LogError {
+    /// The log cannot be read.
     #[error("cannot read `{path}`: {source}")]
-    Open { path: String, source: io::Error },
+    Open {
+        /// The log file.
+        path: String,
+        /// The cause.
+        source: io::Error,
+    },
+    /// A line is not a candump line.
     #[error("`{path}` line {line}: {source}")]
     Parse {
+        /// The log file.
         path: String,
+        /// The 1-based line.
         line: usize,
+        /// The cause.
         source: ParseError,
     },
+    /// A CAN FD frame (not used here).
     #[error("`{path}` line {line}: CAN FD frames are not used here")]
-    Fd { path: String, line: usize },
+    Fd {
+        /// The log file.
+        path: String,
+        /// The 1-based line.
+        line: usize,
+    },
 }
 
 fn can_id(id: Id) -> CanId {

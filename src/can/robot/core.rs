@@ -32,8 +32,10 @@ use crate::sensors::{LatestSamples, SensorFrame, Sensors};
 /// Why the robot node cannot run a scenario on this bus.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum RobotSetupError {
+    /// The DBC does not carry what the node needs.
     #[error(transparent)]
     Plan(#[from] PlanError),
+    /// The scenario's sensors cannot be carried by the bus.
     #[error(transparent)]
     Sensing(#[from] SensingError),
 }
@@ -41,11 +43,15 @@ pub enum RobotSetupError {
 /// What the robot node did.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
 pub struct RobotReport {
+    /// Control periods the plant ran.
     pub cycles: u64,
+    /// Torque commands the drives took.
     pub commands_accepted: u64,
+    /// Torque commands the drives refused (bad CRC, counter or length).
     pub commands_rejected: u64,
     /// Cycles the drives applied zero torque because no valid command came in time.
     pub watchdog_cycles: u64,
+    /// The plant's pose at the end.
     pub final_pose: crate::model::Pose,
 }
 
@@ -315,10 +321,12 @@ impl<E: DriveEmulator> RobotCore<E> {
         }
     }
 
+    /// The plant's state now.
     pub fn plant_state(&self) -> PlantState {
         self.plant.state()
     }
 
+    /// The plant's time \[s\].
     pub fn t_s(&self) -> f64 {
         self.plant.t_s()
     }
@@ -339,6 +347,7 @@ impl<E: DriveEmulator> RobotCore<E> {
         self.cycles
     }
 
+    /// What the node did so far.
     pub fn report(&self) -> RobotReport {
         let c = self.drives.counts();
         RobotReport {

@@ -7,14 +7,22 @@
 //! for COUNT cycles), `no-commander@…` (the commander's heartbeat silent for COUNT cycles), `no-target@…` (the planner's
 //! target frames silent for COUNT cycles).
 
+/// A fault the robot node injects (`--fault KIND@START_MS+COUNT`).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum FaultKind {
+    /// `drop-enc`: no drive feedback frame.
     DropEnc,
+    /// `bad-crc`: feedback frames with a wrong CRC.
     BadCrc,
+    /// `stale-counter`: the alive counter does not advance.
     StaleCounter,
+    /// `silence`: the node sends nothing.
     Silence,
+    /// `bad-length`: feedback frames too short.
     BadLength,
+    /// `out-of-range`: a wheel speed beyond the DBC's range.
     OutOfRange,
+    /// `drive-fault`: the right drive reports a fault.
     DriveFault,
     /// Every drive feedback frame sent twice (a drive answering another node's RTR poll, or
     /// a bridge that echoes): one cycle, not two.
@@ -27,24 +35,30 @@ pub enum FaultKind {
     NoTarget,
 }
 
+/// One fault over a run of control cycles.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct FaultPlan {
+    /// What fault.
     pub kind: FaultKind,
     /// First affected control cycle.
     pub start: u64,
+    /// How many cycles.
     pub count: u64,
 }
 
 /// A fault option that does not parse.
 #[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
 pub enum FaultParseError {
+    /// Not of the form `KIND@START_MS+COUNT` (the option).
     #[error("fault `{0}`: expected KIND@START_MS+COUNT")]
     Form(String),
+    /// An unknown kind (the option, the kind).
     #[error("fault `{0}`: unknown kind `{1}`")]
     Kind(String, String),
 }
 
 impl FaultPlan {
+    /// Parses `KIND@START_MS+COUNT`, the start turned into cycles of `period_us` \[µs\].
     pub fn parse(s: &str, period_us: u64) -> Result<FaultPlan, FaultParseError> {
         let err = || FaultParseError::Form(s.to_string());
         let (kind, rest) = s.split_once('@').ok_or_else(err)?;
@@ -71,6 +85,7 @@ impl FaultPlan {
         })
     }
 
+    /// Whether the fault is on in control cycle `cycle`.
     pub fn active(&self, cycle: u64) -> bool {
         cycle >= self.start && cycle < self.start + self.count
     }

@@ -22,12 +22,16 @@ use crate::can::protocol::{CodecError, Plan};
 use crate::can::socket::{Bus, Rx, now_us, sleep_until_us};
 use crate::config::Scenario;
 
+/// Command-line options of a robot node run.
 #[derive(Debug, Clone, Default)]
 pub struct RobotOptions {
+    /// The SocketCAN interface.
     pub iface: String,
+    /// Faults to inject, each `KIND@START_MS+COUNT` ([`FaultPlan::parse`]).
     pub faults: Vec<String>,
     /// Stop after this long of simulated time \[s\] (default: the scenario's duration).
     pub duration_s: Option<f64>,
+    /// Write every frame sent and received to this candump log.
     pub log: Option<PathBuf>,
     /// Write the true trajectory (t, x, y, θ, applied τ) as CSV here.
     pub trace: Option<PathBuf>,
@@ -39,6 +43,7 @@ pub struct RobotOptions {
     pub lockstep: bool,
     /// The drives' protocol and the wheels' drives (as in the gateway's config).
     pub profile: ProfileKind,
+    /// The wheels' drives.
     pub wheels: Wheels,
     /// CANopen: `external` = this node produces SYNC (the gateway then does not).
     pub sync: SyncProducer,
@@ -50,19 +55,25 @@ pub struct RobotOptions {
 /// Why the robot node could not run.
 #[derive(Debug, thiserror::Error)]
 pub enum RobotError {
+    /// A fault option does not parse.
     #[error(transparent)]
     Fault(#[from] FaultParseError),
+    /// The drive profile cannot work.
     #[error(transparent)]
     Profile(#[from] ProfileError),
+    /// The scenario cannot run on this bus.
     #[error(transparent)]
     Setup(#[from] RobotSetupError),
+    /// The interface cannot be opened.
     #[error("cannot open `{iface}`: {source}")]
     Open {
+        /// The interface.
         iface: String,
         /// The cause.
         #[source]
         source: std::io::Error,
     },
+    /// The log or the trace cannot be written.
     #[error("cannot write `{path}`: {source}")]
     Write {
         /// The file at fault.
@@ -71,8 +82,10 @@ pub enum RobotError {
         #[source]
         source: std::io::Error,
     },
+    /// A sensor frame cannot be encoded.
     #[error("a sensor frame cannot be encoded at t = {t_s} s: {source}")]
     Encode {
+        /// The plant's time \[s\].
         t_s: f64,
         /// The cause.
         #[source]
@@ -125,6 +138,8 @@ impl Io {
     }
 }
 
+/// Runs the robot node: the plant of `scenario` behind emulated drives and sensors on the
+/// bus, for the duration (`opts.duration_s`, default the scenario's); its report.
 pub fn run_robot(
     scenario: &Scenario,
     plan: &Plan,

@@ -69,7 +69,9 @@ pub struct Drive {
     fault_cause: bool,
     /// In a quick stop: the ramp's velocity reference [increments/s].
     qs_ref_inc_s: Option<f64>,
+    /// SDO requests answered.
     pub sdo_requests: u64,
+    /// RPDOs (torque commands) received.
     pub rpdos: u64,
 }
 
@@ -123,10 +125,12 @@ impl Drive {
         }
     }
 
+    /// The drive's CiA 402 state now.
     pub fn state(&self) -> State {
         self.state
     }
 
+    /// The drive's NMT state (its heartbeat byte).
     pub fn nmt(&self) -> u8 {
         self.nmt
     }
@@ -199,6 +203,7 @@ impl Drive {
         }
     }
 
+    /// Removes an injected fault's cause (a reset then clears the fault).
     pub fn clear_fault_cause(&mut self) {
         self.fault_cause = false;
     }

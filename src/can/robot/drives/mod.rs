@@ -17,9 +17,11 @@ use crate::model::Measurement;
 pub struct FeedbackFaults {
     /// No feedback frame at all this cycle (counters still advance: frames were lost).
     pub drop: bool,
+    /// A frame with a wrong CRC.
     pub bad_crc: bool,
     /// The alive counter does not advance.
     pub stale_counter: bool,
+    /// A frame shorter than its message.
     pub bad_length: bool,
     /// A wheel speed beyond the DBC range (still encodable).
     pub out_of_range: bool,
@@ -37,7 +39,9 @@ pub struct Applied {
 /// The commands the drives took and refused.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub struct CommandCounts {
+    /// Commands taken.
     pub accepted: u64,
+    /// Commands refused.
     pub rejected: u64,
 }
 
@@ -77,6 +81,7 @@ pub trait DriveEmulator {
     /// The right drive's fault cause present (`drive-fault@…`) or gone.
     fn drive_fault(&mut self, _on: bool) {}
 
+    /// The commands the drives took and refused so far.
     fn counts(&self) -> CommandCounts;
 
     /// A lockstep node must space these drives' cycles one real control period apart: their

@@ -75,13 +75,17 @@ pub struct OdriveEmulator {
     heartbeat_every: u64,
     telemetry_every: u64,
     k: u64,
+    /// Torque commands taken.
     pub accepted: u64,
+    /// Torque commands refused.
     pub rejected: u64,
     /// Watchdog expiries, per wheel.
     pub watchdog_trips: [u32; 2],
 }
 
 impl OdriveEmulator {
+    /// Two emulated ODrive axes for `wheels`, at control period `period_us` \[µs\] of bus time
+    /// ×`scale`.
     pub fn new(
         wheels: &Wheels,
         period_us: u64,

@@ -20,11 +20,14 @@ pub struct WmrEmulator {
     cmd_timeout_us: u64,
     cmd_counter: crate::can::protocol::CounterState,
     answered: bool,
+    /// Torque commands taken.
     pub accepted: u64,
+    /// Torque commands refused.
     pub rejected: u64,
 }
 
 impl WmrEmulator {
+    /// The wmr protocol's emulated drives on `plan`, bus time ×`scale`.
     pub fn new(plan: &Plan, scale: u32) -> Result<WmrEmulator, PlanError> {
         let sig = WmrDriveSignals::new(plan)?;
         let period = plan.control_period_us();
