@@ -48,8 +48,8 @@
 // extension (python/) and of the CAN face; everything else is `pub(crate)` or a private module
 // whose public items are re-exported (`rule`, `record`, `telemetry`: by `config` and `sim`).
 // Tests, benches and python/ use this API only (no back door: what they need is public and
-// documented). `unreachable_pub` (Cargo.toml) and tests/house.rs (the list of public modules)
-// keep it; docs/layout.md, "The public API".
+// documented). `unreachable_pub` and `missing_docs` (Cargo.toml) and tests/house.rs (the list
+// of public modules) keep it; docs/layout.md, "The public API".
 pub mod campaign;
 #[cfg(feature = "can")]
 pub mod can;

@@ -1,7 +1,6 @@
 //! The rules a configured number is checked against, written once for the scenario file, the
 //! model's parameters, the laws' gains and the networks, so that every face names a bad value
 //! the same way: "`laws.ch4.rho` must lie in (0, 1), got 1.5".
-#![warn(missing_docs)]
 
 use std::fmt;
 

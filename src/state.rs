@@ -1,6 +1,5 @@
 //! Saving and restoring the evolving state of a law or the plant as a flat list of numbers:
 //! what FMU state serialization and log replay need, with no pointer ever copied.
-#![warn(missing_docs)]
 
 /// A saved state that does not fit the law or plant it is restored into.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]

@@ -4,7 +4,6 @@
 //! figures. Sample i is a pure function of (seed, i), so the lines do not depend on the thread
 //! count and a run can be resumed or merged with another. A summary counts how often each of
 //! the six claims ([`crate::sim::claims`]) holds, and how the laws' figures are distributed.
-#![warn(missing_docs)]
 
 mod distribution;
 mod figure;

@@ -28,13 +28,17 @@ macro_rules! register_profiles {
         /// Which drives the robot has.
         #[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Deserialize)]
         pub enum ProfileKind {
-            $(#[serde(rename = $name)] $kind,)+
+            $(
+                #[doc = concat!("`", $name, "`.")]
+                #[serde(rename = $name)] $kind,
+            )+
         }
 
         impl ProfileKind {
             /// Every profile, in registration order.
             pub const ALL: &[ProfileKind] = &[$(ProfileKind::$kind,)+];
 
+            /// The profile's name, as a gateway config writes it.
             pub fn name(self) -> &'static str {
                 match self {
                     $(ProfileKind::$kind => $name,)+
@@ -66,7 +70,10 @@ macro_rules! register_profiles {
         // chase to every frame.
         #[allow(clippy::large_enum_variant)]
         pub enum Drives {
-            $($kind($master),)+
+            $(
+                #[doc = concat!("The `", $name, "` profile's.")]
+                $kind($master),
+            )+
         }
 
         impl Drives {
@@ -78,6 +85,7 @@ macro_rules! register_profiles {
                 }
             }
 
+            /// Which profile they are.
             pub fn kind(&self) -> ProfileKind {
                 match self {
                     $(Drives::$kind(_) => ProfileKind::$kind,)+
@@ -191,7 +199,10 @@ macro_rules! register_profiles {
         // One value per node, built once (as `Drives`).
         #[allow(clippy::large_enum_variant)]
         pub enum EmulatedDrives {
-            $($kind($emulator),)+
+            $(
+                #[doc = concat!("The `", $name, "` profile's.")]
+                $kind($emulator),
+            )+
         }
 
         impl EmulatedDrives {

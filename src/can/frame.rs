@@ -14,7 +14,9 @@ pub enum CanId {
 }
 
 impl CanId {
+    /// The largest 11-bit id.
     pub const MAX_STANDARD: u16 = 0x7FF;
+    /// The largest 29-bit id.
     pub const MAX_EXTENDED: u32 = 0x1FFF_FFFF;
 
     /// An 11-bit id; `None` above 0x7FF.
@@ -35,6 +37,7 @@ impl CanId {
         }
     }
 
+    /// Whether it is a 29-bit id.
     pub fn is_extended(self) -> bool {
         matches!(self, CanId::Extended(_))
     }
@@ -59,6 +62,7 @@ impl fmt::Display for CanId {
 /// A data frame with up to 8 bytes; `len` (the DLC) never exceeds 8.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub struct Frame {
+    /// The frame's id.
     pub id: CanId,
     len: u8,
     data: [u8; 8],
@@ -83,14 +87,17 @@ impl Frame {
         Frame::new(CanId::Standard(id & CanId::MAX_STANDARD), bytes)
     }
 
+    /// The data length (the DLC) \[bytes\].
     pub fn len(&self) -> usize {
         usize::from(self.len)
     }
 
+    /// No data.
     pub fn is_empty(&self) -> bool {
         self.len == 0
     }
 
+    /// The data.
     pub fn bytes(&self) -> &[u8] {
         self.data.get(..self.len()).unwrap_or(&self.data)
     }

@@ -7,7 +7,6 @@
 //! arming) depended on the tick's phase. Time jumps (a gap of more than [`JUMP_PERIODS`]
 //! periods, a step back) are reported, and never ticked through. Compared: the law's torques
 //! of every step, as the drive profile's command frames carry them, in order.
-#![warn(missing_docs)]
 
 use std::path::Path;
 

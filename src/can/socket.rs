@@ -2,7 +2,6 @@
 //! kernel filters for the ids the gateway uses, wait for a frame until an absolute deadline,
 //! send. Ids keep their kind (standard or extended) both ways. Times are CLOCK_REALTIME µs,
 //! the clock of SO_TIMESTAMPNS and of candump logs.
-#![warn(missing_docs)]
 
 use std::io;
 

@@ -14,13 +14,18 @@ use crate::can::{CanId, Frame};
 /// feedback (whatever the profile), the pose, the IMU.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Input {
+    /// The right drive's feedback.
     DriveR = 0,
+    /// The left drive's feedback.
     DriveL = 1,
+    /// The localization's pose.
     Pose = 2,
+    /// The IMU's yaw rate.
     Imu = 3,
 }
 
 impl Input {
+    /// The input's bit in the status frame's masks.
     pub fn bit(self) -> u8 {
         1 << self as u8
     }
@@ -29,24 +34,35 @@ impl Input {
 /// Why a frame was rejected.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Reject {
+    /// Another length than the DBC's.
     Length,
+    /// A wrong E2E CRC.
     Crc,
+    /// The alive counter repeated.
     Repeated,
+    /// The alive counter skipped (frames lost).
     Skipped,
+    /// A value outside its signal's range.
     Range,
 }
 
 /// Rejections by cause.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub struct RejectCounts {
+    /// [`Reject::Length`].
     pub length: u32,
+    /// [`Reject::Crc`].
     pub crc: u32,
+    /// [`Reject::Repeated`].
     pub repeated: u32,
+    /// [`Reject::Skipped`].
     pub skipped: u32,
+    /// [`Reject::Range`].
     pub range: u32,
 }
 
 impl RejectCounts {
+    /// All rejections.
     pub fn total(&self) -> u32 {
         self.length
             .saturating_add(self.crc)
@@ -55,6 +71,7 @@ impl RejectCounts {
             .saturating_add(self.range)
     }
 
+    /// Counts one rejection of cause `r`.
     pub fn add(&mut self, r: Reject) {
         let c = match r {
             Reject::Length => &mut self.length,
@@ -89,6 +106,7 @@ pub struct Freshness {
 }
 
 impl Freshness {
+    /// An input never seen, with a timeout of `timeout_us` \[µs\].
     pub fn new(timeout_us: u64) -> Freshness {
         Freshness {
             timeout_us,
@@ -97,11 +115,13 @@ impl Freshness {
         }
     }
 
+    /// A valid frame came at `t_us` \[µs\].
     pub fn valid(&mut self, t_us: u64) {
         self.last_valid_us = Some(t_us);
         self.last_rejected = false;
     }
 
+    /// A frame was rejected.
     pub fn rejected(&mut self) {
         self.last_rejected = true;
     }
@@ -112,6 +132,7 @@ impl Freshness {
             .is_none_or(|t| now_us.saturating_sub(t) > self.timeout_us)
     }
 
+    /// Whether the last frame was rejected.
     pub fn invalid(&self) -> bool {
         self.last_rejected
     }
@@ -153,10 +174,12 @@ impl Protected {
         })
     }
 
+    /// The message's CAN id.
     pub fn id(&self) -> CanId {
         self.id
     }
 
+    /// The message's index in the plan.
     pub fn msg(&self) -> usize {
         self.msg
     }
@@ -199,14 +222,17 @@ impl Protected {
         verdict
     }
 
+    /// No valid frame within the timeout at `now_us` \[µs\].
     pub fn stale(&self, now_us: u64) -> bool {
         self.fresh.stale(now_us)
     }
 
+    /// Whether the last frame was rejected.
     pub fn invalid(&self) -> bool {
         self.fresh.invalid()
     }
 
+    /// The last valid frame's signal values.
     pub fn values(&self) -> &Values {
         &self.values
     }
@@ -274,6 +300,7 @@ impl<T: Copy> FramePair<T> {
         }
     }
 
+    /// Forgets a first frame waiting for its second.
     pub fn clear(&mut self) {
         self.pending = None;
     }

@@ -12,10 +12,12 @@ pub struct TxFrames {
 }
 
 impl TxFrames {
+    /// Empties the list.
     pub fn clear(&mut self) {
         self.n = 0;
     }
 
+    /// Adds `f` (beyond 16 frames it is dropped).
     pub fn push(&mut self, f: Frame) {
         if let Some(slot) = self.frames.get_mut(self.n) {
             *slot = f;
@@ -23,6 +25,7 @@ impl TxFrames {
         }
     }
 
+    /// The frames, in order.
     pub fn as_slice(&self) -> &[Frame] {
         self.frames.get(..self.n).unwrap_or(&[])
     }

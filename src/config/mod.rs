@@ -2,7 +2,6 @@
 //! TOML with `base` inheritance). The rules its numbers are checked against sit below every
 //! layer that checks a number (`crate::rule`), so that the model, the networks and the laws
 //! need nothing from here.
-#![warn(missing_docs)]
 
 mod retime;
 mod scenario;

@@ -2,7 +2,6 @@
 //! with the state estimator (or, where a scenario says so, nothing) between the sensors and
 //! the law. The simulator, the FMU and the CAN gateway only translate their inputs into a
 //! [`SensorFrame`] and hand it here.
-#![warn(missing_docs)]
 
 use nalgebra::Vector2;
 

@@ -21,7 +21,6 @@
 //! error that the pose corrections pull back; here the robot's own slip kinematics (1.8) is the
 //! model and slip is estimated. Both handle lagged measurements the same way: a history of
 //! filter states and inputs, re-filtered from the late measurement's time stamp.
-#![warn(missing_docs)]
 
 mod history;
 mod pose;

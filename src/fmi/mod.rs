@@ -11,7 +11,6 @@
 //! - `package/`: zipping the four `.fmu` files.
 //!
 //! Control logic stays in the core (`laws`, `model`); this is glue.
-#![warn(missing_docs)]
 
 pub mod error;
 pub mod fmi2;

@@ -8,7 +8,6 @@
 //!
 //! A law sees only what sensors measure (encoders, gyro, localization) and the target's known
 //! motion; it never reads slip. A step allocates nothing and is deterministic.
-#![warn(missing_docs)]
 
 mod backstepping;
 mod baseline;

@@ -2,7 +2,6 @@
 //! the dynamics (1.23), slip and disturbance profiles, target trajectories and the plant.
 //!
 //! Pure functions of state and time: no I/O, no allocation.
-#![warn(missing_docs)]
 
 mod dynamics;
 mod kinematics;

@@ -9,7 +9,6 @@
 //! touch the heap. Usage per control step: call `forward(x)`, then
 //! `update(err, dt_s)`; the update is one explicit Euler step of length
 //! `dt_s` (seconds) using the activations cached by that `forward`.
-#![warn(missing_docs)]
 
 mod gwn;
 mod hash;

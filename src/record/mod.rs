@@ -2,7 +2,6 @@
 //! simulator's closed loop, the steps a CAN gateway ran), the figures of merit computed from
 //! them, the time series' columns, and the MCAP telemetry file both faces write. Below the
 //! faces, so that neither imports the other.
-#![warn(missing_docs)]
 
 pub(crate) mod columns;
 mod figures;

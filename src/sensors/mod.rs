@@ -7,7 +7,6 @@
 //!
 //! Pure functions of the true readings and a seed: no I/O, and no allocation after
 //! construction.
-#![warn(missing_docs)]
 
 mod encoder;
 mod gyro;

@@ -1,5 +1,4 @@
 //! The simulator: the native closed loop, figures of merit, CSV and plots.
-#![warn(missing_docs)]
 
 pub mod claims;
 mod claims_table;

@@ -1,7 +1,6 @@
 //! The gateway: input supervision and the frames ↔ measurement mapping (pure logic), the
 //! gateway's state machine (frames and times in, frames out; no sockets, so it is unit-tested
 //! and replayed bit for bit), its config, its SocketCAN loop and its report.
-#![warn(missing_docs)]
 
 mod config;
 mod core;

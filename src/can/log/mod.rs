@@ -1,6 +1,5 @@
 //! candump logs of every frame in and out, with the gateway's ticks (their replay through a
 //! law is `can::replay`).
-#![warn(missing_docs)]
 
 mod candump;
 

@@ -12,7 +12,9 @@ use crate::can::{CanId, Frame, TxFrames};
 /// What a profile's drives are built from: the bus's plan, the wheels' configs and the timing.
 #[derive(Debug, Clone, Copy)]
 pub struct DriveSetup<'a> {
+    /// The bus's protocol plan.
     pub plan: &'a Plan,
+    /// The wheels' drives.
     pub wheels: &'a Wheels,
     /// Timeouts stretched this many times (a slow bus under emulation; 1 is the real thing).
     pub scale: u32,
@@ -52,6 +54,7 @@ impl<'a> DriveSetup<'a> {
 pub struct PositionLsb {
     /// What carries the position (a DBC signal, a drive's increments), for an error message.
     pub source: String,
+    /// The resolution \[rad\].
     pub lsb_rad: f64,
 }
 
@@ -103,6 +106,7 @@ pub trait DriveProfile {
         [DriveStatus::UNKNOWN; 2]
     }
 
+    /// The drives' feedback health at `now_us` \[µs\]: stale, invalid, faulted.
     fn health(&self, now_us: u64) -> Health;
 
     /// When both wheels' feedback of a new drive cycle is in: by how many control periods the

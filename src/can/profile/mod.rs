@@ -29,14 +29,20 @@ pub use wheel::{Polarity, Wheel, WheelConfig, WheelState, Wheels};
 /// A drive configuration this profile cannot use.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum ProfileError {
+    /// The DBC does not carry the profile's messages.
     #[error(transparent)]
     Plan(#[from] PlanError),
+    /// A wheel's drive config this profile cannot use.
     #[error("wheels.{wheel}.{field}: {reason}")]
     Wheel {
+        /// `right` or `left`.
         wheel: &'static str,
+        /// The field.
         field: &'static str,
+        /// What is wrong with it.
         reason: String,
     },
+    /// The setup cannot work (what).
     #[error("{0}")]
     Setup(String),
 }
@@ -46,8 +52,10 @@ pub enum ProfileError {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum SyncProducer {
+    /// `gateway`: the gateway sends SYNC.
     #[default]
     Gateway,
+    /// `external`: another node does.
     External,
 }
 
@@ -84,8 +92,11 @@ pub enum DriveRx {
 /// The drives' health as the status frame reports it; bit 0 right, bit 1 left.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub struct Health {
+    /// Drives whose feedback stopped coming.
     pub stale: u8,
+    /// Drives whose last feedback was rejected.
     pub invalid: u8,
+    /// Drives in fault.
     pub fault: u8,
     /// Both drives accept torque now (CiA 402 operation enabled, ODrive closed loop).
     pub ready: bool,
@@ -104,7 +115,9 @@ pub struct DriveStatus {
     pub error: f64,
     /// ODrive's Get_Bus_Voltage_Current \[V\], \[A\], its Get_Torques estimate at the motor [N·m].
     pub bus_voltage_v: f64,
+    /// ODrive's bus current \[A\].
     pub bus_current_a: f64,
+    /// ODrive's torque estimate [N·m].
     pub torque_estimate_nm: f64,
 }
 

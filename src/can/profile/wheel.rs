@@ -9,11 +9,14 @@ use serde::Deserialize;
 /// Which wheel (index into the law's vectors: 0 = right, 1 = left).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Wheel {
+    /// The right wheel.
     Right = 0,
+    /// The left wheel.
     Left = 1,
 }
 
 impl Wheel {
+    /// Both, right first.
     pub const BOTH: [Wheel; 2] = [Wheel::Right, Wheel::Left];
 
     /// Its bit in the status frame's masks.
@@ -21,6 +24,7 @@ impl Wheel {
         1 << self as u8
     }
 
+    /// Its index into the law's vectors.
     pub fn index(self) -> usize {
         self as usize
     }
@@ -62,6 +66,7 @@ impl Default for Polarity {
 }
 
 impl Polarity {
+    /// +1 or −1.
     pub fn sign(self) -> f64 {
         f64::from(self.0)
     }
@@ -88,6 +93,7 @@ pub struct WheelConfig {
     /// Motor turns per wheel turn (≥ 1 for a reduction).
     #[serde(default = "one")]
     pub gear_ratio: f64,
+    /// +1, or −1 for a drive mounted the other way round.
     #[serde(default)]
     pub direction: Polarity,
     /// CiA 402: the motor's rated torque (0x6076) [N·m]; target torque is in per mille of it.
@@ -134,13 +140,16 @@ impl Default for WheelConfig {
 #[derive(Debug, Clone, Copy, PartialEq, Default, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Wheels {
+    /// `[wheels.right]`.
     #[serde(default)]
     pub right: WheelConfig,
+    /// `[wheels.left]`.
     #[serde(default)]
     pub left: WheelConfig,
 }
 
 impl Wheels {
+    /// The config of wheel `w`.
     pub fn get(&self, w: Wheel) -> &WheelConfig {
         match w {
             Wheel::Right => &self.right,
@@ -154,6 +163,7 @@ impl Wheels {
 pub struct WheelState {
     /// Continuous wheel angle \[rad\].
     pub angle_rad: f64,
+    /// Wheel speed [rad/s].
     pub speed_rad_s: f64,
 }
 

@@ -19,6 +19,7 @@ pub struct AngleUnwrap {
 }
 
 impl AngleUnwrap {
+    /// The continuous angle \[rad\] of the next wrapped sample.
     pub fn update(&mut self, wrapped: f64) -> f64 {
         let out = match self.last {
             None => {

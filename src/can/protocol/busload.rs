@@ -19,24 +19,35 @@ pub fn frame_bits_nominal(len: u8, extended: bool) -> u32 {
     8 * u32::from(len) + if extended { 67 } else { 47 }
 }
 
+/// One cyclic message's load.
 #[derive(Debug, Clone, PartialEq)]
 pub struct BusLoadRow {
+    /// The message's name.
     pub name: String,
+    /// Its id.
     pub id: crate::can::CanId,
+    /// Its length \[bytes\].
     pub len: u8,
+    /// How often it is sent \[Hz\].
     pub rate_hz: f64,
+    /// Its frame's length with worst-case bit stuffing \[bits\].
     pub worst_bits: u32,
     /// Share of the bus, worst case [%].
     pub worst_percent: f64,
+    /// Share of the bus without stuffing [%].
     pub nominal_percent: f64,
 }
 
 /// The load of every cyclic message and the total.
 #[derive(Debug, Clone, PartialEq)]
 pub struct BusLoad {
+    /// The bus's bit rate [bit/s].
     pub bitrate: u32,
+    /// Each cyclic message.
     pub rows: Vec<BusLoadRow>,
+    /// The total, worst case [%].
     pub worst_percent: f64,
+    /// The total without stuffing [%].
     pub nominal_percent: f64,
 }
 

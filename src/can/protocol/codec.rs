@@ -16,10 +16,23 @@ pub type Values = [f64; MAX_SIGNALS];
 /// Why a payload was refused or a value could not be packed.
 #[derive(Debug, Clone, Copy, PartialEq, thiserror::Error)]
 pub enum CodecError {
+    /// A payload of another length than the DBC's.
     #[error("length {got}, the DBC says {expected}")]
-    Length { expected: u8, got: u8 },
+    Length {
+        /// The DBC's length \[bytes\].
+        expected: u8,
+        /// The payload's \[bytes\].
+        got: u8,
+    },
+    /// A value outside its signal's raw range.
     #[error("signal {signal}: value {value} does not fit its raw range")]
-    Overflow { signal: usize, value: f64 },
+    Overflow {
+        /// The signal's index.
+        signal: usize,
+        /// The value.
+        value: f64,
+    },
+    /// The E2E CRC does not match.
     #[error("E2E CRC mismatch")]
     Crc,
 }

@@ -37,6 +37,7 @@ pub enum CounterCheck {
 }
 
 impl CounterCheck {
+    /// Whether the frame is taken (first or one step on).
     pub fn accepted(self) -> bool {
         matches!(self, CounterCheck::First | CounterCheck::Next)
     }
@@ -49,6 +50,7 @@ pub struct CounterState {
 }
 
 impl CounterState {
+    /// Checks `counter` (its low nibble) against the last one and remembers it.
     pub fn check(&mut self, counter: u8) -> CounterCheck {
         let counter = counter & 0x0F;
         let result = match self.last {

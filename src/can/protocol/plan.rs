@@ -18,27 +18,51 @@ pub enum PlanError {
     /// The I/O error as text: a plan error is `Clone` and `PartialEq` (the profiles' and the
     /// sensing config's errors wrap it, and tests compare them), which `std::io::Error` is not.
     #[error("cannot read `{path}`: {reason}")]
-    Read { path: String, reason: String },
+    Read {
+        /// The DBC file.
+        path: String,
+        /// What is wrong.
+        reason: String,
+    },
+    /// The DBC does not parse.
     #[error("DBC does not parse: {0}")]
     Parse(#[source] can_dbc::DbcError),
+    /// `Baudrate` out of range [bit/s].
     #[error("`Baudrate` {0} is out of range")]
     Bitrate(u64),
+    /// `WmrControlRateHz` out of range \[Hz\].
     #[error("`WmrControlRateHz` {0} is out of range")]
     ControlRate(u64),
+    /// A message this codec cannot use.
     #[error("message `{message}`: {reason}")]
-    Message { message: String, reason: String },
+    Message {
+        /// The message's name.
+        message: String,
+        /// What is wrong.
+        reason: String,
+    },
+    /// A signal this codec cannot use.
     #[error("signal `{message}.{signal}`: {problem}")]
     Signal {
+        /// The message's name.
         message: String,
+        /// The signal's name.
         signal: String,
         /// The cause.
         #[source]
         problem: SignalProblem,
     },
+    /// A message the protocol needs is missing (its name).
     #[error("DBC has no message `{0}`")]
     NoMessage(String),
+    /// A signal the protocol needs is missing.
     #[error("message `{message}` has no signal `{signal}`")]
-    NoSignal { message: String, signal: String },
+    NoSignal {
+        /// The message's name.
+        message: String,
+        /// The signal's name.
+        signal: String,
+    },
 }
 
 /// Why a DBC signal does not fit this codec or its message.
@@ -71,7 +95,9 @@ pub enum SignalProblem {
 /// How a signal's bits hold its raw value.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum RawKind {
+    /// An unsigned integer.
     Unsigned,
+    /// A two's-complement integer.
     Signed,
     /// IEEE 754 binary32 (`SIG_VALTYPE_ … : 1`), as ODrive sends positions and torques.
     Float32,
@@ -81,18 +107,25 @@ pub enum RawKind {
 /// linearly.
 #[derive(Debug, Clone, PartialEq)]
 pub struct SignalPlan {
+    /// The signal's name.
     pub name: String,
     /// Position of the least significant bit in the 64-bit little-endian payload.
     pub start_bit: u32,
+    /// Its length \[bits\].
     pub size: u32,
+    /// How its bits hold the raw value.
     pub kind: RawKind,
+    /// physical = raw × factor + offset.
     pub factor: f64,
+    /// See `factor`.
     pub offset: f64,
     /// Physical range from the DBC; a value outside it is invalid.
     pub min: f64,
+    /// The range's upper end.
     pub max: f64,
     /// The raw integer range the signal's bits carry.
     pub raw_min: f64,
+    /// Its upper end.
     pub raw_max: f64,
 }
 
@@ -133,25 +166,33 @@ impl SignalPlan {
 pub struct E2e {
     /// DataIDList = 16 × this DataID.
     pub data_id: u8,
+    /// The CRC's signal index.
     pub crc_signal: usize,
+    /// The alive counter's signal index.
     pub counter_signal: usize,
 }
 
 /// One message of the DBC with its timing and protection.
 #[derive(Debug, Clone, PartialEq)]
 pub struct MessagePlan {
+    /// The message's name.
     pub name: String,
+    /// Its CAN id.
     pub id: CanId,
+    /// Its length \[bytes\].
     pub len: u8,
     /// `GenMsgCycleTime` \[ms\] as µs; 0 = not cyclic.
     pub cycle_us: u32,
     /// `WmrTimeoutUs`: the receiver's timeout; 0 = none.
     pub timeout_us: u32,
+    /// Its E2E protection, if any.
     pub e2e: Option<E2e>,
+    /// Its signals.
     pub signals: Vec<SignalPlan>,
 }
 
 impl MessagePlan {
+    /// The index of the signal `name`.
     pub fn signal(&self, name: &str) -> Result<usize, PlanError> {
         self.signals
             .iter()
@@ -166,6 +207,7 @@ impl MessagePlan {
 /// The whole protocol.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Plan {
+    /// The messages.
     pub messages: Vec<MessagePlan>,
     /// `Baudrate` [bit/s].
     pub bitrate: u32,
@@ -335,6 +377,7 @@ impl Plan {
         1.0 / f64::from(self.control_rate_hz.max(1))
     }
 
+    /// The index of the message `name`.
     pub fn message(&self, name: &str) -> Result<usize, PlanError> {
         self.messages
             .iter()

@@ -4,7 +4,6 @@
 //!
 //! "Robot" here is this emulated node on the bus; the plant it runs is `model::Plant`, the
 //! same one the FMU exports as `WmrRobot` (`fmi::instance::robot`).
-#![warn(missing_docs)]
 
 mod core;
 pub mod drives;

@@ -55,45 +55,72 @@ pub const ODRIVE_DBC: &str = include_str!("../../../../can-dbc/odrive.dbc");
 
 /// Axis states (ODrive's `AxisState`).
 pub const AXIS_STATE_IDLE: u32 = 1;
+/// Closed-loop control.
 pub const AXIS_STATE_CLOSED_LOOP: u32 = 8;
 /// Controller modes.
 pub const CONTROL_MODE_TORQUE: u32 = 1;
+/// Input mode: passthrough.
 pub const INPUT_MODE_PASSTHROUGH: u32 = 1;
 /// Axis error bits.
 pub const ERROR_WATCHDOG_TIMER_EXPIRED: u32 = 0x0100_0000;
+/// An e-stop was requested.
 pub const ERROR_ESTOP_REQUESTED: u32 = 0x0200_0000;
 
 /// The messages of one axis (node 0's, shifted to the axis' node) and their signals.
 #[derive(Debug, Clone)]
 pub struct AxisMessages {
+    /// `Heartbeat`.
     pub heartbeat: MessagePlan,
+    /// `Get_Encoder_Estimates`.
     pub estimates: MessagePlan,
+    /// `Set_Axis_State`.
     pub set_state: MessagePlan,
+    /// `Set_Controller_Mode`.
     pub set_mode: MessagePlan,
+    /// `Set_Input_Torque`.
     pub set_torque: MessagePlan,
+    /// `Clear_Errors`.
     pub clear_errors: MessagePlan,
+    /// `Estop`.
     pub estop: MessagePlan,
+    /// `Set_Limits`.
     pub set_limits: MessagePlan,
+    /// `Get_Bus_Voltage_Current`.
     pub bus: MessagePlan,
+    /// `Get_Torques`.
     pub torques: MessagePlan,
 }
 
 /// Signal indices, the same for every axis.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct OdriveSignals {
+    /// `Heartbeat.Axis_Error`.
     pub axis_error: usize,
+    /// `Heartbeat.Axis_State`.
     pub axis_state: usize,
+    /// `Get_Encoder_Estimates.Pos_Estimate`.
     pub pos: usize,
+    /// `Get_Encoder_Estimates.Vel_Estimate`.
     pub vel: usize,
+    /// `Set_Axis_State.Axis_Requested_State`.
     pub requested_state: usize,
+    /// `Set_Controller_Mode.Control_Mode`.
     pub control_mode: usize,
+    /// `Set_Controller_Mode.Input_Mode`.
     pub input_mode: usize,
+    /// `Set_Input_Torque.Input_Torque`.
     pub input_torque: usize,
+    /// `Set_Limits.Velocity_Limit`.
     pub velocity_limit: usize,
+    /// `Set_Limits.Current_Limit`.
     pub current_limit: usize,
+    /// `Get_Bus_Voltage_Current.Bus_Voltage`.
     pub bus_voltage: usize,
+    /// `Get_Bus_Voltage_Current.Bus_Current`.
     pub bus_current: usize,
+    /// `Get_Torques.Torque_Target`.
     pub torque_target: usize,
+    /// `Get_Torques.Torque_Estimate`.
     pub torque_estimate: usize,
 }
 
@@ -123,6 +150,7 @@ impl AxisMessages {
 }
 
 impl OdriveSignals {
+    /// The signals' indices in the ODrive plan.
     pub fn new(plan: &Plan) -> Result<OdriveSignals, PlanError> {
         let sig = |m: &str, s: &str| plan.messages[plan.message(m)?].signal(s);
         Ok(OdriveSignals {
@@ -191,11 +219,15 @@ enum Phase {
 pub struct AxisTelemetry {
     /// Get_Bus_Voltage_Current frames decoded, and the last values \[V\], \[A\].
     pub bus_frames: u64,
+    /// The bus voltage \[V\].
     pub bus_voltage_v: f64,
+    /// The bus current \[A\].
     pub bus_current_a: f64,
     /// Get_Torques frames decoded, and the last values at the motor [N·m].
     pub torque_frames: u64,
+    /// The torque target [N·m].
     pub torque_target_nm: f64,
+    /// The torque estimate [N·m].
     pub torque_estimate_nm: f64,
 }
 

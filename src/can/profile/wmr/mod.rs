@@ -32,6 +32,7 @@ pub struct WmrDrives {
 }
 
 impl WmrDrives {
+    /// The gateway side of the wmr protocol's drives on `plan`, timeouts ×`scale`.
     pub fn new(plan: &Plan, scale: u32) -> Result<WmrDrives, PlanError> {
         let sig = WmrDriveSignals::new(plan)?;
         let enc = [

@@ -8,17 +8,24 @@ use crate::model::Measurement;
 /// A wheel encoder message of the `wmr` drives.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct EncoderSignals {
+    /// The message's index in the plan.
     pub msg: usize,
+    /// The speed signal's index.
     pub speed: usize,
+    /// The angle signal's index.
     pub angle: usize,
 }
 
 /// The `wmr` drives' torque command.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct TorqueSignals {
+    /// The message's index in the plan.
     pub msg: usize,
+    /// The mode signal's index.
     pub mode: usize,
+    /// The right torque's index.
     pub right: usize,
+    /// The left torque's index.
     pub left: usize,
 }
 
@@ -27,10 +34,12 @@ pub struct TorqueSignals {
 pub struct WmrDriveSignals {
     /// Right, left.
     pub enc: [EncoderSignals; 2],
+    /// The torque command.
     pub torque: TorqueSignals,
 }
 
 impl WmrDriveSignals {
+    /// The messages' and signals' indices in `plan`.
     pub fn new(plan: &Plan) -> Result<WmrDriveSignals, PlanError> {
         let enc = |name: &str, p: &str| -> Result<EncoderSignals, PlanError> {
             let (msg, [speed, angle]) =
