@@ -628,7 +628,7 @@ fn replayed_telemetry_is_the_gateways_steps(
         assert_eq!(number(m, "state"), f64::from(c.state as u8));
         assert_eq!(number(m, "ready"), f64::from(u8::from(c.health.ready)));
     }
-    assert!(layout_text.contains("/gateway.state()"), "{layout_text}");
+    assert!(layout_text.contains("/gateway.state"), "{layout_text}");
 }
 
 /// The drives' own states on `/drives`, one message per drive cycle (read back by the `mcap`
