@@ -63,24 +63,27 @@ impl fmt::Display for Rule {
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 #[error("`{field}` {rule}, got {value}")]
 pub struct BadValue {
+    /// The field's dotted name (`laws.ch4.rho`).
     pub field: String,
+    /// The value given.
     pub value: f64,
+    /// The rule it breaks.
     pub rule: Rule,
 }
 
 /// Field names under a common prefix (`laws.ch4` + `rho` → `laws.ch4.rho`); the joined name is
 /// built only when a check fails.
 #[derive(Debug, Clone, Copy)]
-pub struct Fields<'a> {
+pub(crate) struct Fields<'a> {
     pub prefix: &'a str,
 }
 
 impl Fields<'_> {
-    pub fn check(&self, name: &str, value: f64, rule: Rule) -> Result<(), BadValue> {
+    pub(crate) fn check(&self, name: &str, value: f64, rule: Rule) -> Result<(), BadValue> {
         rule.check(name, value).map_err(|e| self.named(e))
     }
 
-    pub fn check2(&self, name: &str, values: [f64; 2], rule: Rule) -> Result<(), BadValue> {
+    pub(crate) fn check2(&self, name: &str, values: [f64; 2], rule: Rule) -> Result<(), BadValue> {
         rule.check2(name, values).map_err(|e| self.named(e))
     }
 

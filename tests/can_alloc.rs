@@ -92,7 +92,6 @@ fn count_with(mut l: wmr::can::gateway::Loaded, law: LawKind) {
         "{} {law}: {n} allocations in 2000 cycles",
         profile.name()
     );
-    drop(cycle);
     drop(log);
     let streamed = stream.finish().unwrap();
     assert!(streamed.summary.topics.iter().all(|(_, n)| *n > 0));

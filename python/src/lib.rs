@@ -118,10 +118,10 @@ fn py_to_toml(v: &Bound<'_, PyAny>, at: &str) -> PyResult<toml::Value> {
         return Ok(toml::Value::Integer(v.extract::<i64>()?));
     }
     // NumPy scalars and other numbers: an index is an integer, anything with __float__ a float.
-    if v.hasattr("__index__")? {
-        if let Ok(i) = v.extract::<i64>() {
-            return Ok(toml::Value::Integer(i));
-        }
+    if v.hasattr("__index__")?
+        && let Ok(i) = v.extract::<i64>()
+    {
+        return Ok(toml::Value::Integer(i));
     }
     if let Ok(f) = v.extract::<f64>() {
         return Ok(toml::Value::Float(f));
@@ -130,12 +130,11 @@ fn py_to_toml(v: &Bound<'_, PyAny>, at: &str) -> PyResult<toml::Value> {
         "`{at}`: a {} is not a scenario value (bool, int, float, str, list or dict)",
         v.get_type().name()?
     )))
-    .map_err(|e: PyErr| {
+    .inspect_err(|e: &PyErr| {
         Python::attach(|py| {
             let _ = e.value(py).setattr("field", at);
             let _ = e.value(py).setattr("path", "<dict>");
         });
-        e
     })
 }
 
@@ -531,7 +530,7 @@ impl Controller {
         self.law.name()
     }
 
-    /// The control period [s]: each `step` advances the controller's clock by it.
+    /// The control period \[s\]: each `step` advances the controller's clock by it.
     #[getter]
     fn control_period_s(&self) -> f64 {
         self.dt_s
@@ -547,7 +546,7 @@ impl Controller {
         }
     }
 
-    /// The controller's time [s]: the `t_s` the next `step` must be given.
+    /// The controller's time \[s\]: the `t_s` the next `step` must be given.
     #[getter]
     fn t_s(&mut self) -> PyResult<f64> {
         Ok(self.core()?.time())
@@ -681,7 +680,7 @@ impl Plant {
         Ok(p)
     }
 
-    /// The control period [s]: each `step` advances the plant by it.
+    /// The control period \[s\]: each `step` advances the plant by it.
     #[getter]
     fn control_period_s(&self) -> f64 {
         self.dt_s
@@ -749,7 +748,7 @@ impl Plant {
 
 /// The bench's native side: `steps` periods of the closed loop in Rust, the plant's readings
 /// handed to the same controller as `Controller.step` drives, and the time of each
-/// controller step [ns] (what one `Controller.step` costs without Python).
+/// controller step \[ns\] (what one `Controller.step` costs without Python).
 #[pyfunction]
 #[pyo3(signature = (scenario=None, law=None, steps=10_000))]
 fn _native_step_ns(
@@ -815,8 +814,8 @@ fn _campaign_info<'py>(py: Python<'py>, config: PathBuf) -> PyResult<Bound<'py, 
     let d = PyDict::new(py);
     d.set_item("name", c.name())?;
     d.set_item("config_hash", c.config_hash())?;
-    d.set_item("samples", c.distribution.samples)?;
-    d.set_item("seed", c.distribution.seed)?;
+    d.set_item("samples", c.distribution().samples)?;
+    d.set_item("seed", c.distribution().seed)?;
     Ok(d)
 }
 

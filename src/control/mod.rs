@@ -206,10 +206,12 @@ impl Controller {
         }
     }
 
+    /// The law this controller runs.
     pub fn law(&self) -> &AnyLaw {
         &self.law
     }
 
+    /// The law's adapted quantities now (Γ̂, ϒ̂, the network's weight norm: [`Adaptation`]).
     pub fn adaptation(&self) -> Adaptation {
         self.law.adaptation()
     }

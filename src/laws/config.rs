@@ -13,15 +13,15 @@ use crate::rule::{Fields, Rule};
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct CommonGains {
-    /// C: desired distance of the target ahead of M, ζ_d = [C, 0]ᵀ (2.9) [m]; must be > 0.
+    /// C: desired distance of the target ahead of M, ζ_d = [C, 0]ᵀ (2.9) \[m\]; must be > 0.
     pub desired_distance_m: f64,
-    /// Guard of h⁻¹: |ζ1| is never taken below this [m] (Remark 2.2).
+    /// Guard of h⁻¹: |ζ1| is never taken below this \[m\] (Remark 2.2).
     pub zeta1_min_m: f64,
     /// Λ: diagonal error gain of (2.10) and (3.9) [1/s].
     pub lambda_per_s: [f64; 2],
 }
 
-/// Fierro–Lewis baseline [8] (spec §3.4).
+/// Fierro–Lewis baseline \[8\] (spec §3.4).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct BaselineGains {
@@ -31,6 +31,7 @@ pub struct BaselineGains {
     pub robust_kz: f64,
     /// Z_M: bound on the ideal weights' norm [-].
     pub weight_bound: f64,
+    /// The three-layer network.
     pub net: MlpConfig,
 }
 
@@ -40,6 +41,7 @@ pub struct BaselineGains {
 pub struct Ch2Gains {
     /// K of (2.19): diagonal gain on the filtered error φ [1/s].
     pub k_per_s: [f64; 2],
+    /// The three-layer network.
     pub net: MlpConfig,
 }
 
@@ -51,7 +53,7 @@ pub struct BacksteppingGains {
     pub lambda_i_per_s2: [f64; 2],
     /// K of (3.14) [N·m·s/rad] and of (4.12) [N·m/(rad/s)^ρ].
     pub k: [f64; 2],
-    /// δ_e: boundary layer of the kinematic unit vector e/(‖e‖ + δ_e) in (3.10), (4.7) [m];
+    /// δ_e: boundary layer of the kinematic unit vector e/(‖e‖ + δ_e) in (3.10), (4.7) \[m\];
     /// at least Γ·dt (`laws::sampled_layer`).
     pub kinematic_layer_m: f64,
     /// Add −hᵀe to τ, the cross term strict backstepping needs (not shown in the summary).
@@ -69,6 +71,7 @@ pub struct Ch3Gains {
     /// δ_s of the anti-chattering variant `ch3-bl`: ϒ s/(‖s‖ + δ_s) [rad/s], at least
     /// ϒ·dt/λ_min(M̂) (`laws::sampled_layer`). Plain `ch3` uses 0.
     pub anti_chattering_layer_rad_s: f64,
+    /// The Gaussian wavelet network.
     pub net: GwnConfig,
 }
 
@@ -99,11 +102,17 @@ pub struct Ch4Gains {
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct LawsConfig {
+    /// The gains every law shares (`[laws.common]`).
     pub common: CommonGains,
+    /// The baseline's (`[laws.baseline]`).
     pub baseline: BaselineGains,
+    /// Chapter 2's (`[laws.ch2]`).
     pub ch2: Ch2Gains,
+    /// The kinematic level of the backstepping laws ch3, ch3-bl and ch4 (`[laws.backstepping]`).
     pub backstepping: BacksteppingGains,
+    /// Chapter 3's (`[laws.ch3]`).
     pub ch3: Ch3Gains,
+    /// Chapter 4's (`[laws.ch4]`).
     pub ch4: Ch4Gains,
 }
 

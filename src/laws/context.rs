@@ -12,7 +12,7 @@ use crate::rule::Rule;
 pub struct LawContext {
     /// The robot the law believes in (the true one scaled by the model uncertainty).
     pub nominal: RobotParams,
-    /// Control period; the command is held in between (zero-order hold) [s].
+    /// Control period; the command is held in between (zero-order hold) \[s\].
     pub dt_s: f64,
     /// The actuators' torque limit per wheel [N·m]: the law saturates its command there and,
     /// while saturated, stops its integrators and adaptive laws winding up. None: no limit.
@@ -34,6 +34,7 @@ pub struct MotionScale {
 impl MotionScale {
     /// Floors, so that a target at rest or on a straight line still gives a finite scaling.
     pub const MIN_SPEED_M_S: f64 = 0.1;
+    /// The floor of the peak acceleration [m/s²].
     pub const MIN_ACCELERATION_M_S2: f64 = 0.1;
     /// Samples over the run the peaks are taken on.
     const SAMPLES: u32 = 4096;
@@ -75,6 +76,7 @@ impl MotionScale {
 }
 
 impl LawContext {
+    /// Checks the period, the nominal robot and the motion scale: what every law's `new` assumes.
     pub fn validate(&self) -> Result<(), LawError> {
         if !Rule::Positive.holds(self.dt_s) {
             return Err(LawError::Period(self.dt_s));

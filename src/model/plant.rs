@@ -8,12 +8,15 @@ use super::{
     body_twist, finite, pose_rate,
 };
 
-/// The plant's state: pose of M, wheel angles φ_R, φ_L [rad] and wheel speeds v [rad/s].
+/// The plant's state: pose of M, wheel angles φ_R, φ_L \[rad\] and wheel speeds v [rad/s].
 #[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct PlantState {
+    /// The pose of M.
     pub pose: Pose,
+    /// φ_R, φ_L \[rad\].
     pub wheel_angle_rad: [f64; 2],
+    /// φ̇_R, φ̇_L [rad/s].
     pub wheel_speed_rad_s: [f64; 2],
 }
 
@@ -44,6 +47,7 @@ impl PlantState {
         }
     }
 
+    /// Checks every number is finite (naming the field of `[initial]`).
     pub fn validate(&self) -> Result<(), ModelError> {
         finite("initial.pose.x_m", self.pose.x_m)?;
         finite("initial.pose.y_m", self.pose.y_m)?;
@@ -73,6 +77,7 @@ pub struct Plant {
 }
 
 impl Plant {
+    /// The plant of `robot` at `initial` (t = 0) with its environment.
     pub fn new(
         robot: RobotParams,
         slip: SlipProfile,
@@ -107,15 +112,17 @@ impl Plant {
         })
     }
 
+    /// The plant's time \[s\].
     pub fn t_s(&self) -> f64 {
         self.t_s
     }
 
+    /// The plant's state now.
     pub fn state(&self) -> PlantState {
         PlantState::from_vector(&self.state)
     }
 
-    /// Visits time [s] then the state [x, y, θ, φ_R, φ_L, φ̇_R, φ̇_L] (for saving and restoring).
+    /// Visits time \[s\] then the state [x, y, θ, φ_R, φ_L, φ̇_R, φ̇_L] (for saving and restoring).
     pub fn visit_state(&mut self, f: &mut dyn FnMut(&mut f64)) {
         f(&mut self.t_s);
         self.state.iter_mut().for_each(f);
@@ -135,10 +142,12 @@ impl Plant {
         }
     }
 
+    /// The slip at `t_s` \[s\].
     pub fn slip_at(&self, t_s: f64) -> Slip {
         self.slip.at(t_s)
     }
 
+    /// The disturbance torques [τ_dR, τ_dL] at `t_s` \[s\] [N·m].
     pub fn disturbance_at(&self, t_s: f64) -> Vector2<f64> {
         self.disturbance.at(t_s)
     }
@@ -166,7 +175,7 @@ impl Plant {
         StateVector::from([pose[0], pose[1], pose[2], v[0], v[1], acc[0], acc[1]])
     }
 
-    /// The state's derivative ẋ = f(t, x, τ) at time `t_s` [s], state `state` and torque
+    /// The state's derivative ẋ = f(t, x, τ) at time `t_s` \[s\], state `state` and torque
     /// command `command_nm` (the actuators' limit applied, as in [`Plant::step`]), with the
     /// `dynamics` in force ([`Plant::dynamics_at`]: a model-exchange importer switches them at
     /// the payload's time event). The integrator's own right-hand side, in the order of

@@ -11,13 +11,13 @@ use crate::laws::LawKind;
 /// The figures of one law on one scenario; `None` where a figure does not apply.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct Figures {
-    /// max |e1| over the steady-state window [m].
+    /// max |e1| over the steady-state window \[m\].
     pub ss_max_abs_e1_m: f64,
-    /// max |e2| over the steady-state window [m].
+    /// max |e2| over the steady-state window \[m\].
     pub ss_max_abs_e2_m: f64,
-    /// max ‖e‖ over the steady-state window [m].
+    /// max ‖e‖ over the steady-state window \[m\].
     pub ss_max_norm_e_m: f64,
-    /// RMS of ‖e‖ over the steady-state window [m].
+    /// RMS of ‖e‖ over the steady-state window \[m\].
     pub ss_rms_e_m: f64,
     /// Peak |τ_R| of the command over the initial window [N·m].
     pub peak_tau_r_nm: f64,
@@ -27,6 +27,7 @@ pub struct Figures {
     /// "asks for large initial torques" compares (under a limit every law's command is clamped
     /// to the same value).
     pub peak_demand_r_nm: f64,
+    /// Peak |τ_L| the law asked over the initial window, as above [N·m].
     pub peak_demand_l_nm: f64,
     /// max |s1| over the steady-state window, backstepping laws [rad/s].
     pub ss_max_abs_s1_rad_s: Option<f64>,
@@ -48,6 +49,7 @@ pub struct Figures {
     pub ss_net_nrmse_with_disturbance: Option<f64>,
     /// The largest adaptive robust gains reached, Γ̂ [m/s] and ϒ̂ [N·m] (ch. 4).
     pub max_gamma_hat_m_s: Option<f64>,
+    /// The largest ϒ̂ reached [N·m] (ch. 4).
     pub max_upsilon_hat_nm: Option<f64>,
     /// Fraction of the run an adapted quantity sat on a projection bound [-].
     pub at_bound_fraction: f64,
@@ -57,7 +59,9 @@ pub struct Figures {
     /// adaptive gains Γ̂, ϒ̂ (ch. 4) and of the network's weight norm: an adaptation that has
     /// settled grows by ~0; one that integrates noise keeps growing.
     pub gamma_hat_growth: Option<f64>,
+    /// The same growth of ϒ̂ (ch. 4) [-].
     pub upsilon_hat_growth: Option<f64>,
+    /// The same growth of the network's weight norm [-].
     pub weight_norm_growth: Option<f64>,
     /// How well the estimator did, when one ran.
     #[serde(flatten)]
@@ -67,9 +71,9 @@ pub struct Figures {
 /// The estimator against the truth over the steady-state window.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct EstimatorFigures {
-    /// RMS of the position error ‖p̂_M − p_M‖ [m].
+    /// RMS of the position error ‖p̂_M − p_M‖ \[m\].
     pub est_position_rms_m: f64,
-    /// RMS of the heading error [rad].
+    /// RMS of the heading error \[rad\].
     pub est_heading_rms_rad: f64,
     /// RMS of the wheel-speed error, both wheels [rad/s].
     pub est_wheel_speed_rms_rad_s: f64,

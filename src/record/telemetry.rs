@@ -22,7 +22,7 @@ const TARGET_POSE: &str = "/target/pose";
 const ESTIMATE_POSE: &str = "/estimator/pose";
 const TF: &str = "/tf";
 
-/// How often telemetry keeps a control instant: a rate [Hz], positive (whatever the rate,
+/// How often telemetry keeps a control instant: a rate \[Hz\], positive (whatever the rate,
 /// the gateway also keeps every change of its state).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct TelemetryRate {
@@ -35,6 +35,7 @@ pub struct TelemetryRate {
 pub struct BadTelemetryRate(pub f64);
 
 impl TelemetryRate {
+    /// `rate_hz` \[Hz\], if positive (infinite: every control instant).
     pub fn hz(rate_hz: f64) -> Result<TelemetryRate, BadTelemetryRate> {
         if rate_hz > 0.0 && !rate_hz.is_nan() {
             Ok(TelemetryRate { rate_hz })
@@ -58,6 +59,7 @@ impl TelemetryRate {
 /// What a telemetry file holds: messages per topic.
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct TelemetrySummary {
+    /// Each topic's name and how many messages it holds.
     pub topics: Vec<(&'static str, u64)>,
 }
 
@@ -195,7 +197,7 @@ impl SampleChannels {
         if let Some(kept) = self.pending.take() {
             self.write(w, &kept, Some(s))?;
         }
-        if self.pushed % self.every == 0 {
+        if self.pushed.is_multiple_of(self.every) {
             self.pending = Some(*s);
         }
         self.pushed += 1;
@@ -328,21 +330,30 @@ pub(crate) fn layout(estimated: bool) -> Layout {
 /// Writing a telemetry file or its layout failed.
 #[derive(Debug, thiserror::Error)]
 pub enum TelemetryFileError {
+    /// The file could not be written.
     #[error("cannot write `{path}`: {source}")]
     Io {
+        /// The file at fault.
         path: PathBuf,
+        /// The cause.
         #[source]
         source: std::io::Error,
     },
+    /// The telemetry could not be encoded.
     #[error("cannot write `{path}`: {source}")]
     Telemetry {
+        /// The file at fault.
         path: PathBuf,
+        /// The cause.
         #[source]
         source: TelemetryError,
     },
     /// The thread writing a streamed telemetry file stopped without finishing it.
     #[error("cannot write `{path}`: its writer thread stopped")]
-    WriterStopped { path: PathBuf },
+    WriterStopped {
+        /// The file it was writing.
+        path: PathBuf,
+    },
 }
 
 /// The telemetry of `samples` written to `mcap`, its Foxglove layout beside it

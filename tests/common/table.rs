@@ -5,12 +5,12 @@
 //! measure now, never copied by hand.
 
 /// The table's header (printed by every test that adds rows to it; the docs keep the first).
-pub fn head(table: &str, columns: &[&str]) {
+pub(crate) fn head(table: &str, columns: &[&str]) {
     eprintln!("table {table} head: | {} |", columns.join(" | "));
     eprintln!("table {table} head: |{}", "---|".repeat(columns.len()));
 }
 
 /// One row of the table.
-pub fn row(table: &str, cells: &[String]) {
+pub(crate) fn row(table: &str, cells: &[String]) {
     eprintln!("table {table}: | {} |", cells.join(" | "));
 }

@@ -59,7 +59,9 @@ const FIELDS: [&str; 13] = [
 /// which the gateway's state changed.
 #[derive(Debug, Clone, PartialEq)]
 pub struct TelemetryRequest {
+    /// The MCAP file.
     pub path: PathBuf,
+    /// How often a step is written.
     pub rate: TelemetryRate,
 }
 
@@ -158,7 +160,8 @@ impl GatewayChannels {
         w: &mut TelemetryWriter<W>,
         c: &CycleStatus,
     ) -> Result<(), TelemetryError> {
-        let due = self.cycles % self.every == 0 || self.last_state.is_some_and(|s| s != c.state);
+        let due =
+            self.cycles.is_multiple_of(self.every) || self.last_state.is_some_and(|s| s != c.state);
         self.cycles += 1;
         self.last_state = Some(c.state);
         if due {
@@ -215,6 +218,9 @@ fn write_cycle<W: Write + Seek>(
 const QUEUE: usize = 8192;
 
 /// What the control loop hands the writer.
+// By value into the queue's preallocated slot: boxing the larger variant would allocate per
+// record in the control loop.
+#[allow(clippy::large_enum_variant)]
 enum Record {
     Step(Sample),
     Cycle(CycleStatus),

@@ -1,7 +1,10 @@
 //! The FMI 3.0 API (co-simulation, model exchange and the common functions), `extern "C"`,
-//! each a thin shell over [`Instance`](crate::fmi::instance::Instance) run through
-//! [`guard::call`]. Every `unsafe` here relies on the FMI safety contract written in
-//! [`crate::fmi::guard`].
+//! each a thin shell over [`crate::fmi::instance::Instance`] run through
+//! `crate::fmi::guard::call`. Every `unsafe` here relies on the FMI safety contract written in
+//! `crate::fmi::guard`.
+// Each function is the FMI standard's of its name, documented there (and its shell's
+// behaviour in docs/fmu.md): no doc comment of its own.
+#![allow(missing_docs)]
 #![allow(non_snake_case, clippy::missing_safety_doc, clippy::too_many_arguments)]
 
 use std::ffi::c_char;
@@ -129,9 +132,9 @@ pub unsafe extern "C" fn fmi3InstantiateCoSimulation(
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn fmi3FreeInstance(instance: fmi3Instance) {
     if !instance.is_null() {
-        // SAFETY: a non-null instance is one fmi3InstantiateCoSimulation made with
-        // Box::into_raw, freed once (FMI contract).
         call_free((), || {
+            // SAFETY: a non-null instance is one fmi3InstantiateCoSimulation made with
+            // Box::into_raw, freed once (FMI contract).
             drop(unsafe { Box::from_raw(instance as *mut Instance) })
         });
     }

@@ -36,6 +36,7 @@ use crate::sensors::{EncoderSample, FrameAssembler, GyroSample, PoseSample, Sens
 /// The outputs' values, in [`output`](o) order.
 type Outputs = [f64; o::COUNT];
 
+/// `WmrController`'s running core: the laws behind the FMI.
 pub struct Controller {
     /// The committed controller and the pending copy, `controllers[active]` and
     /// `controllers[1 − active]`: committing flips the index instead of moving them.
@@ -304,7 +305,7 @@ impl Model for Controller {
     }
 
     /// One controller step per control period with the inputs held
-    /// ([`Controller::advance_one`]).
+    /// (`Controller::advance_one`).
     ///
     /// A failure (a non-finite torque) in period k leaves everything as before the call: one
     /// period fails before it commits; over several, the committed controller at the start

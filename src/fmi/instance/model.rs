@@ -7,9 +7,12 @@ use crate::fmi::variables::{ScenarioConfig, States, Terminal, Var};
 
 /// A model behind the FMI: its configuration type, its table and its running core.
 pub trait Model: Sized {
+    /// Its parameters.
     type Config: ScenarioConfig + Clone + PartialEq + 'static;
+    /// Which model it is.
     const KIND: ModelKind;
 
+    /// Its variables.
     fn table() -> &'static [Var<Self::Config>];
     /// The groups of variables importers connect as one (terminalsAndIcons.xml).
     fn terminals() -> &'static [Terminal];
@@ -30,11 +33,11 @@ pub trait Model: Sized {
     /// [`Model::build`] for a configuration whose scenario is already validated (restored
     /// from a state: decoding it validated it); the rest is still checked.
     fn build_valid_scenario(config: &Self::Config, start_time_s: f64) -> Result<Self, FmuError>;
-    /// The model's time [s].
+    /// The model's time \[s\].
     fn time(&self) -> f64;
-    /// The internal step [s]: a communication step must be a whole number of these.
+    /// The internal step \[s\]: a communication step must be a whole number of these.
     fn internal_step(&self) -> f64;
-    /// The internal step a configuration gives (fixedInternalStepSize) [s].
+    /// The internal step a configuration gives (fixedInternalStepSize) \[s\].
     fn internal_step_of(config: &Self::Config) -> f64;
     /// The work of `n` internal steps, in internal steps of the robot (one RK4 step each):
     /// what the step-work bound of doStep counts.
@@ -71,5 +74,6 @@ pub trait Model: Sized {
     ) -> Result<Self::Config, StateFormatError>;
     /// The evolving state (time first), as numbers.
     fn state_words(&self) -> Vec<f64>;
+    /// Restores what [`Model::state_words`] saved.
     fn set_state_words(&mut self, words: &[f64]) -> Result<(), StateFormatError>;
 }

@@ -21,10 +21,11 @@ use crate::fmi::variables::{ROBOT, RobotConfig, ScenarioConfig, States, Var, raw
 use crate::model::{Measurement, Plant, PlantState, Pose, Reading};
 use crate::sensors::{LatestSamples, Sensors};
 
-/// Two times closer than this are one event instant [s]: an importer that reaches a time
+/// Two times closer than this are one event instant \[s\]: an importer that reaches a time
 /// event by adding steps lands within rounding of it (60 000 additions of 1 ms: ~1e-11 s).
-pub const EVENT_TIME_TOLERANCE_S: f64 = 1e-9;
+pub(crate) const EVENT_TIME_TOLERANCE_S: f64 = 1e-9;
 
+/// `WmrRobot`'s running core: the plant with slip, its sensors.
 pub struct Robot {
     plant: Plant,
     h_s: f64,
@@ -33,7 +34,7 @@ pub struct Robot {
     /// Model exchange: the time of the last event update (or the start); the dynamics in force
     /// then hold until the next one, so the right-hand side is smooth between events.
     regime_t_s: f64,
-    /// The times [s] where the right-hand side is not smooth, ascending: the payload's
+    /// The times \[s\] where the right-hand side is not smooth, ascending: the payload's
     /// switch and the slip patch's four ramp ends.
     events_s: Vec<f64>,
     /// The sensor models of `[sensors]`, if the scenario declares them.
@@ -130,7 +131,7 @@ impl Sampled {
 /// Where the scenario's profiles switch: the payload's time (the dynamics jump) and the slip
 /// patch's start, end of rise, end and end of fall (`SlipPatch`'s raised-cosine pieces: the
 /// slip acceleration's slope jumps there).
-pub fn switch_times(sc: &Scenario) -> Vec<f64> {
+pub(crate) fn switch_times(sc: &Scenario) -> Vec<f64> {
     let mut t: Vec<f64> = sc.payload.iter().map(|p| p.time_s).collect();
     if let Some(p) = &sc.slip.patch {
         t.extend([p.start_s, p.start_s + p.ramp_s, p.end_s, p.end_s + p.ramp_s]);
@@ -170,6 +171,7 @@ impl Robot {
         Vector2::new(inputs[i::TAU_R], inputs[i::TAU_L])
     }
 
+    /// The plant's time \[s\].
     pub fn plant_time(&self) -> f64 {
         self.plant.t_s()
     }
@@ -180,10 +182,12 @@ impl Robot {
         self.measured = self.plant.measure();
     }
 
+    /// The continuous states, in [`state`] order.
     pub fn continuous_states(&self) -> [f64; state::COUNT] {
         to_states(&self.plant.state())
     }
 
+    /// Sets the continuous states (model exchange: the importer's integrator).
     pub fn set_continuous_states(&mut self, x: &[f64; state::COUNT]) {
         self.plant.set_state(self.plant.t_s(), from_states(x));
         self.measured = self.plant.measure();

@@ -24,12 +24,15 @@ use serde::{Deserialize, Serialize};
 
 use super::{ModelError, finite, positive};
 
-/// The target D's position [m], velocity [m/s] and acceleration [m/s²] at one instant: the
+/// The target D's position \[m\], velocity [m/s] and acceleration [m/s²] at one instant: the
 /// "known motion" every law may use.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct TargetState {
+    /// [x_D, y_D] \[m\].
     pub pos_m: Vector2<f64>,
+    /// [ẋ_D, ẏ_D] [m/s].
     pub vel_m_s: Vector2<f64>,
+    /// [ẍ_D, ÿ_D] [m/s²].
     pub acc_m_s2: Vector2<f64>,
 }
 
@@ -39,8 +42,11 @@ pub struct TargetState {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(tag = "shape", rename_all = "kebab-case")]
 pub enum Trajectory {
+    /// `drift-circle`: the family (2.1).
     DriftCircle(DriftCircle),
+    /// `figure-eight`: a lemniscate.
     FigureEight(FigureEight),
+    /// `file`: samples or waypoints from a file.
     File(FileTarget),
 }
 
@@ -55,11 +61,13 @@ pub struct DriftCircle {
     pub drift_m_s: f64,
     /// β: slope of the drift (y drift = β T_D) [-].
     pub drift_slope: f64,
-    /// R: radius of the circular part [m].
+    /// R: radius of the circular part \[m\].
     pub radius_m: f64,
     /// υ: angular rate of the circular part [rad/s].
     pub rate_rad_s: f64,
+    /// x of the centre \[m\].
     pub x0_m: f64,
+    /// y of the centre \[m\].
     pub y0_m: f64,
 }
 
@@ -71,13 +79,15 @@ pub struct DriftCircle {
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct FigureEight {
-    /// A: half-length along x [m].
+    /// A: half-length along x \[m\].
     pub half_length_m: f64,
-    /// B: half-width along y [m].
+    /// B: half-width along y \[m\].
     pub half_width_m: f64,
     /// ω: rate of the x motion (one figure per 2π/ω seconds) [rad/s].
     pub rate_rad_s: f64,
+    /// x of the centre \[m\].
     pub x0_m: f64,
+    /// y of the centre \[m\].
     pub y0_m: f64,
 }
 
@@ -101,6 +111,7 @@ impl Trajectory {
         y0_m: 0.5,
     });
 
+    /// Checks the shape's numbers (finite, a positive radius or size, naming the field).
     pub fn validate(&self) -> Result<(), ModelError> {
         match self {
             Trajectory::DriftCircle(c) => {

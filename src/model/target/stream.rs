@@ -15,8 +15,9 @@ use super::TargetState;
 /// D's motion at one instant, as a planner sent it.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct TargetSample {
-    /// The instant the sample is for, on the control clock [s].
+    /// The instant the sample is for, on the control clock \[s\].
     pub at_s: f64,
+    /// D's position, velocity and acceleration.
     pub state: TargetState,
 }
 
@@ -24,21 +25,28 @@ pub struct TargetSample {
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct TargetStream {
     latest: Option<TargetSample>,
-    /// How long a sample is carried forward [s].
+    /// How long a sample is carried forward \[s\].
     horizon_s: f64,
 }
 
 /// A sample the stream cannot use.
 #[derive(Debug, Clone, Copy, PartialEq, thiserror::Error)]
 pub enum StreamError {
+    /// A value is NaN or infinite.
     #[error("a target sample with a value that is not a finite number")]
     NotFinite,
+    /// The sample is for an instant before the one held.
     #[error("a target sample for {at_s} s, before the one held (for {held_s} s)")]
-    Older { at_s: f64, held_s: f64 },
+    Older {
+        /// The sample's instant \[s\].
+        at_s: f64,
+        /// The held sample's instant \[s\].
+        held_s: f64,
+    },
 }
 
 impl TargetState {
-    /// This state carried forward over `tau_s` [s] at constant acceleration: the position and
+    /// This state carried forward over `tau_s` \[s\] at constant acceleration: the position and
     /// velocity a planner's sample predicts (exact for a target whose acceleration is constant;
     /// off by jerk·τ³/6 otherwise).
     pub fn carried(&self, tau_s: f64) -> TargetState {
@@ -59,7 +67,7 @@ impl TargetState {
 }
 
 impl TargetStream {
-    /// A stream whose samples are carried at most `horizon_s` [s] (a planner's timeout).
+    /// A stream whose samples are carried at most `horizon_s` \[s\] (a planner's timeout).
     pub fn new(horizon_s: f64) -> TargetStream {
         TargetStream {
             latest: None,

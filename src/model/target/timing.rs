@@ -3,7 +3,7 @@
 //! where the path bends so that the centripetal acceleration v²κ stays within what the limits
 //! leave beside the declared rate.
 
-/// Times [s] at which the target passes `points`, from 0, for a cruise speed `cruise_m_s`,
+/// Times \[s\] at which the target passes `points`, from 0, for a cruise speed `cruise_m_s`,
 /// a tangential acceleration `accel_m_s2` and a lateral budget `lateral_m_s2`.
 ///
 /// Speeds at the waypoints: v_0 = v_n = 0, v_i ≤ min(cruise, √(lateral/κ_i)) with κ_i the
@@ -11,7 +11,7 @@
 /// (v_{i+1} ≤ √(v_i² + 2aΔs_i)) and a backward one (v_i ≤ √(v_{i+1}² + 2aΔs_i)); each segment
 /// takes Δt_i = 2Δs_i/(v_i + v_{i+1}) (constant acceleration along it). Needs ≥ 3 points with
 /// no two consecutive ones equal.
-pub fn waypoint_times(
+pub(super) fn waypoint_times(
     points: &[[f64; 2]],
     cruise_m_s: f64,
     accel_m_s2: f64,
