@@ -12,13 +12,15 @@ use crate::can::profile::odrive::OdriveDrives;
 use crate::can::profile::wmr::WmrDrives;
 use crate::can::profile::{
     Command, DriveProfile, DriveRx, DriveSetup, DriveStatus, Health, PositionLsb, ProfileError,
-    Wheel, WheelState, Wheels,
+    ProfileSetup, Wheel, WheelState, Wheels,
 };
 use crate::can::protocol::{BusLoad, CodecError, Plan, PlanError};
 use crate::can::robot::drives::cia402::Cia402Emulator;
 use crate::can::robot::drives::odrive::OdriveEmulator;
 use crate::can::robot::drives::wmr::WmrEmulator;
-use crate::can::robot::drives::{Applied, CommandCounts, DriveEmulator, FeedbackFaults};
+use crate::can::robot::drives::{
+    Applied, CommandCounts, DriveEmulator, EmulatorSetup, FeedbackFaults,
+};
 use crate::can::supervision::RejectCounts;
 use crate::can::{CanId, Frame, TxFrames};
 use crate::model::Measurement;
@@ -94,22 +96,6 @@ macro_rules! register_profiles {
         }
 
         impl DriveProfile for Drives {
-            /// The default profile's drives (a registered kind is chosen with [`Drives::new`]).
-            fn build(setup: &DriveSetup<'_>) -> Result<Drives, ProfileError> {
-                Drives::new(ProfileKind::default(), setup)
-            }
-
-            fn bus_load(plan: &Plan, wheels: &Wheels) -> Result<BusLoad, ProfileError> {
-                ProfileKind::default().bus_load(plan, wheels)
-            }
-
-            fn position_lsb(
-                plan: &Plan,
-                wheels: &Wheels,
-            ) -> Result<[Option<PositionLsb>; 2], PlanError> {
-                ProfileKind::default().position_lsb(plan, wheels)
-            }
-
             fn name(&self) -> &'static str {
                 self.kind().name()
             }
@@ -218,11 +204,6 @@ macro_rules! register_profiles {
         }
 
         impl DriveEmulator for EmulatedDrives {
-            /// The default profile's (a registered kind is chosen with [`EmulatedDrives::new`]).
-            fn build(setup: &DriveSetup<'_>) -> Result<EmulatedDrives, ProfileError> {
-                EmulatedDrives::new(ProfileKind::default(), setup)
-            }
-
             fn on_frame(&mut self, plan: &Plan, t_us: u64, f: &Frame, out: &mut TxFrames) {
                 match self {
                     $(EmulatedDrives::$kind(d) => d.on_frame(plan, t_us, f, out),)+

@@ -58,27 +58,27 @@ pub struct PositionLsb {
     pub lsb_rad: f64,
 }
 
+/// What one profile's master is built from, and what its drives give the bus before they
+/// exist: implemented by each registered profile (`can::drives` chooses among them by their
+/// [`ProfileKind`](crate::can::drives::ProfileKind)), not by the registry's `Drives`, which is
+/// one of them.
+pub trait ProfileSetup: DriveProfile + Sized {
+    /// The drives of `setup` (its wheel configs validated by the caller).
+    fn build(setup: &DriveSetup<'_>) -> Result<Self, ProfileError>;
+
+    /// The bus load with these drives: the sensors' and the gateway's messages of `plan` and
+    /// the drives' cyclic frames at the control rate `plan` sets.
+    fn bus_load(plan: &Plan, wheels: &Wheels) -> Result<BusLoad, ProfileError>;
+
+    /// Each wheel's position resolution at the wheel (right, left), where the drives report a
+    /// position the gateway reads an encoder count back from; `None` where it is not known.
+    fn position_lsb(plan: &Plan, wheels: &Wheels) -> Result<[Option<PositionLsb>; 2], PlanError>;
+}
+
 /// The gateway's side of one profile's two drives: frames in, feedback of whole drive cycles
 /// out, the law's commands as frames, start-up, health and the safe and quick stops. No
 /// allocation in any method the gateway calls per frame or per period.
 pub trait DriveProfile {
-    /// The drives of `setup` (its wheel configs validated by the caller).
-    fn build(setup: &DriveSetup<'_>) -> Result<Self, ProfileError>
-    where
-        Self: Sized;
-
-    /// The bus load with these drives: the sensors' and the gateway's messages of `plan` and
-    /// the drives' cyclic frames at the control rate `plan` sets.
-    fn bus_load(plan: &Plan, wheels: &Wheels) -> Result<BusLoad, ProfileError>
-    where
-        Self: Sized;
-
-    /// Each wheel's position resolution at the wheel (right, left), where the drives report a
-    /// position the gateway reads an encoder count back from; `None` where it is not known.
-    fn position_lsb(plan: &Plan, wheels: &Wheels) -> Result<[Option<PositionLsb>; 2], PlanError>
-    where
-        Self: Sized;
-
     /// The profile's name, as configs and reports say it.
     fn name(&self) -> &'static str;
 

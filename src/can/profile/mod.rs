@@ -23,7 +23,7 @@ use serde::Deserialize;
 
 use crate::can::protocol::PlanError;
 
-pub use drive_profile::{DriveProfile, DriveSetup, PositionLsb};
+pub use drive_profile::{DriveProfile, DriveSetup, PositionLsb, ProfileSetup};
 pub use wheel::{Polarity, Wheel, WheelConfig, WheelState, Wheels};
 
 /// A drive configuration this profile cannot use.

@@ -32,7 +32,7 @@ use super::{
 use crate::can::profile::drive_profile::{increments_lsb, load_beside_sensors};
 use crate::can::profile::{
     Command, DriveProfile, DriveRx, DriveSetup, DriveStatus, Health, PositionLsb, ProfileError,
-    SyncProducer, Wheel, WheelState, Wheels,
+    ProfileSetup, SyncProducer, Wheel, WheelState, Wheels,
 };
 use crate::can::protocol::{BusLoad, BusLoadRow, CodecError, Plan, PlanError};
 use crate::can::supervision::{Freshness, Reject, RejectCounts};
@@ -489,7 +489,7 @@ impl Cia402Drives {
     }
 }
 
-impl DriveProfile for Cia402Drives {
+impl ProfileSetup for Cia402Drives {
     fn build(setup: &DriveSetup<'_>) -> Result<Cia402Drives, ProfileError> {
         let timing = Timing {
             period_us: setup.plan.control_period_us() * u64::from(setup.scale.max(1)),
@@ -549,7 +549,9 @@ impl DriveProfile for Cia402Drives {
     fn position_lsb(_plan: &Plan, wheels: &Wheels) -> Result<[Option<PositionLsb>; 2], PlanError> {
         Ok(increments_lsb(wheels, Some(1)))
     }
+}
 
+impl DriveProfile for Cia402Drives {
     fn name(&self) -> &'static str {
         "cia402"
     }

@@ -42,7 +42,7 @@ use super::drive_profile::{increments_lsb, load_beside_sensors};
 use super::wheel::OdriveLimits;
 use super::{
     Command, DriveProfile, DriveRx, DriveSetup, DriveStatus, Health, PositionLsb, ProfileError,
-    Wheel, WheelConfig, WheelState, Wheels,
+    ProfileSetup, Wheel, WheelConfig, WheelState, Wheels,
 };
 use crate::can::protocol::{
     BusLoad, BusLoadRow, CodecError, MAX_SIGNALS, MessagePlan, Plan, PlanError, Values,
@@ -415,7 +415,7 @@ impl OdriveDrives {
     }
 }
 
-impl DriveProfile for OdriveDrives {
+impl ProfileSetup for OdriveDrives {
     fn build(setup: &DriveSetup<'_>) -> Result<OdriveDrives, ProfileError> {
         OdriveDrives::new(setup.wheels, setup.plan.control_period_us(), setup.scale)
     }
@@ -456,7 +456,9 @@ impl DriveProfile for OdriveDrives {
     fn position_lsb(_plan: &Plan, wheels: &Wheels) -> Result<[Option<PositionLsb>; 2], PlanError> {
         Ok(increments_lsb(wheels, None))
     }
+}
 
+impl DriveProfile for OdriveDrives {
     fn name(&self) -> &'static str {
         "odrive"
     }

@@ -10,8 +10,8 @@ mod signals;
 pub use signals::{EncoderSignals, TorqueSignals, WmrDriveSignals};
 
 use super::{
-    Command, DriveProfile, DriveRx, DriveSetup, Health, PositionLsb, ProfileError, Wheel,
-    WheelState, Wheels,
+    Command, DriveProfile, DriveRx, DriveSetup, Health, PositionLsb, ProfileError, ProfileSetup,
+    Wheel, WheelState, Wheels,
 };
 use crate::can::protocol::{AngleUnwrap, BusLoad, CodecError, Plan, PlanError};
 use crate::can::supervision::{Protected, RejectCounts};
@@ -55,7 +55,7 @@ impl WmrDrives {
     }
 }
 
-impl DriveProfile for WmrDrives {
+impl ProfileSetup for WmrDrives {
     fn build(setup: &DriveSetup<'_>) -> Result<WmrDrives, ProfileError> {
         Ok(WmrDrives::new(setup.plan, setup.scale)?)
     }
@@ -78,7 +78,9 @@ impl DriveProfile for WmrDrives {
             lsb("WMR_EncL", "EncL_Angle")?,
         ])
     }
+}
 
+impl DriveProfile for WmrDrives {
     fn name(&self) -> &'static str {
         "wmr"
     }

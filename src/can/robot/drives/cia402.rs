@@ -18,7 +18,7 @@
 //! under a velocity loop does; one that only ramps its torque to zero would let the robot
 //! coast.)
 
-use super::{Applied, CommandCounts, DriveEmulator, FeedbackFaults};
+use super::{Applied, CommandCounts, DriveEmulator, EmulatorSetup, FeedbackFaults};
 use crate::can::profile::cia402::eds::{self, DataType, EdsError, Entry};
 use crate::can::profile::cia402::pdo::{Mapped, Mapping, signed};
 use crate::can::profile::cia402::sdo::{Address, Request, Response, abort};
@@ -518,12 +518,14 @@ impl Cia402Emulator {
     }
 }
 
-impl DriveEmulator for Cia402Emulator {
+impl EmulatorSetup for Cia402Emulator {
     /// With the project's EDS.
     fn build(setup: &DriveSetup<'_>) -> Result<Cia402Emulator, ProfileError> {
         Cia402Emulator::with_eds(DRIVE_EDS, setup)
     }
+}
 
+impl DriveEmulator for Cia402Emulator {
     fn on_frame(&mut self, _plan: &Plan, t_us: u64, f: &Frame, out: &mut TxFrames) {
         for d in &mut self.drives {
             d.on_frame(t_us, f, out);

@@ -45,15 +45,17 @@ pub struct CommandCounts {
     pub rejected: u64,
 }
 
+/// How one profile's emulated drives are built: implemented by each registered profile's
+/// emulator, not by the registry's `EmulatedDrives`, which is one of them.
+pub trait EmulatorSetup: DriveEmulator + Sized {
+    /// The drives of `setup` (`setup.sync` external: this node produces SYNC on a CANopen
+    /// bus).
+    fn build(setup: &DriveSetup<'_>) -> Result<Self, ProfileError>;
+}
+
 /// The drive side of one profile: the gateway's frames in, the drives' feedback out each
 /// cycle, the torque they apply to the plant.
 pub trait DriveEmulator {
-    /// The drives of `setup` (`setup.sync` external: this node produces SYNC on a CANopen
-    /// bus).
-    fn build(setup: &DriveSetup<'_>) -> Result<Self, ProfileError>
-    where
-        Self: Sized;
-
     /// A frame on the bus at `t_us`; answers in `out`.
     fn on_frame(&mut self, plan: &Plan, t_us: u64, f: &Frame, out: &mut TxFrames);
 

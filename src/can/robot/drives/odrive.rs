@@ -14,7 +14,7 @@
 //! current a lossless drive draws for the motor's mechanical power) and Get_Torques (the
 //! setpoint and the torque applied).
 
-use super::{Applied, CommandCounts, DriveEmulator, FeedbackFaults};
+use super::{Applied, CommandCounts, DriveEmulator, EmulatorSetup, FeedbackFaults};
 use crate::can::profile::odrive::{
     AXIS_STATE_CLOSED_LOOP, AXIS_STATE_IDLE, AxisMessages, CONTROL_MODE_TORQUE,
     ERROR_ESTOP_REQUESTED, ERROR_WATCHDOG_TIMER_EXPIRED, INPUT_MODE_PASSTHROUGH, OdriveSignals,
@@ -146,11 +146,13 @@ impl OdriveEmulator {
     }
 }
 
-impl DriveEmulator for OdriveEmulator {
+impl EmulatorSetup for OdriveEmulator {
     fn build(setup: &DriveSetup<'_>) -> Result<OdriveEmulator, ProfileError> {
         OdriveEmulator::new(setup.wheels, setup.plan.control_period_us(), setup.scale)
     }
+}
 
+impl DriveEmulator for OdriveEmulator {
     fn counts(&self) -> CommandCounts {
         CommandCounts {
             accepted: self.accepted,

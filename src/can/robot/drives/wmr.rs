@@ -1,7 +1,7 @@
 //! The drive side of the `wmr` profile, as the robot node plays it: each drive's encoder frame
 //! per cycle, the torque command in, and the drives' own watchdog.
 
-use super::{Applied, CommandCounts, DriveEmulator, FeedbackFaults};
+use super::{Applied, CommandCounts, DriveEmulator, EmulatorSetup, FeedbackFaults};
 use crate::can::profile::wmr::WmrDriveSignals;
 use crate::can::profile::{DriveSetup, ProfileError, Wheel};
 use crate::can::protocol::{CodecError, Plan, PlanError};
@@ -46,11 +46,13 @@ impl WmrEmulator {
     }
 }
 
-impl DriveEmulator for WmrEmulator {
+impl EmulatorSetup for WmrEmulator {
     fn build(setup: &DriveSetup<'_>) -> Result<WmrEmulator, ProfileError> {
         Ok(WmrEmulator::new(setup.plan, setup.scale)?)
     }
+}
 
+impl DriveEmulator for WmrEmulator {
     fn counts(&self) -> CommandCounts {
         CommandCounts {
             accepted: self.accepted,
