@@ -47,14 +47,14 @@ macro_rules! register_profiles {
                 }
             }
 
-            /// The bus load with this profile's drives (see [`DriveProfile::bus_load`]).
+            /// The bus load with this profile's drives (see [`ProfileSetup::bus_load`]).
             pub fn bus_load(self, plan: &Plan, wheels: &Wheels) -> Result<BusLoad, ProfileError> {
                 match self {
                     $(ProfileKind::$kind => <$master>::bus_load(plan, wheels),)+
                 }
             }
 
-            /// Each wheel's position resolution (see [`DriveProfile::position_lsb`]).
+            /// Each wheel's position resolution (see [`ProfileSetup::position_lsb`]).
             pub fn position_lsb(
                 self,
                 plan: &Plan,
