@@ -16,4 +16,4 @@ pub use telemetry::{
     write_telemetry, write_telemetry_file,
 };
 #[cfg(feature = "can")]
-pub(crate) use telemetry::{SampleChannels, TelemetryFile, layout, write_file};
+pub(crate) use telemetry::{SampleChannels, TelemetryFile, layout, ns, write_file};

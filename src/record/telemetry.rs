@@ -81,8 +81,9 @@ fn topics(estimated: bool) -> Vec<(Topic, Vec<&'static Column>)> {
         .collect()
 }
 
-fn ns(t_s: f64) -> u64 {
-    // Rounded to the nanosecond; a time before 0 (none in a run) as 0.
+/// A run's time as a message's log time [ns]: rounded to the nanosecond; a time before 0
+/// (none in a run) as 0.
+pub(crate) fn ns(t_s: f64) -> u64 {
     (t_s * 1e9).round().max(0.0) as u64
 }
 

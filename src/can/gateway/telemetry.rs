@@ -177,7 +177,7 @@ fn write_cycle<W: Write + Seek>(
     drives: Channel,
     c: &CycleStatus,
 ) -> Result<(), TelemetryError> {
-    let t_ns = (c.t_s * 1e9).round().max(0.0) as u64;
+    let t_ns = crate::record::ns(c.t_s);
     w.write(gateway, t_ns, |out| {
         let mut f = Fields::begin(out);
         let flag = |b: bool| Some(f64::from(u8::from(b)));
@@ -252,6 +252,17 @@ pub enum WhenFull {
     Wait,
 }
 
+/// Whether a count the stream follows moved on from `seen` to `now`: then `seen` is `now`, and
+/// those before the latest (the one still there to take) are counted in `dropped`.
+fn caught_up(seen: &mut u64, now: u64, dropped: &mut u64) -> bool {
+    if now == *seen {
+        return false;
+    }
+    *dropped += now.saturating_sub(*seen + 1);
+    *seen = now;
+    true
+}
+
 /// A finished telemetry stream: what the file holds, its layout's path, and the records the
 /// writer could not keep up with.
 #[derive(Debug, Clone, PartialEq)]
@@ -320,21 +331,15 @@ impl TelemetryStream {
     /// Hands the writer what `core` did since the last call (call after each of its events:
     /// an event runs at most one step and one cycle).
     pub fn take(&mut self, core: &GatewayCore) {
-        if core.steps_run != self.steps_seen {
-            let missed = core.steps_run.saturating_sub(self.steps_seen + 1);
-            self.dropped += missed;
-            self.steps_seen = core.steps_run;
-            if let Some(s) = core.latest_step() {
-                self.send(Record::Step(*s));
-            }
+        if caught_up(&mut self.steps_seen, core.steps_run, &mut self.dropped)
+            && let Some(s) = core.latest_step()
+        {
+            self.send(Record::Step(*s));
         }
-        if core.cycles_run() != self.cycles_seen {
-            let missed = core.cycles_run().saturating_sub(self.cycles_seen + 1);
-            self.dropped += missed;
-            self.cycles_seen = core.cycles_run();
-            if let Some(c) = core.latest_cycle() {
-                self.send(Record::Cycle(*c));
-            }
+        if caught_up(&mut self.cycles_seen, core.cycles_run(), &mut self.dropped)
+            && let Some(c) = core.latest_cycle()
+        {
+            self.send(Record::Cycle(*c));
         }
     }
 

@@ -281,9 +281,9 @@ impl DriveEmulator for OdriveEmulator {
         self.axis.iter().all(|a| a.torque_since_sense)
     }
 
-    /// Each axis' heartbeat (cyclic, or on a state change) and encoder estimates; `drop`
-    /// sends no estimates this cycle.
-    /// Of the faults only `drop`: CANSimple has no counter or CRC to corrupt.
+    /// Each axis' heartbeat (cyclic, or on a state change) and encoder estimates. Of the
+    /// faults only `drop` (no estimates this cycle): CANSimple has no counter or CRC to
+    /// corrupt.
     fn feedback(
         &mut self,
         _plan: &Plan,
